@@ -1,0 +1,12 @@
+"""skautomata: stochastic-automaton classification with optimised signal quantisation.
+
+The layout follows the method of Caponetti, Blas & Blanke:
+
+* :mod:`skautomata.datasets`     raw recordings, simulator, real-data loaders
+* :mod:`skautomata.perception`   perception signals from laser and stereo
+* :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
+* :mod:`skautomata.automaton`    the stochastic automaton and its identification (Sec. 3.1, 3.4)
+* :mod:`skautomata.inference`    compiled observer, smoother and Viterbi kernels (Sec. 3.2)
+"""
+
+__version__ = "0.1.0.dev0"
