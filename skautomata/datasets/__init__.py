@@ -1,6 +1,26 @@
-"""Data: raw sensor recordings, simulated tours, real public logs, synthetic demos."""
+"""Data: raw sensor recordings, simulated tours, real public logs, synthetic demos.
 
-from ._recording import HIT_NAMES, SensorRecording
+* :func:`simulate_orchard_tour` -- raw laser scans and stereo clouds of a tractor
+  touring a simulated orchard (the paper's Fig. 2), with true zones.
+* :func:`make_orchard_world`, :class:`OrchardWorld`, :func:`simulate_laser_scan`,
+  :func:`simulate_stereo_cloud` -- the simulator's parts, for custom worlds.
+* :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format.
+* :func:`load_occupancy` -- the UCI Occupancy Detection sequences.
+* :func:`make_quantisation_demo` -- the synthetic data of the paper's Fig. 9.
+"""
+
+from ._laser import scan_angles, simulate_laser_scan
+from ._orchard import simulate_orchard_tour
+from ._recording import (HIT_FOLIAGE, HIT_GROUND, HIT_NAMES, HIT_NOTHING, HIT_PERSON,
+                         HIT_STRUCTURE, HIT_TRUNK, SensorRecording)
+from ._stereo import simulate_stereo_cloud
 from ._synthetic import make_quantisation_demo
+from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
+                     make_orchard_world)
 
-__all__ = ["HIT_NAMES", "SensorRecording", "make_quantisation_demo"]
+__all__ = [
+    "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
+    "HIT_TRUNK", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
+    "SensorRecording", "make_orchard_world", "make_quantisation_demo", "scan_angles",
+    "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",
+]
