@@ -1,0 +1,147 @@
+"""One-dimensional Gaussian kernel density estimates on a fine grid (Eq. 4-6).
+
+The quantiser needs, per class, the CDF at arbitrary points and its inverse
+at a handful of probabilities. Both come from a binned estimate: the samples
+are linearly binned onto a grid fine against the bandwidth (spacing at most
+h/8 unless the grid would exceed ``MAX_GRID`` nodes) and convolved with the
+Gaussian kernel, or with its integral for the CDF, so that a 50,000-sample
+class costs milliseconds instead of the O(n) per evaluation of an exact sum.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import fftconvolve
+from scipy.special import ndtr
+
+#: Kernel support in bandwidths; beyond it the Gaussian weighs below 3e-7.
+KERNEL_REACH = 5.0
+MIN_GRID = 1024
+MAX_GRID = 2**18
+BANDWIDTH_RULES = ("scott", "silverman", "cv")
+
+
+def rule_of_thumb_bandwidth(x: np.ndarray, rule: str) -> float:
+    """Scott's or Silverman's bandwidth for a 1-D sample, as in ``scipy.stats.gaussian_kde``.
+
+    Scott: ``n ** (-1/5) * std``; Silverman: ``(3 n / 4) ** (-1/5) * std``.
+    Returns 0.0 for fewer than two distinct values.
+    """
+    n = x.shape[0]
+    sd = float(np.std(x, ddof=1)) if n > 1 else 0.0
+    if rule == "scott":
+        return n ** (-0.2) * sd
+    if rule == "silverman":
+        return (0.75 * n) ** (-0.2) * sd
+    raise ValueError(f"unknown bandwidth rule {rule!r}")
+
+
+@dataclass(frozen=True)
+class GridDensity:
+    """A kernel density estimate sampled on a regular grid.
+
+    Attributes
+    ----------
+    grid : ndarray of shape (n_nodes,)
+    pdf, cdf : ndarray of shape (n_nodes,)
+        Density and cumulative distribution at the grid nodes.
+    bandwidth : float
+    n_samples : int
+    """
+
+    grid: np.ndarray
+    pdf: np.ndarray
+    cdf: np.ndarray
+    bandwidth: float
+    n_samples: int
+
+    def cdf_at(self, x) -> np.ndarray:
+        """F(x); 0 left of the grid, 1 right of it, also for +-inf."""
+        return np.interp(x, self.grid, self.cdf, left=0.0, right=1.0)
+
+    def pdf_at(self, x) -> np.ndarray:
+        """f(x); 0 outside the grid."""
+        return np.interp(x, self.grid, self.pdf, left=0.0, right=0.0)
+
+    def quantile(self, p) -> np.ndarray:
+        """The smallest x with F(x) >= p, interpolated linearly between nodes."""
+        p = np.asarray(p, dtype=float)
+        cdf, grid = self.cdf, self.grid
+        hi = np.clip(np.searchsorted(cdf, p, side="left"), 1, len(cdf) - 1)
+        lo = hi - 1
+        span = cdf[hi] - cdf[lo]
+        t = np.where(span > 0, (p - cdf[lo]) / np.where(span > 0, span, 1.0), 0.0)
+        return grid[lo] + np.clip(t, 0.0, 1.0) * (grid[hi] - grid[lo])
+
+
+def _grid_for(x: np.ndarray, h: float):
+    lo = float(x.min()) - KERNEL_REACH * h
+    hi = float(x.max()) + KERNEL_REACH * h
+    if hi <= lo:  # h == 0 and a single distinct value
+        lo, hi = lo - 0.5, hi + 0.5
+    n_nodes = int(np.clip(np.ceil(8.0 * (hi - lo) / h) + 1 if h > 0 else MAX_GRID,
+                          MIN_GRID, MAX_GRID))
+    return np.linspace(lo, hi, n_nodes)
+
+
+def _linear_binning(x: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    step = grid[1] - grid[0]
+    pos = (x - grid[0]) / step
+    left = np.clip(np.floor(pos).astype(np.int64), 0, len(grid) - 2)
+    frac = np.clip(pos - left, 0.0, 1.0)
+    counts = np.bincount(left, weights=1.0 - frac, minlength=len(grid))
+    counts += np.bincount(left + 1, weights=frac, minlength=len(grid))
+    return counts
+
+
+def fit_grid_density(x: np.ndarray, h: float) -> GridDensity:
+    """Gaussian KDE of the finite 1-D sample ``x`` with bandwidth ``h`` > 0."""
+    grid = _grid_for(x, h)
+    step = grid[1] - grid[0]
+    counts = _linear_binning(x, grid) / x.shape[0]
+    reach = max(int(np.ceil(KERNEL_REACH * h / step)), 1)
+    offsets = np.arange(-reach, reach + 1) * step
+    if h > 0:
+        pdf_kernel = np.exp(-0.5 * (offsets / h) ** 2) / (h * np.sqrt(2.0 * np.pi))
+        cdf_kernel = ndtr(offsets / h)
+    else:  # degenerate: the empirical distribution on the grid
+        pdf_kernel = (offsets == 0) / step
+        cdf_kernel = (offsets >= 0).astype(float)
+    pdf = np.maximum(fftconvolve(counts, pdf_kernel, mode="same"), 0.0)
+    # Beyond the kernel's reach the integrated kernel is 1: add the mass of
+    # every sample more than `reach` nodes to the left.
+    below = np.concatenate([np.zeros(reach + 1), np.cumsum(counts)[:-reach - 1]])
+    cdf = fftconvolve(counts, cdf_kernel, mode="same") + below
+    cdf = np.maximum.accumulate(np.clip(cdf, 0.0, 1.0))
+    cdf[-1] = 1.0
+    return GridDensity(grid=grid, pdf=pdf, cdf=cdf, bandwidth=float(h), n_samples=x.shape[0])
+
+
+def likelihood_cv_bandwidth(x: np.ndarray, *, n_candidates: int = 25,
+                            max_points: int = 4000) -> float:
+    """Bandwidth maximising the leave-one-out log-likelihood (Bowman & Azzalini).
+
+    Candidates span 0.05 to 3 times Scott's bandwidth on a log scale. Large
+    samples are thinned deterministically to ``max_points`` order statistics.
+    Samples with many tied values (counts) push the optimum towards the
+    smallest candidate, which is the bound.
+    """
+    x = np.sort(x)
+    if x.shape[0] > max_points:
+        x = x[np.linspace(0, x.shape[0] - 1, max_points).astype(np.int64)]
+    n = x.shape[0]
+    scott = rule_of_thumb_bandwidth(x, "scott")
+    if n < 3 or scott <= 0:
+        return scott
+    best_h, best_score = scott, -np.inf
+    for h in scott * np.geomspace(0.05, 3.0, n_candidates):
+        density = fit_grid_density(x, h)
+        at_points = density.pdf_at(x)
+        self_weight = 1.0 / (h * np.sqrt(2.0 * np.pi))
+        loo = (n * at_points - self_weight) / (n - 1)
+        score = np.sum(np.log(np.maximum(loo, 1e-300)))
+        if score > best_score:
+            best_h, best_score = h, score
+    return float(best_h)

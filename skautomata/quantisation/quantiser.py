@@ -1,0 +1,390 @@
+"""The optimised quantiser of Sec. 3.3 as a scikit-learn transformer."""
+
+from __future__ import annotations
+
+from numbers import Real
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ._kde import (BANDWIDTH_RULES, fit_grid_density, likelihood_cv_bandwidth,
+                   rule_of_thumb_bandwidth)
+from ._levels import (initial_cut_points, interval_masses, merge_dominated,
+                      merge_uninformative, posteriors)
+
+DEFAULT_PROBABILITIES = np.round(np.arange(1, 10) / 10.0, 10)
+
+
+class OptimisedQuantiser(TransformerMixin, BaseEstimator):
+    """Supervised quantiser placing cut points where class CDFs cross a probability grid.
+
+    Per feature column and per class z, a Gaussian kernel density estimate of
+    x | z is fitted (Eq. 4-5). For every probability p_j of the grid and
+    every class the x with F_z(x) = p_j is a cut point; sorted, they give
+    the initial levels (-inf, x_1], (x_1, x_2], ..., (x_last, inf) of Eq. 12.
+    Each level has the posterior P(z | level) of Eq. 10 from CDF differences
+    and class priors. Adjacent levels are then merged left to right while
+    the current level's dominant class also dominates the next one (Eq. 13),
+    re-evaluating the merged level each time.
+
+    Missing readings (NaN) get a level of their own, numbered
+    ``n_levels_[j]`` (one past the last interval level); +-inf fall in the
+    outer levels.
+
+    Parameters
+    ----------
+    probabilities : array-like of float in (0, 1), default=None
+        The probability grid p_j. ``None`` means 0.1, 0.2, ..., 0.9 as in
+        the paper's Fig. 10.
+    bandwidth : {"scott", "silverman", "cv"} or float, default="scott"
+        Kernel bandwidth per class: a rule of thumb, likelihood
+        cross-validation ("cv", Bowman & Azzalini's "maximise
+        reconstruction"), or a fixed bandwidth in the units of the feature.
+    class_prior : "balanced", array-like of shape (n_classes,) or None, default=None
+        P(z) in Eq. 10. ``None``: class frequencies of the training data;
+        ``"balanced"``: uniform.
+    merge : bool, default=True
+        Apply the merging of Eq. 13. ``False`` keeps the initial levels.
+    min_confidence : float in [0, 1] or None, default=None
+        After Eq. 13, merge any level whose largest posterior is below this
+        value into its confining neighbour (the one with more mass).
+    encode : {"ordinal", "onehot", "posterior"}, default="ordinal"
+        ``"ordinal"``: integer level per feature (for the automaton).
+        ``"onehot"``: one 0/1 column per level, NaN level included.
+        ``"posterior"``: P(z | level) of each class per feature, so the
+        quantiser can feed any scikit-learn classifier.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+    class_prior_ : ndarray of shape (n_classes,)
+    bandwidths_ : ndarray of shape (n_features_in_, n_classes)
+        NaN where a class has no finite value in a feature.
+    densities_ : list of list of GridDensity or None
+        ``densities_[j][z]``: the KDE of feature j in class z, for plots.
+    initial_bin_edges_ : ndarray of object, shape (n_features_in_,)
+        Per feature, ``[-inf, x_1, ..., x_last, inf]`` before merging (Fig. 10).
+    bin_edges_ : ndarray of object, shape (n_features_in_,)
+        Per feature, the edges of the final levels (Fig. 11); level ``l``
+        is the interval ``(bin_edges_[j][l], bin_edges_[j][l + 1]]``.
+    n_levels_ : ndarray of int, shape (n_features_in_,)
+        Number of interval levels per feature (the NaN level not counted).
+    initial_level_posteriors_ : list of ndarray
+        Per feature, P(z | level) of the initial levels.
+    level_posteriors_ : list of ndarray of shape (n_levels_[j] + 1, n_classes)
+        Per feature, P(z | level); the last row is the NaN level (from the
+        classes' share of NaN in training, the prior when there was none).
+    level_classes_ : list of ndarray of shape (n_levels_[j] + 1,)
+        Dominant class of each level, NaN level last.
+    level_centres_ : list of ndarray of shape (n_levels_[j],)
+        Median training value in each level, used by ``inverse_transform``.
+    n_features_in_ : int
+    feature_names_in_ : ndarray of str
+        Defined when ``X`` has string column names.
+
+    See Also
+    --------
+    skautomata.automaton.StochasticAutomatonClassifier : consumes the levels.
+    sklearn.preprocessing.KBinsDiscretizer : the unsupervised counterpart.
+
+    Examples
+    --------
+    >>> from skautomata import OptimisedQuantiser
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> X, y = make_quantisation_demo(1000, random_state=0)
+    >>> q = OptimisedQuantiser().fit(X, y)
+    >>> [len(e) - 1 for e in q.initial_bin_edges_]   # 3 classes x 9 probabilities + 1
+    [28, 28]
+    >>> bool((q.n_levels_ < 28).all())
+    True
+    >>> q.transform(X[:3]).shape
+    (3, 2)
+    """
+
+    _parameter_constraints: dict = {
+        "probabilities": ["array-like", None],
+        "bandwidth": [StrOptions(set(BANDWIDTH_RULES)), Interval(Real, 0, None, closed="neither")],
+        "class_prior": [StrOptions({"balanced"}), "array-like", None],
+        "merge": ["boolean"],
+        "min_confidence": [Interval(Real, 0, 1, closed="both"), None],
+        "encode": [StrOptions({"ordinal", "onehot", "posterior"})],
+    }
+
+    def __init__(self, probabilities=None, *, bandwidth="scott", class_prior=None,
+                 merge=True, min_confidence=None, encode="ordinal"):
+        self.probabilities = probabilities
+        self.bandwidth = bandwidth
+        self.class_prior = class_prior
+        self.merge = merge
+        self.min_confidence = min_confidence
+        self.encode = encode
+
+    # ------------------------------------------------------------------ fit
+    def _probability_grid(self) -> np.ndarray:
+        if self.probabilities is None:
+            return DEFAULT_PROBABILITIES
+        p = np.asarray(self.probabilities, dtype=float)
+        if p.ndim != 1 or p.size == 0 or not np.all((p > 0) & (p < 1)):
+            raise ValueError("probabilities must be a non-empty 1-D array of values "
+                             f"strictly between 0 and 1, got {self.probabilities!r}")
+        return np.unique(p)
+
+    def _resolve_prior(self, counts: np.ndarray) -> np.ndarray:
+        n_classes = counts.shape[0]
+        if self.class_prior is None:
+            return counts / counts.sum()
+        if isinstance(self.class_prior, str):  # "balanced"
+            return np.full(n_classes, 1.0 / n_classes)
+        prior = np.asarray(self.class_prior, dtype=float)
+        if prior.shape != (n_classes,) or np.any(prior < 0) or prior.sum() <= 0:
+            raise ValueError(f"class_prior must hold {n_classes} non-negative numbers "
+                             f"(one per class in classes_), got {self.class_prior!r}")
+        return prior / prior.sum()
+
+    def _class_bandwidth(self, x: np.ndarray, feature_scale: float) -> float:
+        if isinstance(self.bandwidth, str):
+            h = (likelihood_cv_bandwidth(x) if self.bandwidth == "cv"
+                 else rule_of_thumb_bandwidth(x, self.bandwidth))
+        else:
+            h = float(self.bandwidth)
+        # A class with one distinct value has no spread: give it a narrow kernel
+        # relative to the feature rather than a zero-width one.
+        floor = 1e-3 * feature_scale if feature_scale > 0 else 1e-3 * max(1.0, abs(float(x[0])))
+        return max(h, floor)
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Fit per-class densities and place the levels of every feature.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Continuous signals; NaN allowed (own level), +-inf allowed.
+        y : array-like of shape (n_samples,)
+            Class (state) labels, integers or strings.
+
+        Returns
+        -------
+        self : OptimisedQuantiser
+        """
+        X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
+        check_classification_targets(y)
+        probabilities = self._probability_grid()
+        self.classes_, y_code = np.unique(y, return_inverse=True)
+        n_classes = len(self.classes_)
+        class_counts = np.bincount(y_code, minlength=n_classes).astype(float)
+        self.class_prior_ = self._resolve_prior(class_counts)
+        prior = self.class_prior_
+
+        n_features = X.shape[1]
+        self.bandwidths_ = np.full((n_features, n_classes), np.nan)
+        self.densities_ = []
+        initial_edges, edges, initial_post, level_post = [], [], [], []
+        level_classes, centres = [], []
+        for j in range(n_features):
+            column = X[:, j]
+            finite = np.isfinite(column)
+            is_nan = np.isnan(column)
+            scale = float(np.ptp(column[finite])) if finite.any() else 0.0
+            densities, finite_share, nan_share = [], np.zeros(n_classes), np.zeros(n_classes)
+            for z in range(n_classes):
+                in_class = y_code == z
+                x_z = column[in_class & finite]
+                finite_share[z] = x_z.shape[0] / class_counts[z]
+                nan_share[z] = np.count_nonzero(is_nan & in_class) / class_counts[z]
+                if x_z.shape[0] == 0:
+                    densities.append(None)
+                    continue
+                h = self._class_bandwidth(x_z, scale)
+                self.bandwidths_[j, z] = h
+                densities.append(fit_grid_density(x_z, h))
+            self.densities_.append(densities)
+
+            cuts = initial_cut_points(densities, probabilities)
+            mass = interval_masses(densities, finite_share, cuts)
+            initial_edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
+            initial_post.append(posteriors(mass, prior))
+            if self.min_confidence is not None:
+                cuts, mass = merge_uninformative(cuts, mass, prior, self.min_confidence)
+            elif self.merge:
+                cuts, mass = merge_dominated(cuts, mass, prior)
+            post = np.vstack([posteriors(mass, prior), posteriors(nan_share[None, :], prior)])
+            edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
+            level_post.append(post)
+            level_classes.append(self.classes_[np.argmax(post, axis=1)])
+            centres.append(self._level_centres(column[finite], cuts))
+
+        self.initial_bin_edges_ = _object_array(initial_edges)
+        self.bin_edges_ = _object_array(edges)
+        self.n_levels_ = np.array([len(e) - 1 for e in edges], dtype=np.int64)
+        self.initial_level_posteriors_ = initial_post
+        self.level_posteriors_ = level_post
+        self.level_classes_ = level_classes
+        self.level_centres_ = centres
+        return self
+
+    @staticmethod
+    def _level_centres(values: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+        n_levels = len(cuts) + 1
+        finite_values = values[np.isfinite(values)]
+        level = np.searchsorted(cuts, finite_values, side="left")
+        out = np.empty(n_levels)
+        for lev in range(n_levels):
+            inside = finite_values[level == lev]
+            if inside.size:
+                out[lev] = np.median(inside)
+            else:  # no training value here: the middle, or the one finite edge
+                lo = cuts[lev - 1] if lev > 0 else np.nan
+                hi = cuts[lev] if lev < len(cuts) else np.nan
+                out[lev] = np.nanmean([lo, hi]) if np.isfinite([lo, hi]).any() else 0.0
+        return out
+
+    # ------------------------------------------------------------ transform
+    def _levels(self, X: np.ndarray) -> np.ndarray:
+        levels = np.empty(X.shape, dtype=np.int64)
+        for j in range(X.shape[1]):
+            column = X[:, j]
+            levels[:, j] = np.searchsorted(self.bin_edges_[j][1:-1], column, side="left")
+            levels[np.isnan(column), j] = self.n_levels_[j]
+        return levels
+
+    def transform(self, X):
+        """Map each value to its level, or to its encoding.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        Xt : ndarray
+            ``"ordinal"``: int64 levels of shape (n_samples, n_features_in_);
+            ``"onehot"``: float 0/1 of shape (n_samples, sum(n_levels_ + 1));
+            ``"posterior"``: float of shape (n_samples, n_features_in_ * n_classes).
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite=False)
+        levels = self._levels(X)
+        if self.encode == "ordinal":
+            return levels
+        if self.encode == "onehot":
+            blocks = [np.eye(n + 1)[levels[:, j]] for j, n in enumerate(self.n_levels_)]
+        else:
+            blocks = [self.level_posteriors_[j][levels[:, j]] for j in range(X.shape[1])]
+        return np.hstack(blocks)
+
+    def inverse_transform(self, X):
+        """Representative value of each level: the median training value inside it.
+
+        Parameters
+        ----------
+        X : array-like
+            Output of ``transform`` with ``encode="ordinal"`` or ``"onehot"``.
+            The NaN level maps back to NaN. ``"posterior"`` encoding is not
+            invertible (several levels can share a posterior row).
+
+        Returns
+        -------
+        X_original : ndarray of shape (n_samples, n_features_in_)
+        """
+        check_is_fitted(self)
+        if self.encode == "posterior":
+            raise ValueError("inverse_transform is not defined for encode='posterior': "
+                             "levels with equal posteriors cannot be told apart")
+        X = np.asarray(X)
+        if self.encode == "onehot":
+            widths = self.n_levels_ + 1
+            if X.ndim != 2 or X.shape[1] != widths.sum():
+                raise ValueError(f"expected {widths.sum()} one-hot columns, got shape {X.shape}")
+            bounds = np.concatenate([[0], np.cumsum(widths)])
+            X = np.column_stack([np.argmax(X[:, bounds[j]:bounds[j + 1]], axis=1)
+                                 for j in range(len(widths))])
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected {self.n_features_in_} columns of levels, got shape {X.shape}")
+        out = np.empty(X.shape, dtype=float)
+        for j in range(self.n_features_in_):
+            lev = X[:, j].astype(np.int64)
+            if np.any((lev < 0) | (lev > self.n_levels_[j])) or np.any(lev != X[:, j]):
+                raise ValueError(f"feature {j}: levels must be integers in "
+                                 f"[0, {self.n_levels_[j]}]")
+            table = np.append(self.level_centres_[j], np.nan)
+            out[:, j] = table[lev]
+        return out
+
+    def get_feature_names_out(self, input_features=None):
+        """Output feature names.
+
+        ``"ordinal"``: the input names; ``"onehot"``: ``name_level{l}`` and
+        ``name_nan``; ``"posterior"``: ``name_P(class)``.
+        """
+        check_is_fitted(self)
+        from sklearn.utils.validation import _check_feature_names_in
+
+        names = _check_feature_names_in(self, input_features)
+        if self.encode == "ordinal":
+            return np.asarray(names, dtype=object)
+        out = []
+        for j, name in enumerate(names):
+            if self.encode == "onehot":
+                out += [f"{name}_level{lev}" for lev in range(self.n_levels_[j])] + [f"{name}_nan"]
+            else:
+                out += [f"{name}_P({c})" for c in self.classes_]
+        return np.asarray(out, dtype=object)
+
+    def binning_table(self, feature=0) -> pd.DataFrame:
+        """A readable table of one feature's levels.
+
+        Parameters
+        ----------
+        feature : int or str
+            Column index, or name when fitted on a DataFrame.
+
+        Returns
+        -------
+        DataFrame
+            One row per level (NaN level last): ``low``, ``high`` (the level is
+            ``(low, high]``), ``centre``, ``P(class)`` for every class and the
+            ``dominant`` class.
+        """
+        check_is_fitted(self)
+        j = self._feature_index(feature)
+        edges = self.bin_edges_[j]
+        n = self.n_levels_[j]
+        table = pd.DataFrame({
+            "level": list(range(n)) + ["nan"],
+            "low": np.append(edges[:-1], np.nan),
+            "high": np.append(edges[1:], np.nan),
+            "centre": np.append(self.level_centres_[j], np.nan),
+        })
+        for z, c in enumerate(self.classes_):
+            table[f"P({c})"] = self.level_posteriors_[j][:, z]
+        table["dominant"] = self.level_classes_[j]
+        return table.set_index("level")
+
+    def _feature_index(self, feature) -> int:
+        if isinstance(feature, str):
+            names = list(getattr(self, "feature_names_in_", []))
+            if feature not in names:
+                raise ValueError(f"unknown feature {feature!r}; known: {names}")
+            return names.index(feature)
+        j = int(feature)
+        if not 0 <= j < self.n_features_in_:
+            raise ValueError(f"feature index {feature} out of range [0, {self.n_features_in_})")
+        return j
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.required = True
+        tags.input_tags.allow_nan = True
+        tags.transformer_tags.preserves_dtype = []
+        return tags
+
+
+def _object_array(arrays) -> np.ndarray:
+    out = np.empty(len(arrays), dtype=object)
+    out[:] = arrays
+    return out
