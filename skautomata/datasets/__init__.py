@@ -7,10 +7,15 @@
 * :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format.
 * :func:`load_occupancy` -- the UCI Occupancy Detection sequences.
 * :func:`make_quantisation_demo` -- the synthetic data of the paper's Fig. 9.
+* :func:`plot_orchard_tour` -- the map with the tour coloured by zone (Fig. 2).
 """
 
+from ._carmen import load_carmen_log
 from ._laser import scan_angles, simulate_laser_scan
+from ._occupancy import load_occupancy
 from ._orchard import simulate_orchard_tour
+from ._paths import get_data_home
+from ._plotting import plot_orchard_tour
 from ._recording import (HIT_FOLIAGE, HIT_GROUND, HIT_NAMES, HIT_NOTHING, HIT_PERSON,
                          HIT_STRUCTURE, HIT_TRUNK, SensorRecording)
 from ._stereo import simulate_stereo_cloud
@@ -21,6 +26,7 @@ from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
 __all__ = [
     "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
     "HIT_TRUNK", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
-    "SensorRecording", "make_orchard_world", "make_quantisation_demo", "scan_angles",
+    "SensorRecording", "get_data_home", "load_carmen_log", "load_occupancy",
+    "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",
     "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",
 ]

@@ -77,7 +77,7 @@ def simulate_laser_scan(world, pose, *, angles=None, max_range=8.0, laser_height
     >>> w = OrchardWorld(trunks=[[5.0, 0.0, 0.5, 2.0]])
     >>> r, lab = simulate_laser_scan(w, (0.0, 0.0, 0.0), angles=np.array([0.0, 1.0]))
     >>> r.round(3).tolist(), lab.tolist()
-    [[4.5, 8.0], [2, 0]]
+    ([4.5, 8.0], [2, 0])
     """
     if max_range <= 0:
         raise ValueError(f"max_range must be positive, got {max_range}")

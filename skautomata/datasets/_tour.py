@@ -70,7 +70,7 @@ def make_tour(route, route_speed, *, n_frames=2281, n_stops=5, stop_duration=(4.
     >>> import numpy as np
     >>> from skautomata.datasets._tour import make_tour
     >>> t = make_tour(np.array([[0, 0], [50, 0]]), np.array([2.0]), n_frames=100,
-    ...               random_state=0)
+    ...               n_stops=0, random_state=0)
     >>> t.pose.shape, int(t.moving[0]), int(t.moving[50])
     ((100, 3), 0, 1)
     """

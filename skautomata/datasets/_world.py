@@ -251,7 +251,7 @@ def make_orchard_world(*, season="summer", n_people=6, missing_tree_rate=0.3,
     --------
     >>> from skautomata.datasets import make_orchard_world
     >>> w = make_orchard_world(random_state=0)
-    >>> sorted(set(w.zone_at(w.route).tolist()))
+    >>> w.zone_at([[0, 0], [84, 77], [84, 40], [136, 40]]).tolist()
     [1, 2, 3, 4]
     """
     if season not in SEASONS:
