@@ -1,0 +1,29 @@
+"""Perception signals of Sec. 2.3 from raw laser scans and stereo point clouds.
+
+Each transformer takes a :class:`~skautomata.datasets.SensorRecording` (or a
+list of them) and gives one row per frame:
+
+* :class:`GroundPlaneSignal`             ``y_gp``, visible ground plane
+* :class:`ObstacleSignal`                ``y_o``, obstacle voxels
+* :class:`LinearStructureSignal`         ``y_ls``, fences, walls, hedges
+* :class:`FreeSpaceSignal`               ``y_fs``, area spanned by the scan
+* :class:`VegetationPermeabilitySignal`  ``y_vp``, share of foliage returns
+* :class:`PerceptionSignals`             all five as named columns
+"""
+
+from ._base import SIGNAL_NAMES
+from ._free_space import FreeSpaceSignal, free_space
+from ._geometry import Plane, fit_plane_ransac, heron_areas, strongest_line
+from ._ground import GroundPlaneSignal
+from ._linear import LinearStructureSignal
+from ._obstacles import ObstacleSignal
+from ._permeability import (DEFAULT_MODELS, PermeabilityModels,
+                            VegetationPermeabilitySignal, saliency_features)
+from ._signals import PerceptionSignals
+
+__all__ = [
+    "DEFAULT_MODELS", "FreeSpaceSignal", "GroundPlaneSignal", "LinearStructureSignal",
+    "ObstacleSignal", "PerceptionSignals", "PermeabilityModels", "Plane",
+    "SIGNAL_NAMES", "VegetationPermeabilitySignal", "fit_plane_ransac", "free_space",
+    "heron_areas", "saliency_features", "strongest_line",
+]

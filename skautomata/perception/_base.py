@@ -1,0 +1,227 @@
+"""Common machinery of the perception transformers.
+
+The transformers take raw recordings (:class:`~skautomata.datasets.SensorRecording`)
+instead of arrays and give one row per frame. ``X`` may also be a list or
+tuple of recordings: they are taken one after the other. This is also what
+scikit-learn's cross-validation produces, because ``_safe_indexing`` indexes a
+non-array container element by element (a list of one-frame recordings).
+"""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+
+import numpy as np
+from joblib import Parallel, delayed, effective_n_jobs
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted
+
+from ..datasets._recording import SensorRecording
+
+SIGNAL_NAMES = ("y_gp", "y_o", "y_ls", "y_fs", "y_vp")
+
+#: Every parameter any perception transformer knows, with its constraint.
+PARAMETER_CONSTRAINTS = {
+    "cell_size": [Interval(Real, 0, None, closed="neither")],
+    "voxel_size": [Interval(Real, 0, None, closed="neither")],
+    "x_range": [tuple, list],
+    "y_range": [tuple, list],
+    "max_height": [Interval(Real, 0, None, closed="neither")],
+    "d_max": [Interval(Real, 0, None, closed="neither")],
+    "n_iter": [Interval(Integral, 1, None, closed="left")],
+    "max_tilt": [Interval(Real, 0, 90, closed="right")],
+    "min_inliers": [Interval(Integral, 3, None, closed="left")],
+    "use_laser": ["boolean"],
+    "line_n_iter": [Interval(Integral, 1, None, closed="left")],
+    "line_score": [StrOptions({"cells", "column_sum"})],
+    "no_return": [StrOptions({"max_range", "zero"})],
+    "max_half_window": [Interval(Integral, 1, None, closed="left")],
+    "radius": [Interval(Real, 0, None, closed="neither")],
+    "min_neighbours": [Interval(Integral, 2, None, closed="left")],
+    "class_models": [StrOptions({"auto", "labels", "default"})],
+    "summary": [StrOptions({"share", "count"})],
+    "vp_summary": [StrOptions({"share", "count"})],
+    "signals": [None, tuple, list],
+    "random_state": ["random_state"],
+    "n_jobs": [None, Integral],
+}
+
+#: Defaults used for parameters a transformer does not expose.
+DEFAULTS = {
+    "cell_size": 0.25, "voxel_size": 0.25, "x_range": (0.0, 10.0),
+    "y_range": (-5.0, 5.0), "max_height": 3.0, "d_max": 0.2, "n_iter": 100,
+    "max_tilt": 25.0, "min_inliers": 30, "use_laser": True, "line_n_iter": 200,
+    "line_score": "cells", "no_return": "max_range", "max_half_window": 60,
+    "radius": 0.5, "min_neighbours": 5, "class_models": "auto", "summary": "share",
+}
+
+
+def as_recordings(X):
+    """Check ``X`` and return it as a list of validated recordings.
+
+    Raises
+    ------
+    TypeError
+        ``X`` is not a recording or a sequence of recordings.
+    ValueError
+        A recording is malformed; the message names the frame (counted over
+        the whole of ``X``).
+    """
+    recordings = [X] if isinstance(X, SensorRecording) else X
+    if not isinstance(recordings, (list, tuple)) or not all(
+            isinstance(r, SensorRecording) for r in recordings):
+        raise TypeError(
+            "X must be a SensorRecording or a list of SensorRecording objects, "
+            f"got {type(X).__name__}")
+    start = 0
+    for rec in recordings:
+        try:
+            rec.validate()
+            for i in range(len(rec)):
+                cloud = np.asarray(rec.clouds[i])
+                if not (np.issubdtype(cloud.dtype, np.number) or cloud.size == 0):
+                    raise ValueError(f"frame {i}: point cloud is not numeric "
+                                     f"(dtype {cloud.dtype})")
+            if not np.issubdtype(np.asarray(rec.scans).dtype, np.number):
+                raise ValueError("scans are not numeric")
+        except ValueError as exc:
+            msg = str(exc)
+            if msg.startswith("frame "):
+                local, rest = msg[6:].split(":", 1)
+                msg = f"frame {start + int(local)}:{rest}"
+            raise ValueError(f"malformed recording: {msg}") from None
+        start += len(rec)
+    return list(recordings)
+
+
+def _frame_items(recordings):
+    """One ``(ranges, angles, max_range, laser_height, cloud)`` tuple per frame."""
+    items = []
+    for rec in recordings:
+        angles = np.asarray(rec.scan_angles, dtype=np.float64)
+        scans = np.asarray(rec.scans, dtype=np.float64)
+        for i in range(len(rec)):
+            items.append((scans[i], angles, float(rec.max_range),
+                          float(rec.laser_height), rec.clouds[i]))
+    return items
+
+
+class FrameSignalTransformer(TransformerMixin, BaseEstimator):
+    """Base of the perception transformers: one row of signals per frame.
+
+    Subclasses declare ``_signal_names`` and store their parameters; anything
+    they do not expose takes its value from :data:`DEFAULTS`.
+    """
+
+    _signal_names: tuple = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        params = cls._get_param_names()
+        cls._parameter_constraints = {p: PARAMETER_CONSTRAINTS[p] for p in params}
+
+    # -- configuration -------------------------------------------------------
+    def _names(self):
+        return tuple(self._signal_names)
+
+    def _config(self):
+        cfg = dict(DEFAULTS)
+        params = self.get_params(deep=False)
+        for key in DEFAULTS:
+            if key in params:
+                cfg[key] = params[key]
+        if "vp_summary" in params:
+            cfg["summary"] = params["vp_summary"]
+        for key in ("x_range", "y_range"):
+            low, high = (float(v) for v in cfg[key])
+            if not high > low:
+                raise ValueError(f"{key} must be (low, high) with low < high, "
+                                 f"got {cfg[key]!r}")
+            cfg[key] = (low, high)
+        return cfg
+
+    def _seed(self):
+        rs = self.get_params(deep=False).get("random_state", 0)
+        return int(check_random_state(rs).randint(np.iinfo(np.int32).max))
+
+    # -- estimator API -------------------------------------------------------
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Check the parameters and ``X``; fit the permeability class models.
+
+        Parameters
+        ----------
+        X : SensorRecording or list of SensorRecording
+            Raw frames.
+        y : ignored
+            Accepted for pipelines (e.g. the true zone of each frame).
+
+        Returns
+        -------
+        self : object
+        """
+        recordings = as_recordings(X)
+        self._cfg_ = self._config()
+        if "y_vp" in self._names():
+            self.class_models_ = self._fit_class_models(recordings)
+        self.feature_names_out_ = np.asarray(self._names(), dtype=object)
+        return self
+
+    def _fit_class_models(self, recordings):
+        from ._frame import fit_class_models
+        return fit_class_models(recordings, self._cfg_)
+
+    def transform(self, X):
+        """Compute the signals of every frame.
+
+        Parameters
+        ----------
+        X : SensorRecording or list of SensorRecording
+            Raw frames.
+
+        Returns
+        -------
+        signals : ndarray of shape (n_frames, n_signals)
+            One row per frame in order; NaN where a frame cannot give a value
+            (see the class notes).
+        """
+        check_is_fitted(self)
+        from ._frame import frame_block
+        items = _frame_items(as_recordings(X))
+        names = self._names()
+        models = getattr(self, "class_models_", None)
+        seed = self._seed()
+        n_jobs = self.get_params(deep=False).get("n_jobs")
+        n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
+        if n_workers == 1 or len(items) < 2:
+            return frame_block(items, 0, names, self._cfg_, models, seed)
+        bounds = np.linspace(0, len(items), 4 * n_workers + 1).astype(int)
+        blocks = Parallel(n_jobs=n_workers)(
+            delayed(frame_block)(items[a:b], a, names, self._cfg_, models, seed)
+            for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
+        return np.vstack(blocks)
+
+    def get_feature_names_out(self, input_features=None):
+        """Names of the signals, e.g. ``["y_gp", "y_o", ...]``.
+
+        Parameters
+        ----------
+        input_features : ignored
+            The input is a recording, not named columns.
+
+        Returns
+        -------
+        feature_names_out : ndarray of str objects
+        """
+        check_is_fitted(self)
+        return self.feature_names_out_.copy()
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = False
+        tags.input_tags.allow_nan = True
+        tags.requires_fit = True
+        tags.non_deterministic = False
+        return tags

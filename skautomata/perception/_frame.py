@@ -1,0 +1,104 @@
+"""Signals of one frame, sharing the plane fit and the voxel grid."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ._free_space import free_space
+from ._geometry import NOMINAL_GROUND, fit_plane_ransac
+from ._ground import visible_ground
+from ._linear import linear_structure
+from ._obstacles import obstacle_grid
+from ._permeability import (DEFAULT_MODELS, fit_permeability_models,
+                            permeability, saliency_features)
+
+
+def _finite_cloud(cloud):
+    cloud = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
+    return cloud[np.isfinite(cloud).all(axis=1)]
+
+
+def _laser_xyz(ranges, angles, max_range, laser_height):
+    hit = np.isfinite(ranges) & (ranges < max_range) & (ranges > 0)
+    r, a = ranges[hit], angles[hit]
+    return np.column_stack([r * np.cos(a), r * np.sin(a), np.full(r.shape, laser_height)])
+
+
+def frame_signals(item, names, cfg, models, seed):
+    """Values of the signals ``names`` for one frame ``item``."""
+    ranges, angles, max_range, laser_height, cloud = item
+    out = {}
+    if {"y_gp", "y_o", "y_ls"} & set(names):
+        cloud = _finite_cloud(cloud)
+        plane = fit_plane_ransac(cloud, n_iter=cfg["n_iter"], threshold=cfg["d_max"],
+                                 max_tilt=cfg["max_tilt"],
+                                 min_inliers=cfg["min_inliers"], seed=seed)
+        if "y_gp" in names:
+            out["y_gp"] = visible_ground(cloud, plane, x_range=cfg["x_range"],
+                                         y_range=cfg["y_range"],
+                                         cell_size=cfg["cell_size"], d_max=cfg["d_max"])
+        if {"y_o", "y_ls"} & set(names):
+            points = cloud
+            if cfg["use_laser"]:
+                points = np.vstack([cloud, _laser_xyz(ranges, angles, max_range,
+                                                      laser_height)])
+            grid = obstacle_grid(points, plane if plane is not None else NOMINAL_GROUND,
+                                 x_range=cfg["x_range"], y_range=cfg["y_range"],
+                                 voxel_size=cfg["voxel_size"],
+                                 max_height=cfg["max_height"], d_max=cfg["d_max"])
+            out["y_o"] = float(np.count_nonzero(grid))
+            if "y_ls" in names:
+                out["y_ls"] = linear_structure(grid, line_n_iter=cfg["line_n_iter"],
+                                               line_score=cfg["line_score"],
+                                               seed=seed + 1)
+    if "y_fs" in names:
+        out["y_fs"] = free_space(ranges, angles, max_range, no_return=cfg["no_return"])
+    if "y_vp" in names:
+        feats = saliency_features(ranges, angles, max_range,
+                                  max_half_window=cfg["max_half_window"], radius=cfg["radius"],
+                                  min_neighbours=cfg["min_neighbours"])
+        out["y_vp"] = permeability(feats, models, summary=cfg["summary"])
+    return [out[n] for n in names]
+
+
+def frame_block(items, start, names, cfg, models, seed):
+    """Signals of consecutive frames as an array of shape (len(items), len(names))."""
+    result = np.empty((len(items), len(names)))
+    for k, item in enumerate(items):
+        try:
+            result[k] = frame_signals(item, names, cfg, models, seed)
+        except Exception as exc:  # name the frame; bad data is handled upstream
+            raise RuntimeError(f"frame {start + k}: {exc}") from exc
+    return result
+
+
+def fit_class_models(recordings, cfg):
+    """Permeability class models for ``cfg["class_models"]`` (see the signal)."""
+    mode = cfg["class_models"]
+    if mode == "default":
+        return DEFAULT_MODELS
+    labelled = [r for r in recordings if r.scan_labels is not None]
+    if not labelled:
+        if mode == "labels":
+            raise ValueError("class_models='labels' needs recordings with scan_labels")
+        return DEFAULT_MODELS
+    feats, labels = [], []
+    for rec in labelled:
+        angles = np.asarray(rec.scan_angles, dtype=np.float64)
+        scans = np.asarray(rec.scans, dtype=np.float64)
+        for i in range(len(rec)):
+            feats.append(saliency_features(
+                scans[i], angles, float(rec.max_range), max_half_window=cfg["max_half_window"],
+                radius=cfg["radius"], min_neighbours=cfg["min_neighbours"]))
+            labels.append(np.asarray(rec.scan_labels[i]))
+    models = fit_permeability_models(np.vstack(feats), np.concatenate(labels))
+    if models is None:
+        if mode == "labels":
+            raise ValueError("too few labelled foliage or solid returns to fit "
+                             "the permeability models")
+        warnings.warn("too few labelled foliage or solid returns; using the "
+                      "default permeability models", UserWarning, stacklevel=3)
+        return DEFAULT_MODELS
+    return models

@@ -1,0 +1,244 @@
+"""Shared geometry: RANSAC plane and line fits, plane-aligned grids, Heron areas.
+
+Every signal of Sec. 2.3 is built from these few pieces, so they live once.
+The hot loops (RANSAC scoring) are compiled with numba; the rest is numpy.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+#: Up direction of the vehicle frame; the nominal ground is ``z = 0``.
+UP = np.array([0.0, 0.0, 1.0])
+
+
+class Plane(NamedTuple):
+    """A plane in Hessian normal form ``normal . x + offset = 0``.
+
+    ``normal`` is a unit vector pointing up (positive z), so ``normal . x +
+    offset`` is the signed height of ``x`` above the plane.
+    """
+
+    normal: np.ndarray
+    offset: float
+    n_inliers: int
+
+    def height(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of each point above the plane."""
+        return points @ self.normal + self.offset
+
+
+NOMINAL_GROUND = Plane(UP, 0.0, 0)
+
+
+@njit(cache=True)
+def _ransac_plane_kernel(points, n_iter, threshold, min_up, seed):
+    np.random.seed(seed)
+    m = points.shape[0]
+    best_count = -1
+    best = np.zeros(4)
+    for _ in range(n_iter):
+        i = np.random.randint(m)
+        j = np.random.randint(m)
+        k = np.random.randint(m)
+        if i == j or j == k or i == k:
+            continue
+        ax = points[j, 0] - points[i, 0]
+        ay = points[j, 1] - points[i, 1]
+        az = points[j, 2] - points[i, 2]
+        bx = points[k, 0] - points[i, 0]
+        by = points[k, 1] - points[i, 1]
+        bz = points[k, 2] - points[i, 2]
+        nx = ay * bz - az * by
+        ny = az * bx - ax * bz
+        nz = ax * by - ay * bx
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        scale = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+        # (near-)collinear triple: the sine of the angle between the edges is ~0
+        if scale == 0.0 or norm <= 1e-6 * scale:
+            continue
+        nx /= norm
+        ny /= norm
+        nz /= norm
+        if nz < 0.0:
+            nx, ny, nz = -nx, -ny, -nz
+        if nz < min_up:
+            continue
+        p = -(nx * points[i, 0] + ny * points[i, 1] + nz * points[i, 2])
+        count = 0
+        for q in range(m):
+            d = nx * points[q, 0] + ny * points[q, 1] + nz * points[q, 2] + p
+            if -threshold <= d <= threshold:
+                count += 1
+        if count > best_count:
+            best_count = count
+            best[0] = nx
+            best[1] = ny
+            best[2] = nz
+            best[3] = p
+    return best, best_count
+
+
+def fit_plane_ransac(points, *, n_iter=100, threshold=0.2, max_tilt=25.0,
+                     min_inliers=30, seed=0):
+    """Fit the dominant near-horizontal plane by RANSAC (Fischler & Bolles).
+
+    Hypotheses are planes through three non-collinear points drawn at random;
+    they are ranked by the number of points within ``threshold``; the winner is
+    refined by a least-squares (PCA) fit to its inliers.
+
+    Parameters
+    ----------
+    points : ndarray of shape (m, 3)
+        Finite points.
+    n_iter : int
+        Number of hypotheses drawn.
+    threshold : float
+        Inlier distance in metres.
+    max_tilt : float
+        Hypotheses whose normal is more than this many degrees from vertical
+        are rejected, so that a wall is never taken for the ground.
+    min_inliers : int
+        Fewer inliers than this (or fewer than 3 points) means no plane.
+    seed : int
+        Seed of the hypothesis draws; equal seeds give equal planes.
+
+    Returns
+    -------
+    plane : Plane or None
+        ``None`` when no acceptable plane exists.
+    """
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if points.shape[0] < max(3, min_inliers):
+        return None
+    min_up = float(np.cos(np.deg2rad(max_tilt)))
+    best, count = _ransac_plane_kernel(points, int(n_iter), float(threshold),
+                                       min_up, int(seed))
+    if count < max(3, min_inliers):
+        return None
+    inliers = points[np.abs(points @ best[:3] + best[3]) <= threshold]
+    centre = inliers.mean(axis=0)
+    _, vectors = np.linalg.eigh(np.cov((inliers - centre).T))
+    normal = vectors[:, 0]
+    if normal[2] < 0:
+        normal = -normal
+    if normal[2] < min_up:  # refinement drifted past the tilt limit: keep the hypothesis
+        normal, offset = best[:3].copy(), float(best[3])
+    else:
+        offset = float(-normal @ centre)
+    return Plane(normal, offset, int(count))
+
+
+def plane_coordinates(points, plane):
+    """In-plane coordinates ``(a, b)`` and height ``h`` of each point.
+
+    ``a`` runs along the vehicle's forward axis projected onto the plane, ``b``
+    to the left of it, ``h`` along the normal. For the nominal ground these
+    are exactly the vehicle frame's ``x, y, z``.
+    """
+    n = plane.normal
+    forward = np.array([1.0, 0.0, 0.0]) - n[0] * n
+    forward /= np.linalg.norm(forward)
+    left = np.cross(n, forward)
+    return points @ forward, points @ left, plane.height(points)
+
+
+def cell_index(values, low, size, n_cells):
+    """Integer cell of each value on a regular grid; ``-1`` outside it."""
+    idx = np.floor((values - low) / size).astype(np.int64)
+    idx[(idx < 0) | (idx >= n_cells)] = -1
+    return idx
+
+
+def n_cells(value_range, size):
+    """Number of cells of width ``size`` covering ``value_range``."""
+    low, high = value_range
+    return max(1, int(np.ceil((high - low) / size - 1e-9)))
+
+
+@njit(cache=True)
+def _line_score(cx, cy, w, i, j):
+    dx = cx[j] - cx[i]
+    dy = cy[j] - cy[i]
+    length = np.sqrt(dx * dx + dy * dy)
+    nx = -dy / length
+    ny = dx / length
+    d = -(nx * cx[i] + ny * cy[i])
+    # a cell is on the line when its centre lies within half a cell of it: a
+    # band of constant width, so the score does not favour diagonal lines
+    reach = 0.5 + 1e-9
+    s = 0.0
+    for q in range(cx.shape[0]):
+        if abs(nx * cx[q] + ny * cy[q] + d) <= reach:
+            s += w[q]
+    return s
+
+
+@njit(cache=True)
+def _ransac_line_kernel(cx, cy, w, n_iter, seed):
+    m = cx.shape[0]
+    best = 0.0
+    if m * (m - 1) // 2 <= n_iter:
+        for i in range(m):
+            for j in range(i + 1, m):
+                best = max(best, _line_score(cx, cy, w, i, j))
+        return best
+    np.random.seed(seed)
+    for _ in range(n_iter):
+        i = np.random.randint(m)
+        j = np.random.randint(m)
+        if i != j:
+            best = max(best, _line_score(cx, cy, w, i, j))
+    return best
+
+
+def strongest_line(grid, *, n_iter=200, weighted=False, seed=0):
+    """Score of the strongest straight line through the occupied cells of a grid.
+
+    A hypothesis is the line through the centres of two occupied cells; its
+    score is the number of occupied cells on it -- cells whose centre lies
+    within half a cell of the line, the discrete ``j_y = a j_x + b`` --
+    (``weighted=False``) or the sum of their values (``weighted=True``). When the number of cell
+    pairs is at most ``n_iter`` all pairs are tried, so small grids get the
+    exact maximum.
+
+    Parameters
+    ----------
+    grid : ndarray of shape (nx, ny)
+        Non-negative cell values; a cell is occupied when its value is > 0.
+    n_iter : int
+        Number of random hypotheses.
+    weighted : bool
+        Sum cell values instead of counting cells.
+    seed : int
+        Seed of the hypothesis draws.
+
+    Returns
+    -------
+    score : float
+        0 for an empty grid, the cell's value (or 1) for a single cell.
+    """
+    cx, cy = np.nonzero(grid > 0)
+    if cx.size == 0:
+        return 0.0
+    w = grid[cx, cy].astype(np.float64) if weighted else np.ones(cx.size)
+    if cx.size == 1:
+        return float(w[0])
+    return float(_ransac_line_kernel(cx.astype(np.float64), cy.astype(np.float64),
+                                     w, int(n_iter), int(seed)))
+
+
+def heron_areas(a, b, c):
+    """Triangle areas from side lengths by Heron's formula, numerically stable.
+
+    Uses Kahan's arrangement with sides sorted ``a >= b >= c``; the textbook
+    form loses all precision for the needle-like triangles between adjacent
+    laser beams (0.5 degree apart).
+    """
+    sides = np.sort(np.stack([a, b, c], axis=-1), axis=-1)[..., ::-1]
+    a, b, c = sides[..., 0], sides[..., 1], sides[..., 2]
+    prod = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
+    return 0.25 * np.sqrt(np.maximum(prod, 0.0))

@@ -1,0 +1,221 @@
+"""Signal y_vp, vegetation permeability (Sec. 2.3.5).
+
+Point-wise saliency of the laser returns after Lalonde et al. (2006): the
+eigenvalues ``l1 >= l2`` of the covariance of a return's neighbours in the
+scan plane. Foliage scatters returns in depth (``l1 ~ l2``); a wall, a trunk
+or a person gives an edge (``l1 >> l2``, ``l2`` at the sensor noise). Each
+return is classified by maximum likelihood between two Gaussian class models
+of the features ``(log10(l2 / l1), log10(sqrt(l2)))``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..datasets._recording import HIT_FOLIAGE, HIT_PERSON, HIT_STRUCTURE, HIT_TRUNK
+from ._base import FrameSignalTransformer
+
+SOLID, PERMEABLE = 0, 1
+SOLID_HITS = (HIT_TRUNK, HIT_PERSON, HIT_STRUCTURE)
+_TINY = 1e-10  # m^2: floor of l2 so that a perfect line has a finite log
+
+
+@njit(cache=True)
+def _saliency_kernel(x, y, r, valid, step, max_half_window, radius, min_neighbours):
+    n = x.shape[0]
+    out = np.full((n, 2), np.nan)
+    r2 = radius * radius
+    for i in range(n):
+        if not valid[i]:
+            continue
+        # beams that can reach within `radius` of return i
+        reach = np.arcsin(min(1.0, radius / r[i])) / step
+        k = min(max_half_window, int(np.ceil(reach)) + 1)
+        c = 0
+        sx = sy = sxx = syy = sxy = 0.0
+        for j in range(max(0, i - k), min(n, i + k + 1)):
+            if not valid[j]:
+                continue
+            dx = x[j] - x[i]
+            dy = y[j] - y[i]
+            if dx * dx + dy * dy > r2:
+                continue
+            c += 1
+            sx += dx
+            sy += dy
+            sxx += dx * dx
+            syy += dy * dy
+            sxy += dx * dy
+        if c < min_neighbours:
+            continue
+        mx = sx / c
+        my = sy / c
+        cxx = sxx / c - mx * mx
+        cyy = syy / c - my * my
+        cxy = sxy / c - mx * my
+        half_trace = 0.5 * (cxx + cyy)
+        root = np.sqrt(max(half_trace * half_trace - (cxx * cyy - cxy * cxy), 0.0))
+        l1 = half_trace + root
+        l2 = max(half_trace - root, _TINY)
+        if l1 <= _TINY:
+            continue
+        out[i, 0] = np.log10(l2 / l1)
+        out[i, 1] = 0.5 * np.log10(l2)
+    return out
+
+
+def saliency_features(ranges, angles, max_range, *, radius, min_neighbours,
+                      max_half_window=60):
+    """Per-beam features ``(log10(l2/l1), log10(sqrt(l2)))``; NaN rows for beams
+    without a return or with fewer than ``min_neighbours`` neighbours.
+
+    The neighbours of return ``i`` are the returns within ``radius`` metres of
+    it (itself included), searched among the beams that can reach that far,
+    at most ``max_half_window`` on each side.
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    angles = np.asarray(angles, dtype=np.float64)
+    valid = np.isfinite(r) & (r < max_range) & (r > 0)
+    rr = np.where(valid, r, 0.0)
+    step = float(np.median(np.abs(np.diff(angles)))) if angles.size > 1 else 1.0
+    return _saliency_kernel(rr * np.cos(angles), rr * np.sin(angles), rr, valid,
+                            max(step, 1e-6), int(max_half_window), float(radius),
+                            int(min_neighbours))
+
+
+@dataclass(frozen=True)
+class PermeabilityModels:
+    """Gaussian class-conditional models of the saliency features.
+
+    Attributes
+    ----------
+    means : ndarray of shape (2, 2)
+        Row ``SOLID`` (0) and row ``PERMEABLE`` (1).
+    covariances : ndarray of shape (2, 2, 2)
+    source : str
+        ``"default"`` or ``"labels"`` (fitted from ``scan_labels``).
+    """
+
+    means: np.ndarray
+    covariances: np.ndarray
+    source: str = "default"
+
+    def log_likelihood(self, features):
+        """Log-density of each feature row under each class, shape (n, 2)."""
+        out = np.empty((features.shape[0], 2))
+        for k in (SOLID, PERMEABLE):
+            diff = features - self.means[k]
+            inv = np.linalg.inv(self.covariances[k])
+            _, logdet = np.linalg.slogdet(self.covariances[k])
+            out[:, k] = -0.5 * (np.einsum("ij,jk,ik->i", diff, inv, diff) + logdet)
+        return out
+
+    def predict(self, features):
+        """Maximum-likelihood class (0 solid, 1 permeable) of each row."""
+        ll = self.log_likelihood(features)
+        return (ll[:, PERMEABLE] > ll[:, SOLID]).astype(np.int64)
+
+
+#: Defaults from the sensor geometry, used without labels. Over a 0.5 m
+#: neighbourhood a solid edge is thin (sqrt(l2) ~ 1 cm, the range noise) and
+#: elongated (l2/l1 ~ 1e-3); foliage returns scatter in depth as much as
+#: across (l2/l1 ~ 0.3, sqrt(l2) ~ 0.15 m). The solid model is broad so that
+#: trunks, people and noisier sensors stay solid.
+DEFAULT_MODELS = PermeabilityModels(
+    means=np.array([[-3.0, -2.1], [-0.5, -0.85]]),
+    covariances=np.array([np.diag([0.8**2, 0.45**2]), np.diag([0.35**2, 0.25**2])]),
+)
+
+
+def fit_permeability_models(features, labels, *, min_samples=20):
+    """Fit the two Gaussian models from features and ``HIT_*`` labels.
+
+    Returns ``None`` when either class has fewer than ``min_samples`` rows.
+    """
+    ok = ~np.isnan(features).any(axis=1)
+    features, labels = features[ok], labels[ok]
+    groups = [features[np.isin(labels, SOLID_HITS)], features[labels == HIT_FOLIAGE]]
+    if min(len(g) for g in groups) < min_samples:
+        return None
+    means = np.array([g.mean(axis=0) for g in groups])
+    covs = np.array([np.cov(g.T) + 1e-6 * np.eye(2) for g in groups])
+    return PermeabilityModels(means, covs, "labels")
+
+
+def permeability(features, models, *, summary):
+    """Share (or number) of classified returns that are permeable; NaN share
+    when no return can be classified."""
+    ok = ~np.isnan(features).any(axis=1)
+    n = int(ok.sum())
+    n_perm = int(models.predict(features[ok]).sum()) if n else 0
+    if summary == "count":
+        return float(n_perm)
+    return n_perm / n if n else np.nan
+
+
+class VegetationPermeabilitySignal(FrameSignalTransformer):
+    """Vegetation permeability ``y_vp`` from the laser scan (Sec. 2.3.5).
+
+    Each laser return gets the eigenvalues ``l1 >= l2`` of the covariance of
+    its neighbours in the scan plane (Lalonde et al., 2006 saliency: scatter
+    vs linear/surface) and is classified foliage (permeable) or solid by
+    maximum likelihood under two Gaussian models of ``(log10(l2/l1),
+    log10(sqrt(l2)))``. The signal summarises the permeable returns.
+
+    Parameters
+    ----------
+    radius : float, default=0.5
+        Neighbours of a return are the returns within this distance (metres).
+    max_half_window : int, default=60
+        Neighbours are searched among at most this many beams on each side.
+    min_neighbours : int, default=5
+        Returns with fewer neighbours (itself included) are not classified.
+    class_models : {"auto", "labels", "default"}, default="auto"
+        ``"labels"`` fits the two models in :meth:`fit` from the recording's
+        ``scan_labels`` (foliage vs trunk, structure, person); ``"default"``
+        uses :data:`DEFAULT_MODELS`; ``"auto"`` fits when labels exist and
+        falls back to the defaults otherwise.
+    summary : {"share", "count"}, default="share"
+        Share of classified returns that are permeable, or their number.
+    n_jobs : int, default=None
+        Parallel jobs over chunks of frames (joblib).
+
+    Attributes
+    ----------
+    class_models_ : PermeabilityModels
+        The models used, with ``source`` telling where they came from.
+    feature_names_out_ : ndarray of str
+        ``["y_vp"]``.
+
+    Notes
+    -----
+    With ``summary="share"`` a scan without classifiable returns (open field,
+    every beam at max range) gives NaN; with ``"count"`` it gives 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.datasets import SensorRecording
+    >>> from skautomata.perception import VegetationPermeabilitySignal
+    >>> angles = np.linspace(-np.pi / 2, np.pi / 2, 361)
+    >>> wall = 4.0 / np.maximum(np.cos(angles), 0.5)   # the wall x = 4 m
+    >>> scans = np.stack([np.minimum(wall, 8.0)])
+    >>> rec = SensorRecording(time=np.zeros(1), scans=scans, scan_angles=angles,
+    ...                       max_range=8.0, clouds=[np.zeros((0, 3))])
+    >>> VegetationPermeabilitySignal().fit_transform(rec)
+    array([[0.]])
+    """
+
+    _signal_names = ("y_vp",)
+
+    def __init__(self, *, radius=0.5, max_half_window=60, min_neighbours=5,
+                 class_models="auto", summary="share", n_jobs=None):
+        self.radius = radius
+        self.max_half_window = max_half_window
+        self.min_neighbours = min_neighbours
+        self.class_models = class_models
+        self.summary = summary
+        self.n_jobs = n_jobs
