@@ -10,3 +10,9 @@ The layout follows the method of Caponetti, Blas & Blanke:
 """
 
 __version__ = "0.1.0.dev0"
+
+from .automaton import ImpossibleObservationWarning, StochasticAutomatonClassifier
+from .quantisation import OptimisedQuantiser
+
+__all__ = ["ImpossibleObservationWarning", "OptimisedQuantiser",
+           "StochasticAutomatonClassifier", "__version__"]

@@ -1,0 +1,123 @@
+"""Discrete symbols: integer-coded columns to dense codes, and rows of codes to joint symbols.
+
+The joint output w of the paper is the tuple of all output columns. Its
+value set is held as a table of the tuples actually observed, never as a
+dense array over the product space, so 15 columns of 5 levels (3e10
+possible tuples) cost as much as the rows seen. Everything is vectorised:
+no Python loop over rows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_MAX_KEY = 2**62
+
+
+class ColumnCodes:
+    """Per column, the sorted values seen in training, as codes 0..S_j-1.
+
+    A value not seen in training gets the code ``S_j`` (the "unseen" code).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> codes = ColumnCodes(np.array([[5, 0], [7, 0], [5, 1]]))
+    >>> codes.sizes.tolist()
+    [2, 2]
+    >>> codes.encode(np.array([[7, 1], [6, 0]])).tolist()
+    [[1, 1], [2, 0]]
+    """
+
+    def __init__(self, X: np.ndarray):
+        self.values = [np.unique(X[:, j]) for j in range(X.shape[1])]
+        self.sizes = np.array([len(v) for v in self.values], dtype=np.int64)
+
+    def encode(self, X: np.ndarray) -> np.ndarray:
+        out = np.empty(X.shape, dtype=np.int64)
+        for j, values in enumerate(self.values):
+            out[:, j] = _lookup(values, X[:, j])
+        return out
+
+
+def _lookup(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """Index of each key in ``sorted_keys``; ``len(sorted_keys)`` when absent."""
+    n = len(sorted_keys)
+    if n == 0:
+        return np.zeros(len(keys), dtype=np.int64)
+    pos = np.searchsorted(sorted_keys, keys)
+    found = pos < n
+    found[found] = sorted_keys[pos[found]] == keys[found]
+    return np.where(found, pos, n).astype(np.int64)
+
+
+def _groups(radices: np.ndarray):
+    """Split columns into consecutive groups whose mixed-radix keys fit in int64."""
+    groups, current, product = [], [], 1
+    for j, r in enumerate(radices):
+        r = max(int(r), 1)
+        if current and product * r >= _MAX_KEY:
+            groups.append(current)
+            current, product = [], 1
+        current.append(j)
+        product *= r
+    groups.append(current)
+    return groups
+
+
+def _keys(codes: np.ndarray, columns, radices) -> np.ndarray:
+    key = np.zeros(codes.shape[0], dtype=np.int64)
+    for j in columns:
+        key = key * np.int64(max(int(radices[j]), 1)) + codes[:, j]
+    return key
+
+
+class SymbolTable:
+    """Rows of codes to joint symbols 0..R-1 (observed rows) or R (unseen).
+
+    Parameters
+    ----------
+    codes : ndarray of int of shape (n, m)
+        Training rows, code ``c`` of column ``j`` in ``[0, radices[j])``.
+    radices : ndarray of int of shape (m,)
+        Number of possible codes per column (a code equal to or above the
+        radix at encoding time is treated as unseen).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> table = SymbolTable(np.array([[0, 1], [1, 1], [0, 1]]), np.array([2, 2]))
+    >>> table.n_symbols
+    2
+    >>> table.encode(np.array([[1, 1], [1, 0], [0, 1]])).tolist()
+    [1, 2, 0]
+    """
+
+    def __init__(self, codes: np.ndarray, radices: np.ndarray):
+        self.radices = np.asarray(radices, dtype=np.int64)
+        self.groups = _groups(self.radices)
+        keys = [_keys(codes, g, self.radices) for g in self.groups]
+        if len(self.groups) == 1:
+            self.uniques = np.unique(keys[0])
+            self.child = None
+            self.group_uniques = None
+        else:  # compress each group to dense ids and combine those, recursively
+            self.group_uniques = [np.unique(k) for k in keys]
+            sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])
+            self.child = SymbolTable(sub, np.array([len(u) + 1 for u in self.group_uniques]))
+            self.uniques = None
+        self.n_symbols = self.child.n_symbols if self.child is not None else len(self.uniques)
+
+    def encode(self, codes: np.ndarray) -> np.ndarray:
+        codes = np.asarray(codes, dtype=np.int64)
+        out_of_range = np.any(codes >= self.radices, axis=1) if codes.shape[1] else \
+            np.zeros(codes.shape[0], dtype=bool)
+        codes = np.minimum(codes, self.radices - 1) if codes.shape[1] else codes
+        keys = [_keys(codes, g, self.radices) for g in self.groups]
+        if self.child is None:
+            symbols = _lookup(self.uniques, keys[0])
+        else:
+            sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])
+            symbols = self.child.encode(sub)
+        symbols[out_of_range] = self.n_symbols
+        return symbols

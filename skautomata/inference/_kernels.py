@@ -1,0 +1,283 @@
+"""Compiled kernels: the recursive observer (Eq. 1-2), forward-backward smoothing and Viterbi.
+
+All kernels loop over sequences and time steps inside numba (cached on disk,
+so a second process does not recompile). They share one representation of
+the behavioural function for a step k with input v = V[k]:
+
+    L(z', w_k | z, v) = E_k[z] * T[v, z, z'] + C_k[z, z']
+
+* ``E_k[z] = prod_j O[j, W[k, j], z]``: a product of emission tables. With
+  the independent output model there is one table per output column; with
+  the joint model a single table indexed by the (input, symbol) pair id.
+* ``C_k``: sparse corrections, the frequency counts of the joint model,
+  stored CSR-like: entries ``ptr[p]:ptr[p + 1]`` of pair id ``p = W[k, 0]``
+  give ``(ent_from, ent_to, ent_val)``. Empty for the independent model.
+
+So P(w_k | z, v) = E_k[z] + sum_z' C_k[z, z'], and the prediction is
+``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
+
+Observation modes per step (``mode``), the documented recovery rule:
+  0  normal update;
+  1  the observation is impossible under the predicted belief: the observer
+     restarts from the initial distribution and corrects with it;
+  2  the observation has zero likelihood in every state: it is ignored
+     (belief kept, transition without output, L(z'|z, v) = T[v, z, z']).
+Steps with mode 1 or 2 have a per-step log-likelihood of -inf. The smoother
+and Viterbi cut the sequence at mode-1 steps and treat mode-2 steps as
+output-free, so all three agree on the segments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_RESCALE_BELOW = 1e-150
+
+
+@njit(cache=True)
+def _emission(k, W, O, base):
+    """base[z] = prod_j O[j, W[k, j], z], rescaled against underflow; returns log of the scale."""
+    n_states = base.shape[0]
+    log_scale = 0.0
+    for z in range(n_states):
+        base[z] = 1.0
+    for j in range(W.shape[1]):
+        w = W[k, j]
+        peak = 0.0
+        for z in range(n_states):
+            base[z] *= O[j, w, z]
+            if base[z] > peak:
+                peak = base[z]
+        if 0.0 < peak < _RESCALE_BELOW:
+            for z in range(n_states):
+                base[z] /= peak
+            log_scale += np.log(peak)
+    return log_scale
+
+
+@njit(cache=True)
+def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik):
+    """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale)."""
+    log_scale = _emission(k, W, O, base)
+    for z in range(lik.shape[0]):
+        lik[z] = base[z]
+    if has_sparse:
+        p = W[k, 0]
+        for e in range(ptr[p], ptr[p + 1]):
+            lik[ent_from[e]] += ent_val[e]
+    return log_scale
+
+
+@njit(cache=True)
+def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
+                      ent_val, filtered, predicted, store_predicted, step_loglik,
+                      want_loglik, mode, final):
+    n_states = P0.shape[0]
+    pred = init.copy()
+    base = np.empty(n_states)
+    lik = np.empty(n_states)
+    nxt = np.empty(n_states)
+    for k in range(lo, hi):
+        log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik)
+        s = 0.0
+        for z in range(n_states):
+            s += pred[z] * lik[z]
+        md = 0
+        if not s > 0.0:
+            s0 = 0.0
+            for z in range(n_states):
+                s0 += P0[z] * lik[z]
+            if s0 > 0.0:
+                for z in range(n_states):
+                    pred[z] = P0[z]
+                s = s0
+                md = 1
+            else:
+                md = 2
+        mode[k] = md
+        if store_predicted:
+            for z in range(n_states):
+                predicted[k, z] = pred[z]
+        v = V[k]
+        for zn in range(n_states):
+            nxt[zn] = 0.0
+        if md == 2:
+            for z in range(n_states):
+                filtered[k, z] = pred[z]
+                for zn in range(n_states):
+                    nxt[zn] += pred[z] * T[v, z, zn]
+        else:
+            inv = 1.0 / s
+            for z in range(n_states):
+                filtered[k, z] = pred[z] * lik[z] * inv
+                b = pred[z] * base[z]
+                for zn in range(n_states):
+                    nxt[zn] += b * T[v, z, zn]
+            if has_sparse:
+                p = W[k, 0]
+                for e in range(ptr[p], ptr[p + 1]):
+                    nxt[ent_to[e]] += pred[ent_from[e]] * ent_val[e]
+        if want_loglik:
+            step_loglik[k] = np.log(s) + log_scale if md == 0 else -np.inf
+        total = 0.0
+        for zn in range(n_states):
+            total += nxt[zn]
+        inv = 1.0 / total
+        for zn in range(n_states):
+            pred[zn] = nxt[zn] * inv
+    for z in range(n_states):
+        final[z] = pred[z]
+
+
+@njit(cache=True)
+def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+                   want_loglik, store_predicted):
+    """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
+
+    Returns filtered (n, N), predicted (n, N) or (0, N), per-step
+    log-likelihood (n,) (zeros unless ``want_loglik``), mode (n,) and the
+    prediction after each sequence's last step (n_sequences, N).
+    """
+    n = W.shape[0]
+    n_states = P0.shape[0]
+    filtered = np.empty((n, n_states))
+    predicted = np.empty((n if store_predicted else 0, n_states))
+    step_loglik = np.zeros(n)
+    mode = np.zeros(n, dtype=np.int8)
+    n_seq = starts.shape[0] - 1
+    final = np.empty((n_seq, n_states))
+    for s in range(n_seq):
+        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, P0, init, has_sparse, ptr,
+                          ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
+                          step_loglik, want_loglik, mode, final[s])
+    return filtered, predicted, step_loglik, mode, final
+
+
+@njit(cache=True)
+def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik, M):
+    """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
+    returned log scale; mode 2: T and ones."""
+    n_states = base.shape[0]
+    v = V[k]
+    if md == 2:
+        for z in range(n_states):
+            lik[z] = 1.0
+            for zn in range(n_states):
+                M[z, zn] = T[v, z, zn]
+        return 0.0
+    log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik)
+    for z in range(n_states):
+        for zn in range(n_states):
+            M[z, zn] = base[z] * T[v, z, zn]
+    if has_sparse:
+        p = W[k, 0]
+        for e in range(ptr[p], ptr[p + 1]):
+            M[ent_from[e], ent_to[e]] += ent_val[e]
+    return log_scale
+
+
+@njit(cache=True)
+def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
+    """Smoothed P(z_k | whole sequence) and the mode of each step."""
+    n = W.shape[0]
+    n_states = P0.shape[0]
+    filtered, predicted, _, mode, _ = forward_filter(
+        W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val, False, True)
+    smoothed = np.empty((n, n_states))
+    beta = np.empty(n_states)
+    new_beta = np.empty(n_states)
+    base = np.empty(n_states)
+    lik = np.empty(n_states)
+    M = np.empty((n_states, n_states))
+    for s in range(starts.shape[0] - 1):
+        lo, hi = starts[s], starts[s + 1]
+        for k in range(hi - 1, lo - 1, -1):
+            md = mode[k]
+            _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md,
+                         base, lik, M)
+            if k == hi - 1 or mode[k + 1] == 1:
+                # last step of a segment: no successor, only the output term
+                for z in range(n_states):
+                    new_beta[z] = lik[z]
+            else:
+                for z in range(n_states):
+                    acc = 0.0
+                    for zn in range(n_states):
+                        acc += M[z, zn] * beta[zn]
+                    new_beta[z] = acc
+            total = 0.0
+            for z in range(n_states):
+                total += new_beta[z]
+            inv = 1.0 / total if total > 0.0 else 1.0
+            for z in range(n_states):
+                beta[z] = new_beta[z] * inv
+            norm = 0.0
+            for z in range(n_states):
+                smoothed[k, z] = predicted[k, z] * beta[z]
+                norm += smoothed[k, z]
+            if norm > 0.0:
+                for z in range(n_states):
+                    smoothed[k, z] /= norm
+            else:
+                for z in range(n_states):
+                    smoothed[k, z] = filtered[k, z]
+    return smoothed, mode
+
+
+@njit(cache=True)
+def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode):
+    """Most probable state path (state indices) and its log-probability per sequence.
+
+    ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
+    from P0 at mode-1 steps, mode-2 steps carry no output.
+    """
+    n = W.shape[0]
+    n_states = P0.shape[0]
+    path = np.empty(n, dtype=np.int64)
+    back = np.zeros((n, n_states), dtype=np.int64)
+    n_seq = starts.shape[0] - 1
+    log_prob = np.empty(n_seq)
+    delta = np.empty(n_states)
+    new_delta = np.empty(n_states)
+    base = np.empty(n_states)
+    lik = np.empty(n_states)
+    M = np.empty((n_states, n_states))
+    log_p0 = np.log(P0)
+    for s in range(n_seq):
+        lo, hi = starts[s], starts[s + 1]
+        for z in range(n_states):
+            delta[z] = log_p0[z]
+        for k in range(lo, hi):
+            log_scale = _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to,
+                                     ent_val, mode[k], base, lik, M)
+            if k == hi - 1 or mode[k + 1] == 1:
+                # close the segment: best end state, then restart from P0
+                best, arg = -np.inf, 0
+                for z in range(n_states):
+                    val = delta[z] + np.log(lik[z]) + log_scale
+                    if val > best:
+                        best, arg = val, z
+                if k == hi - 1:
+                    log_prob[s] = best
+                    path[k] = arg
+                else:
+                    for zn in range(n_states):
+                        new_delta[zn] = best + log_p0[zn]
+                        back[k + 1, zn] = arg
+                    for zn in range(n_states):
+                        delta[zn] = new_delta[zn]
+                continue
+            for zn in range(n_states):
+                best, arg = -np.inf, 0
+                for z in range(n_states):
+                    val = delta[z] + np.log(M[z, zn])
+                    if val > best:
+                        best, arg = val, z
+                new_delta[zn] = best + log_scale
+                back[k + 1, zn] = arg
+            for zn in range(n_states):
+                delta[zn] = new_delta[zn]
+        for k in range(hi - 1, lo, -1):
+            path[k - 1] = back[k, path[k]]
+    return path, log_prob
