@@ -205,19 +205,39 @@ def ground_height(x, y, ground):
 
 
 @njit(cache=True)
+def _ground_slope(x, y, ground):
+    gx = ground[1]
+    gy = ground[2]
+    k = 3
+    while k + 3 < ground.shape[0]:
+        c = ground[k] * np.cos(ground[k + 1] * x + ground[k + 2] * y + ground[k + 3])
+        gx += c * ground[k + 1]
+        gy += c * ground[k + 2]
+        k += 4
+    return gx, gy
+
+
+@njit(cache=True)
 def _ray_ground(px, py, pz, dx, dy, dz, ground, max_range):
     if dz >= -1e-6:
         return np.inf
-    t = 0.0
-    # fixed point on the height field; converges where the slope is gentler
-    # than the ray's depression
-    for _ in range(6):
-        h = ground_height(px + t * dx, py + t * dy, ground)
-        t = (h - pz) / dz
-        if t < 0.0:
+    # Newton's method on f(t) = ray height - ground height, from the crossing
+    # of the horizontal plane through the ground below the camera
+    t = (ground_height(px, py, ground) - pz) / dz
+    for _ in range(12):
+        x = px + t * dx
+        y = py + t * dy
+        f = pz + t * dz - ground_height(x, y, ground)
+        gx, gy = _ground_slope(x, y, ground)
+        df = dz - gx * dx - gy * dy
+        if df >= 0.0:
             return np.inf
-        if t > 2.0 * max_range:
+        step = f / df
+        t -= step
+        if t < 0.0 or t > 2.0 * max_range:
             return np.inf
+        if abs(step) < 1e-7:
+            return t
     return t
 
 

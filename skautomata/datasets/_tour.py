@@ -26,7 +26,12 @@ def _smooth(xy, window):
     kernel = np.ones(window) / window
     pad = window // 2
     padded = np.pad(xy, ((pad, window - 1 - pad), (0, 0)), mode="edge")
-    return np.column_stack([np.convolve(padded[:, k], kernel, mode="valid") for k in range(2)])
+    smooth = np.column_stack([np.convolve(padded[:, k], kernel, mode="valid") for k in range(2)])
+    # fade the smoothing out towards both ends so that the tour starts and
+    # ends exactly at the first and last waypoints
+    i = np.arange(len(xy))
+    w = np.clip(np.minimum(i, len(xy) - 1 - i) / window, 0.0, 1.0)[:, None]
+    return w * smooth + (1 - w) * xy
 
 
 def make_tour(route, route_speed, *, n_frames=2281, n_stops=5, stop_duration=(4.0, 15.0),
