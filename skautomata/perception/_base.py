@@ -51,7 +51,7 @@ PARAMETER_CONSTRAINTS = {
 #: Defaults used for parameters a transformer does not expose.
 DEFAULTS = {
     "cell_size": 0.25, "voxel_size": 0.25, "x_range": (0.0, 10.0),
-    "y_range": (-5.0, 5.0), "max_height": 3.0, "d_max": 0.2, "n_iter": 100,
+    "y_range": (-8.0, 8.0), "max_height": 3.0, "d_max": 0.2, "n_iter": 100,
     "max_tilt": 25.0, "min_inliers": 30, "use_laser": True, "line_n_iter": 200,
     "line_score": "cells", "no_return": "max_range", "max_half_window": 60,
     "radius": 0.5, "min_neighbours": 5, "class_models": "auto", "summary": "share",

@@ -43,8 +43,9 @@ class GroundPlaneSignal(FrameSignalTransformer):
         Side of a ground cell in metres.
     x_range : tuple of float, default=(0.0, 10.0)
         Forward extent of the grid window, metres.
-    y_range : tuple of float, default=(-5.0, 5.0)
-        Lateral extent of the grid window, metres (positive to the left).
+    y_range : tuple of float, default=(-8.0, 8.0)
+        Lateral extent of the grid window, metres (positive to the left);
+        the default spans the laser's reach to either side.
     d_max : float, default=0.2
         ``D_max``: a point within this distance of the plane is ground, and it
         is also the RANSAC inlier distance.
@@ -86,7 +87,7 @@ class GroundPlaneSignal(FrameSignalTransformer):
 
     _signal_names = ("y_gp",)
 
-    def __init__(self, *, cell_size=0.25, x_range=(0.0, 10.0), y_range=(-5.0, 5.0),
+    def __init__(self, *, cell_size=0.25, x_range=(0.0, 10.0), y_range=(-8.0, 8.0),
                  d_max=0.2, n_iter=100, max_tilt=25.0, min_inliers=30,
                  random_state=0, n_jobs=None):
         self.cell_size = cell_size

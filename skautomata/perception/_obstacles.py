@@ -41,7 +41,7 @@ class ObstacleSignal(FrameSignalTransformer):
         Side of a voxel in metres.
     x_range : tuple of float, default=(0.0, 10.0)
         Forward extent of the grid, metres.
-    y_range : tuple of float, default=(-5.0, 5.0)
+    y_range : tuple of float, default=(-8.0, 8.0)
         Lateral extent of the grid, metres.
     max_height : float, default=3.0
         Top of the grid above the plane, metres.
@@ -86,7 +86,7 @@ class ObstacleSignal(FrameSignalTransformer):
 
     _signal_names = ("y_o",)
 
-    def __init__(self, *, voxel_size=0.25, x_range=(0.0, 10.0), y_range=(-5.0, 5.0),
+    def __init__(self, *, voxel_size=0.25, x_range=(0.0, 10.0), y_range=(-8.0, 8.0),
                  max_height=3.0, d_max=0.2, n_iter=100, max_tilt=25.0, min_inliers=30,
                  use_laser=True, random_state=0, n_jobs=None):
         self.voxel_size = voxel_size

@@ -28,7 +28,7 @@ class PerceptionSignals(FrameSignalTransformer):
         Obstacle voxel, metres.
     x_range : tuple of float, default=(0.0, 10.0)
         Forward extent of the grids, metres.
-    y_range : tuple of float, default=(-5.0, 5.0)
+    y_range : tuple of float, default=(-8.0, 8.0)
         Lateral extent of the grids, metres.
     max_height : float, default=3.0
         Top of the obstacle grid above the plane, metres.
@@ -95,7 +95,7 @@ class PerceptionSignals(FrameSignalTransformer):
     """
 
     def __init__(self, signals=None, *, cell_size=0.25, voxel_size=0.25,
-                 x_range=(0.0, 10.0), y_range=(-5.0, 5.0), max_height=3.0, d_max=0.2,
+                 x_range=(0.0, 10.0), y_range=(-8.0, 8.0), max_height=3.0, d_max=0.2,
                  n_iter=100, max_tilt=25.0, min_inliers=30, use_laser=True,
                  line_n_iter=200, line_score="cells", no_return="max_range",
                  radius=0.5, max_half_window=60, min_neighbours=5, class_models="auto",

@@ -61,7 +61,7 @@ def test_laser_returns_are_obstacles(rng):
     assert _one(ObstacleSignal(use_laser=False), ground, scan) == 0
     # laser at 0.6 m, inside one voxel layer
     rec = make_recording(scan[None], [ground], laser_height=0.6)
-    with_laser = ObstacleSignal().fit_transform(rec)[0, 0]
+    with_laser = ObstacleSignal(y_range=(-5.0, 5.0)).fit_transform(rec)[0, 0]
     # the wall x=4.1 at laser height crosses the 10 m wide window: 40 voxels
     assert with_laser == 40
 
@@ -72,7 +72,7 @@ def test_obstacles_without_points_is_zero():
 
 def test_wall_gives_a_strong_line_and_crowns_do_not(rng):
     ground = flat_ground(3000, rng)
-    y = rng.uniform(-5, 5, 3000)
+    y = rng.uniform(-4.9, 4.9, 3000)       # 40 cells, clear of cell borders
     wall = np.column_stack([np.full(y.shape, 6.1), y, rng.uniform(0.3, 2.0, y.shape)])
     crowns = np.vstack([rng.normal([c, d, 1.8], 0.25, (300, 3))
                         for c, d in [(3, 2), (5, -2), (8, 1)]])
