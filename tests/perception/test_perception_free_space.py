@@ -3,7 +3,7 @@ import pytest
 
 from skautomata.perception import FreeSpaceSignal, free_space
 
-from conftest import ANGLES, MAX_RANGE, make_recording
+from perception_frames import ANGLES, MAX_RANGE, make_recording
 
 
 @pytest.mark.parametrize("r", [0.5, 3.0, 7.9])

@@ -4,7 +4,7 @@ import pytest
 from skautomata.perception import (GroundPlaneSignal, LinearStructureSignal,
                                    ObstacleSignal)
 
-from conftest import ANGLES, MAX_RANGE, flat_ground, grid_ground, make_recording, wall_scan
+from perception_frames import ANGLES, MAX_RANGE, flat_ground, grid_ground, make_recording, wall_scan
 
 EMPTY_SCAN = np.full(ANGLES.shape, MAX_RANGE)
 

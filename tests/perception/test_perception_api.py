@@ -12,7 +12,7 @@ from skautomata.perception import (FreeSpaceSignal, GroundPlaneSignal,
                                    LinearStructureSignal, ObstacleSignal,
                                    PerceptionSignals, VegetationPermeabilitySignal)
 
-from conftest import ANGLES, MAX_RANGE, flat_ground, make_recording
+from perception_frames import ANGLES, MAX_RANGE, flat_ground, make_recording
 
 ALL = [PerceptionSignals, GroundPlaneSignal, ObstacleSignal, LinearStructureSignal,
        FreeSpaceSignal, VegetationPermeabilitySignal]

@@ -5,7 +5,7 @@ from skautomata.datasets._recording import HIT_FOLIAGE, HIT_STRUCTURE
 from skautomata.perception import (DEFAULT_MODELS, VegetationPermeabilitySignal,
                                    saliency_features)
 
-from conftest import ANGLES, MAX_RANGE, foliage_scan, make_recording, wall_scan
+from perception_frames import ANGLES, MAX_RANGE, foliage_scan, make_recording, wall_scan
 
 
 def _features(scan):
