@@ -296,7 +296,7 @@ def make_orchard_world(*, season="summer", n_people=6, missing_tree_rate=0.3,
     crowns = np.concatenate(crowns)
 
     # back fence of the headland (wire mesh: partly permeable) with posts
-    fence_y = 82.0
+    fence_y = 80.0
     fx = np.arange(55.0, 170.1, 5.0)
     walls = [[fx[i], fence_y, fx[i + 1], fence_y, 1.2, 0.75, 0.6] for i in range(len(fx) - 1)]
     posts = [[x, fence_y, 0.06, 1.3] for x in fx]
@@ -320,7 +320,7 @@ def make_orchard_world(*, season="summer", n_people=6, missing_tree_rate=0.3,
     zones = np.array([
         [64.0, 10.0, 104.0, 70.0, DENSE_TREES],
         [114.0, 10.0, 162.0, 70.0, SPARSE_TREES],
-        [55.0, 3.0, 170.0, 84.0, HEADLAND],
+        [55.0, 3.0, 170.0, 82.0, HEADLAND],
     ])
     route = np.array([[-2.0, 0.0], [84.0, 0.0], [84.0, 77.0], [136.0, 77.0],
                       [136.0, -14.0], [-2.0, -14.0], [-2.0, -1.0]])
