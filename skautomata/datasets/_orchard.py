@@ -74,7 +74,8 @@ def simulate_orchard_tour(random_state=0, *, n_frames=2281, season="summer", n_p
         4 sparse trees), ``moving`` the motion input (1 moving, 0 still),
         ``cloud_labels`` / ``scan_labels`` what each point or beam hit.
         ``meta["world"]`` is the :class:`OrchardWorld` and
-        ``meta["true_pose"]`` the pose the sensors were simulated from.
+        ``meta["true_pose"]`` the pose the sensors were simulated from (meta
+        is copied, not sliced, when frames are selected with ``rec[...]``).
 
     Examples
     --------

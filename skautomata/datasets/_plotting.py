@@ -66,7 +66,9 @@ def plot_orchard_tour(recording=None, *, world=None, ax=None, show_zones=True):
         if len(people):
             ax.plot(people[:, 0], people[:, 1], "r^", ms=5, label="people")
     if recording is not None and recording.pose is not None:
-        xy = recording.meta.get("true_pose", recording.pose)[:, :2]
+        true = recording.meta.get("true_pose")
+        # meta is not sliced with the frames: use the true pose only if it fits
+        xy = (true if true is not None and len(true) == len(recording) else recording.pose)[:, :2]
         zone = recording.zone
         if zone is None:
             ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:red", lw=1.5, label="tour")

@@ -37,3 +37,11 @@ def test_recording_without_zones_or_world(tmp_path):
     assert (tmp_path / "log.png").stat().st_size > 0
     with pytest.raises(ValueError, match="recording"):
         plot_orchard_tour()
+
+
+def test_sliced_tour_plots_its_own_frames(tmp_path):
+    rec = simulate_orchard_tour(random_state=0, n_frames=100, n_cloud_points=20)[10:40]
+    ax = plot_orchard_tour(rec)
+    ax.figure.savefig(tmp_path / "part.png")
+    plt.close(ax.figure)
+    assert (tmp_path / "part.png").stat().st_size > 0
