@@ -1,0 +1,236 @@
+"""Loading and checking the benchmark's table (built-in or a user's CSV)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+
+class UserDataError(ValueError):
+    """A problem with the user's table, reported as one line without traceback."""
+
+
+@dataclass
+class BenchmarkData:
+    """The table split into what the benchmark needs.
+
+    Attributes
+    ----------
+    X : ndarray of shape (n_samples, n_signals)
+        Continuous signals (NaN allowed).
+    y : ndarray of shape (n_samples,)
+        State labels.
+    sequence_ids : ndarray of shape (n_samples,) or None
+        Sequence of every row.
+    input_values : ndarray of shape (n_samples,) or None
+        Discrete input column.
+    feature_names : list of str
+    name : str
+        Description for the report.
+    """
+
+    X: np.ndarray
+    y: np.ndarray
+    sequence_ids: np.ndarray | None
+    input_values: np.ndarray | None
+    feature_names: list
+    name: str
+
+
+def _split_list(text):
+    return [c.strip() for c in text.split(",") if c.strip()] if text else []
+
+
+def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=None,
+                name="table"):
+    """Check a table and cut it into signals, labels, sequences and input.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table, rows in time order within each sequence.
+    target : str
+        Column of state labels.
+    sequence : str, default=None
+        Column of sequence ids (``None``: one sequence in row order).
+    input : str, default=None
+        Column of the discrete input (e.g. motion); never quantised.
+    columns : list of str, default=None
+        Signal columns; ``None``: every other column.
+    drop : list of str, default=None
+        Columns to ignore.
+    name : str, default="table"
+        Name used in messages.
+
+    Returns
+    -------
+    data : BenchmarkData
+
+    Raises
+    ------
+    UserDataError
+        With a one-line message naming the problem.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skautomata.benchmark import check_table
+    >>> df = pd.DataFrame({"a": [0.1, 0.2, 0.3, 0.4], "z": [1, 1, 2, 2]})
+    >>> check_table(df, target="z").X.shape
+    (4, 1)
+    >>> check_table(df.assign(z=[1, 1, 1, 2]), target="z")
+    Traceback (most recent call last):
+    ...
+    skautomata.benchmark._data.UserDataError: class 2 of target column 'z' has only 1 sample; every class needs at least 2 (one per fold)
+    """
+    cols = list(frame.columns)
+    for role, col in (("target", target), ("sequence", sequence), ("input", input)):
+        if col is not None and col not in cols:
+            raise UserDataError(f"{role} column {col!r} not found in {name} "
+                                f"(columns: {', '.join(map(str, cols))})")
+    drop = list(drop or [])
+    for c in drop + list(columns or []):
+        if c not in cols:
+            raise UserDataError(f"column {c!r} not found in {name} "
+                                f"(columns: {', '.join(map(str, cols))})")
+    special = {target, sequence, input}
+    feats = list(columns) if columns else [c for c in cols if c not in special and c not in drop]
+    if not feats:
+        raise UserDataError(f"{name} has no signal columns besides the target/sequence/input")
+    if len(frame) < 4:
+        raise UserDataError(f"{name} has {len(frame)} rows; the 2-fold protocols need at least 4")
+    for c in feats:
+        if not pd.api.types.is_numeric_dtype(frame[c]) or pd.api.types.is_bool_dtype(frame[c]):
+            conv = pd.to_numeric(frame[c], errors="coerce")
+            bad = frame[c][conv.isna() & frame[c].notna()]
+            if len(bad):
+                raise UserDataError(
+                    f"signal column {c!r} is not numeric (row {bad.index[0]}: "
+                    f"{str(bad.iloc[0])[:40]!r}); drop it with --drop {c}")
+    X = frame[feats].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
+    if np.isinf(X).any():
+        c = feats[int(np.flatnonzero(np.isinf(X).any(axis=0))[0])]
+        raise UserDataError(f"signal column {c!r} contains infinite values")
+    y_col = frame[target]
+    if y_col.isna().any():
+        raise UserDataError(f"target column {target!r} has {int(y_col.isna().sum())} missing "
+                            f"value(s) (first at row {y_col.index[y_col.isna()][0]})")
+    y = y_col.to_numpy()
+    if y.dtype.kind == "O":
+        y = y.astype(str)
+    classes, counts = np.unique(y, return_counts=True)
+    classes = [c.item() if hasattr(c, "item") else c for c in classes]
+    if len(classes) < 2:
+        raise UserDataError(f"target column {target!r} has a single class ({classes[0]!r})")
+    if counts.min() < 2:
+        c = classes[int(np.argmin(counts))]
+        raise UserDataError(f"class {c!r} of target column {target!r} has only "
+                            f"{counts.min()} sample; every class needs at least 2 (one per fold)")
+    seq = None
+    if sequence is not None:
+        s = frame[sequence]
+        if s.isna().any():
+            raise UserDataError(f"sequence column {sequence!r} has missing values "
+                                f"(first at row {s.index[s.isna()][0]})")
+        seq = s.to_numpy()
+        seq = seq.astype(str) if seq.dtype.kind == "O" else seq
+    inp = None
+    if input is not None:
+        s = frame[input]
+        if s.isna().any():
+            raise UserDataError(f"input column {input!r} has missing values "
+                                f"(first at row {s.index[s.isna()][0]})")
+        inp = s.to_numpy()
+        inp = inp.astype(str) if inp.dtype.kind == "O" else inp
+        if len(np.unique(inp)) > 50:
+            raise UserDataError(f"input column {input!r} has {len(np.unique(inp))} distinct "
+                                "values; it must be discrete (at most 50 levels)")
+    return BenchmarkData(X=X, y=y, sequence_ids=seq, input_values=inp,
+                         feature_names=[str(c) for c in feats], name=name)
+
+
+def read_csv_table(path, **kwargs):
+    """Read a user's CSV and :func:`check_table` it.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV file with a header line.
+    **kwargs
+        ``target``, ``sequence``, ``input``, ``columns``, ``drop``.
+
+    Returns
+    -------
+    data : BenchmarkData
+
+    Raises
+    ------
+    UserDataError
+        Missing, empty or unparsable file, or any problem of :func:`check_table`.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from skautomata.benchmark import read_csv_table
+    >>> path = os.path.join(tempfile.mkdtemp(), "t.csv")
+    >>> _ = open(path, "w").write("a,b,z\\n1,2,x\\n2,3,x\\n3,4,y\\n4,5,y\\n")
+    >>> read_csv_table(path, target="z").feature_names
+    ['a', 'b']
+    """
+    try:
+        frame = pd.read_csv(path)
+    except FileNotFoundError:
+        raise UserDataError(f"data file {str(path)!r} not found") from None
+    except pd.errors.EmptyDataError:
+        raise UserDataError(f"data file {str(path)!r} is empty") from None
+    except (pd.errors.ParserError, UnicodeDecodeError, IsADirectoryError, PermissionError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UserDataError(f"cannot read {str(path)!r} as CSV: {msg}") from None
+    return check_table(frame, name=str(path), **kwargs)
+
+
+def load_default_table():
+    """The built-in orchard signal table, or ``None`` when it is not available.
+
+    Returns
+    -------
+    frame : pandas.DataFrame or None
+    """
+    try:
+        from skautomata.datasets import load_orchard_signals
+    except ImportError:
+        return None
+    data = load_orchard_signals(as_frame=True)
+    frame = getattr(data, "frame", data)
+    return frame if isinstance(frame, pd.DataFrame) else None
+
+
+def decimate(data, max_rows):
+    """Keep every k-th row so that at most ``max_rows`` remain (quick runs).
+
+    Parameters
+    ----------
+    data : BenchmarkData
+    max_rows : int
+
+    Returns
+    -------
+    data : BenchmarkData
+        Same sequences and time order, coarser time step.
+    """
+    n = len(data.y)
+    if n <= max_rows:
+        return data
+    idx = np.arange(0, n, int(np.ceil(n / max_rows)))
+    # keep every class represented at least twice
+    y = data.y
+    for c in np.unique(y):
+        if np.sum(y[idx] == c) < 2:
+            idx = np.union1d(idx, np.flatnonzero(y == c)[:2])
+    pick = (lambda a: None if a is None else a[idx])
+    return BenchmarkData(X=data.X[idx], y=y[idx], sequence_ids=pick(data.sequence_ids),
+                         input_values=pick(data.input_values),
+                         feature_names=data.feature_names,
+                         name=f"{data.name} (every {int(np.ceil(n / max_rows))}th row)")

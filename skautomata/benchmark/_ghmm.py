@@ -1,0 +1,390 @@
+"""Supervised Gaussian-mixture hidden Markov model (the paper's GHMM baseline).
+
+hmmlearn trains hidden Markov models without labels only. The paper's
+baseline (Sec. 4.2.1) is trained *with* labels: one Gaussian mixture per state
+fitted to that state's labelled observations, transitions and start
+probabilities by counting. This module fits exactly that and hands the fitted
+parameters to hmmlearn for decoding.
+"""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+
+import numpy as np
+from hmmlearn.base import BaseHMM
+from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
+from sklearn.metrics import accuracy_score
+from sklearn.mixture import GaussianMixture
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
+
+from .._sequences import sequence_layout
+
+try:  # compiled forward pass of hmmlearn (not exported publicly)
+    from hmmlearn._hmmc import forward_log as _hmmc_forward_log
+except ImportError:  # pragma: no cover - depends on the hmmlearn build
+    _hmmc_forward_log = None
+
+
+class _FrameLikelihoodHMM(BaseHMM):
+    """hmmlearn model whose "observations" are precomputed frame log-likelihoods.
+
+    The emission model lives outside hmmlearn (one scikit-learn
+    :class:`~sklearn.mixture.GaussianMixture` per state, possibly with
+    different numbers of components), so hmmlearn only ever sees the matrix
+    ``log p(x_t | state)``.
+    """
+
+    def _compute_log_likelihood(self, X):
+        return X
+
+    def _get_n_fit_scalars_per_param(self):  # pragma: no cover - never fitted
+        return {}
+
+
+def _forward_filter(startprob, transmat, log_frameprob):
+    """Causal posteriors ``p(z_t | x_1..x_t)`` for one sequence."""
+    if _hmmc_forward_log is not None:
+        _, log_alpha = _hmmc_forward_log(startprob, transmat, log_frameprob)
+    else:  # pragma: no cover - numpy fallback
+        log_alpha = np.empty_like(log_frameprob)
+        with np.errstate(divide="ignore"):
+            log_t = np.log(transmat)
+            log_alpha[0] = np.log(startprob) + log_frameprob[0]
+        for t in range(1, len(log_frameprob)):
+            m = log_alpha[t - 1][:, None] + log_t
+            mx = m.max(axis=0)
+            log_alpha[t] = mx + np.log(np.exp(m - mx).sum(axis=0)) + log_frameprob[t]
+    log_alpha = log_alpha - log_alpha.max(axis=1, keepdims=True)
+    alpha = np.exp(log_alpha)
+    return alpha / alpha.sum(axis=1, keepdims=True)
+
+
+class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
+    """Hidden Markov model with Gaussian-mixture emissions, trained from labels.
+
+    Each class (hidden state) gets its own
+    :class:`~sklearn.mixture.GaussianMixture`, fitted on the rows labelled with
+    that class. Start and transition probabilities are counted inside each
+    training sequence only (the jump from the end of one sequence to the start
+    of the next is never counted), with an additive prior ``alpha`` on every
+    cell. Decoding runs in hmmlearn on the fitted parameters.
+
+    Parameters
+    ----------
+    n_components : int, default=2
+        Mixture components per state (reduced to the number of rows of a
+        state when it has fewer).
+    covariance_type : {"full", "tied", "diag", "spherical"}, default="full"
+        Covariance structure of each mixture, as in
+        :class:`~sklearn.mixture.GaussianMixture`.
+    reg_covar : float, default=1e-6
+        Added to the covariance diagonals; guards against the singular
+        covariances the paper blames for the GHMM's variance.
+    alpha : float, default=1.0
+        Additive (Dirichlet) count added to every start and transition cell.
+    decoding : {"filter", "smooth"}, default="filter"
+        What :meth:`predict_proba` and :meth:`predict` return. ``"filter"`` is
+        causal: the posterior at ``t`` uses observations up to ``t`` only, as
+        a real-time observer does. ``"smooth"`` is the forward-backward
+        posterior and also uses future observations of the same sequence.
+        Both are always available as :meth:`predict_proba_filtered` and
+        :meth:`predict_proba_smoothed`; :meth:`decode_viterbi` gives the most
+        likely path.
+    max_iter : int, default=100
+        EM iterations of each mixture.
+    n_init : int, default=1
+        EM restarts of each mixture.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the mixtures' initialisation.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels.
+    mixtures_ : list of GaussianMixture
+        Emission model of each class, in the order of ``classes_``.
+    startprob_ : ndarray of shape (n_classes,)
+        Start probabilities.
+    transmat_ : ndarray of shape (n_classes, n_classes)
+        ``transmat_[i, j] = P(z_{t+1} = j | z_t = i)``; rows sum to one.
+    n_features_in_ : int
+        Number of features seen in :meth:`fit`.
+    feature_names_in_ : ndarray of shape (n_features_in_,)
+        Names of features seen in :meth:`fit` (only for named columns).
+    n_iter_ : ndarray of shape (n_classes,)
+        EM iterations run by each class's mixture.
+
+    Notes
+    -----
+    Sequences are given per row as ``sequence_ids`` (see
+    :func:`skautomata._sequences.sequence_layout`); without them all rows
+    form one sequence in row order. Inside scikit-learn's model selection use
+    metadata routing: ``est.set_fit_request(sequence_ids=True)`` and the
+    matching ``set_predict_request`` / ``set_predict_proba_request`` /
+    ``set_score_request``. Scorers such as ``scoring="accuracy"`` call
+    :meth:`predict` without ids, so the test fold is decoded as one sequence
+    in row order.
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
+    >>> X, y = make_quantisation_demo(600, random_state=0)
+    >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X[:300], y[:300])
+    >>> proba = ghmm.predict_proba(X[300:])          # causal (filtered)
+    >>> proba.shape, bool(abs(proba.sum(axis=1) - 1).max() < 1e-9)
+    ((300, 3), True)
+    >>> bool(ghmm.score(X[300:], y[300:]) > 0.8)
+    True
+    """
+
+    _parameter_constraints: dict = {
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "covariance_type": [StrOptions({"full", "tied", "diag", "spherical"})],
+        "reg_covar": [Interval(Real, 0.0, None, closed="left")],
+        "alpha": [Interval(Real, 0.0, None, closed="neither")],
+        "decoding": [StrOptions({"filter", "smooth"})],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "n_init": [Interval(Integral, 1, None, closed="left")],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(self, n_components=2, *, covariance_type="full", reg_covar=1e-6,
+                 alpha=1.0, decoding="filter", max_iter=100, n_init=1,
+                 random_state=None):
+        self.n_components = n_components
+        self.covariance_type = covariance_type
+        self.reg_covar = reg_covar
+        self.alpha = alpha
+        self.decoding = decoding
+        self.max_iter = max_iter
+        self.n_init = n_init
+        self.random_state = random_state
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y, sequence_ids=None):
+        """Fit the emission mixtures and count starts and transitions.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Continuous observations.
+        y : array-like of shape (n_samples,)
+            State label of every row.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; rows of one sequence are taken in row
+            order. ``None``: one sequence.
+
+        Returns
+        -------
+        self : GaussianMixtureHMMClassifier
+            Fitted estimator.
+        """
+        X, y = validate_data(self, X, y, dtype=np.float64)
+        check_classification_targets(y)
+        self.classes_, y_code = np.unique(y, return_inverse=True)
+        n_classes = len(self.classes_)
+        layout = sequence_layout(sequence_ids, X.shape[0])
+        rng = check_random_state(self.random_state)
+        seeds = rng.randint(np.iinfo(np.int32).max, size=n_classes)
+        self.mixtures_ = []
+        for k in range(n_classes):
+            Xk = X[y_code == k]
+            gm = GaussianMixture(
+                n_components=min(self.n_components, Xk.shape[0]),
+                covariance_type=self.covariance_type, reg_covar=self.reg_covar,
+                max_iter=self.max_iter, n_init=self.n_init,
+                random_state=int(seeds[k]))
+            self.mixtures_.append(gm.fit(Xk))
+        self.n_iter_ = np.array([gm.n_iter_ for gm in self.mixtures_])
+        z = layout.gather(y_code)
+        starts = layout.starts
+        start_counts = np.bincount(z[starts[:-1]], minlength=n_classes).astype(float)
+        same_seq = np.ones(len(z), dtype=bool)
+        same_seq[starts[:-1]] = False  # row t is not preceded by its own sequence
+        nxt = np.flatnonzero(same_seq)
+        trans_counts = np.zeros((n_classes, n_classes))
+        np.add.at(trans_counts, (z[nxt - 1], z[nxt]), 1.0)
+        start_counts += self.alpha
+        trans_counts += self.alpha
+        self.startprob_ = start_counts / start_counts.sum()
+        self.transmat_ = trans_counts / trans_counts.sum(axis=1, keepdims=True)
+        return self
+
+    def _frame_log_likelihood(self, X):
+        return np.column_stack([gm.score_samples(X) for gm in self.mixtures_])
+
+    def _hmm(self):
+        model = _FrameLikelihoodHMM(n_components=len(self.classes_),
+                                    implementation="log")
+        model.startprob_ = self.startprob_
+        model.transmat_ = self.transmat_
+        return model
+
+    def _prepare(self, X, sequence_ids):
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        layout = sequence_layout(sequence_ids, X.shape[0])
+        log_frame = layout.gather(self._frame_log_likelihood(X))
+        return layout, log_frame, np.diff(layout.starts)
+
+    def predict_proba_filtered(self, X, sequence_ids=None):
+        """Causal posteriors ``p(z_t | x_1, ..., x_t)`` (forward filter).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            Rows in the caller's order, columns in the order of ``classes_``.
+
+        Examples
+        --------
+        >>> from skautomata.datasets import make_quantisation_demo
+        >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
+        >>> X, y = make_quantisation_demo(400, random_state=1)
+        >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X, y)
+        >>> ghmm.predict_proba_filtered(X[:5]).shape
+        (5, 3)
+        """
+        layout, log_frame, lengths = self._prepare(X, sequence_ids)
+        out = np.empty_like(log_frame)
+        for a, b in zip(layout.starts[:-1], layout.starts[1:]):
+            if b > a:
+                out[a:b] = _forward_filter(self.startprob_, self.transmat_,
+                                           np.ascontiguousarray(log_frame[a:b]))
+        return layout.scatter(out)
+
+    def predict_proba_smoothed(self, X, sequence_ids=None):
+        """Forward-backward posteriors ``p(z_t | x_1, ..., x_T)`` via hmmlearn.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            Uses future observations of each sequence (not causal).
+
+        Examples
+        --------
+        >>> from skautomata.datasets import make_quantisation_demo
+        >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
+        >>> X, y = make_quantisation_demo(400, random_state=1)
+        >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X, y)
+        >>> ghmm.predict_proba_smoothed(X[:5]).shape
+        (5, 3)
+        """
+        layout, log_frame, lengths = self._prepare(X, sequence_ids)
+        if log_frame.shape[0] == 0:
+            return np.empty((0, len(self.classes_)))
+        proba = self._hmm().predict_proba(log_frame, lengths[lengths > 0])
+        return layout.scatter(proba)
+
+    def decode_viterbi(self, X, sequence_ids=None):
+        """Most likely state path of each sequence (Viterbi, via hmmlearn).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        labels : ndarray of shape (n_samples,)
+            Class labels of the jointly most likely path.
+
+        Examples
+        --------
+        >>> from skautomata.datasets import make_quantisation_demo
+        >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
+        >>> X, y = make_quantisation_demo(400, random_state=1)
+        >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X, y)
+        >>> ghmm.decode_viterbi(X[:5]).shape
+        (5,)
+        """
+        layout, log_frame, lengths = self._prepare(X, sequence_ids)
+        if log_frame.shape[0] == 0:
+            return self.classes_[:0]
+        _, path = self._hmm().decode(log_frame, lengths[lengths > 0],
+                                     algorithm="viterbi")
+        return self.classes_[layout.scatter(path)]
+
+    def predict_proba(self, X, sequence_ids=None):
+        """State posteriors, causal or smoothed according to ``decoding``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            :meth:`predict_proba_filtered` when ``decoding="filter"``,
+            :meth:`predict_proba_smoothed` when ``decoding="smooth"``.
+        """
+        if self.decoding == "smooth":
+            return self.predict_proba_smoothed(X, sequence_ids)
+        return self.predict_proba_filtered(X, sequence_ids)
+
+    def predict(self, X, sequence_ids=None):
+        """Most probable state of each row under :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+            Predicted class labels.
+        """
+        proba = self.predict_proba(X, sequence_ids)
+        return self.classes_[np.argmax(proba, axis=1)]
+
+    def score(self, X, y, sample_weight=None, sequence_ids=None):
+        """Accuracy of :meth:`predict` on ``(X, y)``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Observations.
+        y : array-like of shape (n_samples,)
+            True labels.
+        sample_weight : array-like of shape (n_samples,), default=None
+            Row weights.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of every row; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        score : float
+            Weighted fraction of correctly classified rows.
+        """
+        return accuracy_score(y, self.predict(X, sequence_ids),
+                              sample_weight=sample_weight)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = False
+        return tags

@@ -1,0 +1,311 @@
+"""The registry of compared methods (Sec. 4.2.2 of the paper, plus references).
+
+Every method is a scikit-learn estimator wrapped in a :class:`Method` that says
+whether it is a sequence model (it gets ``sequence_ids`` in ``fit`` and in
+prediction, through metadata routing) and whether it reads the discrete input
+column (the tractor's motion).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from dataclasses import dataclass, field
+
+import numpy as np
+import sklearn
+from sklearn.base import clone
+from sklearn.compose import ColumnTransformer
+from sklearn.ensemble import AdaBoostClassifier, HistGradientBoostingClassifier
+from sklearn.impute import SimpleImputer
+from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.tree import DecisionTreeClassifier
+
+from ._ghmm import GaussianMixtureHMMClassifier
+
+#: Zones of the orchard (paper, Fig. 2 and Sec. 2.2).
+ORCHARD_ZONES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse trees"}
+
+#: Zone pairs that are physically adjacent (Fig. 2): the road (1) leads to the
+#: headland (2); the headland borders the dense (3) and the sparse (4)
+#: orchard; the road also passes the sparse orchard. Self-transitions are
+#: always allowed.
+ORCHARD_ADJACENCY = ((1, 2), (2, 3), (2, 4), (1, 4))
+
+DEFAULT_METHODS = ("automaton", "automaton_topology", "svm_linear", "svm_poly3",
+                   "svm_rbf", "svm_sigmoid", "adaboost", "ghmm", "hgb")
+
+
+@dataclass
+class Method:
+    """A compared method.
+
+    Attributes
+    ----------
+    name : str
+        Key in results and figures.
+    estimator : estimator
+        Unfitted scikit-learn estimator (cloned for every fold).
+    sequence : bool
+        Gets ``sequence_ids`` in ``fit``, ``predict`` and ``predict_proba``.
+    uses_input : bool
+        Reads the discrete input column (appended as the last column).
+    description : str
+        One line for the report.
+    """
+
+    name: str
+    estimator: object
+    sequence: bool = False
+    uses_input: bool = False
+    description: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def _zone_numbers(classes):
+    """Map class labels to orchard zone numbers 1..4, or None if they are not zones."""
+    classes = list(classes)
+    if len(classes) != 4:
+        return None
+    try:
+        nums = [int(c) for c in classes]
+    except (TypeError, ValueError):
+        names = [str(c).strip().lower() for c in classes]
+        lookup = {}
+        for z, zname in ORCHARD_ZONES.items():
+            for key in (zname, zname.split()[0]):
+                lookup[key] = z
+        nums = [lookup.get(n) for n in names]
+        return nums if None not in nums and len(set(nums)) == 4 else None
+    if sorted(nums) == [1, 2, 3, 4]:
+        return nums
+    if sorted(nums) == [0, 1, 2, 3]:
+        return [n + 1 for n in nums]
+    return None
+
+
+def orchard_transition_mask(classes, n_inputs, *, still_level=0, adjacency=ORCHARD_ADJACENCY):
+    """Feasible transitions of the orchard automaton, per motion input.
+
+    Parameters
+    ----------
+    classes : array-like of shape (n_states,)
+        State labels in the automaton's order (sorted). Zones are recognised
+        as 1..4, 0..3 or by name; other labels get all transitions allowed.
+    n_inputs : int
+        Number of levels of the input column.
+    still_level : int, default=0
+        Input level meaning "standing still": only self-transitions.
+    adjacency : sequence of (int, int), default=ORCHARD_ADJACENCY
+        Undirected zone pairs between which the vehicle may move.
+
+    Returns
+    -------
+    mask : ndarray of bool of shape (n_inputs, n_states, n_states)
+        ``mask[v, i, j]``: the move from state ``i`` to state ``j`` is
+        feasible under input ``v``.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import orchard_transition_mask
+    >>> m = orchard_transition_mask([1, 2, 3, 4], 2)
+    >>> m[0].astype(int).tolist()
+    [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    >>> m[1].astype(int).tolist()
+    [[1, 1, 0, 1], [1, 1, 1, 1], [0, 1, 1, 0], [1, 1, 0, 1]]
+    """
+    n_states = len(classes)
+    zones = _zone_numbers(classes)
+    moving = np.ones((n_states, n_states), dtype=bool)
+    if zones is not None:
+        moving = np.eye(n_states, dtype=bool)
+        pos = {z: i for i, z in enumerate(zones)}
+        for a, b in adjacency:
+            if a in pos and b in pos:
+                moving[pos[a], pos[b]] = moving[pos[b], pos[a]] = True
+    mask = np.repeat(moving[None], n_inputs, axis=0)
+    if 0 <= still_level < n_inputs and n_inputs > 1:
+        mask[still_level] = np.eye(n_states, dtype=bool)
+    return mask
+
+
+def _svm(kernel, quick, random_state, impute):
+    grids = {
+        "linear": {"svc__C": [0.1, 1.0, 10.0]},
+        "poly": {"svc__C": [0.1, 1.0, 10.0], "svc__coef0": [0.0, 1.0]},
+        "rbf": {"svc__C": [0.1, 1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]},
+        "sigmoid": {"svc__C": [0.1, 1.0, 10.0], "svc__gamma": ["scale", 0.01, 0.1],
+                    "svc__coef0": [0.0, 1.0]},
+    }
+    grid = grids[kernel]
+    if quick:
+        grid = {k: v[:2] for k, v in grid.items()}
+    svc = SVC(kernel=kernel, degree=3, max_iter=200_000)
+    steps = ([SimpleImputer(strategy="median")] if impute else []) + [StandardScaler(), svc]
+    pipe = make_pipeline(*steps)
+    inner = StratifiedKFold(n_splits=2 if quick else 3, shuffle=True, random_state=random_state)
+    return GridSearchCV(pipe, grid, cv=inner, n_jobs=1)
+
+
+def _automaton_pipeline(random_state):
+    from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+
+    sac = StochasticAutomatonClassifier()
+    sac = sac.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
+    sac = sac.set_predict_proba_request(sequence_ids=True)
+    return Pipeline([("quantise", OptimisedQuantiser()), ("automaton", sac)])
+
+
+def _automaton_input_pipeline(n_signals, classes, n_inputs, still_level):
+    from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+
+    mask = orchard_transition_mask(classes, n_inputs, still_level=still_level)
+    columns = ColumnTransformer(
+        [("quantise", OptimisedQuantiser(), list(range(n_signals))),
+         ("input", "passthrough", [n_signals])], remainder="drop")
+    sac = StochasticAutomatonClassifier(input_features=[n_signals], transition_mask=mask)
+    sac = sac.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
+    sac = sac.set_predict_proba_request(sequence_ids=True)
+    return Pipeline([("columns", columns), ("automaton", sac)])
+
+
+def _ghmm(random_state, impute):
+    ghmm = GaussianMixtureHMMClassifier(n_components=2, random_state=random_state)
+    ghmm = ghmm.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
+    ghmm = ghmm.set_predict_proba_request(sequence_ids=True)
+    steps = ([("impute", SimpleImputer(strategy="median"))] if impute else [])
+    return Pipeline(steps + [("scale", StandardScaler()), ("ghmm", ghmm)])
+
+
+def _user_method(spec, random_state):
+    """A user estimator: an object, a class name in sklearn, or ``module:Class``."""
+    if isinstance(spec, str):
+        modname, _, clsname = spec.rpartition(":") if ":" in spec else spec.rpartition(".")
+        if not modname:
+            raise ValueError(
+                f"unknown method {spec!r}: use one of {', '.join(DEFAULT_METHODS)}, "
+                "a dotted class path such as sklearn.ensemble.RandomForestClassifier, "
+                "or module:Class")
+        try:
+            cls = getattr(importlib.import_module(modname), clsname)
+        except (ImportError, AttributeError) as exc:
+            raise ValueError(f"cannot import method {spec!r}: {exc}") from None
+        est = cls()
+        name = clsname
+    else:
+        est = clone(spec)
+        name = type(spec).__name__
+    if "random_state" in est.get_params():
+        est.set_params(random_state=random_state)
+    sequence = "sequence_ids" in inspect.signature(est.fit).parameters
+    if sequence:
+        for what in ("fit", "predict", "predict_proba"):
+            setter = getattr(est, f"set_{what}_request", None)
+            if setter is not None:
+                est = setter(sequence_ids=True)
+    return Method(name, est, sequence=sequence, description=f"user estimator {name}")
+
+
+def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_level=0,
+                 has_nan=False, quick=False, random_state=0):
+    """Build the compared methods.
+
+    Parameters
+    ----------
+    names : sequence of (str or estimator), default=None
+        Built-in names (``DEFAULT_METHODS``: ``automaton``,
+        ``automaton_topology``, ``svm_linear``, ``svm_poly3``, ``svm_rbf``,
+        ``svm_sigmoid``, ``adaboost``, ``ghmm``, ``hgb``), a dotted class path
+        (``sklearn.ensemble.RandomForestClassifier``), ``module:Class``, or an
+        estimator object. ``None``: all built-ins.
+    classes : array-like, default=None
+        Sorted class labels (used by the orchard topology).
+    n_signals : int, default=None
+        Number of signal columns (the input column, if any, comes after).
+    n_inputs : int, default=0
+        Levels of the input column; 0 when there is none
+        (``automaton_topology`` is then skipped).
+    still_level : int, default=0
+        Input level meaning "standing still".
+    has_nan : bool, default=False
+        Put a median imputer in front of the methods that cannot read NaN.
+    quick : bool, default=False
+        Smaller SVM grids and boosting for a fast run.
+    random_state : int, default=0
+        Seed given to every randomised estimator.
+
+    Returns
+    -------
+    methods : list of Method
+        Built inside ``sklearn.config_context(enable_metadata_routing=True)``;
+        methods whose dependencies are missing are left out with a warning.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import make_methods
+    >>> [m.name for m in make_methods(["svm_rbf", "adaboost", "ghmm"], quick=True)]
+    ['svm_rbf', 'adaboost', 'ghmm']
+    """
+    import warnings
+
+    names = list(DEFAULT_METHODS if names is None else names)
+    out = []
+    with sklearn.config_context(enable_metadata_routing=True):
+        for spec in names:
+            if not isinstance(spec, str) or spec not in DEFAULT_METHODS:
+                out.append(_user_method(spec, random_state))
+                continue
+            try:
+                out.append(_builtin(spec, classes=classes, n_signals=n_signals,
+                                    n_inputs=n_inputs, still_level=still_level,
+                                    has_nan=has_nan, quick=quick, random_state=random_state))
+            except ImportError as exc:
+                warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
+            except _Skip as exc:
+                warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
+    return out
+
+
+class _Skip(Exception):
+    pass
+
+
+def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick, random_state):
+    if name == "automaton":
+        return Method(name, _automaton_pipeline(random_state), sequence=True,
+                      description="OptimisedQuantiser -> StochasticAutomatonClassifier, "
+                                  "all transitions allowed (the paper's comparison)")
+    if name == "automaton_topology":
+        if n_inputs < 1 or n_signals is None or classes is None:
+            raise _Skip("needs an input column (--input)")
+        zones = _zone_numbers(classes)
+        topo = "orchard topology of Fig. 2" if zones is not None else "all moves allowed"
+        return Method(name, _automaton_input_pipeline(n_signals, classes, n_inputs, still_level),
+                      sequence=True, uses_input=True,
+                      description=f"automaton with the motion input ({topo}; "
+                                  "standing still forbids state changes)")
+    if name.startswith("svm_"):
+        kernel = {"svm_linear": "linear", "svm_poly3": "poly", "svm_rbf": "rbf",
+                  "svm_sigmoid": "sigmoid"}[name]
+        return Method(name, _svm(kernel, quick, random_state, has_nan),
+                      description=f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) "
+                                  "on standardised features, nested grid search")
+    if name == "adaboost":
+        est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
+                                 random_state=random_state)
+        if has_nan:
+            est = make_pipeline(SimpleImputer(strategy="median"), est)
+        return Method(name, est, description="AdaBoost, at most 10 decision stumps")
+    if name == "ghmm":
+        return Method(name, _ghmm(random_state, has_nan), sequence=True,
+                      description="supervised GHMM: 2-component GaussianMixture per state, "
+                                  "counted transitions, causal forward filter (hmmlearn)")
+    if name == "hgb":
+        est = HistGradientBoostingClassifier(max_iter=50 if quick else 100,
+                                             random_state=random_state)
+        return Method(name, est, description="HistGradientBoostingClassifier "
+                                             "(a modern per-frame reference)")
+    raise ValueError(f"unknown method {name!r}")  # pragma: no cover

@@ -1,0 +1,162 @@
+"""The two 5x2 cross-validation protocols of the benchmark.
+
+``paper``
+    The paper's (Sec. 4.2.2): rows split by random sampling into two halves,
+    five times (stratified on the class). Neighbouring time steps land on both
+    sides, so the score is optimistic for any model of smooth signals; the
+    test rows are handed to sequence models in time order within their
+    sequence.
+``sequence``
+    Sequence-aware: whole sequences (or, when there are too few, contiguous
+    blocks of rows) go to one side, with five seeds of
+    ``GroupKFold(2, shuffle=True)``. No neighbour of a test row is trained on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.model_selection import GroupKFold, RepeatedStratifiedKFold
+
+from .._sequences import sequence_layout
+
+PROTOCOLS = ("paper", "sequence")
+
+
+@dataclass(frozen=True)
+class Split:
+    """One train/test split of a protocol.
+
+    Attributes
+    ----------
+    protocol : str
+        ``"paper"`` or ``"sequence"``.
+    repeat, fold : int
+        Repetition (0..n_repeats-1) and fold (0 or 1).
+    train, test : ndarray of int
+        Row indices, ascending (hence time order inside each sequence).
+    """
+
+    protocol: str
+    repeat: int
+    fold: int
+    train: np.ndarray
+    test: np.ndarray
+
+
+def paper_splits(y, *, n_repeats=5, random_state=0):
+    """The paper's protocol: ``n_repeats`` x stratified random 2-fold CV.
+
+    Parameters
+    ----------
+    y : array-like of shape (n_samples,)
+        Labels (for stratification).
+    n_repeats : int, default=5
+        Repetitions of the 2-fold split.
+    random_state : int, default=0
+        Seed of :class:`~sklearn.model_selection.RepeatedStratifiedKFold`.
+
+    Returns
+    -------
+    splits : list of Split
+        ``2 * n_repeats`` splits with sorted indices.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import paper_splits
+    >>> s = paper_splits([0, 1] * 10, n_repeats=5, random_state=0)
+    >>> len(s), len(s[0].train), len(s[0].test)
+    (10, 10, 10)
+    """
+    y = np.asarray(y)
+    cv = RepeatedStratifiedKFold(n_splits=2, n_repeats=n_repeats, random_state=random_state)
+    out = []
+    for k, (tr, te) in enumerate(cv.split(np.zeros((len(y), 1)), y)):
+        out.append(Split("paper", k // 2, k % 2, np.sort(tr), np.sort(te)))
+    return out
+
+
+def contiguous_blocks(sequence_ids, n_samples, *, min_groups=10):
+    """Group ids: whole sequences, or contiguous blocks when sequences are few.
+
+    Parameters
+    ----------
+    sequence_ids : array-like of shape (n_samples,) or None
+        Sequence of every row (``None``: one sequence).
+    n_samples : int
+        Number of rows.
+    min_groups : int, default=10
+        When there are fewer sequences than this, every sequence is cut into
+        ``ceil(min_groups / n_sequences)`` contiguous blocks of (almost)
+        equal length.
+
+    Returns
+    -------
+    groups : ndarray of int of shape (n_samples,)
+        Group of every row.
+    kind : str
+        ``"sequences"`` or ``"blocks"``.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import contiguous_blocks
+    >>> g, kind = contiguous_blocks(None, 8, min_groups=4)
+    >>> g.tolist(), kind
+    ([0, 0, 1, 1, 2, 2, 3, 3], 'blocks')
+    """
+    layout = sequence_layout(sequence_ids, n_samples)
+    n_seq = layout.n_sequences
+    groups = np.empty(n_samples, dtype=np.int64)
+    if n_seq >= min_groups:
+        for s in range(n_seq):
+            groups[layout.order[layout.starts[s]:layout.starts[s + 1]]] = s
+        return groups, "sequences"
+    per_seq = int(np.ceil(min_groups / max(n_seq, 1)))
+    g = 0
+    for s in range(n_seq):
+        rows = layout.order[layout.starts[s]:layout.starts[s + 1]]
+        for chunk in np.array_split(rows, min(per_seq, max(len(rows), 1))):
+            groups[chunk] = g
+            g += 1
+    return groups, "blocks"
+
+
+def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min_groups=10):
+    """Sequence-aware protocol: ``n_repeats`` seeds of shuffled GroupKFold(2).
+
+    Parameters
+    ----------
+    sequence_ids : array-like of shape (n_samples,) or None
+        Sequence of every row (``None``: one sequence in row order).
+    n_samples : int
+        Number of rows.
+    n_repeats : int, default=5
+        Repetitions; repetition ``r`` uses ``random_state + r``.
+    random_state : int, default=0
+        Base seed.
+    min_groups : int, default=10
+        See :func:`contiguous_blocks`.
+
+    Returns
+    -------
+    splits : list of Split
+        ``2 * n_repeats`` splits with sorted indices.
+    kind : str
+        ``"sequences"`` or ``"blocks"``: what was kept whole.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import sequence_splits
+    >>> s, kind = sequence_splits(None, 100, n_repeats=5, random_state=0)
+    >>> len(s), kind, len(s[0].train) + len(s[0].test)
+    (10, 'blocks', 100)
+    """
+    groups, kind = contiguous_blocks(sequence_ids, n_samples, min_groups=min_groups)
+    X0 = np.zeros((n_samples, 1))
+    out = []
+    for r in range(n_repeats):
+        cv = GroupKFold(n_splits=2, shuffle=True, random_state=random_state + r)
+        for f, (tr, te) in enumerate(cv.split(X0, groups=groups)):
+            out.append(Split("sequence", r, f, np.sort(tr), np.sort(te)))
+    return out, kind

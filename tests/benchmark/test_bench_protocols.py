@@ -1,0 +1,38 @@
+"""The two 5x2 protocols."""
+
+import numpy as np
+
+from skautomata.benchmark import contiguous_blocks, paper_splits, sequence_splits
+
+
+def test_paper_splits_partition_and_stratify():
+    y = np.array([0] * 40 + [1] * 20 + [2] * 10)
+    splits = paper_splits(y, n_repeats=5, random_state=1)
+    assert len(splits) == 10
+    for r in range(5):
+        a, b = splits[2 * r], splits[2 * r + 1]
+        np.testing.assert_array_equal(a.train, b.test)
+        assert sorted(np.concatenate([a.train, a.test]).tolist()) == list(range(70))
+        assert np.all(np.diff(a.test) > 0)  # time order
+        np.testing.assert_array_equal(np.bincount(y[a.test]), [20, 10, 5])
+    assert not np.array_equal(splits[0].test, splits[2].test)
+
+
+def test_sequence_splits_keep_sequences_whole():
+    ids = np.repeat(np.arange(12), 7)
+    splits, kind = sequence_splits(ids, len(ids), n_repeats=5, random_state=0)
+    assert kind == "sequences" and len(splits) == 10
+    for s in splits:
+        assert not set(ids[s.train]) & set(ids[s.test])
+        assert len(s.train) + len(s.test) == len(ids)
+    assert len({tuple(s.test) for s in splits}) > 2  # the seeds differ
+
+
+def test_blocks_are_contiguous_when_sequences_are_few():
+    ids = np.array([0] * 30 + [1] * 20)
+    groups, kind = contiguous_blocks(ids, 50, min_groups=10)
+    assert kind == "blocks"
+    for g in np.unique(groups):
+        rows = np.flatnonzero(groups == g)
+        assert np.all(np.diff(rows) == 1) and len(set(ids[rows])) == 1
+    assert len(np.unique(groups)) == 10

@@ -1,0 +1,107 @@
+"""The harness: determinism, joblib and Dask give the same results."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skautomata.benchmark import run_benchmark
+from skautomata.benchmark._runner import RESULT_COLUMNS
+from skautomata.datasets import make_quantisation_demo
+
+METHODS = ["svm_rbf", "adaboost", "ghmm"]
+
+
+@pytest.fixture(scope="module")
+def data():
+    X, y = make_quantisation_demo(400, random_state=0)
+    ids = np.repeat(np.arange(4), 100)
+    return X, y, ids
+
+
+def _stable(result):
+    """Everything but the times."""
+    return result.folds[RESULT_COLUMNS + ["confusion"]].astype({"confusion": str})
+
+
+@pytest.fixture(scope="module")
+def serial(data):
+    X, y, ids = data
+    return run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, verbose=False)
+
+
+def test_result_layout(serial):
+    folds = serial.folds
+    assert len(folds) == 2 * 10 * len(METHODS)
+    assert (folds["error"] == "").all()
+    assert set(folds["protocol"]) == {"paper", "sequence"}
+    assert folds["log_loss"].notna().sum() == 2 * 10 * 2  # svm gives no probabilities
+    for cm, n in zip(folds["confusion"], folds["n_test"]):
+        assert np.sum(cm) == n
+    np.testing.assert_allclose(serial.mean_confusion("paper", "ghmm").sum(axis=0), 1.0)
+    sig = serial.significance(reference="ghmm")
+    assert set(sig["method"]) == {"svm_rbf", "adaboost"} and len(sig) == 4
+
+
+def test_deterministic_for_a_seed(data, serial):
+    X, y, ids = data
+    again = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, verbose=False)
+    pd.testing.assert_frame_equal(_stable(serial), _stable(again))
+    other = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=4, verbose=False)
+    assert not _stable(serial).equals(_stable(other))
+
+
+def test_joblib_workers_same_results(data, serial):
+    X, y, ids = data
+    par = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, n_jobs=2,
+                        verbose=False)
+    pd.testing.assert_frame_equal(_stable(serial), _stable(par))
+
+
+def test_dask_local_cluster_same_results(data, serial):
+    distributed = pytest.importorskip("distributed")
+    X, y, ids = data
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dist = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3,
+                             scheduler=cluster.scheduler_address, verbose=False)
+    assert dist.meta["scheduler"].startswith("tcp://")
+    pd.testing.assert_frame_equal(_stable(serial), _stable(dist))
+
+
+def test_progress_lines_and_quiet(data, capsys):
+    X, y, ids = data
+    run_benchmark(X[:200], y[:200], methods=["adaboost"], protocol="paper", n_repeats=1,
+                  verbose=True)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 + 2 and "[   2/2]" in err[-1] and "adaboost" in err[-1]
+    run_benchmark(X[:200], y[:200], methods=["adaboost"], protocol="paper", n_repeats=1,
+                  verbose=False)
+    assert capsys.readouterr().err == ""
+
+
+def test_user_estimator_by_name_and_object(data):
+    from sklearn.neighbors import KNeighborsClassifier
+
+    X, y, _ = data
+    res = run_benchmark(X, y, methods=["sklearn.tree.DecisionTreeClassifier",
+                                       KNeighborsClassifier(3)],
+                        protocol="paper", n_repeats=1, verbose=False)
+    assert set(res.folds["method"]) == {"DecisionTreeClassifier", "KNeighborsClassifier"}
+    assert (res.folds["accuracy"] > 0.7).all()
+    with pytest.raises(ValueError, match="unknown method"):
+        run_benchmark(X, y, methods=["no_such_method"], verbose=False)
+
+
+def test_failing_fold_is_recorded_not_raised(data):
+    from sklearn.base import BaseEstimator, ClassifierMixin
+
+    class Broken(ClassifierMixin, BaseEstimator):
+        def fit(self, X, y):
+            raise RuntimeError("boom")
+
+    X, y, _ = data
+    res = run_benchmark(X, y, methods=[Broken(), "adaboost"], protocol="paper", n_repeats=1,
+                        verbose=False)
+    broken = res.folds[res.folds["method"] == "Broken"]
+    assert (broken["error"] == "RuntimeError: boom").all()
+    assert "Broken" not in res.summary().index.get_level_values(1)
