@@ -28,6 +28,16 @@ class ImpossibleObservationWarning(UserWarning):
     """
 
 
+def _warn_if_recovered(mode: np.ndarray) -> None:
+    if mode.any():
+        rows = np.flatnonzero(mode)
+        warnings.warn(
+            f"{rows.size} observation(s) could not be produced by any predicted state "
+            f"(first at row {rows[0]}); the observer restarted from the initial "
+            "distribution or ignored them. filter() reports the rows.",
+            ImpossibleObservationWarning, stacklevel=4)
+
+
 class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     """Stochastic automaton identified from labelled sequences, with a recursive observer.
 
@@ -179,12 +189,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                     f"X[{i}, {j}] = {X[i, j]!r} is not an integer")
         return X.astype(np.int64)
 
-    def _validate_X(self, X, y=None, reset=False):
-        if y is None:
-            X = validate_data(self, X, reset=reset, dtype="numeric")
-            return self._as_levels(X)
-        X, y = validate_data(self, X, y, dtype="numeric")
-        return self._as_levels(X), y
+    def _validate_X(self, X):
+        return self._as_levels(validate_data(self, X, reset=False, dtype="numeric"))
 
     def _resolve_columns(self):
         n = self.n_features_in_
@@ -238,7 +244,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         if mask.dtype.kind not in "biuf" or not np.isin(mask, [0, 1]).all():
             raise ValueError("transition_mask must hold booleans (or 0/1)")
         mask = mask.astype(bool)
-        if mask.ndim == 2:
+        if mask.shape == (n_states, n_states):
             mask = np.broadcast_to(mask, (n_inputs, n_states, n_states))
         if mask.shape != (n_inputs, n_states, n_states):
             raise ValueError(
@@ -287,7 +293,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         self : StochasticAutomatonClassifier
         """
-        X, y = self._validate_X(X, y)
+        X, y = validate_data(self, X, y, dtype="numeric")
+        X = self._as_levels(X)
         check_classification_targets(y)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X, y = layout.gather(X), layout.gather(np.asarray(y))
@@ -374,13 +381,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             W, V, layout.starts, O, T, P0, P0, *self._sparse(), want_loglik, False)
         filtered, step_loglik, mode = (layout.scatter(filtered), layout.scatter(step_loglik),
                                        layout.scatter(mode))
-        if mode.any():
-            rows = np.flatnonzero(mode)
-            warnings.warn(
-                f"{rows.size} observation(s) could not be produced by any predicted state "
-                f"(first at row {rows[0]}); the observer restarted from the initial "
-                "distribution or ignored them. filter() reports the rows.",
-                ImpossibleObservationWarning, stacklevel=3)
+        _warn_if_recovered(mode)
         return filtered, step_loglik, mode
 
     def filter(self, X, sequence_ids=None):
@@ -428,7 +429,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def predict(self, X, sequence_ids=None):
         """Most probable state at each step given the past (causal)."""
-        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
+        proba = self.predict_proba(X, sequence_ids)
+        return self.classes_[np.argmax(proba, axis=1)]
 
     def predict_proba_smoothed(self, X, sequence_ids=None):
         """Offline state probabilities P(z_k | whole sequence), by forward-backward.
@@ -442,7 +444,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         """
         W, V, layout = self._prepare(X, sequence_ids)
         O, T, P0 = self._args()
-        smoothed, _ = forward_backward(W, V, layout.starts, O, T, P0, *self._sparse())
+        smoothed, mode = forward_backward(W, V, layout.starts, O, T, P0, *self._sparse())
+        _warn_if_recovered(layout.scatter(mode))
         return layout.scatter(smoothed)
 
     def predict_viterbi(self, X, sequence_ids=None):
@@ -456,6 +459,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         O, T, P0 = self._args()
         _, _, _, mode, _ = forward_filter(W, V, layout.starts, O, T, P0, P0, *self._sparse(),
                                           False, False)
+        _warn_if_recovered(layout.scatter(mode))
         path, _ = viterbi(W, V, layout.starts, O, T, P0, *self._sparse(), mode)
         return self.classes_[layout.scatter(path)]
 

@@ -1,0 +1,160 @@
+"""The behavioural function L against frequency counts recomputed by hand (Sec. 3.4)."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton._symbols import ColumnCodes, SymbolTable
+
+from conftest import random_sequences
+
+
+def _reference_counts(X_out, V, y, ids, n_states, n_inputs, weight):
+    """Plain-Python counts: transitions only between consecutive rows of one sequence."""
+    order = sorted(range(len(y)), key=lambda i: (list(dict.fromkeys(ids)).index(ids[i]), i))
+    trans = np.zeros((n_inputs, n_states, n_states))
+    joint = {}
+    out = {}
+    state = np.zeros(n_states)
+    for pos, i in enumerate(order):
+        state[y[i]] += weight[y[i]]
+        w = tuple(X_out[i])
+        out[(w, y[i])] = out.get((w, y[i]), 0) + weight[y[i]]
+        if pos + 1 < len(order) and ids[order[pos + 1]] == ids[i]:
+            j = order[pos + 1]
+            trans[V[i], y[i], y[j]] += weight[y[i]]
+            key = (V[i], y[i], y[j], w)
+            joint[key] = joint.get(key, 0) + weight[y[i]]
+    return trans, joint, out, state
+
+
+@pytest.mark.parametrize("class_weight", [None, "balanced"])
+def test_joint_L_equals_smoothed_frequency_counts(rng, class_weight):
+    X, y = random_sequences(rng, 300, n_inputs=2)
+    ids = np.repeat([7, 3, 9], 100)
+    mask = np.ones((2, 3, 3), bool)
+    mask[0] = np.eye(3, dtype=bool)  # standing still: no state change
+    bias, gamma, a = 0.5, 0.3, 2.0
+    clf = StochasticAutomatonClassifier(
+        input_features=[0], transition_mask=mask, transition_bias=bias,
+        output_pseudocount=gamma, joint_smoothing=a, class_weight=class_weight)
+    with pytest.warns(UserWarning, match="transition_mask forbids"):
+        clf.fit(X, y, sequence_ids=ids)
+    counts = np.bincount(y, minlength=3)
+    weight = np.ones(3) if class_weight is None else len(y) / (3 * counts)
+    trans, joint, out, state = _reference_counts(X[:, 1:], X[:, 0], y, list(ids), 3, 2, weight)
+    trans = trans * mask
+    T = np.where(mask, trans + bias * (trans == 0), 0)
+    T = T / T.sum(axis=2, keepdims=True)
+    symbols = sorted({tuple(r) for r in X[:, 1:]})
+    R = len(symbols)
+    for v, w in itertools.product(range(2), symbols):
+        O = np.array([(out.get((w, z), 0) + gamma) / (state[z] + gamma * (R + 1))
+                      for z in range(3)])
+        N = trans[v].sum(axis=1)
+        expected = np.empty((3, 3))
+        for z, zn in itertools.product(range(3), range(3)):
+            c = joint.get((v, z, zn, w), 0) if mask[v, z, zn] else 0
+            expected[z, zn] = (c + a * T[v, z, zn] * O[z]) / (N[z] + a)
+        np.testing.assert_allclose(clf.behavioural_function(w, inputs=[v]), expected,
+                                   rtol=1e-12, atol=1e-15)
+    # every (z, v) row of L sums to one over (z', w), the unseen symbol included
+    total = sum(clf.behavioural_function(w, [1]).sum(axis=1) for w in symbols)
+    unseen = clf.behavioural_function([99, 99], [1]).sum(axis=1)
+    np.testing.assert_allclose(total + unseen, 1.0)
+    np.testing.assert_allclose(clf.transition_matrix_.sum(axis=2), 1.0)
+    assert np.all(clf.transition_matrix_[0][~np.eye(3, dtype=bool)] == 0)
+
+
+def test_independent_L_factorises_into_counts(rng):
+    X, y = random_sequences(rng, 400, n_outputs=3)
+    clf = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.0,
+                                        output_pseudocount=1.0).fit(X, y)
+    trans = np.zeros((3, 3))
+    np.add.at(trans, (y[:-1], y[1:]), 1)
+    T = trans / trans.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(clf.transition_matrix_[0], T)
+    for j in range(3):
+        levels = np.unique(X[:, j])
+        table = np.array([[np.sum((X[:, j] == lev) & (y == z)) for z in range(3)]
+                          for lev in levels], float)
+        expected = (table + 1) / (np.bincount(y) + len(levels) + 1)
+        np.testing.assert_allclose(clf.emission_probabilities_[j][:-1], expected)
+    w = X[5]
+    L = clf.behavioural_function(w)
+    emit = np.prod([clf.emission_probabilities_[j][np.searchsorted(np.unique(X[:, j]), w[j])]
+                    for j in range(3)], axis=0)
+    np.testing.assert_allclose(L, emit[:, None] * T)
+
+
+def test_no_transition_is_counted_across_a_sequence_boundary():
+    # state 0 -> 1 happens only between the end of one sequence and the start of the next
+    X = np.array([[0], [0], [0], [1], [1], [1]])
+    y = np.array([0, 0, 0, 1, 1, 1])
+    ids = np.array([0, 0, 0, 1, 1, 1])
+    clf = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.0)
+    clf.fit(X, y, sequence_ids=ids)
+    np.testing.assert_array_equal(clf.transition_matrix_[0], np.eye(2))
+    # without ids the same rows form one sequence and the jump is counted
+    one = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.0).fit(X, y)
+    assert one.transition_matrix_[0, 0, 1] == pytest.approx(1 / 3)
+
+
+def test_bias_goes_only_to_feasible_unseen_transitions():
+    X = np.array([[0]] * 4 + [[1]] * 4)
+    y = np.array([0, 0, 0, 0, 1, 1, 1, 1])
+    mask = np.array([[1, 1, 0], [1, 1, 1], [1, 1, 1]], bool)
+    y3 = y.copy()
+    y3[-1] = 2
+    clf = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.25,
+                                        transition_mask=mask).fit(X, y3)
+    T = clf.transition_matrix_[0]
+    # row 0: 3 self-transitions and 1 to state 1 seen, 0 -> 2 forbidden: no bias anywhere
+    np.testing.assert_allclose(T[0], [0.75, 0.25, 0.0])
+    # row 1: 1 -> 1 twice, 1 -> 2 once, 1 -> 0 feasible and unseen: bias 0.25
+    np.testing.assert_allclose(T[1], np.array([0.25, 2, 1]) / 3.25)
+    # row 2: never left state 2: bias on all three feasible successors, uniform
+    np.testing.assert_allclose(T[2], [1 / 3] * 3)
+
+
+def test_interleaved_sequence_ids_equal_contiguous(rng):
+    X, y = random_sequences(rng, 200)
+    ids = np.repeat([0, 1], 100)
+    a = StochasticAutomatonClassifier().fit(X, y, sequence_ids=ids)
+    # interleave the two sequences' rows, keeping time order inside each
+    interleave = np.argsort(np.tile([0, 1], 100), kind="stable")
+    inv = np.empty(200, int)
+    inv[interleave] = np.arange(200)
+    c = StochasticAutomatonClassifier().fit(X[inv], y[inv], sequence_ids=ids[inv])
+    np.testing.assert_allclose(a.transition_matrix_, c.transition_matrix_)
+    np.testing.assert_allclose(a.behaviour_.ent_val, c.behaviour_.ent_val)
+    proba = a.predict_proba(X, sequence_ids=ids)
+    np.testing.assert_allclose(c.predict_proba(X[inv], sequence_ids=ids[inv]), proba[inv])
+
+
+def test_joint_symbols_scale_to_fifteen_columns_of_five_levels(rng):
+    n = 3000
+    y = np.repeat(np.arange(3), n // 3)
+    X = (y[:, None] + rng.integers(0, 3, size=(n, 15))) % 5
+    clf = StochasticAutomatonClassifier().fit(X, y)
+    assert clf.output_symbols_.shape == (len(np.unique(X, axis=0)), 15)
+    assert clf.behaviour_.emission.size < 10 * n * 3  # proportional to seen tuples, not 5**15
+    proba = clf.predict_proba(X[:50])
+    assert np.all(np.isfinite(proba))
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+
+
+def test_symbol_table_is_a_bijection_on_seen_rows(rng):
+    X = rng.integers(0, 7, size=(2000, 40))  # 7**40 tuples: keys need several groups
+    codes = ColumnCodes(X)
+    table = SymbolTable(codes.encode(X), codes.sizes + 1)
+    assert len(table.groups) > 1
+    symbols = table.encode(codes.encode(X))
+    _, first, inverse = np.unique(X, axis=0, return_index=True, return_inverse=True)
+    np.testing.assert_array_equal(np.unique(symbols[first]).size, first.size)
+    np.testing.assert_array_equal(symbols, symbols[first][inverse.ravel()])
+    changed = X[:5].copy()
+    changed[:, 0] = 99
+    assert np.all(table.encode(codes.encode(changed)) == table.n_symbols)
