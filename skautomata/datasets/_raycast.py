@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-_MASK64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 @njit(cache=True)
