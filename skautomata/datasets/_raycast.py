@@ -297,6 +297,16 @@ def _ray_rectangle(px, py, pz, dx, dy, dz, x0, y0, x1, y1, z0, z1):
 
 
 @njit(cache=True)
+def _in_wedge(ddx, ddy, r, ax, ay, half):
+    """Whether a circle at offset ``(ddx, ddy)`` meets the wedge of half-angle ``half``."""
+    dc = np.sqrt(ddx * ddx + ddy * ddy)
+    if dc <= r or half >= np.pi:
+        return True
+    c = min(1.0, max(-1.0, (ddx * ax + ddy * ay) / dc))
+    return np.arccos(c) <= half + np.arcsin(r / dc)
+
+
+@njit(cache=True)
 def cast_camera(px, py, pz, dirs, max_range, ground,
                 cylinders, cylinder_labels,
                 ellipsoids, ellipsoid_opacity,
@@ -338,12 +348,31 @@ def cast_camera(px, py, pz, dirs, max_range, ground,
     near = np.empty(m_all)
     kind = np.empty(m_all, dtype=np.int64)
     idx = np.empty(m_all, dtype=np.int64)
+    # horizontal wedge that holds every ray: objects outside it are skipped
+    ax = 0.0
+    ay = 0.0
+    for j in range(n):
+        ax += dirs[j, 0]
+        ay += dirs[j, 1]
+    norm = np.sqrt(ax * ax + ay * ay)
+    half = np.pi
+    if norm > 1e-9:
+        ax /= norm
+        ay /= norm
+        cmin = 1.0
+        for j in range(n):
+            hxy = np.sqrt(dirs[j, 0] ** 2 + dirs[j, 1] ** 2)
+            if hxy < 1e-9:
+                cmin = -1.0
+                break
+            cmin = min(cmin, (dirs[j, 0] * ax + dirs[j, 1] * ay) / hxy)
+        half = np.arccos(max(-1.0, cmin))
     m = 0
     for k in range(cylinders.shape[0]):
         ddx = cylinders[k, 0] - px
         ddy = cylinders[k, 1] - py
         d = np.sqrt(ddx * ddx + ddy * ddy) - cylinders[k, 2]
-        if d < max_range:
+        if d < max_range and _in_wedge(ddx, ddy, cylinders[k, 2], ax, ay, half):
             near[m] = max(d, 0.0)
             kind[m] = 0
             idx[m] = k
@@ -352,7 +381,7 @@ def cast_camera(px, py, pz, dirs, max_range, ground,
         ddx = ellipsoids[k, 0] - px
         ddy = ellipsoids[k, 1] - py
         d = np.sqrt(ddx * ddx + ddy * ddy) - ellipsoids[k, 3]
-        if d < max_range:
+        if d < max_range and _in_wedge(ddx, ddy, ellipsoids[k, 3], ax, ay, half):
             near[m] = max(d, 0.0)
             kind[m] = 1
             idx[m] = k
