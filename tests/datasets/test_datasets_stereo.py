@@ -111,3 +111,20 @@ def test_ground_points_lie_on_an_uneven_height_field():
     wy = y0 + s * p[:, 0] + c * p[:, 1]
     wz = p[:, 2] + world.ground_height(x0, y0)
     assert np.allclose(wz, world.ground_height(wx, wy), atol=1e-4)
+
+
+@pytest.mark.parametrize("world, expected, code", [
+    # trunk of radius 0.3 at 5 m: the level ray meets its side at 4.7 m
+    (OrchardWorld(trunks=[[5.0, 0.0, 0.3, 3.0]]), 4.7, HIT_TRUNK),
+    # crown centred at the camera's height, radius 1: its surface at 4 m
+    (OrchardWorld(crowns=[[5.0, 0.0, 1.5, 1.0, 0.8, 50.0]]), 4.0, HIT_FOLIAGE),
+    # wall across the view at 6 m
+    (OrchardWorld(walls=WALL), 6.0, HIT_STRUCTURE),
+])
+def test_camera_ray_meets_shapes_at_analytic_distance(world, expected, code):
+    from skautomata.datasets._raycast import cast_camera
+    dirs = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    t, lab = cast_camera(0.0, 0.0, 1.5, dirs, 15.0, world.ground, *world.camera_geometry(),
+                         0, 0, HIT_GROUND, HIT_FOLIAGE)
+    assert t[0] == pytest.approx(expected, abs=1e-9) and lab[0] == code
+    assert t[1] == np.inf and lab[1] == 0
