@@ -6,6 +6,7 @@
   :func:`simulate_stereo_cloud` -- the simulator's parts, for custom worlds.
 * :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format.
 * :func:`load_occupancy` -- the UCI Occupancy Detection sequences.
+* :func:`load_orchard_signals` -- the perception signals of simulated tours, precomputed.
 * :func:`make_quantisation_demo` -- the synthetic data of the paper's Fig. 9.
 * :func:`plot_orchard_tour` -- the map with the tour coloured by zone (Fig. 2).
 """

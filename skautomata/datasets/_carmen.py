@@ -105,11 +105,13 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     Returns
     -------
     recording : SensorRecording
-        ``scans`` (one row per laser message; all must have the same number
-        of beams), ``pose`` the corrected laser pose, ``time`` seconds since
-        the first scan, ``speed`` from the pose track, ``moving``, empty
+        ``scans`` (one row per laser message, in file order; all must have
+        the same number of beams), ``pose`` the corrected laser pose, ``time``
+        seconds since the first scan (held constant where the log's clock
+        steps back), ``speed`` from the pose track, ``moving``, empty
         ``clouds``, no ``zone``; ``meta`` holds ``params``, ``odometry``
-        (``(k, 7)``: x, y, theta, tv, rv, accel, time) and ``source``.
+        (``(k, 7)``: x, y, theta, tv, rv, accel, time), ``raw_time`` (the
+        log's time stamps), ``n_time_reversals`` and ``source``.
 
     Raises
     ------
@@ -186,7 +188,9 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     scans[no_ret] = max_range
     scans = np.minimum(scans, max_range)
     stamps = np.array(stamps)
-    time = stamps - stamps[0]
+    # some logs (e.g. intel) have a few time stamps that step back; keep the
+    # file order and hold the clock instead
+    time = np.maximum.accumulate(stamps - stamps[0])
     pose = np.array(poses)
     if len(pose) > 1:
         step = np.hypot(np.diff(pose[:, 0]), np.diff(pose[:, 1]))
@@ -203,4 +207,5 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
         pose=pose, speed=speed, moving=(speed > moving_threshold).astype(np.int64),
         sequence_id=np.full(n, path.name.split(".")[0]),
         meta={"source": str(path.name), "params": params, "start_time": float(stamps[0]),
+              "raw_time": stamps, "n_time_reversals": int(np.sum(np.diff(stamps) < 0)),
               "odometry": np.array(odometry).reshape(-1, 7)})

@@ -130,3 +130,22 @@ def test_real_radish_logs(name, n_scans, n_beams):
     assert 0.0 < np.median(rec.speed) < 1.5
     # indoors, most beams see a wall within 20 m
     assert np.mean(rec.scans < 20.0) > 0.8
+
+
+def test_clock_stepping_back_is_held(tmp_path):
+    text = "".join(flaser([1.0, 2.0], (float(i), 0.0, 0.0), t)
+                   for i, t in enumerate([10.0, 11.0, 10.5, 12.0]))
+    rec = load_carmen_log(write(tmp_path / "h.log", text, False))
+    assert rec.time.tolist() == [0.0, 1.0, 1.0, 2.0]
+    assert rec.meta["raw_time"].tolist() == [10.0, 11.0, 10.5, 12.0]
+    assert rec.meta["n_time_reversals"] == 1
+    assert np.all(np.isfinite(rec.speed))
+
+
+def test_real_logs_have_non_decreasing_time():
+    path = CARMEN / "intel-corrected.log.gz"
+    if not path.is_file():
+        pytest.skip(f"real data not available: {path}")
+    rec = load_carmen_log(path)
+    assert np.all(np.diff(rec.time) >= 0)
+    assert rec.meta["n_time_reversals"] == 4
