@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from ._free_space import free_space
-from ._geometry import NOMINAL_GROUND, fit_plane_ransac
+from ._geometry import NOMINAL_GROUND, fit_plane_ransac, plane_coordinates
 from ._ground import visible_ground
 from ._linear import linear_structure
 from ._obstacles import obstacle_grid
@@ -17,7 +17,8 @@ from ._permeability import (DEFAULT_MODELS, fit_permeability_models,
 
 def _finite_cloud(cloud):
     cloud = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
-    return cloud[np.isfinite(cloud).all(axis=1)]
+    finite = np.isfinite(cloud.sum(axis=1))    # NaN or inf in any coordinate
+    return cloud if finite.all() else cloud[finite]
 
 
 def _laser_xyz(ranges, angles, max_range, laser_height):
@@ -35,17 +36,18 @@ def frame_signals(item, names, cfg, models, seed):
         plane = fit_plane_ransac(cloud, n_iter=cfg["n_iter"], threshold=cfg["d_max"],
                                  max_tilt=cfg["max_tilt"],
                                  min_inliers=cfg["min_inliers"], seed=seed)
+        ground = plane if plane is not None else NOMINAL_GROUND
+        coords = plane_coordinates(cloud, ground)
         if "y_gp" in names:
-            out["y_gp"] = visible_ground(cloud, plane, x_range=cfg["x_range"],
-                                         y_range=cfg["y_range"],
+            out["y_gp"] = visible_ground(coords if plane is not None else None,
+                                         x_range=cfg["x_range"], y_range=cfg["y_range"],
                                          cell_size=cfg["cell_size"], d_max=cfg["d_max"])
         if {"y_o", "y_ls"} & set(names):
-            points = cloud
             if cfg["use_laser"]:
-                points = np.vstack([cloud, _laser_xyz(ranges, angles, max_range,
-                                                      laser_height)])
-            grid = obstacle_grid(points, plane if plane is not None else NOMINAL_GROUND,
-                                 x_range=cfg["x_range"], y_range=cfg["y_range"],
+                laser = plane_coordinates(
+                    _laser_xyz(ranges, angles, max_range, laser_height), ground)
+                coords = tuple(np.concatenate(pair) for pair in zip(coords, laser))
+            grid = obstacle_grid(coords, x_range=cfg["x_range"], y_range=cfg["y_range"],
                                  voxel_size=cfg["voxel_size"],
                                  max_height=cfg["max_height"], d_max=cfg["d_max"])
             out["y_o"] = float(np.count_nonzero(grid))

@@ -35,9 +35,19 @@ NOMINAL_GROUND = Plane(UP, 0.0, 0)
 
 
 @njit(cache=True)
-def _ransac_plane_kernel(points, n_iter, threshold, min_up, seed):
+def _ransac_plane_kernel(points, n_iter, threshold, min_up, n_score, seed):
     np.random.seed(seed)
     m = points.shape[0]
+    # hypotheses are scored on a fixed random subset (preemptive RANSAC): the
+    # ranking needs a few thousand points, not the whole cloud
+    n_score = min(n_score, m)
+    score = np.empty(n_score, dtype=np.int64)
+    if n_score == m:
+        for q in range(m):
+            score[q] = q
+    else:
+        for q in range(n_score):
+            score[q] = np.random.randint(m)
     best_count = -1
     best = np.zeros(4)
     for _ in range(n_iter):
@@ -69,7 +79,8 @@ def _ransac_plane_kernel(points, n_iter, threshold, min_up, seed):
             continue
         p = -(nx * points[i, 0] + ny * points[i, 1] + nz * points[i, 2])
         count = 0
-        for q in range(m):
+        for t in range(n_score):
+            q = score[t]
             d = nx * points[q, 0] + ny * points[q, 1] + nz * points[q, 2] + p
             if -threshold <= d <= threshold:
                 count += 1
@@ -82,13 +93,40 @@ def _ransac_plane_kernel(points, n_iter, threshold, min_up, seed):
     return best, best_count
 
 
+@njit(cache=True)
+def _inlier_moments(points, plane, threshold):
+    """Count, mean and scatter matrix of the points within ``threshold``."""
+    count = 0
+    mean = np.zeros(3)
+    scatter = np.zeros((3, 3))
+    for q in range(points.shape[0]):
+        d = (plane[0] * points[q, 0] + plane[1] * points[q, 1]
+             + plane[2] * points[q, 2] + plane[3])
+        if -threshold <= d <= threshold:
+            count += 1
+            for a in range(3):
+                mean[a] += points[q, a]
+    if count == 0:
+        return count, mean, scatter
+    mean /= count
+    for q in range(points.shape[0]):
+        d = (plane[0] * points[q, 0] + plane[1] * points[q, 1]
+             + plane[2] * points[q, 2] + plane[3])
+        if -threshold <= d <= threshold:
+            for a in range(3):
+                for b in range(3):
+                    scatter[a, b] += (points[q, a] - mean[a]) * (points[q, b] - mean[b])
+    return count, mean, scatter
+
+
 def fit_plane_ransac(points, *, n_iter=100, threshold=0.2, max_tilt=25.0,
-                     min_inliers=30, seed=0):
+                     min_inliers=30, seed=0, n_score=2000):
     """Fit the dominant near-horizontal plane by RANSAC (Fischler & Bolles).
 
     Hypotheses are planes through three non-collinear points drawn at random;
-    they are ranked by the number of points within ``threshold``; the winner is
-    refined by a least-squares (PCA) fit to its inliers.
+    they are ranked by the number of points within ``threshold`` (counted on
+    a random subset of ``n_score`` points); the winner is refined by a
+    least-squares (PCA) fit to all its inliers.
 
     Parameters
     ----------
@@ -104,7 +142,9 @@ def fit_plane_ransac(points, *, n_iter=100, threshold=0.2, max_tilt=25.0,
     min_inliers : int
         Fewer inliers than this (or fewer than 3 points) means no plane.
     seed : int
-        Seed of the hypothesis draws; equal seeds give equal planes.
+        Seed of the draws; equal seeds give equal planes.
+    n_score : int
+        Size of the subset on which hypotheses are ranked.
 
     Returns
     -------
@@ -115,13 +155,14 @@ def fit_plane_ransac(points, *, n_iter=100, threshold=0.2, max_tilt=25.0,
     if points.shape[0] < max(3, min_inliers):
         return None
     min_up = float(np.cos(np.deg2rad(max_tilt)))
-    best, count = _ransac_plane_kernel(points, int(n_iter), float(threshold),
-                                       min_up, int(seed))
+    best, count = _ransac_plane_kernel(points, int(n_iter), float(threshold), min_up,
+                                       int(n_score), int(seed))
+    if count < 0:
+        return None
+    count, centre, scatter = _inlier_moments(points, best, float(threshold))
     if count < max(3, min_inliers):
         return None
-    inliers = points[np.abs(points @ best[:3] + best[3]) <= threshold]
-    centre = inliers.mean(axis=0)
-    _, vectors = np.linalg.eigh(np.cov((inliers - centre).T))
+    _, vectors = np.linalg.eigh(scatter)
     normal = vectors[:, 0]
     if normal[2] < 0:
         normal = -normal

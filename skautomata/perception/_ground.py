@@ -5,20 +5,21 @@ from __future__ import annotations
 import numpy as np
 
 from ._base import FrameSignalTransformer
-from ._geometry import cell_index, n_cells, plane_coordinates
+from ._geometry import cell_index, n_cells
 
 
-def visible_ground(points, plane, *, x_range, y_range, cell_size, d_max):
+def visible_ground(coords, *, x_range, y_range, cell_size, d_max):
     """Number of plane-grid cells holding a point within ``d_max`` of the plane.
 
-    The grid lies on the plane, its first axis along the vehicle's forward
-    direction projected onto the plane; ``x_range`` and ``y_range`` are the
-    window ``[n_0, n_1] x [m_0, m_1]`` in metres. Returns NaN when there is no
-    plane.
+    ``coords`` are the points' plane coordinates ``(a, b, h)`` (see
+    :func:`plane_coordinates`), or ``None`` when there is no plane (result
+    NaN). The grid's first axis runs along the vehicle's forward direction
+    projected onto the plane; ``x_range`` and ``y_range`` are the window
+    ``[n_0, n_1] x [m_0, m_1]`` in metres.
     """
-    if plane is None:
+    if coords is None:
         return np.nan
-    a, b, h = plane_coordinates(points, plane)
+    a, b, h = coords
     near = np.abs(h) < d_max
     nx, ny = n_cells(x_range, cell_size), n_cells(y_range, cell_size)
     ix = cell_index(a[near], x_range[0], cell_size, nx)

@@ -5,16 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from ._base import FrameSignalTransformer
-from ._geometry import cell_index, n_cells, plane_coordinates
+from ._geometry import cell_index, n_cells
 
 
-def obstacle_grid(points, plane, *, x_range, y_range, voxel_size, max_height, d_max):
+def obstacle_grid(coords, *, x_range, y_range, voxel_size, max_height, d_max):
     """Boolean voxel grid of points at least ``d_max`` above the plane.
 
-    Voxels are cubes of side ``voxel_size`` in plane coordinates (forward,
-    left, height), over the window ``x_range x y_range x [0, max_height)``.
+    ``coords`` are the points' plane coordinates ``(a, b, h)`` (forward, left,
+    height; see :func:`plane_coordinates`). Voxels are cubes of side
+    ``voxel_size`` over the window ``x_range x y_range x [0, max_height)``.
     """
-    a, b, h = plane_coordinates(points, plane)
+    a, b, h = coords
     keep = (h >= d_max) & (h < max_height)
     nx, ny = n_cells(x_range, voxel_size), n_cells(y_range, voxel_size)
     nz = n_cells((0.0, max_height), voxel_size)

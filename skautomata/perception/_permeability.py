@@ -121,12 +121,12 @@ class PermeabilityModels:
 
 #: Defaults from the sensor geometry, used without labels. Over a 0.5 m
 #: neighbourhood a solid edge is thin (sqrt(l2) ~ 1 cm, the range noise) and
-#: elongated (l2/l1 ~ 1e-3); foliage returns scatter in depth as much as
-#: across (l2/l1 ~ 0.3, sqrt(l2) ~ 0.15 m). The solid model is broad so that
-#: trunks, people and noisier sensors stay solid.
+#: elongated (l2/l1 ~ 3e-3); foliage returns scatter in depth about as much as
+#: across (l2/l1 ~ 0.3, sqrt(l2) ~ 0.15 m). The solid model is broad in shape
+#: so that short, curved or noisy edges stay solid.
 DEFAULT_MODELS = PermeabilityModels(
-    means=np.array([[-3.0, -2.1], [-0.5, -0.85]]),
-    covariances=np.array([np.diag([0.8**2, 0.45**2]), np.diag([0.35**2, 0.25**2])]),
+    means=np.array([[-2.5, -1.9], [-0.5, -0.85]]),
+    covariances=np.array([np.diag([0.9**2, 0.35**2]), np.diag([0.3**2, 0.18**2])]),
 )
 
 
