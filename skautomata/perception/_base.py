@@ -44,6 +44,7 @@ PARAMETER_CONSTRAINTS = {
     "summary": [StrOptions({"share", "count"})],
     "vp_summary": [StrOptions({"share", "count"})],
     "signals": [None, tuple, list],
+    "add_moving": ["boolean"],
     "random_state": ["random_state"],
     "n_jobs": [None, Integral],
 }
@@ -124,7 +125,12 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
 
     # -- configuration -------------------------------------------------------
     def _names(self):
+        """Output columns."""
         return tuple(self._signal_names)
+
+    def _computed_names(self):
+        """The signals among the output columns."""
+        return self._names()
 
     def _config(self):
         cfg = dict(DEFAULTS)
@@ -164,7 +170,7 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
         """
         recordings = as_recordings(X)
         self._cfg_ = self._config()
-        if "y_vp" in self._names():
+        if "y_vp" in self._computed_names():
             self.class_models_ = self._fit_class_models(recordings)
         self.feature_names_out_ = np.asarray(self._names(), dtype=object)
         return self
@@ -188,9 +194,18 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
             (see the class notes).
         """
         check_is_fitted(self)
+        recordings = as_recordings(X)
+        extra = self._extra_columns(recordings)   # fails early, before the signals
+        signals = self._signals_of(recordings)
+        return signals if extra is None else np.hstack([signals, extra])
+
+    def _extra_columns(self, recordings):
+        return None
+
+    def _signals_of(self, recordings):
         from ._frame import frame_block
-        items = _frame_items(as_recordings(X))
-        names = self._names()
+        items = _frame_items(recordings)
+        names = self._computed_names()
         models = getattr(self, "class_models_", None)
         seed = self._seed()
         n_jobs = self.get_params(deep=False).get("n_jobs")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ._base import SIGNAL_NAMES, FrameSignalTransformer
 
 
@@ -58,6 +60,10 @@ class PerceptionSignals(FrameSignalTransformer):
         Where the permeability class models come from.
     vp_summary : {"share", "count"}, default="share"
         ``y_vp`` as share or number of permeable returns.
+    add_moving : bool, default=False
+        Append the recording's discrete motion input as a last column
+        ``moving`` (1 moving, 0 standing still), so that a pipeline from raw
+        frames can hand it to an automaton as input ``v``.
     random_state : int, RandomState instance or None, default=0
         Seeds both RANSAC fits; every frame uses the same seed.
     n_jobs : int, default=None
@@ -69,6 +75,17 @@ class PerceptionSignals(FrameSignalTransformer):
         Permeability class models (when ``y_vp`` is computed).
     feature_names_out_ : ndarray of str
         The column names.
+
+    Notes
+    -----
+    ``X`` is a :class:`~skautomata.datasets.SensorRecording` or a list of
+    them. scikit-learn's cross-validation works on a recording directly:
+    ``indexable`` accepts it (it has ``__len__`` and ``__getitem__``) and
+    ``_safe_indexing`` turns a fold's indices into a list of one-frame
+    recordings, which every perception transformer accepts. Split by tour
+    with ``groups=recording.sequence_id``. Each frame's value depends only on
+    that frame and ``random_state``, never on its position, the fold or
+    ``n_jobs``.
 
     See Also
     --------
@@ -99,7 +116,7 @@ class PerceptionSignals(FrameSignalTransformer):
                  n_iter=100, max_tilt=25.0, min_inliers=30, use_laser=True,
                  line_n_iter=200, line_score="cells", no_return="max_range",
                  radius=0.5, max_half_window=60, min_neighbours=5, class_models="auto",
-                 vp_summary="share", random_state=0, n_jobs=None):
+                 vp_summary="share", add_moving=False, random_state=0, n_jobs=None):
         self.signals = signals
         self.cell_size = cell_size
         self.voxel_size = voxel_size
@@ -119,10 +136,14 @@ class PerceptionSignals(FrameSignalTransformer):
         self.min_neighbours = min_neighbours
         self.class_models = class_models
         self.vp_summary = vp_summary
+        self.add_moving = add_moving
         self.random_state = random_state
         self.n_jobs = n_jobs
 
     def _names(self):
+        return self._signal_columns() + (("moving",) if self.add_moving else ())
+
+    def _signal_columns(self):
         if self.signals is None:
             return SIGNAL_NAMES
         names = tuple(self.signals)
@@ -131,3 +152,14 @@ class PerceptionSignals(FrameSignalTransformer):
             raise ValueError(f"signals must be distinct names among {SIGNAL_NAMES}, "
                              f"got {self.signals!r}")
         return names
+
+    def _computed_names(self):
+        return self._signal_columns()
+
+    def _extra_columns(self, recordings):
+        if not self.add_moving:
+            return None
+        if any(r.moving is None for r in recordings):
+            raise ValueError("add_moving=True needs recordings with a 'moving' input")
+        return np.concatenate([np.asarray(r.moving, dtype=float)
+                               for r in recordings])[:, None]

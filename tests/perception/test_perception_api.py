@@ -129,3 +129,36 @@ def test_tags_describe_a_recording_input():
     tags = PerceptionSignals().__sklearn_tags__()
     assert not tags.input_tags.two_d_array
     assert tags.input_tags.allow_nan and tags.requires_fit
+
+
+def test_add_moving_appends_the_motion_input(scene):
+    est = PerceptionSignals(add_moving=True).set_output(transform="pandas")
+    frame = est.fit_transform(scene)
+    assert list(frame.columns) == ["y_gp", "y_o", "y_ls", "y_fs", "y_vp", "moving"]
+    np.testing.assert_array_equal(frame["moving"], scene.moving)
+    no_input = make_recording(scene.scans, scene.clouds)
+    with pytest.raises(ValueError, match="moving"):
+        est.transform(no_input)
+
+
+def test_raw_frames_to_automaton_pipeline():
+    """Raw sensors -> signals -> optimised quantiser -> stochastic automaton."""
+    from sklearn.compose import ColumnTransformer
+
+    from skautomata.automaton import StochasticAutomatonClassifier
+    from skautomata.datasets import simulate_orchard_tour
+    from skautomata.perception import SIGNAL_NAMES
+    from skautomata.quantisation import OptimisedQuantiser
+
+    train = simulate_orchard_tour(random_state=1, n_frames=300, n_cloud_points=1200)
+    test = simulate_orchard_tour(random_state=2, n_frames=300, n_cloud_points=1200)
+    quantise = ColumnTransformer([("q", OptimisedQuantiser(), list(SIGNAL_NAMES))],
+                                 remainder="passthrough", verbose_feature_names_out=False)
+    pipe = Pipeline([
+        ("signals", PerceptionSignals(add_moving=True).set_output(transform="pandas")),
+        ("quantise", quantise.set_output(transform="pandas")),
+        ("automaton", StochasticAutomatonClassifier(input_features=["moving"])),
+    ])
+    pipe.fit(train, train.zone)
+    chance = np.bincount(test.zone).max() / len(test)
+    assert pipe.score(test, test.zone) > chance
