@@ -196,15 +196,18 @@ def load_default_table():
 
     Returns
     -------
-    frame : pandas.DataFrame or None
+    table : tuple of (pandas.DataFrame, list of str) or None
+        The whole table and the names of its signal columns.
     """
     try:
         from skautomata.datasets import load_orchard_signals
     except ImportError:
         return None
     data = load_orchard_signals(as_frame=True)
-    frame = getattr(data, "frame", data)
-    return frame if isinstance(frame, pd.DataFrame) else None
+    frame = getattr(data, "frame", None)
+    if not isinstance(frame, pd.DataFrame):
+        return None
+    return frame, list(getattr(data, "feature_names", []))
 
 
 def decimate(data, max_rows):

@@ -304,7 +304,7 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
                       description="supervised GHMM: 2-component GaussianMixture per state, "
                                   "counted transitions, causal forward filter (hmmlearn)")
     if name == "hgb":
-        est = HistGradientBoostingClassifier(max_iter=50 if quick else 100,
+        est = HistGradientBoostingClassifier(max_iter=20 if quick else 100,
                                              random_state=random_state)
         return Method(name, est, description="HistGradientBoostingClassifier "
                                              "(a modern per-frame reference)")

@@ -7,8 +7,8 @@
     test rows are handed to sequence models in time order within their
     sequence.
 ``sequence``
-    Sequence-aware: whole sequences (or, when there are too few, contiguous
-    blocks of rows) go to one side, with five seeds of
+    Sequence-aware: whole sequences (or, when there are fewer than six,
+    contiguous blocks of rows) go to one side, with five seeds of
     ``GroupKFold(2, shuffle=True)``. No neighbour of a test row is trained on.
 """
 
@@ -77,7 +77,7 @@ def paper_splits(y, *, n_repeats=5, random_state=0):
     return out
 
 
-def contiguous_blocks(sequence_ids, n_samples, *, min_groups=10):
+def contiguous_blocks(sequence_ids, n_samples, *, min_sequences=6, n_blocks=10):
     """Group ids: whole sequences, or contiguous blocks when sequences are few.
 
     Parameters
@@ -86,10 +86,12 @@ def contiguous_blocks(sequence_ids, n_samples, *, min_groups=10):
         Sequence of every row (``None``: one sequence).
     n_samples : int
         Number of rows.
-    min_groups : int, default=10
-        When there are fewer sequences than this, every sequence is cut into
-        ``ceil(min_groups / n_sequences)`` contiguous blocks of (almost)
-        equal length.
+    min_sequences : int, default=6
+        With at least this many sequences, each sequence is one group.
+    n_blocks : int, default=10
+        Otherwise every sequence is cut into
+        ``ceil(n_blocks / n_sequences)`` contiguous blocks of (almost) equal
+        length.
 
     Returns
     -------
@@ -101,18 +103,18 @@ def contiguous_blocks(sequence_ids, n_samples, *, min_groups=10):
     Examples
     --------
     >>> from skautomata.benchmark import contiguous_blocks
-    >>> g, kind = contiguous_blocks(None, 8, min_groups=4)
+    >>> g, kind = contiguous_blocks(None, 8, n_blocks=4)
     >>> g.tolist(), kind
     ([0, 0, 1, 1, 2, 2, 3, 3], 'blocks')
     """
     layout = sequence_layout(sequence_ids, n_samples)
     n_seq = layout.n_sequences
     groups = np.empty(n_samples, dtype=np.int64)
-    if n_seq >= min_groups:
+    if n_seq >= min_sequences:
         for s in range(n_seq):
             groups[layout.order[layout.starts[s]:layout.starts[s + 1]]] = s
         return groups, "sequences"
-    per_seq = int(np.ceil(min_groups / max(n_seq, 1)))
+    per_seq = int(np.ceil(n_blocks / max(n_seq, 1)))
     g = 0
     for s in range(n_seq):
         rows = layout.order[layout.starts[s]:layout.starts[s + 1]]
@@ -122,7 +124,8 @@ def contiguous_blocks(sequence_ids, n_samples, *, min_groups=10):
     return groups, "blocks"
 
 
-def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min_groups=10):
+def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min_sequences=6,
+                    n_blocks=10):
     """Sequence-aware protocol: ``n_repeats`` seeds of shuffled GroupKFold(2).
 
     Parameters
@@ -135,7 +138,7 @@ def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min
         Repetitions; repetition ``r`` uses ``random_state + r``.
     random_state : int, default=0
         Base seed.
-    min_groups : int, default=10
+    min_sequences, n_blocks : int, default=6, 10
         See :func:`contiguous_blocks`.
 
     Returns
@@ -152,7 +155,8 @@ def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min
     >>> len(s), kind, len(s[0].train) + len(s[0].test)
     (10, 'blocks', 100)
     """
-    groups, kind = contiguous_blocks(sequence_ids, n_samples, min_groups=min_groups)
+    groups, kind = contiguous_blocks(sequence_ids, n_samples, min_sequences=min_sequences,
+                                     n_blocks=n_blocks)
     X0 = np.zeros((n_samples, 1))
     out = []
     for r in range(n_repeats):

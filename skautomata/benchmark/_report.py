@@ -13,7 +13,7 @@ PROTOCOL_TEXT = {
               "rows; neighbouring time steps fall on both sides, so scores are optimistic; "
               "sequence models see each test half in time order"),
     "sequence": ("sequence-aware protocol: 5 seeds of GroupKFold(2, shuffle=True) over whole "
-                 "sequences (or contiguous blocks when there are fewer than 10 sequences); no "
+                 "sequences (or 10 contiguous blocks when there are fewer than 6 sequences); no "
                  "test row has a training neighbour"),
 }
 
@@ -175,10 +175,12 @@ def _findings(result, summ, reference="automaton"):
         if svms and any(m in s.index for m in svms):
             best = s.loc[[m for m in svms if m in s.index], "accuracy_mean"]
             gap = best.max() - a["accuracy_mean"]
-            verdict = "reproduced" if gap <= 0.03 else "NOT reproduced"
-            out.append(f"- [{p}] automaton accuracy close to the best SVMs ({best.idxmax()}): "
-                       f"{a['accuracy_mean']:.3f} vs {best.max():.3f} (gap {gap:+.3f}) — "
-                       f"**{verdict}** (criterion: within 0.03).")
+            verdict = ("reproduced" if abs(gap) <= 0.03 else
+                       "NOT reproduced: the automaton is clearly better" if gap < 0 else
+                       "NOT reproduced")
+            out.append(f"- [{p}] automaton accuracy close to the best SVM ({best.idxmax()}): "
+                       f"{a['accuracy_mean']:.3f} vs {best.max():.3f} (best SVM minus automaton "
+                       f"{gap:+.3f}) — **{verdict}** (criterion: within 0.03).")
             others = [m for m in s.index if m not in svms]
             slowest = s["fit_time_mean"].idxmax()
             verdict = "reproduced" if slowest in svms else "NOT reproduced"
@@ -261,7 +263,10 @@ def markdown_summary(result):
     if len(sig):
         lines += ["## Significance: automaton vs each method (5x2cv paired t-test)", "",
                   "Dietterich (1998) t with n_repeats degrees of freedom, and Alpaydin's (1999) "
-                  "combined F; difference = automaton minus method accuracy.", "",
+                  "combined F; mean diff = automaton minus method accuracy, averaged over "
+                  "the ten folds. Dietterich's t uses only the first fold's difference in its "
+                  "numerator, so its sign can differ from the mean difference; the F-test uses "
+                  "all ten.", "",
                   "| protocol | method | mean diff | t | p (t) | F | p (F) |",
                   "|---|---|---|---|---|---|---|"]
         for _, r in sig.iterrows():

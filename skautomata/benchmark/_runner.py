@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import sklearn
 from sklearn.base import clone
+from threadpoolctl import threadpool_limits
 
 from ._methods import Method, make_methods
 from ._metrics import (brier_score, confusion_predicted_by_actual, expected_calibration_error,
@@ -33,7 +34,9 @@ class BenchmarkResult:
     Attributes
     ----------
     folds : pandas.DataFrame
-        One row per (protocol, repeat, fold, method): ``accuracy``,
+        One row per (protocol, repeat, fold, method), every fit and
+        prediction timed single-threaded (BLAS/OpenMP pools limited to one
+        thread): ``accuracy``,
         ``log_loss``, ``ece`` (top-label expected calibration error),
         ``brier`` (NaN for methods without ``predict_proba``), ``fit_time``
         and ``predict_time`` in seconds, ``error`` (empty unless the fold
@@ -53,6 +56,37 @@ class BenchmarkResult:
     methods: dict
     meta: dict = field(default_factory=dict)
     scaling: pd.DataFrame | None = None
+
+    @classmethod
+    def from_json(cls, path):
+        """Read a result back from the ``results.json`` of a report folder.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``results.json`` written by :func:`write_report`.
+
+        Returns
+        -------
+        result : BenchmarkResult
+            Same folds, labels, methods, meta and scaling, e.g. to re-render
+            a report with :func:`write_report` without re-running.
+        """
+        import json
+        from pathlib import Path
+
+        doc = json.loads(Path(path).read_text())
+        folds = pd.DataFrame(doc["folds"], columns=RESULT_COLUMNS + TIME_COLUMNS + ["confusion"])
+        for c in ["accuracy", "log_loss", "ece", "brier"] + TIME_COLUMNS:
+            folds[c] = folds[c].astype(float)
+        folds["error"] = folds["error"].fillna("").astype(str)
+        scaling = pd.DataFrame(doc["scaling"]) if doc.get("scaling") is not None else None
+        if scaling is not None:
+            for c in TIME_COLUMNS:
+                scaling[c] = scaling[c].astype(float)
+        labels = doc["meta"].get("labels_raw", doc["labels"])
+        return cls(folds=folds, labels=labels, methods=doc["methods"], meta=doc["meta"],
+                   scaling=scaling)
 
     def summary(self):
         """Mean and standard deviation of every metric per protocol and method.
@@ -113,7 +147,7 @@ class BenchmarkResult:
                                                     values=metric)
             if reference not in piv:
                 continue
-            for m in piv.columns:
+            for m in [x for x in self.methods if x in piv.columns]:
                 if m == reference:
                     continue
                 both = piv[[reference, m]].dropna()
@@ -155,7 +189,8 @@ def _warm_up(method, Xm, y, seq, tr):
     rows = tr[::max(1, len(tr) // 300)]
     params = {"sequence_ids": seq[rows]} if method.sequence else {}
     try:
-        with sklearn.config_context(enable_metadata_routing=True), warnings.catch_warnings():
+        with sklearn.config_context(enable_metadata_routing=True), warnings.catch_warnings(), \
+                threadpool_limits(limits=1):
             warnings.simplefilter("ignore")
             est = clone(method.estimator).fit(Xm[rows], y[rows], **params)
             if hasattr(est, "predict_proba"):
@@ -179,7 +214,7 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
            "fit_time": np.nan, "predict_time": np.nan,
            "confusion": np.zeros((len(labels), len(labels)), dtype=int).tolist()}
     try:
-        with sklearn.config_context(enable_metadata_routing=True):
+        with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1):
             est = clone(method.estimator)
             t0 = time.perf_counter()
             est.fit(Xm[tr], y[tr], **fit_params)
@@ -324,6 +359,7 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
             "n_sequences": int(len(np.unique(seq))), "classes": [str(c) for c in labels],
             "input_levels": [str(v) for v in input_levels], "protocol": protocol,
             "n_repeats": int(n_repeats), "sequence_protocol_groups": seq_kind,
+            "labels_raw": [c.item() if hasattr(c, "item") else c for c in labels],
             "random_state": random_state, "quick": bool(quick), "n_jobs": n_jobs,
             "scheduler": None if scheduler is None else str(scheduler),
             "python": platform.python_version(), "sklearn": sklearn.__version__,

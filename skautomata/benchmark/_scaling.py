@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import sklearn
 from sklearn.base import clone
+from threadpoolctl import threadpool_limits
 
 from ._methods import Method
 from ._runner import _warm_up
@@ -96,7 +97,7 @@ def _time_one(method: Method, X, y, seq, inp, n_train):
     tr, te = slice(0, n_train), slice(n_train, None)
     fp = {"sequence_ids": seq[tr]} if method.sequence else {}
     pp = {"sequence_ids": seq[te]} if method.sequence else {}
-    with sklearn.config_context(enable_metadata_routing=True):
+    with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1):
         est = clone(method.estimator)
         t0 = time.perf_counter()
         est.fit(Xm[tr], y[tr], **fp)

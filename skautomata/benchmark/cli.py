@@ -21,7 +21,7 @@ from ._data import UserDataError, check_table, decimate, load_default_table, rea
 from ._methods import DEFAULT_METHODS
 
 #: Column roles of the built-in orchard table, tried in order.
-_DEFAULT_ROLES = {"target": ("zone", "state", "y", "target"),
+_DEFAULT_ROLES = {"target": ("zone", "state", "target"),
                   "sequence": ("tour", "tour_id", "sequence", "sequence_id"),
                   "input": ("motion", "moving", "input", "u")}
 
@@ -86,12 +86,12 @@ def build_parser():
                    help="feature counts of the scaling study (signals replicated)")
     r.add_argument("--sizes", type=_int_list, metavar="N1,N2",
                    help="sample counts of the scaling study (default 1000,...,100000; "
-                        "quick: 250,500,1000)")
+                        "quick: 200,400,800)")
     r.add_argument("--time-budget", type=float, metavar="S",
                    help="seconds per scaling measurement (default 60; quick: 5)")
     r.add_argument("--no-scaling", action="store_true", help="skip the scaling study")
     r.add_argument("--quick", action="store_true",
-                   help="at most 600 rows, small grids, small scaling study")
+                   help="at most 500 rows, small grids, small scaling study")
     r.add_argument("--seed", type=int, default=0, help="seed of splits and estimators")
     r.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all CPUs)")
     r.add_argument("--scheduler", metavar="ADDRESS",
@@ -102,11 +102,12 @@ def build_parser():
 
 
 def _default_data(args):
-    frame = load_default_table()
-    if frame is None:
+    table = load_default_table()
+    if table is None:
         raise UserDataError("the built-in orchard table (skautomata.datasets."
                             "load_orchard_signals) is not available; pass --data FILE.csv "
                             "--target COL")
+    frame, signals = table
     cols = list(frame.columns)
 
     def pick(role, given):
@@ -120,8 +121,9 @@ def _default_data(args):
                             "pass --target")
     sequence = pick("sequence", args.sequence)
     inp = pick("input", args.input)
+    columns = args.columns or ([c for c in signals if c not in args.drop] or None)
     return check_table(frame, target=target, sequence=sequence, input=inp,
-                       columns=args.columns, drop=args.drop, name="built-in orchard table")
+                       columns=columns, drop=args.drop, name="built-in orchard table")
 
 
 def _run(args):
@@ -139,7 +141,7 @@ def _run(args):
     if args.repeats < 1:
         raise UserDataError("--repeats must be at least 1")
     if args.quick:
-        data = decimate(data, 600)
+        data = decimate(data, 500)
     still_level = 0
     if args.still is not None:
         if data.input_values is None:
@@ -167,7 +169,7 @@ def _run(args):
 
         from ._methods import make_methods
 
-        sizes = args.sizes or ([250, 500, 1000] if args.quick else
+        sizes = args.sizes or ([200, 400, 800] if args.quick else
                                [1000, 3000, 10000, 30000, 100000])
         budget = args.time_budget or (5.0 if args.quick else 60.0)
         inp = None

@@ -87,3 +87,16 @@ def test_missing_file_as_a_subprocess(tmp_path):
                           capture_output=True, text=True, env=env, cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip().endswith("not found") and "Traceback" not in proc.stderr
+
+
+def test_results_json_round_trip(quick_report, tmp_path):
+    from skautomata.benchmark import BenchmarkResult, write_report
+
+    _, out = quick_report
+    res = BenchmarkResult.from_json(out / "results.json")
+    assert len(res.folds) == 4 * 20 and res.scaling is not None
+    again = pd.read_csv(out / "results.csv")
+    np.testing.assert_allclose(res.folds["accuracy"], again["accuracy"])
+    paths = write_report(res, tmp_path / "again")
+    assert (tmp_path / "again" / "summary.md").read_text() == (out / "summary.md").read_text()
+    assert "scaling.png" in paths

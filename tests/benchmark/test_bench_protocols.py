@@ -30,7 +30,7 @@ def test_sequence_splits_keep_sequences_whole():
 
 def test_blocks_are_contiguous_when_sequences_are_few():
     ids = np.array([0] * 30 + [1] * 20)
-    groups, kind = contiguous_blocks(ids, 50, min_groups=10)
+    groups, kind = contiguous_blocks(ids, 50, n_blocks=10)
     assert kind == "blocks"
     for g in np.unique(groups):
         rows = np.flatnonzero(groups == g)

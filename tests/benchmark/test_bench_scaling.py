@@ -1,0 +1,33 @@
+"""The scaling study's data growth and budget logic (no timing assertions)."""
+
+import numpy as np
+
+from skautomata.benchmark import make_methods, replicate_features, run_scaling, tile_rows
+from skautomata.datasets import make_quantisation_demo
+
+
+def test_replicate_features_as_the_paper():
+    X = np.arange(10.0).reshape(2, 5)
+    wide = replicate_features(X, 15)
+    for k in range(3):
+        np.testing.assert_array_equal(wide[:, 5 * k:5 * (k + 1)], X)
+
+
+def test_tile_rows_new_sequences_and_small_jitter():
+    X, y = make_quantisation_demo(100, random_state=0)
+    seq = np.repeat([5, 9], 50)
+    Xt, yt, st, it = tile_rows(X, y, seq, None, 250, jitter=1e-3)
+    assert Xt.shape == (250, 2) and it is None
+    np.testing.assert_array_equal(yt, np.tile(y, 3)[:250])
+    assert len(np.unique(st)) == 5  # every copy gets its own sequences (the last is cut)
+    assert not np.any(np.isin(st[:100], st[100:200]))
+    assert np.abs(Xt[:100] - X).max() < 0.01 * X.std(axis=0).max()
+
+
+def test_budget_stops_growth():
+    X, y = make_quantisation_demo(300, random_state=0)
+    df = run_scaling(make_methods(["adaboost"]), X, y, feature_counts=(2,),
+                     sample_sizes=(100, 200, 400), time_budget=0.0, verbose=False)
+    samples = df[df["study"] == "samples"]
+    assert samples["status"].tolist() == ["over budget", "skipped", "skipped"]
+    assert samples["fit_time"].notna().tolist() == [True, False, False]
