@@ -52,13 +52,16 @@ def main(argv=None):
     names, cfg, models = signals._names(), signals._cfg_, signals.class_models_
     seed = signals._seed()
 
-    core, api = [], []
+    core = []
     for _ in range(args.repeats):
-        for i, item in enumerate(items):
+        for item in items:
             t0 = time.perf_counter()
             frame_signals(item, names, cfg, models, seed)
             core.append(time.perf_counter() - t0)
-            one = rec[i]
+    frames = [rec[i] for i in range(len(rec))]
+    api = []
+    for _ in range(args.repeats):
+        for one in frames:
             t0 = time.perf_counter()
             signals.transform(one)
             api.append(time.perf_counter() - t0)

@@ -20,6 +20,23 @@ class Plane(NamedTuple):
 
     ``normal`` is a unit vector pointing up (positive z), so ``normal . x +
     offset`` is the signed height of ``x`` above the plane.
+
+    Attributes
+    ----------
+    normal : ndarray of shape (3,)
+        Unit normal ``n``.
+    offset : float
+        Distance term ``p``.
+    n_inliers : int
+        Points within the inlier distance when the plane was fitted.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.perception import Plane
+    >>> plane = Plane(np.array([0.0, 0.0, 1.0]), -0.5, 0)   # the plane z = 0.5
+    >>> plane.height(np.array([[1.0, 2.0, 1.5]]))
+    array([1.])
     """
 
     normal: np.ndarray
@@ -150,6 +167,17 @@ def fit_plane_ransac(points, *, n_iter=100, threshold=0.2, max_tilt=25.0,
     -------
     plane : Plane or None
         ``None`` when no acceptable plane exists.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.perception import fit_plane_ransac
+    >>> rng = np.random.default_rng(0)
+    >>> ground = np.column_stack([rng.uniform(0, 10, (500, 2)), np.full(500, -0.3)])
+    >>> clutter = rng.uniform(0, 3, (300, 3))
+    >>> plane = fit_plane_ransac(np.vstack([ground, clutter]), seed=1)
+    >>> bool(np.allclose(plane.normal, [0, 0, 1])), round(plane.offset, 3)
+    (True, 0.3)
     """
     points = np.ascontiguousarray(points, dtype=np.float64)
     if points.shape[0] < max(3, min_inliers):

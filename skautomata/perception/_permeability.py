@@ -97,6 +97,14 @@ class PermeabilityModels:
     covariances : ndarray of shape (2, 2, 2)
     source : str
         ``"default"`` or ``"labels"`` (fitted from ``scan_labels``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.perception import DEFAULT_MODELS
+    >>> edge, leaves = [-3.0, -2.0], [-0.4, -0.8]   # (log10(l2/l1), log10(sqrt(l2)))
+    >>> DEFAULT_MODELS.predict(np.array([edge, leaves])).tolist()   # 0 solid, 1 permeable
+    [0, 1]
     """
 
     means: np.ndarray

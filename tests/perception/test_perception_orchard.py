@@ -115,3 +115,13 @@ def test_carmen_laser_signals_compute_for_every_scan(path):
     assert np.nanmin(vp) >= 0 and np.nanmax(vp) <= 1
     # corridors and rooms differ: free space varies strongly along a log
     assert fs.std() > 0.2 * fs.mean()
+
+
+@pytest.mark.skipif(not CARMEN, reason="CARMEN logs not available")
+def test_carmen_without_stereo_gives_all_five_signals():
+    from skautomata.perception import PerceptionSignals
+    rec = load_carmen_log(CARMEN[0])[:40]
+    out = PerceptionSignals().fit_transform(rec)
+    assert out.shape == (40, 5)
+    assert np.isnan(out[:, 0]).all()             # no cloud, no ground plane
+    assert (out[:, 1] > 0).all()                 # laser returns above the nominal ground
