@@ -162,3 +162,13 @@ def test_raw_frames_to_automaton_pipeline():
     pipe.fit(train, train.zone)
     chance = np.bincount(test.zone).max() / len(test)
     assert pipe.score(test, test.zone) > chance
+
+
+def test_grid_search_over_a_perception_parameter(scene):
+    from sklearn.model_selection import GridSearchCV
+    pipe = Pipeline([("signals", PerceptionSignals(signals=["y_o", "y_fs"])),
+                     ("clf", DecisionTreeClassifier(random_state=0))])
+    search = GridSearchCV(pipe, {"signals__d_max": [0.15, 0.3]}, cv=KFold(2))
+    search.fit(scene, scene.zone)
+    assert search.best_estimator_.named_steps["signals"].d_max in (0.15, 0.3)
+    assert search.best_score_ > 0.8

@@ -99,3 +99,29 @@ def test_heron_matches_two_sides_and_angle(a, b, angle):
     expected = 0.5 * a * b * np.sin(angle)
     np.testing.assert_allclose(heron_areas(np.array([a]), np.array([b]), np.array([c])),
                                [expected], rtol=1e-6, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.05, 7.9), min_size=361, max_size=361),
+       st.floats(0.1, 3.0), st.floats(-np.pi, np.pi))
+def test_free_space_scales_quadratically_and_ignores_rotation(ranges, k, turn):
+    from skautomata.perception import free_space
+    r = np.asarray(ranges)
+    angles = np.linspace(-np.pi / 2, np.pi / 2, 361)
+    base = free_space(r, angles, np.inf, no_return="zero")
+    assert np.isclose(free_space(k * r, angles, np.inf, no_return="zero"), k * k * base)
+    assert np.isclose(free_space(r, angles + turn, np.inf, no_return="zero"), base)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 12))
+def test_strongest_line_is_exact_and_symmetric_on_small_grids(seed, n_cells):
+    rng = np.random.default_rng(seed)
+    grid = np.zeros((12, 12), dtype=int)
+    grid.flat[rng.choice(144, n_cells, replace=False)] = 1
+    # few cells: every pair is tried, so transposing or flipping the grid
+    # (which maps lines to lines) cannot change the score
+    score = strongest_line(grid, n_iter=100)
+    assert 2 <= score <= n_cells
+    assert strongest_line(grid.T, n_iter=100) == score
+    assert strongest_line(grid[::-1], n_iter=100) == score

@@ -33,8 +33,9 @@ def test_fig12_zones_separate_on_the_default_tour(default_tour):
     fs, o, gp, ls, vp = (m[c] for c in ("y_fs", "y_o", "y_gp", "y_ls", "y_vp"))
     # free space: widest in the open field, narrowest between dense trees
     assert fs[1] > fs[2] > fs[3] and fs[4] > fs[3] and fs[1] > fs[4]
-    # open field and sparse trees look alike (the paper's aliasing 1 vs 4)
-    assert abs(fs[1] - fs[4]) < abs(fs[1] - fs[3]) / 5
+    # open field and sparse trees look alike (the paper's aliasing 1 vs 4):
+    # sparse trees are nearer the open field than any other zone
+    assert abs(fs[4] - fs[1]) < min(abs(fs[4] - fs[2]), abs(fs[4] - fs[3]))
     # obstacles: most in dense trees, then sparse trees, fewest in the open
     assert o[3] > o[4] > o[1] and o[2] > o[1]
     # crowns and branches hide the ground in the dense rows
