@@ -212,8 +212,9 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
         n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
         if n_workers == 1 or len(items) < 2:
             return frame_block(items, 0, names, self._cfg_, models, seed)
+        # threads: the numba kernels release the GIL and frames need no pickling
         bounds = np.linspace(0, len(items), 4 * n_workers + 1).astype(int)
-        blocks = Parallel(n_jobs=n_workers)(
+        blocks = Parallel(n_jobs=n_workers, prefer="threads")(
             delayed(frame_block)(items[a:b], a, names, self._cfg_, models, seed)
             for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
         return np.vstack(blocks)

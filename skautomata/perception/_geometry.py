@@ -51,7 +51,7 @@ class Plane(NamedTuple):
 NOMINAL_GROUND = Plane(UP, 0.0, 0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ransac_plane_kernel(points, n_iter, threshold, min_up, n_score, seed):
     np.random.seed(seed)
     m = points.shape[0]
@@ -110,7 +110,7 @@ def _ransac_plane_kernel(points, n_iter, threshold, min_up, n_score, seed):
     return best, best_count
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _inlier_moments(points, plane, threshold):
     """Count, mean and scatter matrix of the points within ``threshold``."""
     count = 0
@@ -228,7 +228,7 @@ def n_cells(value_range, size):
     return max(1, int(np.ceil((high - low) / size - 1e-9)))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _line_score(cx, cy, w, i, j):
     dx = cx[j] - cx[i]
     dy = cy[j] - cy[i]
@@ -246,7 +246,7 @@ def _line_score(cx, cy, w, i, j):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ransac_line_kernel(cx, cy, w, n_iter, seed):
     m = cx.shape[0]
     best = 0.0

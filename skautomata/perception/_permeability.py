@@ -23,7 +23,7 @@ SOLID_HITS = (HIT_TRUNK, HIT_PERSON, HIT_STRUCTURE)
 _TINY = 1e-10  # m^2: floor of l2 so that a perfect line has a finite log
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _saliency_kernel(x, y, r, valid, step, max_half_window, radius, min_neighbours):
     n = x.shape[0]
     out = np.full((n, 2), np.nan)
