@@ -9,7 +9,14 @@ import pandas as pd
 
 
 class UserDataError(ValueError):
-    """A problem with the user's table, reported as one line without traceback."""
+    """A problem with the user's table, reported as one line without traceback.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import UserDataError
+    >>> isinstance(UserDataError("column 'zone' not found"), ValueError)
+    True
+    """
 
 
 @dataclass
@@ -29,6 +36,15 @@ class BenchmarkData:
     feature_names : list of str
     name : str
         Description for the report.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skautomata.benchmark import check_table
+    >>> df = pd.DataFrame({"s": [0.1, 0.2, 0.3, 0.4], "z": [1, 1, 2, 2], "tour": [0, 0, 1, 1]})
+    >>> data = check_table(df, target="z", sequence="tour")
+    >>> data.feature_names, data.sequence_ids.tolist()
+    (['s'], [0, 0, 1, 1])
     """
 
     X: np.ndarray

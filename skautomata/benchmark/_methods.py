@@ -55,6 +55,13 @@ class Method:
         Reads the discrete input column (appended as the last column).
     description : str
         One line for the report.
+
+    Examples
+    --------
+    >>> from sklearn.tree import DecisionTreeClassifier
+    >>> from skautomata.benchmark import Method
+    >>> Method("tree", DecisionTreeClassifier(max_depth=3), description="a shallow tree").sequence
+    False
     """
 
     name: str

@@ -36,6 +36,13 @@ class Split:
         Repetition (0..n_repeats-1) and fold (0 or 1).
     train, test : ndarray of int
         Row indices, ascending (hence time order inside each sequence).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.benchmark import Split
+    >>> Split("paper", 0, 1, np.array([0, 2]), np.array([1, 3])).test.tolist()
+    [1, 3]
     """
 
     protocol: str

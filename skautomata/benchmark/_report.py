@@ -152,6 +152,15 @@ def scaling_slopes(scaling):
     -------
     slopes : pandas.DataFrame
         ``fit_slope`` and ``predict_slope`` per method.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skautomata.benchmark import scaling_slopes
+    >>> df = pd.DataFrame({"study": "samples", "method": "m", "n_samples": [10, 100],
+    ...                    "fit_time": [1.0, 100.0], "predict_time": [1.0, 10.0]})
+    >>> scaling_slopes(df)[["fit_slope", "predict_slope"]].round(6).values.tolist()
+    [[2.0, 1.0]]
     """
     rows = []
     for m, g in scaling[scaling["study"] == "samples"].groupby("method", sort=False):
@@ -221,6 +230,15 @@ def markdown_summary(result):
     Returns
     -------
     text : str
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import markdown_summary, run_benchmark
+    >>> X, y = make_quantisation_demo(200, random_state=0)
+    >>> res = run_benchmark(X, y, methods=["adaboost"], n_repeats=1, verbose=False)
+    >>> markdown_summary(res).splitlines()[0]
+    '# skautomata benchmark: data'
     """
     summ = result.summary()
     meta = result.meta

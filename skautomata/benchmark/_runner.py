@@ -49,6 +49,20 @@ class BenchmarkResult:
         Data, protocol and machine description.
     scaling : pandas.DataFrame or None
         Filled by :func:`run_scaling` when requested.
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import run_benchmark
+    >>> X, y = make_quantisation_demo(300, random_state=0)
+    >>> res = run_benchmark(X, y, methods=["adaboost", "ghmm"], protocol="paper",
+    ...                     verbose=False)
+    >>> res.summary().index.tolist()
+    [('paper', 'adaboost'), ('paper', 'ghmm')]
+    >>> res.mean_confusion("paper", "ghmm").shape
+    (3, 3)
+    >>> res.significance(reference="ghmm")[["method", "n_repeats"]].values.tolist()
+    [['adaboost', 5]]
     """
 
     folds: pd.DataFrame

@@ -164,6 +164,14 @@ def _run(args):
                                still_level=still_level, data_name=data.name)
     except ValueError as exc:  # unknown method names and the like
         raise UserDataError(str(exc).splitlines()[0]) from None
+    except ImportError as exc:  # --scheduler without the optional extra
+        raise UserDataError(str(exc).splitlines()[0]) from None
+    except (OSError, TimeoutError) as exc:
+        if args.scheduler is None:
+            raise
+        raise UserDataError(f"cannot use the Dask scheduler {args.scheduler!r}: "
+                            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                            ) from None
     if not args.no_scaling:
         import numpy as np
 

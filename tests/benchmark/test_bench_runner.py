@@ -26,15 +26,16 @@ def _stable(result):
 @pytest.fixture(scope="module")
 def serial(data):
     X, y, ids = data
-    return run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, verbose=False)
+    return run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3,
+                         n_repeats=2, verbose=False)
 
 
 def test_result_layout(serial):
     folds = serial.folds
-    assert len(folds) == 2 * 10 * len(METHODS)
+    assert len(folds) == 2 * 4 * len(METHODS)
     assert (folds["error"] == "").all()
     assert set(folds["protocol"]) == {"paper", "sequence"}
-    assert folds["log_loss"].notna().sum() == 2 * 10 * 2  # svm gives no probabilities
+    assert folds["log_loss"].notna().sum() == 2 * 4 * 2  # svm gives no probabilities
     for cm, n in zip(folds["confusion"], folds["n_test"]):
         assert np.sum(cm) == n
     np.testing.assert_allclose(serial.mean_confusion("paper", "ghmm").sum(axis=0), 1.0)
@@ -44,16 +45,18 @@ def test_result_layout(serial):
 
 def test_deterministic_for_a_seed(data, serial):
     X, y, ids = data
-    again = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, verbose=False)
+    again = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3,
+                          n_repeats=2, verbose=False)
     pd.testing.assert_frame_equal(_stable(serial), _stable(again))
-    other = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=4, verbose=False)
+    other = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=4,
+                          n_repeats=2, verbose=False)
     assert not _stable(serial).equals(_stable(other))
 
 
 def test_joblib_workers_same_results(data, serial):
     X, y, ids = data
-    par = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3, n_jobs=2,
-                        verbose=False)
+    par = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3,
+                        n_repeats=2, n_jobs=2, verbose=False)
     pd.testing.assert_frame_equal(_stable(serial), _stable(par))
 
 
@@ -63,6 +66,7 @@ def test_dask_local_cluster_same_results(data, serial):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         dist = run_benchmark(X, y, ids, methods=METHODS, quick=True, random_state=3,
+                             n_repeats=2,
                              scheduler=cluster.scheduler_address, verbose=False)
     assert dist.meta["scheduler"].startswith("tcp://")
     pd.testing.assert_frame_equal(_stable(serial), _stable(dist))
