@@ -79,12 +79,15 @@ def as_recordings(X):
     start = 0
     for rec in recordings:
         try:
-            rec.validate()
-            for i in range(len(rec)):
-                cloud = np.asarray(rec.clouds[i])
+            for i, cloud in enumerate(rec.clouds):
+                try:
+                    cloud = np.asarray(cloud)
+                except (TypeError, ValueError) as exc:
+                    raise ValueError(f"frame {i}: point cloud is not an array ({exc})")
                 if not (np.issubdtype(cloud.dtype, np.number) or cloud.size == 0):
                     raise ValueError(f"frame {i}: point cloud is not numeric "
                                      f"(dtype {cloud.dtype})")
+            rec.validate()
             if not np.issubdtype(np.asarray(rec.scans).dtype, np.number):
                 raise ValueError("scans are not numeric")
         except ValueError as exc:
@@ -121,7 +124,8 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
         params = cls._get_param_names()
-        cls._parameter_constraints = {p: PARAMETER_CONSTRAINTS[p] for p in params}
+        cls._parameter_constraints = {p: PARAMETER_CONSTRAINTS.get(p, "no_validation")
+                                      for p in params}
 
     # -- configuration -------------------------------------------------------
     def _names(self):

@@ -123,6 +123,10 @@ def test_malformed_container_names_the_frame(scene):
     text.clouds[1] = np.array([["a", "b", "c"]])
     with pytest.raises(ValueError, match="frame 1"):
         fitted.transform(text)
+    ragged = scene[:3]
+    ragged.clouds[2] = [[1.0, 2.0, 3.0], [1.0, 2.0]]
+    with pytest.raises(ValueError, match="frame 2"):
+        fitted.transform(ragged)
 
 
 def test_tags_describe_a_recording_input():
