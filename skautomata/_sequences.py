@@ -25,19 +25,18 @@ class SequenceLayout:
         Sequence ``s`` occupies ``order[starts[s]:starts[s + 1]]``.
     labels : ndarray of shape (n_sequences,)
         The id of each sequence, in order of first appearance.
+    is_identity : bool
+        Whether ``order`` is ``0, 1, ..., n - 1`` (nothing to gather or scatter).
     """
 
     order: np.ndarray
     starts: np.ndarray
     labels: np.ndarray
+    is_identity: bool = False
 
     @property
     def n_sequences(self) -> int:
         return len(self.labels)
-
-    @property
-    def is_identity(self) -> bool:
-        return bool(np.array_equal(self.order, np.arange(len(self.order))))
 
     def gather(self, array):
         """Rows of ``array`` in sequence-major order."""
@@ -77,7 +76,7 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     if sequence_ids is None:
         return SequenceLayout(order=np.arange(n_samples, dtype=np.int64),
                               starts=np.array([0, n_samples], dtype=np.int64),
-                              labels=np.array([0]))
+                              labels=np.array([0]), is_identity=True)
     ids = np.asarray(sequence_ids)
     if ids.ndim != 1:
         raise ValueError(f"sequence_ids must be 1-D, got shape {ids.shape}")
@@ -95,7 +94,7 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     if n_samples == 0:
         return SequenceLayout(order=np.arange(0, dtype=np.int64),
                               starts=np.array([0], dtype=np.int64),
-                              labels=ids[:0])
+                              labels=ids[:0], is_identity=True)
     uniques, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
     # number sequences by first appearance so results read in the caller's order
     rank = np.empty(len(uniques), dtype=np.int64)
@@ -105,4 +104,5 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     counts = np.bincount(code, minlength=len(uniques))
     starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     labels = uniques[np.argsort(first, kind="stable")]
-    return SequenceLayout(order=order, starts=starts, labels=labels)
+    identity = bool(np.all(order[1:] > order[:-1]))
+    return SequenceLayout(order=order, starts=starts, labels=labels, is_identity=identity)

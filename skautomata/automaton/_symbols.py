@@ -10,6 +10,7 @@ no Python loop over rows.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 _MAX_KEY = 2**62
 
@@ -32,12 +33,38 @@ class ColumnCodes:
     def __init__(self, X: np.ndarray):
         self.values = [np.unique(X[:, j]) for j in range(X.shape[1])]
         self.sizes = np.array([len(v) for v in self.values], dtype=np.int64)
+        # Levels are usually a short run of integers: then a direct table is
+        # ten times faster than a binary search per row.
+        self._tables = [_dense_table(v) for v in self.values]
 
     def encode(self, X: np.ndarray) -> np.ndarray:
         out = np.empty(X.shape, dtype=np.int64)
         for j, values in enumerate(self.values):
-            out[:, j] = _lookup(values, X[:, j])
+            table = self._tables[j]
+            if table is None:
+                out[:, j] = _lookup(values, X[:, j])
+            else:
+                _encode_dense(X[:, j], values[0], table, len(values), out[:, j])
         return out
+
+
+@njit(cache=True)
+def _encode_dense(column, first, table, unseen, out):
+    for i in range(column.shape[0]):
+        offset = column[i] - first
+        out[i] = table[offset] if 0 <= offset < table.shape[0] else unseen
+
+
+def _dense_table(values: np.ndarray):
+    """code = table[value - values[0]] when the values span a small integer range."""
+    if len(values) == 0 or values.dtype.kind not in "iu":
+        return None
+    span = int(values[-1]) - int(values[0]) + 1
+    if span > 4 * len(values) + 1024:
+        return None
+    table = np.full(span, len(values), dtype=np.int64)
+    table[values - values[0]] = np.arange(len(values))
+    return table
 
 
 def _lookup(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:

@@ -187,7 +187,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                 raise ValueError(
                     f"X must hold integer-coded symbols (e.g. OptimisedQuantiser levels); "
                     f"X[{i}, {j}] = {X[i, j]!r} is not an integer")
-        return X.astype(np.int64)
+        return X.astype(np.int64, copy=False)
 
     def _validate_X(self, X):
         return self._as_levels(validate_data(self, X, reset=False, dtype="numeric"))
@@ -510,7 +510,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         n_states = len(self.classes_)
         base, lik, M = np.empty(n_states), np.empty(n_states), np.empty((n_states, n_states))
         O, T, _ = self._args()
-        log_scale = _step_matrix(0, W, V, O, T, *self._sparse(), 0, base, lik, M)
+        log_scale = _step_matrix(0, W, V, O, T, *self._sparse(), 0, base, lik, M, n_states)
         return M * np.exp(log_scale)
 
     def observer(self):

@@ -29,38 +29,50 @@ output-free, so all three agree on the segments.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit
 
 _RESCALE_BELOW = 1e-150
+# Reassociation and contraction only: inf and NaN keep their IEEE meaning.
+_FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
-@njit(cache=True)
-def _emission(k, W, O, base):
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _emission(k, W, O, base, n_states):
     """base[z] = prod_j O[j, W[k, j], z], rescaled against underflow; returns log of the scale."""
-    n_states = base.shape[0]
     log_scale = 0.0
+    m = W.shape[1]
+    if m == 0:
+        for z in range(n_states):
+            base[z] = 1.0
+        return log_scale
+    w = W[k, 0]
     for z in range(n_states):
-        base[z] = 1.0
-    for j in range(W.shape[1]):
-        w = W[k, j]
+        base[z] = O[0, w, z]
+    for j in range(1, m):
+        # rescale the running product before it can underflow; a single
+        # table entry (or the final product) cannot.
         peak = 0.0
         for z in range(n_states):
-            base[z] *= O[j, w, z]
             if base[z] > peak:
                 peak = base[z]
         if 0.0 < peak < _RESCALE_BELOW:
             for z in range(n_states):
                 base[z] /= peak
             log_scale += np.log(peak)
+        w = W[k, j]
+        for z in range(n_states):
+            base[z] *= O[j, w, z]
     return log_scale
 
 
-@njit(cache=True)
-def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik):
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik, n_states):
     """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale)."""
-    log_scale = _emission(k, W, O, base)
-    for z in range(lik.shape[0]):
+    log_scale = _emission(k, W, O, base, n_states)
+    for z in range(n_states):
         lik[z] = base[z]
     if has_sparse:
         p = W[k, 0]
@@ -69,17 +81,20 @@ def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik):
     return log_scale
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
                       ent_val, filtered, predicted, store_predicted, step_loglik,
-                      want_loglik, mode, final):
-    n_states = P0.shape[0]
+                      want_loglik, mode, final, n_states):
+    # The prediction is carried unnormalised and rescaled only when its mass
+    # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
+    # double the latency of a step. Every output row is still normalised.
     pred = init.copy()
     base = np.empty(n_states)
     lik = np.empty(n_states)
     nxt = np.empty(n_states)
     for k in range(lo, hi):
-        log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik)
+        log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
+                                n_states)
         s = 0.0
         for z in range(n_states):
             s += pred[z] * lik[z]
@@ -99,14 +114,27 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
         if store_predicted:
             for z in range(n_states):
                 predicted[k, z] = pred[z]
+        if want_loglik:
+            if md == 0:
+                mass = 0.0
+                for z in range(n_states):
+                    mass += pred[z]
+                step_loglik[k] = np.log(s) - np.log(mass) + log_scale
+            else:
+                step_loglik[k] = -np.inf
         v = V[k]
         for zn in range(n_states):
             nxt[zn] = 0.0
         if md == 2:
+            mass = 0.0
             for z in range(n_states):
-                filtered[k, z] = pred[z]
+                mass += pred[z]
+            inv = 1.0 / mass
+            for z in range(n_states):
+                filtered[k, z] = pred[z] * inv
+                b = pred[z] * inv
                 for zn in range(n_states):
-                    nxt[zn] += pred[z] * T[v, z, zn]
+                    nxt[zn] += b * T[v, z, zn]
         else:
             inv = 1.0 / s
             for z in range(n_states):
@@ -118,29 +146,27 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
                 p = W[k, 0]
                 for e in range(ptr[p], ptr[p + 1]):
                     nxt[ent_to[e]] += pred[ent_from[e]] * ent_val[e]
-        if want_loglik:
-            step_loglik[k] = np.log(s) + log_scale if md == 0 else -np.inf
-        total = 0.0
+            if s < 1e-30 or s > 1e30:
+                for zn in range(n_states):
+                    nxt[zn] *= inv
         for zn in range(n_states):
-            total += nxt[zn]
-        inv = 1.0 / total
-        for zn in range(n_states):
-            pred[zn] = nxt[zn] * inv
+            pred[zn] = nxt[zn]
+    mass = 0.0
     for z in range(n_states):
-        final[z] = pred[z]
+        mass += pred[z]
+    for z in range(n_states):
+        final[z] = pred[z] / mass
 
 
-@njit(cache=True)
-def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
-                   want_loglik, store_predicted):
-    """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
-
-    Returns filtered (n, N), predicted (n, N) or (0, N), per-step
-    log-likelihood (n,) (zeros unless ``want_loglik``), mode (n,) and the
-    prediction after each sequence's last step (n_sequences, N).
-    """
+# Flags and the number of states are closure constants, so each compiled
+# variant has its dead branches removed and its state loops unrolled: a runtime
+# flag inside the step loop costs up to 4x, a runtime state count another 2x.
+# numba's disk cache keys closures by their cell contents, so every variant
+# compiles once per machine, on first use.
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+                 want_loglik, store_predicted, n_states):
     n = W.shape[0]
-    n_states = P0.shape[0]
     filtered = np.empty((n, n_states))
     predicted = np.empty((n if store_predicted else 0, n_states))
     step_loglik = np.zeros(n)
@@ -150,15 +176,38 @@ def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_
     for s in range(n_seq):
         _forward_sequence(starts[s], starts[s + 1], W, V, O, T, P0, init, has_sparse, ptr,
                           ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
-                          step_loglik, want_loglik, mode, final[s])
+                          step_loglik, want_loglik, mode, final[s], n_states)
     return filtered, predicted, step_loglik, mode, final
 
 
-@njit(cache=True)
-def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik, M):
+@functools.lru_cache(maxsize=None)
+def _make_forward(has_sparse, want_loglik, store_predicted, n_states):
+    @njit(cache=True, fastmath=_FAST)
+    def kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val):
+        return _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
+                            ent_val, want_loglik, store_predicted, n_states)
+    return kernel
+
+
+def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+                   want_loglik, store_predicted):
+    """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
+
+    Returns filtered (n, N), predicted (n, N) or (0, N) (unnormalised rows),
+    per-step log-likelihood (n,) (zeros unless ``want_loglik``), mode (n,)
+    and the normalised prediction after each sequence's last step
+    (n_sequences, N); each sequence starts from ``init``.
+    """
+    kernel = _make_forward(bool(has_sparse), bool(want_loglik), bool(store_predicted),
+                           int(P0.shape[0]))
+    return kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val)
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik, M,
+                 n_states):
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
-    n_states = base.shape[0]
     v = V[k]
     if md == 2:
         for z in range(n_states):
@@ -166,7 +215,8 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
             for zn in range(n_states):
                 M[z, zn] = T[v, z, zn]
         return 0.0
-    log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik)
+    log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
+                                n_states)
     for z in range(n_states):
         for zn in range(n_states):
             M[z, zn] = base[z] * T[v, z, zn]
@@ -177,13 +227,22 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
     return log_scale
 
 
-@njit(cache=True)
-def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
-    """Smoothed P(z_k | whole sequence) and the mode of each step."""
+@functools.lru_cache(maxsize=None)
+def _make_forward_backward(has_sparse, n_states):
+    @njit(cache=True, fastmath=_FAST)
+    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val):
+        filtered, predicted, _, mode, _ = _forward_all(
+            W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val, False, True,
+            n_states)
+        return _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
+                         filtered, predicted, mode, n_states)
+    return kernel
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
+              filtered, predicted, mode, n_states):
     n = W.shape[0]
-    n_states = P0.shape[0]
-    filtered, predicted, _, mode, _ = forward_filter(
-        W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val, False, True)
     smoothed = np.empty((n, n_states))
     beta = np.empty(n_states)
     new_beta = np.empty(n_states)
@@ -195,7 +254,7 @@ def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, 
         for k in range(hi - 1, lo - 1, -1):
             md = mode[k]
             _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md,
-                         base, lik, M)
+                         base, lik, M, n_states)
             if k == hi - 1 or mode[k + 1] == 1:
                 # last step of a segment: no successor, only the output term
                 for z in range(n_states):
@@ -225,15 +284,16 @@ def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, 
     return smoothed, mode
 
 
-@njit(cache=True)
-def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode):
-    """Most probable state path (state indices) and its log-probability per sequence.
+def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
+    """Smoothed P(z_k | whole sequence) and the mode of each step."""
+    kernel = _make_forward_backward(bool(has_sparse), int(P0.shape[0]))
+    return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val)
 
-    ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
-    from P0 at mode-1 steps, mode-2 steps carry no output.
-    """
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode,
+             n_states):
     n = W.shape[0]
-    n_states = P0.shape[0]
     path = np.empty(n, dtype=np.int64)
     back = np.zeros((n, n_states), dtype=np.int64)
     n_seq = starts.shape[0] - 1
@@ -250,7 +310,7 @@ def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, 
             delta[z] = log_p0[z]
         for k in range(lo, hi):
             log_scale = _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to,
-                                     ent_val, mode[k], base, lik, M)
+                                     ent_val, mode[k], base, lik, M, n_states)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
                 best, arg = -np.inf, 0
@@ -281,3 +341,22 @@ def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, 
         for k in range(hi - 1, lo, -1):
             path[k - 1] = back[k, path[k]]
     return path, log_prob
+
+
+@functools.lru_cache(maxsize=None)
+def _make_viterbi(has_sparse, n_states):
+    @njit(cache=True, fastmath=_FAST)
+    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode):
+        return _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
+                        mode, n_states)
+    return kernel
+
+
+def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode):
+    """Most probable state path (state indices) and its log-probability per sequence.
+
+    ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
+    from P0 at mode-1 steps, mode-2 steps carry no output.
+    """
+    kernel = _make_viterbi(bool(has_sparse), int(P0.shape[0]))
+    return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode)
