@@ -9,7 +9,8 @@ computes their five perception signals. Takes a minute or two on one core.
 import argparse
 import time
 
-from skautomata.perception._signal_table import TABLE_PATH, write_signal_table
+from skautomata.perception import write_signal_table
+from skautomata.perception._signal_table import TABLE_PATH
 
 
 def main(argv=None):

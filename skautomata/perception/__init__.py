@@ -9,6 +9,9 @@ list of them) and gives one row per frame:
 * :class:`FreeSpaceSignal`               ``y_fs``, area spanned by the scan
 * :class:`VegetationPermeabilitySignal`  ``y_vp``, share of foliage returns
 * :class:`PerceptionSignals`             all five as named columns
+
+:func:`make_signal_table` / :func:`write_signal_table` rebuild the table that
+:func:`skautomata.datasets.load_orchard_signals` ships.
 """
 
 from ._base import SIGNAL_NAMES
@@ -19,11 +22,13 @@ from ._linear import LinearStructureSignal
 from ._obstacles import ObstacleSignal
 from ._permeability import (DEFAULT_MODELS, PermeabilityModels,
                             VegetationPermeabilitySignal, saliency_features)
+from ._signal_table import make_signal_table, write_signal_table
 from ._signals import PerceptionSignals
 
 __all__ = [
     "DEFAULT_MODELS", "FreeSpaceSignal", "GroundPlaneSignal", "LinearStructureSignal",
     "ObstacleSignal", "PerceptionSignals", "PermeabilityModels", "Plane",
     "SIGNAL_NAMES", "VegetationPermeabilitySignal", "fit_plane_ransac", "free_space",
-    "heron_areas", "saliency_features", "strongest_line",
+    "heron_areas", "make_signal_table", "saliency_features", "strongest_line",
+    "write_signal_table",
 ]

@@ -200,7 +200,8 @@ class VegetationPermeabilitySignal(FrameSignalTransformer):
 
     Notes
     -----
-    With ``summary="share"`` a scan without classifiable returns (open field,
+    The region of interest is the whole scan: every return short of the
+    laser's maximum range. With ``summary="share"`` a scan without classifiable returns (open field,
     every beam at max range) gives NaN; with ``"count"`` it gives 0.
 
     Examples
