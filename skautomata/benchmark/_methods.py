@@ -276,6 +276,9 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     return out
 
 
+_NAN_NOTE = "; NaN replaced by the training median"
+
+
 class _Skip(Exception):
     pass
 
@@ -284,7 +287,8 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
     if name == "automaton":
         return Method(name, _automaton_pipeline(random_state), sequence=True,
                       description="OptimisedQuantiser -> StochasticAutomatonClassifier, "
-                                  "all transitions allowed (the paper's comparison)")
+                                  "all transitions allowed (the paper's comparison); NaN is "
+                                  "its own level")
     if name == "automaton_topology":
         if n_inputs < 1 or n_signals is None or classes is None:
             raise _Skip("needs an input column (--input)")
@@ -299,20 +303,23 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
                   "svm_sigmoid": "sigmoid"}[name]
         return Method(name, _svm(kernel, quick, random_state, has_nan),
                       description=f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) "
-                                  "on standardised features, nested grid search")
+                                  "on standardised features, nested grid search on the "
+                                  "training fold" + (_NAN_NOTE if has_nan else ""))
     if name == "adaboost":
         est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
                                  random_state=random_state)
         if has_nan:
             est = make_pipeline(SimpleImputer(strategy="median"), est)
-        return Method(name, est, description="AdaBoost, at most 10 decision stumps")
+        return Method(name, est, description="AdaBoost, at most 10 decision stumps"
+                      + (_NAN_NOTE if has_nan else ""))
     if name == "ghmm":
         return Method(name, _ghmm(random_state, has_nan), sequence=True,
-                      description="supervised GHMM: 2-component GaussianMixture per state, "
-                                  "counted transitions, causal forward filter (hmmlearn)")
+                      description="supervised GHMM: 2-component GaussianMixture per state on "
+                                  "standardised features, counted transitions, causal forward "
+                                  "filter (hmmlearn)" + (_NAN_NOTE if has_nan else ""))
     if name == "hgb":
         est = HistGradientBoostingClassifier(max_iter=20 if quick else 100,
                                              random_state=random_state)
         return Method(name, est, description="HistGradientBoostingClassifier "
-                                             "(a modern per-frame reference)")
+                                             "(a modern per-frame reference; reads NaN)")
     raise ValueError(f"unknown method {name!r}")  # pragma: no cover

@@ -171,12 +171,54 @@ def scaling_slopes(scaling):
     return pd.DataFrame(rows)
 
 
+def _zone_confusion(result, protocol, method, a, b):
+    """Share of actual ``a`` predicted ``b`` plus actual ``b`` predicted ``a``, halved."""
+    labels = [str(c) for c in result.labels]
+    cm = result.mean_confusion(protocol, method)
+    i, j = labels.index(a), labels.index(b)
+    return 0.5 * (cm[j, i] + cm[i, j])
+
+
+def _method_findings(result, p, s, svms):
+    """Findings of the paper that do not involve the automaton."""
+    out = []
+    present = [m for m in svms if m in s.index]
+    if present:
+        best = s.loc[present, "accuracy_mean"].idxmax()
+        verdict = "reproduced" if best in ("svm_poly3", "svm_rbf") else "NOT reproduced"
+        out.append(f"- [{p}] polynomial and RBF kernels are the best SVMs: best is {best} "
+                   f"({s.loc[best, 'accuracy_mean']:.3f}) — **{verdict}**.")
+    if "ghmm" in s.index and len(s) > 1:
+        worst = s["accuracy_mean"].idxmin()
+        verdict = "reproduced" if worst == "ghmm" else "NOT reproduced"
+        out.append(f"- [{p}] the GHMM has the worst accuracy: worst is {worst} "
+                   f"({s.loc[worst, 'accuracy_mean']:.3f}; GHMM "
+                   f"{_fmt(s.loc['ghmm', 'accuracy_mean'], s.loc['ghmm', 'accuracy_std'])}) — "
+                   f"**{verdict}**.")
+    if "adaboost" in s.index and len(s) > 1:
+        rank = int((s["fit_time_mean"] < s.loc["adaboost", "fit_time_mean"]).sum()) + 1
+        out.append(f"- [{p}] AdaBoost trains remarkably fast: rank {rank} of {len(s)} by fit "
+                   f"time ({_fmt_time(s.loc['adaboost', 'fit_time_mean'])}) — "
+                   f"**{'reproduced' if rank <= 2 else 'NOT reproduced'}** (criterion: top 2).")
+    labels = [str(c) for c in result.labels]
+    if "1" in labels and "4" in labels and len(labels) == 4:
+        conf = {m: _zone_confusion(result, p, m, "1", "4") for m in s.index}
+        best = min(conf, key=conf.get)
+        text = ", ".join(f"{m} {v:.3f}" for m, v in conf.items())
+        verdict = ("reproduced" if best == "ghmm" else "NOT reproduced"
+                   if "ghmm" in conf else "not checkable (no GHMM)")
+        out.append(f"- [{p}] only the GHMM separates open field (1) from sparse trees (4): "
+                   f"mean 1<->4 confusion {text}; least confused {best} — **{verdict}**.")
+    return out
+
+
 def _findings(result, summ, reference="automaton"):
     """Check the paper's qualitative findings on the measured numbers."""
     out = []
     svms = [m for m in result.methods if m.startswith("svm_")]
     for p in dict.fromkeys(summ.index.get_level_values(0)):
         s = summ.loc[p]
+        out += _method_findings(result, p, s, svms)
         if reference not in s.index:
             out.append(f"- [{p}] automaton not run: findings about it cannot be checked.")
             continue
@@ -190,13 +232,11 @@ def _findings(result, summ, reference="automaton"):
             out.append(f"- [{p}] automaton accuracy close to the best SVM ({best.idxmax()}): "
                        f"{a['accuracy_mean']:.3f} vs {best.max():.3f} (best SVM minus automaton "
                        f"{gap:+.3f}) — **{verdict}** (criterion: within 0.03).")
-            others = [m for m in s.index if m not in svms]
             slowest = s["fit_time_mean"].idxmax()
             verdict = "reproduced" if slowest in svms else "NOT reproduced"
             out.append(f"- [{p}] SVM training the slowest: slowest fit is {slowest} "
                        f"({_fmt_time(s.loc[slowest, 'fit_time_mean'])}; automaton "
-                       f"{_fmt_time(a['fit_time_mean'])}) — **{verdict}**"
-                       + ("" if others else "."))
+                       f"{_fmt_time(a['fit_time_mean'])}) — **{verdict}**.")
         if "ghmm" in s.index:
             g = s.loc["ghmm"]
             verdict = ("reproduced" if g["predict_time_mean"] > a["predict_time_mean"]
