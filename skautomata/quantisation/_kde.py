@@ -3,7 +3,7 @@
 The quantiser needs, per class, the CDF at arbitrary points and its inverse
 at a handful of probabilities. Both come from a binned estimate: the samples
 are linearly binned onto a grid fine against the bandwidth (spacing at most
-h/8 unless the grid would exceed ``MAX_GRID`` nodes) and convolved with the
+h/16 unless the grid would exceed ``MAX_GRID`` nodes) and convolved with the
 Gaussian kernel, or with its integral for the CDF, so that a 50,000-sample
 class costs milliseconds instead of the O(n) per evaluation of an exact sum.
 """
@@ -18,7 +18,7 @@ from scipy.special import ndtr
 
 #: Kernel support in bandwidths; beyond it the Gaussian weighs below 3e-7.
 KERNEL_REACH = 5.0
-MIN_GRID = 1024
+MIN_GRID = 256
 MAX_GRID = 2**18
 BANDWIDTH_RULES = ("scott", "silverman", "cv")
 
@@ -57,23 +57,52 @@ class GridDensity:
     bandwidth: float
     n_samples: int
 
+    def _cell(self, x):
+        """Cell index i (x in [grid[i], grid[i+1]]) and position t in [0, 1]."""
+        grid = self.grid
+        step = grid[1] - grid[0]
+        i = np.clip(np.floor((x - grid[0]) / step).astype(np.int64), 0, len(grid) - 2)
+        return i, np.clip((x - grid[i]) / step, 0.0, 1.0)
+
+    def _shape(self, i):
+        f0, f1 = self.pdf[i], self.pdf[i + 1]
+        return f0, f1, f0 + f1
+
     def cdf_at(self, x) -> np.ndarray:
-        """F(x); 0 left of the grid, 1 right of it, also for +-inf."""
-        return np.interp(x, self.grid, self.cdf, left=0.0, right=1.0)
+        """F(x); 0 left of the grid, 1 right of it, also for +-inf.
+
+        Between nodes the CDF follows the integral of the linearly
+        interpolated density (rescaled to meet the node values), which is
+        exact to third order in the grid spacing.
+        """
+        x = np.asarray(x, dtype=float)
+        finite = np.where(np.isfinite(x), x, 0.0)
+        i, t = self._cell(finite)
+        f0, f1, total = self._shape(i)
+        safe = np.where(total > 0, total, 1.0)
+        g = np.where(total > 0, (2.0 * f0 * t + (f1 - f0) * t * t) / safe, t)
+        out = self.cdf[i] + (self.cdf[i + 1] - self.cdf[i]) * g
+        out = np.where(x <= self.grid[0], 0.0, np.where(x >= self.grid[-1], 1.0, out))
+        return out
 
     def pdf_at(self, x) -> np.ndarray:
         """f(x); 0 outside the grid."""
         return np.interp(x, self.grid, self.pdf, left=0.0, right=0.0)
 
     def quantile(self, p) -> np.ndarray:
-        """The smallest x with F(x) >= p, interpolated linearly between nodes."""
+        """The smallest x with F(x) >= p (the inverse of :meth:`cdf_at`)."""
         p = np.asarray(p, dtype=float)
         cdf, grid = self.cdf, self.grid
-        hi = np.clip(np.searchsorted(cdf, p, side="left"), 1, len(cdf) - 1)
-        lo = hi - 1
-        span = cdf[hi] - cdf[lo]
-        t = np.where(span > 0, (p - cdf[lo]) / np.where(span > 0, span, 1.0), 0.0)
-        return grid[lo] + np.clip(t, 0.0, 1.0) * (grid[hi] - grid[lo])
+        i = np.clip(np.searchsorted(cdf, p, side="left"), 1, len(cdf) - 1) - 1
+        span = cdf[i + 1] - cdf[i]
+        u = np.clip(np.where(span > 0, (p - cdf[i]) / np.where(span > 0, span, 1.0), 0.0), 0, 1)
+        f0, f1, total = self._shape(i)
+        # solve (f1 - f0) t^2 + 2 f0 t = u (f0 + f1) for t in [0, 1]
+        a, b, c = f1 - f0, 2.0 * f0, u * total
+        root = np.sqrt(np.maximum(b * b + 4.0 * a * c, 0.0))
+        denom = b + root
+        t = np.where((total > 0) & (denom > 0), 2.0 * c / np.where(denom > 0, denom, 1.0), u)
+        return grid[i] + np.clip(t, 0.0, 1.0) * (grid[i + 1] - grid[i])
 
 
 def _grid_for(x: np.ndarray, h: float):
@@ -81,7 +110,7 @@ def _grid_for(x: np.ndarray, h: float):
     hi = float(x.max()) + KERNEL_REACH * h
     if hi <= lo:  # h == 0 and a single distinct value
         lo, hi = lo - 0.5, hi + 0.5
-    n_nodes = int(np.clip(np.ceil(8.0 * (hi - lo) / h) + 1 if h > 0 else MAX_GRID,
+    n_nodes = int(np.clip(np.ceil(16.0 * (hi - lo) / h) + 1 if h > 0 else MAX_GRID,
                           MIN_GRID, MAX_GRID))
     return np.linspace(lo, hi, n_nodes)
 
@@ -94,6 +123,15 @@ def _linear_binning(x: np.ndarray, grid: np.ndarray) -> np.ndarray:
     counts = np.bincount(left, weights=1.0 - frac, minlength=len(grid))
     counts += np.bincount(left + 1, weights=frac, minlength=len(grid))
     return counts
+
+
+def _convolve(signal: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """Centred ("same") convolution; direct for short kernels, FFT otherwise."""
+    if kernel.shape[0] * signal.shape[0] <= 4_000_000:
+        full = np.convolve(signal, kernel, mode="full")
+        start = (kernel.shape[0] - 1) // 2
+        return full[start:start + signal.shape[0]]
+    return fftconvolve(signal, kernel, mode="same")
 
 
 def fit_grid_density(x: np.ndarray, h: float) -> GridDensity:
@@ -109,11 +147,11 @@ def fit_grid_density(x: np.ndarray, h: float) -> GridDensity:
     else:  # degenerate: the empirical distribution on the grid
         pdf_kernel = (offsets == 0) / step
         cdf_kernel = (offsets >= 0).astype(float)
-    pdf = np.maximum(fftconvolve(counts, pdf_kernel, mode="same"), 0.0)
+    pdf = np.maximum(_convolve(counts, pdf_kernel), 0.0)
     # Beyond the kernel's reach the integrated kernel is 1: add the mass of
     # every sample more than `reach` nodes to the left.
     below = np.concatenate([np.zeros(reach + 1), np.cumsum(counts)[:-reach - 1]])
-    cdf = fftconvolve(counts, cdf_kernel, mode="same") + below
+    cdf = _convolve(counts, cdf_kernel) + below
     cdf = np.maximum.accumulate(np.clip(cdf, 0.0, 1.0))
     cdf[-1] = 1.0
     return GridDensity(grid=grid, pdf=pdf, cdf=cdf, bandwidth=float(h), n_samples=x.shape[0])

@@ -51,22 +51,29 @@ def posteriors(mass: np.ndarray, prior: np.ndarray) -> np.ndarray:
 def merge_dominated(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray):
     """Eq. 13, left to right: absorb the next level while the current level's class dominates it.
 
-    The merged level's posterior is re-evaluated before the comparison with
-    the level after it. Returns the remaining cut points and masses.
+    The merged level's posterior is re-evaluated (from the summed masses)
+    before the comparison with the level after it. Returns the remaining cut
+    points and masses.
     """
     post = posteriors(mass, prior)
-    keep_cuts = []
-    merged = [mass[0].copy()]
-    current = posteriors(merged[-1][None, :], prior)[0]
+    joint = mass * prior
+    keep = np.ones(mass.shape[0], dtype=bool)  # keep[i]: level i starts a new level
+    run = joint[0].copy()
+    dominant = _dominant(run, prior)
     for i in range(1, mass.shape[0]):
-        dominant = int(np.argmax(current))
         if post[i, dominant] >= post[i].max() - _TIE_TOLERANCE:
-            merged[-1] = merged[-1] + mass[i]
+            keep[i] = False
+            run += joint[i]
         else:
-            keep_cuts.append(cut_points[i - 1])
-            merged.append(mass[i].copy())
-        current = posteriors(merged[-1][None, :], prior)[0]
-    return np.asarray(keep_cuts, dtype=float), np.vstack(merged)
+            run = joint[i].copy()
+        dominant = _dominant(run, prior)
+    starts = np.flatnonzero(keep)
+    return cut_points[starts[1:] - 1], np.add.reduceat(mass, starts, axis=0)
+
+
+def _dominant(joint_row: np.ndarray, prior: np.ndarray) -> int:
+    """Arg-max of the posterior of a level given its prior-weighted masses."""
+    return int(np.argmax(joint_row if joint_row.sum() > 0 else prior))
 
 
 def merge_uninformative(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray,
