@@ -8,6 +8,7 @@ whatever the order of its rows.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,13 @@ class SequenceLayout:
         return out
 
 
+@functools.lru_cache(maxsize=4)
+def _identity_order(n_samples: int) -> np.ndarray:
+    order = np.arange(n_samples, dtype=np.int64)
+    order.flags.writeable = False
+    return order
+
+
 def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     """Validate ``sequence_ids`` and compute the :class:`SequenceLayout`.
 
@@ -74,7 +82,7 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     ([0, 2, 1, 3], [0, 2, 4], ['a', 'b'])
     """
     if sequence_ids is None:
-        return SequenceLayout(order=np.arange(n_samples, dtype=np.int64),
+        return SequenceLayout(order=_identity_order(n_samples),
                               starts=np.array([0, n_samples], dtype=np.int64),
                               labels=np.array([0]), is_identity=True)
     ids = np.asarray(sequence_ids)

@@ -232,7 +232,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return v
 
     def _encode_outputs(self, X: np.ndarray) -> np.ndarray:
-        codes = self._output_codes.encode(X[:, self.output_columns_])
+        outputs = X if self.input_columns_.size == 0 else X[:, self.output_columns_]
+        codes = self._output_codes.encode(outputs)
         if self.output_model == "joint":
             return self._symbol_table.encode(codes)[:, None]
         return codes
@@ -379,8 +380,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         O, T, P0 = self._args()
         filtered, _, step_loglik, mode, _ = forward_filter(
             W, V, layout.starts, O, T, P0, P0, *self._sparse(), want_loglik, False)
-        filtered, step_loglik, mode = (layout.scatter(filtered), layout.scatter(step_loglik),
-                                       layout.scatter(mode))
+        filtered, mode = layout.scatter(filtered), layout.scatter(mode)
+        if want_loglik:
+            step_loglik = layout.scatter(step_loglik)
         _warn_if_recovered(mode)
         return filtered, step_loglik, mode
 
@@ -510,7 +512,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         n_states = len(self.classes_)
         base, lik, M = np.empty(n_states), np.empty(n_states), np.empty((n_states, n_states))
         O, T, _ = self._args()
-        log_scale = _step_matrix(0, W, V, O, T, *self._sparse(), 0, base, lik, M, n_states)
+        log_scale = _step_matrix(0, W, V, O, T, *self._sparse(), 0, base, lik, M, n_states,
+                                 O.shape[0])
         return M * np.exp(log_scale)
 
     def observer(self):

@@ -40,10 +40,10 @@ _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _emission(k, W, O, base, n_states):
+def _emission(k, W, O, base, n_states, n_tables):
     """base[z] = prod_j O[j, W[k, j], z], rescaled against underflow; returns log of the scale."""
     log_scale = 0.0
-    m = W.shape[1]
+    m = n_tables
     if m == 0:
         for z in range(n_states):
             base[z] = 1.0
@@ -69,9 +69,9 @@ def _emission(k, W, O, base, n_states):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik, n_states):
+def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik, n_states, n_tables):
     """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale)."""
-    log_scale = _emission(k, W, O, base, n_states)
+    log_scale = _emission(k, W, O, base, n_states, n_tables)
     for z in range(n_states):
         lik[z] = base[z]
     if has_sparse:
@@ -84,7 +84,7 @@ def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik, n_states
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
                       ent_val, filtered, predicted, store_predicted, step_loglik,
-                      want_loglik, mode, final, n_states):
+                      want_loglik, mode, final, n_states, n_tables):
     # The prediction is carried unnormalised and rescaled only when its mass
     # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
     # double the latency of a step. Every output row is still normalised.
@@ -94,7 +94,7 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
     nxt = np.empty(n_states)
     for k in range(lo, hi):
         log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
-                                n_states)
+                                n_states, n_tables)
         s = 0.0
         for z in range(n_states):
             s += pred[z] * lik[z]
@@ -158,34 +158,41 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
         final[z] = pred[z] / mass
 
 
-# Flags and the number of states are closure constants, so each compiled
-# variant has its dead branches removed and its state loops unrolled: a runtime
-# flag inside the step loop costs up to 4x, a runtime state count another 2x.
+# Flags, the number of states and of emission tables are closure constants, so
+# each compiled variant has its dead branches removed and its loops unrolled: a
+# runtime flag or size inside the step loop costs 2x to 4x each, because LLVM
+# can then no longer keep the belief in registers.
 # numba's disk cache keys closures by their cell contents, so every variant
 # compiles once per machine, on first use.
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
-                 want_loglik, store_predicted, n_states):
+                 want_loglik, store_predicted, n_states, n_tables):
     n = W.shape[0]
     filtered = np.empty((n, n_states))
     predicted = np.empty((n if store_predicted else 0, n_states))
-    step_loglik = np.zeros(n)
-    mode = np.zeros(n, dtype=np.int8)
+    step_loglik = np.empty(n if want_loglik else 0)
+    mode = np.empty(n, dtype=np.int8)
     n_seq = starts.shape[0] - 1
     final = np.empty((n_seq, n_states))
     for s in range(n_seq):
         _forward_sequence(starts[s], starts[s + 1], W, V, O, T, P0, init, has_sparse, ptr,
                           ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
-                          step_loglik, want_loglik, mode, final[s], n_states)
+                          step_loglik, want_loglik, mode, final[s], n_states, n_tables)
     return filtered, predicted, step_loglik, mode, final
 
 
+def _sizes(P0, W, O):
+    if W.shape[1] != O.shape[0]:
+        raise ValueError(f"{W.shape[1]} symbol columns for {O.shape[0]} emission tables")
+    return int(P0.shape[0]), int(O.shape[0])
+
+
 @functools.lru_cache(maxsize=None)
-def _make_forward(has_sparse, want_loglik, store_predicted, n_states):
+def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val):
         return _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
-                            ent_val, want_loglik, store_predicted, n_states)
+                            ent_val, want_loglik, store_predicted, n_states, n_tables)
     return kernel
 
 
@@ -194,18 +201,18 @@ def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_
     """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
 
     Returns filtered (n, N), predicted (n, N) or (0, N) (unnormalised rows),
-    per-step log-likelihood (n,) (zeros unless ``want_loglik``), mode (n,)
+    per-step log-likelihood (n,) or (0,) unless ``want_loglik``, mode (n,)
     and the normalised prediction after each sequence's last step
     (n_sequences, N); each sequence starts from ``init``.
     """
     kernel = _make_forward(bool(has_sparse), bool(want_loglik), bool(store_predicted),
-                           int(P0.shape[0]))
+                           *_sizes(P0, W, O))
     return kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val)
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik, M,
-                 n_states):
+                 n_states, n_tables):
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
     v = V[k]
@@ -216,7 +223,7 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
                 M[z, zn] = T[v, z, zn]
         return 0.0
     log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
-                                n_states)
+                            n_states, n_tables)
     for z in range(n_states):
         for zn in range(n_states):
             M[z, zn] = base[z] * T[v, z, zn]
@@ -228,20 +235,20 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
 
 
 @functools.lru_cache(maxsize=None)
-def _make_forward_backward(has_sparse, n_states):
+def _make_forward_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val):
         filtered, predicted, _, mode, _ = _forward_all(
             W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val, False, True,
-            n_states)
+            n_states, n_tables)
         return _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
-                         filtered, predicted, mode, n_states)
+                         filtered, predicted, mode, n_states, n_tables)
     return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
-              filtered, predicted, mode, n_states):
+              filtered, predicted, mode, n_states, n_tables):
     n = W.shape[0]
     smoothed = np.empty((n, n_states))
     beta = np.empty(n_states)
@@ -254,7 +261,7 @@ def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
         for k in range(hi - 1, lo - 1, -1):
             md = mode[k]
             _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md,
-                         base, lik, M, n_states)
+                         base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # last step of a segment: no successor, only the output term
                 for z in range(n_states):
@@ -286,13 +293,13 @@ def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
 
 def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
     """Smoothed P(z_k | whole sequence) and the mode of each step."""
-    kernel = _make_forward_backward(bool(has_sparse), int(P0.shape[0]))
+    kernel = _make_forward_backward(bool(has_sparse), *_sizes(P0, W, O))
     return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val)
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode,
-             n_states):
+             n_states, n_tables):
     n = W.shape[0]
     path = np.empty(n, dtype=np.int64)
     back = np.zeros((n, n_states), dtype=np.int64)
@@ -310,7 +317,7 @@ def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
             delta[z] = log_p0[z]
         for k in range(lo, hi):
             log_scale = _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to,
-                                     ent_val, mode[k], base, lik, M, n_states)
+                                     ent_val, mode[k], base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
                 best, arg = -np.inf, 0
@@ -344,11 +351,11 @@ def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
 
 
 @functools.lru_cache(maxsize=None)
-def _make_viterbi(has_sparse, n_states):
+def _make_viterbi(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode):
         return _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
-                        mode, n_states)
+                        mode, n_states, n_tables)
     return kernel
 
 
@@ -358,5 +365,5 @@ def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, 
     ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
     from P0 at mode-1 steps, mode-2 steps carry no output.
     """
-    kernel = _make_viterbi(bool(has_sparse), int(P0.shape[0]))
+    kernel = _make_viterbi(bool(has_sparse), *_sizes(P0, W, O))
     return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode)
