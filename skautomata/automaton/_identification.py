@@ -128,7 +128,7 @@ def _warn_masked(counts, mask):
     forbidden = counts[~mask].sum()
     if forbidden > 0:
         warnings.warn(f"transition_mask forbids transitions seen {forbidden:g} times in the "
-                      "training labels; those counts are ignored", UserWarning, stacklevel=4)
+                      "training labels; those counts are ignored", UserWarning, stacklevel=5)
 
 
 def identify_independent(Z, V, codes, sizes, starts, weight, mask, *, transition_bias,
