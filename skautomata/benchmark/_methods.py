@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+from functools import partial
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +56,10 @@ class Method:
         Reads the discrete input column (appended as the last column).
     description : str
         One line for the report.
+    extra : dict
+        ``"build"``: a callable ``build(n_signals) -> estimator`` for
+        estimators whose columns depend on the number of signals (used by
+        the scaling study).
 
     Examples
     --------
@@ -294,8 +299,10 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
             raise _Skip("needs an input column (--input)")
         zones = _zone_numbers(classes)
         topo = "orchard topology of Fig. 2" if zones is not None else "all moves allowed"
-        return Method(name, _automaton_input_pipeline(n_signals, classes, n_inputs, still_level),
-                      sequence=True, uses_input=True,
+        build = partial(_automaton_input_pipeline, classes=classes, n_inputs=n_inputs,
+                        still_level=still_level)
+        return Method(name, build(n_signals), sequence=True, uses_input=True,
+                      extra={"build": build},
                       description=f"automaton with the motion input ({topo}; "
                                   "standing still forbids state changes)")
     if name.startswith("svm_"):

@@ -46,12 +46,15 @@ def replicate_features(X, n_features):
     return X[:, np.arange(n_features) % X.shape[1]]
 
 
-def tile_rows(X, y, sequence_ids, inp, n_rows, *, jitter=1e-3, random_state=0):
+def tile_rows(X, y, sequence_ids, inp, n_rows, *, jitter=1e-3, block=None, random_state=0):
     """Grow a table to ``n_rows`` by repeating whole copies of it.
 
     Every copy gets new sequence ids and a small Gaussian jitter (``jitter``
     times each column's standard deviation) so that no row is an exact
-    duplicate.
+    duplicate. With ``block``, every copy is first cut into contiguous blocks
+    of ``block`` rows (inside each sequence), the blocks are shuffled and each
+    becomes its own sequence: any prefix of the result then samples the whole
+    table (every class), not just its first sequence.
 
     Parameters
     ----------
@@ -63,8 +66,10 @@ def tile_rows(X, y, sequence_ids, inp, n_rows, *, jitter=1e-3, random_state=0):
         Rows wanted (the last copy is cut).
     jitter : float, default=1e-3
         Relative noise added to the signals.
+    block : int, default=None
+        Shuffle contiguous blocks of this many rows in every copy.
     random_state : int, default=0
-        Seed of the jitter.
+        Seed of the jitter and of the block shuffle.
 
     Returns
     -------
@@ -82,14 +87,25 @@ def tile_rows(X, y, sequence_ids, inp, n_rows, *, jitter=1e-3, random_state=0):
     n = X.shape[0]
     reps = int(np.ceil(n_rows / n))
     _, seq_code = np.unique(sequence_ids, return_inverse=True)
-    n_seq = seq_code.max() + 1
-    Xt = np.tile(X, (reps, 1))[:n_rows]
+    if block is None:
+        orders = [np.arange(n)] * reps
+        codes = [seq_code] * reps
+    else:
+        # blocks never straddle two sequences
+        starts = np.flatnonzero(np.r_[True, np.diff(seq_code) != 0] | (np.arange(n) % block == 0))
+        blocks = np.split(np.arange(n), starts[1:])
+        orders, codes = [], []
+        for _ in range(reps):
+            perm = rng.permutation(len(blocks))
+            orders.append(np.concatenate([blocks[b] for b in perm]))
+            codes.append(np.repeat(np.arange(len(blocks)), [len(blocks[b]) for b in perm]))
+    idx = np.concatenate(orders)[:n_rows]
+    n_groups = max(c.max() for c in codes) + 1
+    st = np.concatenate([c + k * n_groups for k, c in enumerate(codes)])[:n_rows]
     scale = np.nanstd(X, axis=0)
-    Xt = Xt + jitter * scale * rng.standard_normal(Xt.shape)
-    yt = np.tile(y, reps)[:n_rows]
-    st = (np.tile(seq_code, reps) + n_seq * np.repeat(np.arange(reps), n))[:n_rows]
-    it = None if inp is None else np.tile(inp, reps)[:n_rows]
-    return Xt, yt, st, it
+    Xt = X[idx] + jitter * scale * rng.standard_normal((len(idx), X.shape[1]))
+    it = None if inp is None else np.asarray(inp)[idx]
+    return Xt, np.asarray(y)[idx], st, it
 
 
 def _time_one(method: Method, X, y, seq, inp, n_train):
@@ -112,14 +128,15 @@ def _time_one(method: Method, X, y, seq, inp, n_train):
 
 def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5, 10, 15),
                 sample_sizes=(1000, 3000, 10000, 30000, 100000), base_size=None,
-                time_budget=60.0, random_state=0, verbose=True):
+                time_budget=60.0, block=50, random_state=0, verbose=True):
     """Training and classification times versus features and samples (Fig. 15).
 
     Each measurement fits on ``size`` rows and classifies another ``size``
     rows. Features: ``base_size`` rows (default: half the table, as in the
     paper's 1141 of 2281), the signals replicated to each of
     ``feature_counts`` columns. Samples: the table grown by
-    :func:`tile_rows` to ``2 * size`` rows at its own width. A method stops
+    :func:`tile_rows` (shuffled blocks) to ``2 * size`` rows at its own
+    width. A method stops
     growing once one measurement takes longer than ``time_budget`` seconds or
     the next one is predicted to (linear extrapolation from the last).
 
@@ -137,6 +154,9 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     base_size : int, default=None
     time_budget : float, default=60.0
         Seconds per measurement (fit plus classification).
+    block : int, default=50
+        See :func:`tile_rows`: the rows are shuffled in contiguous blocks of
+        this length so that every size sees every class.
     random_state : int, default=0
     verbose : bool, default=True
         A progress line per measurement on stderr.
@@ -168,7 +188,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         if verbose:
             print(msg, file=sys.stderr, flush=True)
 
-    Xb, yb, sb, ib = tile_rows(X, y, seq, inp, 2 * base, random_state=random_state)
+    Xb, yb, sb, ib = tile_rows(X, y, seq, inp, 2 * base, block=block,
+                               random_state=random_state)
     for m in methods:
         _warm_up(m, Xb if not m.uses_input else np.column_stack([Xb, ib]), yb, sb,
                  np.arange(base))
@@ -176,7 +197,11 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
             row = {"study": "features", "method": m.name, "n_features": int(k),
                    "n_samples": base, "fit_time": np.nan, "predict_time": np.nan}
             try:
-                ft, pt = _time_one(m, replicate_features(Xb, k), yb, sb, ib, base)
+                mk = m
+                if "build" in m.extra:
+                    with sklearn.config_context(enable_metadata_routing=True):
+                        mk = Method(m.name, m.extra["build"](int(k)), m.sequence, m.uses_input)
+                ft, pt = _time_one(mk, replicate_features(Xb, k), yb, sb, ib, base)
                 row.update(fit_time=ft, predict_time=pt, status="ok")
             except Exception as exc:
                 row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
@@ -192,7 +217,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
                 row["status"] = "skipped"
                 rows.append(row)
                 continue
-            Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, random_state=random_state)
+            Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, block=block,
+                                        random_state=random_state)
             try:
                 ft, pt = _time_one(m, Xs, ys, ss, is_, size)
                 total = ft + pt

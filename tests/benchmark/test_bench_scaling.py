@@ -31,3 +31,27 @@ def test_budget_stops_growth():
     samples = df[df["study"] == "samples"]
     assert samples["status"].tolist() == ["over budget", "skipped", "skipped"]
     assert samples["fit_time"].notna().tolist() == [True, False, False]
+
+
+def test_tile_rows_blocks_sample_the_whole_table():
+    X = np.arange(1000.0)[:, None]
+    y = np.repeat([0, 1, 2, 3], 250)  # the first rows hold one class only
+    seq = np.repeat([0, 1], 500)
+    Xt, yt, st, _ = tile_rows(X, y, seq, None, 400, jitter=0.0, block=50, random_state=0)
+    assert len(np.unique(yt)) == 4  # 8 of the 20 blocks, drawn from all over the table
+    for s in np.unique(st):  # every block is a contiguous run of one sequence
+        rows = Xt[st == s, 0]
+        assert len(rows) == 50 and np.all(np.diff(rows) == 1)
+        assert len(np.unique(seq[rows.astype(int)])) == 1
+
+
+def test_input_method_rebuilt_per_feature_count():
+    pytest = __import__("pytest")
+    pytest.importorskip("skautomata.automaton")
+    X, y = make_quantisation_demo(400, random_state=0)
+    moving = (np.arange(400) % 7 != 0).astype(float)
+    methods = make_methods(["automaton_topology"], classes=np.unique(y), n_signals=2,
+                           n_inputs=2)
+    df = run_scaling(methods, X, y, None, moving, feature_counts=(2, 5), sample_sizes=(200,),
+                     verbose=False)
+    assert (df["status"] == "ok").all(), df["status"].tolist()
