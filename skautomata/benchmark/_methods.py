@@ -317,7 +317,8 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
                                  random_state=random_state)
         if has_nan:
             est = make_pipeline(SimpleImputer(strategy="median"), est)
-        return Method(name, est, description="AdaBoost, at most 10 decision stumps"
+        return Method(name, est, description="AdaBoost, at most 10 decision stumps (its "
+                                             "probabilities are normalised weighted votes)"
                       + (_NAN_NOTE if has_nan else ""))
     if name == "ghmm":
         return Method(name, _ghmm(random_state, has_nan), sequence=True,
