@@ -128,7 +128,7 @@ def _time_one(method: Method, X, y, seq, inp, n_train):
 
 def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5, 10, 15),
                 sample_sizes=(1000, 3000, 10000, 30000, 100000), base_size=None,
-                time_budget=60.0, block=50, random_state=0, verbose=True):
+                time_budget=60.0, block=20, random_state=0, verbose=True):
     """Training and classification times versus features and samples (Fig. 15).
 
     Each measurement fits on ``size`` rows and classifies another ``size``
@@ -154,7 +154,7 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     base_size : int, default=None
     time_budget : float, default=60.0
         Seconds per measurement (fit plus classification).
-    block : int, default=50
+    block : int, default=20
         See :func:`tile_rows`: the rows are shuffled in contiguous blocks of
         this length so that every size sees every class.
     random_state : int, default=0
@@ -225,9 +225,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
                 row.update(fit_time=ft, predict_time=pt,
                            status="ok" if total <= time_budget else "over budget")
                 last = (size, total)
-            except Exception as exc:
+            except Exception as exc:  # e.g. a class missing from a small sample: go on
                 row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
-                last = (size, np.inf)
             rows.append(row)
             log(f"scaling samples  {m.name:<20} {size:>7} rows: {row['status']} "
                 f"fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s")
