@@ -166,19 +166,20 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
 # compiles once per machine, on first use.
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
-                 want_loglik, store_predicted, n_states, n_tables):
-    n = W.shape[0]
-    filtered = np.empty((n, n_states))
-    predicted = np.empty((n if store_predicted else 0, n_states))
-    step_loglik = np.empty(n if want_loglik else 0)
-    mode = np.empty(n, dtype=np.int8)
-    n_seq = starts.shape[0] - 1
-    final = np.empty((n_seq, n_states))
-    for s in range(n_seq):
+                 want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
+                 step_loglik, mode, final):
+    for s in range(starts.shape[0] - 1):
         _forward_sequence(starts[s], starts[s + 1], W, V, O, T, P0, init, has_sparse, ptr,
                           ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
                           step_loglik, want_loglik, mode, final[s], n_states, n_tables)
-    return filtered, predicted, step_loglik, mode, final
+
+
+def _forward_outputs(n, n_states, n_sequences, want_loglik, store_predicted):
+    """Output arrays of the forward pass, allocated by numpy (whose large
+    allocations ask for huge pages: a fresh 32 MB result faults in far faster)."""
+    return (np.empty((n, n_states)), np.empty((n if store_predicted else 0, n_states)),
+            np.empty(n if want_loglik else 0), np.empty(n, dtype=np.int8),
+            np.empty((n_sequences, n_states)))
 
 
 def _sizes(P0, W, O):
@@ -190,9 +191,11 @@ def _sizes(P0, W, O):
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val):
-        return _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
-                            ent_val, want_loglik, store_predicted, n_states, n_tables)
+    def kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val, filtered,
+               predicted, step_loglik, mode, final):
+        _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+                     want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
+                     step_loglik, mode, final)
     return kernel
 
 
@@ -205,9 +208,13 @@ def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_
     and the normalised prediction after each sequence's last step
     (n_sequences, N); each sequence starts from ``init``.
     """
+    n_states, n_tables = _sizes(P0, W, O)
     kernel = _make_forward(bool(has_sparse), bool(want_loglik), bool(store_predicted),
-                           *_sizes(P0, W, O))
-    return kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val)
+                           n_states, n_tables)
+    out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
+                           store_predicted)
+    kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val, *out)
+    return out
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -237,20 +244,19 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
 @functools.lru_cache(maxsize=None)
 def _make_forward_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val):
-        filtered, predicted, _, mode, _ = _forward_all(
-            W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val, False, True,
-            n_states, n_tables)
-        return _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
-                         filtered, predicted, mode, n_states, n_tables)
+    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, filtered, predicted,
+               step_loglik, mode, final, smoothed):
+        _forward_all(W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
+                     False, True, n_states, n_tables, filtered, predicted, step_loglik, mode,
+                     final)
+        _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
+                  filtered, predicted, mode, n_states, n_tables, smoothed)
     return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
-              filtered, predicted, mode, n_states, n_tables):
-    n = W.shape[0]
-    smoothed = np.empty((n, n_states))
+              filtered, predicted, mode, n_states, n_tables, smoothed):
     beta = np.empty(n_states)
     new_beta = np.empty(n_states)
     base = np.empty(n_states)
@@ -288,13 +294,16 @@ def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
             else:
                 for z in range(n_states):
                     smoothed[k, z] = filtered[k, z]
-    return smoothed, mode
 
 
 def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
     """Smoothed P(z_k | whole sequence) and the mode of each step."""
-    kernel = _make_forward_backward(bool(has_sparse), *_sizes(P0, W, O))
-    return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val)
+    n_states, n_tables = _sizes(P0, W, O)
+    kernel = _make_forward_backward(bool(has_sparse), n_states, n_tables)
+    out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, False, True)
+    smoothed = np.empty((W.shape[0], n_states))
+    kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, *out, smoothed)
+    return smoothed, out[3]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
