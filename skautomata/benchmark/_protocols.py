@@ -133,7 +133,13 @@ def contiguous_blocks(sequence_ids, n_samples, *, min_sequences=6, n_blocks=10):
 
 def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min_sequences=6,
                     n_blocks=10):
-    """Sequence-aware protocol: ``n_repeats`` seeds of shuffled GroupKFold(2).
+    """Sequence-aware protocol: ``n_repeats`` distinct partitions by shuffled GroupKFold(2).
+
+    Seeds ``random_state, random_state + 1, ...`` of
+    ``GroupKFold(2, shuffle=True)`` are tried in turn and a seed whose
+    partition of the groups repeats an earlier one is skipped, so the
+    repetitions are distinct whenever enough partitions exist (with six
+    sequences there are ten); otherwise partitions are reused in turn.
 
     Parameters
     ----------
@@ -142,7 +148,7 @@ def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min
     n_samples : int
         Number of rows.
     n_repeats : int, default=5
-        Repetitions; repetition ``r`` uses ``random_state + r``.
+        Repetitions (distinct partitions).
     random_state : int, default=0
         Base seed.
     min_sequences, n_blocks : int, default=6, 10
@@ -165,9 +171,23 @@ def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min
     groups, kind = contiguous_blocks(sequence_ids, n_samples, min_sequences=min_sequences,
                                      n_blocks=n_blocks)
     X0 = np.zeros((n_samples, 1))
+    found, seen = [], set()
+    for seed in range(random_state, random_state + _MAX_SEEDS):
+        cv = GroupKFold(n_splits=2, shuffle=True, random_state=seed)
+        folds = [(np.sort(tr), np.sort(te)) for tr, te in cv.split(X0, groups=groups)]
+        key = frozenset(tuple(np.unique(groups[te])) for _, te in folds)
+        if key not in seen:
+            seen.add(key)
+            found.append(folds)
+        if len(found) == n_repeats:
+            break
+    while len(found) < n_repeats:  # fewer distinct partitions than repetitions
+        found.append(found[len(found) % len(seen)])
     out = []
-    for r in range(n_repeats):
-        cv = GroupKFold(n_splits=2, shuffle=True, random_state=random_state + r)
-        for f, (tr, te) in enumerate(cv.split(X0, groups=groups)):
-            out.append(Split("sequence", r, f, np.sort(tr), np.sort(te)))
+    for r, folds in enumerate(found):
+        for f, (tr, te) in enumerate(folds):
+            out.append(Split("sequence", r, f, tr, te))
     return out, kind
+
+
+_MAX_SEEDS = 1000

@@ -12,8 +12,9 @@ PROTOCOL_TEXT = {
     "paper": ("paper protocol (Sec. 4.2.2): 5x2-fold CV with stratified *random sampling* of "
               "rows; neighbouring time steps fall on both sides, so scores are optimistic; "
               "sequence models see each test half in time order"),
-    "sequence": ("sequence-aware protocol: 5 seeds of GroupKFold(2, shuffle=True) over whole "
-                 "sequences (or 10 contiguous blocks when there are fewer than 6 sequences); no "
+    "sequence": ("sequence-aware protocol: 5 distinct partitions by GroupKFold(2, "
+                 "shuffle=True) over whole sequences (or 10 contiguous blocks when there are "
+                 "fewer than 6 sequences); no "
                  "test row has a training neighbour"),
 }
 

@@ -36,3 +36,16 @@ def test_blocks_are_contiguous_when_sequences_are_few():
         rows = np.flatnonzero(groups == g)
         assert np.all(np.diff(rows) == 1) and len(set(ids[rows])) == 1
     assert len(np.unique(groups)) == 10
+
+
+def test_sequence_repetitions_are_distinct_partitions():
+    ids = np.repeat(np.arange(6), 5)  # six sequences: ten partitions into 3 + 3
+    splits, kind = sequence_splits(ids, 30, n_repeats=5, random_state=0)
+    parts = {frozenset(ids[s.test]) for s in splits[::2]}
+    assert kind == "sequences" and len(parts) == 5
+    # only three partitions of four sequences into 2 + 2: they are reused in turn
+    ids4 = np.repeat(np.arange(4), 5)
+    splits4, _ = sequence_splits(ids4, 20, n_repeats=5, min_sequences=4)
+    parts4 = [frozenset(frozenset(ids4[s.test]) for s in splits4[2 * r:2 * r + 2])
+              for r in range(5)]
+    assert len(set(parts4)) == 3 and parts4[3] == parts4[0] and parts4[4] == parts4[1]
