@@ -58,7 +58,7 @@ def plot_accuracy(result, path):
     ax.set_ylim(max(0.0, lo - 0.05), 1.0)
     ax.set_ylabel("correct classification rate")
     ax.set_title("Correct classification rate, mean ± std over folds")
-    ax.legend(title="protocol")
+    ax.legend(title="protocol", loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
