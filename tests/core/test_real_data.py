@@ -1,0 +1,35 @@
+"""The method on real public data: UCI Occupancy Detection (time-ordered, per-minute)."""
+
+import numpy as np
+import pytest
+from sklearn.pipeline import make_pipeline
+from sklearn.tree import DecisionTreeClassifier
+
+from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.datasets import get_data_home, load_occupancy
+
+
+@pytest.fixture(scope="module")
+def occupancy():
+    folder = get_data_home() / "occupancy"
+    if not (folder / "datatraining.txt").is_file() or not (folder / "datatest.txt").is_file():
+        pytest.skip(f"occupancy data not available in {folder}")
+    train = load_occupancy(subset="train")
+    test = load_occupancy(subset="test")
+    return (np.asarray(train.data), np.asarray(train.target),
+            np.asarray(test.data), np.asarray(test.target))
+
+
+def test_automaton_trained_on_one_period_predicts_the_next(occupancy):
+    X, y, X_test, y_test = occupancy
+    model = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(X, y)
+    accuracy = model.score(X_test, y_test)
+    # a depth-2 tree on the raw signals is a strong per-minute reference here
+    tree = DecisionTreeClassifier(max_depth=2, random_state=0).fit(X, y).score(X_test, y_test)
+    assert accuracy > 0.9
+    assert accuracy > tree - 0.05
+    proba = model.predict_proba(X_test)
+    assert np.all(np.isfinite(proba)) and np.allclose(proba.sum(axis=1), 1)
+    # the belief is confident where it is right more often than where it is wrong
+    right = proba.argmax(axis=1) == y_test
+    assert proba.max(axis=1)[right].mean() > proba.max(axis=1)[~right].mean()
