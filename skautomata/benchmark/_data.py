@@ -249,7 +249,15 @@ def decimate(data, max_rows):
         if np.sum(y[idx] == c) < 2:
             idx = np.union1d(idx, np.flatnonzero(y == c)[:2])
     pick = (lambda a: None if a is None else a[idx])
+    inputs = data.input_values
+    if inputs is not None and np.asarray(inputs).dtype.kind in "biuf":
+        # the input of a kept row stands for the whole interval up to the next kept row:
+        # moving (the larger value) if the robot moved at any time in it, so that
+        # "standing still forbids a change of state" still holds at the coarser step
+        inputs = np.maximum.reduceat(np.asarray(inputs), idx)
+    else:
+        inputs = pick(inputs)
     return BenchmarkData(X=data.X[idx], y=y[idx], sequence_ids=pick(data.sequence_ids),
-                         input_values=pick(data.input_values),
+                         input_values=inputs,
                          feature_names=data.feature_names,
                          name=f"{data.name} (every {int(np.ceil(n / max_rows))}th row)")

@@ -228,7 +228,12 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
            "fit_time": np.nan, "predict_time": np.nan,
            "confusion": np.zeros((len(labels), len(labels)), dtype=int).tolist()}
     try:
-        with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1):
+        with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1), \
+                warnings.catch_warnings():
+            # Under random sampling, consecutive training rows are not consecutive
+            # frames, so labels may "change state while standing still": expected here.
+            warnings.filterwarnings("ignore", message="transition_mask forbids",
+                                    category=UserWarning)
             est = clone(method.estimator)
             t0 = time.perf_counter()
             est.fit(Xm[tr], y[tr], **fit_params)
