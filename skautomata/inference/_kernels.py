@@ -52,8 +52,9 @@ def _emission(k, W, O, base, n_states, n_tables):
     for z in range(n_states):
         base[z] = O[0, w, z]
     for j in range(1, m):
-        # rescale the running product before it can underflow; a single
-        # table entry (or the final product) cannot.
+        # bring the running product back to 1 before it gets near underflow;
+        # then it stays positive as long as every table entry exceeds 1e-150,
+        # which any positive pseudo-count guarantees in practice.
         peak = 0.0
         for z in range(n_states):
             if base[z] > peak:
