@@ -150,8 +150,7 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
             if s < 1e-30 or s > 1e30:
                 for zn in range(n_states):
                     nxt[zn] *= inv
-        for zn in range(n_states):
-            pred[zn] = nxt[zn]
+        pred, nxt = nxt, pred
     mass = 0.0
     for z in range(n_states):
         mass += pred[z]
