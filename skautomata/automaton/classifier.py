@@ -217,8 +217,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def _encode_inputs(self, X: np.ndarray) -> np.ndarray:
         values = X[:, self.input_columns_]
-        if values.shape[1] == 0:
-            return np.zeros(X.shape[0], dtype=np.int64)
+        if values.shape[1] == 0:  # a single input value: a read-only view, no allocation
+            return np.broadcast_to(np.zeros(1, dtype=np.int64), (X.shape[0],))
         bad = (values < 0) | (values >= self.input_radices_)
         if bad.any():
             i, j = np.argwhere(bad)[0]
