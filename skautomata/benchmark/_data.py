@@ -144,27 +144,25 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
         c = classes[int(np.argmin(counts))]
         raise UserDataError(f"class {c!r} of target column {target!r} has only "
                             f"{counts.min()} sample; every class needs at least 2 (one per fold)")
-    seq = None
-    if sequence is not None:
-        s = frame[sequence]
-        if s.isna().any():
-            raise UserDataError(f"sequence column {sequence!r} has missing values "
-                                f"(first at row {s.index[s.isna()][0]})")
-        seq = s.to_numpy()
-        seq = seq.astype(str) if seq.dtype.kind == "O" else seq
+    seq = None if sequence is None else _complete_column(frame, sequence, "sequence")
     inp = None
     if input is not None:
-        s = frame[input]
-        if s.isna().any():
-            raise UserDataError(f"input column {input!r} has missing values "
-                                f"(first at row {s.index[s.isna()][0]})")
-        inp = s.to_numpy()
-        inp = inp.astype(str) if inp.dtype.kind == "O" else inp
+        inp = _complete_column(frame, input, "input")
         if len(np.unique(inp)) > 50:
             raise UserDataError(f"input column {input!r} has {len(np.unique(inp))} distinct "
                                 "values; it must be discrete (at most 50 levels)")
     return BenchmarkData(X=X, y=y, sequence_ids=seq, input_values=inp,
                          feature_names=[str(c) for c in feats], name=name)
+
+
+def _complete_column(frame, name, role):
+    """Column ``name`` as an array (strings for object columns); missing values are an error."""
+    s = frame[name]
+    if s.isna().any():
+        raise UserDataError(f"{role} column {name!r} has missing values "
+                            f"(first at row {s.index[s.isna()][0]})")
+    values = s.to_numpy()
+    return values.astype(str) if values.dtype.kind == "O" else values
 
 
 def read_csv_table(path, **kwargs):
