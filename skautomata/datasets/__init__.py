@@ -22,6 +22,7 @@ from ._recording import (HIT_FOLIAGE, HIT_GROUND, HIT_NAMES, HIT_NOTHING, HIT_PE
 from ._signals import load_orchard_signals
 from ._stereo import simulate_stereo_cloud
 from ._synthetic import make_quantisation_demo
+from ._wall_following import load_wall_following
 from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
                      make_orchard_world)
 
@@ -29,7 +30,7 @@ __all__ = [
     "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
     "HIT_TRUNK", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
     "SensorRecording", "get_data_home", "load_carmen_log", "load_occupancy",
-    "load_orchard_signals",
+    "load_orchard_signals", "load_wall_following",
     "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",
     "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",
 ]
