@@ -15,7 +15,8 @@ from ._methods import (DEFAULT_METHODS, ORCHARD_ADJACENCY, ORCHARD_ZONES, Method
                        orchard_transition_mask)
 from ._metrics import (brier_score, confusion_predicted_by_actual, expected_calibration_error,
                        multiclass_log_loss, paired_ttest_5x2cv)
-from ._protocols import Split, contiguous_blocks, paper_splits, sequence_splits
+from ._protocols import (Split, blocked_splits, contiguous_blocks, fixed_size_blocks, paper_splits,
+                         sequence_splits)
 from ._report import markdown_summary, scaling_slopes, write_report
 from ._runner import BenchmarkResult, run_benchmark
 from ._scaling import replicate_features, run_scaling, tile_rows
@@ -24,8 +25,8 @@ __all__ = [
     "BenchmarkData", "UserDataError", "check_table", "read_csv_table", "markdown_summary",
     "scaling_slopes", "write_report", "replicate_features", "run_scaling", "tile_rows",
     "BenchmarkResult", "DEFAULT_METHODS", "GaussianMixtureHMMClassifier", "Method",
-    "ORCHARD_ADJACENCY", "ORCHARD_ZONES", "Split", "brier_score",
+    "ORCHARD_ADJACENCY", "ORCHARD_ZONES", "Split", "blocked_splits", "brier_score",
     "confusion_predicted_by_actual", "contiguous_blocks", "expected_calibration_error",
-    "make_methods", "multiclass_log_loss", "orchard_transition_mask", "paired_ttest_5x2cv",
-    "paper_splits", "run_benchmark", "sequence_splits",
+    "fixed_size_blocks", "make_methods", "multiclass_log_loss", "orchard_transition_mask",
+    "paired_ttest_5x2cv", "paper_splits", "run_benchmark", "sequence_splits",
 ]

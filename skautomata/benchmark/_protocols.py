@@ -10,6 +10,10 @@
     Sequence-aware: whole sequences (or, when there are fewer than six,
     contiguous blocks of rows) go to one side, with five seeds of
     ``GroupKFold(2, shuffle=True)``. No neighbour of a test row is trained on.
+``blocked``
+    The same on long recordings cut into contiguous blocks of a fixed number
+    of rows (:func:`blocked_splits`); each block is then its own sequence
+    for the sequence models.
 """
 
 from __future__ import annotations
@@ -191,3 +195,100 @@ def sequence_splits(sequence_ids, n_samples, *, n_repeats=5, random_state=0, min
 
 
 _MAX_SEEDS = 1000
+
+
+def fixed_size_blocks(n_samples, block_size, *, sequence_ids=None):
+    """Cut time-ordered rows into contiguous blocks of ``block_size`` rows.
+
+    Blocks never straddle two sequences: every sequence is cut on its own,
+    from its first row, and its last block holds the remaining
+    ``len(sequence) % block_size`` rows when that is not zero.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of rows.
+    block_size : int
+        Rows per block (at least 1).
+    sequence_ids : array-like of shape (n_samples,), default=None
+        Sequence of every row (``None``: one sequence in row order). Rows of
+        a sequence are taken in row order.
+
+    Returns
+    -------
+    blocks : ndarray of int of shape (n_samples,)
+        Block of every row, numbered 0, 1, ... in order of first appearance
+        of the sequences (an id usable as ``sequence_ids``).
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import fixed_size_blocks
+    >>> fixed_size_blocks(7, 3).tolist()
+    [0, 0, 0, 1, 1, 1, 2]
+    >>> fixed_size_blocks(5, 2, sequence_ids=["a", "a", "a", "b", "b"]).tolist()
+    [0, 0, 1, 2, 2]
+    """
+    block_size = int(block_size)
+    if block_size < 1:
+        raise ValueError(f"block_size must be at least 1, got {block_size}")
+    layout = sequence_layout(sequence_ids, n_samples)
+    blocks = np.empty(n_samples, dtype=np.int64)
+    first = 0
+    for s in range(layout.n_sequences):
+        rows = layout.order[layout.starts[s]:layout.starts[s + 1]]
+        local = np.arange(len(rows)) // block_size
+        blocks[rows] = first + local
+        first += int(local[-1]) + 1 if len(rows) else 0
+    return blocks
+
+
+def blocked_splits(n_samples, block_size, *, sequence_ids=None, n_repeats=5, random_state=0):
+    """Blocked 5x2 cross-validation of a long recording.
+
+    The rows are cut into contiguous blocks of ``block_size`` rows
+    (:func:`fixed_size_blocks`); the blocks are split into two halves by
+    ``GroupKFold(2, shuffle=True, random_state=seed)`` for ``n_repeats``
+    seeds (a seed that repeats an earlier partition is skipped, as in
+    :func:`sequence_splits`); each half is trained on and tested on in turn.
+    Sequence models should get ``sequence_ids=blocks[rows]``: each block is
+    its own sequence, so that no transition is counted across the cut
+    between two blocks that are not neighbours in the training half.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of rows.
+    block_size : int
+        Rows per block.
+    sequence_ids : array-like of shape (n_samples,), default=None
+        Separate recordings; blocks never straddle two of them.
+    n_repeats : int, default=5
+        Repetitions (distinct partitions of the blocks).
+    random_state : int, default=0
+        Base seed.
+
+    Returns
+    -------
+    splits : list of Split
+        ``2 * n_repeats`` splits (protocol ``"blocked"``) with sorted row
+        indices; the test rows of a fold are the training rows of the other.
+    blocks : ndarray of int of shape (n_samples,)
+        Block of every row.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import blocked_splits
+    >>> splits, blocks = blocked_splits(5456, 500, random_state=0)
+    >>> len(splits), int(blocks.max()) + 1, splits[0].protocol
+    (10, 11, 'blocked')
+    >>> sorted(set(blocks[splits[0].test]) & set(blocks[splits[0].train]))
+    []
+    """
+    blocks = fixed_size_blocks(n_samples, block_size, sequence_ids=sequence_ids)
+    if blocks.max(initial=-1) < 1:
+        raise ValueError(f"blocked cross-validation needs at least 2 blocks; {n_samples} rows "
+                         f"in blocks of {block_size} give {blocks.max(initial=-1) + 1}")
+    splits, _ = sequence_splits(blocks, n_samples, n_repeats=n_repeats,
+                                random_state=random_state, min_sequences=1)
+    out = [Split("blocked", s.repeat, s.fold, s.train, s.test) for s in splits]
+    return out, blocks
