@@ -6,6 +6,13 @@ are linearly binned onto a grid fine against the bandwidth (spacing at most
 h/16 unless the grid would exceed ``MAX_GRID`` nodes) and convolved with the
 Gaussian kernel, or with its integral for the CDF, so that a 50,000-sample
 class costs milliseconds instead of the O(n) per evaluation of an exact sum.
+
+Outliers: a single glitch (a reading of 1e6 among values of order 1) must
+not widen every kernel or stretch the grid. Spreads therefore come from
+quartiles (:func:`robust_spread`), and values beyond :func:`outlier_fences`
+are left out of the bandwidth and clipped onto the nearest inlier before
+binning, so their mass stays in the outer levels (which reach +-inf anyway)
+while the grid spans only the inliers.
 """
 
 from __future__ import annotations
@@ -21,21 +28,70 @@ KERNEL_REACH = 5.0
 MIN_GRID = 256
 MAX_GRID = 2**18
 BANDWIDTH_RULES = ("scott", "silverman", "cv")
+#: Values further than this many robust spreads outside the quartiles are outliers.
+OUTLIER_FENCE = 10.0
+#: The grid spacing never goes below this many units in the last place of
+#: the grid's values (distinct nodes for data with a large offset).
+MIN_STEP_ULPS = 2.0
+
+
+def robust_spread(x: np.ndarray) -> float:
+    """A spread of the 1-D finite sample ``x`` that one outlier cannot inflate.
+
+    The interquartile range; if it is zero (more than half the values tied),
+    the range between the 1st and 99th percentiles; if that is zero too, the
+    full range (0.0 for a constant sample). ``inf`` when even the quartiles
+    lie further apart than the floating-point range.
+    """
+    if x.shape[0] == 0:
+        return 0.0
+    q01, q25, q75, q99 = np.percentile(x, [1, 25, 75, 99])
+    with np.errstate(over="ignore"):
+        candidates = (q75 - q25, q99 - q01, np.max(x) - np.min(x))
+    for spread in candidates[:2]:
+        if spread > 0 and np.isfinite(spread):
+            return float(spread)
+    return float(candidates[0]) if np.isinf(candidates[0]) else float(candidates[2])
+
+
+def outlier_fences(x: np.ndarray) -> tuple[float, float]:
+    """Lowest and highest inlier value of the 1-D finite sample ``x``.
+
+    Outliers lie more than ``OUTLIER_FENCE`` robust spreads below the first
+    or above the third quartile (13.5 standard deviations for a Gaussian, so
+    a Gaussian sample has none). The bounds returned are the extreme values
+    inside those fences.
+    """
+    q25, q75 = np.percentile(x, [25, 75])
+    reach = OUTLIER_FENCE * robust_spread(x)
+    inside = x[(x >= q25 - reach) & (x <= q75 + reach)]
+    return float(inside.min()), float(inside.max())
 
 
 def rule_of_thumb_bandwidth(x: np.ndarray, rule: str) -> float:
     """Scott's or Silverman's bandwidth for a 1-D sample, as in ``scipy.stats.gaussian_kde``.
 
     Scott: ``n ** (-1/5) * std``; Silverman: ``(3 n / 4) ** (-1/5) * std``.
-    Returns 0.0 for fewer than two distinct values.
+    Returns 0.0 for fewer than two distinct values. The standard deviation
+    is computed on values centred and scaled first, so that samples of
+    order 1e200 do not overflow.
     """
     n = x.shape[0]
-    sd = float(np.std(x, ddof=1)) if n > 1 else 0.0
+    sd = _stable_std(x) if n > 1 else 0.0
     if rule == "scott":
         return n ** (-0.2) * sd
     if rule == "silverman":
         return (0.75 * n) ** (-0.2) * sd
     raise ValueError(f"unknown bandwidth rule {rule!r}")
+
+
+def _stable_std(x: np.ndarray) -> float:
+    """``np.std(x, ddof=1)`` without overflow for huge values."""
+    centre = float(np.median(x))
+    scale = float(np.max(np.abs(x - centre)))
+    if scale == 0 or not np.isfinite(scale):
+        return 0.0 if scale == 0 else float(np.std(x, ddof=1))
+    return scale * float(np.std((x - centre) / scale, ddof=1))
 
 
 @dataclass(frozen=True)
@@ -97,8 +153,10 @@ class GridDensity:
         span = cdf[i + 1] - cdf[i]
         u = np.clip(np.where(span > 0, (p - cdf[i]) / np.where(span > 0, span, 1.0), 0.0), 0, 1)
         f0, f1, total = self._shape(i)
-        # solve (f1 - f0) t^2 + 2 f0 t = u (f0 + f1) for t in [0, 1]
-        a, b, c = f1 - f0, 2.0 * f0, u * total
+        # solve (f1 - f0) t^2 + 2 f0 t = u (f0 + f1) for t in [0, 1], divided
+        # by f0 + f1 so that densities of 1e300 (tiny units) do not overflow
+        safe = np.where(total > 0, total, 1.0)
+        a, b, c = (f1 - f0) / safe, 2.0 * f0 / safe, u
         root = np.sqrt(np.maximum(b * b + 4.0 * a * c, 0.0))
         denom = b + root
         t = np.where((total > 0) & (denom > 0), 2.0 * c / np.where(denom > 0, denom, 1.0), u)
@@ -106,13 +164,22 @@ class GridDensity:
 
 
 def _grid_for(x: np.ndarray, h: float):
-    lo = float(x.min()) - KERNEL_REACH * h
-    hi = float(x.max()) + KERNEL_REACH * h
-    if hi <= lo:  # h == 0 and a single distinct value
-        lo, hi = lo - 0.5, hi + 0.5
-    n_nodes = int(np.clip(np.ceil(16.0 * (hi - lo) / h) + 1 if h > 0 else MAX_GRID,
-                          MIN_GRID, MAX_GRID))
-    return np.linspace(lo, hi, n_nodes)
+    lo, hi = float(x.min()), float(x.max())
+    # at least a few units in the last place either side, so that a sample
+    # with a huge offset (1e17 + values of order 1) still gets distinct nodes
+    ulp = float(np.spacing(max(abs(lo), abs(hi))))
+    pad = max(KERNEL_REACH * h, 2.0 * MIN_STEP_ULPS * ulp)
+    if h == 0 and hi == lo:  # a single distinct value and no kernel
+        pad = max(pad, 0.5)
+    lo, hi = lo - pad, hi + pad
+    width = hi - lo
+    if not np.isfinite(width):
+        raise ValueError(f"values from {x.min():.3g} to {x.max():.3g} span more than the "
+                         "floating-point range; rescale the feature")
+    n_nodes = np.clip(np.ceil(16.0 * width / h) + 1 if h > 0 else MAX_GRID, MIN_GRID, MAX_GRID)
+    min_step = MIN_STEP_ULPS * float(np.spacing(max(abs(lo), abs(hi))))
+    n_nodes = max(min(n_nodes, np.floor(width / min_step) + 1), 3)
+    return np.linspace(lo, hi, int(n_nodes))
 
 
 def _linear_binning(x: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -135,14 +202,21 @@ def _convolve(signal: np.ndarray, kernel: np.ndarray) -> np.ndarray:
 
 
 def fit_grid_density(x: np.ndarray, h: float) -> GridDensity:
-    """Gaussian KDE of the finite 1-D sample ``x`` with bandwidth ``h`` > 0."""
+    """Gaussian KDE of the finite 1-D sample ``x`` with bandwidth ``h`` > 0.
+
+    The grid spans ``x`` and five bandwidths either side: clip outliers
+    first (see :func:`outlier_fences`) to keep it short.
+    """
     grid = _grid_for(x, h)
     step = grid[1] - grid[0]
     counts = _linear_binning(x, grid) / x.shape[0]
     reach = max(int(np.ceil(KERNEL_REACH * h / step)), 1)
     offsets = np.arange(-reach, reach + 1) * step
     if h > 0:
-        pdf_kernel = np.exp(-0.5 * (offsets / h) ** 2) / (h * np.sqrt(2.0 * np.pi))
+        # normalised on the grid: exact for fine grids, still a density when
+        # the grid is coarse against h (huge offsets, MAX_GRID reached)
+        pdf_kernel = np.exp(-0.5 * (offsets / h) ** 2)
+        pdf_kernel /= pdf_kernel.sum() * step
         cdf_kernel = ndtr(offsets / h)
     else:  # degenerate: the empirical distribution on the grid
         pdf_kernel = (offsets == 0) / step

@@ -12,7 +12,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._kde import (BANDWIDTH_RULES, fit_grid_density, likelihood_cv_bandwidth,
-                   rule_of_thumb_bandwidth)
+                   outlier_fences, robust_spread, rule_of_thumb_bandwidth)
 from ._levels import (initial_cut_points, interval_masses, merge_dominated,
                       merge_uninformative, posteriors)
 
@@ -35,6 +35,15 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
     ``n_levels_[j]`` (one past the last interval level); +-inf fall in the
     outer levels.
 
+    Outliers (a glitch of 1e6 among readings of order 1) do not widen the
+    kernels: a class's values more than 10 interquartile ranges outside its
+    quartiles are left out of its bandwidth and clipped onto its extreme
+    inlier for its density, so they count in the outer levels (which
+    extend to +-inf) without stretching the grid. Features of any magnitude
+    representable in float64 work (values of 1e200, offsets of 1e15); a
+    feature whose finite values span more than the float range (1e308 to
+    -1e308) is a ``ValueError`` naming the feature.
+
     Parameters
     ----------
     probabilities : array-like of float in (0, 1), default=None
@@ -43,7 +52,9 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
     bandwidth : {"scott", "silverman", "cv"} or float, default="scott"
         Kernel bandwidth per class: a rule of thumb, likelihood
         cross-validation ("cv", Bowman & Azzalini's "maximise
-        reconstruction"), or a fixed bandwidth in the units of the feature.
+        reconstruction"), or a fixed bandwidth in the units of the feature,
+        used exactly as given. A rule giving zero (a class with one distinct
+        value) is raised to 1e-3 of the feature's interquartile range.
     class_prior : "balanced", array-like of shape (n_classes,) or None, default=None
         P(z) in Eq. 10. ``None``: class frequencies of the training data;
         ``"balanced"``: uniform.
@@ -146,15 +157,29 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         return prior / prior.sum()
 
     def _class_bandwidth(self, x: np.ndarray, feature_scale: float) -> float:
-        if isinstance(self.bandwidth, str):
-            h = (likelihood_cv_bandwidth(x) if self.bandwidth == "cv"
-                 else rule_of_thumb_bandwidth(x, self.bandwidth))
-        else:
-            h = float(self.bandwidth)
-        # A class with one distinct value has no spread: give it a narrow kernel
-        # relative to the feature rather than a zero-width one.
+        """Bandwidth of one class from its inlier values ``x``.
+
+        ``feature_scale`` is the robust spread of the whole feature: a rule
+        giving (nearly) zero is raised to 1e-3 of it, so that a class with one
+        distinct value gets a narrow kernel rather than a zero-width one. An
+        explicit bandwidth is used as given.
+        """
+        if not isinstance(self.bandwidth, str):
+            return float(self.bandwidth)
+        h = (likelihood_cv_bandwidth(x) if self.bandwidth == "cv"
+             else rule_of_thumb_bandwidth(x, self.bandwidth))
         floor = 1e-3 * feature_scale if feature_scale > 0 else 1e-3 * max(1.0, abs(float(x[0])))
         return max(h, floor)
+
+    def _class_density(self, x: np.ndarray, feature_scale: float, feature: int):
+        """Bandwidth and KDE of one class's finite values, robust to outliers."""
+        lo, hi = outlier_fences(x)
+        inlier = x[(x >= lo) & (x <= hi)]
+        h = self._class_bandwidth(inlier, feature_scale)
+        try:
+            return h, fit_grid_density(np.clip(x, lo, hi), h)
+        except ValueError as exc:
+            raise ValueError(f"feature {feature}: {exc}") from None
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y):
@@ -189,7 +214,10 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             column = X[:, j]
             finite = np.isfinite(column)
             is_nan = np.isnan(column)
-            scale = float(np.ptp(column[finite])) if finite.any() else 0.0
+            scale = robust_spread(column[finite])
+            if not np.isfinite(scale):
+                raise ValueError(f"feature {j}: the quartiles of its finite values lie further "
+                                 "apart than the floating-point range; rescale the feature")
             densities, finite_share, nan_share = [], np.zeros(n_classes), np.zeros(n_classes)
             for z in range(n_classes):
                 in_class = y_code == z
@@ -199,9 +227,9 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
                 if x_z.shape[0] == 0:
                     densities.append(None)
                     continue
-                h = self._class_bandwidth(x_z, scale)
+                h, density = self._class_density(x_z, scale, j)
                 self.bandwidths_[j, z] = h
-                densities.append(fit_grid_density(x_z, h))
+                densities.append(density)
             self.densities_.append(densities)
 
             cuts = initial_cut_points(densities, probabilities)
