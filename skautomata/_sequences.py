@@ -12,6 +12,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,15 @@ def _identity_order(n_samples: int) -> np.ndarray:
     return order
 
 
+def _check_no_missing(ids: np.ndarray) -> None:
+    """Reject None, NaN and pandas' NA in an object array of ids, naming the first row."""
+    missing = np.flatnonzero(pd.isna(ids))
+    if missing.size:
+        raise ValueError(
+            f"sequence_ids contains {missing.size} missing value(s) (None or NaN), first at "
+            f"row {int(missing[0])}; every row needs a sequence id")
+
+
 def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     """Validate ``sequence_ids`` and compute the :class:`SequenceLayout`.
 
@@ -66,7 +76,9 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     ----------
     sequence_ids : array-like of shape (n_samples,) or None
         Per-row sequence id (any hashable, sortable values: int or str).
-        ``None`` means all rows form one sequence in row order.
+        ``None`` means all rows form one sequence in row order. A missing
+        id (None, NaN, ``pd.NA``) or an infinite one is a ``ValueError``
+        naming the first such row.
     n_samples : int
         Number of rows of ``X``.
 
@@ -92,13 +104,16 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
         raise ValueError(
             f"sequence_ids has {ids.shape[0]} entries but X has {n_samples} rows; "
             "pass one sequence id per sample")
-    if ids.dtype.kind == "f" and not np.all(np.isfinite(ids)):
-        raise ValueError("sequence_ids contains NaN or infinite values")
     if ids.dtype.kind == "O":
+        _check_no_missing(ids)
         try:
             ids = ids.astype(str) if all(isinstance(v, str) for v in ids) else ids.astype(float)
         except (TypeError, ValueError) as exc:
             raise ValueError("sequence_ids must be all numbers or all strings") from exc
+    if ids.dtype.kind == "f" and not np.all(np.isfinite(ids)):
+        bad = int(np.flatnonzero(~np.isfinite(ids))[0])
+        raise ValueError(f"sequence_ids contains NaN or infinite values (first at row {bad}, "
+                         f"{ids[bad]!r}); every row needs a sequence id")
     if n_samples == 0:
         return SequenceLayout(order=np.arange(0, dtype=np.int64),
                               starts=np.array([0], dtype=np.int64),
