@@ -224,23 +224,45 @@ def load_default_table():
     return frame, list(getattr(data, "feature_names", []))
 
 
-def decimate(data, max_rows):
+def decimate(data, max_rows, *, still=None):
     """Keep every k-th row so that at most ``max_rows`` remain (quick runs).
+
+    A kept row stands for the whole interval up to the next kept row of its
+    sequence, so its input value must keep "standing still forbids a change
+    of state" true at the coarser step: the robot is still in the interval
+    only if it was still at every row of it. Otherwise the kept row's input
+    is its own value when that is not the still value, else the first
+    moving value of the interval ("moving if moved at all"). The rule looks
+    only at which value means still, so recoding the input column (still
+    coded as 0 or as 1) gives the same decimated data.
 
     Parameters
     ----------
     data : BenchmarkData
     max_rows : int
+    still : scalar, default=None
+        The input value meaning "standing still"; ``None``: the smallest
+        input value (the command line's default).
 
     Returns
     -------
     data : BenchmarkData
         Same sequences and time order, coarser time step.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.benchmark._data import BenchmarkData, decimate
+    >>> d = BenchmarkData(X=np.zeros((6, 1)), y=np.zeros(6), sequence_ids=None,
+    ...                   input_values=np.array([1, 0, 1, 1, 1, 1]), feature_names=["s"], name="t")
+    >>> decimate(d, 3, still=1).input_values.tolist()   # rows 0, 2, 4; row 1 moved
+    [0, 1, 1]
     """
     n = len(data.y)
     if n <= max_rows:
         return data
-    idx = np.arange(0, n, int(np.ceil(n / max_rows)))
+    step = int(np.ceil(n / max_rows))
+    idx = np.arange(0, n, step)
     # keep every class represented at least twice
     y = data.y
     for c in np.unique(y):
@@ -248,14 +270,31 @@ def decimate(data, max_rows):
             idx = np.union1d(idx, np.flatnonzero(y == c)[:2])
     pick = (lambda a: None if a is None else a[idx])
     inputs = data.input_values
-    if inputs is not None and np.asarray(inputs).dtype.kind in "biuf":
-        # the input of a kept row stands for the whole interval up to the next kept row:
-        # moving (the larger value) if the robot moved at any time in it, so that
-        # "standing still forbids a change of state" still holds at the coarser step
-        inputs = np.maximum.reduceat(np.asarray(inputs), idx)
-    else:
-        inputs = pick(inputs)
+    if inputs is not None:
+        inputs = _interval_inputs(np.asarray(inputs), idx, data.sequence_ids, still)
     return BenchmarkData(X=data.X[idx], y=y[idx], sequence_ids=pick(data.sequence_ids),
                          input_values=inputs,
                          feature_names=data.feature_names,
-                         name=f"{data.name} (every {int(np.ceil(n / max_rows))}th row)")
+                         name=f"{data.name} (every {step}th row)")
+
+
+def _interval_inputs(inputs, idx, sequence_ids, still):
+    """Input of each kept row ``idx`` for its interval (see :func:`decimate`)."""
+    if still is None:
+        still = np.unique(inputs)[0]
+    elif not np.any(inputs == still):
+        raise UserDataError(f"still value {still!r} is not a value of the input column "
+                            f"(values: {', '.join(map(str, np.unique(inputs)))})")
+    moved = inputs != still
+    # an interval ends at the next kept row or where the sequence changes
+    bounds = idx
+    if sequence_ids is not None:
+        seq = np.asarray(sequence_ids)
+        bounds = np.union1d(idx, np.flatnonzero(seq[1:] != seq[:-1]) + 1)
+    moved_in = np.logical_or.reduceat(moved, bounds)[np.searchsorted(bounds, idx)]
+    out = inputs[idx].copy()
+    fill = moved_in & ~moved[idx]
+    if fill.any():
+        moving_rows = np.flatnonzero(moved)
+        out[fill] = inputs[moving_rows[np.searchsorted(moving_rows, idx[fill])]]
+    return out

@@ -126,6 +126,37 @@ def _default_data(args):
                        columns=columns, drop=args.drop, name="built-in orchard table")
 
 
+def _still_value(args, data):
+    """The input value meaning "standing still": ``--still``, else the smallest value.
+
+    ``None`` without an input column.
+    """
+    if data.input_values is None:
+        if args.still is not None:
+            raise UserDataError("--still needs an input column (--input)")
+        return None
+    import numpy as np
+
+    levels = np.unique(data.input_values)
+    if args.still is None:
+        return levels[0]
+    match = [v for v in levels if str(v) == args.still]
+    if not match:
+        raise UserDataError(f"--still {args.still!r} is not a value of the input column "
+                            f"(values: {', '.join(map(str, levels))})")
+    return match[0]
+
+
+def _still_level(data, still_value):
+    """Position of the still value among the sorted input values (-1: none left)."""
+    if still_value is None:
+        return 0
+    import numpy as np
+
+    where = np.flatnonzero(np.unique(data.input_values) == still_value)
+    return int(where[0]) if where.size else -1
+
+
 def _run(args):
     from ._report import write_report
     from ._runner import run_benchmark
@@ -140,20 +171,10 @@ def _run(args):
                               input=args.input, columns=args.columns, drop=args.drop)
     if args.repeats < 1:
         raise UserDataError("--repeats must be at least 1")
+    still_value = _still_value(args, data)
     if args.quick:
-        data = decimate(data, 500)
-    still_level = 0
-    if args.still is not None:
-        if data.input_values is None:
-            raise UserDataError("--still needs an input column (--input)")
-        import numpy as np
-
-        levels = np.unique(data.input_values)
-        match = [i for i, v in enumerate(levels) if str(v) == args.still]
-        if not match:
-            raise UserDataError(f"--still {args.still!r} is not a value of the input column "
-                                f"(values: {', '.join(map(str, levels))})")
-        still_level = match[0]
+        data = decimate(data, 500, still=still_value)
+    still_level = _still_level(data, still_value)
     t0 = time.perf_counter()
     try:
         result = run_benchmark(data.X, data.y, data.sequence_ids, input_values=data.input_values,
