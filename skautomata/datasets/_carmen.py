@@ -16,6 +16,7 @@ Understood messages (other lines, ``#`` comments and blank lines are skipped):
 from __future__ import annotations
 
 import gzip
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +82,45 @@ def _parse_robotlaser(tok, lineno):
     return ranges, angles, rest[0:3], rest[11], max_range
 
 
+def _read_messages(fh, old_tag, new_tag):
+    """Laser, odometry and parameter messages of an open log, in file order."""
+    scans, poses, stamps, log_max = [], [], [], []
+    angles = None
+    odometry, params = [], {}
+    for lineno, line in enumerate(fh, start=1):
+        tok = line.split()
+        if not tok or tok[0].startswith("#"):
+            continue
+        tag = tok[0]
+        if tag == old_tag:
+            parsed = _parse_flaser(tok, lineno)
+        elif tag == new_tag:
+            parsed = _parse_robotlaser(tok, lineno)
+        elif tag == "ODOM":
+            if len(tok) < 8:
+                raise ValueError(f"line {lineno}: malformed ODOM message: "
+                                 f"expected 7 values, got {len(tok) - 1} fields")
+            odometry.append(_floats(tok[1:8], lineno, "ODOM"))
+            continue
+        elif tag == "PARAM" and len(tok) >= 3:
+            params[tok[1]] = tok[2]
+            continue
+        else:
+            continue
+        ranges, a, pose, stamp, mr = parsed
+        if angles is None:
+            angles = a
+        elif len(a) != len(angles):
+            raise ValueError(f"line {lineno}: {tag} has {len(a)} readings, "
+                             f"earlier scans have {len(angles)}")
+        scans.append(ranges)
+        poses.append(pose)
+        stamps.append(stamp)
+        if mr is not None:
+            log_max.append(mr)
+    return scans, poses, stamps, log_max, angles, odometry, params
+
+
 def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
                     moving_threshold=0.05):
     """Read a CARMEN laser log into a :class:`SensorRecording`.
@@ -116,8 +156,9 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     Raises
     ------
     ValueError
-        If the file is missing, has no laser message, or a line is malformed
-        (the message names the line number).
+        If the file is missing, has no laser message, is a truncated or
+        corrupted gzip file, or a line is malformed (the message names the
+        file and the line number).
 
     Examples
     --------
@@ -139,41 +180,14 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     if not path.is_file():
         raise ValueError(f"CARMEN log not found: {path}")
     old_tag, new_tag = _LASERS[laser]
-    scans, poses, stamps, log_max = [], [], [], []
-    angles = None
-    odometry, params = [], {}
-    with _open(path) as fh:
-        for lineno, line in enumerate(fh, start=1):
-            tok = line.split()
-            if not tok or tok[0].startswith("#"):
-                continue
-            tag = tok[0]
-            if tag == old_tag:
-                parsed = _parse_flaser(tok, lineno)
-            elif tag == new_tag:
-                parsed = _parse_robotlaser(tok, lineno)
-            elif tag == "ODOM":
-                if len(tok) < 8:
-                    raise ValueError(f"line {lineno}: malformed ODOM message: "
-                                     f"expected 7 values, got {len(tok) - 1} fields")
-                odometry.append(_floats(tok[1:8], lineno, "ODOM"))
-                continue
-            elif tag == "PARAM" and len(tok) >= 3:
-                params[tok[1]] = tok[2]
-                continue
-            else:
-                continue
-            ranges, a, pose, stamp, mr = parsed
-            if angles is None:
-                angles = a
-            elif len(a) != len(angles):
-                raise ValueError(f"line {lineno}: {tag} has {len(a)} readings, "
-                                 f"earlier scans have {len(angles)}")
-            scans.append(ranges)
-            poses.append(pose)
-            stamps.append(stamp)
-            if mr is not None:
-                log_max.append(mr)
+    try:
+        with _open(path) as fh:
+            scans, poses, stamps, log_max, angles, odometry, params = _read_messages(
+                fh, old_tag, new_tag)
+    except (EOFError, zlib.error, gzip.BadGzipFile) as exc:
+        raise ValueError(f"{path}: truncated or corrupted gzip file ({exc})") from None
+    except ValueError as exc:  # a malformed line: say which file
+        raise ValueError(f"{path}: {exc}") from None
     if not scans:
         raise ValueError(f"{path}: no {old_tag} or {new_tag} messages found")
     scans = np.array(scans, dtype=float)

@@ -15,15 +15,71 @@ FEATURES = ["Temperature", "Humidity", "Light", "CO2", "HumidityRatio"]
 
 
 def _read(path, name):
-    frame = pd.read_csv(path, index_col=0)
+    """One occupancy file as a checked, time-indexed frame.
+
+    Every problem is a ``ValueError`` naming the file and, for a bad row,
+    its line (the header is line 1).
+    """
+    try:
+        frame = pd.read_csv(path, index_col=0, skip_blank_lines=False)
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"{path}: empty file; expected a header line and data rows") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path}: not a readable CSV table: {first}") from None
     missing = [c for c in FEATURES + ["Occupancy"] if c not in frame.columns]
     if missing:
         raise ValueError(f"{path}: missing columns {missing}")
-    frame.index = pd.to_datetime(frame.index)
+    lines = np.arange(len(frame)) + 2
+    blank = frame.isna().all(axis=1).to_numpy() & frame.index.isna()
+    frame, lines = frame[~blank], lines[~blank]
+    if len(frame) == 0:
+        raise ValueError(f"{path}: no data rows after the header")
+    frame.index = _timestamps(frame.index, path, lines)
     frame.index.name = "date"
-    frame = frame[FEATURES + ["Occupancy"]].astype({"Occupancy": np.int64})
+    features = _numeric(frame[FEATURES], path, lines)
+    target = _occupancy(frame["Occupancy"], path, lines)
+    frame = features.assign(Occupancy=target)
     frame.insert(0, "sequence_id", name)
     return frame
+
+
+def _timestamps(index, path, lines):
+    """Parsed dates, in time order (equal stamps allowed)."""
+    stamps = pd.to_datetime(pd.Series(index), errors="coerce")
+    bad = np.flatnonzero(stamps.isna().to_numpy())
+    if bad.size:
+        k = bad[0]
+        raise ValueError(f"{path}, line {lines[k]}: cannot read the date {str(index[k])!r}")
+    stamps = pd.DatetimeIndex(stamps)
+    back = np.flatnonzero(np.diff(stamps.asi8) < 0)
+    if back.size:
+        k = back[0] + 1
+        raise ValueError(f"{path}, line {lines[k]}: the date {stamps[k]} is earlier than the "
+                         f"one before it ({stamps[k - 1]}); rows must be in time order")
+    return stamps
+
+
+def _numeric(features, path, lines):
+    """The sensor columns as floats; missing readings stay NaN, text is an error."""
+    out = features.apply(pd.to_numeric, errors="coerce")
+    bad = out.isna().to_numpy() & features.notna().to_numpy()
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        raise ValueError(f"{path}, line {lines[k]}: {FEATURES[j]} is not a number "
+                         f"({str(features.iloc[k, j])!r})")
+    return out.astype(float)
+
+
+def _occupancy(target, path, lines):
+    """The target as int64 0/1; missing, fractional or other values are errors."""
+    values = pd.to_numeric(target, errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(~np.isin(values, [0.0, 1.0]))
+    if bad.size:
+        k = bad[0]
+        shown = "missing" if pd.isna(target.iloc[k]) else str(target.iloc[k])
+        raise ValueError(f"{path}, line {lines[k]}: Occupancy must be 0 or 1, got {shown}")
+    return values.astype(np.int64)
 
 
 def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=False):
@@ -61,7 +117,11 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     Raises
     ------
     ValueError
-        If ``subset`` is unknown or a file is missing.
+        If ``subset`` is unknown or a file is missing, empty or has no data
+        rows; and, naming the file and line, for a date that cannot be read,
+        a date earlier than the row before (rows must be in time order), a
+        sensor value that is not a number, or an Occupancy that is missing or
+        not 0 or 1. Empty sensor fields are missing readings (NaN).
 
     Examples
     --------
