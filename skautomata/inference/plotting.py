@@ -1,12 +1,19 @@
-"""Picture of the observer at work: state probabilities over time against the truth."""
+"""Picture of the observer at work: state probabilities over time against the truth.
+
+A thin wrapper over :class:`skautomata.plotting.BeliefDisplay`.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+from ..plotting import BeliefDisplay
 
 
 def plot_belief(proba, classes, *, y_true=None, time=None, ax=None):
     """Stacked state probabilities P(z_k | k) over time, with the true state if known.
+
+    Same as ``BeliefDisplay.from_predictions(proba, classes, y_true=y_true,
+    time=time, ax=ax).ax_``; the display also marks recovery rows and draws
+    the path on the map.
 
     Parameters
     ----------
@@ -15,7 +22,7 @@ def plot_belief(proba, classes, *, y_true=None, time=None, ax=None):
     classes : array-like of shape (n_states,)
         State names, in the column order of ``proba`` (``classes_``).
     y_true : array-like of shape (n_samples,), default=None
-        True states, drawn as a black step line on the state axis.
+        True states, drawn as a band in the states' colours above the belief.
     time : array-like of shape (n_samples,), default=None
         x axis; the sample index when None.
     ax : matplotlib Axes, default=None
@@ -23,6 +30,10 @@ def plot_belief(proba, classes, *, y_true=None, time=None, ax=None):
     Returns
     -------
     ax : matplotlib Axes
+
+    See Also
+    --------
+    skautomata.plotting.BeliefDisplay : The display this draws.
 
     Examples
     --------
@@ -34,26 +45,4 @@ def plot_belief(proba, classes, *, y_true=None, time=None, ax=None):
     >>> ax.get_ylabel()
     'P(state | past)'
     """
-    import matplotlib.pyplot as plt
-
-    proba = np.asarray(proba, dtype=float)
-    classes = np.asarray(classes)
-    if proba.ndim != 2 or proba.shape[1] != len(classes):
-        raise ValueError(f"proba must have shape (n_samples, {len(classes)}), got {proba.shape}")
-    if ax is None:
-        _, ax = plt.subplots(figsize=(9, 3))
-    t = np.arange(len(proba)) if time is None else np.asarray(time)
-    ax.stackplot(t, proba.T, labels=[str(c) for c in classes], alpha=0.8, step="post")
-    ax.set_ylim(0, 1)
-    ax.set_ylabel("P(state | past)")
-    ax.set_xlabel("time" if time is not None else "sample")
-    if y_true is not None:
-        position = {c: i for i, c in enumerate(classes.tolist())}
-        level = np.array([position[c] for c in np.asarray(y_true).tolist()], dtype=float)
-        # true state as a step line: state i at height (i + 0.5) / n_states
-        twin = ax.twinx()
-        twin.step(t, level, where="post", color="k", lw=1.0, label="true state")
-        twin.set_ylim(-0.5, len(classes) - 0.5)
-        twin.set_yticks(range(len(classes)), [str(c) for c in classes])
-    ax.legend(loc="upper left", fontsize=8, ncol=len(classes))
-    return ax
+    return BeliefDisplay.from_predictions(proba, classes, y_true=y_true, time=time, ax=ax).ax_
