@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import json
 import platform
+import re
 import sys
 import time
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import joblib
 import numpy as np
@@ -277,6 +281,95 @@ def _backend(scheduler):
             client.close()
 
 
+#: First key of a checkpoint file's header line.
+_CHECKPOINT_TAG = "skautomata_benchmark_checkpoint"
+
+
+def _task_key(protocol, repeat, fold, method):
+    return f"{protocol}/{int(repeat)}/{int(fold)}/{method}"
+
+
+def _settings_fingerprint(X, y, seq, inp, method_list, splits):
+    """Hash of everything that decides the results (not n_jobs, not the scheduler)."""
+    h = hashlib.sha256()
+    for a in (X, inp):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    for a in (y, seq):
+        h.update("\x1f".join(map(str, np.asarray(a).tolist())).encode())
+    for m in method_list:
+        # no memory addresses: the same settings hash alike in another process
+        h.update(re.sub(r" at 0x[0-9a-fA-F]+", "", f"{m.name}|{m.estimator!r}|"
+                                                   f"{m.sequence}|{m.uses_input}").encode())
+    for sp in splits:
+        h.update(f"{sp.protocol}/{sp.repeat}/{sp.fold}".encode())
+        h.update(np.asarray(sp.train, dtype=np.int64).tobytes())
+    return h.hexdigest()[:16]
+
+
+class _Checkpoint:
+    """Append-only JSON-lines file of finished tasks: a header line, then one row per task.
+
+    A rerun with the same settings reads the rows back and skips those tasks;
+    a file of other settings is an error rather than overwritten. A line cut
+    short by a kill is ignored.
+    """
+
+    def __init__(self, path, fingerprint):
+        self.path = Path(path)
+        self.fingerprint = fingerprint
+        self.done = {}
+        if self.path.is_file() and self.path.stat().st_size > 0:
+            self._load()
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._append({_CHECKPOINT_TAG: 1, "settings": fingerprint})
+
+    def _load(self):
+        lines = self.path.read_text().splitlines()
+        try:
+            header = json.loads(lines[0])
+        except (json.JSONDecodeError, IndexError):
+            header = {}
+        if header.get(_CHECKPOINT_TAG) != 1:
+            raise ValueError(f"{self.path} exists and is not a benchmark checkpoint; "
+                             "move it away or choose another --out")
+        if header.get("settings") != self.fingerprint:
+            raise ValueError(f"{self.path} holds the partial results of a run with other data "
+                             "or settings; delete it to start afresh, or choose another --out")
+        for line in lines[1:]:
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:  # the last line of a killed run
+                continue
+            self.done[_task_key(row["protocol"], row["repeat"], row["fold"], row["method"])] = row
+
+    def _append(self, doc):
+        text = json.dumps(doc, default=_json_default)
+        with open(self.path, "a+", encoding="utf-8") as fh:
+            fh.seek(0, 2)
+            if fh.tell() > 0:
+                fh.seek(fh.tell() - 1)
+                if fh.read(1) != "\n":  # after a line cut short
+                    fh.write("\n")
+            fh.write(text + "\n")
+            fh.flush()
+
+    def add(self, row):
+        self._append(row)
+        self.done[_task_key(row["protocol"], row["repeat"], row["fold"], row["method"])] = row
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"cannot store {type(o).__name__} in a checkpoint")
+
+
 def _log(verbose, msg):
     if verbose:
         print(msg, file=sys.stderr, flush=True)
@@ -284,7 +377,8 @@ def _log(verbose, msg):
 
 def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
                   protocol="both", n_repeats=5, quick=False, random_state=0, n_jobs=1,
-                  scheduler=None, verbose=True, still_level=0, data_name="data"):
+                  scheduler=None, verbose=True, still_level=0, data_name="data",
+                  checkpoint=None):
     """Compare methods under the paper's and the sequence-aware 5x2 protocols.
 
     Parameters
@@ -321,6 +415,13 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         Input level that means "standing still".
     data_name : str, default="data"
         Name of the data in the report.
+    checkpoint : str or Path, default=None
+        A JSON-lines file to which every finished task is appended as it
+        finishes, so that an interrupted run (Ctrl-C, a killed job) keeps
+        them. If the file exists and holds tasks of the same data and
+        settings, those are not run again (a line says so); a file of other
+        settings is a ``ValueError``. ``n_jobs`` and ``scheduler`` are not
+        settings: they do not change results.
 
     Returns
     -------
@@ -358,21 +459,32 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         s, seq_kind = sequence_splits(seq, n, n_repeats=n_repeats, random_state=random_state)
         splits += s
     tasks = [(m, sp) for sp in splits for m in method_list]
+    store = None
+    if checkpoint is not None:
+        store = _Checkpoint(checkpoint, _settings_fingerprint(X, y, seq, inp, method_list, splits))
+    key = (lambda m, sp: _task_key(sp.protocol, sp.repeat, sp.fold, m.name))
+    todo = [(m, sp) for m, sp in tasks if store is None or key(m, sp) not in store.done]
     _log(verbose, f"benchmark: {len(method_list)} methods x {len(splits)} splits "
                   f"= {len(tasks)} fits on {n} rows, n_jobs={n_jobs}"
                   + (f", scheduler={scheduler}" if scheduler is not None else ""))
-    rows = []
+    if len(todo) < len(tasks):
+        _log(verbose, f"resuming: {len(tasks) - len(todo)} of {len(tasks)} tasks already "
+                      f"finished in {store.path}; running the other {len(todo)}")
+    finished = dict(store.done) if store is not None else {}
     t_start = time.perf_counter()
     with _backend(scheduler):
         par = joblib.Parallel(n_jobs=n_jobs if scheduler is None else -1, return_as="generator")
-        gen = par(joblib.delayed(_run_one)(m, X, inp, y, seq, sp, labels) for m, sp in tasks)
-        for k, row in enumerate(gen, 1):
-            rows.append(row)
+        gen = par(joblib.delayed(_run_one)(m, X, inp, y, seq, sp, labels) for m, sp in todo)
+        for k, row in enumerate(gen, len(tasks) - len(todo) + 1):
+            if store is not None:
+                store.add(row)
+            finished[_task_key(row["protocol"], row["repeat"], row["fold"], row["method"])] = row
             status = (f"acc={row['accuracy']:.3f} fit={row['fit_time']:.3f}s "
                       f"predict={row['predict_time']:.3f}s") if not row["error"] else row["error"]
             _log(verbose, f"[{k:>4}/{len(tasks)}] {row['protocol']:<8} r{row['repeat']}f"
                           f"{row['fold']} {row['method']:<20} {status} "
                           f"({time.perf_counter() - t_start:.0f}s elapsed)")
+    rows = [finished[key(m, sp)] for m, sp in tasks]
     folds = pd.DataFrame(rows, columns=RESULT_COLUMNS + TIME_COLUMNS + ["confusion"])
     meta = {"data": data_name, "n_samples": int(n), "n_signals": int(X.shape[1]),
             "n_sequences": int(len(np.unique(seq))), "classes": [str(c) for c in labels],

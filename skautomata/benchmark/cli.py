@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 from ._data import UserDataError, check_table, decimate, load_default_table, read_csv_table
 from ._methods import DEFAULT_METHODS
@@ -24,6 +26,32 @@ from ._methods import DEFAULT_METHODS
 _DEFAULT_ROLES = {"target": ("zone", "state", "target"),
                   "sequence": ("tour", "tour_id", "sequence", "sequence_id"),
                   "input": ("motion", "moving", "input", "u")}
+
+
+#: Finished tasks of a run in progress, in the report folder (removed once the report is written).
+CHECKPOINT_NAME = "partial-results.jsonl"
+
+
+def _check_out_dir(path):
+    """Create the report folder and make sure a file can be written in it.
+
+    Raises
+    ------
+    UserDataError
+        If ``path`` is an existing file, cannot be created or is not writable.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UserDataError(f"--out {str(path)!r} is an existing file, not a folder; "
+                            "give a folder for the report")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise UserDataError(f"--out {str(path)!r}: cannot write the report there "
+                            f"({exc.strerror or type(exc).__name__})") from None
+    return out
 
 
 def _int_list(text):
@@ -96,7 +124,10 @@ def build_parser():
     r.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all CPUs)")
     r.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler, e.g. tcp://host:8786 (needs skautomata[distributed])")
-    r.add_argument("--out", default="benchmark-report", metavar="DIR", help="report folder")
+    r.add_argument("--out", default="benchmark-report", metavar="DIR",
+                   help="report folder, checked before any work; finished tasks are kept in "
+                        f"DIR/{CHECKPOINT_NAME} as they come, so that a rerun with the same "
+                        "settings resumes an interrupted run")
     r.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
@@ -162,6 +193,7 @@ def _run(args):
     from ._runner import run_benchmark
     from ._scaling import run_scaling
 
+    out = _check_out_dir(args.out)
     if args.data is None:
         data = _default_data(args)
     else:
@@ -182,8 +214,9 @@ def _run(args):
                                n_repeats=args.repeats, quick=args.quick,
                                random_state=args.seed, n_jobs=args.n_jobs,
                                scheduler=args.scheduler, verbose=not args.quiet,
-                               still_level=still_level, data_name=data.name)
-    except ValueError as exc:  # unknown method names and the like
+                               still_level=still_level, data_name=data.name,
+                               checkpoint=out / CHECKPOINT_NAME)
+    except ValueError as exc:  # unknown method names, a checkpoint of other settings, ...
         raise UserDataError(str(exc).splitlines()[0]) from None
     except ImportError as exc:  # --scheduler without the optional extra
         raise UserDataError(str(exc).splitlines()[0]) from None
@@ -213,7 +246,8 @@ def _run(args):
                                      feature_counts=args.features, sample_sizes=sizes,
                                      time_budget=budget, random_state=args.seed,
                                      verbose=not args.quiet)
-    paths = write_report(result, args.out)
+    paths = write_report(result, out)
+    (out / CHECKPOINT_NAME).unlink(missing_ok=True)  # everything is in results.json now
     if not args.quiet:
         print(f"report written to {paths['summary.md'].parent} "
               f"({time.perf_counter() - t0:.0f}s)", file=sys.stderr)
