@@ -52,10 +52,8 @@ import sys
 import time
 import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-from sklearn.base import clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.pipeline import make_pipeline
@@ -140,12 +138,6 @@ def _calibrated_svm(svm):
     return make_pipeline(StandardScaler(), CalibratedClassifierCV(svm, ensemble=False))
 
 
-def _hgb(quick, random_state):
-    # the same gradient boosting as the frame baseline "hgb" of the benchmark registry
-    (method,) = make_methods(["hgb"], quick=quick, random_state=random_state)
-    return method.estimator
-
-
 def method_builders(*, quick=False, random_state=0):
     """The compared methods: ``name -> (kind, build)``.
 
@@ -182,7 +174,8 @@ def method_builders(*, quick=False, random_state=0):
                              StochasticAutomatonClassifier(output_model=output_model))
 
     def over_hgb(weight):
-        return StochasticAutomatonClassifier(output_model=_hgb(quick, rs), output_weight=weight)
+        # the same gradient boosting as the frame baseline "hgb"
+        return StochasticAutomatonClassifier(output_model=registry("hgb"), output_weight=weight)
 
     return {
         "hgb": ("frame", lambda: registry("hgb")),
