@@ -9,14 +9,24 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.metrics import accuracy_score
 from sklearn.utils import Bunch
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sequences import sequence_layout
-from ..inference._kernels import _step_matrix, forward_backward, forward_filter, viterbi
-from ._identification import identify_independent, identify_joint
-from ._symbols import ColumnCodes, SymbolTable
+from ..inference._kernels import forward_backward, forward_filter, step_matrix, viterbi
+from ._emissions import (EstimatorEmission, IndependentEmission, JointEmission, LabelledSteps,
+                         make_emission)
+from ._identification import identify
+from ._output_weight import OUTPUT_WEIGHT_GRID, best_weight, held_out_log_loss
+
+# Beyond this many input values x states^2 the transition tables alone would
+# take gigabytes: the input columns are then not discrete commands.
+_MAX_TRANSITION_CELLS = 2**25
+# Warn when more than this share of a call's rows carry a joint symbol never
+# seen in training (and there are enough rows for the share to mean something).
+_UNSEEN_WARNING_SHARE = 0.5
+_UNSEEN_WARNING_MIN_ROWS = 20
 
 
 class ImpossibleObservationWarning(UserWarning):
@@ -25,6 +35,14 @@ class ImpossibleObservationWarning(UserWarning):
     A diagnosis signal: a sensor fault, a map change, or a model that never
     saw this situation. :meth:`StochasticAutomatonClassifier.filter` says
     where it happened.
+    """
+
+
+class UnseenSymbolWarning(UserWarning):
+    """Most output tuples given to the joint model were never seen in training.
+
+    The joint model then rests on its back-off, the factorised model
+    prod_j P(w_j | z): with many output columns, nearly every tuple is new.
     """
 
 
@@ -59,12 +77,28 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         input value. With one input column, input value ``v`` is row ``v`` of
         a 3-D ``transition_mask``; several input columns combine in row-major
         order of their ranges (``input_radices_``).
-    output_model : {"joint", "independent"}, default="joint"
-        ``"joint"``: w is the tuple of all output columns, as in the paper,
-        held as a table over the tuples seen in training; L is the joint
-        frequency count, smoothed towards the factorised model by
-        ``joint_smoothing``. ``"independent"``: L(z', w | z, v) =
-        T(z' | z, v) prod_j P(w_j | z), outputs independent given the state.
+    output_model : {"joint", "independent"} or estimator, default="joint"
+        How the outputs w (all columns that are not inputs) enter L:
+
+        * ``"joint"`` (the paper's): w is the tuple of all output columns,
+          L = T(z' | z, v) Q(w | z, v, z') with Q the joint frequency counts,
+          backed off hierarchically (per transition, then per state) to the
+          factorised model prod_j P(w_j | z) with Witten-Bell weights. Where
+          tuples repeat, the counts rule; a tuple never seen in training
+          (with many columns, nearly every tuple) gets the factorised
+          probability, so the joint model is never blind.
+        * ``"independent"``: L = T(z' | z, v) prod_j P(w_j | z).
+        * a scikit-learn **classifier** (with ``predict_proba``): fitted on
+          the raw output columns, it gives scaled likelihoods P(z | x) / P(z)
+          (P(z): its training class frequencies; posteriors are mixed with
+          1e-6 of the uniform distribution so that none is exactly zero).
+        * a **density model** (with ``score_samples``, e.g.
+          ``GaussianMixture``): one clone per state, fitted on that state's
+          rows, gives p(x | z).
+
+        With an estimator, X holds raw continuous signals (NaN only where the
+        estimator accepts it) besides the integer input columns; no quantiser
+        is needed.
     transition_mask : array-like of bool, shape (n_states, n_states) or (n_inputs, n_states, n_states), default=None
         Feasible transitions z -> z' (the topology), states ordered as
         ``classes_``; per input if 3-D (e.g. standing still forbids state
@@ -72,21 +106,38 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         have probability zero even if the labels contain them (a warning
         then says how many counts were dropped).
     transition_bias : float >= 0, default=1.0
-        Pseudo-count added to feasible transitions never seen in training,
-        the paper's bias for physically feasible but unobserved transitions.
+        The paper's bias: a pseudo-count added to every feasible transition
+        never seen in training (seen ones keep their counts), before each
+        (state, input) row is normalised. It acts the same way in every
+        output model: ``transition_matrix_`` is the marginal of L over w.
     output_pseudocount : float >= 0, default=1.0
-        Pseudo-count added to every output symbol, and to one "unseen"
-        symbol that stands for any value not met in training, so an unseen
-        symbol never zeroes the belief. ``0`` gives pure frequencies.
+        Pseudo-count added to every value of every output column, and to one
+        "unseen" value that stands for any value not met in training, so an
+        unseen value never zeroes the belief. ``0`` gives pure frequencies.
     joint_smoothing : float >= 0, default=1.0
-        Joint model only: weight, in pseudo-samples per (state, input) row,
-        of the factorised model T(z'|z, v) P(w|z) as a prior for the joint
-        counts. ``0`` is the paper's pure frequency count.
+        Joint model only: strength of the back-off. A context (a transition,
+        or a state) seen n times with u distinct tuples gives its counts the
+        weight n / (n + a u) and the back-off the rest, ``a`` being this
+        parameter (1: Witten-Bell). ``0`` is the paper's pure frequency
+        count (a tuple never seen is then impossible).
+    output_weight : float > 0 or "auto", default=1.0
+        Exponent g on the output likelihood: L = T Q^g (joint), T prod_j
+        P(w_j | z)^g (independent), T (P(z | x) / P(z))^g (classifier).
+        ``1`` is the paper. ``g < 1`` tempers over-confident outputs (many
+        columns, a classifier's sharp posteriors). ``"auto"``: chosen from
+        ``OUTPUT_WEIGHT_GRID`` by the held-out log-loss of the causal
+        observer, in ``cv`` folds over whole training sequences (contiguous
+        pieces when there are fewer sequences than folds); the models of
+        each fold, estimators included, are fitted on the other folds only.
+    cv : int >= 2, default=3
+        Folds for ``output_weight="auto"``.
     class_weight : "balanced", dict or None, default=None
         Weights of each state's samples in the counts; "balanced" gives every
         state the same total weight (the paper's equal proportion per state).
         Rows are normalised per (state, input), so weights act on the
         initial distribution and on the relative strength of pseudo-counts.
+        An estimator output model is fitted without them (give it its own
+        ``class_weight``).
     initial_state : {"frequency", "uniform", "start"} or array-like, default="frequency"
         P(z_0): weighted state frequencies, uniform, the (Laplace-smoothed)
         first states of the training sequences, or given probabilities.
@@ -102,16 +153,26 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     input_radices_ : ndarray of int
         Range of each input column.
     transition_matrix_ : ndarray of shape (n_inputs_, n_states, n_states)
-        The marginal P(z' | z, v) = sum_w L(z', w | z, v).
+        P(z' | z, v), the marginal of L over w.
     initial_distribution_ : ndarray of shape (n_states,)
+        P(z_0) (a copy: changing it does not change the model).
+    output_weight_ : float
+        The output weight in use.
+    output_weight_grid_, output_weight_log_loss_ : ndarray
+        With ``output_weight="auto"``: the candidates and their mean held-out
+        log-loss.
     output_values_ : list of ndarray
-        Per output column, the values seen in training.
+        Quantised models: per output column, the values seen in training.
     emission_probabilities_ : list of ndarray of shape (n_values + 1, n_states)
-        Independent model: P(w_j | z) per output column; last row = unseen.
+        Quantised models: P(w_j | z) per output column (the back-off of the
+        joint model); last row = a value not seen in training.
     output_symbols_ : ndarray of shape (n_symbols, n_outputs)
         Joint model: the output tuples seen in training, symbol by symbol.
-    symbol_probabilities_ : ndarray of shape (n_symbols + 1, n_states)
-        Joint model: smoothed P(w | z); last row = unseen symbol.
+    symbol_probabilities_ : ndarray of shape (n_symbols, n_states)
+        Joint model: the backed-off P(w | z) of each seen tuple.
+    output_estimator_ : estimator or list of estimators
+        Estimator output models: the fitted classifier, or one fitted
+        density per state (``None`` for a state without rows).
     behaviour_ : BehaviouralModel
         The identified L in the form the compiled kernels use.
     n_features_in_ : int
@@ -152,45 +213,85 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     True
     >>> model.predict_proba(X[1000:1003]).shape
     (3, 3)
+
+    Over a classifier's posteriors, on the raw signals, with the output
+    weight chosen by cross-validation:
+
+    >>> from sklearn.linear_model import LogisticRegression
+    >>> over_lr = StochasticAutomatonClassifier(output_model=LogisticRegression(),
+    ...                                         output_weight="auto")
+    >>> over_lr.fit(X[:1000], y[:1000]).score(X[1000:], y[1000:]) > 0.9
+    True
     """
 
     _parameter_constraints: dict = {
         "input_features": ["array-like", None],
-        "output_model": [StrOptions({"joint", "independent"})],
+        "output_model": [StrOptions({"joint", "independent"}),
+                         HasMethods(["fit", "predict_proba"]), HasMethods(["fit", "score_samples"])],
         "transition_mask": ["array-like", None],
         "transition_bias": [Interval(Real, 0, None, closed="left")],
         "output_pseudocount": [Interval(Real, 0, None, closed="left")],
         "joint_smoothing": [Interval(Real, 0, None, closed="left")],
+        "output_weight": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
+        "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing=1.0,
-                 class_weight=None, initial_state="frequency"):
+                 output_weight=1.0, cv=3, class_weight=None, initial_state="frequency"):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
         self.transition_bias = transition_bias
         self.output_pseudocount = output_pseudocount
         self.joint_smoothing = joint_smoothing
+        self.output_weight = output_weight
+        self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
 
     # ------------------------------------------------------------ validation
+    def _uses_estimator(self) -> bool:
+        return not isinstance(self.output_model, str)
+
+    def _check_parameters(self):
+        for name in ("transition_bias", "output_pseudocount", "joint_smoothing"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if not isinstance(self.output_weight, str) and not np.isfinite(self.output_weight):
+            raise ValueError(f"output_weight must be finite or 'auto', got {self.output_weight!r}")
+
     @staticmethod
-    def _as_levels(X: np.ndarray) -> np.ndarray:
+    def _as_levels(X: np.ndarray, what="X must hold integer-coded symbols (e.g. "
+                   "OptimisedQuantiser levels)", columns=None) -> np.ndarray:
         if X.dtype.kind == "f":
-            fractional = X != np.round(X)
-            if fractional.any():
-                i, j = np.argwhere(fractional)[0]
-                raise ValueError(
-                    f"X must hold integer-coded symbols (e.g. OptimisedQuantiser levels); "
-                    f"X[{i}, {j}] = {X[i, j]!r} is not an integer")
+            bad = ~np.isfinite(X) | (X != np.round(X)) | (np.abs(X) >= 2.0**62)
+            if bad.any():
+                i, j = np.argwhere(bad)[0]
+                col = j if columns is None else columns[j]
+                raise ValueError(f"{what}; X[{i}, {col}] = {X[i, j]!r} is not an integer "
+                                 "(or lies outside the int64 range)")
+        elif X.dtype.kind == "u" and X.size and X.max() >= 2**62:
+            i, j = np.argwhere(X >= 2**62)[0]
+            raise ValueError(f"{what}; X[{i}, {j}] = {X[i, j]} lies outside the int64 range")
+        elif X.dtype.kind not in "biuf":
+            raise ValueError(f"{what}; got dtype {X.dtype}")
         return X.astype(np.int64, copy=False)
 
-    def _validate_X(self, X):
-        return self._as_levels(validate_data(self, X, reset=False, dtype="numeric"))
+    def _validate_X(self, X, reset):
+        if not self._uses_estimator():
+            X = validate_data(self, X, reset=reset, dtype="numeric")
+            return self._as_levels(X)
+        # raw signals: the output estimator validates its own columns
+        X = validate_data(self, X, reset=reset, dtype="numeric", ensure_all_finite=False)
+        X = np.asarray(X, dtype=np.float64)
+        if not reset:
+            cols = self.input_columns_
+            self._as_levels(X[:, cols], "input columns must hold non-negative integers",
+                            columns=cols)
+        return X
 
     def _resolve_columns(self):
         n = self.n_features_in_
@@ -206,19 +307,27 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                         raise ValueError(f"input feature {item!r} is not a column of X "
                                          f"(columns: {names})")
                     inputs.append(names.index(item))
-                elif isinstance(item, (Integral, np.integer)) and 0 <= int(item) < n:
+                elif (isinstance(item, (Integral, np.integer))
+                      and not isinstance(item, (bool, np.bool_)) and 0 <= int(item) < n):
                     inputs.append(int(item))
                 else:
                     raise ValueError(f"input_features entry {item!r} must be a column name "
-                                     f"or an index in [0, {n})")
+                                     f"or an integer index in [0, {n})")
             inputs = np.unique(np.asarray(inputs, dtype=np.int64))
         outputs = np.setdiff1d(np.arange(n), inputs)
         return inputs, outputs
 
-    def _encode_inputs(self, X: np.ndarray) -> np.ndarray:
+    def _input_levels(self, X: np.ndarray) -> np.ndarray:
         values = X[:, self.input_columns_]
-        if values.shape[1] == 0:  # a single input value: a read-only view, no allocation
+        if self._uses_estimator():
+            values = self._as_levels(values, "input columns must hold non-negative integers",
+                                     columns=self.input_columns_)
+        return values
+
+    def _encode_inputs(self, X: np.ndarray) -> np.ndarray:
+        if self.input_columns_.size == 0:  # a single input value: a read-only view, no allocation
             return np.broadcast_to(np.zeros(1, dtype=np.int64), (X.shape[0],))
+        values = self._input_levels(X)
         bad = (values < 0) | (values >= self.input_radices_)
         if bad.any():
             i, j = np.argwhere(bad)[0]
@@ -231,12 +340,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             v = v * self.input_radices_[j] + values[:, j]
         return v
 
-    def _encode_outputs(self, X: np.ndarray) -> np.ndarray:
-        outputs = X if self.input_columns_.size == 0 else X[:, self.output_columns_]
-        codes = self._output_codes.encode(outputs)
-        if self.output_model == "joint":
-            return self._symbol_table.encode(codes)[:, None]
-        return codes
+    def _outputs(self, X: np.ndarray) -> np.ndarray:
+        return X if self.input_columns_.size == 0 else X[:, self.output_columns_]
 
     def _mask(self, n_inputs: int, n_states: int) -> np.ndarray:
         if self.transition_mask is None:
@@ -270,10 +375,29 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             hit = np.flatnonzero(self.classes_ == label)
             if hit.size == 0:
                 raise ValueError(f"class_weight names {label!r}, which is not a class")
-            if not w > 0:
-                raise ValueError(f"class_weight for {label!r} must be positive, got {w}")
+            if not (isinstance(w, Real) and np.isfinite(w) and w > 0):
+                raise ValueError(f"class_weight for {label!r} must be a finite positive "
+                                 f"number, got {w!r}")
             weights[hit[0]] = w
         return weights
+
+    def _set_input_ranges(self, X: np.ndarray, n_states: int) -> None:
+        inputs = self._input_levels(X)
+        if inputs.size and inputs.min() < 0:
+            raise ValueError("input columns must hold non-negative integers")
+        radices = inputs.max(axis=0) + 1 if inputs.size else np.ones(0, dtype=np.int64)
+        mask_spec = None if self.transition_mask is None else np.asarray(self.transition_mask)
+        if mask_spec is not None and mask_spec.ndim == 3 and len(radices) == 1:
+            radices = np.maximum(radices, mask_spec.shape[0])
+        n_inputs = float(np.prod(radices.astype(float))) if radices.size else 1.0
+        if n_inputs * n_states * n_states > _MAX_TRANSITION_CELLS:
+            raise ValueError(
+                f"the input columns {self.input_columns_.tolist()} span {n_inputs:.3g} input "
+                f"values (maxima {(radices - 1).tolist()}); with {n_states} states the "
+                "transition tables would not fit in memory. Inputs are discrete commands "
+                "coded 0..M-1: recode them, or treat the column as an output")
+        self.input_radices_ = radices.astype(np.int64)
+        self.n_inputs_ = int(n_inputs)
 
     # ------------------------------------------------------------------ fit
     @_fit_context(prefer_skip_nested_validation=True)
@@ -283,7 +407,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         Parameters
         ----------
         X : array-like of shape (n_samples, n_features)
-            Integer-coded outputs (and inputs, see ``input_features``).
+            Integer-coded outputs (and inputs, see ``input_features``); raw
+            signals when ``output_model`` is an estimator.
         y : array-like of shape (n_samples,)
             State labels.
         sequence_ids : array-like of shape (n_samples,), default=None
@@ -294,92 +419,88 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         self : StochasticAutomatonClassifier
         """
-        X, y = validate_data(self, X, y, dtype="numeric")
-        X = self._as_levels(X)
+        self._check_parameters()
+        X, y = validate_data(self, X, y, dtype="numeric",
+                             ensure_all_finite=not self._uses_estimator())
+        X = np.asarray(X, dtype=np.float64) if self._uses_estimator() else self._as_levels(X)
         check_classification_targets(y)
         layout = sequence_layout(sequence_ids, X.shape[0])
-        X, y = layout.gather(X), layout.gather(np.asarray(y))
-        self.classes_, y_code = np.unique(y, return_inverse=True)
+        X, y = layout.gather(X), layout.gather(y)
+        try:
+            self.classes_, y_code = np.unique(y, return_inverse=True)
+        except TypeError as exc:
+            raise ValueError("y must hold labels of one comparable type (all numbers or "
+                             f"all strings), not a mix: {exc}") from exc
         y_code = y_code.ravel().astype(np.int64)
         n_states = len(self.classes_)
         self.input_columns_, self.output_columns_ = self._resolve_columns()
+        self._set_input_ranges(X, n_states)
+        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X), starts=layout.starts,
+                              weight=self._sample_weights(y_code, n_states),
+                              mask=self._mask(self.n_inputs_, n_states))
+        outputs = self._outputs(X)
 
-        inputs = X[:, self.input_columns_]
-        if inputs.size and inputs.min() < 0:
-            raise ValueError("input columns must hold non-negative integers")
-        radices = inputs.max(axis=0) + 1 if inputs.size else np.ones(0, dtype=np.int64)
-        mask_spec = None if self.transition_mask is None else np.asarray(self.transition_mask)
-        if mask_spec is not None and mask_spec.ndim == 3 and len(radices) == 1:
-            radices = np.maximum(radices, mask_spec.shape[0])
-        self.input_radices_ = radices.astype(np.int64)
-        self.n_inputs_ = int(np.prod(self.input_radices_)) if radices.size else 1
-        mask = self._mask(self.n_inputs_, n_states)
-        V = self._encode_inputs(X)
-        weight = self._sample_weights(y_code, n_states)
+        def fit_fold(outputs_part, steps_part):
+            return identify(self._new_emission(), outputs_part, steps_part,
+                            transition_bias=self.transition_bias,
+                            initial_state=self.initial_state)
 
-        outputs = X[:, self.output_columns_]
-        self._output_codes = ColumnCodes(outputs)
-        self.output_values_ = self._output_codes.values
-        codes = self._output_codes.encode(outputs)
-        common = dict(transition_bias=self.transition_bias,
-                      output_pseudocount=self.output_pseudocount,
-                      initial_state=self.initial_state)
-        if self.output_model == "joint":
-            self._symbol_table = SymbolTable(codes, self._output_codes.sizes + 1)
-            symbols = self._symbol_table.encode(codes)
-            _, first = np.unique(symbols, return_index=True)
-            self.output_symbols_ = outputs[first]
-            self.behaviour_ = identify_joint(
-                y_code, V, symbols, self._symbol_table.n_symbols, layout.starts, weight, mask,
-                joint_smoothing=self.joint_smoothing, **common)
-            self.symbol_probabilities_ = self.behaviour_.symbol_probabilities
+        if self.output_weight == "auto":
+            self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
+            self.output_weight_log_loss_ = held_out_log_loss(fit_fold, outputs, steps, self.cv)
+            weight = best_weight(self.output_weight_log_loss_)
         else:
-            self.behaviour_ = identify_independent(
-                y_code, V, codes, self._output_codes.sizes, layout.starts, weight, mask,
-                **common)
-            self.emission_probabilities_ = [
-                self.behaviour_.emission[j, :size + 1]
-                for j, size in enumerate(self._output_codes.sizes)]
-        self.initial_distribution_ = self.behaviour_.initial
-        self.transition_matrix_ = self._marginal_transitions()
+            weight = float(self.output_weight)
+        self.behaviour_ = fit_fold(outputs, steps).set_output_weight(weight)
+        self.output_weight_ = weight
+        self._publish_model()
         return self
 
-    def _marginal_transitions(self) -> np.ndarray:
+    def _new_emission(self):
+        return make_emission(self.output_model, output_pseudocount=self.output_pseudocount,
+                             joint_smoothing=self.joint_smoothing)
+
+    def _publish_model(self):
         model = self.behaviour_
-        if not model.joint:
-            return model.transition.copy()
-        n_states = len(self.classes_)
-        R = model.n_symbols
-        base = model.emission[0].reshape(self.n_inputs_, R + 1, n_states)
-        # sum_w a O(w|z) / (N + a) = weight of the factorised part per (v, z)
-        marginal = model.transition * base.sum(axis=1)[:, :, None]
-        ent_v = np.repeat(np.arange(len(model.ptr) - 1) // (R + 1), np.diff(model.ptr))
-        np.add.at(marginal, (ent_v, model.ent_from, model.ent_to), model.ent_val)
-        return marginal
+        emission = model.emission
+        self.transition_matrix_ = model.transition.copy()
+        self.initial_distribution_ = model.initial.copy()
+        if isinstance(emission, JointEmission):
+            self.output_symbols_ = emission.symbol_rows
+            self.symbol_probabilities_ = emission.state_probabilities
+            emission = emission.factorised
+        if isinstance(emission, IndependentEmission):
+            self.output_values_ = emission.codes.values
+            self.emission_probabilities_ = [
+                emission.probabilities[j, :size + 1]
+                for j, size in enumerate(emission.codes.sizes)]
+        if isinstance(emission, EstimatorEmission):
+            self.output_estimator_ = (emission.estimator_ if emission.is_classifier
+                                      else emission.estimators_)
 
     # ------------------------------------------------------------ inference
     def _prepare(self, X, sequence_ids):
+        """Validated X in sequence-major order, as kernel inputs: (frame, V, layout)."""
         check_is_fitted(self)
-        X = self._validate_X(X)
+        X = self._validate_X(X, reset=False)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X = layout.gather(X)
         V = self._encode_inputs(X)
-        W = self.behaviour_.kernel_symbols(V, self._encode_outputs(X))
-        return W, V, layout
-
-    def _args(self):
-        m = self.behaviour_
-        return (m.emission, m.transition, m.initial)
-
-    def _sparse(self):
-        m = self.behaviour_
-        return (m.joint, m.ptr, m.ent_from, m.ent_to, m.ent_val)
+        frame = self.behaviour_.emission.frame(self._outputs(X), V)
+        if frame.unseen > _UNSEEN_WARNING_SHARE and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
+            warnings.warn(
+                f"{frame.unseen:.0%} of the output tuples were never seen in training: the "
+                "joint model rests on its factorised back-off for them. With many output "
+                "columns consider output_model='independent', fewer columns, or an "
+                "estimator output model", UnseenSymbolWarning, stacklevel=3)
+        return frame, V, layout
 
     def _run_filter(self, X, sequence_ids, want_loglik):
-        W, V, layout = self._prepare(X, sequence_ids)
-        O, T, P0 = self._args()
+        frame, V, layout = self._prepare(X, sequence_ids)
         filtered, _, step_loglik, mode, _ = forward_filter(
-            W, V, layout.starts, O, T, P0, P0, *self._sparse(), want_loglik, False)
+            frame.W, V, layout.starts, frame.O, self.behaviour_.kernel, None, want_loglik)
+        if want_loglik and frame.log_scale is not None:
+            step_loglik = step_loglik + frame.log_scale
         filtered, mode = layout.scatter(filtered), layout.scatter(mode)
         if want_loglik:
             step_loglik = layout.scatter(step_loglik)
@@ -400,9 +521,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             ``proba`` (n_samples, n_states): P(z_k | v_0..k, w_0..k);
             ``confidence``: its maximum per row; ``state``: the arg-max class;
             ``log_likelihood``: log P(w_k | v_0..k, w_0..k-1) per row (-inf
-            where the observation was impossible); ``recovered``: bool rows
-            where the observer had to recover; ``mode``: 0 normal, 1 restarted
-            from the initial distribution, 2 observation ignored.
+            where the observation was impossible; with a classifier output
+            model, up to the per-row constant log p(x_k)); ``recovered``: bool
+            rows where the observer had to recover; ``mode``: 0 normal, 1
+            restarted from the initial distribution, 2 observation ignored.
         """
         proba, step_loglik, mode = self._run_filter(X, sequence_ids, True)
         return Bunch(proba=proba, confidence=proba.max(axis=1),
@@ -444,9 +566,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         proba : ndarray of shape (n_samples, n_states)
         """
-        W, V, layout = self._prepare(X, sequence_ids)
-        O, T, P0 = self._args()
-        smoothed, mode = forward_backward(W, V, layout.starts, O, T, P0, *self._sparse())
+        frame, V, layout = self._prepare(X, sequence_ids)
+        smoothed, mode = forward_backward(frame.W, V, layout.starts, frame.O,
+                                          self.behaviour_.kernel)
         _warn_if_recovered(layout.scatter(mode))
         return layout.scatter(smoothed)
 
@@ -457,12 +579,11 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         states : ndarray of shape (n_samples,)
         """
-        W, V, layout = self._prepare(X, sequence_ids)
-        O, T, P0 = self._args()
-        _, _, _, mode, _ = forward_filter(W, V, layout.starts, O, T, P0, P0, *self._sparse(),
-                                          False, False)
+        frame, V, layout = self._prepare(X, sequence_ids)
+        kernel = self.behaviour_.kernel
+        mode = forward_filter(frame.W, V, layout.starts, frame.O, kernel)[3]
         _warn_if_recovered(layout.scatter(mode))
-        path, _ = viterbi(W, V, layout.starts, O, T, P0, *self._sparse(), mode)
+        path, _ = viterbi(frame.W, V, layout.starts, frame.O, kernel, mode)
         return self.classes_[layout.scatter(path)]
 
     def score_samples(self, X, sequence_ids=None):
@@ -492,29 +613,37 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         ----------
         outputs : array-like of shape (n_outputs,)
             Values of the output columns (in the order of ``output_columns_``).
-        inputs : array-like of shape (n_inputs_columns,), default=None
+        inputs : array-like of shape (n_input_columns,), default=None
             Values of the input columns; ``None`` when there are none.
 
         Returns
         -------
         L : ndarray of shape (n_states, n_states)
-            ``L[z, z']``; summing over z' gives P(w | z, v).
+            ``L[z, z']``; summing over z' gives P(w | z, v). With a classifier
+            output model, P(w | z) is the scaled likelihood P(z | x) / P(z).
         """
         check_is_fitted(self)
-        row = np.zeros((1, self.n_features_in_), dtype=np.int64)
-        row[0, self.output_columns_] = np.asarray(outputs, dtype=np.int64).ravel()
+        row = np.zeros((1, self.n_features_in_))
+        outputs = np.asarray(outputs, dtype=float).ravel()
+        if outputs.shape != (self.output_columns_.size,):
+            raise ValueError(f"outputs must have {self.output_columns_.size} values (one per "
+                             f"output column), got {outputs.shape[0]}")
+        row[0, self.output_columns_] = outputs
         if self.input_columns_.size:
             if inputs is None:
                 raise ValueError("this automaton has inputs: pass inputs=")
-            row[0, self.input_columns_] = np.asarray(inputs, dtype=np.int64).ravel()
-        V = self._encode_inputs(row)
-        W = self.behaviour_.kernel_symbols(V, self._encode_outputs(row))
-        n_states = len(self.classes_)
-        base, lik, M = np.empty(n_states), np.empty(n_states), np.empty((n_states, n_states))
-        O, T, _ = self._args()
-        log_scale = _step_matrix(0, W, V, O, T, *self._sparse(), 0, base, lik, M, n_states,
-                                 O.shape[0])
-        return M * np.exp(log_scale)
+            inputs = np.asarray(inputs, dtype=float).ravel()
+            if inputs.shape != (self.input_columns_.size,):
+                raise ValueError(f"inputs must have {self.input_columns_.size} values (one "
+                                 f"per input column), got {inputs.shape[0]}")
+            row[0, self.input_columns_] = inputs
+        elif inputs is not None and np.size(inputs):
+            raise ValueError("this automaton has no input columns: leave inputs=None")
+        frame, V, _ = self._prepare(row, None)
+        L = step_matrix(0, frame.W, V, frame.O, self.behaviour_.kernel)
+        if frame.log_scale is not None:
+            L = L * np.exp(frame.log_scale[0])
+        return L
 
     def observer(self):
         """A :class:`~skautomata.inference.RecursiveObserver` for online use, one row at a time."""
@@ -524,6 +653,13 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
-        tags.input_tags.categorical = True
+        if self._uses_estimator():
+            try:
+                inner = self.output_model.__sklearn_tags__()
+                tags.input_tags.allow_nan = inner.input_tags.allow_nan
+            except AttributeError:  # pragma: no cover - estimators without tags
+                pass
+        else:
+            tags.input_tags.categorical = True
         tags.target_tags.required = True
         return tags

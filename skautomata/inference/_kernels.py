@@ -4,17 +4,20 @@ All kernels loop over sequences and time steps inside numba (cached on disk,
 so a second process does not recompile). They share one representation of
 the behavioural function for a step k with input v = V[k]:
 
-    L(z', w_k | z, v) = E_k[z] * T[v, z, z'] + C_k[z, z']
+    L(z', w_k | z, v) = E_k[z] * Td[v, z, z'] + C_k[z, z']
 
-* ``E_k[z] = prod_j O[j, W[k, j], z]``: a product of emission tables. With
-  the independent output model there is one table per output column; with
-  the joint model a single table indexed by the (input, symbol) pair id.
+* ``E_k[z] = prod_j O[j, W[k, j], z]``: a product of emission tables, one
+  per output column (independent model), or a single table whose rows are
+  output symbols or individual time steps (joint model, estimator models).
+* ``Td``: the transition factor of the dense part; the transition matrix T
+  itself except in the joint model, where part of T's mass moves into C.
 * ``C_k``: sparse corrections, the frequency counts of the joint model,
-  stored CSR-like: entries ``ptr[p]:ptr[p + 1]`` of pair id ``p = W[k, 0]``
-  give ``(ent_from, ent_to, ent_val)``. Empty for the independent model.
+  stored CSR-like: entries ``ptr[p]:ptr[p + 1]`` of the pair index
+  ``p = W[k, n_tables]`` (the column after the table indices) give
+  ``(ent_from, ent_to, ent_val)``. Absent for the other models.
 
-So P(w_k | z, v) = E_k[z] + sum_z' C_k[z, z'], and the prediction is
-``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
+So P(w_k | z, v) = E_k[z] sum_z' Td[v, z, z'] + sum_z' C_k[z, z'], and the
+prediction is ``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
 
 Observation modes per step (``mode``), the documented recovery rule:
   0  normal update;
@@ -30,6 +33,7 @@ output-free, so all three agree on the segments.
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -70,20 +74,27 @@ def _emission(k, W, O, base, n_states, n_tables):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik, n_states, n_tables):
-    """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale)."""
+def _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base, lik, n_states,
+                n_tables):
+    """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale).
+
+    ``Tdr[v, z] = sum_z' Td[v, z, z']``: one without sparse corrections."""
     log_scale = _emission(k, W, O, base, n_states, n_tables)
-    for z in range(n_states):
-        lik[z] = base[z]
-    if has_sparse:
-        p = W[k, 0]
+    if not has_sparse:
+        for z in range(n_states):
+            lik[z] = base[z]
+    else:
+        v = V[k]
+        for z in range(n_states):
+            lik[z] = base[z] * Tdr[v, z]
+        p = W[k, n_tables]
         for e in range(ptr[p], ptr[p + 1]):
             lik[ent_from[e]] += ent_val[e]
     return log_scale
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, ent_to,
+def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to,
                       ent_val, filtered, predicted, store_predicted, step_loglik,
                       want_loglik, mode, final, n_states, n_tables):
     # The prediction is carried unnormalised and rescaled only when its mass
@@ -94,8 +105,8 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
     lik = np.empty(n_states)
     nxt = np.empty(n_states)
     for k in range(lo, hi):
-        log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
-                                n_states, n_tables)
+        log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base,
+                                lik, n_states, n_tables)
         s = 0.0
         for z in range(n_states):
             s += pred[z] * lik[z]
@@ -142,9 +153,9 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
                 filtered[k, z] = pred[z] * lik[z] * inv
                 b = pred[z] * base[z]
                 for zn in range(n_states):
-                    nxt[zn] += b * T[v, z, zn]
+                    nxt[zn] += b * Td[v, z, zn]
             if has_sparse:
-                p = W[k, 0]
+                p = W[k, n_tables]
                 for e in range(ptr[p], ptr[p + 1]):
                     nxt[ent_to[e]] += pred[ent_from[e]] * ent_val[e]
             if s < 1e-30 or s > 1e30:
@@ -165,11 +176,11 @@ def _forward_sequence(lo, hi, W, V, O, T, P0, init, has_sparse, ptr, ent_from, e
 # numba's disk cache keys closures by their cell contents, so every variant
 # compiles once per machine, on first use.
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+def _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
                  want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
                  step_loglik, mode, final):
     for s in range(starts.shape[0] - 1):
-        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, P0, init, has_sparse, ptr,
+        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr,
                           ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
                           step_loglik, want_loglik, mode, final[s], n_states, n_tables)
 
@@ -182,44 +193,78 @@ def _forward_outputs(n, n_states, n_sequences, want_loglik, store_predicted):
             np.empty((n_sequences, n_states)))
 
 
-def _sizes(P0, W, O):
-    if W.shape[1] != O.shape[0]:
-        raise ValueError(f"{W.shape[1]} symbol columns for {O.shape[0]} emission tables")
-    return int(P0.shape[0]), int(O.shape[0])
+class KernelModel(NamedTuple):
+    """The fixed part of a fitted automaton, as the kernels take it.
+
+    ``T`` (n_inputs, N, N): the transition matrix (used alone on mode-2
+    steps); ``Td``: the dense transition factor (``T`` except in the joint
+    model) and ``Tdr`` its row sums; ``P0``: the initial distribution; ``has_sparse`` and the CSR
+    arrays ``ptr, ent_from, ent_to, ent_val``: the joint model's corrections
+    per pair index. The emission table O and the per-step indices W are given
+    with each call.
+    """
+
+    T: np.ndarray
+    Td: np.ndarray
+    Tdr: np.ndarray
+    P0: np.ndarray
+    has_sparse: bool
+    ptr: np.ndarray
+    ent_from: np.ndarray
+    ent_to: np.ndarray
+    ent_val: np.ndarray
+
+    @classmethod
+    def dense(cls, T, P0):
+        """A model without sparse corrections (Td = T)."""
+        empty = np.zeros(0, dtype=np.int64)
+        return cls(T, T, np.ones(T.shape[:2]), P0, False, np.zeros(1, dtype=np.int64), empty, empty, np.zeros(0))
+
+    @property
+    def sparse(self):
+        return self.ptr, self.ent_from, self.ent_to, self.ent_val
+
+
+def _sizes(model, W, O):
+    n_tables = int(O.shape[0])
+    if W.shape[1] != n_tables + int(model.has_sparse):
+        raise ValueError(f"{W.shape[1]} symbol columns for {n_tables} emission tables")
+    return int(model.P0.shape[0]), n_tables
 
 
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val, filtered,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, init, ptr, ent_from, ent_to, ent_val, filtered,
                predicted, step_loglik, mode, final):
-        _forward_all(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
-                     want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
-                     step_loglik, mode, final)
+        _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to,
+                     ent_val, want_loglik, store_predicted, n_states, n_tables, filtered,
+                     predicted, step_loglik, mode, final)
     return kernel
 
 
-def forward_filter(W, V, starts, O, T, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
-                   want_loglik, store_predicted):
+def forward_filter(W, V, starts, O, model, init=None, want_loglik=False,
+                   store_predicted=False):
     """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
 
     Returns filtered (n, N), predicted (n, N) or (0, N) (unnormalised rows),
     per-step log-likelihood (n,) or (0,) unless ``want_loglik``, mode (n,)
     and the normalised prediction after each sequence's last step
-    (n_sequences, N); each sequence starts from ``init``.
+    (n_sequences, N); each sequence starts from ``init`` (default ``P0``).
     """
-    n_states, n_tables = _sizes(P0, W, O)
-    kernel = _make_forward(bool(has_sparse), bool(want_loglik), bool(store_predicted),
+    n_states, n_tables = _sizes(model, W, O)
+    kernel = _make_forward(bool(model.has_sparse), bool(want_loglik), bool(store_predicted),
                            n_states, n_tables)
     out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
                            store_predicted)
-    kernel(W, V, starts, O, T, P0, init, ptr, ent_from, ent_to, ent_val, *out)
+    init = model.P0 if init is None else init
+    kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, init, *model.sparse, *out)
     return out
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik, M,
-                 n_states, n_tables):
+def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik,
+                 M, n_states, n_tables):
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
     v = V[k]
@@ -229,33 +274,53 @@ def _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md, 
             for zn in range(n_states):
                 M[z, zn] = T[v, z, zn]
         return 0.0
-    log_scale = _likelihood(k, W, O, has_sparse, ptr, ent_from, ent_val, base, lik,
+    log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base, lik,
                             n_states, n_tables)
     for z in range(n_states):
         for zn in range(n_states):
-            M[z, zn] = base[z] * T[v, z, zn]
+            M[z, zn] = base[z] * Td[v, z, zn]
     if has_sparse:
-        p = W[k, 0]
+        p = W[k, n_tables]
         for e in range(ptr[p], ptr[p + 1]):
             M[ent_from[e], ent_to[e]] += ent_val[e]
     return log_scale
 
 
 @functools.lru_cache(maxsize=None)
+def _make_step_matrix(has_sparse, n_states, n_tables):
+    @njit(cache=True, fastmath=_FAST)
+    def kernel(k, W, V, O, T, Td, Tdr, ptr, ent_from, ent_to, ent_val, md, M):
+        base = np.empty(n_states)
+        lik = np.empty(n_states)
+        return _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md,
+                            base, lik, M, n_states, n_tables)
+    return kernel
+
+
+def step_matrix(k, W, V, O, model, md=0):
+    """L(z', w_k | z, v_k) of step ``k`` as an (N, N) array (exact scale)."""
+    n_states, n_tables = _sizes(model, W, O)
+    M = np.empty((n_states, n_states))
+    log_scale = _make_step_matrix(bool(model.has_sparse), n_states, n_tables)(
+        k, W, V, O, model.T, model.Td, model.Tdr, *model.sparse, md, M)
+    return M * np.exp(log_scale)
+
+
+@functools.lru_cache(maxsize=None)
 def _make_forward_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, filtered, predicted,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, ptr, ent_from, ent_to, ent_val, filtered, predicted,
                step_loglik, mode, final, smoothed):
-        _forward_all(W, V, starts, O, T, P0, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
-                     False, True, n_states, n_tables, filtered, predicted, step_loglik, mode,
-                     final)
-        _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
+        _forward_all(W, V, starts, O, T, Td, Tdr, P0, P0, has_sparse, ptr, ent_from, ent_to,
+                     ent_val, False, True, n_states, n_tables, filtered, predicted,
+                     step_loglik, mode, final)
+        _backward(W, V, starts, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val,
                   filtered, predicted, mode, n_states, n_tables, smoothed)
     return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
+def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val,
               filtered, predicted, mode, n_states, n_tables, smoothed):
     beta = np.empty(n_states)
     new_beta = np.empty(n_states)
@@ -266,7 +331,7 @@ def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
         lo, hi = starts[s], starts[s + 1]
         for k in range(hi - 1, lo - 1, -1):
             md = mode[k]
-            _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to, ent_val, md,
+            _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md,
                          base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # last step of a segment: no successor, only the output term
@@ -296,18 +361,18 @@ def _backward(W, V, starts, O, T, has_sparse, ptr, ent_from, ent_to, ent_val,
                     smoothed[k, z] = filtered[k, z]
 
 
-def forward_backward(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val):
+def forward_backward(W, V, starts, O, model):
     """Smoothed P(z_k | whole sequence) and the mode of each step."""
-    n_states, n_tables = _sizes(P0, W, O)
-    kernel = _make_forward_backward(bool(has_sparse), n_states, n_tables)
+    n_states, n_tables = _sizes(model, W, O)
+    kernel = _make_forward_backward(bool(model.has_sparse), n_states, n_tables)
     out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, False, True)
     smoothed = np.empty((W.shape[0], n_states))
-    kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, *out, smoothed)
+    kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, *model.sparse, *out, smoothed)
     return smoothed, out[3]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode,
+def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode,
              n_states, n_tables):
     n = W.shape[0]
     path = np.empty(n, dtype=np.int64)
@@ -325,7 +390,7 @@ def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
         for z in range(n_states):
             delta[z] = log_p0[z]
         for k in range(lo, hi):
-            log_scale = _step_matrix(k, W, V, O, T, has_sparse, ptr, ent_from, ent_to,
+            log_scale = _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to,
                                      ent_val, mode[k], base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
@@ -362,17 +427,17 @@ def _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
 @functools.lru_cache(maxsize=None)
 def _make_viterbi(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode):
-        return _viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, ptr, ent_from, ent_to, ent_val, mode):
+        return _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
                         mode, n_states, n_tables)
     return kernel
 
 
-def viterbi(W, V, starts, O, T, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode):
+def viterbi(W, V, starts, O, model, mode):
     """Most probable state path (state indices) and its log-probability per sequence.
 
     ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
     from P0 at mode-1 steps, mode-2 steps carry no output.
     """
-    kernel = _make_viterbi(bool(has_sparse), *_sizes(P0, W, O))
-    return kernel(W, V, starts, O, T, P0, ptr, ent_from, ent_to, ent_val, mode)
+    kernel = _make_viterbi(bool(model.has_sparse), *_sizes(model, W, O))
+    return kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, *model.sparse, mode)

@@ -7,6 +7,8 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._kernels import forward_filter
 
+_ONE_STEP = np.array([0, 1], dtype=np.int64)
+
 
 class RecursiveObserver:
     """The recursive observer of Eq. 1-2, stepped one row at a time.
@@ -43,11 +45,18 @@ class RecursiveObserver:
     def __init__(self, automaton):
         check_is_fitted(automaton)
         self.automaton = automaton
+        self._model = automaton.behaviour_
         self.reset()
+
+    def _check_model(self):
+        if self.automaton.behaviour_ is not self._model:
+            raise RuntimeError("the automaton was refitted after this observer was made; "
+                               "make a new one with automaton.observer()")
 
     def reset(self):
         """Forget the past: the belief returns to the initial distribution."""
-        self.belief = self.automaton.initial_distribution_.copy()
+        self._check_model()
+        self.belief = self._model.initial.copy()
         self.last_mode = 0
         return self
 
@@ -62,13 +71,10 @@ class RecursiveObserver:
         -------
         proba : ndarray of shape (n_states,)
         """
-        automaton = self.automaton
-        row = np.asarray(x).reshape(1, -1)
-        W, V, _ = automaton._prepare(row, None)
-        O, T, P0 = automaton._args()
+        self._check_model()
+        frame, V, _ = self.automaton._prepare(np.asarray(x).reshape(1, -1), None)
         filtered, _, _, mode, final = forward_filter(
-            W, V, np.array([0, 1], dtype=np.int64), O, T, P0, self.belief,
-            *automaton._sparse(), False, False)
+            frame.W, V, _ONE_STEP, frame.O, self._model.kernel, self.belief)
         self.belief = final[0]
         self.last_mode = int(mode[0])
         return filtered[0]

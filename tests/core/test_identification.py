@@ -30,8 +30,12 @@ def _reference_counts(X_out, V, y, ids, n_states, n_inputs, weight):
     return trans, joint, out, state
 
 
+def _witten_bell(n, types, a):
+    return a * types / (n + a * types) if n > 0 else 1.0
+
+
 @pytest.mark.parametrize("class_weight", [None, "balanced"])
-def test_joint_L_equals_smoothed_frequency_counts(rng, class_weight):
+def test_joint_L_equals_backed_off_frequency_counts(rng, class_weight):
     X, y = random_sequences(rng, 300, n_inputs=2)
     ids = np.repeat([7, 3, 9], 100)
     mask = np.ones((2, 3, 3), bool)
@@ -45,27 +49,62 @@ def test_joint_L_equals_smoothed_frequency_counts(rng, class_weight):
     counts = np.bincount(y, minlength=3)
     weight = np.ones(3) if class_weight is None else len(y) / (3 * counts)
     trans, joint, out, state = _reference_counts(X[:, 1:], X[:, 0], y, list(ids), 3, 2, weight)
-    trans = trans * mask
+    trans_u, joint_u, out_u, state_u = _reference_counts(X[:, 1:], X[:, 0], y, list(ids), 3, 2,
+                                                         np.ones(3))
+    trans, trans_u = trans * mask, trans_u * mask
     T = np.where(mask, trans + bias * (trans == 0), 0)
     T = T / T.sum(axis=2, keepdims=True)
     symbols = sorted({tuple(r) for r in X[:, 1:]})
-    R = len(symbols)
-    for v, w in itertools.product(range(2), symbols):
-        O = np.array([(out.get((w, z), 0) + gamma) / (state[z] + gamma * (R + 1))
-                      for z in range(3)])
-        N = trans[v].sum(axis=1)
-        expected = np.empty((3, 3))
+    levels = [np.unique(X[:, 1 + j]) for j in range(2)]
+
+    def p_ind(w, z):  # the factorised back-off, per-column counts with the pseudo-count
+        p = 1.0
+        for j, lev in enumerate(levels):
+            c = sum(out.get((s, z), 0) for s in symbols if s[j] == w[j])
+            p *= (c + gamma) / (state[z] + gamma * (len(lev) + 1))
+        return p
+
+    def p_state(w, z):
+        types = sum(1 for s in symbols if out_u.get((s, z), 0) > 0)
+        mu = _witten_bell(state_u[z], types, a)
+        return mu * p_ind(w, z) + (1 - mu) * out.get((w, z), 0) / state[z]
+
+    def expected_L(w, v):
+        L = np.zeros((3, 3))
         for z, zn in itertools.product(range(3), range(3)):
-            c = joint.get((v, z, zn, w), 0) if mask[v, z, zn] else 0
-            expected[z, zn] = (c + a * T[v, z, zn] * O[z]) / (N[z] + a)
-        np.testing.assert_allclose(clf.behavioural_function(w, inputs=[v]), expected,
-                                   rtol=1e-12, atol=1e-15)
-    # every (z, v) row of L sums to one over (z', w), the unseen symbol included
-    total = sum(clf.behavioural_function(w, [1]).sum(axis=1) for w in symbols)
-    unseen = clf.behavioural_function([99, 99], [1]).sum(axis=1)
-    np.testing.assert_allclose(total + unseen, 1.0)
-    np.testing.assert_allclose(clf.transition_matrix_.sum(axis=2), 1.0)
+            if not mask[v, z, zn]:
+                continue
+            types = sum(1 for s in symbols if joint_u.get((v, z, zn, s), 0) > 0)
+            lam = _witten_bell(trans_u[v, z, zn], types, a)
+            freq = joint.get((v, z, zn, w), 0) / trans[v, z, zn] if trans[v, z, zn] else 0
+            L[z, zn] = T[v, z, zn] * (lam * p_state(w, z) + (1 - lam) * freq)
+        return L
+
+    unseen = (99, 98)
+    for v, w in itertools.product(range(2), symbols + [unseen, (symbols[0][0], 98)]):
+        np.testing.assert_allclose(clf.behavioural_function(w, inputs=[v]), expected_L(w, v),
+                                   rtol=1e-10, atol=1e-15)
+    # every (z, v) row of L sums to one over z' and every tuple of the product space
+    # (the seen values of each column plus one unseen value)
+    for v in range(2):
+        space = itertools.product(*[list(lev) + [99] for lev in levels])
+        total = sum(clf.behavioural_function(w, [v]).sum(axis=1) for w in space)
+        np.testing.assert_allclose(total, 1.0)
+    # the marginal over w is the transition matrix, bias included
+    np.testing.assert_allclose(clf.transition_matrix_, T)
     assert np.all(clf.transition_matrix_[0][~np.eye(3, dtype=bool)] == 0)
+
+
+def test_joint_with_vanishing_smoothing_is_the_pure_counts(rng):
+    X, y = random_sequences(rng, 3000, n_outputs=2, n_levels=3)
+    clf = StochasticAutomatonClassifier(joint_smoothing=1e-14, transition_bias=0.0).fit(X, y)
+    trans, joint, out, state = _reference_counts(X, np.zeros(len(y), int), y, [0] * len(y),
+                                                 3, 1, np.ones(3))
+    n_from = trans[0].sum(axis=1)
+    for w in sorted({tuple(r) for r in X}):
+        expected = np.array([[joint.get((0, z, zn, w), 0) / n_from[z] for zn in range(3)]
+                             for z in range(3)])
+        np.testing.assert_allclose(clf.behavioural_function(w), expected, rtol=0, atol=1e-12)
 
 
 def test_independent_L_factorises_into_counts(rng):
@@ -129,7 +168,7 @@ def test_interleaved_sequence_ids_equal_contiguous(rng):
     inv[interleave] = np.arange(200)
     c = StochasticAutomatonClassifier().fit(X[inv], y[inv], sequence_ids=ids[inv])
     np.testing.assert_allclose(a.transition_matrix_, c.transition_matrix_)
-    np.testing.assert_allclose(a.behaviour_.ent_val, c.behaviour_.ent_val)
+    np.testing.assert_allclose(a.behaviour_.kernel.ent_val, c.behaviour_.kernel.ent_val)
     proba = a.predict_proba(X, sequence_ids=ids)
     np.testing.assert_allclose(c.predict_proba(X[inv], sequence_ids=ids[inv]), proba[inv])
 
@@ -140,7 +179,7 @@ def test_joint_symbols_scale_to_fifteen_columns_of_five_levels(rng):
     X = (y[:, None] + rng.integers(0, 3, size=(n, 15))) % 5
     clf = StochasticAutomatonClassifier().fit(X, y)
     assert clf.output_symbols_.shape == (len(np.unique(X, axis=0)), 15)
-    assert clf.behaviour_.emission.size < 10 * n * 3  # proportional to seen tuples, not 5**15
+    assert clf.symbol_probabilities_.size <= n * 3  # proportional to seen tuples, not 5**15
     proba = clf.predict_proba(X[:50])
     assert np.all(np.isfinite(proba))
     np.testing.assert_allclose(proba.sum(axis=1), 1.0)

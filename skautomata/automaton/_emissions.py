@@ -1,0 +1,350 @@
+"""Emission models: the output side of the behavioural function L(z', w | z, v).
+
+One inference core, many emission models (the split of hmmlearn's
+``base.py`` / ``_emissions.py``). Each model is identified from labelled
+steps and, for every call, turns output rows into what the compiled kernels
+take: per-step table indices ``W`` and an emission table ``O`` (see
+:mod:`skautomata.inference._kernels`). The transitions T are counted
+elsewhere (:mod:`._identification`) and are the same for every model.
+
+``IndependentEmission``
+    L = T[v, z, z'] prod_j P(w_j | z)^g: one frequency table per output column.
+``JointEmission``
+    The paper's joint symbol w (the tuple of all output columns) with a
+    hierarchical back-off:
+
+        L = T[v, z, z'] Q(w | z, v, z')^g
+        Q(w | z, v, z') = lam (v, z, z') P(w | z) + (1 - lam) C(v, z, z', w) / N(v, z, z')
+        P(w | z)        = mu(z) prod_j P(w_j | z) + (1 - mu) C(z, w) / N(z)
+
+    The back-off weights follow Witten and Bell: ``lam = a u / (n + a u)``
+    with n the steps and u the distinct symbols seen in the context, and
+    ``a = joint_smoothing``. A context whose symbols keep repeating keeps its
+    counts (the paper's frequencies as a -> 0); a context where nearly every
+    tuple is new (many columns) falls back to the factorised model. The
+    marginal over w is T exactly, so ``transition_bias`` acts as in the
+    independent model.
+``EstimatorEmission``
+    Any scikit-learn estimator on the raw signals: a classifier gives scaled
+    likelihoods P(z | x) / P(z); a density model (``score_samples``), one
+    clone per state, gives p(x | z).
+
+``g`` is the output weight, an exponent on the output likelihood (1 = the
+paper): below 1 it tempers a product of many per-column likelihoods or an
+over-confident classifier.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from sklearn.base import clone, is_classifier
+
+from ..inference._kernels import KernelModel
+from ._identification import count_sequences
+from ._symbols import ColumnCodes, SymbolTable
+
+# Table entries are kept at or above this floor where the model gives a
+# positive probability, so a product over many columns cannot underflow to an
+# "impossible" observation (the kernels rescale only between tables).
+_TABLE_FLOOR = 1e-150
+# A classifier's posteriors are mixed with this share of the uniform
+# distribution: a classifier that says 0 never makes an observation impossible.
+_POSTERIOR_FLOOR = 1e-6
+
+
+@dataclass
+class LabelledSteps:
+    """Labelled training steps in sequence-major order, as every model sees them."""
+
+    Z: np.ndarray          # state codes
+    V: np.ndarray          # input codes
+    starts: np.ndarray     # sequence boundaries
+    weight: np.ndarray     # weight of each state's samples
+    mask: np.ndarray       # feasible transitions (n_inputs, N, N)
+
+    @property
+    def n_states(self) -> int:
+        return self.mask.shape[1]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.mask.shape[0]
+
+    def inside(self) -> np.ndarray:
+        """Steps k with a successor k + 1 in the same sequence."""
+        inside = np.ones(len(self.Z), dtype=bool)
+        inside[self.starts[1:] - 1] = False
+        return np.flatnonzero(inside)
+
+
+@dataclass
+class Frame:
+    """What the kernels need for one call: indices W, table O and per-row log scale.
+
+    ``unseen``: the share of rows whose symbol was never seen in training
+    (joint model; 0 otherwise).
+    """
+
+    W: np.ndarray
+    O: np.ndarray
+    log_scale: Optional[np.ndarray] = None
+    unseen: float = 0.0
+
+
+def _floored(table: np.ndarray) -> np.ndarray:
+    return np.where(table > 0, np.maximum(table, _TABLE_FLOOR), 0.0)
+
+
+class EmissionModel:
+    """Base class: identification from labelled steps, then frames for the kernels."""
+
+    has_sparse = False
+    weight = 1.0
+
+    def fit(self, outputs: np.ndarray, steps: LabelledSteps) -> "EmissionModel":
+        raise NotImplementedError
+
+    def set_weight(self, weight: float) -> None:
+        """Raise the output likelihood to the power ``weight``."""
+        self.weight = float(weight)
+
+    def kernel_model(self, T: np.ndarray, P0: np.ndarray) -> KernelModel:
+        return KernelModel.dense(T, P0)
+
+    def frame(self, outputs: np.ndarray, V: np.ndarray) -> Frame:
+        raise NotImplementedError
+
+
+class IndependentEmission(EmissionModel):
+    """prod_j P(w_j | z): outputs independent given the state (frequency tables)."""
+
+    def __init__(self, output_pseudocount: float):
+        self.output_pseudocount = output_pseudocount
+
+    def fit(self, outputs, steps):
+        self.codes = ColumnCodes(outputs)
+        codes = self.codes.encode(outputs)
+        sizes = self.codes.sizes
+        n_codes = int(sizes.max()) + 1 if sizes.size else 1
+        _, out, state, _ = count_sequences(steps.Z, steps.V, codes, steps.starts, steps.weight,
+                                           steps.n_inputs, steps.n_states, n_codes)
+        pc = self.output_pseudocount
+        tables = np.zeros_like(out)
+        for j, size in enumerate(sizes):
+            # size seen codes plus the unseen code, each with the pseudo-count
+            denom = state + pc * (size + 1)
+            tables[j, :size + 1] = np.divide(out[j, :size + 1] + pc, denom,
+                                             out=np.zeros((size + 1, len(state))),
+                                             where=denom > 0)
+        if tables.shape[0] == 0:
+            tables = np.ones((0, 1, steps.n_states))
+        self.probabilities = _floored(tables)
+        self.tables = self.probabilities
+        return self
+
+    def set_weight(self, weight):
+        super().set_weight(weight)
+        self.tables = self.probabilities if weight == 1.0 else self.probabilities ** weight
+
+    def log_probability(self, codes: np.ndarray) -> np.ndarray:
+        """log prod_j P(w_j | z) for rows of codes, shape (n, N), weight 1."""
+        out = np.zeros((codes.shape[0], self.probabilities.shape[2]))
+        with np.errstate(divide="ignore"):
+            for j in range(codes.shape[1]):
+                out += np.log(self.probabilities[j, codes[:, j]])
+        return out
+
+    def frame(self, outputs, V):
+        return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables)
+
+
+def _witten_bell(n_steps, n_types, strength):
+    """Back-off weight a u / (n + a u); 1 where the context was never seen."""
+    prior = strength * n_types
+    total = n_steps + prior
+    return np.divide(prior, total, out=np.ones_like(total, dtype=float), where=total > 0)
+
+
+class JointEmission(EmissionModel):
+    """The paper's joint output symbol, backed off hierarchically to the factorised model."""
+
+    has_sparse = True
+
+    def __init__(self, output_pseudocount: float, joint_smoothing: float):
+        self.output_pseudocount = output_pseudocount
+        self.joint_smoothing = joint_smoothing
+
+    def fit(self, outputs, steps):
+        N, a = steps.n_states, self.joint_smoothing
+        self.factorised = IndependentEmission(self.output_pseudocount).fit(outputs, steps)
+        codes = self.factorised.codes.encode(outputs)
+        self.symbols = SymbolTable(codes, self.factorised.codes.sizes + 1)
+        sym = self.symbols.encode(codes)
+        R = self.symbols.n_symbols
+        self.n_symbols = R
+        _, first = np.unique(sym, return_index=True)
+        self.symbol_rows = outputs[first]
+
+        # state level: P(w | z) = mu P_ind + (1 - mu) C(z, w) / N(z)
+        Z, wt = steps.Z, steps.weight[steps.Z]
+        C = np.zeros((R, N))
+        np.add.at(C, (sym, Z), wt)
+        n_state = C.sum(axis=0)
+        mu = _witten_bell(np.bincount(Z, minlength=N), (C > 0).sum(axis=0), a)
+        with np.errstate(divide="ignore"):
+            log_backoff = np.log(mu) + self.factorised.log_probability(codes[first])
+        freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
+        p_z = np.exp(log_backoff) + (1 - mu) * freq
+        positive = np.isfinite(log_backoff) | (freq > 0)
+        self.state_probabilities = np.where(positive, np.maximum(p_z, _TABLE_FLOOR), 0.0)
+        self.mu = mu
+
+        # transition level: counts C(v, z, z', w) inside sequences, masked
+        k = steps.inside()
+        v, z, zn, s = steps.V[k], Z[k], Z[k + 1], sym[k]
+        keep = steps.mask[v, z, zn]
+        v, z, zn, s, w = v[keep], z[keep], zn[keep], s[keep], wt[k][keep]
+        ctx = (v * N + z) * N + zn
+        key, inverse = np.unique(ctx * np.int64(R) + s, return_inverse=True)
+        inverse = inverse.ravel()
+        counts = np.bincount(inverse, weights=w, minlength=len(key))
+        self._ctx = key // R
+        self._sym = key % R
+        n_ctx_w = np.bincount(ctx, weights=w, minlength=steps.n_inputs * N * N)
+        n_ctx = np.bincount(ctx, minlength=steps.n_inputs * N * N)
+        types = np.bincount(self._ctx, minlength=steps.n_inputs * N * N)
+        self.lam = _witten_bell(n_ctx, types, a).reshape(steps.n_inputs, N, N)
+        self._freq = counts / n_ctx_w[self._ctx]
+        # pair index of each entry: the observed (input, symbol) pairs, sorted
+        ent_v = self._ctx // (N * N)
+        pair_key = ent_v * np.int64(R) + self._sym
+        order = np.argsort(pair_key, kind="stable")
+        self._order = order
+        self.pairs, pair_of_entry = np.unique(pair_key[order], return_inverse=True)
+        self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
+        self.set_weight(1.0)
+        return self
+
+    def set_weight(self, weight):
+        super().set_weight(weight)
+        g = self.weight
+        self.symbol_table = self.state_probabilities ** g
+        self.factorised.set_weight(g)
+
+    def kernel_model(self, T, P0):
+        N, g = T.shape[1], self.weight
+        order = self._order
+        ctx = self._ctx[order]
+        v, z, zn = ctx // (N * N), (ctx // N) % N, ctx % N
+        lam = self.lam[v, z, zn]
+        backoff = lam * self.state_probabilities[self._sym[order], z]
+        q = backoff + (1 - lam) * self._freq[order]
+        ent_val = T[v, z, zn] * (q ** g - backoff ** g)
+        Td = T * self.lam ** g
+        return KernelModel(T, np.ascontiguousarray(Td), Td.sum(axis=2), P0, True, self.ptr,
+                           z.astype(np.int64), zn.astype(np.int64), ent_val)
+
+    def frame(self, outputs, V):
+        codes = self.factorised.codes.encode(outputs)
+        sym = self.symbols.encode(codes)
+        R, n = self.n_symbols, len(sym)
+        unseen = np.flatnonzero(sym == R)
+        row = sym.copy()
+        log_scale = None
+        O = self.symbol_table
+        if unseen.size:
+            # back-off rows: (mu prod_j P(w_j | z))^g, computed in logs, one row per step
+            with np.errstate(divide="ignore"):
+                logp = self.weight * (self.factorised.log_probability(codes[unseen])
+                                      + np.log(self.mu))
+            peak = logp.max(axis=1, keepdims=True)
+            peak[~np.isfinite(peak)] = 0.0
+            O = np.vstack([O, np.exp(logp - peak)])
+            row[unseen] = R + np.arange(unseen.size)
+            log_scale = np.zeros(n)
+            log_scale[unseen] = peak[:, 0]
+        pair_key = V * np.int64(R) + np.minimum(sym, R - 1 if R else 0)
+        pair = np.searchsorted(self.pairs, pair_key)
+        found = pair < len(self.pairs)
+        found[found] = self.pairs[pair[found]] == pair_key[found]
+        pair = np.where(found & (sym < R), pair, len(self.pairs))
+        W = np.column_stack([row, pair]).astype(np.int64)
+        return Frame(W=W, O=O[None], log_scale=log_scale, unseen=unseen.size / max(n, 1))
+
+
+class EstimatorEmission(EmissionModel):
+    """A scikit-learn estimator on the raw outputs: a classifier or a per-state density."""
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+        self.is_classifier = is_classifier(estimator)
+        if not self.is_classifier and not hasattr(estimator, "score_samples"):
+            raise ValueError(
+                f"output_model={estimator!r} is neither a classifier with predict_proba nor a "
+                "density model with score_samples (such as GaussianMixture)")
+        if self.is_classifier and not hasattr(estimator, "predict_proba"):
+            raise ValueError(f"output_model={estimator!r} has no predict_proba")
+
+    def fit(self, outputs, steps):
+        N = steps.n_states
+        Z = steps.Z
+        counts = np.bincount(Z, minlength=N)
+        if self.is_classifier:
+            self.estimator_ = clone(self.estimator).fit(outputs, Z)
+            self.prior_ = counts / counts.sum()
+        else:
+            self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
+                                for z in range(N)]
+        self.n_states = N
+        return self
+
+    def _fit_density(self, rows):
+        est = clone(self.estimator)
+        n_components = est.get_params().get("n_components")
+        if isinstance(n_components, (int, np.integer)) and n_components > len(rows):
+            est.set_params(n_components=len(rows))
+        return est.fit(rows)
+
+    def log_likelihood(self, outputs) -> np.ndarray:
+        """log P(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""
+        n, N = outputs.shape[0], self.n_states
+        if n == 0:
+            return np.zeros((0, N))
+        if self.is_classifier:
+            proba = np.zeros((n, N))
+            classes = np.asarray(self.estimator_.classes_, dtype=np.int64)
+            proba[:, classes] = self.estimator_.predict_proba(outputs)
+            proba = (1 - _POSTERIOR_FLOOR) * proba + _POSTERIOR_FLOOR / N
+            with np.errstate(divide="ignore"):
+                out = np.log(proba) - np.log(self.prior_)
+        else:
+            out = np.full((n, N), -np.inf)
+            for z, est in enumerate(self.estimators_):
+                if est is not None:
+                    out[:, z] = est.score_samples(outputs)
+        bad = np.isnan(out) | np.isposinf(out)
+        if bad.any():
+            i = np.argwhere(bad)[0]
+            raise ValueError(f"output_model gave a non-finite log-likelihood {out[i[0], i[1]]} "
+                             f"at row {i[0]} (state {i[1]})")
+        return out
+
+    def frame(self, outputs, V):
+        logp = self.weight * self.log_likelihood(outputs)
+        peak = logp.max(axis=1, keepdims=True) if len(logp) else np.zeros((0, 1))
+        peak[~np.isfinite(peak)] = 0.0
+        O = np.exp(logp - peak)[None]
+        W = np.arange(len(logp), dtype=np.int64)[:, None]
+        return Frame(W=W, O=O, log_scale=peak[:, 0])
+
+
+def make_emission(output_model, *, output_pseudocount, joint_smoothing) -> EmissionModel:
+    """The emission model named by the classifier's ``output_model`` parameter."""
+    if isinstance(output_model, str):
+        if output_model == "joint":
+            return JointEmission(output_pseudocount, joint_smoothing)
+        return IndependentEmission(output_pseudocount)
+    return EstimatorEmission(output_model)
