@@ -9,6 +9,10 @@ from ._raycast import cast_scan
 from ._recording import HIT_FOLIAGE
 
 
+#: Most beams a simulated scan may have (real scanners have a few thousand).
+MAX_BEAMS = 1_000_000
+
+
 def scan_angles(resolution_deg=1.0, field_of_view_deg=180.0):
     """Beam directions of a scanner, radians, centred on straight ahead.
 
@@ -31,7 +35,11 @@ def scan_angles(resolution_deg=1.0, field_of_view_deg=180.0):
     """
     if resolution_deg <= 0 or field_of_view_deg <= 0 or field_of_view_deg > 360:
         raise ValueError("resolution_deg must be positive and field_of_view_deg in (0, 360]")
-    n = int(round(field_of_view_deg / resolution_deg)) + 1
+    n_float = round(field_of_view_deg / resolution_deg) + 1
+    if n_float > MAX_BEAMS:
+        raise ValueError(f"resolution_deg={resolution_deg!r} is too small: {n_float:.3g} beams "
+                         f"per scan (at most {MAX_BEAMS:,})")
+    n = int(n_float)
     half = np.deg2rad(field_of_view_deg) / 2
     return np.linspace(-half, half, n)
 

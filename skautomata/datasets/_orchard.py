@@ -12,6 +12,23 @@ from ._tour import make_tour
 from ._world import SEASONS, make_orchard_world
 
 
+#: Largest recording (scans, clouds and their labels) the simulator builds, in bytes.
+MAX_RECORDING_BYTES = 16 * 2**30
+
+
+def _check_recording_size(n_frames, n_beams, n_cloud_points):
+    """Refuse a recording that would not fit in memory, naming the parameter to reduce."""
+    per_frame = {"laser_resolution": n_beams * 9.0,           # float64 range + int8 label
+                 "n_cloud_points": n_cloud_points * 25.0}     # 3 float64 + int8 label
+    total = n_frames * sum(per_frame.values())
+    if total > MAX_RECORDING_BYTES:
+        biggest = max(per_frame, key=per_frame.get)
+        raise ValueError(
+            f"the recording would take {total / 2**30:.3g} GiB (at most "
+            f"{MAX_RECORDING_BYTES / 2**30:.3g}): reduce n_frames={n_frames} or {biggest} "
+            f"({n_beams} beams, {n_cloud_points} cloud points per frame)")
+
+
 def simulate_orchard_tour(random_state=0, *, n_frames=2281, season="summer", n_people=6,
                           laser_noise=0.02, laser_resolution=1.0, max_range=8.0,
                           laser_height=0.7, n_cloud_points=5000, stereo_noise=0.004,
@@ -96,13 +113,17 @@ def simulate_orchard_tour(random_state=0, *, n_frames=2281, season="summer", n_p
         raise ValueError("laser_noise and stereo_noise must be >= 0")
     if max_range <= 0 or laser_height <= 0:
         raise ValueError("max_range and laser_height must be positive")
+    try:
+        angles = scan_angles(laser_resolution)
+    except ValueError as exc:
+        raise ValueError(f"laser_resolution: {exc}") from None
+    _check_recording_size(int(n_frames), len(angles), int(n_cloud_points))
     rng = check_random_state(random_state)
     if world is None:
         world = make_orchard_world(season=season, n_people=n_people,
                                    missing_tree_rate=missing_tree_rate, random_state=rng)
     tour = make_tour(world.route, world.route_speed, n_frames=n_frames, n_stops=n_stops,
                      pose_noise=pose_noise, random_state=rng)
-    angles = scan_angles(laser_resolution)
     seed = int(rng.randint(2 ** 31 - 1))
     n = int(n_frames)
     scans = np.empty((n, len(angles)))

@@ -28,6 +28,27 @@ HIT_NOTHING, HIT_GROUND, HIT_TRUNK, HIT_FOLIAGE, HIT_PERSON, HIT_STRUCTURE = ran
 HIT_NAMES = ("nothing", "ground", "trunk", "foliage", "person", "structure")
 
 
+def _check_scan_angles(angles) -> None:
+    """Beam directions must be finite numbers, strictly increasing.
+
+    The perception kernels walk the beams in order and index by angle: a NaN
+    or an unordered angle would make them read outside their arrays.
+    """
+    try:
+        a = np.asarray(angles, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"scan_angles must be numbers, got {np.asarray(angles).dtype}") from None
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise ValueError(f"scan_angles[{bad[0]}] is {a[bad[0]]} (beam {bad[0]} of every "
+                         "frame); beam directions must be finite")
+    back = np.flatnonzero(np.diff(a) <= 0)
+    if back.size:
+        j = back[0] + 1
+        raise ValueError(f"scan_angles must be strictly increasing: beam {j} at {a[j]:.6g} rad "
+                         f"does not follow beam {j - 1} at {a[j - 1]:.6g} rad")
+
+
 @dataclass
 class SensorRecording:
     """Synchronised laser scans and stereo point clouds along a tour.
@@ -39,7 +60,8 @@ class SensorRecording:
     scans : ndarray of shape (n_frames, n_beams)
         Laser ranges in metres; ``max_range`` where a beam hit nothing.
     scan_angles : ndarray of shape (n_beams,)
-        Beam directions in radians in the vehicle frame, increasing.
+        Beam directions in radians in the vehicle frame, finite and strictly
+        increasing (checked: a ``ValueError`` names the first bad beam).
     max_range : float
         The laser's maximum range; readings at or above it mean "no return".
     clouds : list of ndarray of shape (m_i, 3)
@@ -124,6 +146,7 @@ class SensorRecording:
             raise ValueError(
                 f"scan_angles must have shape ({scans.shape[1]},), "
                 f"got {np.shape(self.scan_angles)}")
+        _check_scan_angles(self.scan_angles)
         if not np.isfinite(self.max_range) or self.max_range <= 0:
             raise ValueError(f"max_range must be positive and finite, got {self.max_range}")
         for name in self._PER_FRAME_ARRAYS:

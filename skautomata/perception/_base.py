@@ -59,6 +59,50 @@ DEFAULTS = {
 }
 
 
+#: Largest grid (cells of the ground grid, voxels of the obstacle grid) a frame may allocate.
+MAX_GRID_CELLS = 50_000_000
+
+
+def _axis_cells(value_range, size):
+    """Cells of width ``size`` over ``value_range``, as a float (no overflow)."""
+    return max(1.0, np.ceil((value_range[1] - value_range[0]) / size - 1e-9))
+
+
+def check_grid_sizes(cfg, names):
+    """Refuse grids that would not fit in memory, naming the parameter to change.
+
+    The ground grid (``y_gp``) has ``cell_size`` cells over ``x_range`` x
+    ``y_range``; the obstacle grid (``y_o``, ``y_ls``) ``voxel_size`` voxels
+    over ``x_range`` x ``y_range`` x ``(0, max_height)``. Either may hold at
+    most :data:`MAX_GRID_CELLS` cells.
+
+    Raises
+    ------
+    ValueError
+        Naming the grid, its size and the parameter that makes it too large.
+    """
+    grids = []
+    if "y_gp" in names:
+        grids.append(("ground grid", "cell_size", cfg["cell_size"],
+                      {"x_range": cfg["x_range"], "y_range": cfg["y_range"]}))
+    if {"y_o", "y_ls"} & set(names):
+        grids.append(("obstacle voxel grid", "voxel_size", cfg["voxel_size"],
+                      {"x_range": cfg["x_range"], "y_range": cfg["y_range"],
+                       "max_height": (0.0, cfg["max_height"])}))
+    for grid, size_name, size, axes in grids:
+        counts = {axis: _axis_cells(r, size) for axis, r in axes.items()}
+        total = float(np.prod(list(counts.values())))
+        if total <= MAX_GRID_CELLS:
+            continue
+        widest = max(counts, key=counts.get)
+        culprit = (f"{size_name}={size!r} is too small" if min(counts.values()) > 1000 else
+                   f"{widest}={cfg.get(widest, axes[widest])!r} is too wide")
+        shape = " x ".join(f"{c:.3g}" for c in counts.values())
+        raise ValueError(f"{culprit}: the {grid} would have {shape} = {total:.3g} cells "
+                         f"per frame (at most {MAX_GRID_CELLS:.3g}); increase {size_name} or "
+                         f"narrow {', '.join(axes)}")
+
+
 def as_recordings(X):
     """Check ``X`` and return it as a list of validated recordings.
 
@@ -146,10 +190,11 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
             cfg["summary"] = params["vp_summary"]
         for key in ("x_range", "y_range"):
             low, high = (float(v) for v in cfg[key])
-            if not high > low:
-                raise ValueError(f"{key} must be (low, high) with low < high, "
+            if not (high > low and np.isfinite(low) and np.isfinite(high)):
+                raise ValueError(f"{key} must be (low, high) with finite low < high, "
                                  f"got {cfg[key]!r}")
             cfg[key] = (low, high)
+        check_grid_sizes(cfg, self._computed_names())
         return cfg
 
     def _seed(self):
