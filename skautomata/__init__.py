@@ -7,6 +7,8 @@ The layout follows the method of Caponetti, Blas & Blanke:
 * :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
 * :mod:`skautomata.automaton`    the stochastic automaton and its identification (Sec. 3.1, 3.4)
 * :mod:`skautomata.inference`    compiled observer, smoother and Viterbi kernels (Sec. 3.2)
+* :mod:`skautomata.benchmark`    the paper's comparison with SVMs, AdaBoost, a GHMM (Sec. 4.2)
+* :mod:`skautomata.plotting`     figures in scikit-learn's Display style
 """
 
 __version__ = "0.1.0.dev0"

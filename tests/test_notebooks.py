@@ -38,7 +38,7 @@ def test_there_are_notebooks():
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_source(path):
-    """Stored notebooks: valid, no forced backend, small outputs, say what they show and how long."""
+    """Stored: valid, no forced backend, small outputs, saying what they show and how long."""
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")

@@ -250,7 +250,8 @@ def test_reliability_compares_models(demo, tmp_path):
     fig, ax = plt.subplots()
     ids = np.repeat([0, 1], 300)
     one = ReliabilityDisplay.from_estimator(automaton, X_test, y_test, sequence_ids=ids, ax=ax)
-    assert one.ax_ is ax and one.count_ax_ is None and one.names == ["StochasticAutomatonClassifier"]
+    assert one.ax_ is ax and one.count_ax_ is None
+    assert one.names == ["StochasticAutomatonClassifier"]
     expected = ReliabilityDisplay.from_predictions(
         y_test, automaton.predict_proba(X_test, sequence_ids=ids), automaton.classes_)
     np.testing.assert_allclose(one.accuracy, expected.accuracy)
@@ -301,13 +302,15 @@ def test_signal_density_with_quantiser_levels(orchard, tmp_path):
 
 
 # ---------------------------------------------------------------- docstrings
-@pytest.mark.parametrize("name", ["skautomata.plotting._quantisation", "skautomata.plotting._belief",
-                                  "skautomata.plotting._graph", "skautomata.plotting._reliability",
-                                  "skautomata.plotting._signals", "skautomata.quantisation.plotting",
-                                  "skautomata.inference.plotting"])
+@pytest.mark.parametrize("name", [
+    "skautomata.plotting._quantisation", "skautomata.plotting._belief",
+    "skautomata.plotting._graph",
+    "skautomata.plotting._reliability", "skautomata.plotting._signals",
+    "skautomata.quantisation.plotting", "skautomata.inference.plotting"])
 def test_examples_run(name):
     import doctest
     import importlib
 
-    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
+    module = importlib.import_module(name)
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
