@@ -84,7 +84,8 @@ def test_huge_offset_with_unit_spread(split, offset):
     shift = np.array([offset, 0.0])
     q = OptimisedQuantiser().fit(X + shift, y)
     assert np.all(np.isfinite(q.bin_edges_[0][1:-1]))
-    assert _level_accuracy(q, X_test + shift, y_test) >= _level_accuracy(clean, X_test, y_test) - 0.03
+    reference = _level_accuracy(clean, X_test, y_test)
+    assert _level_accuracy(q, X_test + shift, y_test) >= reference - 0.03
 
 
 def test_values_beyond_the_float_range_are_a_clear_error(split):
