@@ -13,8 +13,14 @@ The layout follows the method of Caponetti, Blas & Blanke:
 
 __version__ = "0.1.0.dev0"
 
+# First, before any subpackage defines a cached numba kernel: importing must
+# not fail because the package folder or the home folder is read-only.
+from ._numba_cache import NumbaCacheWarning, ensure_numba_cache
+
+ensure_numba_cache()
+
 from .automaton import ImpossibleObservationWarning, StochasticAutomatonClassifier
 from .quantisation import OptimisedQuantiser
 
-__all__ = ["ImpossibleObservationWarning", "OptimisedQuantiser",
+__all__ = ["ImpossibleObservationWarning", "NumbaCacheWarning", "OptimisedQuantiser",
            "StochasticAutomatonClassifier", "__version__"]
