@@ -193,7 +193,16 @@ def _ghmm(random_state, impute):
 
 
 def _user_method(spec, random_state):
-    """A user estimator: an object, a class name in sklearn, or ``module:Class``."""
+    """A user estimator: an object, a class name in sklearn, or ``module:Class``.
+
+    Only scikit-learn classifiers are accepted (``sklearn.base.is_classifier``
+    of an instance): a dotted path naming a function, a transformer or a class
+    that cannot be created without arguments is a ``ValueError`` saying so,
+    and nothing named by it is called except the class itself.
+    """
+    from sklearn.base import is_classifier
+
+    hint = "give a scikit-learn classifier class such as sklearn.ensemble.RandomForestClassifier"
     if isinstance(spec, str):
         modname, _, clsname = spec.rpartition(":") if ":" in spec else spec.rpartition(".")
         if not modname:
@@ -205,11 +214,32 @@ def _user_method(spec, random_state):
             cls = getattr(importlib.import_module(modname), clsname)
         except (ImportError, AttributeError) as exc:
             raise ValueError(f"cannot import method {spec!r}: {exc}") from None
-        est = cls()
+        if not inspect.isclass(cls) or not all(
+                callable(getattr(cls, m, None)) for m in ("fit", "predict", "get_params")):
+            what = "class" if inspect.isclass(cls) else type(cls).__name__
+            raise ValueError(f"method {spec!r} is a {what}, not a scikit-learn classifier; "
+                             f"{hint}")
+        try:
+            est = cls()
+        except Exception as exc:  # a required argument, or a failing constructor
+            raise ValueError(f"method {spec!r} cannot be created without arguments "
+                             f"({type(exc).__name__}: {exc}); {hint}") from None
         name = clsname
     else:
-        est = clone(spec)
         name = type(spec).__name__
+        try:
+            est = clone(spec)
+        except TypeError:
+            raise ValueError(f"method object {name} is not a scikit-learn estimator; "
+                             f"{hint}") from None
+    try:
+        classifier = is_classifier(est)
+    except Exception:  # not an estimator at all
+        classifier = False
+    if not classifier:
+        label = repr(spec) if isinstance(spec, str) else f"object {name}"
+        raise ValueError(f"method {label} is not a classifier "
+                         f"(sklearn.base.is_classifier is False); {hint}")
     if "random_state" in est.get_params():
         est.set_params(random_state=random_state)
     sequence = "sequence_ids" in inspect.signature(est.fit).parameters
