@@ -294,7 +294,9 @@ class EstimatorEmission(EmissionModel):
         counts = np.bincount(Z, minlength=N)
         if self.is_classifier:
             self.estimator_ = clone(self.estimator).fit(outputs, Z)
-            self.prior_ = counts / counts.sum()
+            # a state without rows here (a cross-validation fold) gets the prior of one row,
+            # so its floored posterior stays a finite, small scaled likelihood
+            self.prior_ = np.maximum(counts, 1) / counts.sum()
         else:
             self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
                                 for z in range(N)]

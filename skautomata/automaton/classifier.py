@@ -120,7 +120,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         weight n / (n + a u) and the back-off the rest, ``a`` being this
         parameter (1: Witten-Bell). ``0`` is the paper's pure frequency
         count (a tuple never seen is then impossible).
-    output_weight : float > 0 or "auto", default=1.0
+    output_weight : float > 0 or "auto", default="auto"
         Exponent g on the output likelihood: L = T Q^g (joint), T prod_j
         P(w_j | z)^g (independent), T (P(z | x) / P(z))^g (classifier).
         ``1`` is the paper. ``g < 1`` tempers over-confident outputs (many
@@ -129,6 +129,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         observer, in ``cv`` folds over whole training sequences (contiguous
         pieces when there are fewer sequences than folds); the models of
         each fold, estimators included, are fitted on the other folds only.
+        The default because it is what makes the probabilities mean what
+        they say (on the orchard and two real data sets, the held-out
+        log-loss fell 3 to 6 times against g = 1, see the README); set
+        ``output_weight=1`` for the paper's automaton.
     cv : int >= 2, default=3
         Folds for ``output_weight="auto"``.
     class_weight : "balanced", dict or None, default=None
@@ -240,7 +244,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing=1.0,
-                 output_weight=1.0, cv=3, class_weight=None, initial_state="frequency"):
+                 output_weight="auto", cv=3, class_weight=None, initial_state="frequency"):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -499,6 +503,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         frame, V, layout = self._prepare(X, sequence_ids)
         filtered, _, step_loglik, mode, _ = forward_filter(
             frame.W, V, layout.starts, frame.O, self.behaviour_.kernel, None, want_loglik)
+        np.minimum(filtered, 1.0, out=filtered)  # a row's largest value can round to 1 + eps
         if want_loglik and frame.log_scale is not None:
             step_loglik = step_loglik + frame.log_scale
         filtered, mode = layout.scatter(filtered), layout.scatter(mode)
@@ -570,7 +575,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         smoothed, mode = forward_backward(frame.W, V, layout.starts, frame.O,
                                           self.behaviour_.kernel)
         _warn_if_recovered(layout.scatter(mode))
-        return layout.scatter(smoothed)
+        return layout.scatter(np.minimum(smoothed, 1.0, out=smoothed))
 
     def predict_viterbi(self, X, sequence_ids=None):
         """Most probable joint state path of each sequence (Viterbi decoding, offline).

@@ -3,8 +3,12 @@
 hmmlearn trains hidden Markov models without labels only. The paper's
 baseline (Sec. 4.2.1) is trained *with* labels: one Gaussian mixture per state
 fitted to that state's labelled observations, transitions and start
-probabilities by counting. This module fits exactly that and hands the fitted
-parameters to hmmlearn for decoding.
+probabilities by counting. That is a configuration of the stochastic
+automaton: :class:`~skautomata.StochasticAutomatonClassifier` with a
+``GaussianMixture`` density output model (p(x | z) per state), the initial
+distribution from the sequence starts and the output weight 1. This module
+only names the configuration; inference is the automaton's compiled core
+(tested against hmmlearn's ``GMMHMM`` with the same parameters).
 """
 
 from __future__ import annotations
@@ -12,54 +16,13 @@ from __future__ import annotations
 from numbers import Integral, Real
 
 import numpy as np
-from hmmlearn.base import BaseHMM
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.metrics import accuracy_score
 from sklearn.mixture import GaussianMixture
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
+from sklearn.utils.validation import check_is_fitted
 
-from .._sequences import sequence_layout
-
-try:  # compiled forward pass of hmmlearn (not exported publicly)
-    from hmmlearn._hmmc import forward_log as _hmmc_forward_log
-except ImportError:  # pragma: no cover - depends on the hmmlearn build
-    _hmmc_forward_log = None
-
-
-class _FrameLikelihoodHMM(BaseHMM):
-    """hmmlearn model whose "observations" are precomputed frame log-likelihoods.
-
-    The emission model lives outside hmmlearn (one scikit-learn
-    :class:`~sklearn.mixture.GaussianMixture` per state, possibly with
-    different numbers of components), so hmmlearn only ever sees the matrix
-    ``log p(x_t | state)``.
-    """
-
-    def _compute_log_likelihood(self, X):
-        return X
-
-    def _get_n_fit_scalars_per_param(self):  # pragma: no cover - never fitted
-        return {}
-
-
-def _forward_filter(startprob, transmat, log_frameprob):
-    """Causal posteriors ``p(z_t | x_1..x_t)`` for one sequence."""
-    if _hmmc_forward_log is not None:
-        _, log_alpha = _hmmc_forward_log(startprob, transmat, log_frameprob)
-    else:  # pragma: no cover - numpy fallback
-        log_alpha = np.empty_like(log_frameprob)
-        with np.errstate(divide="ignore"):
-            log_t = np.log(transmat)
-            log_alpha[0] = np.log(startprob) + log_frameprob[0]
-        for t in range(1, len(log_frameprob)):
-            m = log_alpha[t - 1][:, None] + log_t
-            mx = m.max(axis=0)
-            log_alpha[t] = mx + np.log(np.exp(m - mx).sum(axis=0)) + log_frameprob[t]
-    log_alpha = log_alpha - log_alpha.max(axis=1, keepdims=True)
-    alpha = np.exp(log_alpha)
-    return alpha / alpha.sum(axis=1, keepdims=True)
+from ..automaton import StochasticAutomatonClassifier
 
 
 class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
@@ -183,53 +146,25 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         self : GaussianMixtureHMMClassifier
             Fitted estimator.
         """
-        X, y = validate_data(self, X, y, dtype=np.float64)
-        check_classification_targets(y)
-        self.classes_, y_code = np.unique(y, return_inverse=True)
-        n_classes = len(self.classes_)
-        layout = sequence_layout(sequence_ids, X.shape[0])
-        rng = check_random_state(self.random_state)
-        seeds = rng.randint(np.iinfo(np.int32).max, size=n_classes)
-        self.mixtures_ = []
-        for k in range(n_classes):
-            Xk = X[y_code == k]
-            gm = GaussianMixture(
-                n_components=min(self.n_components, Xk.shape[0]),
-                covariance_type=self.covariance_type, reg_covar=self.reg_covar,
-                max_iter=self.max_iter, n_init=self.n_init,
-                random_state=int(seeds[k]))
-            self.mixtures_.append(gm.fit(Xk))
+        seed = self.random_state
+        if seed is not None and not isinstance(seed, (Integral, np.integer)):
+            seed = int(seed.randint(np.iinfo(np.int32).max))
+        mixture = GaussianMixture(n_components=self.n_components,
+                                  covariance_type=self.covariance_type, reg_covar=self.reg_covar,
+                                  max_iter=self.max_iter, n_init=self.n_init, random_state=seed)
+        automaton = StochasticAutomatonClassifier(
+            output_model=mixture, transition_bias=self.alpha, initial_state="start",
+            output_weight=1.0).fit(X, y, sequence_ids=sequence_ids)
+        self.automaton_ = automaton
+        self.classes_ = automaton.classes_
+        self.n_features_in_ = automaton.n_features_in_
+        if hasattr(automaton, "feature_names_in_"):
+            self.feature_names_in_ = automaton.feature_names_in_
+        self.mixtures_ = automaton.output_estimator_
         self.n_iter_ = np.array([gm.n_iter_ for gm in self.mixtures_])
-        z = layout.gather(y_code)
-        starts = layout.starts
-        start_counts = np.bincount(z[starts[:-1]], minlength=n_classes).astype(float)
-        same_seq = np.ones(len(z), dtype=bool)
-        same_seq[starts[:-1]] = False  # row t is not preceded by its own sequence
-        nxt = np.flatnonzero(same_seq)
-        trans_counts = np.zeros((n_classes, n_classes))
-        np.add.at(trans_counts, (z[nxt - 1], z[nxt]), 1.0)
-        start_counts += self.alpha
-        trans_counts += self.alpha
-        self.startprob_ = start_counts / start_counts.sum()
-        self.transmat_ = trans_counts / trans_counts.sum(axis=1, keepdims=True)
+        self.startprob_ = automaton.initial_distribution_
+        self.transmat_ = automaton.transition_matrix_[0]
         return self
-
-    def _frame_log_likelihood(self, X):
-        return np.column_stack([gm.score_samples(X) for gm in self.mixtures_])
-
-    def _hmm(self):
-        model = _FrameLikelihoodHMM(n_components=len(self.classes_),
-                                    implementation="log")
-        model.startprob_ = self.startprob_
-        model.transmat_ = self.transmat_
-        return model
-
-    def _prepare(self, X, sequence_ids):
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        layout = sequence_layout(sequence_ids, X.shape[0])
-        log_frame = layout.gather(self._frame_log_likelihood(X))
-        return layout, log_frame, np.diff(layout.starts)
 
     def predict_proba_filtered(self, X, sequence_ids=None):
         """Causal posteriors ``p(z_t | x_1, ..., x_t)`` (forward filter).
@@ -255,16 +190,11 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         >>> ghmm.predict_proba_filtered(X[:5]).shape
         (5, 3)
         """
-        layout, log_frame, lengths = self._prepare(X, sequence_ids)
-        out = np.empty_like(log_frame)
-        for a, b in zip(layout.starts[:-1], layout.starts[1:]):
-            if b > a:
-                out[a:b] = _forward_filter(self.startprob_, self.transmat_,
-                                           np.ascontiguousarray(log_frame[a:b]))
-        return layout.scatter(out)
+        check_is_fitted(self)
+        return self.automaton_.predict_proba(X, sequence_ids)
 
     def predict_proba_smoothed(self, X, sequence_ids=None):
-        """Forward-backward posteriors ``p(z_t | x_1, ..., x_T)`` via hmmlearn.
+        """Forward-backward posteriors ``p(z_t | x_1, ..., x_T)``.
 
         Parameters
         ----------
@@ -277,24 +207,12 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         -------
         proba : ndarray of shape (n_samples, n_classes)
             Uses future observations of each sequence (not causal).
-
-        Examples
-        --------
-        >>> from skautomata.datasets import make_quantisation_demo
-        >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
-        >>> X, y = make_quantisation_demo(400, random_state=1)
-        >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X, y)
-        >>> ghmm.predict_proba_smoothed(X[:5]).shape
-        (5, 3)
         """
-        layout, log_frame, lengths = self._prepare(X, sequence_ids)
-        if log_frame.shape[0] == 0:
-            return np.empty((0, len(self.classes_)))
-        proba = self._hmm().predict_proba(log_frame, lengths[lengths > 0])
-        return layout.scatter(proba)
+        check_is_fitted(self)
+        return self.automaton_.predict_proba_smoothed(X, sequence_ids)
 
-    def decode_viterbi(self, X, sequence_ids=None):
-        """Most likely state path of each sequence (Viterbi, via hmmlearn).
+    def predict_viterbi(self, X, sequence_ids=None):
+        """Most likely state path of each sequence (Viterbi decoding, offline).
 
         Parameters
         ----------
@@ -307,22 +225,9 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         -------
         labels : ndarray of shape (n_samples,)
             Class labels of the jointly most likely path.
-
-        Examples
-        --------
-        >>> from skautomata.datasets import make_quantisation_demo
-        >>> from skautomata.benchmark import GaussianMixtureHMMClassifier
-        >>> X, y = make_quantisation_demo(400, random_state=1)
-        >>> ghmm = GaussianMixtureHMMClassifier(random_state=0).fit(X, y)
-        >>> ghmm.decode_viterbi(X[:5]).shape
-        (5,)
         """
-        layout, log_frame, lengths = self._prepare(X, sequence_ids)
-        if log_frame.shape[0] == 0:
-            return self.classes_[:0]
-        _, path = self._hmm().decode(log_frame, lengths[lengths > 0],
-                                     algorithm="viterbi")
-        return self.classes_[layout.scatter(path)]
+        check_is_fitted(self)
+        return self.automaton_.predict_viterbi(X, sequence_ids)
 
     def predict_proba(self, X, sequence_ids=None):
         """State posteriors, causal or smoothed according to ``decoding``.

@@ -70,7 +70,7 @@ def test_posteriors_match_brute_force(fitted):
     filtered, smoothed, viterbi = _brute_force(est, Xs)
     np.testing.assert_allclose(est.predict_proba_filtered(Xs), filtered, atol=1e-10)
     np.testing.assert_allclose(est.predict_proba_smoothed(Xs), smoothed, atol=1e-10)
-    np.testing.assert_array_equal(est.decode_viterbi(Xs), est.classes_[viterbi])
+    np.testing.assert_array_equal(est.predict_viterbi(Xs), est.classes_[viterbi])
 
 
 def test_filter_is_causal(fitted):
@@ -91,7 +91,7 @@ def test_same_as_hmmlearn_gmmhmm_with_these_parameters(fitted):
     model.covars_ = np.array([gm.covariances_ for gm in est.mixtures_])
     model.n_features = X.shape[1]
     np.testing.assert_allclose(est.predict_proba_smoothed(X), model.predict_proba(X), atol=1e-8)
-    np.testing.assert_array_equal(est.decode_viterbi(X), est.classes_[model.predict(X)])
+    np.testing.assert_array_equal(est.predict_viterbi(X), est.classes_[model.predict(X)])
 
 
 def test_transitions_counted_inside_sequences_only():
@@ -100,8 +100,8 @@ def test_transitions_counted_inside_sequences_only():
     y = np.array([0, 0, 1, 1, 1, 0, 0, 0])
     ids = np.array([7, 7, 7, 9, 9, 9, 9, 7])  # sequence 7: 0 0 1 0 ; 9: 1 1 0 0
     est = GaussianMixtureHMMClassifier(n_components=1, alpha=1.0).fit(X, y, sequence_ids=ids)
-    # seq 7: 0->0, 0->1, 1->0 ; seq 9: 1->1, 1->0, 0->0
-    counts = np.array([[2, 1], [2, 1]]) + 1.0
+    # seq 7: 0->0, 0->1, 1->0 ; seq 9: 1->1, 1->0, 0->0: every transition seen, no alpha
+    counts = np.array([[2, 1], [2, 1]], dtype=float)
     np.testing.assert_allclose(est.transmat_, counts / counts.sum(axis=1, keepdims=True))
     np.testing.assert_allclose(est.startprob_, np.array([1 + 1, 1 + 1]) / 4)
 

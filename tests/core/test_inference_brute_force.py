@@ -5,6 +5,8 @@ import warnings
 
 import numpy as np
 import pytest
+from sklearn.linear_model import LogisticRegression
+from sklearn.mixture import GaussianMixture
 
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
 
@@ -61,6 +63,11 @@ MODELS = {
         transition_mask=np.array([[1, 1, 0], [1, 1, 1], [0, 1, 1]], bool),
         joint_smoothing=0.0, transition_bias=0.1),
     "independent with inputs": dict(input_features=[0], output_model="independent"),
+    "joint, tempered outputs": dict(output_weight=0.4),
+    "classifier outputs with inputs and mask": dict(
+        input_features=[0], output_model=LogisticRegression(), output_weight=0.7,
+        transition_mask=np.stack([np.eye(3, dtype=bool), np.ones((3, 3), bool)])),
+    "density outputs": dict(output_model=GaussianMixture(1, random_state=0), output_weight=1.0),
 }
 
 
@@ -69,6 +76,9 @@ def test_against_enumeration(rng, params):
     with_inputs = "input_features" in params
     X, y = random_sequences(rng, 400, n_states=3, n_outputs=2, n_levels=3,
                             n_inputs=2 if with_inputs else 0)
+    if not isinstance(params.get("output_model", "joint"), str):  # raw signals, not levels
+        X = X + np.column_stack([np.zeros(400)] * with_inputs
+                                + [rng.normal(0, 0.3, 400) for _ in range(2)])
     if "transition_mask" in params and params["transition_mask"].ndim == 3:
         # make the labels obey "no state change while standing still"
         for k in range(1, len(y)):
