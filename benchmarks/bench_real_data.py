@@ -29,11 +29,15 @@ reported as skipped and the run goes on):
   ``svm_linear`` (standardised features, sigmoid-calibrated
   ``CalibratedClassifierCV(..., ensemble=False)``, default C),
   ``adaboost`` (10 stumps);
-* the paper's pipeline ``OptimisedQuantiser() -> StochasticAutomatonClassifier()``
-  with ``output_model="joint"`` (default) and ``"independent"``;
-* the automaton over a frame classifier on the raw signals:
-  ``StochasticAutomatonClassifier(output_model=HistGradientBoostingClassifier(...))``
-  with ``output_weight="auto"`` and ``1.0``.
+* the paper's pipeline ``OptimisedQuantiser() -> StochasticAutomatonClassifier()``:
+  ``automaton_paper`` (joint, ``output_weight=1``: the paper's automaton),
+  ``automaton_joint`` and ``automaton_independent`` (the defaults,
+  ``output_weight="auto"``);
+* the automaton over a frame classifier on the raw signals, the same
+  estimator as the frame baseline of that name:
+  ``StochasticAutomatonClassifier(output_model=<frame classifier>)``,
+  ``automaton_hgb`` and ``automaton_svm_linear`` (``output_weight="auto"``),
+  ``automaton_hgb_w1`` (``output_weight=1``).
 
 Printed per data set: accuracy, log-loss and expected calibration error
 (mean ± std over the folds), fit time, and for every automaton row the mean
@@ -169,23 +173,29 @@ def method_builders(*, quick=False, random_state=0):
         (method,) = make_methods([name], quick=quick, random_state=rs)
         return method.estimator
 
-    def paper(output_model):
+    def paper(output_model, weight="auto"):
         return make_pipeline(OptimisedQuantiser(),
-                             StochasticAutomatonClassifier(output_model=output_model))
+                             StochasticAutomatonClassifier(output_model=output_model,
+                                                           output_weight=weight))
 
-    def over_hgb(weight):
-        # the same gradient boosting as the frame baseline "hgb"
-        return StochasticAutomatonClassifier(output_model=registry("hgb"), output_weight=weight)
+    def over(frame, weight="auto"):
+        # the same classifier as the frame baseline of that name, filtered over time
+        return StochasticAutomatonClassifier(output_model=frame(), output_weight=weight)
 
+    frames = {
+        "hgb": lambda: registry("hgb"),
+        "svm_rbf": lambda: _calibrated_svm(SVC(kernel="rbf", random_state=rs)),
+        "svm_linear": lambda: _calibrated_svm(LinearSVC(random_state=rs)),
+        "adaboost": lambda: registry("adaboost"),
+    }
     return {
-        "hgb": ("frame", lambda: registry("hgb")),
-        "svm_rbf": ("frame", lambda: _calibrated_svm(SVC(kernel="rbf", random_state=rs))),
-        "svm_linear": ("frame", lambda: _calibrated_svm(LinearSVC(random_state=rs))),
-        "adaboost": ("frame", lambda: registry("adaboost")),
+        **{name: ("frame", make) for name, make in frames.items()},
+        "automaton_paper": ("quantised", lambda: paper("joint", 1.0)),
         "automaton_joint": ("quantised", lambda: paper("joint")),
         "automaton_independent": ("quantised", lambda: paper("independent")),
-        "automaton_hgb_auto": ("sequence", lambda: over_hgb("auto")),
-        "automaton_hgb_w1": ("sequence", lambda: over_hgb(1.0)),
+        "automaton_hgb": ("sequence", lambda: over(frames["hgb"])),
+        "automaton_hgb_w1": ("sequence", lambda: over(frames["hgb"], 1.0)),
+        "automaton_svm_linear": ("sequence", lambda: over(frames["svm_linear"])),
     }
 
 

@@ -93,6 +93,15 @@ class Frame:
     log_scale: Optional[np.ndarray] = None
     unseen: float = 0.0
 
+    def weighted(self, weight: float) -> "Frame":
+        """This frame (made at output weight 1) at another output weight.
+
+        Every model's per-step likelihood is a product of entries of O, so
+        raising O to the power ``weight`` is the weighted model.
+        """
+        log_scale = None if self.log_scale is None else weight * self.log_scale
+        return Frame(W=self.W, O=self.O ** weight, log_scale=log_scale, unseen=self.unseen)
+
 
 def _floored(table: np.ndarray) -> np.ndarray:
     return np.where(table > 0, np.maximum(table, _TABLE_FLOOR), 0.0)

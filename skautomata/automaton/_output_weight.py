@@ -82,10 +82,12 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
         model = fit_fold(outputs[train], part)
         test_starts = _starts_of(piece[test])
         z_test = steps.Z[test]
+        model.set_output_weight(1.0)
+        frame = model.emission.frame(outputs[test], steps.V[test])
         for i, g in enumerate(grid):
             model.set_output_weight(g)
-            frame = model.emission.frame(outputs[test], steps.V[test])
-            filtered = forward_filter(frame.W, steps.V[test], test_starts, frame.O,
+            weighted = frame.weighted(g)
+            filtered = forward_filter(weighted.W, steps.V[test], test_starts, weighted.O,
                                       model.kernel)[0]
             p = filtered[np.arange(test.size), z_test]
             total[i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
