@@ -427,10 +427,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         X, y = validate_data(self, X, y, dtype="numeric",
                              ensure_all_finite=not self._uses_estimator())
         X = np.asarray(X, dtype=np.float64) if self._uses_estimator() else self._as_levels(X)
-        check_classification_targets(y)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X, y = layout.gather(X), layout.gather(y)
         try:
+            check_classification_targets(y)
             self.classes_, y_code = np.unique(y, return_inverse=True)
         except TypeError as exc:
             raise ValueError("y must hold labels of one comparable type (all numbers or "
