@@ -64,33 +64,63 @@ def plot_accuracy(result, path):
     plt.close(fig)
 
 
+#: Up to this many classes every cell of a confusion matrix gets its value as text;
+#: beyond, the cells are only shaded (thousands of labels are unreadable and slow).
+ANNOTATE_MAX_CLASSES = 20
+#: At most this many class names along each axis of a confusion matrix.
+MAX_TICK_LABELS = 20
+
+
+def _confusion_panel_inches(n_classes):
+    """Side of one confusion panel: room for the values, or a shaded matrix that stays legible."""
+    if n_classes <= ANNOTATE_MAX_CLASSES:
+        return max(2.6, 0.3 * n_classes)
+    return min(6.0, 2.6 + 0.015 * n_classes)
+
+
+def _draw_confusion(ax, cm, labels, title):
+    n = cm.shape[0]
+    ax.axis("on")
+    ax.imshow(cm, cmap="Greys", vmin=0, vmax=1, interpolation="nearest")
+    if n <= ANNOTATE_MAX_CLASSES:
+        for i in range(n):
+            for j in range(n):
+                ax.text(j, i, f"{cm[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                        color="white" if cm[i, j] > 0.5 else "black")
+    ticks = np.arange(0, n, max(1, int(np.ceil(n / MAX_TICK_LABELS))))
+    ax.set_xticks(ticks, [labels[k] for k in ticks], fontsize=7, rotation=90 if n > 10 else 0)
+    ax.set_yticks(ticks, [labels[k] for k in ticks], fontsize=7)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("actual", fontsize=7)
+    ax.set_ylabel("predicted", fontsize=7)
+
+
 def plot_confusions(result, protocol, path):
-    """Mean confusion matrices, rows predicted, columns actual (Fig. 14)."""
+    """Mean confusion matrices, rows predicted, columns actual (Fig. 14).
+
+    Up to :data:`ANNOTATE_MAX_CLASSES` classes each cell shows its value;
+    with more, cells are only shaded (darker: a larger share), panels grow
+    with the class count and at most :data:`MAX_TICK_LABELS` class names
+    label each axis.
+    """
     plt = _plt()
     methods = [m for m in result.methods
                if ((result.folds["method"] == m) & (result.folds["protocol"] == protocol)
                    & (result.folds["error"] == "")).any()]
-    ncol = min(len(methods), 5) or 1
-    nrow = int(np.ceil(len(methods) / ncol)) or 1
-    fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, 2.7 * nrow + 0.6), squeeze=False)
     labels = [str(c) for c in result.labels]
+    side = _confusion_panel_inches(len(labels))
+    ncol = min(len(methods), max(1, int(15 // side))) or 1
+    nrow = int(np.ceil(len(methods) / ncol)) or 1
+    fig, axes = plt.subplots(nrow, ncol, figsize=(side * ncol, (side + 0.1) * nrow + 0.6),
+                             squeeze=False)
     for ax in axes.ravel():
         ax.axis("off")
     for ax, m in zip(axes.ravel(), methods):
-        cm = result.mean_confusion(protocol, m)
-        ax.axis("on")
-        ax.imshow(cm, cmap="Greys", vmin=0, vmax=1)
-        for i in range(cm.shape[0]):
-            for j in range(cm.shape[1]):
-                ax.text(j, i, f"{cm[i, j]:.2f}", ha="center", va="center", fontsize=7,
-                        color="white" if cm[i, j] > 0.5 else "black")
-        ax.set_xticks(range(len(labels)), labels, fontsize=7)
-        ax.set_yticks(range(len(labels)), labels, fontsize=7)
-        ax.set_title(m, fontsize=9)
-        ax.set_xlabel("actual", fontsize=7)
-        ax.set_ylabel("predicted", fontsize=7)
+        _draw_confusion(ax, result.mean_confusion(protocol, m), labels, m)
+    shading = ("each column sums to 1" if len(labels) <= ANNOTATE_MAX_CLASSES else
+               "each column sums to 1; darker = larger share")
     fig.suptitle(f"Mean confusion ({protocol} protocol): rows = predicted class, "
-                 "columns = actual class; each column sums to 1", fontsize=9)
+                 f"columns = actual class; {shading}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
