@@ -29,7 +29,7 @@ MIN_GRID = 256
 MAX_GRID = 2**18
 BANDWIDTH_RULES = ("scott", "silverman", "cv")
 #: Values further than this many robust spreads outside the quartiles are outliers.
-OUTLIER_FENCE = 10.0
+OUTLIER_FENCE = 30.0
 #: The grid spacing never goes below this many units in the last place of
 #: the grid's values (distinct nodes for data with a large offset).
 MIN_STEP_ULPS = 2.0
@@ -58,8 +58,9 @@ def outlier_fences(x: np.ndarray) -> tuple[float, float]:
     """Lowest and highest inlier value of the 1-D finite sample ``x``.
 
     Outliers lie more than ``OUTLIER_FENCE`` robust spreads below the first
-    or above the third quartile (13.5 standard deviations for a Gaussian, so
-    a Gaussian sample has none). The bounds returned are the extreme values
+    or above the third quartile (40 standard deviations for a Gaussian): only
+    gross glitches, so that the long but genuine tails of real signals keep
+    shaping the outer levels. The bounds returned are the extreme values
     inside those fences.
     """
     q25, q75 = np.percentile(x, [25, 75])

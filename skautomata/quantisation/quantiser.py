@@ -36,7 +36,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
     outer levels.
 
     Outliers (a glitch of 1e6 among readings of order 1) do not widen the
-    kernels: a class's values more than 10 interquartile ranges outside its
+    kernels: a class's values more than 30 interquartile ranges outside its
     quartiles are left out of its bandwidth and clipped onto its extreme
     inlier for its density, so they count in the outer levels (which
     extend to +-inf) without stretching the grid. Features of any magnitude

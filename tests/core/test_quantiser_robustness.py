@@ -95,3 +95,22 @@ def test_values_beyond_the_float_range_are_a_clear_error(split):
     X[y == 1, 0] = 1e308
     with pytest.raises(ValueError, match="feature 0: .*floating-point range"):
         OptimisedQuantiser().fit(X, y)
+
+
+def test_genuine_long_tails_are_not_clipped():
+    """Only gross glitches are outliers: heavy tails of real signals keep shaping the levels."""
+    from skautomata.datasets import load_orchard_signals
+
+    rng = np.random.default_rng(4)
+    x = np.r_[rng.exponential(1.0, 2000), rng.lognormal(0.0, 1.0, 2000)]
+    y = np.repeat([0, 1], 2000)
+    q = OptimisedQuantiser().fit(x[:, None], y)
+    for z in (0, 1):
+        assert q.densities_[0][z].grid[-1] > x[y == z].max()
+    data = load_orchard_signals()
+    q = OptimisedQuantiser().fit(data.data, data.target)
+    for j in range(data.data.shape[1]):
+        for z, c in enumerate(q.classes_):
+            values = data.data[(data.target == c) & np.isfinite(data.data[:, j]), j]
+            grid = q.densities_[j][z].grid
+            assert grid[0] < values.min() and grid[-1] > values.max()
