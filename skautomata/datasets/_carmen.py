@@ -215,11 +215,14 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     else:
         speed = np.zeros(1)
     n = len(scans)
-    return SensorRecording(
-        time=time, scans=scans, scan_angles=np.asarray(angles, dtype=float),
-        max_range=float(max_range), clouds=[np.zeros((0, 3)) for _ in range(n)],
-        pose=pose, speed=speed, moving=(speed > moving_threshold).astype(np.int64),
-        sequence_id=np.full(n, path.name.split(".")[0]),
-        meta={"source": str(path.name), "params": params, "start_time": float(stamps[0]),
-              "raw_time": stamps, "n_time_reversals": int(np.sum(np.diff(stamps) < 0)),
-              "odometry": np.array(odometry).reshape(-1, 7)})
+    try:
+        return SensorRecording(
+            time=time, scans=scans, scan_angles=np.asarray(angles, dtype=float),
+            max_range=float(max_range), clouds=[np.zeros((0, 3)) for _ in range(n)],
+            pose=pose, speed=speed, moving=(speed > moving_threshold).astype(np.int64),
+            sequence_id=np.full(n, path.name.split(".")[0]),
+            meta={"source": str(path.name), "params": params, "start_time": float(stamps[0]),
+                  "raw_time": stamps, "n_time_reversals": int(np.sum(np.diff(stamps) < 0)),
+                  "odometry": np.array(odometry).reshape(-1, 7)})
+    except ValueError as exc:  # e.g. beam angles from the log that are not increasing
+        raise ValueError(f"{path}: {exc}") from None

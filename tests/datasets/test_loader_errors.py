@@ -95,3 +95,16 @@ def test_corrupted_gzip_log_names_the_file(carmen_gz, where):
     with pytest.raises(ValueError, match=re.escape(str(carmen_gz))) as err:
         load_carmen_log(carmen_gz)
     assert type(err.value) is ValueError
+
+
+@pytest.mark.parametrize("start, res, message", [
+    ("nan", "0.5", r"scan_angles\[0\] is nan"),
+    ("1.0", "-0.5", "strictly increasing"),
+])
+def test_carmen_beam_angles_from_the_log_are_checked(tmp_path, start, res, message):
+    pose_etc = "0 0 0 0 0 0 0 0 0 0 0 0 host 0"
+    line = f"ROBOTLASER1 0 {start} 1 {res} 30 0.01 0 3 1.0 2.0 3.0 0 {pose_etc}\n"
+    path = tmp_path / "angles.log"
+    path.write_text(line + line)
+    with pytest.raises(ValueError, match=re.escape(str(path)) + ".*" + message):
+        load_carmen_log(path)
