@@ -48,7 +48,8 @@ def observer_throughput(n_steps, repeats, rng):
     reference.transmat_ = 0.9 * np.eye(4) + 0.025
     reference.emissionprob_ = rng.dirichlet(np.ones(8), size=4)
     X_train, y_train = reference.sample(20000, random_state=1)
-    automaton = StochasticAutomatonClassifier(output_model="independent").fit(X_train, y_train)
+    automaton = StochasticAutomatonClassifier(output_model="independent",
+                                              output_weight=1.0).fit(X_train, y_train)
     R = len(automaton.output_values_[0])
     hmm = CategoricalHMM(n_components=4, n_features=R + 1)
     hmm.startprob_ = automaton.initial_distribution_

@@ -66,6 +66,7 @@ from sklearn.svm import SVC, LinearSVC
 from threadpoolctl import threadpool_limits
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.automaton import UnseenSymbolWarning
 from skautomata.benchmark import (blocked_splits, expected_calibration_error, make_methods,
                                   multiclass_log_loss)
 from skautomata.datasets import get_data_home, load_occupancy, load_wall_following
@@ -285,6 +286,8 @@ def run_dataset(name, X, y, recordings, *, block_size, n_repeats=5, random_state
                 est = build()
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", ConvergenceWarning)
+                    # expected with 24 columns; the table says how the joint model does
+                    warnings.simplefilter("ignore", UnseenSymbolWarning)
                     proba, classes, fitted = _fit_predict(
                         kind, est, X[tr], y[tr], blocks[tr], X[te], blocks[te])
             except (TypeError, ValueError) as exc:

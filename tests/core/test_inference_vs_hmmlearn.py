@@ -12,7 +12,7 @@ from conftest import random_sequences
 @pytest.fixture
 def pair(rng):
     X, y = random_sequences(rng, 600, n_states=4, n_outputs=1, n_levels=6, dwell=0.7)
-    clf = StochasticAutomatonClassifier(output_model="independent").fit(X, y)
+    clf = StochasticAutomatonClassifier(output_model="independent", output_weight=1.0).fit(X, y)
     R = len(clf.output_values_[0])
     assert np.array_equal(clf.output_values_[0], np.arange(R))
     hmm = CategoricalHMM(n_components=4, n_features=R + 1)  # symbol R: "unseen"
