@@ -6,12 +6,15 @@
   :func:`simulate_stereo_cloud` -- the simulator's parts, for custom worlds.
 * :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format.
 * :func:`load_occupancy` -- the UCI Occupancy Detection sequences.
+* :func:`load_wall_following` -- the UCI Wall-Following Robot Navigation recording.
+* :func:`fetch_file` -- the real data files, downloaded with checksums when missing.
 * :func:`load_orchard_signals` -- the perception signals of simulated tours, precomputed.
 * :func:`make_quantisation_demo` -- the synthetic data of the paper's Fig. 9.
 * :func:`plot_orchard_tour` -- the map with the tour coloured by zone (Fig. 2).
 """
 
 from ._carmen import load_carmen_log
+from ._fetch import DataDownloadError, fetch_file
 from ._laser import scan_angles, simulate_laser_scan
 from ._occupancy import load_occupancy
 from ._orchard import simulate_orchard_tour
@@ -29,7 +32,7 @@ from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
 __all__ = [
     "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
     "HIT_TRUNK", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
-    "SensorRecording", "get_data_home", "load_carmen_log", "load_occupancy",
+    "DataDownloadError", "SensorRecording", "fetch_file", "get_data_home", "load_carmen_log", "load_occupancy",
     "load_orchard_signals", "load_wall_following",
     "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",
     "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from ._paths import get_data_home
+from ._fetch import fetch_file
 
 _FILES = {"train": "datatraining.txt", "test": "datatest.txt", "test2": "datatest2.txt"}
 FEATURES = ["Temperature", "Humidity", "Light", "CO2", "HumidityRatio"]
@@ -95,7 +95,8 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     path : str or Path, optional
         Folder holding ``datatraining.txt``, ``datatest.txt`` and
         ``datatest2.txt``. Defaults to ``<data home>/occupancy``
-        (see :func:`get_data_home`).
+        (see :func:`get_data_home`); a file missing there is downloaded
+        first, checked against its SHA-256 (see :func:`fetch_file`).
     subset : {"train", "test", "test2", "all"}, default="train"
         Which file; ``"all"`` concatenates the three (train, test, test2).
     return_X_y : bool, default=False
@@ -117,7 +118,9 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     Raises
     ------
     ValueError
-        If ``subset`` is unknown or a file is missing, empty or has no data
+        If ``subset`` is unknown, a default file cannot be downloaded or
+        does not match its checksum (:class:`DataDownloadError`), a file
+        given by ``path`` is missing, empty or has no data
         rows; and, naming the file and line, for a date that cannot be read,
         a date earlier than the row before (rows must be in time order), a
         sensor value that is not a number, or an Occupancy that is missing or
@@ -135,11 +138,13 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     """
     if subset not in (*_FILES, "all"):
         raise ValueError(f"subset must be one of 'train', 'test', 'test2', 'all', got {subset!r}")
-    folder = get_data_home() / "occupancy" if path is None else path
     names = list(_FILES) if subset == "all" else [subset]
     frames = []
     for name in names:
-        file = Path(folder) / _FILES[name]
+        if path is None:  # the data home, downloaded there if missing
+            file = fetch_file(f"occupancy/{_FILES[name]}")
+        else:
+            file = Path(path) / _FILES[name]
         if not file.is_file():
             raise ValueError(f"occupancy file not found: {file}")
         frames.append(_read(file, name))

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from ._paths import get_data_home
+from ._fetch import fetch_file
 
 _FILE = "sensor_readings_24.data"
 _SUBFOLDER = "wall_following"
@@ -85,7 +85,9 @@ def load_wall_following(path=None, *, as_frame=False):
         The file ``sensor_readings_24.data`` or the folder holding it
         (a CSV with the header ``S1,...,S24,OUTPUT``; a file without the
         header is read as well). Defaults to
-        ``<data home>/wall_following`` (see :func:`get_data_home`).
+        ``<data home>/wall_following`` (see :func:`get_data_home`); when
+        missing there it is downloaded first and checked against its
+        SHA-256 (see :func:`fetch_file`).
     as_frame : bool, default=False
         Give ``data`` as a DataFrame and ``target`` as a Series, and fill
         ``frame``.
@@ -102,7 +104,8 @@ def load_wall_following(path=None, *, as_frame=False):
     Raises
     ------
     ValueError
-        If the file is missing, has no data rows, or a line has the wrong
+        If the default file cannot be downloaded or does not match its
+        checksum (:class:`DataDownloadError`), the file is missing, has no data rows, or a line has the wrong
         number of columns, a range that is not a number or an empty action
         (the message names the file and the line).
 
@@ -116,8 +119,11 @@ def load_wall_following(path=None, *, as_frame=False):
     ...     print((5456, 24), 4)
     (5456, 24) 4
     """
-    p = Path(path) if path is not None else get_data_home() / _SUBFOLDER
-    file = p / _FILE if p.is_dir() else p
+    if path is None:  # the data home, downloaded there if missing
+        file = fetch_file(f"{_SUBFOLDER}/{_FILE}")
+    else:
+        p = Path(path)
+        file = p / _FILE if p.is_dir() else p
     if not file.is_file():
         raise ValueError(f"wall-following file not found: {file}")
     X, y = _read(file)
