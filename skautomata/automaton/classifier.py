@@ -483,15 +483,34 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                                       else emission.estimators_)
 
     # ------------------------------------------------------------ inference
-    def _prepare(self, X, sequence_ids):
-        """Validated X in sequence-major order, as kernel inputs: (frame, V, layout)."""
+    def _validate_row(self, row):
+        """One row for the online observer: the checks of validation without its overhead."""
+        row = np.asarray(row)
+        if row.shape != (1, self.n_features_in_):
+            raise ValueError(f"X has {row.shape[-1]} features, but {type(self).__name__} is "
+                             f"expecting {self.n_features_in_} features as input")
+        if row.dtype.kind not in "biuf":
+            row = row.astype(np.float64)
+        if self._uses_estimator():
+            return row.astype(np.float64)
+        if row.dtype.kind == "f" and not np.isfinite(row).all():
+            raise ValueError("Input X contains NaN or infinity: quantise first (a quantiser "
+                             "gives NaN its own level)")
+        return self._as_levels(row)
+
+    def _prepare(self, X, sequence_ids, warn_unseen=True, row=False):
+        """Validated X in sequence-major order, as kernel inputs: (frame, V, layout).
+
+        ``row=True``: X is one row from the online observer (lean validation).
+        """
         check_is_fitted(self)
-        X = self._validate_X(X, reset=False)
+        X = self._validate_row(X) if row else self._validate_X(X, reset=False)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X = layout.gather(X)
         V = self._encode_inputs(X)
         frame = self.behaviour_.emission.frame(self._outputs(X), V)
-        if frame.unseen > _UNSEEN_WARNING_SHARE and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
+        if warn_unseen and frame.unseen > _UNSEEN_WARNING_SHARE \
+                and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
             warnings.warn(
                 f"{frame.unseen:.0%} of the output tuples were never seen in training: the "
                 "joint model rests on its factorised back-off for them. With many output "

@@ -1,33 +1,196 @@
-"""Online use of a fitted automaton: one observation at a time, as on the robot."""
+"""Online use of a fitted automaton or pipeline: one raw observation at a time, as on the robot.
+
+:class:`RecursiveObserver` holds the belief between calls, so an update costs
+one compiled step whatever the history length. Given a whole fitted
+pipeline (quantiser or column transformer + automaton), it applies the
+fitted transformers itself: a quantiser's levels are looked up with
+``bisect`` on the cut points (no scikit-learn call per row); any other
+transformer is called through its ``transform`` on the single row.
+"""
 
 from __future__ import annotations
 
+from bisect import bisect_left
+
 import numpy as np
+from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from ._kernels import forward_filter
+from ._kernels import _forward_outputs, _make_forward, _sizes
 
 _ONE_STEP = np.array([0, 1], dtype=np.int64)
 
 
-class RecursiveObserver:
-    """The recursive observer of Eq. 1-2, stepped one row at a time.
+def _quantiser_levels(quantiser, j):
+    """The level function of feature ``j`` of a fitted ``OptimisedQuantiser`` (ordinal)."""
+    cuts = [float(c) for c in quantiser.bin_edges_[j][1:-1]]
+    nan_level = int(quantiser.n_levels_[j])
 
-    Holds the predicted belief P(z_{k+1} | k) between calls, so each
-    :meth:`update` costs one compiled step whatever the history length.
-    Gives exactly the rows of ``predict_proba`` on the same sequence.
+    def level(value):
+        value = float(value)
+        return nan_level if value != value else bisect_left(cuts, value)
+    return level
+
+
+def _column_indices(columns, names, n_features):
+    """Indices of a ColumnTransformer column selection."""
+    if isinstance(columns, slice):
+        return list(range(n_features))[columns]
+    columns = list(np.atleast_1d(columns))
+    if columns and isinstance(columns[0], (bool, np.bool_)):
+        return [i for i, keep in enumerate(columns) if keep]
+    if columns and isinstance(columns[0], str):
+        return [list(names).index(c) for c in columns]
+    return [int(c) for c in columns]
+
+
+def _is_passthrough(transformer):
+    from sklearn.preprocessing import FunctionTransformer
+
+    if isinstance(transformer, str):
+        return transformer == "passthrough"
+    # ColumnTransformer's fitted remainder="passthrough" is an identity FunctionTransformer
+    return isinstance(transformer, FunctionTransformer) and transformer.func is None
+
+
+def _fast_front_end(steps, n_features):
+    """Per automaton column, a function of the raw row; None if a step is not supported."""
+    from sklearn.compose import ColumnTransformer
+
+    from ..quantisation import OptimisedQuantiser
+
+    if len(steps) != 1:
+        return None
+    step = steps[0]
+    if isinstance(step, OptimisedQuantiser) and step.encode == "ordinal":
+        levels = [_quantiser_levels(step, j) for j in range(step.n_features_in_)]
+        return [(lambda row, j=j, f=f: f(row[j])) for j, f in enumerate(levels)]
+    if not isinstance(step, ColumnTransformer):
+        return None
+    names = getattr(step, "feature_names_in_", [])
+    functions = []
+    for _, transformer, columns in step.transformers_:
+        idx = _column_indices(columns, names, n_features)
+        if (isinstance(transformer, str) and transformer == "drop") or len(idx) == 0:
+            continue
+        if _is_passthrough(transformer):
+            functions += [(lambda row, i=i: row[i]) for i in idx]
+        elif isinstance(transformer, OptimisedQuantiser) and transformer.encode == "ordinal":
+            functions += [(lambda row, i=i, f=_quantiser_levels(transformer, j): f(row[i]))
+                          for j, i in enumerate(idx)]
+        else:
+            return None
+    return functions
+
+
+class _QuantisedStep:
+    """The lean per-row encoding of a quantised automaton (independent or joint outputs).
+
+    Dictionaries replace the vectorised encoders: a row costs a few dictionary
+    lookups, and for the joint model an unseen tuple one small numpy product.
+    """
+
+    def __init__(self, automaton):
+        from ..automaton._emissions import JointEmission
+
+        emission = automaton.behaviour_.emission
+        self.joint = isinstance(emission, JointEmission)
+        columns = emission.factorised if self.joint else emission
+        self.code_maps = [{int(v): c for c, v in enumerate(values)}
+                          for values in columns.codes.values]
+        self.unseen_codes = [len(values) for values in columns.codes.values]
+        self.outputs = [int(j) for j in automaton.output_columns_]
+        self.inputs = [int(j) for j in automaton.input_columns_]
+        self.radices = [int(r) for r in automaton.input_radices_]
+        self.V = np.zeros(1, dtype=np.int64)
+        if not self.joint:
+            self.W = np.zeros((1, len(self.outputs)), dtype=np.int64)
+            self.O = columns.tables
+            return
+        R = emission.n_symbols
+        self.R = R
+        codes = columns.codes.encode(emission.symbol_rows)
+        self.symbol_of = {tuple(int(c) for c in row): s for s, row in enumerate(codes)}
+        n_pairs = len(emission.pairs)
+        self.pair_of = {(int(k) // R, int(k) % R): p for p, k in enumerate(emission.pairs)}
+        self.no_pair = n_pairs
+        self.W = np.zeros((1, 2), dtype=np.int64)
+        self.O = np.vstack([emission.symbol_table, np.zeros((1, emission.symbol_table.shape[1]))])
+        self.O = self.O[None]
+        with np.errstate(divide="ignore"):
+            self.log_tables = np.log(columns.probabilities)
+            self.log_mu = np.log(emission.mu)
+        self.weight = emission.weight
+
+    def encode(self, row):
+        """Fill W and V from one row of values; returns the row's log scale."""
+        v = 0
+        for j, radix in zip(self.inputs, self.radices):
+            value = row[j]
+            if not (value == int(value) and 0 <= value < radix):
+                raise ValueError(f"input column {j} has value {value!r}, outside the input "
+                                 f"range [0, {radix}) known from training and transition_mask")
+            v = v * radix + int(value)
+        self.V[0] = v
+        codes = []
+        for k, j in enumerate(self.outputs):
+            value = row[j]
+            if value != value or value != int(value):
+                raise ValueError(f"X must hold integer-coded symbols (quantise first); "
+                                 f"column {j} has {value!r}")
+            codes.append(self.code_maps[k].get(int(value), self.unseen_codes[k]))
+        if not self.joint:
+            self.W[0, :] = codes
+            return 0.0
+        symbol = self.symbol_of.get(tuple(codes))
+        if symbol is not None:
+            self.W[0, 0] = symbol
+            self.W[0, 1] = self.pair_of.get((v, symbol), self.no_pair)
+            return 0.0
+        # a tuple never seen: the factorised back-off, (mu prod_j P(w_j | z))^g
+        logp = self.log_mu.copy()
+        for j, c in enumerate(codes):
+            logp += self.log_tables[j, c]
+        logp *= self.weight
+        peak = logp.max()
+        peak = peak if np.isfinite(peak) else 0.0
+        self.O[0, self.R] = np.exp(logp - peak)
+        self.W[0, 0] = self.R
+        self.W[0, 1] = self.no_pair
+        return float(peak)
+
+
+class RecursiveObserver:
+    """The recursive observer of Eq. 1-2, stepped one raw observation at a time.
+
+    Gives exactly the rows of the model's ``predict_proba`` on the same
+    sequence, recovery rows included.
 
     Parameters
     ----------
-    automaton : StochasticAutomatonClassifier
-        A fitted automaton.
+    model : StochasticAutomatonClassifier or Pipeline
+        A fitted automaton, or a fitted pipeline whose last step is one
+        (quantiser, column transformer or perception-free transformers
+        before it).
 
     Attributes
     ----------
     belief : ndarray of shape (n_states,)
-        The current prediction for the next step (P(z_0) after a reset).
+        P(z_k | everything seen up to k) after the last update (P(z_0) before any).
+    prediction : ndarray of shape (n_states,)
+        P(z_{k+1} | everything seen up to k): the prior of the next update.
+    confidence : float
+        The largest entry of ``belief``.
+    state : object
+        The most probable state (a class label).
+    possible_states : ndarray of bool of shape (n_states,)
+        States with non-zero probability (Sec. 3.2).
+    log_likelihood : float
+        log P(w_k | past) of the last update (-inf on a recovery step).
     last_mode : int
         Recovery mode of the last update (0 normal, 1 restarted, 2 ignored).
+    n_steps : int
+        Updates since the last reset.
 
     Examples
     --------
@@ -40,41 +203,146 @@ class RecursiveObserver:
     >>> online = np.vstack([obs.update(row) for row in X])
     >>> bool(np.allclose(online, automaton.predict_proba(X)))
     True
+
+    From raw signals, through a fitted pipeline:
+
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skautomata import OptimisedQuantiser
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.inference import RecursiveObserver
+    >>> Xr, yr = make_quantisation_demo(600, random_state=0)
+    >>> pipe = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(Xr, yr)
+    >>> obs = RecursiveObserver(pipe)
+    >>> online = np.vstack([obs.update(row) for row in Xr[:50]])
+    >>> bool(np.allclose(online, pipe.predict_proba(Xr[:50])))
+    True
     """
 
-    def __init__(self, automaton):
+    def __init__(self, model):
+        from ..automaton import StochasticAutomatonClassifier
+
+        automaton = model[-1] if isinstance(model, Pipeline) else model
+        if not isinstance(automaton, StochasticAutomatonClassifier):
+            raise TypeError("RecursiveObserver needs a fitted StochasticAutomatonClassifier or "
+                            f"a pipeline ending in one, got {type(automaton).__name__}")
         check_is_fitted(automaton)
+        self.model = model
         self.automaton = automaton
         self._model = automaton.behaviour_
+        self._front = None
+        if isinstance(model, Pipeline) and len(model) > 1:
+            self._transformers = model[:-1]
+            self._n_raw = model.n_features_in_ if hasattr(model, "n_features_in_") else None
+            self._front = _fast_front_end(list(self._transformers), self._n_raw)
+        else:
+            self._transformers = None
+        n_states = len(automaton.classes_)
+        self._lean = None if automaton._uses_estimator() else _QuantisedStep(automaton)
+        self._kernels = {}
+        self.n_states = n_states
+        self._buffers = _forward_outputs(1, n_states, 1, True, False)
         self.reset()
 
+    # ---------------------------------------------------------------- state
     def _check_model(self):
         if self.automaton.behaviour_ is not self._model:
             raise RuntimeError("the automaton was refitted after this observer was made; "
-                               "make a new one with automaton.observer()")
+                               "make a new one with RecursiveObserver(model) or "
+                               "automaton.observer()")
 
     def reset(self):
-        """Forget the past: the belief returns to the initial distribution."""
+        """Forget the past: the next update starts from the initial distribution."""
         self._check_model()
-        self.belief = self._model.initial.copy()
+        self.prediction = self._model.initial.copy()
+        self.belief = self.prediction.copy()
+        self.log_likelihood = 0.0
         self.last_mode = 0
+        self.n_steps = 0
         return self
 
-    def update(self, x) -> np.ndarray:
-        """Take one observation row (inputs and outputs) and return P(z_k | k).
+    @property
+    def confidence(self) -> float:
+        return float(self.belief.max())
+
+    @property
+    def state(self):
+        return self.automaton.classes_[int(np.argmax(self.belief))]
+
+    @property
+    def possible_states(self) -> np.ndarray:
+        return self.belief > 0
+
+    # --------------------------------------------------------------- update
+    def _automaton_row(self, x, inputs):
+        automaton = self.automaton
+        if inputs is not None:
+            if self._transformers is not None:
+                raise ValueError("with a pipeline, pass the whole raw row as the model takes "
+                                 "it (inputs included) and leave inputs=None")
+            row = np.empty(automaton.n_features_in_)
+            row[automaton.output_columns_] = np.asarray(x, dtype=float).ravel()
+            row[automaton.input_columns_] = np.asarray(inputs, dtype=float).ravel()
+            return row[None]
+        if self._transformers is None:
+            return np.asarray(x).reshape(1, -1) if self._lean is None else \
+                [np.asarray(x, dtype=float).ravel()]
+        raw = np.asarray(x, dtype=float).ravel()
+        if self._front is not None:
+            if raw.shape[0] != self._n_raw:
+                raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
+            return [[f(raw) for f in self._front]]
+        names = getattr(self._transformers, "feature_names_in_", None)
+        if names is not None:  # fitted on a DataFrame: columns may be selected by name
+            import pandas as pd
+
+            raw = pd.DataFrame(raw[None], columns=names)
+        else:
+            raw = raw[None]
+        return np.asarray(self._transformers.transform(raw), dtype=float)
+
+    def update(self, x, inputs=None) -> np.ndarray:
+        """Take one observation and return P(z_k | everything seen up to k).
 
         Parameters
         ----------
-        x : array-like of shape (n_features_in_,)
+        x : array-like of shape (n_features,)
+            One raw row as the model takes it: for a pipeline, the raw
+            signals (and input columns) before its transformers; for a bare
+            automaton, its integer-coded row — or, with ``inputs`` given,
+            only its output columns.
+        inputs : array-like, default=None
+            Bare automaton only: the input column values, when ``x`` holds
+            the outputs alone.
 
         Returns
         -------
         proba : ndarray of shape (n_states,)
         """
         self._check_model()
-        frame, V, _ = self.automaton._prepare(np.asarray(x).reshape(1, -1), None)
-        filtered, _, _, mode, final = forward_filter(
-            frame.W, V, _ONE_STEP, frame.O, self._model.kernel, self.belief)
-        self.belief = final[0]
+        row = self._automaton_row(x, inputs)
+        model = self._model.kernel
+        if self._lean is not None:
+            if len(row[0]) != self.automaton.n_features_in_:
+                raise ValueError(f"X has {len(row[0])} features, but the automaton is "
+                                 f"expecting {self.automaton.n_features_in_}")
+            log_scale = self._lean.encode(row[0])
+            W, V, O = self._lean.W, self._lean.V, self._lean.O
+        else:
+            frame, V, _ = self.automaton._prepare(row, None, warn_unseen=False, row=True)
+            W, O = frame.W, frame.O
+            log_scale = 0.0 if frame.log_scale is None else float(frame.log_scale[0])
+        key = (bool(model.has_sparse), O.shape[0])
+        kernel = self._kernels.get(key)
+        if kernel is None:
+            _sizes(model, W, O)
+            kernel = self._kernels[key] = _make_forward(key[0], True, False, self.n_states,
+                                                        key[1])
+        filtered, predicted, loglik, mode, final = self._buffers
+        kernel(W, V, _ONE_STEP, O, model.T, model.Td, model.Tdr, model.P0, self.prediction,
+               *model.sparse, filtered, predicted, loglik, mode, final)
+        self.prediction = final[0].copy()
+        self.belief = np.minimum(filtered[0], 1.0)
+        self.log_likelihood = float(loglik[0]) + log_scale
         self.last_mode = int(mode[0])
-        return filtered[0]
+        self.n_steps += 1
+        return self.belief
