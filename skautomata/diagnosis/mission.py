@@ -1,0 +1,167 @@
+"""Expected-zone monitoring: does the belief follow the mission's plan?
+
+A mission plans an ordered list of zones (road -> headland -> dense rows ->
+...). :class:`MissionMonitor` follows the plan with the observer's belief:
+it moves on to the next planned zone once the belief is confidently there,
+and raises an alarm when the belief confidently says the robot is in a zone
+that is neither the current nor the next planned one. Both need ``persistence``
+consecutive confident steps, so a flicker of the belief neither moves the
+plan on nor raises an alarm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.utils import Bunch
+
+from ._model import run_filter, sequence_starts, split_model
+
+
+def zone_plan(zones):
+    """The zones visited, in order, with repeats collapsed: the plan a tour followed.
+
+    Examples
+    --------
+    >>> from skautomata.diagnosis import zone_plan
+    >>> zone_plan([1, 1, 2, 2, 3, 3, 3, 2, 1]).tolist()
+    [1, 2, 3, 2, 1]
+    """
+    zones = np.asarray(zones)
+    if zones.size == 0:
+        return zones
+    keep = np.ones(zones.size, dtype=bool)
+    keep[1:] = zones[1:] != zones[:-1]
+    return zones[keep]
+
+
+class MissionMonitor:
+    """Follow a planned zone sequence with the belief; alarm when the robot is elsewhere.
+
+    At each step the belief is *confident* about its arg-max zone when that
+    zone's probability is at least ``threshold``. The monitor keeps the index
+    of the current planned zone (starting at the first). A zone reported
+    confidently for ``persistence`` consecutive steps
+
+    * equal to the current planned zone: nothing happens;
+    * equal to the next planned zone: the plan moves on to it;
+    * anything else: an **alarm** on that step and on every following step
+      as long as the belief stays confidently in zones off the plan (the
+      plan does not move).
+
+    Parameters
+    ----------
+    plan : sequence of states
+        The planned zones in order (consecutive repeats are collapsed).
+    threshold : float, default=0.9
+        Probability above which the belief counts as confident.
+    persistence : int >= 1, default=5
+        Consecutive confident steps needed to move on or to raise an alarm.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.diagnosis import MissionMonitor
+    >>> classes = ["road", "headland", "trees"]
+    >>> sure = {z: np.eye(3)[i] * 0.96 + 0.01 for i, z in enumerate(classes)}
+    >>> proba = np.array([sure["road"]] * 4 + [sure["headland"]] * 4 + [sure["trees"]] * 4)
+    >>> ok = MissionMonitor(["road", "headland", "trees"], persistence=2).run(proba, classes)
+    >>> bool(ok.alarm.any()), str(ok.planned[-1])
+    (False, 'trees')
+    >>> bad = MissionMonitor(["road", "trees"], persistence=2).run(proba, classes)
+    >>> int(bad.onsets[0]), str(bad.planned[-1])
+    (5, 'trees')
+    """
+
+    def __init__(self, plan, *, threshold=0.9, persistence=5):
+        self.plan = plan
+        self.threshold = threshold
+        self.persistence = persistence
+
+    def _check(self):
+        plan = zone_plan(np.asarray(self.plan))
+        if plan.ndim != 1 or plan.size == 0:
+            raise ValueError("plan must be a non-empty sequence of zones")
+        if not 0 <= float(self.threshold) <= 1:
+            raise ValueError(f"threshold must be in [0, 1], got {self.threshold}")
+        if int(self.persistence) < 1 or int(self.persistence) != self.persistence:
+            raise ValueError(f"persistence must be an integer >= 1, got {self.persistence}")
+        return plan
+
+    def run(self, proba, classes, sequence_ids=None):
+        """Follow the plan along a belief sequence.
+
+        Parameters
+        ----------
+        proba : array-like of shape (n_samples, n_states)
+            The causal belief, rows in time order.
+        classes : array-like of shape (n_states,)
+            The states of the columns.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            The plan starts again at each new sequence (each a mission).
+
+        Returns
+        -------
+        result : Bunch
+            ``progress`` (index into ``plan`` per step), ``planned`` (the
+            current planned zone), ``confident`` (the confident zone or
+            None), ``alarm`` (bool), ``onsets`` (rows where an alarm starts),
+            ``plan`` (collapsed), ``completed`` (whether the last planned
+            zone was reached, per sequence).
+        """
+        plan = self._check()
+        classes = np.asarray(classes)
+        proba = np.asarray(proba, dtype=float)
+        if proba.ndim != 2 or proba.shape[1] != classes.size:
+            raise ValueError(f"proba must have shape (n_samples, {classes.size}), "
+                             f"got {proba.shape}")
+        unknown = [z for z in plan.tolist() if z not in classes.tolist()]
+        if unknown:
+            raise ValueError(f"planned zones {unknown} are not states of the model "
+                             f"({classes.tolist()})")
+        n = len(proba)
+        best = np.argmax(proba, axis=1) if n else np.zeros(0, dtype=int)
+        sure = proba[np.arange(n), best] >= self.threshold if n else np.zeros(0, bool)
+        starts = sequence_starts(sequence_ids, n)
+        progress = np.zeros(n, dtype=int)
+        alarm = np.zeros(n, dtype=bool)
+        confident = np.empty(n, dtype=object)
+        completed = []
+        k = self.persistence
+        i = 0
+        run_zone, run_length = None, 0
+        for t in range(n):
+            if starts[t]:
+                if t:
+                    completed.append(i == plan.size - 1)
+                i, run_zone, run_length = 0, None, 0
+            zone = classes[best[t]] if sure[t] else None
+            confident[t] = zone
+            if zone is not None and zone == run_zone:
+                run_length += 1
+            else:
+                run_zone, run_length = zone, (1 if zone is not None else 0)
+            if zone is not None and run_length >= k:
+                if zone == plan[i]:
+                    pass
+                elif i + 1 < plan.size and zone == plan[i + 1]:
+                    i += 1
+                else:
+                    alarm[t] = True
+            elif zone is not None and t and alarm[t - 1] and zone != plan[i] and not (
+                    i + 1 < plan.size and zone == plan[i + 1]) and not starts[t]:
+                # still confidently off the plan, in another off-plan zone
+                alarm[t] = True
+            progress[t] = i
+        if n:
+            completed.append(i == plan.size - 1)
+        prev = np.roll(alarm, 1)
+        prev[starts] = False
+        planned = plan[progress] if n else plan[:0]
+        return Bunch(progress=progress, planned=planned, confident=confident, alarm=alarm,
+                     onsets=np.flatnonzero(alarm & ~prev), plan=plan,
+                     completed=np.array(completed, dtype=bool))
+
+    def run_estimator(self, model, X, sequence_ids=None):
+        """:meth:`run` on the causal belief of a fitted automaton or Pipeline on rows X."""
+        result = run_filter(model, X, sequence_ids)
+        return self.run(result.proba, split_model(model)[1].classes_, sequence_ids)
