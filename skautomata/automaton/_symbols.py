@@ -37,6 +37,15 @@ class ColumnCodes:
         # ten times faster than a binary search per row.
         self._tables = [_dense_table(v) for v in self.values]
 
+    @classmethod
+    def from_values(cls, values) -> "ColumnCodes":
+        """The codes of given per-column sorted value arrays (as read from a model file)."""
+        codes = cls.__new__(cls)
+        codes.values = [np.asarray(v) for v in values]
+        codes.sizes = np.array([len(v) for v in codes.values], dtype=np.int64)
+        codes._tables = [_dense_table(v) for v in codes.values]
+        return codes
+
     def encode(self, X: np.ndarray) -> np.ndarray:
         out = np.empty(X.shape, dtype=np.int64)
         for j, values in enumerate(self.values):

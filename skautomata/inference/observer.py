@@ -21,10 +21,9 @@ from ._kernels import _forward_outputs, _make_forward, _sizes
 _ONE_STEP = np.array([0, 1], dtype=np.int64)
 
 
-def _quantiser_levels(quantiser, j):
-    """The level function of feature ``j`` of a fitted ``OptimisedQuantiser`` (ordinal)."""
-    cuts = [float(c) for c in quantiser.bin_edges_[j][1:-1]]
-    nan_level = int(quantiser.n_levels_[j])
+def _level_function(cuts, nan_level):
+    """value -> level: ``bisect_left`` on the cut points, NaN to its own level."""
+    cuts = [float(c) for c in cuts]
 
     def level(value):
         value = float(value)
@@ -53,33 +52,53 @@ def _is_passthrough(transformer):
     return isinstance(transformer, FunctionTransformer) and transformer.func is None
 
 
-def _fast_front_end(steps, n_features):
-    """Per automaton column, a function of the raw row; None if a step is not supported."""
+def quantisation_spec(steps, n_features):
+    """Per automaton column, where it comes from in the raw row; None if not expressible.
+
+    Each entry is ``("level", raw_column, cuts, nan_level)`` (an ordinal
+    ``OptimisedQuantiser`` feature) or ``("pass", raw_column)``. Supported
+    steps: one ``OptimisedQuantiser``, or one ``ColumnTransformer`` of
+    quantisers and passthrough columns.
+    """
     from sklearn.compose import ColumnTransformer
 
     from ..quantisation import OptimisedQuantiser
+
+    def levels(quantiser, raw_columns):
+        return [("level", int(i), [float(c) for c in quantiser.bin_edges_[j][1:-1]],
+                 int(quantiser.n_levels_[j])) for j, i in enumerate(raw_columns)]
 
     if len(steps) != 1:
         return None
     step = steps[0]
     if isinstance(step, OptimisedQuantiser) and step.encode == "ordinal":
-        levels = [_quantiser_levels(step, j) for j in range(step.n_features_in_)]
-        return [(lambda row, j=j, f=f: f(row[j])) for j, f in enumerate(levels)]
+        return levels(step, range(step.n_features_in_))
     if not isinstance(step, ColumnTransformer):
         return None
     names = getattr(step, "feature_names_in_", [])
-    functions = []
+    spec = []
     for _, transformer, columns in step.transformers_:
         idx = _column_indices(columns, names, n_features)
         if (isinstance(transformer, str) and transformer == "drop") or len(idx) == 0:
             continue
         if _is_passthrough(transformer):
-            functions += [(lambda row, i=i: row[i]) for i in idx]
+            spec += [("pass", int(i)) for i in idx]
         elif isinstance(transformer, OptimisedQuantiser) and transformer.encode == "ordinal":
-            functions += [(lambda row, i=i, f=_quantiser_levels(transformer, j): f(row[i]))
-                          for j, i in enumerate(idx)]
+            spec += levels(transformer, idx)
         else:
             return None
+    return spec
+
+
+def front_end(spec):
+    """Functions of the raw row, one per automaton column, from a :func:`quantisation_spec`."""
+    functions = []
+    for entry in spec:
+        if entry[0] == "pass":
+            functions.append(lambda row, i=entry[1]: row[i])
+        else:
+            f = _level_function(entry[2], entry[3])
+            functions.append(lambda row, i=entry[1], f=f: f(row[i]))
     return functions
 
 
@@ -230,18 +249,35 @@ class RecursiveObserver:
         self.automaton = automaton
         self._model = automaton.behaviour_
         self._front = None
+        self._transformers = None
+        self.spec = None
         if isinstance(model, Pipeline) and len(model) > 1:
             self._transformers = model[:-1]
             self._n_raw = model.n_features_in_ if hasattr(model, "n_features_in_") else None
-            self._front = _fast_front_end(list(self._transformers), self._n_raw)
-        else:
-            self._transformers = None
+            self.spec = quantisation_spec(list(self._transformers), self._n_raw)
+            if self.spec is not None:
+                self._front = front_end(self.spec)
         n_states = len(automaton.classes_)
         self._lean = None if automaton._uses_estimator() else _QuantisedStep(automaton)
         self._kernels = {}
         self.n_states = n_states
         self._buffers = _forward_outputs(1, n_states, 1, True, False)
         self.reset()
+
+    @classmethod
+    def from_quantisation(cls, automaton, spec, n_raw):
+        """An observer of ``automaton`` behind the quantisation described by ``spec``.
+
+        ``spec`` is a :func:`quantisation_spec` (how each automaton column is
+        computed from a raw row of ``n_raw`` values); used by
+        :func:`~skautomata.inference.load_model`.
+        """
+        obs = cls(automaton)
+        obs.spec = spec
+        obs._n_raw = int(n_raw)
+        obs._front = front_end(spec)
+        obs._transformers = ()  # raw rows are expected; no scikit-learn transformer to call
+        return obs
 
     # ---------------------------------------------------------------- state
     def _check_model(self):

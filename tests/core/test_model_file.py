@@ -1,0 +1,196 @@
+"""The safe model file: round trip, and every corruption is a clear ModelFileError."""
+
+import io
+import json
+import pickle
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.compose import ColumnTransformer
+from sklearn.linear_model import LogisticRegression
+from sklearn.pipeline import make_pipeline
+
+from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.datasets import load_orchard_signals, make_quantisation_demo
+from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
+from skautomata.inference._model_file import checksum
+
+
+def _online(obs, rows):
+    return np.array([obs.update(row).copy() for row in rows])
+
+
+@pytest.fixture(scope="module")
+def demo():
+    X, y = make_quantisation_demo(1200, random_state=3)
+    return X, y
+
+
+@pytest.mark.parametrize("output_model", ["joint", "independent"])
+def test_round_trip_gives_identical_outputs(demo, tmp_path, output_model):
+    X, y = demo
+    pipe = make_pipeline(OptimisedQuantiser(),
+                         StochasticAutomatonClassifier(output_model=output_model))
+    pipe.fit(X[:800], y[:800])
+    path = save_model(pipe, tmp_path / "model.npz")
+    obs = load_model(path)
+    X_test = X[800:].copy()
+    X_test[10, 1] = np.nan
+    np.testing.assert_array_equal(_online(obs, X_test), _online(RecursiveObserver(pipe), X_test))
+    np.testing.assert_allclose(_online(load_model(path), X_test), pipe.predict_proba(X_test),
+                               atol=1e-12)
+    levels = pipe[0].transform(X_test)
+    np.testing.assert_array_equal(obs.automaton.predict_proba(levels),
+                                  pipe[-1].predict_proba(levels))
+    assert obs.automaton.output_weight_ == pipe[-1].output_weight_
+    # pickle keeps working as for any scikit-learn estimator
+    again = pickle.loads(pickle.dumps(pipe))
+    np.testing.assert_array_equal(again.predict_proba(X_test), pipe.predict_proba(X_test))
+
+
+def test_orchard_pipeline_with_input_and_topology(tmp_path):
+    data = load_orchard_signals(as_frame=True)
+    X = data.data.assign(moving=data.moving)
+    quantise = ColumnTransformer([("levels", OptimisedQuantiser(), list(data.feature_names))],
+                                 remainder="passthrough")
+    still = np.eye(4, dtype=bool)
+    pipe = make_pipeline(quantise, StochasticAutomatonClassifier(
+        input_features=[5], transition_mask=np.stack([still, np.ones((4, 4), bool)])))
+    ids = np.asarray(data.sequence_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pipe.fit(X[ids != 0], data.target[ids != 0],
+                 stochasticautomatonclassifier__sequence_ids=ids[ids != 0])
+    rows = X[ids == 0].to_numpy()[:400]
+    obs = load_model(save_model(pipe, tmp_path / "orchard.npz"))
+    np.testing.assert_allclose(_online(obs, rows), pipe.predict_proba(X[ids == 0][:400]),
+                               atol=1e-12)
+    assert obs.automaton.transition_matrix_[0][~still].max() == 0  # still: no zone change
+
+
+def test_what_cannot_be_written_without_pickle_is_refused(demo, tmp_path):
+    X, y = demo
+    over_lr = StochasticAutomatonClassifier(output_model=LogisticRegression(), output_weight=1.0)
+    with pytest.raises(ValueError, match="pickle"):
+        save_model(over_lr.fit(X, y), tmp_path / "m.npz")
+    with pytest.raises(ValueError, match="fitted"):
+        save_model(StochasticAutomatonClassifier(), tmp_path / "m.npz")
+
+
+@pytest.fixture(scope="module")
+def saved(demo, tmp_path_factory):
+    X, y = demo
+    pipe = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(X, y)
+    path = save_model(pipe, tmp_path_factory.mktemp("m") / "model.npz")
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    return path, arrays
+
+
+def _write(arrays, path):
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+    return path
+
+
+def _header(arrays):
+    return json.loads(arrays["__header__"].tobytes().decode())
+
+
+def _with_header(arrays, header):
+    out = {k: v for k, v in arrays.items() if k != "__header__"}
+    header = dict(header)
+    header["checksum"] = checksum(header, out)  # a tamperer who re-signs
+    out["__header__"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    return out
+
+
+CORRUPTIONS = ["nan", "negative", "shape", "rows", "drop", "dtype"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_any_corrupted_array_is_a_model_file_error(saved, tmp_path_factory, data):
+    _, arrays = saved
+    name = data.draw(st.sampled_from(sorted(k for k in arrays if k != "__header__")))
+    how = data.draw(st.sampled_from(CORRUPTIONS))
+    bad = dict(arrays)
+    a = np.array(arrays[name])
+    if how == "drop":
+        del bad[name]
+    elif how == "shape":
+        bad[name] = a.reshape(-1)[:-1] if a.size > 1 else np.zeros(3)
+    elif how == "dtype":
+        bad[name] = np.array(["x"] * max(a.size, 1))
+    elif a.size == 0:
+        bad[name] = np.ones(3)
+    elif how == "nan":
+        if a.dtype.kind != "f":
+            return
+        a.flat[data.draw(st.integers(0, a.size - 1))] = np.nan
+        bad[name] = a
+    elif how == "negative":
+        a.flat[data.draw(st.integers(0, a.size - 1))] = -1
+        bad[name] = a
+    else:  # "rows": a probability (or count) changed without renormalising
+        a = a.astype(float)
+        a.flat[data.draw(st.integers(0, a.size - 1))] += 0.25
+        bad[name] = a
+    path = _write(bad, tmp_path_factory.mktemp("bad") / "bad.npz")
+    with pytest.raises(ModelFileError, match="checksum|missing"):
+        load_model(path)
+    # with the checksum recomputed, validation itself must refuse what is not a model
+    header = _header(arrays)
+    bad.pop("__header__")
+    resigned = _write(_with_header(bad, header), tmp_path_factory.mktemp("bad") / "bad.npz")
+    try:
+        obs = load_model(resigned)
+    except ModelFileError as exc:
+        assert str(resigned) in str(exc)
+        return
+    # what validation lets through is still a working model (e.g. a moved cut point)
+    assert how in ("rows", "negative")
+    assert np.all(np.isfinite(obs.update(np.zeros(obs._n_raw))))
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda h: h.update(version=2), "version 2"),
+    (lambda h: h.update(format="pickle"), "format"),
+    (lambda h: h.update(classes=[0]), "classes"),
+    (lambda h: h.update(output_model="estimator"), "output_model"),
+    (lambda h: h.update(output_weight=float("nan")), "output_weight"),
+    (lambda h: h.update(front_end=[["exec", 0]]), "front_end"),
+    (lambda h: h.update(input_columns=[5]), "partition"),
+])
+def test_tampered_header_is_a_model_file_error(saved, tmp_path, change, match):
+    _, arrays = saved
+    header = _header(arrays)
+    change(header)
+    with pytest.raises(ModelFileError, match=match):
+        load_model(_write(_with_header(arrays, header), tmp_path / "bad.npz"))
+
+
+def test_any_change_breaks_the_checksum(saved, tmp_path):
+    _, arrays = saved
+    header = _header(arrays)
+    header["output_weight"] = header["output_weight"] / 2  # a valid-looking change
+    bad = dict(arrays)
+    bad["__header__"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    with pytest.raises(ModelFileError, match="checksum"):
+        load_model(_write(bad, tmp_path / "bad.npz"))
+
+
+def test_not_a_model_file(saved, tmp_path):
+    path, _ = saved
+    raw = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(ModelFileError, match="not a skautomata model file"):
+        load_model(tmp_path / "cut.npz")
+    buffer = io.BytesIO()
+    pickle.dump({"a": 1}, buffer)
+    (tmp_path / "pickle.npz").write_bytes(buffer.getvalue())
+    with pytest.raises(ModelFileError):
+        load_model(tmp_path / "pickle.npz")
