@@ -2,6 +2,8 @@
 
 * :class:`GaussianMixtureHMMClassifier` -- the supervised GHMM baseline
 * :func:`make_methods` -- the registry of compared methods
+* :class:`PerFrameClassifier`, :class:`CalibratedSearchClassifier` -- a sequence
+  model run frame by frame; an SVM tuned then calibrated inside the training fold
 * :func:`paper_splits`, :func:`sequence_splits` -- the two 5x2 protocols
 * :func:`run_benchmark` -- folds x methods x repetitions through joblib/Dask
 * :func:`run_scaling` -- the timing study of Fig. 15
@@ -11,15 +13,17 @@
 
 from ._data import BenchmarkData, UserDataError, check_table, read_csv_table
 from ._ghmm import GaussianMixtureHMMClassifier
-from ._methods import (DEFAULT_METHODS, ORCHARD_ADJACENCY, ORCHARD_ZONES, Method, make_methods,
-                       orchard_transition_mask)
+from ._methods import (BUILTIN_METHODS, DEFAULT_METHODS, ORCHARD_ADJACENCY, ORCHARD_ZONES, Method,
+                       make_methods, orchard_transition_mask, temporal_pairs)
 from ._metrics import (brier_score, confusion_predicted_by_actual, expected_calibration_error,
-                       multiclass_log_loss, paired_ttest_5x2cv)
+                       multiclass_log_loss, paired_ttest_5x2cv, pooled_reliability,
+                       reliability_bins)
 from ._protocols import (Split, blocked_splits, contiguous_blocks, fixed_size_blocks, paper_splits,
                          sequence_splits)
 from ._report import markdown_summary, scaling_slopes, write_report
 from ._runner import BenchmarkResult, run_benchmark
 from ._scaling import replicate_features, run_scaling, tile_rows
+from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier
 
 __all__ = [
     "BenchmarkData", "UserDataError", "check_table", "read_csv_table", "markdown_summary",
@@ -29,4 +33,6 @@ __all__ = [
     "confusion_predicted_by_actual", "contiguous_blocks", "expected_calibration_error",
     "fixed_size_blocks", "make_methods", "multiclass_log_loss", "orchard_transition_mask",
     "paired_ttest_5x2cv", "paper_splits", "run_benchmark", "sequence_splits",
+    "BUILTIN_METHODS", "CalibratedSearchClassifier", "PerFrameClassifier", "temporal_pairs",
+    "pooled_reliability", "reliability_bins",
 ]

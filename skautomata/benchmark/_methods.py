@@ -19,13 +19,15 @@ from sklearn.base import clone
 from sklearn.compose import ColumnTransformer
 from sklearn.ensemble import AdaBoostClassifier, HistGradientBoostingClassifier
 from sklearn.impute import SimpleImputer
-from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.experimental import enable_halving_search_cv  # noqa: F401
+from sklearn.model_selection import GridSearchCV, HalvingGridSearchCV, StratifiedKFold
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
 from ._ghmm import GaussianMixtureHMMClassifier
+from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier
 
 #: Zones of the orchard (paper, Fig. 2 and Sec. 2.2).
 ORCHARD_ZONES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse trees"}
@@ -36,8 +38,13 @@ ORCHARD_ZONES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse tr
 #: always allowed.
 ORCHARD_ADJACENCY = ((1, 2), (2, 3), (2, 4), (1, 4))
 
-DEFAULT_METHODS = ("automaton", "automaton_topology", "svm_linear", "svm_poly3",
-                   "svm_rbf", "svm_sigmoid", "adaboost", "ghmm", "hgb")
+DEFAULT_METHODS = ("automaton", "automaton_per_frame", "automaton_topology", "svm_linear",
+                   "svm_poly3", "svm_rbf", "svm_rbf_over_time", "svm_sigmoid", "adaboost",
+                   "ghmm", "ghmm_per_frame", "hgb", "hgb_over_time")
+#: Every built-in name: the defaults plus the over-time versions of the other
+#: frame classifiers.
+BUILTIN_METHODS = DEFAULT_METHODS + ("svm_linear_over_time", "svm_poly3_over_time",
+                                     "svm_sigmoid_over_time", "adaboost_over_time")
 
 
 @dataclass
@@ -144,30 +151,62 @@ def orchard_transition_mask(classes, n_inputs, *, still_level=0, adjacency=ORCHA
     return mask
 
 
-def _svm(kernel, quick, random_state, impute):
-    grids = {
-        "linear": {"svc__C": [0.1, 1.0, 10.0]},
-        "poly": {"svc__C": [0.1, 1.0, 10.0], "svc__coef0": [0.0, 1.0]},
-        "rbf": {"svc__C": [0.1, 1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]},
-        "sigmoid": {"svc__C": [0.1, 1.0, 10.0], "svc__gamma": ["scale", 0.01, 0.1],
-                    "svc__coef0": [0.0, 1.0]},
-    }
-    grid = grids[kernel]
+#: Parameter grids of the SVM kernels (Sec. 4.2.2), searched on every training fold.
+SVM_GRIDS = {
+    "linear": {"svc__C": [0.1, 1.0, 10.0]},
+    "poly": {"svc__C": [0.1, 1.0, 10.0], "svc__coef0": [0.0, 1.0]},
+    "rbf": {"svc__C": [0.1, 1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]},
+    "sigmoid": {"svc__C": [0.1, 1.0, 10.0], "svc__gamma": ["scale", 0.01, 0.1],
+                "svc__coef0": [0.0, 1.0]},
+}
+
+
+def _imputer():
+    """Median imputation plus one 0/1 "was missing" column per column with NaN.
+
+    How often a signal is missing depends on the state (y_vp is NaN in 74 %
+    of open-field frames and 3 % of dense-tree frames), so the indicator is
+    information the automaton (NaN is its own level) and HistGradientBoosting
+    (native NaN) already read; without it the other baselines would lose it.
+    """
+    return SimpleImputer(strategy="median", add_indicator=True)
+
+
+def _svm(kernel, quick, random_state, impute, full=False):
+    """Tuned, calibrated SVC pipeline.
+
+    ``full=True``: exhaustive :class:`~sklearn.model_selection.GridSearchCV`
+    over :data:`SVM_GRIDS`; ``full=False``: successive halving
+    (:class:`~sklearn.model_selection.HalvingGridSearchCV`, factor 3) over the
+    same grid. The chosen configuration is then sigmoid-calibrated on inner
+    folds of the training fold (:class:`CalibratedSearchClassifier`).
+    """
+    grid = SVM_GRIDS[kernel]
     if quick:
         grid = {k: v[:2] for k, v in grid.items()}
     svc = SVC(kernel=kernel, degree=3, max_iter=200_000)
-    steps = ([SimpleImputer(strategy="median")] if impute else []) + [StandardScaler(), svc]
+    steps = ([_imputer()] if impute else []) + [StandardScaler(), svc]
     pipe = make_pipeline(*steps)
     inner = StratifiedKFold(n_splits=2 if quick else 3, shuffle=True, random_state=random_state)
-    return GridSearchCV(pipe, grid, cv=inner, n_jobs=1)
+    if full:
+        search = GridSearchCV(pipe, grid, cv=inner, n_jobs=1, refit=False)
+    else:
+        search = HalvingGridSearchCV(pipe, grid, cv=inner, factor=3, n_jobs=1, refit=False,
+                                     random_state=random_state)
+    return CalibratedSearchClassifier(search, method="sigmoid", cv=inner)
+
+
+def _with_requests(est, *, fit=True):
+    """Ask for ``sequence_ids`` in fit (optionally), predict and predict_proba."""
+    if fit:
+        est = est.set_fit_request(sequence_ids=True)
+    return est.set_predict_request(sequence_ids=True).set_predict_proba_request(sequence_ids=True)
 
 
 def _automaton_pipeline(random_state):
     from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 
-    sac = StochasticAutomatonClassifier()
-    sac = sac.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
-    sac = sac.set_predict_proba_request(sequence_ids=True)
+    sac = _with_requests(StochasticAutomatonClassifier())
     return Pipeline([("quantise", OptimisedQuantiser()), ("automaton", sac)])
 
 
@@ -178,17 +217,27 @@ def _automaton_input_pipeline(n_signals, classes, n_inputs, still_level):
     columns = ColumnTransformer(
         [("quantise", OptimisedQuantiser(), list(range(n_signals))),
          ("input", "passthrough", [n_signals])], remainder="drop")
-    sac = StochasticAutomatonClassifier(input_features=[n_signals], transition_mask=mask)
-    sac = sac.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
-    sac = sac.set_predict_proba_request(sequence_ids=True)
+    sac = _with_requests(StochasticAutomatonClassifier(input_features=[n_signals],
+                                                       transition_mask=mask))
     return Pipeline([("columns", columns), ("automaton", sac)])
 
 
+def _over_time(frame_classifier):
+    """The automaton's causal observer over a frame classifier's posteriors.
+
+    ``StochasticAutomatonClassifier(output_model=frame_classifier)``: counted
+    transitions (all allowed), the classifier's scaled likelihoods
+    P(z | x) / P(z) as outputs, ``output_weight="auto"``; X is exactly what
+    the frame classifier reads.
+    """
+    from skautomata import StochasticAutomatonClassifier
+
+    return _with_requests(StochasticAutomatonClassifier(output_model=frame_classifier))
+
+
 def _ghmm(random_state, impute):
-    ghmm = GaussianMixtureHMMClassifier(n_components=2, random_state=random_state)
-    ghmm = ghmm.set_fit_request(sequence_ids=True).set_predict_request(sequence_ids=True)
-    ghmm = ghmm.set_predict_proba_request(sequence_ids=True)
-    steps = ([("impute", SimpleImputer(strategy="median"))] if impute else [])
+    ghmm = _with_requests(GaussianMixtureHMMClassifier(n_components=2, random_state=random_state))
+    steps = ([("impute", _imputer())] if impute else [])
     return Pipeline(steps + [("scale", StandardScaler()), ("ghmm", ghmm)])
 
 
@@ -207,7 +256,7 @@ def _user_method(spec, random_state):
         modname, _, clsname = spec.rpartition(":") if ":" in spec else spec.rpartition(".")
         if not modname:
             raise ValueError(
-                f"unknown method {spec!r}: use one of {', '.join(DEFAULT_METHODS)}, "
+                f"unknown method {spec!r}: use one of {', '.join(BUILTIN_METHODS)}, "
                 "a dotted class path such as sklearn.ensemble.RandomForestClassifier, "
                 "or module:Class")
         try:
@@ -252,32 +301,51 @@ def _user_method(spec, random_state):
 
 
 def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_level=0,
-                 has_nan=False, quick=False, random_state=0):
+                 has_nan=False, quick=False, random_state=0, full=False):
     """Build the compared methods.
 
     Parameters
     ----------
     names : sequence of (str or estimator), default=None
         Built-in names (``DEFAULT_METHODS``: ``automaton``,
-        ``automaton_topology``, ``svm_linear``, ``svm_poly3``, ``svm_rbf``,
-        ``svm_sigmoid``, ``adaboost``, ``ghmm``, ``hgb``), a dotted class path
-        (``sklearn.ensemble.RandomForestClassifier``), ``module:Class``, or an
-        estimator object. ``None``: all built-ins.
+        ``automaton_per_frame``, ``automaton_topology``, ``svm_linear``,
+        ``svm_poly3``, ``svm_rbf``, ``svm_rbf_over_time``, ``svm_sigmoid``,
+        ``adaboost``, ``ghmm``, ``ghmm_per_frame``, ``hgb``, ``hgb_over_time``;
+        also ``svm_linear_over_time``, ``svm_poly3_over_time``,
+        ``svm_sigmoid_over_time`` and ``adaboost_over_time``), a dotted class
+        path (``sklearn.ensemble.RandomForestClassifier``), ``module:Class``,
+        or an estimator object. ``None``: all of ``DEFAULT_METHODS``.
+        ``<m>_per_frame`` is the sequence model ``<m>`` with every test row its
+        own sequence (:class:`PerFrameClassifier`); ``<m>_over_time`` is the
+        automaton's observer over the frame classifier ``<m>``'s posteriors.
     classes : array-like, default=None
         Sorted class labels (used by the orchard topology).
     n_signals : int, default=None
         Number of signal columns (the input column, if any, comes after).
     n_inputs : int, default=0
         Levels of the input column; 0 when there is none
-        (``automaton_topology`` is then skipped).
+        (``automaton_topology`` is then skipped). With an input column, every
+        frame classifier and its over-time version read it as one more
+        feature (``Method.uses_input``); ``automaton_topology`` uses it to
+        drive its transitions; ``automaton``, ``automaton_per_frame`` and the
+        GHMM do not read it (the paper's comparison).
     still_level : int, default=0
         Input level meaning "standing still".
     has_nan : bool, default=False
-        Put a median imputer in front of the methods that cannot read NaN.
+        Put ``SimpleImputer(strategy="median", add_indicator=True)`` in front
+        of the methods that cannot read NaN (SVMs, AdaBoost, the GHMM): the
+        median plus a 0/1 "was missing" column per signal with NaN. The
+        automaton (NaN is its own level) and HistGradientBoosting read NaN
+        natively.
     quick : bool, default=False
         Smaller SVM grids and boosting for a fast run.
     random_state : int, default=0
         Seed given to every randomised estimator.
+    full : bool, default=False
+        SVM tuning by exhaustive ``GridSearchCV``; ``False``: successive
+        halving (``HalvingGridSearchCV``, factor 3) over the same grids.
+        Either way the chosen SVC is sigmoid-calibrated on inner folds of
+        the training fold, so every SVM has probabilities.
 
     Returns
     -------
@@ -290,6 +358,8 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     >>> from skautomata.benchmark import make_methods
     >>> [m.name for m in make_methods(["svm_rbf", "adaboost", "ghmm"], quick=True)]
     ['svm_rbf', 'adaboost', 'ghmm']
+    >>> [m.name for m in make_methods(["automaton_per_frame", "hgb_over_time"])]
+    ['automaton_per_frame', 'hgb_over_time']
     """
     import warnings
 
@@ -297,13 +367,14 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     out = []
     with sklearn.config_context(enable_metadata_routing=True):
         for spec in names:
-            if not isinstance(spec, str) or spec not in DEFAULT_METHODS:
+            if not isinstance(spec, str) or spec not in BUILTIN_METHODS:
                 out.append(_user_method(spec, random_state))
                 continue
             try:
                 out.append(_builtin(spec, classes=classes, n_signals=n_signals,
                                     n_inputs=n_inputs, still_level=still_level,
-                                    has_nan=has_nan, quick=quick, random_state=random_state))
+                                    has_nan=has_nan, quick=quick, random_state=random_state,
+                                    full=full))
             except ImportError as exc:
                 warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
             except _Skip as exc:
@@ -311,19 +382,97 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     return out
 
 
-_NAN_NOTE = "; NaN replaced by the training median"
+_NAN_NOTE = "; NaN: training median plus a 0/1 missing indicator per signal"
+_INPUT_NOTE = "; the motion input as one more feature column"
 
 
 class _Skip(Exception):
     pass
 
 
-def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick, random_state):
+#: Frame classifiers, their "over time" version (the automaton's observer over
+#: their posteriors) and sequence models' "per frame" version (every test row
+#: its own sequence) are named ``<base>_over_time`` and ``<base>_per_frame``.
+OVER_TIME_SUFFIX, PER_FRAME_SUFFIX = "_over_time", "_per_frame"
+
+
+def temporal_pairs(names):
+    """Pairs (per-frame method, over-time method) among ``names``.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Method names of a run.
+
+    Returns
+    -------
+    pairs : list of (str, str, str)
+        ``(base, per_frame, over_time)``: ``<base>_per_frame`` pairs with the
+        sequence model ``<base>``, ``<base>_over_time`` with the frame
+        classifier ``<base>``; only pairs whose two methods are both present.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import temporal_pairs
+    >>> temporal_pairs(["automaton", "automaton_per_frame", "hgb", "hgb_over_time", "ghmm"])
+    [('automaton', 'automaton_per_frame', 'automaton'), ('hgb', 'hgb', 'hgb_over_time')]
+    """
+    names = list(names)
+    out = []
+    for m in names:
+        if m.endswith(PER_FRAME_SUFFIX) and m[:-len(PER_FRAME_SUFFIX)] in names:
+            base = m[:-len(PER_FRAME_SUFFIX)]
+            out.append((base, m, base))
+        elif m.endswith(OVER_TIME_SUFFIX) and m[:-len(OVER_TIME_SUFFIX)] in names:
+            base = m[:-len(OVER_TIME_SUFFIX)]
+            out.append((base, base, m))
+    order = {m: k for k, m in enumerate(names)}
+    return sorted(out, key=lambda t: order[t[0]])
+
+
+_SVM_KERNELS = {"svm_linear": "linear", "svm_poly3": "poly", "svm_rbf": "rbf",
+                "svm_sigmoid": "sigmoid"}
+
+
+def _frame_classifier(name, *, has_nan, quick, random_state, full):
+    """Estimator and description of a built-in frame classifier."""
+    if name in _SVM_KERNELS:
+        kernel = _SVM_KERNELS[name]
+        search = "exhaustive grid search" if full else "successive-halving grid search"
+        return (_svm(kernel, quick, random_state, has_nan, full=full),
+                f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) on standardised "
+                f"features, {search} on inner folds of the training fold, then sigmoid "
+                "calibration of the chosen SVC on inner folds (probabilities never see the "
+                "test fold)" + (_NAN_NOTE if has_nan else ""))
+    if name == "adaboost":
+        est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
+                                 random_state=random_state)
+        if has_nan:
+            est = make_pipeline(_imputer(), est)
+        return est, ("AdaBoost, at most 10 decision stumps (its probabilities are "
+                     "normalised weighted votes)" + (_NAN_NOTE if has_nan else ""))
+    if name == "hgb":
+        est = HistGradientBoostingClassifier(max_iter=20 if quick else 100,
+                                             random_state=random_state)
+        return est, "HistGradientBoostingClassifier (a modern per-frame reference; reads NaN)"
+    raise ValueError(f"unknown method {name!r}")  # pragma: no cover
+
+
+def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick, random_state,
+             full=False):
+    frame_input = n_inputs >= 1
     if name == "automaton":
         return Method(name, _automaton_pipeline(random_state), sequence=True,
                       description="OptimisedQuantiser -> StochasticAutomatonClassifier, "
-                                  "all transitions allowed (the paper's comparison); NaN is "
-                                  "its own level")
+                                  "all transitions allowed, output_weight='auto' (the paper's "
+                                  "comparison); NaN is its own level; filters each test "
+                                  "sequence causally")
+    if name == "automaton_per_frame":
+        return Method(name, PerFrameClassifier(_automaton_pipeline(random_state)),
+                      sequence=True,
+                      description="the automaton pipeline fitted on the training sequences "
+                                  "as above, but every test row its own sequence "
+                                  "(sequence_ids=arange): no temporal context")
     if name == "automaton_topology":
         if n_inputs < 1 or n_signals is None or classes is None:
             raise _Skip("needs an input column (--input)")
@@ -333,31 +482,28 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
                         still_level=still_level)
         return Method(name, build(n_signals), sequence=True, uses_input=True,
                       extra={"build": build},
-                      description=f"automaton with the motion input ({topo}; "
-                                  "standing still forbids state changes)")
-    if name.startswith("svm_"):
-        kernel = {"svm_linear": "linear", "svm_poly3": "poly", "svm_rbf": "rbf",
-                  "svm_sigmoid": "sigmoid"}[name]
-        return Method(name, _svm(kernel, quick, random_state, has_nan),
-                      description=f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) "
-                                  "on standardised features, nested grid search on the "
-                                  "training fold" + (_NAN_NOTE if has_nan else ""))
-    if name == "adaboost":
-        est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
-                                 random_state=random_state)
-        if has_nan:
-            est = make_pipeline(SimpleImputer(strategy="median"), est)
-        return Method(name, est, description="AdaBoost, at most 10 decision stumps (its "
-                                             "probabilities are normalised weighted votes)"
-                      + (_NAN_NOTE if has_nan else ""))
+                      description=f"automaton with the motion input driving the transitions "
+                                  f"({topo}; standing still forbids state changes)")
     if name == "ghmm":
         return Method(name, _ghmm(random_state, has_nan), sequence=True,
                       description="supervised GHMM: 2-component GaussianMixture per state on "
                                   "standardised features, counted transitions, causal forward "
                                   "filter (hmmlearn)" + (_NAN_NOTE if has_nan else ""))
-    if name == "hgb":
-        est = HistGradientBoostingClassifier(max_iter=20 if quick else 100,
-                                             random_state=random_state)
-        return Method(name, est, description="HistGradientBoostingClassifier "
-                                             "(a modern per-frame reference; reads NaN)")
-    raise ValueError(f"unknown method {name!r}")  # pragma: no cover
+    if name == "ghmm_per_frame":
+        return Method(name, PerFrameClassifier(_ghmm(random_state, has_nan)), sequence=True,
+                      description="the GHMM, every test row its own sequence "
+                                  "(sequence_ids=arange): its per-state mixtures and prior only")
+    if name.endswith(OVER_TIME_SUFFIX):
+        base = name[:-len(OVER_TIME_SUFFIX)]
+        est, _ = _frame_classifier(base, has_nan=has_nan, quick=quick,
+                                   random_state=random_state, full=full)
+        return Method(name, _over_time(est), sequence=True, uses_input=frame_input,
+                      description=f"StochasticAutomatonClassifier(output_model={base} as "
+                                  "above): the automaton's causal observer over the "
+                                  f"classifier's scaled posteriors, same features as {base}, "
+                                  "counted transitions (all allowed), output_weight='auto'"
+                                  + (_INPUT_NOTE if frame_input else ""))
+    est, text = _frame_classifier(name, has_nan=has_nan, quick=quick,
+                                  random_state=random_state, full=full)
+    return Method(name, est, uses_input=frame_input,
+                  description=text + (_INPUT_NOTE if frame_input else ""))

@@ -22,13 +22,16 @@ from threadpoolctl import threadpool_limits
 
 from ._methods import Method, make_methods
 from ._metrics import (brier_score, confusion_predicted_by_actual, expected_calibration_error,
-                       multiclass_log_loss, paired_ttest_5x2cv)
+                       multiclass_log_loss, paired_ttest_5x2cv, reliability_bins)
 from ._protocols import paper_splits, sequence_splits
 
 #: Columns of :attr:`BenchmarkResult.folds` that do not depend on the machine.
 RESULT_COLUMNS = ["protocol", "repeat", "fold", "method", "n_train", "n_test", "accuracy",
                   "log_loss", "ece", "brier", "error"]
 TIME_COLUMNS = ["fit_time", "predict_time"]
+#: Per-fold arrays: ``confusion`` (rows predicted, columns actual) and
+#: ``reliability`` (:func:`reliability_bins` of the test probabilities, or None).
+EXTRA_COLUMNS = ["confusion", "reliability"]
 
 
 @dataclass
@@ -94,7 +97,7 @@ class BenchmarkResult:
         from pathlib import Path
 
         doc = json.loads(Path(path).read_text())
-        folds = pd.DataFrame(doc["folds"], columns=RESULT_COLUMNS + TIME_COLUMNS + ["confusion"])
+        folds = pd.DataFrame(doc["folds"], columns=RESULT_COLUMNS + TIME_COLUMNS + EXTRA_COLUMNS)
         for c in ["accuracy", "log_loss", "ece", "brier"] + TIME_COLUMNS:
             folds[c] = folds[c].astype(float)
         folds["error"] = folds["error"].fillna("").astype(str)
@@ -230,7 +233,8 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
            "method": method.name, "n_train": len(tr), "n_test": len(te), "accuracy": np.nan,
            "log_loss": np.nan, "ece": np.nan, "brier": np.nan, "error": "",
            "fit_time": np.nan, "predict_time": np.nan,
-           "confusion": np.zeros((len(labels), len(labels)), dtype=int).tolist()}
+           "confusion": np.zeros((len(labels), len(labels)), dtype=int).tolist(),
+           "reliability": None}
     try:
         with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1), \
                 warnings.catch_warnings():
@@ -251,6 +255,7 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
                 row["log_loss"] = multiclass_log_loss(y[te], proba, labels)
                 row["ece"] = expected_calibration_error(y[te], proba, labels)
                 row["brier"] = brier_score(y[te], proba, labels)
+                row["reliability"] = reliability_bins(y[te], proba, labels).tolist()
             else:
                 y_pred = np.asarray(est.predict(Xm[te], **pred_params))
                 row["predict_time"] = time.perf_counter() - t0
@@ -378,7 +383,7 @@ def _log(verbose, msg):
 def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
                   protocol="both", n_repeats=5, quick=False, random_state=0, n_jobs=1,
                   scheduler=None, verbose=True, still_level=0, data_name="data",
-                  checkpoint=None):
+                  checkpoint=None, full=False):
     """Compare methods under the paper's and the sequence-aware 5x2 protocols.
 
     Parameters
@@ -401,6 +406,9 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         Repetitions of the 2-fold split.
     quick : bool, default=False
         Smaller grids (see :func:`make_methods`).
+    full : bool, default=False
+        Exhaustive SVM grid searches instead of successive halving (see
+        :func:`make_methods`).
     random_state : int, default=0
         Seed of the splits and of every randomised estimator: results other
         than times are identical for equal seeds.
@@ -451,7 +459,7 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         n_inputs = len(input_levels)
     method_list = make_methods(methods, classes=labels, n_signals=X.shape[1], n_inputs=n_inputs,
                                still_level=still_level, has_nan=bool(np.isnan(X).any()),
-                               quick=quick, random_state=random_state)
+                               quick=quick, random_state=random_state, full=full)
     splits, seq_kind = [], None
     if protocol in ("paper", "both"):
         splits += paper_splits(y, n_repeats=n_repeats, random_state=random_state)
@@ -485,13 +493,14 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
                           f"{row['fold']} {row['method']:<20} {status} "
                           f"({time.perf_counter() - t_start:.0f}s elapsed)")
     rows = [finished[key(m, sp)] for m, sp in tasks]
-    folds = pd.DataFrame(rows, columns=RESULT_COLUMNS + TIME_COLUMNS + ["confusion"])
+    folds = pd.DataFrame(rows, columns=RESULT_COLUMNS + TIME_COLUMNS + EXTRA_COLUMNS)
     meta = {"data": data_name, "n_samples": int(n), "n_signals": int(X.shape[1]),
             "n_sequences": int(len(np.unique(seq))), "classes": [str(c) for c in labels],
             "input_levels": [str(v) for v in input_levels], "protocol": protocol,
             "n_repeats": int(n_repeats), "sequence_protocol_groups": seq_kind,
             "labels_raw": [c.item() if hasattr(c, "item") else c for c in labels],
-            "random_state": random_state, "quick": bool(quick), "n_jobs": n_jobs,
+            "random_state": random_state, "quick": bool(quick), "full": bool(full),
+            "n_jobs": n_jobs,
             "scheduler": None if scheduler is None else str(scheduler),
             "python": platform.python_version(), "sklearn": sklearn.__version__,
             "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),

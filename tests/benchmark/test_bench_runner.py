@@ -35,7 +35,7 @@ def test_result_layout(serial):
     assert len(folds) == 2 * 4 * len(METHODS)
     assert (folds["error"] == "").all()
     assert set(folds["protocol"]) == {"paper", "sequence"}
-    assert folds["log_loss"].notna().sum() == 2 * 4 * 2  # svm gives no probabilities
+    assert folds["log_loss"].notna().all()  # every method gives probabilities (SVMs calibrated)
     for cm, n in zip(folds["confusion"], folds["n_test"]):
         assert np.sum(cm) == n
     np.testing.assert_allclose(serial.mean_confusion("paper", "ghmm").sum(axis=0), 1.0)

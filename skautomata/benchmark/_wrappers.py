@@ -1,0 +1,208 @@
+"""Meta-estimators of the comparison: a sequence model run frame by frame, and an
+SVM tuned then calibrated inside the training fold."""
+
+from __future__ import annotations
+
+import numpy as np
+import sklearn
+from sklearn.base import BaseEstimator, ClassifierMixin, MetaEstimatorMixin, clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.utils.validation import check_is_fitted
+
+
+def _classes_of(est):
+    for obj in (est, getattr(est, "best_estimator_", None)):
+        if obj is not None and hasattr(obj, "classes_"):
+            return np.asarray(obj.classes_)
+    return np.asarray(est[-1].classes_)
+
+
+class PerFrameClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+    """A sequence model fitted on sequences, but predicting every row on its own.
+
+    ``fit`` passes ``sequence_ids`` to the wrapped model unchanged, so the
+    fitted model is exactly the one that filters over time; ``predict`` and
+    ``predict_proba`` ignore the given ids and pass ``np.arange(n_rows)``:
+    every test row is a sequence of length one, so the belief is the
+    initial distribution corrected by that row's output alone, with no
+    temporal context. The difference between the two is what filtering over
+    time contributes.
+
+    Parameters
+    ----------
+    estimator : estimator
+        A classifier (or Pipeline) whose ``fit`` and ``predict_proba`` take
+        ``sequence_ids`` through metadata routing (requests set).
+
+    Attributes
+    ----------
+    estimator_ : estimator
+        The fitted clone.
+    classes_ : ndarray of shape (n_classes,)
+
+    Examples
+    --------
+    >>> import numpy as np, sklearn
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.benchmark import PerFrameClassifier
+    >>> X = np.array([[0], [0], [1], [1], [0], [1]]); y = np.array([0, 0, 1, 1, 0, 1])
+    >>> model = PerFrameClassifier(StochasticAutomatonClassifier(output_weight=1))
+    >>> model.fit(X, y, sequence_ids=[0, 0, 0, 1, 1, 1]).predict(X).tolist()
+    [0, 0, 1, 1, 0, 1]
+    """
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+
+    def fit(self, X, y, sequence_ids=None):
+        """Fit the wrapped model on sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Passed to the wrapped model's ``fit``.
+
+        Returns
+        -------
+        self : PerFrameClassifier
+        """
+        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+        with sklearn.config_context(enable_metadata_routing=True):
+            self.estimator_ = clone(self.estimator).fit(X, y, **params)
+        self.classes_ = _classes_of(self.estimator_)
+        return self
+
+    def predict_proba(self, X, sequence_ids=None):
+        """Probabilities with every row its own sequence.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : ignored
+            Accepted so that the model fits where a sequence model is
+            expected; the rows are always predicted one by one.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        check_is_fitted(self, "estimator_")
+        with sklearn.config_context(enable_metadata_routing=True):
+            return self.estimator_.predict_proba(X, sequence_ids=np.arange(len(X)))
+
+    def predict(self, X, sequence_ids=None):
+        """Arg-max of :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : ignored
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+        """
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+
+class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+    """Tune a classifier by a parameter search, then calibrate the chosen one.
+
+    ``fit`` runs ``search`` on the training data; a fresh clone of the
+    searched estimator with the best parameters is then calibrated by
+    :class:`~sklearn.calibration.CalibratedClassifierCV` (``ensemble=False``):
+    its decision values on ``cv`` inner folds of the same training data are
+    mapped to probabilities (sigmoid, Platt), and the final model is that
+    clone refitted on all of it. No test row is used; probabilities come
+    from held-out decision values, not in-sample ones.
+
+    Parameters
+    ----------
+    search : GridSearchCV or HalvingGridSearchCV
+        Unfitted search (``refit`` is not needed: only ``best_params_`` is
+        read).
+    method : {"sigmoid", "isotonic"}, default="sigmoid"
+        Calibration map.
+    cv : int or cross-validation splitter, default=3
+        Inner folds of the calibration.
+
+    Attributes
+    ----------
+    search_ : fitted search
+    best_params_ : dict
+    calibrated_ : CalibratedClassifierCV
+    classes_ : ndarray of shape (n_classes,)
+
+    Examples
+    --------
+    >>> from sklearn.model_selection import GridSearchCV
+    >>> from sklearn.svm import SVC
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import CalibratedSearchClassifier
+    >>> X, y = make_quantisation_demo(300, random_state=0)
+    >>> model = CalibratedSearchClassifier(GridSearchCV(SVC(), {"C": [0.1, 1.0]}, cv=2,
+    ...                                                 refit=False)).fit(X, y)
+    >>> model.predict_proba(X[:2]).sum(axis=1).round(6).tolist()
+    [1.0, 1.0]
+    """
+
+    def __init__(self, search, *, method="sigmoid", cv=3):
+        self.search = search
+        self.method = method
+        self.cv = cv
+
+    def fit(self, X, y):
+        """Search, then calibrate the best configuration on inner folds.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+
+        Returns
+        -------
+        self : CalibratedSearchClassifier
+        """
+        self.search_ = clone(self.search).fit(X, y)
+        self.best_params_ = dict(self.search_.best_params_)
+        best = clone(self.search_.estimator).set_params(**self.best_params_)
+        self.calibrated_ = CalibratedClassifierCV(best, method=self.method, cv=self.cv,
+                                                  ensemble=False).fit(X, y)
+        self.classes_ = self.calibrated_.classes_
+        return self
+
+    def predict_proba(self, X):
+        """Calibrated probabilities.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        check_is_fitted(self, "calibrated_")
+        return self.calibrated_.predict_proba(X)
+
+    def predict(self, X):
+        """Arg-max of the calibrated probabilities.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+        """
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+    def __sklearn_tags__(self):
+        from sklearn.utils import get_tags
+
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = get_tags(self.search.estimator).input_tags.allow_nan
+        return tags
