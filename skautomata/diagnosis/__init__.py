@@ -12,6 +12,8 @@ one (``filter()``: belief, per-step log-likelihood, recovered rows).
   Schroeder): flag steps whose input/output sequence is unlikely (windowed
   log-likelihood below its healthy range) or impossible (the observer
   recovered); :func:`detection_delay`.
+* :class:`StuckSignalMonitor` -- a raw signal repeating one value for longer
+  than healthy data ever do (a frozen sensor the automaton finds plausible).
 * :class:`MissionMonitor` -- follow a planned zone sequence with the belief
   and alarm when the robot is confidently elsewhere; :func:`zone_plan`.
 * :mod:`~skautomata.diagnosis.faults` -- :func:`freeze_laser`,
@@ -27,8 +29,10 @@ from .consistency import ConsistencyMonitor, detection_delay, windowed_log_likel
 from .decisions import ConfidentDecision, decide, decision_curve, decision_report
 from .faults import blind_camera, freeze_laser, stick_signal
 from .mission import MissionMonitor, zone_plan
+from .stuck import StuckSignalMonitor, repeat_runs
 
 __all__ = ["ConfidentDecision", "ConsistencyMonitor", "MissionMonitor", "blind_camera",
            "decide", "decision_curve", "decision_report", "detection_delay", "freeze_laser",
-           "held_out_filter", "plot_diagnosis", "stick_signal", "windowed_log_likelihood",
+           "held_out_filter", "plot_diagnosis", "repeat_runs", "stick_signal",
+           "StuckSignalMonitor", "windowed_log_likelihood",
            "zone_plan"]

@@ -43,7 +43,10 @@ class MissionMonitor:
     confidently for ``persistence`` consecutive steps
 
     * equal to the current planned zone: nothing happens;
-    * equal to the next planned zone: the plan moves on to it;
+    * equal to the next planned zone (or, with ``max_skip``, one of the
+      ``max_skip`` zones after it, the ones between being missed, e.g. a
+      short headland crossing the belief never confirmed): the plan moves on
+      to it;
     * anything else: an **alarm** on that step and on every following step
       as long as the belief stays confidently in zones off the plan (the
       plan does not move).
@@ -56,6 +59,9 @@ class MissionMonitor:
         Probability above which the belief counts as confident.
     persistence : int >= 1, default=5
         Consecutive confident steps needed to move on or to raise an alarm.
+    max_skip : int >= 0, default=0
+        Planned zones that may pass unconfirmed. ``0``: only the current and
+        the next planned zone are expected.
 
     Examples
     --------
@@ -70,12 +76,23 @@ class MissionMonitor:
     >>> bad = MissionMonitor(["road", "trees"], persistence=2).run(proba, classes)
     >>> int(bad.onsets[0]), str(bad.planned[-1])
     (5, 'trees')
+
+    A short headland the belief never confirms: with ``max_skip=1`` the plan
+    may pass it.
+
+    >>> short = np.array([sure["road"]] * 4 + [sure["trees"]] * 4)
+    >>> plan = ["road", "headland", "trees"]
+    >>> MissionMonitor(plan, persistence=2).run(short, classes).onsets.tolist()
+    [5]
+    >>> MissionMonitor(plan, persistence=2, max_skip=1).run(short, classes).onsets.tolist()
+    []
     """
 
-    def __init__(self, plan, *, threshold=0.9, persistence=5):
+    def __init__(self, plan, *, threshold=0.9, persistence=5, max_skip=0):
         self.plan = plan
         self.threshold = threshold
         self.persistence = persistence
+        self.max_skip = max_skip
 
     def _check(self):
         plan = zone_plan(np.asarray(self.plan))
@@ -85,6 +102,8 @@ class MissionMonitor:
             raise ValueError(f"threshold must be in [0, 1], got {self.threshold}")
         if int(self.persistence) < 1 or int(self.persistence) != self.persistence:
             raise ValueError(f"persistence must be an integer >= 1, got {self.persistence}")
+        if int(self.max_skip) < 0 or int(self.max_skip) != self.max_skip:
+            raise ValueError(f"max_skip must be an integer >= 0, got {self.max_skip}")
         return plan
 
     def run(self, proba, classes, sequence_ids=None):
@@ -140,16 +159,17 @@ class MissionMonitor:
                 run_length += 1
             else:
                 run_zone, run_length = zone, (1 if zone is not None else 0)
+            ahead = plan[i + 1:i + 2 + int(self.max_skip)].tolist()
             if zone is not None and run_length >= k:
                 if zone == plan[i]:
                     pass
-                elif i + 1 < plan.size and zone == plan[i + 1]:
-                    i += 1
+                elif zone in ahead:
+                    i += 1 + ahead.index(zone)
                 else:
                     alarm[t] = True
-            elif zone is not None and t and alarm[t - 1] and zone != plan[i] and not (
-                    i + 1 < plan.size and zone == plan[i + 1]) and not starts[t]:
-                # still confidently off the plan, in another off-plan zone
+            elif zone is not None and t and not starts[t] and alarm[t - 1] \
+                    and zone != plan[i] and zone not in ahead:
+                # still confidently off the plan (another off-plan zone, not yet persistent)
                 alarm[t] = True
             progress[t] = i
         if n:

@@ -1,0 +1,135 @@
+"""Stuck signals: a raw value repeated exactly for longer than healthy data ever do.
+
+The automaton's outputs are conditionally independent over time given the
+state, so a sensor that freezes on a plausible reading stays *consistent*
+with the automaton until the zone changes under it (see
+:class:`~skautomata.diagnosis.ConsistencyMonitor`). Noisy continuous signals,
+though, almost never repeat a value exactly: :class:`StuckSignalMonitor`
+learns, per signal, the longest run of identical values in healthy data and
+flags a signal whose current run is longer.
+"""
+
+from __future__ import annotations
+
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.utils import Bunch
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted
+
+from ._model import sequence_starts
+
+
+def repeat_runs(X, sequence_ids=None):
+    """Per row and column, how many rows in a row (this one included) hold exactly this value.
+
+    NaN repeats NaN. Runs restart at each new sequence.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.diagnosis import repeat_runs
+    >>> repeat_runs(np.array([[1.0], [1.0], [np.nan], [np.nan], [2.0]]))[:, 0].tolist()
+    [1, 2, 1, 2, 1]
+    """
+    values = np.asarray(X, dtype=float)
+    if values.ndim == 1:
+        values = values[:, None]
+    n = len(values)
+    same = np.zeros(values.shape, dtype=bool)
+    if n > 1:
+        same[1:] = (values[1:] == values[:-1]) | (np.isnan(values[1:]) & np.isnan(values[:-1]))
+    same[sequence_starts(sequence_ids, n)] = False
+    runs = np.ones(values.shape, dtype=np.int64)
+    for k in range(1, n):
+        runs[k] = np.where(same[k], runs[k - 1] + 1, 1)
+    return runs
+
+
+class StuckSignalMonitor(BaseEstimator):
+    """Flag signals that repeat one value for longer than they ever did in healthy data.
+
+    Parameters
+    ----------
+    columns : list of str or int, default=None
+        Signals to watch (names of a DataFrame or positions); ``None``: every
+        column.
+    margin : int >= 0, default=5
+        Extra steps beyond the longest healthy run before a flag.
+
+    Attributes
+    ----------
+    columns_ : list
+        The watched columns.
+    max_run_ : ndarray of int
+        Longest healthy run of each watched column; a run longer than
+        ``max_run_ + margin`` is flagged.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.diagnosis import StuckSignalMonitor
+    >>> rng = np.random.default_rng(0)
+    >>> healthy = rng.normal(size=(100, 2))
+    >>> monitor = StuckSignalMonitor(margin=2).fit(healthy)
+    >>> faulty = healthy.copy()
+    >>> faulty[50:, 1] = faulty[50, 1]
+    >>> result = monitor.monitor(faulty)
+    >>> int(result.onsets[0]), result.stuck_columns[result.onsets[0]]
+    (53, [1])
+    """
+
+    _parameter_constraints = {
+        "columns": [list, None],
+        "margin": [Interval(Integral, 0, None, closed="left")],
+    }
+
+    def __init__(self, *, columns=None, margin=5):
+        self.columns = columns
+        self.margin = margin
+
+    def _values(self, X):
+        if self.columns is None:
+            return np.asarray(X, dtype=float)
+        if hasattr(X, "iloc"):
+            return X[self.columns].to_numpy(dtype=float) if all(
+                isinstance(c, str) for c in self.columns) else \
+                X.iloc[:, self.columns].to_numpy(dtype=float)
+        return np.asarray(X, dtype=float)[:, self.columns]
+
+    def fit(self, X, y=None, sequence_ids=None):
+        """Learn the longest healthy run of each signal (rows in time order)."""
+        self._validate_params()
+        values = self._values(X)
+        runs = repeat_runs(values, sequence_ids)
+        self.columns_ = list(self.columns) if self.columns is not None else (
+            list(X.columns) if hasattr(X, "columns") else list(range(values.shape[1])))
+        self.max_run_ = runs.max(axis=0) if len(runs) else np.zeros(values.shape[1], int)
+        return self
+
+    def monitor(self, X, sequence_ids=None):
+        """Flag each step where a watched signal is stuck.
+
+        Returns
+        -------
+        result : Bunch
+            ``flag`` (bool per step), ``stuck`` (bool, n_samples x n_columns),
+            ``stuck_columns`` (list per step of the stuck columns), ``onsets``
+            (rows where the flag rises).
+        """
+        check_is_fitted(self)
+        runs = repeat_runs(self._values(X), sequence_ids)
+        stuck = runs > self.max_run_ + self.margin
+        flag = stuck.any(axis=1)
+        prev = np.roll(flag, 1)
+        prev[sequence_starts(sequence_ids, flag.size)] = False
+        names = np.array(self.columns_, dtype=object)
+        return Bunch(flag=flag, stuck=stuck,
+                     stuck_columns=[names[row].tolist() for row in stuck],
+                     onsets=np.flatnonzero(flag & ~prev))
+
+    def predict(self, X, sequence_ids=None):
+        """The flag per step, as a bool array."""
+        return self.monitor(X, sequence_ids).flag
