@@ -24,7 +24,7 @@ def orchard_pipeline(output_weight=1.0):
 
 @pytest.fixture(scope="session")
 def orchard():
-    """The built-in table and the README pipeline (paper's output weight) fitted on tours 1-5."""
+    """The built-in table and the README pipeline fitted on tours 1-5 (output weight 1 and auto)."""
     data = load_orchard_signals(as_frame=True)
     X = data.data.assign(moving=data.moving)
     y, ids = data.target.to_numpy(), data.sequence_id
@@ -32,4 +32,5 @@ def orchard():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = fit_model(orchard_pipeline(), X[train], y[train], ids[train])
-    return dict(data=data, X=X, y=y, ids=ids, train=train, model=model)
+        model_auto = fit_model(orchard_pipeline("auto"), X[train], y[train], ids[train])
+    return dict(data=data, X=X, y=y, ids=ids, train=train, model=model, model_auto=model_auto)
