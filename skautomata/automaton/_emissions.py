@@ -53,6 +53,8 @@ _TABLE_FLOOR = 1e-150
 # A classifier's posteriors are mixed with this share of the uniform
 # distribution: a classifier that says 0 never makes an observation impossible.
 _POSTERIOR_FLOOR = 1e-6
+# The joint model's dense step matrices (pairs x states x states) stop here (512 MB).
+_MAX_BLOCK_CELLS = 2**26
 
 
 @dataclass
@@ -244,17 +246,29 @@ class JointEmission(EmissionModel):
         self.factorised.set_weight(g)
 
     def kernel_model(self, T, P0):
-        N, g = T.shape[1], self.weight
+        N, g, R = T.shape[1], self.weight, self.n_symbols
+        n_pairs = len(self.pairs)
+        if n_pairs * N * N > _MAX_BLOCK_CELLS:
+            raise ValueError(
+                f"the joint model has {n_pairs} observed (input, symbol) pairs for {N} states: "
+                f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
+                f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
+                "or levels, or an estimator output model")
         order = self._order
         ctx = self._ctx[order]
         v, z, zn = ctx // (N * N), (ctx // N) % N, ctx % N
+        s = self._sym[order]
         lam = self.lam[v, z, zn]
-        backoff = lam * self.state_probabilities[self._sym[order], z]
+        backoff = lam * self.state_probabilities[s, z]
         q = backoff + (1 - lam) * self._freq[order]
-        ent_val = T[v, z, zn] * (q ** g - backoff ** g)
-        Td = T * self.lam ** g
-        return KernelModel(T, np.ascontiguousarray(Td), Td.sum(axis=2), P0, True, self.ptr,
-                           z.astype(np.int64), zn.astype(np.int64), ent_val)
+        correction = T[v, z, zn] * (q ** g - backoff ** g)
+        Td = np.ascontiguousarray(T * self.lam ** g)
+        # one dense step matrix per observed pair: E[z] Td[v, z, z'] + C[z, z']
+        pair_v, pair_s = self.pairs // R, self.pairs % R
+        blocks = self.symbol_table[pair_s][:, :, None] * Td[pair_v]
+        pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
+        np.add.at(blocks, (pair_of_entry, z, zn), correction)
+        return KernelModel(T, Td, Td.sum(axis=2), P0, True, blocks, blocks.sum(axis=2))
 
     def frame(self, outputs, V):
         codes = self.factorised.codes.encode(outputs)

@@ -11,10 +11,12 @@ the behavioural function for a step k with input v = V[k]:
   output symbols or individual time steps (joint model, estimator models).
 * ``Td``: the transition factor of the dense part; the transition matrix T
   itself except in the joint model, where part of T's mass moves into C.
-* ``C_k``: sparse corrections, the frequency counts of the joint model,
-  stored CSR-like: entries ``ptr[p]:ptr[p + 1]`` of the pair index
-  ``p = W[k, n_tables]`` (the column after the table indices) give
-  ``(ent_from, ent_to, ent_val)``. Absent for the other models.
+* ``C_k``: the joint model's frequency-count corrections. For an observed
+  (input, symbol) pair ``p = W[k, n_tables]`` (the column after the table
+  indices) the whole step matrix is stored as a dense block,
+  ``blocks[p] = E_k[z] Td[v] + C_k`` with row sums ``block_lik[p]``, so a
+  step is one N x N product like the independent model's; a pair index of
+  ``len(blocks)`` or more means no correction (a tuple never seen).
 
 So P(w_k | z, v) = E_k[z] sum_z' Td[v, z, z'] + sum_z' C_k[z, z'], and the
 prediction is ``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
@@ -74,7 +76,7 @@ def _emission(k, W, O, base, n_states, n_tables):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base, lik, n_states,
+def _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik, n_states,
                 n_tables):
     """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale).
 
@@ -84,18 +86,20 @@ def _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base, lik, 
         for z in range(n_states):
             lik[z] = base[z]
     else:
-        v = V[k]
-        for z in range(n_states):
-            lik[z] = base[z] * Tdr[v, z]
         p = W[k, n_tables]
-        for e in range(ptr[p], ptr[p + 1]):
-            lik[ent_from[e]] += ent_val[e]
+        if p < block_lik.shape[0]:
+            for z in range(n_states):
+                lik[z] = block_lik[p, z]
+        else:
+            v = V[k]
+            for z in range(n_states):
+                lik[z] = base[z] * Tdr[v, z]
     return log_scale
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to,
-                      ent_val, filtered, predicted, store_predicted, step_loglik,
+def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
+                      filtered, predicted, store_predicted, step_loglik,
                       want_loglik, mode, final, n_states, n_tables):
     # The prediction is carried unnormalised and rescaled only when its mass
     # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
@@ -105,7 +109,7 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr, en
     lik = np.empty(n_states)
     nxt = np.empty(n_states)
     for k in range(lo, hi):
-        log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base,
+        log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base,
                                 lik, n_states, n_tables)
         s = 0.0
         for z in range(n_states):
@@ -151,13 +155,17 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr, en
             inv = 1.0 / s
             for z in range(n_states):
                 filtered[k, z] = pred[z] * lik[z] * inv
-                b = pred[z] * base[z]
-                for zn in range(n_states):
-                    nxt[zn] += b * Td[v, z, zn]
-            if has_sparse:
-                p = W[k, n_tables]
-                for e in range(ptr[p], ptr[p + 1]):
-                    nxt[ent_to[e]] += pred[ent_from[e]] * ent_val[e]
+            p = W[k, n_tables] if has_sparse else 0
+            if has_sparse and p < block_lik.shape[0]:
+                for z in range(n_states):
+                    b = pred[z]
+                    for zn in range(n_states):
+                        nxt[zn] += b * blocks[p, z, zn]
+            else:
+                for z in range(n_states):
+                    b = pred[z] * base[z]
+                    for zn in range(n_states):
+                        nxt[zn] += b * Td[v, z, zn]
             if s < 1e-30 or s > 1e30:
                 for zn in range(n_states):
                     nxt[zn] *= inv
@@ -176,12 +184,12 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr, en
 # numba's disk cache keys closures by their cell contents, so every variant
 # compiles once per machine, on first use.
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to, ent_val,
+def _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
                  want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
                  step_loglik, mode, final):
     for s in range(starts.shape[0] - 1):
-        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, Tdr, P0, init, has_sparse, ptr,
-                          ent_from, ent_to, ent_val, filtered, predicted, store_predicted,
+        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, Tdr, P0, init, has_sparse,
+                          blocks, block_lik, filtered, predicted, store_predicted,
                           step_loglik, want_loglik, mode, final[s], n_states, n_tables)
 
 
@@ -198,10 +206,10 @@ class KernelModel(NamedTuple):
 
     ``T`` (n_inputs, N, N): the transition matrix (used alone on mode-2
     steps); ``Td``: the dense transition factor (``T`` except in the joint
-    model) and ``Tdr`` its row sums; ``P0``: the initial distribution; ``has_sparse`` and the CSR
-    arrays ``ptr, ent_from, ent_to, ent_val``: the joint model's corrections
-    per pair index. The emission table O and the per-step indices W are given
-    with each call.
+    model) and ``Tdr`` its row sums; ``P0``: the initial distribution;
+    ``has_sparse`` (the joint model) and ``blocks, block_lik``: the dense
+    step matrices of the observed (input, symbol) pairs and their row sums.
+    The emission table O and the per-step indices W are given with each call.
     """
 
     T: np.ndarray
@@ -209,20 +217,19 @@ class KernelModel(NamedTuple):
     Tdr: np.ndarray
     P0: np.ndarray
     has_sparse: bool
-    ptr: np.ndarray
-    ent_from: np.ndarray
-    ent_to: np.ndarray
-    ent_val: np.ndarray
+    blocks: np.ndarray
+    block_lik: np.ndarray
 
     @classmethod
     def dense(cls, T, P0):
-        """A model without sparse corrections (Td = T)."""
-        empty = np.zeros(0, dtype=np.int64)
-        return cls(T, T, np.ones(T.shape[:2]), P0, False, np.zeros(1, dtype=np.int64), empty, empty, np.zeros(0))
+        """A model without corrections (Td = T)."""
+        n_states = T.shape[1]
+        return cls(T, T, np.ones(T.shape[:2]), P0, False, np.zeros((0, n_states, n_states)),
+                   np.zeros((0, n_states)))
 
     @property
     def sparse(self):
-        return self.ptr, self.ent_from, self.ent_to, self.ent_val
+        return self.blocks, self.block_lik
 
 
 def _sizes(model, W, O):
@@ -235,10 +242,10 @@ def _sizes(model, W, O):
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, init, ptr, ent_from, ent_to, ent_val, filtered,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, init, blocks, block_lik, filtered,
                predicted, step_loglik, mode, final):
-        _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, ptr, ent_from, ent_to,
-                     ent_val, want_loglik, store_predicted, n_states, n_tables, filtered,
+        _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
+                     want_loglik, store_predicted, n_states, n_tables, filtered,
                      predicted, step_loglik, mode, final)
     return kernel
 
@@ -263,7 +270,7 @@ def forward_filter(W, V, starts, O, model, init=None, want_loglik=False,
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md, base, lik,
+def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md, base, lik,
                  M, n_states, n_tables):
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
@@ -274,25 +281,27 @@ def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_
             for zn in range(n_states):
                 M[z, zn] = T[v, z, zn]
         return 0.0
-    log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, ptr, ent_from, ent_val, base, lik,
+    log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik,
                             n_states, n_tables)
-    for z in range(n_states):
-        for zn in range(n_states):
-            M[z, zn] = base[z] * Td[v, z, zn]
-    if has_sparse:
-        p = W[k, n_tables]
-        for e in range(ptr[p], ptr[p + 1]):
-            M[ent_from[e], ent_to[e]] += ent_val[e]
+    p = W[k, n_tables] if has_sparse else 0
+    if has_sparse and p < block_lik.shape[0]:
+        for z in range(n_states):
+            for zn in range(n_states):
+                M[z, zn] = blocks[p, z, zn]
+    else:
+        for z in range(n_states):
+            for zn in range(n_states):
+                M[z, zn] = base[z] * Td[v, z, zn]
     return log_scale
 
 
 @functools.lru_cache(maxsize=None)
 def _make_step_matrix(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(k, W, V, O, T, Td, Tdr, ptr, ent_from, ent_to, ent_val, md, M):
+    def kernel(k, W, V, O, T, Td, Tdr, blocks, block_lik, md, M):
         base = np.empty(n_states)
         lik = np.empty(n_states)
-        return _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md,
+        return _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md,
                             base, lik, M, n_states, n_tables)
     return kernel
 
@@ -309,18 +318,18 @@ def step_matrix(k, W, V, O, model, md=0):
 @functools.lru_cache(maxsize=None)
 def _make_forward_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, ptr, ent_from, ent_to, ent_val, filtered, predicted,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, blocks, block_lik, filtered, predicted,
                step_loglik, mode, final, smoothed):
-        _forward_all(W, V, starts, O, T, Td, Tdr, P0, P0, has_sparse, ptr, ent_from, ent_to,
-                     ent_val, False, True, n_states, n_tables, filtered, predicted,
+        _forward_all(W, V, starts, O, T, Td, Tdr, P0, P0, has_sparse, blocks, block_lik,
+                     False, True, n_states, n_tables, filtered, predicted,
                      step_loglik, mode, final)
-        _backward(W, V, starts, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val,
+        _backward(W, V, starts, O, T, Td, Tdr, has_sparse, blocks, block_lik,
                   filtered, predicted, mode, n_states, n_tables, smoothed)
     return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val,
+def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, blocks, block_lik,
               filtered, predicted, mode, n_states, n_tables, smoothed):
     beta = np.empty(n_states)
     new_beta = np.empty(n_states)
@@ -331,7 +340,7 @@ def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, en
         lo, hi = starts[s], starts[s + 1]
         for k in range(hi - 1, lo - 1, -1):
             md = mode[k]
-            _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to, ent_val, md,
+            _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md,
                          base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # last step of a segment: no successor, only the output term
@@ -372,7 +381,7 @@ def forward_backward(W, V, starts, O, model):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to, ent_val, mode,
+def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mode,
              n_states, n_tables):
     n = W.shape[0]
     path = np.empty(n, dtype=np.int64)
@@ -390,8 +399,8 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to,
         for z in range(n_states):
             delta[z] = log_p0[z]
         for k in range(lo, hi):
-            log_scale = _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, ptr, ent_from, ent_to,
-                                     ent_val, mode[k], base, lik, M, n_states, n_tables)
+            log_scale = _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik,
+                                     mode[k], base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
                 best, arg = -np.inf, 0
@@ -427,8 +436,8 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to,
 @functools.lru_cache(maxsize=None)
 def _make_viterbi(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, ptr, ent_from, ent_to, ent_val, mode):
-        return _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, ptr, ent_from, ent_to, ent_val,
+    def kernel(W, V, starts, O, T, Td, Tdr, P0, blocks, block_lik, mode):
+        return _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik,
                         mode, n_states, n_tables)
     return kernel
 

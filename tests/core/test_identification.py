@@ -170,7 +170,7 @@ def test_interleaved_sequence_ids_equal_contiguous(rng):
     inv[interleave] = np.arange(200)
     c = StochasticAutomatonClassifier().fit(X[inv], y[inv], sequence_ids=ids[inv])
     np.testing.assert_allclose(a.transition_matrix_, c.transition_matrix_)
-    np.testing.assert_allclose(a.behaviour_.kernel.ent_val, c.behaviour_.kernel.ent_val)
+    np.testing.assert_allclose(a.behaviour_.kernel.blocks, c.behaviour_.kernel.blocks)
     proba = a.predict_proba(X, sequence_ids=ids)
     np.testing.assert_allclose(c.predict_proba(X[inv], sequence_ids=ids[inv]), proba[inv])
 
