@@ -59,8 +59,16 @@ def _split_list(text):
     return [c.strip() for c in text.split(",") if c.strip()] if text else []
 
 
+def _where(frame, label, from_file):
+    """Where row ``label`` of ``frame`` is: its line in the CSV file, else its index label."""
+    if from_file:
+        pos = int(frame.index.get_loc(label))
+        return f"line {pos + 2} of the file"  # 1-based, the header is line 1
+    return f"row {label}"
+
+
 def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=None,
-                name="table"):
+                name="table", from_file=False):
     """Check a table and cut it into signals, labels, sequences and input.
 
     Parameters
@@ -79,6 +87,10 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
         Columns to ignore.
     name : str, default="table"
         Name used in messages.
+    from_file : bool, default=False
+        ``frame`` was read from a CSV file with a header line, one row per
+        line: messages then name the line of the file (1-based, the header
+        is line 1) instead of the row's index label.
 
     Returns
     -------
@@ -123,7 +135,7 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
             bad = frame[c][conv.isna() & frame[c].notna()]
             if len(bad):
                 raise UserDataError(
-                    f"signal column {c!r} is not numeric (row {bad.index[0]}: "
+                    f"signal column {c!r} is not numeric ({_where(frame, bad.index[0], from_file)}: "
                     f"{str(bad.iloc[0])[:40]!r}); drop it with --drop {c}")
     X = frame[feats].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
     if np.isinf(X).any():
@@ -132,7 +144,7 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
     y_col = frame[target]
     if y_col.isna().any():
         raise UserDataError(f"target column {target!r} has {int(y_col.isna().sum())} missing "
-                            f"value(s) (first at row {y_col.index[y_col.isna()][0]})")
+                            f"value(s) (first at {_where(frame, y_col.index[y_col.isna()][0], from_file)})")
     y = y_col.to_numpy()
     if y.dtype.kind == "O":
         y = y.astype(str)
@@ -144,10 +156,10 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
         c = classes[int(np.argmin(counts))]
         raise UserDataError(f"class {c!r} of target column {target!r} has only "
                             f"{counts.min()} sample; every class needs at least 2 (one per fold)")
-    seq = None if sequence is None else _complete_column(frame, sequence, "sequence")
+    seq = None if sequence is None else _complete_column(frame, sequence, "sequence", from_file)
     inp = None
     if input is not None:
-        inp = _complete_column(frame, input, "input")
+        inp = _complete_column(frame, input, "input", from_file)
         if len(np.unique(inp)) > 50:
             raise UserDataError(f"input column {input!r} has {len(np.unique(inp))} distinct "
                                 "values; it must be discrete (at most 50 levels)")
@@ -155,12 +167,12 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
                          feature_names=[str(c) for c in feats], name=name)
 
 
-def _complete_column(frame, name, role):
+def _complete_column(frame, name, role, from_file=False):
     """Column ``name`` as an array (strings for object columns); missing values are an error."""
     s = frame[name]
     if s.isna().any():
         raise UserDataError(f"{role} column {name!r} has missing values "
-                            f"(first at row {s.index[s.isna()][0]})")
+                            f"(first at {_where(frame, s.index[s.isna()][0], from_file)})")
     values = s.to_numpy()
     return values.astype(str) if values.dtype.kind == "O" else values
 
@@ -202,7 +214,9 @@ def read_csv_table(path, **kwargs):
     except (pd.errors.ParserError, UnicodeDecodeError, IsADirectoryError, PermissionError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise UserDataError(f"cannot read {str(path)!r} as CSV: {msg}") from None
-    return check_table(frame, name=str(path), **kwargs)
+    if not isinstance(frame.index, pd.RangeIndex) or frame.index.start != 0:
+        frame = frame.reset_index(drop=True)  # so that row k is line k + 2 of the file
+    return check_table(frame, name=str(path), from_file=True, **kwargs)
 
 
 def load_default_table():

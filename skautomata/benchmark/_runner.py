@@ -235,9 +235,11 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
            "fit_time": np.nan, "predict_time": np.nan,
            "confusion": np.zeros((len(labels), len(labels)), dtype=int).tolist(),
            "reliability": None}
+    caught = []
     try:
         with sklearn.config_context(enable_metadata_routing=True), threadpool_limits(limits=1), \
-                warnings.catch_warnings():
+                warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             # Under random sampling, consecutive training rows are not consecutive
             # frames, so labels may "change state while standing still": expected here.
             warnings.filterwarnings("ignore", message="transition_mask forbids",
@@ -263,7 +265,30 @@ def _run_one(method: Method, X, inp, y, seq, split, labels):
         row["confusion"] = confusion_predicted_by_actual(y[te], y_pred, labels).tolist()
     except Exception as exc:  # one failing fold must not sink the run
         row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+    row["warnings"] = _warning_lines(caught)
     return row
+
+
+def _warning_lines(caught):
+    """Distinct warnings of a task as one line each: ``"Category: message"``."""
+    out = []
+    for w in caught or ():
+        text = str(w.message).strip().splitlines()
+        line = f"{w.category.__name__}: {text[0] if text else ''}"[:300]
+        if line not in out:
+            out.append(line)
+    return out
+
+
+class BenchmarkWarning(UserWarning):
+    """A warning raised inside a benchmark task (in a worker), passed on once per message.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark._runner import BenchmarkWarning
+    >>> issubclass(BenchmarkWarning, UserWarning)
+    True
+    """
 
 
 @contextlib.contextmanager
@@ -380,10 +405,18 @@ def _log(verbose, msg):
         print(msg, file=sys.stderr, flush=True)
 
 
+def _pass_on_warnings(row, seen):
+    """Warn in the calling process, once per distinct message, about a task's warnings."""
+    for line in row.get("warnings") or ():
+        if line not in seen:
+            seen.add(line)
+            warnings.warn(f"{row['method']}: {line}", BenchmarkWarning, stacklevel=3)
+
+
 def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
                   protocol="both", n_repeats=5, quick=False, random_state=0, n_jobs=1,
                   scheduler=None, verbose=True, still_level=0, data_name="data",
-                  checkpoint=None, full=False):
+                  checkpoint=None, full=False, progress=None):
     """Compare methods under the paper's and the sequence-aware 5x2 protocols.
 
     Parameters
@@ -430,6 +463,15 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         settings, those are not run again (a line says so); a file of other
         settings is a ``ValueError``. ``n_jobs`` and ``scheduler`` are not
         settings: they do not change results.
+    progress : object with an ``update(n)`` method, default=None
+        Told of every finished task (e.g. a ``tqdm`` bar); tasks read back
+        from ``checkpoint`` count at once.
+
+    Warns
+    -----
+    BenchmarkWarning
+        Once per distinct warning raised inside the tasks (e.g. a
+        convergence warning), prefixed by the method's name.
 
     Returns
     -------
@@ -479,6 +521,10 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         _log(verbose, f"resuming: {len(tasks) - len(todo)} of {len(tasks)} tasks already "
                       f"finished in {store.path}; running the other {len(todo)}")
     finished = dict(store.done) if store is not None else {}
+    if progress is not None and len(todo) < len(tasks):
+        progress.update(len(tasks) - len(todo))
+    width = max([20] + [len(m.name) for m in method_list])
+    seen_warnings = set()
     t_start = time.perf_counter()
     with _backend(scheduler):
         par = joblib.Parallel(n_jobs=n_jobs if scheduler is None else -1, return_as="generator")
@@ -490,8 +536,11 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
             status = (f"acc={row['accuracy']:.3f} fit={row['fit_time']:.3f}s "
                       f"predict={row['predict_time']:.3f}s") if not row["error"] else row["error"]
             _log(verbose, f"[{k:>4}/{len(tasks)}] {row['protocol']:<8} r{row['repeat']}f"
-                          f"{row['fold']} {row['method']:<20} {status} "
+                          f"{row['fold']} {row['method']:<{width}} {status} "
                           f"({time.perf_counter() - t_start:.0f}s elapsed)")
+            _pass_on_warnings(row, seen_warnings)
+            if progress is not None:
+                progress.update(1)
     rows = [finished[key(m, sp)] for m, sp in tasks]
     folds = pd.DataFrame(rows, columns=RESULT_COLUMNS + TIME_COLUMNS + EXTRA_COLUMNS)
     meta = {"data": data_name, "n_samples": int(n), "n_signals": int(X.shape[1]),

@@ -126,9 +126,59 @@ def _time_one(method: Method, X, y, seq, inp, n_train):
         return fit_time, time.perf_counter() - t0
 
 
+#: Log-log slope assumed for a method's time in the sample count until two sizes are measured
+#: (the SVMs of the paper's Fig. 15 grow with about 1.6 to 1.9: 2 errs on the safe side).
+ASSUMED_SLOPE = 2.0
+
+
+def predict_time(known, size):
+    """Seconds a measurement at ``size`` rows is predicted to take, from smaller or larger ones.
+
+    Parameters
+    ----------
+    known : list of (int, float)
+        (rows, seconds) of earlier measurements of the same method and width.
+    size : int
+        Rows of the next measurement.
+
+    Returns
+    -------
+    seconds : float or None
+        ``None`` without any earlier measurement. Growing from the nearest
+        smaller size: the log-log slope of the two largest smaller sizes,
+        at least 1 (at most 3), or :data:`ASSUMED_SLOPE` with one; shrinking
+        from a larger size: linear (slope 1), which over-estimates.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark._scaling import predict_time
+    >>> predict_time([(1000, 1.0)], 2000)      # one size: slope 2 assumed
+    4.0
+    >>> predict_time([(1000, 1.0), (2000, 2.0)], 4000)  # measured slope 1
+    4.0
+    >>> predict_time([(6000, 3.0)], 1000)
+    0.5
+    """
+    known = sorted((int(n), float(t)) for n, t in known if t is not None and np.isfinite(t))
+    if not known:
+        return None
+    below = [(n, t) for n, t in known if n <= size]
+    if not below:
+        n, t = known[0]
+        return t * size / n
+    n1, t1 = below[-1]
+    slope = ASSUMED_SLOPE
+    if len(below) >= 2:
+        n0, t0 = below[-2]
+        if n1 > n0 and t0 > 0 and t1 > 0:
+            slope = float(np.clip(np.log(t1 / t0) / np.log(n1 / n0), 1.0, 3.0))
+    return t1 * (size / n1) ** slope
+
+
 def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5, 10, 15),
                 sample_sizes=(1000, 3000, 10000, 30000, 100000), base_size=None,
-                time_budget=60.0, block=20, random_state=0, verbose=True):
+                time_budget=60.0, total_budget=None, reference_times=None, block=20,
+                random_state=0, verbose=True, progress=None):
     """Training and classification times versus features and samples (Fig. 15).
 
     Each measurement fits on ``size`` rows and classifies another ``size``
@@ -136,9 +186,15 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     paper's 1141 of 2281), the signals replicated to each of
     ``feature_counts`` columns. Samples: the table grown by
     :func:`tile_rows` (shuffled blocks) to ``2 * size`` rows at its own
-    width. A method stops
-    growing once one measurement takes longer than ``time_budget`` seconds or
-    the next one is predicted to (linear extrapolation from the last).
+    width. The measurements run from the smallest to the largest, every
+    method at one size before any at the next.
+
+    The budget is enforced before a measurement starts, not after: a
+    measurement is skipped when its time predicted by :func:`predict_time`
+    (from the same method's smaller sizes, or from ``reference_times``)
+    exceeds ``time_budget``, or would end the study past ``total_budget``.
+    A measurement without any earlier one to predict from (the first of a
+    method without a reference time) always runs.
 
     Parameters
     ----------
@@ -153,20 +209,31 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     sample_sizes : sequence of int, default=(1000, 3000, 10000, 30000, 100000)
     base_size : int, default=None
     time_budget : float, default=60.0
-        Seconds per measurement (fit plus classification).
+        Seconds allowed for one measurement (fit plus classification).
+    total_budget : float, default=None
+        Seconds allowed for the whole study (``None``: no limit).
+    reference_times : dict, default=None
+        Method name -> (training rows, seconds of fit plus classification)
+        measured elsewhere at the table's own width, e.g. the mean of the
+        cross-validation folds: the first prediction of each method.
     block : int, default=20
         See :func:`tile_rows`: the rows are shuffled in contiguous blocks of
         this length so that every size sees every class.
     random_state : int, default=0
     verbose : bool, default=True
         A progress line per measurement on stderr.
+    progress : object with an ``update(n)`` method, default=None
+        Told of every measurement, run or skipped (e.g. a ``tqdm`` bar).
 
     Returns
     -------
     scaling : pandas.DataFrame
         Columns ``study`` ("features" or "samples"), ``method``,
         ``n_features``, ``n_samples``, ``fit_time``, ``predict_time``,
-        ``status`` ("ok", "over budget", "skipped" or the error).
+        ``predicted_time`` (seconds predicted before it ran or was
+        skipped; NaN without a prediction), ``status`` ("ok", "over budget"
+        for one that ran longer than predicted and than ``time_budget``,
+        "skipped: ..." saying why, or the error).
 
     Examples
     --------
@@ -182,53 +249,101 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     y = np.asarray(y)
     seq = np.zeros(len(y), dtype=np.int64) if sequence_ids is None else np.asarray(sequence_ids)
     base = int(base_size or max(len(y) // 2, 2))
+    reference_times = dict(reference_times or {})
     rows = []
+    t_start = time.perf_counter()
+    width = max([20] + [len(m.name) for m in methods])
+    n_total = len(methods) * (len(feature_counts) + len(sample_sizes))
 
     def log(msg):
         if verbose:
             print(msg, file=sys.stderr, flush=True)
 
+    def budget_check(pred):
+        """Why a measurement predicted to take ``pred`` seconds is skipped, or ''."""
+        if pred is None:
+            return ""
+        if pred > time_budget:
+            return f"skipped: predicted {pred:.1f}s > budget {time_budget:g}s per measurement"
+        if total_budget is not None:
+            left = total_budget - (time.perf_counter() - t_start)
+            if pred > left:
+                return (f"skipped: predicted {pred:.1f}s > {max(left, 0):.0f}s left of the "
+                        f"{total_budget:g}s of the scaling study")
+        return ""
+
+    def measure(m, study, k, size, Xs, ys, ss, is_, pred, why=""):
+        row = {"study": study, "method": m.name, "n_features": int(k), "n_samples": int(size),
+               "fit_time": np.nan, "predict_time": np.nan,
+               "predicted_time": np.nan if pred is None else float(pred)}
+        why = why or budget_check(pred)
+        if why:
+            row["status"] = why
+        else:
+            try:
+                mk = m
+                if study == "features" and "build" in m.extra:
+                    with sklearn.config_context(enable_metadata_routing=True):
+                        mk = Method(m.name, m.extra["build"](int(k)), m.sequence, m.uses_input)
+                ft, pt = _time_one(mk, Xs, ys, ss, is_, size)
+                row.update(fit_time=ft, predict_time=pt,
+                           status="ok" if ft + pt <= time_budget else "over budget")
+            except Exception as exc:  # e.g. a class missing from a small sample: go on
+                row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
+        rows.append(row)
+        done = len(rows)
+        what = f"{k:>3} features" if study == "features" else f"{size:>7} rows"
+        log(f"[{done:>3}/{n_total}] scaling {study:<8} {m.name:<{width}} {what}: "
+            f"{row['status']} fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s "
+            f"({time.perf_counter() - t_start:.0f}s elapsed)")
+        if progress is not None:
+            progress.update(1)
+        return row
+
+    def total(row):
+        return row["fit_time"] + row["predict_time"] if row["status"] in ("ok", "over budget") \
+            else None
+
+    # features: every method at each width, narrowest first
     Xb, yb, sb, ib = tile_rows(X, y, seq, inp, 2 * base, block=block,
                                random_state=random_state)
     for m in methods:
         _warm_up(m, Xb if not m.uses_input else np.column_stack([Xb, ib]), yb, sb,
                  np.arange(base))
-        for k in feature_counts:
-            row = {"study": "features", "method": m.name, "n_features": int(k),
-                   "n_samples": base, "fit_time": np.nan, "predict_time": np.nan}
-            try:
-                mk = m
-                if "build" in m.extra:
-                    with sklearn.config_context(enable_metadata_routing=True):
-                        mk = Method(m.name, m.extra["build"](int(k)), m.sequence, m.uses_input)
-                ft, pt = _time_one(mk, replicate_features(Xb, k), yb, sb, ib, base)
-                row.update(fit_time=ft, predict_time=pt, status="ok")
-            except Exception as exc:
-                row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
-            rows.append(row)
-            log(f"scaling features {m.name:<20} {k:>3} features: {row['status']} "
-                f"fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s")
-        last = None
-        for size in sorted(sample_sizes):
-            row = {"study": "samples", "method": m.name, "n_features": int(X.shape[1]),
-                   "n_samples": int(size), "fit_time": np.nan, "predict_time": np.nan}
-            if last is not None and (last[1] > time_budget or
-                                     last[1] * size / last[0] > time_budget):
-                row["status"] = "skipped"
-                rows.append(row)
-                continue
-            Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, block=block,
-                                        random_state=random_state)
-            try:
-                ft, pt = _time_one(m, Xs, ys, ss, is_, size)
-                total = ft + pt
-                row.update(fit_time=ft, predict_time=pt,
-                           status="ok" if total <= time_budget else "over budget")
-                last = (size, total)
-            except Exception as exc:  # e.g. a class missing from a small sample: go on
-                row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
-            rows.append(row)
-            log(f"scaling samples  {m.name:<20} {size:>7} rows: {row['status']} "
-                f"fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s")
-    return pd.DataFrame(rows, columns=["study", "method", "n_features", "n_samples",
-                                       "fit_time", "predict_time", "status"])
+    feat_known = {m.name: [] for m in methods}   # (n_features, seconds) at base rows
+    for k in sorted(feature_counts):
+        for m in methods:
+            ref = reference_times.get(m.name)
+            known = feat_known[m.name]
+            if known:  # time grows about linearly with the width
+                k0, t0 = known[-1]
+                pred = t0 * max(k / k0, 1.0)
+            elif ref is not None:
+                pred = predict_time([ref], base) * max(k / X.shape[1], 1.0)
+            else:
+                pred = None
+            row = measure(m, "features", k, base, replicate_features(Xb, k), yb, sb, ib, pred)
+            if total(row) is not None:
+                known.append((k, total(row)))
+    # samples: every method at each size, smallest first
+    samp_known = {m.name: ([reference_times[m.name]] if m.name in reference_times else [])
+                  for m in methods}
+    stopped = set()
+    for size in sorted(sample_sizes):
+        Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, block=block,
+                                    random_state=random_state)
+        for m in methods:
+            pred = predict_time(samp_known[m.name], size)
+            why = ("skipped: a smaller size was already over the budget"
+                   if m.name in stopped else "")
+            row = measure(m, "samples", X.shape[1], size, Xs, ys, ss, is_, pred, why)
+            if total(row) is not None:
+                samp_known[m.name].append((size, total(row)))
+            if row["status"] == "over budget" or row["status"].startswith("skipped"):
+                stopped.add(m.name)
+    order = {m.name: i for i, m in enumerate(methods)}
+    df = pd.DataFrame(rows, columns=["study", "method", "n_features", "n_samples", "fit_time",
+                                     "predict_time", "predicted_time", "status"])
+    df["_o"] = df["method"].map(order)
+    df = df.sort_values(["study", "_o", "n_features", "n_samples"], kind="stable")
+    return df.drop(columns="_o").reset_index(drop=True)

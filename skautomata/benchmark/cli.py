@@ -2,7 +2,8 @@
 
 Examples
 --------
-Run the paper's comparison on the built-in orchard signal table::
+Run the paper's comparison on the built-in orchard signal table and the shared real
+sequences (wall-following, occupancy), each in its own folder of the report::
 
     skautomata benchmark --out report
 
@@ -14,12 +15,18 @@ On your own table (one row per time step, rows in time order per sequence)::
 from __future__ import annotations
 
 import argparse
+import inspect
+import os
+import re
+import shlex
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
-from ._data import UserDataError, check_table, decimate, load_default_table, read_csv_table
+from ._data import (BenchmarkData, UserDataError, check_table, decimate, load_default_table,
+                    read_csv_table)
 from ._methods import DEFAULT_METHODS
 
 #: Column roles of the built-in orchard table, tried in order.
@@ -30,6 +37,30 @@ _DEFAULT_ROLES = {"target": ("zone", "state", "target"),
 
 #: Finished tasks of a run in progress, in the report folder (removed once the report is written).
 CHECKPOINT_NAME = "partial-results.jsonl"
+
+#: List of the files a run wrote into the report folder, so that the next run removes them.
+MANIFEST_NAME = ".skautomata-report"
+
+#: Files that :func:`write_report` writes (reports of earlier versions have no manifest).
+_REPORT_FILES = ("summary.md", "results.csv", "results.json", "scaling.csv", "accuracy.png",
+                 "confusion_paper.png", "confusion_sequence.png", "timings.png", "scaling.png")
+
+#: Sub-folders of the default run: the orchard table and the shared real sequences.
+DATASET_FOLDERS = ("orchard", "wall_following", "occupancy")
+
+#: Real sequences of the default run: folder -> rows per block of the sequence protocol
+#: (at the recording's own time step; the blocks shrink with the rows when decimated).
+REAL_DATA = {"wall_following": 500, "occupancy": 1000}
+
+#: Rows kept of each table in the default run (every k-th row, a coarser time step), so that
+#: the main job fits a coffee break; ``--full`` keeps every row. The orchard keeps the paper's
+#: 2,281 frames (one tour in the paper; here every 6th frame of six tours).
+DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 5140}
+
+#: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
+_SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
+            "default": ([1000, 3000, 10000, 30000], 10.0, 60.0),
+            "full": ([1000, 3000, 10000, 30000, 100000], 60.0, None)}
 
 
 def _check_out_dir(path):
@@ -82,17 +113,27 @@ def build_parser():
     >>> args.quick, args.methods
     (True, ['svm_rbf', 'ghmm'])
     """
+    from skautomata import __version__
+
     parser = argparse.ArgumentParser(prog="skautomata", description=(
         "Stochastic-automaton classification with optimised signal quantisation."))
+    parser.add_argument("--version", action="version", version=f"skautomata {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     b = sub.add_parser("benchmark", help="compare the automaton with SVMs, AdaBoost, GHMM, ...",
                        description=(
                            "Compare methods under the paper's 5x2 random-sampling CV and a "
                            "sequence-aware 5x2 CV; write a report folder (summary.md, PNG "
                            "figures, results.csv/json). Default data: the built-in orchard "
-                           "signal table."))
+                           "signal table, then the real sequences of the data home "
+                           "(wall-following, occupancy) under the sequence-aware protocol, "
+                           "each in its own sub-folder; --data FILE.csv: only that table."))
     d = b.add_argument_group("data")
-    d.add_argument("--data", metavar="FILE.csv", help="your table (default: built-in orchard)")
+    d.add_argument("--data", metavar="FILE.csv",
+                   help="your table, then the only one compared (default: built-in orchard "
+                        "table and the real sequences)")
+    d.add_argument("--no-real-data", action="store_true",
+                   help="only the orchard table: leave out the wall-following and occupancy "
+                        "sequences")
     d.add_argument("--target", metavar="COL", help="column of state labels")
     d.add_argument("--sequence", metavar="COL",
                    help="column of sequence ids (default: one sequence in row order)")
@@ -105,7 +146,11 @@ def build_parser():
     d.add_argument("--drop", type=_str_list, default=[], metavar="C1,C2",
                    help="columns to ignore (e.g. a timestamp)")
     r = b.add_argument_group("run")
-    r.add_argument("--protocol", choices=("paper", "sequence", "both"), default="both")
+    r.add_argument("--protocol", choices=("paper", "sequence", "both"), default="both",
+                   help="paper: 5 x stratified random 2-fold CV as in the paper (optimistic: "
+                        "neighbouring frames on both sides); sequence: 5 x 2-fold over whole "
+                        "sequences (contiguous blocks when fewer than 6); both (default: "
+                        "%(default)s). The real sequences always use the sequence protocol")
     r.add_argument("--methods", type=_str_list, metavar="M1,M2",
                    help=f"built-ins: {', '.join(DEFAULT_METHODS)}; or a class path such as "
                         "sklearn.ensemble.RandomForestClassifier (default: all built-ins)")
@@ -113,22 +158,39 @@ def build_parser():
     r.add_argument("--features", type=_int_list, default=[5, 10, 15], metavar="5,10,15",
                    help="feature counts of the scaling study (signals replicated)")
     r.add_argument("--sizes", type=_int_list, metavar="N1,N2",
-                   help="sample counts of the scaling study (default 1000,...,100000; "
-                        "quick: 200,400,800)")
+                   help="sample counts of the scaling study (default 1000,3000,10000,30000; "
+                        "full: up to 100000; quick: 200,400,800)")
     r.add_argument("--time-budget", type=float, metavar="S",
-                   help="seconds per scaling measurement (default 60; quick: 5)")
+                   help="seconds allowed for one scaling measurement (default 10; full: 60; "
+                        "quick: 5): a measurement predicted from the smaller ones to take "
+                        "longer is skipped, not started")
+    r.add_argument("--scaling-budget", type=float, metavar="S",
+                   help="seconds allowed for the whole scaling study (default 60; full: no "
+                        "limit; quick: 30)")
     r.add_argument("--no-scaling", action="store_true", help="skip the scaling study")
     r.add_argument("--quick", action="store_true",
-                   help="at most 500 rows, small grids, small scaling study")
+                   help="at most 500 rows per table, small grids, small scaling study")
+    r.add_argument("--max-rows", type=int, metavar="N",
+                   help="keep every k-th row so that at most N rows remain per table "
+                        "(default: orchard 2281, the paper's frame count; wall-following "
+                        "2728; occupancy 5140; your --data table: all; quick: 500; full: all)")
+    r.add_argument("--full", action="store_true",
+                   help="the exhaustive run: full SVM grid searches, every row of the real "
+                        "sequences, scaling sizes up to 100000 at 60 s per measurement "
+                        "(half an hour and more on 2 cores)")
     r.add_argument("--seed", type=int, default=0, help="seed of splits and estimators")
-    r.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all CPUs)")
+    r.add_argument("--n-jobs", type=int, default=-1,
+                   help="joblib workers of the cross-validation (default: %(default)s, all "
+                        "CPUs; results are the same for every value)")
     r.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler, e.g. tcp://host:8786 (needs skautomata[distributed])")
     r.add_argument("--out", default="benchmark-report", metavar="DIR",
-                   help="report folder, checked before any work; finished tasks are kept in "
-                        f"DIR/{CHECKPOINT_NAME} as they come, so that a rerun with the same "
-                        "settings resumes an interrupted run")
-    r.add_argument("--quiet", action="store_true", help="no progress lines")
+                   help="report folder (default: %(default)s), checked before any work; the "
+                        "files of an earlier report there are removed first; finished tasks "
+                        f"are kept in {CHECKPOINT_NAME} files as they come, so that a rerun "
+                        "with the same settings resumes an interrupted run")
+    r.add_argument("--quiet", action="store_true",
+                   help="no progress bar or lines (warnings and the final table still shown)")
     return parser
 
 
@@ -188,75 +250,466 @@ def _still_level(data, still_value):
     return int(where[0]) if where.size else -1
 
 
+def _accepts(func, name):
+    """Whether ``func`` takes a keyword ``name`` (so that ``--full`` never breaks a call)."""
+    try:
+        return name in inspect.signature(func).parameters
+    except (TypeError, ValueError):  # pragma: no cover
+        return False
+
+
+def clear_report(out):
+    """Remove the files an earlier run of this tool wrote into ``out`` (not checkpoints).
+
+    The files listed in the folder's manifest (:data:`MANIFEST_NAME`) and, for
+    reports without one, the fixed names that :func:`write_report` writes, in
+    ``out`` and its data-set sub-folders. Other files are left alone, and so
+    are the ``partial-results.jsonl`` checkpoints: resuming is the one
+    legitimate reuse of a report folder.
+
+    Parameters
+    ----------
+    out : Path
+        The report folder.
+
+    Returns
+    -------
+    removed : list of Path
+        The files removed.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from skautomata.benchmark.cli import clear_report
+    >>> out = Path(tempfile.mkdtemp())
+    >>> _ = (out / "scaling.csv").write_text("old"), (out / "notes.txt").write_text("mine")
+    >>> [p.name for p in clear_report(out)], sorted(p.name for p in out.iterdir())
+    (['scaling.csv'], ['notes.txt'])
+    """
+    out = Path(out)
+    candidates = []
+    manifest = out / MANIFEST_NAME
+    if manifest.is_file():
+        for line in manifest.read_text().splitlines():
+            rel = Path(line.strip())
+            if line.strip() and not rel.is_absolute() and ".." not in rel.parts:
+                candidates.append(out / rel)
+        candidates.append(manifest)
+    for folder in [out] + [out / d for d in DATASET_FOLDERS]:
+        candidates += [folder / f for f in _REPORT_FILES]
+    removed = []
+    for path in dict.fromkeys(candidates):
+        if path.is_file() and path.name != CHECKPOINT_NAME:
+            path.unlink()
+            removed.append(path)
+    for d in DATASET_FOLDERS:
+        with_files = out / d
+        if with_files.is_dir() and not any(with_files.iterdir()):
+            with_files.rmdir()
+    return removed
+
+
+class _Console:
+    """Progress bar (tqdm, on a terminal), progress lines (otherwise) and warnings once each."""
+
+    def __init__(self, quiet):
+        self.quiet = quiet
+        self.bar_on = not quiet and sys.stderr.isatty()
+        self.bar = None
+        self.printed = set()
+        self.warnings = []
+
+    @property
+    def lines(self):
+        """Whether the one-line-per-task log is wanted (no bar, not quiet)."""
+        return not self.quiet and not self.bar_on
+
+    def start(self, total):
+        from tqdm.auto import tqdm
+
+        # smoothing=0: the time left from the average rate since the start, steadier
+        # than a moving average over tasks of very different lengths
+        self.bar = tqdm(total=total, disable=not self.bar_on, unit="task", smoothing=0.0,
+                        dynamic_ncols=True, file=sys.stderr, leave=True)
+        return self.bar
+
+    def phase(self, text):
+        if self.bar is not None and self.bar_on:
+            self.bar.set_description(text)
+        elif self.lines:
+            print(text, file=sys.stderr, flush=True)
+
+    def say(self, text):
+        """A line on stderr (unless quiet), without breaking the bar."""
+        if self.quiet:
+            return
+        self.write(text)
+
+    def write(self, text):
+        if self.bar is not None and self.bar_on:
+            self.bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def showwarning(self, message, category, filename, lineno, file=None, line=None):
+        """``warnings.showwarning``: one clean line per distinct message, even when quiet."""
+        text = str(message).strip().splitlines()
+        text = text[0] if text else category.__name__
+        key = re.sub(r"\d+(\.\d+)?", "#", text)  # "90% of ..." and "95% of ...": one warning
+        if key in self.printed:
+            return
+        self.printed.add(key)
+        self.warnings.append(text)
+        self.write(f"skautomata benchmark: warning: {text}")
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _real_data(name, args):
+    """A shared real sequence as :class:`BenchmarkData`, or ``(None, reason)``."""
+    import numpy as np
+
+    from skautomata.datasets import get_data_home
+
+    from ._protocols import fixed_size_blocks
+
+    block = REAL_DATA[name]
+    try:
+        if name == "wall_following":
+            from skautomata.datasets import load_wall_following
+
+            b = load_wall_following()
+            X, y, files = b.data, np.asarray(b.target).astype(str), None
+            what = "UCI wall-following robot (24 ultrasonic ranges, 4 actions)"
+        else:
+            from skautomata.datasets import load_occupancy
+
+            b = load_occupancy(subset="all")
+            X, y, files = b.data, b.target, b.sequence_ids
+            what = ("UCI occupancy detection (5 signals, occupied or not; the three files as "
+                    "separate recordings)")
+    except (ValueError, OSError) as exc:  # absent and not downloadable (offline), unreadable
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        return None, f"{name} skipped: not available in {get_data_home()} ({first[:200]})"
+    n = len(y)
+    X = np.asarray(X, dtype=float)
+    step = 1
+    max_rows = _max_rows(args, name)
+    if max_rows is not None and n > max_rows:
+        step = int(np.ceil(n / max_rows))  # every step-th row: a coarser time step
+        keep = np.arange(0, n, step)
+        X, y, files = X[keep], y[keep], None if files is None else files[keep]
+    block = max(2, block // step)
+    blocks = fixed_size_blocks(len(y), block, sequence_ids=files)
+    rows = f"{len(y):,} rows" + (f" (every {step}th of {n:,})" if step > 1 else "")
+    data = BenchmarkData(X=X, y=y, sequence_ids=blocks, input_values=None,
+                         feature_names=list(b.feature_names),
+                         name=f"{what}: {rows}, contiguous blocks of {block} rows as sequences")
+    return data, ""
+
+
+def _max_rows(args, name):
+    """Rows kept of data set ``name`` (``None``: all): --max-rows, quick 500, full all, else
+    :data:`DEFAULT_MAX_ROWS` (a user's table: all)."""
+    if args.max_rows is not None:
+        return args.max_rows
+    if args.quick:
+        return 500
+    if args.full:
+        return None
+    return DEFAULT_MAX_ROWS.get(name)
+
+
+def _orchard_or_user_data(args):
+    if args.data is None:
+        return _default_data(args)
+    if args.target is None:
+        raise UserDataError("--data needs --target COL (the column of state labels)")
+    return read_csv_table(args.data, target=args.target, sequence=args.sequence,
+                          input=args.input, columns=args.columns, drop=args.drop)
+
+
+def _method_names(args, data, still_level, full):
+    """Methods that apply to ``data`` (built-ins needing an absent input column dropped)."""
+    import numpy as np
+
+    from ._methods import make_methods
+
+    kwargs = dict(classes=np.unique(data.y), n_signals=data.X.shape[1],
+                  n_inputs=0 if data.input_values is None else len(np.unique(data.input_values)),
+                  still_level=still_level, has_nan=bool(np.isnan(data.X).any()),
+                  quick=args.quick, random_state=args.seed)
+    if _accepts(make_methods, "full"):
+        kwargs["full"] = full
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        methods = make_methods(args.methods, **kwargs)
+    return methods, kwargs
+
+
 def _run(args):
     from ._report import write_report
     from ._runner import run_benchmark
     from ._scaling import run_scaling
 
+    t_wall = time.perf_counter()
+    load_start = _load()
     out = _check_out_dir(args.out)
-    if args.data is None:
-        data = _default_data(args)
-    else:
-        if args.target is None:
-            raise UserDataError("--data needs --target COL (the column of state labels)")
-        data = read_csv_table(args.data, target=args.target, sequence=args.sequence,
-                              input=args.input, columns=args.columns, drop=args.drop)
     if args.repeats < 1:
         raise UserDataError("--repeats must be at least 1")
-    still_value = _still_value(args, data)
-    if args.quick:
-        data = decimate(data, 500, still=still_value)
-    still_level = _still_level(data, still_value)
-    t0 = time.perf_counter()
-    try:
-        result = run_benchmark(data.X, data.y, data.sequence_ids, input_values=data.input_values,
-                               methods=args.methods, protocol=args.protocol,
-                               n_repeats=args.repeats, quick=args.quick,
-                               random_state=args.seed, n_jobs=args.n_jobs,
-                               scheduler=args.scheduler, verbose=not args.quiet,
-                               still_level=still_level, data_name=data.name,
-                               checkpoint=out / CHECKPOINT_NAME)
-    except ValueError as exc:  # unknown method names, a checkpoint of other settings, ...
-        raise UserDataError(str(exc).splitlines()[0]) from None
-    except ImportError as exc:  # --scheduler without the optional extra
-        raise UserDataError(str(exc).splitlines()[0]) from None
-    except (OSError, TimeoutError) as exc:
-        if args.scheduler is None:
-            raise
-        raise UserDataError(f"cannot use the Dask scheduler {args.scheduler!r}: "
-                            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
-                            ) from None
-    if not args.no_scaling:
-        import numpy as np
-
-        from ._methods import make_methods
-
-        sizes = args.sizes or ([200, 400, 800] if args.quick else
-                               [1000, 3000, 10000, 30000, 100000])
-        budget = args.time_budget or (5.0 if args.quick else 60.0)
-        inp = None
-        if data.input_values is not None:
-            inp = np.unique(data.input_values, return_inverse=True)[1].astype(float)
-        methods = make_methods(args.methods, classes=np.unique(data.y),
-                               n_signals=data.X.shape[1],
-                               n_inputs=0 if inp is None else int(inp.max()) + 1,
-                               still_level=still_level, has_nan=bool(np.isnan(data.X).any()),
-                               quick=args.quick, random_state=args.seed)
-        result.scaling = run_scaling(methods, data.X, data.y, data.sequence_ids, inp,
-                                     feature_counts=args.features, sample_sizes=sizes,
-                                     time_budget=budget, random_state=args.seed,
-                                     verbose=not args.quiet)
-    paths = write_report(result, out)
-    (out / CHECKPOINT_NAME).unlink(missing_ok=True)  # everything is in results.json now
-    if not args.quiet:
-        print(f"report written to {paths['summary.md'].parent} "
-              f"({time.perf_counter() - t0:.0f}s)", file=sys.stderr)
-        summ = result.summary()
-        for (p, m), row in summ.iterrows():
-            print(f"{p:<8} {m:<20} accuracy {row['accuracy_mean']:.3f} ± "
-                  f"{row['accuracy_std']:.3f}  fit {row['fit_time_mean']:.3f}s  "
-                  f"predict {row['predict_time_mean']:.3f}s")
+    if args.full and args.quick:
+        raise UserDataError("--full and --quick exclude each other")
+    if args.max_rows is not None and args.max_rows < 4:
+        raise UserDataError("--max-rows must be at least 4")
+    # the data sets: (folder or None for the report's top level, data, protocol, still value)
+    jobs, notes = [], []
+    main_data = _orchard_or_user_data(args)
+    still_value = _still_value(args, main_data)
+    cap = _max_rows(args, "orchard" if args.data is None else None)
+    if cap is not None:
+        main_data = decimate(main_data, cap, still=still_value)
+    own = args.data is not None or args.no_real_data
+    jobs.append((None if own else "orchard", main_data, args.protocol, still_value))
+    if not own:
+        for name in REAL_DATA:
+            data, why = _real_data(name, args)
+            if data is None:
+                notes.append(why)
+            else:
+                jobs.append((name, data, "sequence", None))
+    console = _Console(args.quiet)
+    mode = "quick" if args.quick else "full" if args.full else "default"
+    sizes_d, budget_d, total_d = _SCALING[mode]
+    sizes = args.sizes or sizes_d
+    budget = args.time_budget or budget_d
+    total_budget = args.scaling_budget if args.scaling_budget is not None else total_d
+    plans, n_tasks = [], 0
+    for folder, data, protocol, still in jobs:
+        still_level = _still_level(data, still)
+        try:
+            methods, mkw = _method_names(args, data, still_level, args.full)
+        except ValueError as exc:  # unknown method names, not a classifier, ...
+            raise UserDataError(str(exc).splitlines()[0]) from None
+        n_splits = 2 * args.repeats * (2 if protocol == "both" else 1)
+        n_tasks += len(methods) * n_splits
+        plans.append((folder, data, protocol, still_level, methods, mkw))
+    n_scaling = 0 if args.no_scaling else len(plans[0][4]) * (len(args.features) + len(sizes))
+    removed = clear_report(out)  # only once the data and methods are known to be good
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = console.showwarning
+        bar = console.start(n_tasks + n_scaling)
+        try:
+            for why in notes:
+                console.write(f"skautomata benchmark: note: {why}")
+            if removed:
+                console.say(f"removed {len(removed)} files of an earlier report in {out}")
+            results = _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling,
+                                sizes, budget, total_budget)
+        finally:
+            console.close()
+    paths = {}
+    for (folder, *_), result in zip(plans, results):
+        where = out if folder is None else out / folder
+        paths[folder] = write_report(result, where)
+    written = [p for ps in paths.values() for p in ps.values()]
+    index = None
+    if plans[0][0] is not None:
+        index = out / "summary.md"
+        index.write_text(index_summary(plans, results, notes, console.warnings,
+                                       time.perf_counter() - t_wall, load_start, _load(),
+                                       mode, args) + "\n")
+        written.append(index)
+    (out / MANIFEST_NAME).write_text(
+        "\n".join(sorted(str(p.relative_to(out)) for p in written)) + "\n")
+    for folder, *_ in plans:  # everything is in results.json now
+        (out if folder is None else out / folder).joinpath(CHECKPOINT_NAME).unlink(
+            missing_ok=True)
+    elapsed = time.perf_counter() - t_wall
+    first = index if index is not None else paths[None]["summary.md"]
+    print(_final_table(plans, results, elapsed, first))
     return 0
+
+
+def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes, budget,
+              total_budget):
+    """Cross-validation of every data set, then the scaling study on the first."""
+    import numpy as np
+
+    results = []
+    for k, (folder, data, protocol, still_level, methods, mkw) in enumerate(plans):
+        where = out if folder is None else out / folder
+        where.mkdir(parents=True, exist_ok=True)
+        label = folder or Path(data.name).name
+        console.phase(f"{label}: cross-validation")
+        specs = args.methods
+        if folder not in (None, "orchard"):  # only the methods that apply to this data set
+            built = {m.name for m in methods}
+            specs = [m for m in (args.methods or DEFAULT_METHODS)
+                     if m not in DEFAULT_METHODS or m in built]
+        kwargs = dict(input_values=data.input_values, methods=specs,
+                      protocol=protocol, n_repeats=args.repeats, quick=args.quick,
+                      random_state=args.seed, n_jobs=args.n_jobs, scheduler=args.scheduler,
+                      verbose=console.lines, still_level=still_level, data_name=data.name,
+                      checkpoint=where / CHECKPOINT_NAME)
+        if _accepts(run_benchmark, "full"):
+            kwargs["full"] = args.full
+        if _accepts(run_benchmark, "progress"):
+            kwargs["progress"] = bar
+        try:
+            result = run_benchmark(data.X, data.y, data.sequence_ids, **kwargs)
+        except ValueError as exc:  # unknown method names, a checkpoint of other settings, ...
+            raise UserDataError(str(exc).splitlines()[0]) from None
+        except ImportError as exc:  # --scheduler without the optional extra
+            raise UserDataError(str(exc).splitlines()[0]) from None
+        except (OSError, TimeoutError) as exc:
+            if args.scheduler is None:
+                raise
+            raise UserDataError(f"cannot use the Dask scheduler {args.scheduler!r}: "
+                                f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                                ) from None
+        results.append(result)
+        if k == 0 and not args.no_scaling:
+            console.phase(f"{label}: scaling study")
+            inp = None
+            if data.input_values is not None:
+                inp = np.unique(data.input_values, return_inverse=True)[1].astype(float)
+            ok = result.folds[result.folds["error"] == ""]
+            first = ok[ok["protocol"] == ok["protocol"].iloc[0]] if len(ok) else ok
+            ref = {m: (int(g["n_train"].mean()), float((g["fit_time"] + g["predict_time"])
+                                                         .mean()))
+                   for m, g in first.groupby("method")}
+            base = None if args.full else min(len(data.y) // 2, 1141)
+            result.scaling = run_scaling(methods, data.X, data.y, data.sequence_ids, inp,
+                                         feature_counts=args.features, sample_sizes=sizes,
+                                         base_size=base, time_budget=budget,
+                                         total_budget=total_budget, reference_times=ref,
+                                         random_state=args.seed, verbose=console.lines,
+                                         progress=bar)
+            result.meta["scaling_budget"] = {"per_measurement_s": budget,
+                                             "study_s": total_budget}
+            for _, row in result.scaling.iterrows():
+                if str(row["status"]).startswith(("skipped", "over budget")):
+                    console.say(f"scaling: {row['method']} at {row['n_samples']} rows x "
+                                f"{row['n_features']} features {row['status']}")
+    return results
+
+
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except (OSError, AttributeError):  # pragma: no cover - not on every platform
+        return float("nan")
+
+
+def _fmt_acc(summ, protocol, method):
+    try:
+        row = summ.loc[(protocol, method)]
+    except KeyError:
+        return "n/a"
+    return f"{row['accuracy_mean']:.3f} ± {row['accuracy_std']:.3f}"
+
+
+def index_summary(plans, results, notes, warning_lines, elapsed, load_start, load_end, mode,
+                  args):
+    """The top-level ``summary.md`` of a run over several data sets: links and headline tables.
+
+    Parameters
+    ----------
+    plans : list of tuple
+        ``(folder, data, protocol, still_level, methods, make_methods kwargs)`` per data set.
+    results : list of BenchmarkResult
+        One per data set, same order.
+    notes : list of str
+        Data sets left out, and why.
+    warning_lines : list of str
+        Warnings printed during the run.
+    elapsed : float
+        Wall time of the run in seconds.
+    load_start, load_end : float
+        One-minute load average of the machine at the start and the end.
+    mode : str
+        ``"default"``, ``"full"`` or ``"quick"``.
+    args : argparse.Namespace
+        The command line.
+
+    Returns
+    -------
+    text : str
+        Markdown.
+    """
+    import joblib
+
+    lines = ["# skautomata benchmark", "",
+             f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+             f"{mode} run, {elapsed / 60:.1f} min wall time on {joblib.cpu_count()} CPUs "
+             f"(n_jobs={args.n_jobs}; load average {load_start:.1f} at the start, "
+             f"{load_end:.1f} at the end).", "",
+             "One folder per data set, each with its own `summary.md` (tables, significance "
+             "tests, findings), figures and raw results:", ""]
+    for (folder, data, protocol, *_), res in zip(plans, results):
+        lines.append(f"* [{folder}]({folder}/summary.md): {data.name}; protocol "
+                     f"{'paper and sequence' if protocol == 'both' else protocol}")
+    for note in notes:
+        lines.append(f"* {note}")
+    if mode == "quick":
+        lines += ["", "Quick run: every table decimated to about 500 rows and small grids; "
+                      "the verdicts in the folders rest on these few rows."]
+    for (folder, data, protocol, *_), res in zip(plans, results):
+        summ = res.summary()
+        protos = list(dict.fromkeys(summ.index.get_level_values(0))) if len(summ) else []
+        lines += ["", f"## {folder}", "", f"{data.name}. Accuracy, mean ± std over the folds "
+                  f"([details]({folder}/summary.md)):", ""]
+        lines.append("| method | " + " | ".join(f"{p} protocol" for p in protos) + " |")
+        lines.append("|---|" + "---|" * len(protos))
+        for m in res.methods:
+            lines.append(f"| {m} | " + " | ".join(_fmt_acc(summ, p, m) for p in protos) + " |")
+        if res.scaling is not None:
+            sk = res.scaling[~res.scaling["status"].isin(["ok"])]
+            budget = res.meta.get("scaling_budget", {})
+            lines += ["", f"Scaling study ([scaling.csv]({folder}/scaling.csv)): budget "
+                          f"{budget.get('per_measurement_s', float('nan')):g} s per "
+                          "measurement" + (f", {budget['study_s']:g} s in all"
+                                           if budget.get("study_s") else "")
+                      + "; a measurement predicted from the smaller ones to exceed it is "
+                        "skipped before it starts."]
+            if len(sk):
+                lines += ["", "| method | study | features | rows | status |",
+                          "|---|---|---|---|---|"]
+                for _, r in sk.iterrows():
+                    lines.append(f"| {r['method']} | {r['study']} | {r['n_features']} | "
+                                 f"{r['n_samples']} | {r['status']} |")
+            else:
+                lines.append("Every measurement ran.")
+    if warning_lines:
+        lines += ["", "## Warnings", ""] + [f"* {w}" for w in warning_lines]
+    lines += ["", f"Command: `skautomata {shlex.join(sys.argv[1:]) if sys.argv[1:] else ''}`"
+              .rstrip()]
+    return "\n".join(lines)
+
+
+def _final_table(plans, results, elapsed, first):
+    """The stdout table: one line per (data set, protocol, method), columns aligned."""
+    rows = []
+    for (folder, *_), res in zip(plans, results):
+        for (p, m), r in res.summary().iterrows():
+            rows.append((folder or "", p, m, f"{r['accuracy_mean']:.3f} ± {r['accuracy_std']:.3f}",
+                         f"{r['fit_time_mean']:.3f}s", f"{r['predict_time_mean']:.3f}s"))
+    head = ("data", "protocol", "method", "accuracy", "fit", "predict")
+    keep = [i for i in range(6) if i != 0 or any(r[0] for r in rows)]
+    table = [tuple(r[i] for i in keep) for r in [head] + rows]
+    widths = [max(len(r[c]) for r in table) for c in range(len(keep))]
+    right = {3, 4, 5}
+    out = []
+    for r in table:
+        cells = [r[c].rjust(widths[c]) if keep[c] in right else r[c].ljust(widths[c])
+                 for c in range(len(keep))]
+        out.append("  ".join(cells).rstrip())
+    out.append(f"report: {first} ({elapsed:.0f}s)")
+    return "\n".join(out)
 
 
 def main(argv=None):

@@ -29,7 +29,8 @@ def test_budget_stops_growth():
     df = run_scaling(make_methods(["adaboost"]), X, y, feature_counts=(2,),
                      sample_sizes=(100, 200, 400), time_budget=0.0, verbose=False)
     samples = df[df["study"] == "samples"]
-    assert samples["status"].tolist() == ["over budget", "skipped", "skipped"]
+    status = samples["status"].tolist()
+    assert status[0] == "over budget" and all(s.startswith("skipped: ") for s in status[1:])
     assert samples["fit_time"].notna().tolist() == [True, False, False]
 
 

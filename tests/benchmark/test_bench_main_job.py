@@ -1,0 +1,205 @@
+"""The main job (issue 10): the default run's layout, progress, budget, stale outputs, messages."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import skautomata
+from skautomata.benchmark import make_methods, run_benchmark, run_scaling
+from skautomata.benchmark.cli import (CHECKPOINT_NAME, MANIFEST_NAME, build_parser, clear_report,
+                                      main)
+from skautomata.datasets import make_quantisation_demo
+from skautomata.datasets._paths import shared_data_dir
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory):
+    frame = make_quantisation_demo(400, random_state=0, return_X_y=False, as_frame=True).frame
+    frame["tour"] = np.repeat(["a", "b", "c", "d"], 100)
+    path = tmp_path_factory.mktemp("data") / "table.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
+def _run(table, out, *extra):
+    return main(["benchmark", "--data", str(table), "--target", "state", "--sequence", "tour",
+                 "--quick", "--repeats", "1", "--n-jobs", "1", "--out", str(out), *extra])
+
+
+class _Counter:
+    def __init__(self):
+        self.n = 0
+
+    def update(self, n=1):
+        self.n += n
+
+
+def test_version_and_help_defaults(capsys):
+    with pytest.raises(SystemExit) as info:
+        build_parser().parse_args(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"skautomata {skautomata.__version__}"
+    text = build_parser()._subparsers._group_actions[0].choices["benchmark"].format_help()
+    text = " ".join(text.split())
+    assert "(default: benchmark-report)" in text and "(default: both)" in text
+    assert "paper: 5 x stratified random 2-fold" in text and "--full" in text
+    assert "default: -1, all CPUs" in text
+
+
+def test_defaults_of_the_main_job():
+    args = build_parser().parse_args(["benchmark"])
+    assert args.n_jobs == -1 and not args.full and args.protocol == "both"
+
+
+def test_a_second_run_leaves_no_stale_output_and_keeps_other_files(table, tmp_path, capsys):
+    out = tmp_path / "r"
+    assert _run(table, out, "--methods", "adaboost", "--features", "2", "--sizes", "100",
+                "--quiet") == 0
+    assert (out / "scaling.csv").is_file() and (out / "scaling.png").is_file()
+    (out / "my-notes.txt").write_text("mine")
+    assert _run(table, out, "--methods", "adaboost", "--no-scaling", "--quiet") == 0
+    assert not (out / "scaling.csv").exists() and not (out / "scaling.png").exists()
+    assert (out / "my-notes.txt").read_text() == "mine"
+    assert (out / "summary.md").is_file() and (out / MANIFEST_NAME).is_file()
+    assert not (out / CHECKPOINT_NAME).exists()
+
+
+def test_clearing_keeps_the_checkpoint_so_that_a_run_resumes(table, tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    for name in ("summary.md", "scaling.csv", "accuracy.png", CHECKPOINT_NAME):
+        (out / name).write_text("x")
+    (out / "orchard").mkdir()
+    (out / "orchard" / "results.json").write_text("{}")
+    removed = clear_report(out)
+    assert sorted(p.name for p in removed) == ["accuracy.png", "results.json", "scaling.csv",
+                                               "summary.md"]
+    assert (out / CHECKPOINT_NAME).exists() and not (out / "orchard").exists()
+
+
+def test_interrupted_run_resumes_after_clearing(table, tmp_path, capsys):
+    out = tmp_path / "r"
+    assert _run(table, out, "--methods", "adaboost,hgb", "--no-scaling", "--quiet") == 0
+    # a run killed after its first tasks: keep them in the checkpoint, remove the rest
+    first = pd.read_csv(out / "results.csv")
+    capsys.readouterr()
+    from skautomata.benchmark import _runner
+
+    seen = []
+    original = _runner._run_one
+    try:
+        def stop_after_two(*a, **k):
+            if len(seen) == 2:
+                raise KeyboardInterrupt
+            seen.append(1)
+            return original(*a, **k)
+        _runner._run_one = stop_after_two
+        with pytest.raises(KeyboardInterrupt):
+            _run(table, out, "--methods", "adaboost,hgb", "--no-scaling")
+    finally:
+        _runner._run_one = original
+    assert (out / CHECKPOINT_NAME).is_file() and not (out / "results.csv").exists()
+    capsys.readouterr()
+    assert _run(table, out, "--methods", "adaboost,hgb", "--no-scaling") == 0
+    assert "resuming: 2 of 8 tasks already finished" in capsys.readouterr().err
+    again = pd.read_csv(out / "results.csv")
+    pd.testing.assert_frame_equal(first.drop(columns=["fit_time", "predict_time"]),
+                                  again.drop(columns=["fit_time", "predict_time"]))
+
+
+def test_warnings_are_one_clean_line_once_even_when_quiet(table, tmp_path, capsys):
+    assert _run(table, tmp_path / "r", "--methods", "automaton_topology,adaboost",
+                "--features", "2", "--sizes", "100", "--quiet") == 0
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if "automaton_topology skipped" in ln]
+    assert lines == ["skautomata benchmark: warning: method automaton_topology skipped: "
+                     "needs an input column (--input)"]
+    assert "warnings.warn" not in err and "UserWarning" not in err
+
+
+def test_stdout_table_is_aligned_for_long_method_names(table, tmp_path, capsys):
+    assert _run(table, tmp_path / "r", "--methods",
+                "sklearn.ensemble.RandomForestClassifier,adaboost", "--no-scaling",
+                "--quiet") == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = [ln for ln in out if "±" in ln]
+    assert len(rows) == 4 and any("RandomForestClassifier" in r for r in rows)
+    assert len({r.index("±") for r in rows}) == 1
+    assert out[0].split()[:3] == ["protocol", "method", "accuracy"]
+
+
+def test_lines_not_bar_when_stderr_is_not_a_terminal(table, tmp_path, capsys):
+    assert _run(table, tmp_path / "r", "--methods", "adaboost", "--features", "2",
+                "--sizes", "100,200") == 0
+    err = capsys.readouterr().err
+    assert "\r" not in err  # no progress bar drawn
+    assert re.search(r"\[\s*4/4\] sequence", err)
+    assert re.search(r"\[\s*3/3\] scaling samples", err)
+
+
+def test_csv_errors_name_the_line_of_the_file(tmp_path, capsys):
+    csv = tmp_path / "t.csv"
+    csv.write_text("a,z\n0.1,x\n0.2,x\noops,y\n0.4,y\n")
+    assert main(["benchmark", "--data", str(csv), "--target", "z", "--out",
+                 str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "line 4 of the file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_progress_counts_every_task_and_measurement():
+    X, y = make_quantisation_demo(200, random_state=0)
+    bar = _Counter()
+    run_benchmark(X, y, methods=["adaboost"], n_repeats=1, protocol="both", verbose=False,
+                  progress=bar)
+    assert bar.n == 4
+    run_scaling(make_methods(["adaboost"]), X, y, feature_counts=(2, 4), sample_sizes=(50, 100),
+                verbose=False, progress=bar)
+    assert bar.n == 8
+
+
+def test_scaling_budget_is_enforced_before_a_measurement_starts():
+    X, y = make_quantisation_demo(300, random_state=0)
+    methods = make_methods(["adaboost", "hgb"], quick=True)
+    # a reference time far over the budget: adaboost never starts; hgb has none and runs
+    df = run_scaling(methods, X, y, feature_counts=(2,), sample_sizes=(100, 200),
+                     time_budget=5.0, reference_times={"adaboost": (150, 500.0)},
+                     verbose=False)
+    ada = df[df["method"] == "adaboost"]
+    assert ada["fit_time"].isna().all()
+    assert ada["status"].iloc[0].startswith("skipped: predicted")
+    assert all(s.startswith("skipped: ") for s in ada["status"])
+    assert (df.loc[df["method"] == "hgb", "status"] == "ok").all()
+    # no time left for the study: everything with a prediction is skipped
+    df = run_scaling(methods, X, y, feature_counts=(2,), sample_sizes=(100, 200),
+                     time_budget=60.0, total_budget=0.0, verbose=False)
+    later = df[df["predicted_time"].notna()]
+    assert len(later) and all("of the 0s of the scaling study" in s for s in later["status"])
+
+
+def test_default_run_reports_every_data_set_in_its_own_folder(tmp_path, capsys):
+    if not (shared_data_dir() / "occupancy").is_dir():
+        pytest.skip("offline copy of the real data not available")
+    out = tmp_path / "r"
+    assert main(["benchmark", "--quick", "--repeats", "1", "--methods", "adaboost,hgb",
+                 "--no-scaling", "--n-jobs", "1", "--quiet", "--out", str(out)]) == 0
+    for folder in ("orchard", "wall_following", "occupancy"):
+        assert (out / folder / "summary.md").is_file(), folder
+    top = (out / "summary.md").read_text()
+    for folder in ("orchard", "wall_following", "occupancy"):
+        assert f"[{folder}]({folder}/summary.md)" in top
+    assert "load average" in top and "about 500 rows" in top
+    occ = pd.read_csv(out / "occupancy" / "results.csv")
+    assert set(occ["protocol"]) == {"sequence"}
+    assert "data" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_real_data_absent_is_a_note_not_an_error(tmp_path, monkeypatch, capsys):
+    from skautomata.benchmark import cli
+
+    monkeypatch.setenv("SKAUTOMATA_DATA", str(tmp_path / "empty"))
+    monkeypatch.setenv("SKAUTOMATA_DATA_URL", "http://127.0.0.1:9")  # nothing listens there
+    args = build_parser().parse_args(["benchmark", "--quick"])
+    data, why = cli._real_data("occupancy", args)
+    assert data is None and why.startswith("occupancy skipped: not available in")
