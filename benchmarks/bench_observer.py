@@ -1,13 +1,15 @@
 """Observer throughput against hmmlearn, and fit/predict time against AdaBoost and an RBF SVC.
 
-Run: python benchmarks/bench_observer.py [--steps 1000000] [--repeats 5]
+Run: python benchmarks/bench_observer.py [--steps 1000000] [--repeats 5] [--states 2,4,8,16]
 
-1. One 4-state automaton whose L factorises (independent outputs, one output
-   column of 8 levels, no inputs) is copied into hmmlearn's CategoricalHMM.
-   On the same 1,000,000-step sequence we time our causal filter
-   (``predict_proba``, everything included: validation, symbol encoding,
-   compiled forward pass) against hmmlearn's compiled forward pass
-   (``CategoricalHMM.score``). Target: at least 10x hmmlearn's throughput.
+1. For 2, 4, 8 and 16 states, an automaton whose L factorises (independent
+   outputs, one output column of 16 symbols) is copied into hmmlearn's
+   CategoricalHMM; the joint automaton (the paper's, two 4-level columns of
+   the same symbols) runs on the same data. On one 1,000,000-step sequence
+   we time our causal filter (``predict_proba``, everything included:
+   validation, symbol encoding, compiled forward pass), smoother and Viterbi
+   against hmmlearn's ``score``, ``predict_proba`` and ``decode``.
+   Targets at 4 states: filter >= 10x, smoother and Viterbi >= 5x.
 2. Quantiser + automaton fit and predict on 1,141 x 5 samples (the paper's
    fold size) next to AdaBoost with 10 stumps and an RBF SVC.
    Target: faster than both at fit and at predict.
@@ -42,30 +44,54 @@ def median_time(fn, repeats):
     return float(np.median(times))
 
 
-def observer_throughput(n_steps, repeats, rng):
-    reference = CategoricalHMM(n_components=4, n_features=8, random_state=0)
-    reference.startprob_ = np.full(4, 0.25)
-    reference.transmat_ = 0.9 * np.eye(4) + 0.025
-    reference.emissionprob_ = rng.dirichlet(np.ones(8), size=4)
-    X_train, y_train = reference.sample(20000, random_state=1)
-    automaton = StochasticAutomatonClassifier(output_model="independent",
-                                              output_weight=1.0).fit(X_train, y_train)
-    R = len(automaton.output_values_[0])
-    hmm = CategoricalHMM(n_components=4, n_features=R + 1)
-    hmm.startprob_ = automaton.initial_distribution_
-    hmm.transmat_ = automaton.transition_matrix_[0]
-    hmm.emissionprob_ = automaton.emission_probabilities_[0].T
-    X, _ = reference.sample(n_steps, random_state=2)
+def _models(n_states, rng, n_train=20000):
+    """A sticky chain with two 4-level output columns, its two automata and hmmlearn's copy.
 
-    ours = median_time(lambda: automaton.predict_proba(X), repeats)
-    theirs = median_time(lambda: hmm.score(X), repeats)
-    # same model, same numbers: the filtered log-likelihood equals hmmlearn's score
-    assert np.isclose(automaton.score_samples(X[:5000]).sum(), hmm.score(X[:5000]))
-    print(f"observer, {n_steps:,} steps, 4 states:")
-    print(f"  skautomata predict_proba  {ours * 1e3:8.1f} ms  {n_steps / ours / 1e6:7.1f} M steps/s")
-    print(f"  hmmlearn score (forward)  {theirs * 1e3:8.1f} ms  {n_steps / theirs / 1e6:7.1f} M steps/s")
-    print(f"  throughput ratio          {theirs / ours:8.1f} x   (target >= 10)")
-    return theirs / ours
+    hmmlearn's CategoricalHMM gets the independent automaton's parameters over
+    the joint symbols (one output column of 16 values), so both libraries run
+    the same arithmetic per step; the joint automaton is timed on the same data.
+    """
+    reference = CategoricalHMM(n_components=n_states, n_features=16, random_state=0)
+    reference.startprob_ = np.full(n_states, 1 / n_states)
+    reference.transmat_ = 0.9 * np.eye(n_states) + 0.1 / n_states
+    reference.emissionprob_ = rng.dirichlet(np.ones(16), size=n_states)
+    symbols, y = reference.sample(n_train, random_state=1)
+    one = StochasticAutomatonClassifier(output_model="independent",
+                                        output_weight=1.0).fit(symbols, y)
+    joint = StochasticAutomatonClassifier(output_model="joint", output_weight=1.0)
+    joint.fit(np.column_stack([symbols[:, 0] // 4, symbols[:, 0] % 4]), y)
+    hmm = CategoricalHMM(n_components=n_states, n_features=len(one.output_values_[0]) + 1)
+    hmm.startprob_ = one.initial_distribution_
+    hmm.transmat_ = one.transition_matrix_[0]
+    hmm.emissionprob_ = one.emission_probabilities_[0].T
+    return reference, one, joint, hmm
+
+
+def observer_throughput(n_steps, repeats, rng, states=(2, 4, 8, 16)):
+    """Filter, smoother and Viterbi against hmmlearn, both output models, several state counts."""
+    print(f"observer, {n_steps:,} steps (median of {repeats}); ratio = hmmlearn time / ours")
+    print(f"  {'states':>6} {'model':11} {'filter':>9} {'ratio':>6} {'smoother':>9} {'ratio':>6} "
+          f"{'Viterbi':>9} {'ratio':>6}   hmmlearn score / predict_proba / decode")
+    ratios = {}
+    for n_states in states:
+        reference, one, joint, hmm = _models(n_states, rng)
+        X, _ = reference.sample(n_steps, random_state=2)
+        assert np.isclose(one.score_samples(X[:5000]).sum(), hmm.score(X[:5000]))
+        theirs = [median_time(lambda: hmm.score(X), repeats),
+                  median_time(lambda: hmm.predict_proba(X), max(1, repeats // 2)),
+                  median_time(lambda: hmm.decode(X), max(1, repeats // 2))]
+        X_joint = np.column_stack([X[:, 0] // 4, X[:, 0] % 4])
+        for name, model, data in (("independent", one, X), ("joint", joint, X_joint)):
+            ours = [median_time(lambda: model.predict_proba(data), repeats),
+                    median_time(lambda: model.predict_proba_smoothed(data), max(1, repeats // 2)),
+                    median_time(lambda: model.predict_viterbi(data), max(1, repeats // 2))]
+            r = [t / o for t, o in zip(theirs, ours)]
+            ratios[(n_states, name)] = r
+            print(f"  {n_states:>6} {name:11} {ours[0] * 1e3:7.1f}ms {r[0]:5.1f}x "
+                  f"{ours[1] * 1e3:7.1f}ms {r[1]:5.1f}x {ours[2] * 1e3:7.1f}ms {r[2]:5.1f}x   "
+                  f"{theirs[0] * 1e3:.0f} / {theirs[1] * 1e3:.0f} / {theirs[2] * 1e3:.0f} ms")
+    print("  targets at 4 states: filter >= 10x, smoother >= 5x, Viterbi >= 5x")
+    return ratios
 
 
 def small_fit_predict(repeats, rng):
@@ -96,9 +122,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--states", default="2,4,8,16")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
-    observer_throughput(args.steps, args.repeats, rng)
+    observer_throughput(args.steps, args.repeats, rng,
+                        tuple(int(s) for s in args.states.split(",")))
     small_fit_predict(args.repeats, rng)
 
 

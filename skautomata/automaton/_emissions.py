@@ -263,21 +263,32 @@ class JointEmission(EmissionModel):
         q = backoff + (1 - lam) * self._freq[order]
         correction = T[v, z, zn] * (q ** g - backoff ** g)
         Td = np.ascontiguousarray(T * self.lam ** g)
-        # one dense step matrix per observed pair: E[z] Td[v, z, z'] + C[z, z']
+        # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
+        # blocks Td[v] used (with their own E) by every other step
         pair_v, pair_s = self.pairs // R, self.pairs % R
         blocks = self.symbol_table[pair_s][:, :, None] * Td[pair_v]
         pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
         np.add.at(blocks, (pair_of_entry, z, zn), correction)
+        blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
         return KernelModel(T, Td, Td.sum(axis=2), P0, True, blocks, blocks.sum(axis=2))
 
     def frame(self, outputs, V):
+        """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
+        step whose tuple was never seen; W = (row of O, block)."""
         codes = self.factorised.codes.encode(outputs)
         sym = self.symbols.encode(codes)
-        R, n = self.n_symbols, len(sym)
-        unseen = np.flatnonzero(sym == R)
-        row = sym.copy()
+        R, n, n_pairs = self.n_symbols, len(sym), len(self.pairs)
+        seen = sym < R
+        pair_key = V * np.int64(R) + np.where(seen, sym, 0)
+        pair = np.searchsorted(self.pairs, pair_key)
+        found = pair < n_pairs
+        found[found] = self.pairs[pair[found]] == pair_key[found]
+        found &= seen
+        block = np.where(found, pair, n_pairs + V)
+        row = np.where(found, R, sym)           # observed pair: the block holds E already
+        unseen = np.flatnonzero(~seen)
         log_scale = None
-        O = self.symbol_table
+        O = np.vstack([self.symbol_table, np.ones((1, self.symbol_table.shape[1]))])
         if unseen.size:
             # back-off rows: (mu prod_j P(w_j | z))^g, computed in logs, one row per step
             with np.errstate(divide="ignore"):
@@ -286,15 +297,10 @@ class JointEmission(EmissionModel):
             peak = logp.max(axis=1, keepdims=True)
             peak[~np.isfinite(peak)] = 0.0
             O = np.vstack([O, np.exp(logp - peak)])
-            row[unseen] = R + np.arange(unseen.size)
+            row[unseen] = R + 1 + np.arange(unseen.size)
             log_scale = np.zeros(n)
             log_scale[unseen] = peak[:, 0]
-        pair_key = V * np.int64(R) + np.minimum(sym, R - 1 if R else 0)
-        pair = np.searchsorted(self.pairs, pair_key)
-        found = pair < len(self.pairs)
-        found[found] = self.pairs[pair[found]] == pair_key[found]
-        pair = np.where(found & (sym < R), pair, len(self.pairs))
-        W = np.column_stack([row, pair]).astype(np.int64)
+        W = np.column_stack([row, block]).astype(np.int64)
         return Frame(W=W, O=O[None], log_scale=log_scale, unseen=unseen.size / max(n, 1))
 
 

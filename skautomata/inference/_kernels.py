@@ -4,22 +4,22 @@ All kernels loop over sequences and time steps inside numba (cached on disk,
 so a second process does not recompile). They share one representation of
 the behavioural function for a step k with input v = V[k]:
 
-    L(z', w_k | z, v) = E_k[z] * Td[v, z, z'] + C_k[z, z']
+    L(z', w_k | z, v) = E_k[z] * Td[v, z, z']   (joint model: E_k[z] * blocks[p_k, z, z'])
 
 * ``E_k[z] = prod_j O[j, W[k, j], z]``: a product of emission tables, one
   per output column (independent model), or a single table whose rows are
   output symbols or individual time steps (joint model, estimator models).
 * ``Td``: the transition factor of the dense part; the transition matrix T
   itself except in the joint model, where part of T's mass moves into C.
-* ``C_k``: the joint model's frequency-count corrections. For an observed
-  (input, symbol) pair ``p = W[k, n_tables]`` (the column after the table
-  indices) the whole step matrix is stored as a dense block,
-  ``blocks[p] = E_k[z] Td[v] + C_k`` with row sums ``block_lik[p]``, so a
-  step is one N x N product like the independent model's; a pair index of
-  ``len(blocks)`` or more means no correction (a tuple never seen).
+* joint model: the step's transition factor is a dense block chosen by the
+  column after the table indices, ``p = W[k, n_tables]``: for an observed
+  (input, symbol) pair the whole step matrix ``E[z] Td[v] + C`` (with
+  ``E_k = 1``), otherwise ``Td[v]`` itself; ``block_lik[p]`` holds the row
+  sums. So L = E_k[z] blocks[p, z, z'] and every step is one N x N product,
+  like the independent model's.
 
-So P(w_k | z, v) = E_k[z] sum_z' Td[v, z, z'] + sum_z' C_k[z, z'], and the
-prediction is ``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
+So P(w_k | z, v) = sum_z' L(z', w_k | z, v), and the prediction is
+``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
 
 Observation modes per step (``mode``), the documented recovery rule:
   0  normal update;
@@ -80,20 +80,15 @@ def _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik, n_sta
                 n_tables):
     """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale).
 
-    ``Tdr[v, z] = sum_z' Td[v, z, z']``: one without sparse corrections."""
+    With blocks, ``block_lik[p, z]`` is the row sum of the step's block."""
     log_scale = _emission(k, W, O, base, n_states, n_tables)
     if not has_sparse:
         for z in range(n_states):
             lik[z] = base[z]
     else:
         p = W[k, n_tables]
-        if p < block_lik.shape[0]:
-            for z in range(n_states):
-                lik[z] = block_lik[p, z]
-        else:
-            v = V[k]
-            for z in range(n_states):
-                lik[z] = base[z] * Tdr[v, z]
+        for z in range(n_states):
+            lik[z] = base[z] * block_lik[p, z]
     return log_scale
 
 
@@ -155,10 +150,10 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, blocks,
             inv = 1.0 / s
             for z in range(n_states):
                 filtered[k, z] = pred[z] * lik[z] * inv
-            p = W[k, n_tables] if has_sparse else 0
-            if has_sparse and p < block_lik.shape[0]:
+            if has_sparse:
+                p = W[k, n_tables]
                 for z in range(n_states):
-                    b = pred[z]
+                    b = pred[z] * base[z]
                     for zn in range(n_states):
                         nxt[zn] += b * blocks[p, z, zn]
             else:
@@ -283,11 +278,11 @@ def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md, base
         return 0.0
     log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik,
                             n_states, n_tables)
-    p = W[k, n_tables] if has_sparse else 0
-    if has_sparse and p < block_lik.shape[0]:
+    if has_sparse:
+        p = W[k, n_tables]
         for z in range(n_states):
             for zn in range(n_states):
-                M[z, zn] = blocks[p, z, zn]
+                M[z, zn] = base[z] * blocks[p, z, zn]
     else:
         for z in range(n_states):
             for zn in range(n_states):
@@ -383,6 +378,8 @@ def forward_backward(W, V, starts, O, model):
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mode,
              n_states, n_tables):
+    # Max-product in probability space, the path scores renormalised by their
+    # maximum at every step (one logarithm a step, not one per transition).
     n = W.shape[0]
     path = np.empty(n, dtype=np.int64)
     back = np.zeros((n, n_states), dtype=np.int64)
@@ -393,41 +390,46 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mod
     base = np.empty(n_states)
     lik = np.empty(n_states)
     M = np.empty((n_states, n_states))
-    log_p0 = np.log(P0)
     for s in range(n_seq):
         lo, hi = starts[s], starts[s + 1]
+        log_acc = 0.0
         for z in range(n_states):
-            delta[z] = log_p0[z]
+            delta[z] = P0[z]
         for k in range(lo, hi):
             log_scale = _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik,
                                      mode[k], base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
-                best, arg = -np.inf, 0
+                best, arg = -1.0, 0
                 for z in range(n_states):
-                    val = delta[z] + np.log(lik[z]) + log_scale
+                    val = delta[z] * lik[z]
                     if val > best:
                         best, arg = val, z
+                log_acc += np.log(best) + log_scale
                 if k == hi - 1:
-                    log_prob[s] = best
+                    log_prob[s] = log_acc
                     path[k] = arg
                 else:
                     for zn in range(n_states):
-                        new_delta[zn] = best + log_p0[zn]
+                        delta[zn] = P0[zn]
                         back[k + 1, zn] = arg
-                    for zn in range(n_states):
-                        delta[zn] = new_delta[zn]
                 continue
+            peak = 0.0
             for zn in range(n_states):
-                best, arg = -np.inf, 0
+                best, arg = -1.0, 0
                 for z in range(n_states):
-                    val = delta[z] + np.log(M[z, zn])
+                    val = delta[z] * M[z, zn]
                     if val > best:
                         best, arg = val, z
-                new_delta[zn] = best + log_scale
+                new_delta[zn] = best
                 back[k + 1, zn] = arg
+                if best > peak:
+                    peak = best
+            inv = 1.0 / peak if peak > 0.0 else 1.0
             for zn in range(n_states):
-                delta[zn] = new_delta[zn]
+                delta[zn] = new_delta[zn] * inv
+            if peak > 0.0:
+                log_acc += np.log(peak) + log_scale
         for k in range(hi - 1, lo, -1):
             path[k - 1] = back[k, path[k]]
     return path, log_prob

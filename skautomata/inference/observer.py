@@ -134,8 +134,9 @@ class _QuantisedStep:
         self.pair_of = {(int(k) // R, int(k) % R): p for p, k in enumerate(emission.pairs)}
         self.no_pair = n_pairs
         self.W = np.zeros((1, 2), dtype=np.int64)
-        self.O = np.vstack([emission.symbol_table, np.zeros((1, emission.symbol_table.shape[1]))])
-        self.O = self.O[None]
+        n_states = emission.symbol_table.shape[1]
+        self.O = np.vstack([emission.symbol_table, np.ones((1, n_states)),
+                            np.zeros((1, n_states))])[None]
         with np.errstate(divide="ignore"):
             self.log_tables = np.log(columns.probabilities)
             self.log_mu = np.log(emission.mu)
@@ -163,8 +164,11 @@ class _QuantisedStep:
             return 0.0
         symbol = self.symbol_of.get(tuple(codes))
         if symbol is not None:
-            self.W[0, 0] = symbol
-            self.W[0, 1] = self.pair_of.get((v, symbol), self.no_pair)
+            pair = self.pair_of.get((v, symbol))
+            if pair is None:  # a seen tuple under an input it never met: E = P(w|z)^g, Td[v]
+                self.W[0, 0], self.W[0, 1] = symbol, self.no_pair + v
+            else:             # the pair's block holds the whole step matrix
+                self.W[0, 0], self.W[0, 1] = self.R, pair
             return 0.0
         # a tuple never seen: the factorised back-off, (mu prod_j P(w_j | z))^g
         logp = self.log_mu.copy()
@@ -173,9 +177,9 @@ class _QuantisedStep:
         logp *= self.weight
         peak = logp.max()
         peak = peak if np.isfinite(peak) else 0.0
-        self.O[0, self.R] = np.exp(logp - peak)
-        self.W[0, 0] = self.R
-        self.W[0, 1] = self.no_pair
+        self.O[0, self.R + 1] = np.exp(logp - peak)
+        self.W[0, 0] = self.R + 1
+        self.W[0, 1] = self.no_pair + v
         return float(peak)
 
 
