@@ -192,7 +192,9 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     The budget is enforced before a measurement starts, not after: a
     measurement is skipped when its time predicted by :func:`predict_time`
     (from the same method's smaller sizes, or from ``reference_times``)
-    exceeds ``time_budget``, or would end the study past ``total_budget``.
+    exceeds ``time_budget``, or would end the study past ``total_budget``
+    (of which the features study may use a third; the warm-up fits that
+    compile the kernels before the first measurement are not counted).
     A measurement without any earlier one to predict from (the first of a
     method without a reference time) always runs.
 
@@ -259,24 +261,27 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         if verbose:
             print(msg, file=sys.stderr, flush=True)
 
-    def budget_check(pred):
+    def budget_check(pred, study):
         """Why a measurement predicted to take ``pred`` seconds is skipped, or ''."""
         if pred is None:
             return ""
         if pred > time_budget:
             return f"skipped: predicted {pred:.1f}s > budget {time_budget:g}s per measurement"
         if total_budget is not None:
-            left = total_budget - (time.perf_counter() - t_start)
+            # the features study may use a third of the study's time, the samples the rest
+            share = total_budget / 3 if study == "features" else total_budget
+            left = share - (time.perf_counter() - t_start)
             if pred > left:
-                return (f"skipped: predicted {pred:.1f}s > {max(left, 0):.0f}s left of the "
-                        f"{total_budget:g}s of the scaling study")
+                part = "the features study's third of " if study == "features" else ""
+                return (f"skipped: predicted {pred:.1f}s > {max(left, 0):.0f}s left of "
+                        f"{part}the {total_budget:g}s of the scaling study")
         return ""
 
     def measure(m, study, k, size, Xs, ys, ss, is_, pred, why=""):
         row = {"study": study, "method": m.name, "n_features": int(k), "n_samples": int(size),
                "fit_time": np.nan, "predict_time": np.nan,
                "predicted_time": np.nan if pred is None else float(pred)}
-        why = why or budget_check(pred)
+        why = why or budget_check(pred, study)
         if why:
             row["status"] = why
         else:
@@ -293,9 +298,10 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         rows.append(row)
         done = len(rows)
         what = f"{k:>3} features" if study == "features" else f"{size:>7} rows"
+        times = (f" fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s"
+                 if np.isfinite(row["fit_time"]) else "")
         log(f"[{done:>3}/{n_total}] scaling {study:<8} {m.name:<{width}} {what}: "
-            f"{row['status']} fit={row['fit_time']:.3f}s predict={row['predict_time']:.3f}s "
-            f"({time.perf_counter() - t_start:.0f}s elapsed)")
+            f"{row['status']}{times} ({time.perf_counter() - t_start:.0f}s elapsed)")
         if progress is not None:
             progress.update(1)
         return row
@@ -310,6 +316,7 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     for m in methods:
         _warm_up(m, Xb if not m.uses_input else np.column_stack([Xb, ib]), yb, sb,
                  np.arange(base))
+    t_start = time.perf_counter()  # the budget counts measurements, not the compiling warm-up
     feat_known = {m.name: [] for m in methods}   # (n_features, seconds) at base rows
     for k in sorted(feature_counts):
         for m in methods:
@@ -339,8 +346,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
             row = measure(m, "samples", X.shape[1], size, Xs, ys, ss, is_, pred, why)
             if total(row) is not None:
                 samp_known[m.name].append((size, total(row)))
-            if row["status"] == "over budget" or row["status"].startswith("skipped"):
-                stopped.add(m.name)
+            if row["status"] == "over budget" or "per measurement" in row["status"]:
+                stopped.add(m.name)  # the study's own time, once spent, stops every method
     order = {m.name: i for i, m in enumerate(methods)}
     df = pd.DataFrame(rows, columns=["study", "method", "n_features", "n_samples", "fit_time",
                                      "predict_time", "predicted_time", "status"])
