@@ -7,6 +7,7 @@ import numpy as np
 import sklearn
 from sklearn.base import BaseEstimator, ClassifierMixin, MetaEstimatorMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
+from sklearn.model_selection import StratifiedKFold, check_cv
 from sklearn.utils.validation import check_is_fitted
 
 
@@ -126,13 +127,17 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
     method : {"sigmoid", "isotonic"}, default="sigmoid"
         Calibration map.
     cv : int or cross-validation splitter, default=3
-        Inner folds of the calibration.
+        Inner folds of the calibration. When the smallest class has fewer
+        rows than folds, as many stratified folds as it has rows; with a
+        single row, the chosen model is calibrated on the training rows
+        themselves (``calibration_ == "in-sample"``).
 
     Attributes
     ----------
     search_ : fitted search
     best_params_ : dict
     calibrated_ : CalibratedClassifierCV
+    calibration_ : {"inner folds", "in-sample"}
     classes_ : ndarray of shape (n_classes,)
 
     Examples
@@ -168,8 +173,28 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
         self.search_ = clone(self.search).fit(X, y)
         self.best_params_ = dict(self.search_.best_params_)
         best = clone(self.search_.estimator).set_params(**self.best_params_)
-        self.calibrated_ = CalibratedClassifierCV(best, method=self.method, cv=self.cv,
-                                                  ensemble=False).fit(X, y)
+        cv = self.cv
+        smallest = int(np.min(np.unique(np.asarray(y), return_counts=True)[1]))
+        n_splits = cv if isinstance(cv, int) else getattr(cv, "n_splits", None)
+        if n_splits is not None and smallest < n_splits:
+            cv = (check_cv(cv, y, classifier=True) if not isinstance(cv, int) else None)
+            if smallest >= 2:  # fewer inner folds, as many as the smallest class allows
+                cv = StratifiedKFold(smallest, shuffle=getattr(cv, "shuffle", False),
+                                     random_state=getattr(cv, "random_state", None))
+            else:
+                cv = None
+        if cv is None:
+            # a class with a single training row: no held-out decision values for it;
+            # calibrate on the training rows themselves (flagged in calibration_)
+            from sklearn.frozen import FrozenEstimator
+
+            self.calibrated_ = CalibratedClassifierCV(FrozenEstimator(best.fit(X, y)),
+                                                      method=self.method).fit(X, y)
+            self.calibration_ = "in-sample"
+        else:
+            self.calibrated_ = CalibratedClassifierCV(best, method=self.method, cv=cv,
+                                                      ensemble=False).fit(X, y)
+            self.calibration_ = "inner folds"
         self.classes_ = self.calibrated_.classes_
         return self
 
