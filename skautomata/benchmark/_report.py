@@ -220,6 +220,10 @@ def _pooled_bins(result, protocol):
     return out
 
 
+#: Reliability bins with fewer pooled rows are counted (ECE, count panel) but not drawn.
+RELIABILITY_MIN_ROWS = 10
+
+
 def plot_reliability(result, protocol, path):
     """Reliability diagrams of every method with probabilities, test rows of all folds pooled.
 
@@ -228,6 +232,15 @@ def plot_reliability(result, protocol, path):
     sequence. Drawn by :class:`skautomata.plotting.ReliabilityDisplay` from
     the per-fold bin sums kept by the runner (:func:`reliability_bins`), so
     the pooled bins are exact without storing the probabilities.
+
+    Parameters
+    ----------
+    result : BenchmarkResult
+        With the ``reliability`` column of :attr:`BenchmarkResult.folds`.
+    protocol : str
+        Which protocol's folds to pool.
+    path : str or Path
+        The PNG written.
     """
     from skautomata.plotting import ReliabilityDisplay
 
@@ -237,20 +250,32 @@ def plot_reliability(result, protocol, path):
               ("over time (filtering the test sequence)",
                [m for m in pooled if _filters_over_time(m)]))
     groups = [(t, ms) for t, ms in groups if ms] or [("no probabilities", [])]
-    fig, axes = plt.subplots(2, len(groups), figsize=(5.6 * len(groups), 6.6), sharex=True,
-                             squeeze=False, gridspec_kw={"height_ratios": [3, 1]})
+    n_legend = max(len(ms) for _, ms in groups)
+    fig, axes = plt.subplots(2, len(groups),
+                             figsize=(5.6 * len(groups), 6.6 + 0.22 * ((n_legend + 1) // 2)),
+                             sharex=True, squeeze=False, gridspec_kw={"height_ratios": [3, 1]})
     for k, (title, names) in enumerate(groups):
         ax, cax = axes[0, k], axes[1, k]
         if names:
             stats = [pooled_reliability(pooled[m]) for m in names]
+            acc, conf = [], []
+            for a, c, n, _ in stats:  # a bin of a handful of rows is noise: not drawn
+                few = n < RELIABILITY_MIN_ROWS
+                acc.append(np.where(few, np.nan, a))
+                conf.append(np.where(few, np.nan, c))
             n_bins = pooled[names[0]].shape[1]
-            ReliabilityDisplay([st[0] for st in stats], [st[1] for st in stats],
-                               [st[2] for st in stats], np.linspace(0.0, 1.0, n_bins + 1),
-                               names, [st[3] for st in stats]).plot(ax=ax, count_ax=cax)
-            ax.legend(loc="upper left", fontsize=7)
+            ReliabilityDisplay(acc, conf, [st[2] for st in stats],
+                               np.linspace(0.0, 1.0, n_bins + 1), names,
+                               [st[3] for st in stats]).plot(ax=ax, count_ax=cax)
+            # the legend under the panels, where it hides no point
+            handles, labels = ax.get_legend_handles_labels()
+            ax.get_legend().remove()
+            cax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.42),
+                       ncol=2, fontsize=7, frameon=False)
         ax.set_title(f"{title}", fontsize=10)
-    fig.suptitle(f"Reliability ({protocol} protocol): test rows of all folds pooled; "
-                 "below the diagonal = over-confident", fontsize=10)
+    fig.suptitle(f"Reliability ({protocol} protocol): test rows of all folds pooled; below "
+                 f"the diagonal = over-confident; bins of fewer than {RELIABILITY_MIN_ROWS} rows "
+                 "not drawn (ECE counts them)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -411,13 +436,18 @@ def _temporal_findings(result, temporal):
     summ = result.summary()
     for p, t in temporal.groupby("protocol", sort=False):
         for _, r in t.iterrows():
-            p_text = f", 5x2cv F p = {r['p_F']:.3g}" if np.isfinite(r["p_F"]) else ""
-            removed = (f" ({100 * r['errors_removed']:.0f} % of its per-frame errors)"
-                       if np.isfinite(r["errors_removed"]) else "")
+            p_text = f"; 5x2cv F p = {r['p_F']:.3g}" if np.isfinite(r["p_F"]) else ""
+            removed = ""
+            if np.isfinite(r["errors_removed"]):
+                share = 100 * abs(r["errors_removed"])
+                removed = (f", removing {share:.0f} % of its per-frame errors"
+                           if r["errors_removed"] >= 0 else
+                           f", {share:.0f} % more errors than per frame")
+            verb = "adds" if r["gain_mean"] >= 0 else "costs"
             out.append(f"- [{p}] **{r['method']}**: {r['acc_frame_mean']:.3f} per frame, "
-                       f"{r['acc_time_mean']:.3f} over time: temporal filtering contributes "
-                       f"{r['gain_mean']:+.3f} ± {r['gain_std']:.3f} of its accuracy{removed}"
-                       f"{p_text}.")
+                       f"{r['acc_time_mean']:.3f} over time: temporal filtering {verb} "
+                       f"{abs(r['gain_mean']):.3f} ± {r['gain_std']:.3f} of accuracy"
+                       f"{removed}{p_text}.")
         s = summ.loc[p]
         frame = [m for m in s.index if not _filters_over_time(m)]
         timed = [m for m in s.index if _filters_over_time(m)]
@@ -478,10 +508,11 @@ def _calibration_findings(result, summ, temporal):
             lower = t[t["ll_time"] < t["ll_frame"]]
             parts = ", ".join(f"{r['method']} {r['ll_frame']:.3f} → {r['ll_time']:.3f}"
                               for _, r in t.iterrows())
-            which = ("every model" if len(lower) == len(t) else
-                     f"{len(lower)} of {len(t)} models")
-            out.append(f"- [{p}] filtering over time lowers the log-loss of {which} "
-                       f"(per frame → over time): {parts}.")
+            verb = ("lowers the log-loss of every model" if len(lower) == len(t) else
+                    "raises the log-loss of every model" if not len(lower) else
+                    f"lowers the log-loss of {len(lower)} of {len(t)} models")
+            out.append(f"- [{p}] filtering over time {verb} (per frame → over time): "
+                       f"{parts}.")
     return out
 
 
@@ -578,7 +609,9 @@ def _quick_caveat(meta):
         return []
     return [f"> **Quick mode**: every claim below rests on about {meta.get('n_samples')} rows "
             "(a decimated table), small SVM grids and short boosting; differences of a few "
-            "points are within the noise. Run without `--quick` before drawing conclusions.",
+            "points are within the noise. Decimation keeps every k-th row, so consecutive "
+            "rows are k steps apart and filtering over time has less to work with than on "
+            "the whole table. Run without `--quick` before drawing conclusions.",
             ""]
 
 

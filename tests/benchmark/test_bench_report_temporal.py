@@ -57,7 +57,7 @@ def test_summary_tables_findings_and_stamp(result):
     assert text.count("Per frame against over time (`") == 2  # one table per protocol
     assert "| automaton | automaton_per_frame |" in text
     assert "| hgb | hgb | " in text and "| svm_rbf | svm_rbf | " in text
-    assert "temporal filtering contributes" in text
+    assert "temporal filtering adds" in text or "temporal filtering costs" in text
     assert "splits into" in text  # the automaton's lead, per frame + filtering
     assert "### Calibration" in text and "### The paper's findings" in text
     assert "Report written " in text
