@@ -44,7 +44,7 @@ from sklearn.base import clone, is_classifier
 
 from ..inference._kernels import KernelModel
 from ._identification import count_sequences
-from ._symbols import ColumnCodes, SymbolTable
+from ._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable
 
 # Table entries are kept at or above this floor where the model gives a
 # positive probability, so a product over many columns cannot underflow to an
@@ -272,6 +272,22 @@ class JointEmission(EmissionModel):
         blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
         return KernelModel(T, Td, Td.sum(axis=2), P0, True, blocks, blocks.sum(axis=2))
 
+    def _pair_index(self, pair_key):
+        """Index of each (input, symbol) key among the observed pairs; len(pairs) if absent."""
+        n_pairs = len(self.pairs)
+        span = int(self.pairs[-1]) + 1 if n_pairs else 0
+        if span <= _DENSE_SPAN:
+            table = getattr(self, "_pair_table", None)
+            if table is None:
+                table = np.full(span + 1, n_pairs, dtype=np.int64)
+                table[self.pairs] = np.arange(n_pairs)
+                self._pair_table = table
+            return table[np.minimum(pair_key, span)]
+        pair = np.searchsorted(self.pairs, pair_key)
+        found = pair < n_pairs
+        found[found] = self.pairs[pair[found]] == pair_key[found]
+        return np.where(found, pair, n_pairs)
+
     def frame(self, outputs, V):
         """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
         step whose tuple was never seen; W = (row of O, block)."""
@@ -279,11 +295,8 @@ class JointEmission(EmissionModel):
         sym = self.symbols.encode(codes)
         R, n, n_pairs = self.n_symbols, len(sym), len(self.pairs)
         seen = sym < R
-        pair_key = V * np.int64(R) + np.where(seen, sym, 0)
-        pair = np.searchsorted(self.pairs, pair_key)
-        found = pair < n_pairs
-        found[found] = self.pairs[pair[found]] == pair_key[found]
-        found &= seen
+        pair = self._pair_index(V * np.int64(R) + np.where(seen, sym, 0))
+        found = (pair < n_pairs) & seen
         block = np.where(found, pair, n_pairs + V)
         row = np.where(found, R, sym)           # observed pair: the block holds E already
         unseen = np.flatnonzero(~seen)

@@ -13,6 +13,8 @@ import numpy as np
 from numba import njit
 
 _MAX_KEY = 2**62
+# Up to this many possible tuples (or keys) a dense lookup table is used (32 MB of int64).
+_DENSE_SPAN = 2**22
 
 
 class ColumnCodes:
@@ -133,10 +135,15 @@ class SymbolTable:
         self.radices = np.asarray(radices, dtype=np.int64)
         self.groups = _groups(self.radices)
         keys = [_keys(codes, g, self.radices) for g in self.groups]
+        self.dense = None
         if len(self.groups) == 1:
             self.uniques = np.unique(keys[0])
             self.child = None
             self.group_uniques = None
+            span = int(np.prod(np.maximum(self.radices, 1).astype(float)))
+            if span <= _DENSE_SPAN:  # few possible tuples: a direct table beats a search
+                self.dense = np.full(span, len(self.uniques), dtype=np.int64)
+                self.dense[self.uniques] = np.arange(len(self.uniques))
         else:  # compress each group to dense ids and combine those, recursively
             self.group_uniques = [np.unique(k) for k in keys]
             sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])
@@ -150,7 +157,9 @@ class SymbolTable:
             np.zeros(codes.shape[0], dtype=bool)
         codes = np.minimum(codes, self.radices - 1) if codes.shape[1] else codes
         keys = [_keys(codes, g, self.radices) for g in self.groups]
-        if self.child is None:
+        if self.dense is not None:
+            symbols = self.dense[keys[0]]
+        elif self.child is None:
             symbols = _lookup(self.uniques, keys[0])
         else:
             sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])

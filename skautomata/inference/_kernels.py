@@ -382,22 +382,30 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mod
     # maximum at every step (one logarithm a step, not one per transition).
     n = W.shape[0]
     path = np.empty(n, dtype=np.int64)
-    back = np.zeros((n, n_states), dtype=np.int64)
+    back = np.empty((n, n_states), dtype=np.int64)
     n_seq = starts.shape[0] - 1
     log_prob = np.empty(n_seq)
     delta = np.empty(n_states)
     new_delta = np.empty(n_states)
     base = np.empty(n_states)
     lik = np.empty(n_states)
-    M = np.empty((n_states, n_states))
+    score = np.empty(n_states)
     for s in range(n_seq):
         lo, hi = starts[s], starts[s + 1]
         log_acc = 0.0
         for z in range(n_states):
             delta[z] = P0[z]
         for k in range(lo, hi):
-            log_scale = _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik,
-                                     mode[k], base, lik, M, n_states, n_tables)
+            md = mode[k]
+            v = V[k]
+            if md == 2:  # output-free step: base 1, the plain transition matrix
+                log_scale = 0.0
+                for z in range(n_states):
+                    base[z] = 1.0
+                    lik[z] = 1.0
+            else:
+                log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base,
+                                        lik, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
                 best, arg = -1.0, 0
@@ -414,17 +422,27 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mod
                         delta[zn] = P0[zn]
                         back[k + 1, zn] = arg
                 continue
+            for z in range(n_states):
+                score[z] = delta[z] * base[z]
+            if md == 2:
+                trans = T[v]
+            elif has_sparse:
+                trans = blocks[W[k, n_tables]]
+            else:
+                trans = Td[v]
             peak = 0.0
             for zn in range(n_states):
-                best, arg = -1.0, 0
-                for z in range(n_states):
-                    val = delta[z] * M[z, zn]
-                    if val > best:
-                        best, arg = val, z
+                # selects rather than branches: the arg-max is data-dependent
+                best = score[0] * trans[0, zn]
+                arg = 0
+                for z in range(1, n_states):
+                    val = score[z] * trans[z, zn]
+                    better = val > best
+                    best = val if better else best
+                    arg = z if better else arg
                 new_delta[zn] = best
                 back[k + 1, zn] = arg
-                if best > peak:
-                    peak = best
+                peak = best if best > peak else peak
             inv = 1.0 / peak if peak > 0.0 else 1.0
             for zn in range(n_states):
                 delta[zn] = new_delta[zn] * inv

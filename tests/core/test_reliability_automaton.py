@@ -96,6 +96,7 @@ def test_joint_tables_do_not_grow_with_input_values_times_symbols(rng):
     clf = StochasticAutomatonClassifier(input_features=[0], output_weight=1.0)
     clf.fit(np.column_stack([inputs, X]), y)
     kernel = clf.behaviour_.kernel
-    # one step matrix per observed (input, symbol) pair, not per possible pair
-    assert kernel.blocks.shape[0] <= 2000
+    # one step matrix per observed (input, symbol) pair (not per possible pair), plus one
+    # per input value, as many as the transition matrix has
+    assert kernel.blocks.shape[0] <= 2000 + clf.n_inputs_
     assert clf.symbol_probabilities_.shape[0] <= 4 ** 3
