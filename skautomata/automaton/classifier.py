@@ -329,8 +329,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return values
 
     def _encode_inputs(self, X: np.ndarray) -> np.ndarray:
-        if self.input_columns_.size == 0:  # a single input value: a read-only view, no allocation
-            return np.broadcast_to(np.zeros(1, dtype=np.int64), (X.shape[0],))
+        if self.input_columns_.size == 0:
+            # a single input value; calloc'd zeros, and the same array type as with inputs,
+            # so the kernels compile once for both
+            return np.zeros(X.shape[0], dtype=np.int64)
         values = self._input_levels(X)
         bad = (values < 0) | (values >= self.input_radices_)
         if bad.any():
