@@ -151,9 +151,10 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         if isinstance(self.class_prior, str):  # "balanced"
             return np.full(n_classes, 1.0 / n_classes)
         prior = np.asarray(self.class_prior, dtype=float)
-        if prior.shape != (n_classes,) or np.any(prior < 0) or prior.sum() <= 0:
-            raise ValueError(f"class_prior must hold {n_classes} non-negative numbers "
-                             f"(one per class in classes_), got {self.class_prior!r}")
+        if prior.shape != (n_classes,) or not np.all(np.isfinite(prior)) or np.any(prior < 0) \
+                or prior.sum() <= 0:
+            raise ValueError(f"class_prior must hold {n_classes} finite non-negative numbers, "
+                             f"not all zero (one per class in classes_), got {self.class_prior!r}")
         return prior / prior.sum()
 
     def _class_bandwidth(self, x: np.ndarray, feature_scale: float) -> float:

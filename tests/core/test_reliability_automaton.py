@@ -100,3 +100,13 @@ def test_joint_tables_do_not_grow_with_input_values_times_symbols(rng):
     # per input value, as many as the transition matrix has
     assert kernel.blocks.shape[0] <= 2000 + clf.n_inputs_
     assert clf.symbol_probabilities_.shape[0] <= 4 ** 3
+
+
+@pytest.mark.parametrize("prior", [[np.nan, 1, 1], [np.inf, 1, 1]])
+def test_quantiser_refuses_non_finite_class_priors(prior):
+    from skautomata import OptimisedQuantiser
+    from skautomata.datasets import make_quantisation_demo
+
+    X, y = make_quantisation_demo(300, random_state=0)
+    with pytest.raises(ValueError, match="class_prior"):
+        OptimisedQuantiser(class_prior=prior).fit(X, y)
