@@ -46,6 +46,15 @@ class UnseenSymbolWarning(UserWarning):
     """
 
 
+def _raise_quantise_first(exc: ValueError):
+    """Re-raise scikit-learn's NaN error with the advice that fits an automaton."""
+    if "NaN" in str(exc) and "Input X" in str(exc):
+        raise ValueError("Input X contains NaN: the automaton takes integer-coded symbols, so "
+                         "quantise first (OptimisedQuantiser gives NaN its own level), or use "
+                         "an estimator output_model that reads NaN") from exc
+    raise exc
+
+
 def _warn_if_recovered(mode: np.ndarray) -> None:
     if mode.any():
         rows = np.flatnonzero(mode)
@@ -286,7 +295,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def _validate_X(self, X, reset):
         if not self._uses_estimator():
-            X = validate_data(self, X, reset=reset, dtype="numeric")
+            try:
+                X = validate_data(self, X, reset=reset, dtype="numeric")
+            except ValueError as exc:
+                _raise_quantise_first(exc)
             return self._as_levels(X)
         # raw signals: the output estimator validates its own columns
         X = validate_data(self, X, reset=reset, dtype="numeric", ensure_all_finite=False)
@@ -426,8 +438,11 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self : StochasticAutomatonClassifier
         """
         self._check_parameters()
-        X, y = validate_data(self, X, y, dtype="numeric",
-                             ensure_all_finite=not self._uses_estimator())
+        try:
+            X, y = validate_data(self, X, y, dtype="numeric",
+                                 ensure_all_finite=not self._uses_estimator())
+        except ValueError as exc:
+            _raise_quantise_first(exc)
         X = np.asarray(X, dtype=np.float64) if self._uses_estimator() else self._as_levels(X)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X, y = layout.gather(X), layout.gather(y)

@@ -107,11 +107,15 @@ def make_signal_table(tours=TABLE_TOURS, *, n_jobs=None, verbose=False):
 def write_signal_table(path=TABLE_PATH, **kwargs):
     """Compute :func:`make_signal_table` and write it as (gzipped) CSV.
 
+    The gzip header carries no time stamp, so the same table gives the same bytes.
+
     Returns
     -------
     path : pathlib.Path
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    make_signal_table(**kwargs).to_csv(path, index=False, float_format="%.17g")
+    compression = {"method": "gzip", "mtime": 0} if path.suffix == ".gz" else None
+    make_signal_table(**kwargs).to_csv(path, index=False, float_format="%.17g",
+                                       compression=compression)
     return path

@@ -90,3 +90,12 @@ def test_named_input_columns_from_a_dataframe(rng):
     by_index = StochasticAutomatonClassifier(input_features=[0]).fit(X, y)
     np.testing.assert_allclose(by_name.predict_proba(frame), by_index.predict_proba(X))
     assert by_name.output_columns_.tolist() == [1, 2]
+
+
+def test_nan_given_to_the_automaton_says_quantise_first():
+    X = np.array([[np.nan], [1.0], [0.0]])
+    with pytest.raises(ValueError, match="quantise first"):
+        StochasticAutomatonClassifier().fit(X, [0, 1, 0])
+    clf = StochasticAutomatonClassifier().fit(np.array([[0], [1], [0]]), [0, 1, 0])
+    with pytest.raises(ValueError, match="quantise first"):
+        clf.predict(X)
