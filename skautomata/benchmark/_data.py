@@ -289,7 +289,21 @@ def decimate(data, max_rows, *, still=None):
     return BenchmarkData(X=data.X[idx], y=y[idx], sequence_ids=pick(data.sequence_ids),
                          input_values=inputs,
                          feature_names=data.feature_names,
-                         name=f"{data.name} (every {step}th row)")
+                         name=f"{data.name} (every {ordinal(step)} row)")
+
+
+def ordinal(k):
+    """``2`` -> ``"2nd"``, ``6`` -> ``"6th"``, ``11`` -> ``"11th"``, ``21`` -> ``"21st"``.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark._data import ordinal
+    >>> [ordinal(k) for k in (1, 2, 3, 4, 11, 12, 22)]
+    ['1st', '2nd', '3rd', '4th', '11th', '12th', '22nd']
+    """
+    k = int(k)
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
 
 
 def _interval_inputs(inputs, idx, sequence_ids, still):

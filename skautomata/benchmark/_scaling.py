@@ -146,7 +146,8 @@ def predict_time(known, size):
     seconds : float or None
         ``None`` without any earlier measurement. Growing from the nearest
         smaller size: the log-log slope of the two largest smaller sizes,
-        at least 1 (at most 3), or :data:`ASSUMED_SLOPE` with one; shrinking
+        at least 1 (at most 3), or :data:`ASSUMED_SLOPE` with one (or when
+        they are less than 1.5 times apart); shrinking
         from a larger size: linear (slope 1), which over-estimates.
 
     Examples
@@ -170,7 +171,7 @@ def predict_time(known, size):
     slope = ASSUMED_SLOPE
     if len(below) >= 2:
         n0, t0 = below[-2]
-        if n1 > n0 and t0 > 0 and t1 > 0:
+        if n1 >= 1.5 * n0 and t0 > 0 and t1 > 0:  # sizes too close give a noisy slope
             slope = float(np.clip(np.log(t1 / t0) / np.log(n1 / n0), 1.0, 3.0))
     return t1 * (size / n1) ** slope
 
@@ -333,14 +334,17 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
             if total(row) is not None:
                 known.append((k, total(row)))
     # samples: every method at each size, smallest first
-    samp_known = {m.name: ([reference_times[m.name]] if m.name in reference_times else [])
-                  for m in methods}
+    samp_known = {m.name: [] for m in methods}  # (rows, seconds) measured here
     stopped = set()
     for size in sorted(sample_sizes):
         Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, block=block,
                                     random_state=random_state)
         for m in methods:
-            pred = predict_time(samp_known[m.name], size)
+            # the method's own measurements; before the first, the reference (measured
+            # elsewhere, e.g. in parallel cross-validation, so not mixed with them)
+            own = samp_known[m.name]
+            ref = reference_times.get(m.name)
+            pred = predict_time(own if own or ref is None else [ref], size)
             why = ("skipped: a smaller size was already over the budget"
                    if m.name in stopped else "")
             row = measure(m, "samples", X.shape[1], size, Xs, ys, ss, is_, pred, why)

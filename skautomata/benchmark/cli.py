@@ -26,7 +26,7 @@ import warnings
 from pathlib import Path
 
 from ._data import (BenchmarkData, UserDataError, check_table, decimate, load_default_table,
-                    read_csv_table)
+                    ordinal, read_csv_table)
 from ._methods import DEFAULT_METHODS
 
 #: Column roles of the built-in orchard table, tried in order.
@@ -55,7 +55,7 @@ REAL_DATA = {"wall_following": 500, "occupancy": 1000}
 #: Rows kept of each table in the default run (every k-th row, a coarser time step), so that
 #: the main job fits a coffee break; ``--full`` keeps every row. The orchard keeps the paper's
 #: 2,281 frames (one tour in the paper; here every 6th frame of six tours).
-DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 5140}
+DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 3500}
 
 #: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
 _SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
@@ -173,7 +173,7 @@ def build_parser():
     r.add_argument("--max-rows", type=int, metavar="N",
                    help="keep every k-th row so that at most N rows remain per table "
                         "(default: orchard 2281, the paper's frame count; wall-following "
-                        "2728; occupancy 5140; your --data table: all; quick: 500; full: all)")
+                        "2728; occupancy 3500; your --data table: all; quick: 500; full: all)")
     r.add_argument("--full", action="store_true",
                    help="the exhaustive run: full SVM grid searches, every row of the real "
                         "sequences, scaling sizes up to 100000 at 60 s per measurement "
@@ -404,7 +404,7 @@ def _real_data(name, args):
         X, y, files = X[keep], y[keep], None if files is None else files[keep]
     block = max(2, block // step)
     blocks = fixed_size_blocks(len(y), block, sequence_ids=files)
-    rows = f"{len(y):,} rows" + (f" (every {step}th of {n:,})" if step > 1 else "")
+    rows = f"{len(y):,} rows" + (f" (every {ordinal(step)} of {n:,})" if step > 1 else "")
     data = BenchmarkData(X=X, y=y, sequence_ids=blocks, input_values=None,
                          feature_names=list(b.feature_names),
                          name=f"{what}: {rows}, contiguous blocks of {block} rows as sequences")
@@ -591,10 +591,6 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
                                          progress=bar)
             result.meta["scaling_budget"] = {"per_measurement_s": budget,
                                              "study_s": total_budget}
-            for _, row in result.scaling.iterrows():
-                if str(row["status"]).startswith(("skipped", "over budget")):
-                    console.say(f"scaling: {row['method']} at {row['n_samples']} rows x "
-                                f"{row['n_features']} features {row['status']}")
     return results
 
 
@@ -658,6 +654,11 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     if mode == "quick":
         lines += ["", "Quick run: every table decimated to about 500 rows and small grids; "
                       "the verdicts in the folders rest on these few rows."]
+    elif mode == "default":
+        lines += ["", "Default run: every table cut to a fixed number of rows by keeping every "
+                      "k-th row (named above; the orchard keeps the paper's 2,281 frames), SVMs "
+                      "tuned by successive halving, a time budget on the scaling study. "
+                      "`skautomata benchmark --full` runs every row with exhaustive grids."]
     for (folder, data, protocol, *_), res in zip(plans, results):
         summ = res.summary()
         protos = list(dict.fromkeys(summ.index.get_level_values(0))) if len(summ) else []
@@ -708,6 +709,19 @@ def _final_table(plans, results, elapsed, first):
         cells = [r[c].rjust(widths[c]) if keep[c] in right else r[c].ljust(widths[c])
                  for c in range(len(keep))]
         out.append("  ".join(cells).rstrip())
+    for (folder, *_), res in zip(plans, results):
+        if res.scaling is None:
+            continue
+        sk = res.scaling[res.scaling["status"] != "ok"]
+        if len(sk):
+            out.append(f"scaling study{' (' + folder + ')' if folder else ''}: "
+                       f"{len(sk)} of {len(res.scaling)} measurements not within the budget "
+                       "(details in summary.md and scaling.csv):")
+            for (study, m), g in sk.groupby(["study", "method"], sort=False):
+                what = ("features " + ",".join(map(str, g["n_features"])) if study == "features"
+                        else "rows " + ",".join(map(str, g["n_samples"])))
+                first_reason = str(g["status"].iloc[0])
+                out.append(f"  {m}: {what}: {first_reason}")
     out.append(f"report: {first} ({elapsed:.0f}s)")
     return "\n".join(out)
 

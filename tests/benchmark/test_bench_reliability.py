@@ -27,7 +27,7 @@ def table(tmp_path_factory):
 def _args(table, out):
     return ["benchmark", "--data", str(table), "--target", "state", "--sequence", "tour",
             "--methods", "adaboost,ghmm", "--repeats", "2", "--quick", "--no-scaling",
-            "--out", str(out)]
+            "--n-jobs", "1", "--out", str(out)]  # serial: the tests patch functions in-process
 
 
 def _no_work(monkeypatch):
