@@ -28,7 +28,8 @@ for _n in _plt.get_fignums():
     _path = _pathlib.Path("figure_%d.png" % _n)
     _plt.figure(_n).savefig(_path)
     _sizes.append(_path.stat().st_size)
-print(_json.dumps({"backend": _plt.get_backend(), "sizes": _sizes}))
+print(_json.dumps({"backend": _plt.get_backend(), "sizes": _sizes,
+                   "have_data": bool(globals().get("HAVE_DATA", True))}))
 """
 
 
@@ -60,5 +61,6 @@ def test_notebook_runs(path, tmp_path):
     last = [o for o in nb.cells[-1].outputs if o.get("name") == "stdout"]
     report = json.loads("".join(o["text"] for o in last).strip().splitlines()[-1])
     assert report["backend"].lower() == "agg"
-    assert report["sizes"], f"{path.name} drew no figure"
+    # a notebook on the shared real data skips its steps, figures included, without the folder
+    assert report["sizes"] or not report["have_data"], f"{path.name} drew no figure"
     assert all(size > 5000 for size in report["sizes"])
