@@ -98,5 +98,9 @@ def test_results_json_round_trip(quick_report, tmp_path):
     again = pd.read_csv(out / "results.csv")
     np.testing.assert_allclose(res.folds["accuracy"], again["accuracy"])
     paths = write_report(res, tmp_path / "again")
-    assert (tmp_path / "again" / "summary.md").read_text() == (out / "summary.md").read_text()
+    def without_stamp(text):  # the report says when it was written: that line may differ
+        return [line for line in text.splitlines() if not line.startswith("Report written")]
+
+    assert without_stamp((tmp_path / "again" / "summary.md").read_text()) == \
+        without_stamp((out / "summary.md").read_text())
     assert "scaling.png" in paths
