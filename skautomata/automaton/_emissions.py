@@ -36,6 +36,7 @@ over-confident classifier.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Optional
 
@@ -109,14 +110,15 @@ def _floored(table: np.ndarray) -> np.ndarray:
     return np.where(table > 0, np.maximum(table, _TABLE_FLOOR), 0.0)
 
 
-class EmissionModel:
+class EmissionModel(ABC):
     """Base class: identification from labelled steps, then frames for the kernels."""
 
     has_sparse = False
     weight = 1.0
 
+    @abstractmethod
     def fit(self, outputs: np.ndarray, steps: LabelledSteps) -> "EmissionModel":
-        raise NotImplementedError
+        """Identify the model from the output rows of labelled steps."""
 
     def set_weight(self, weight: float) -> None:
         """Raise the output likelihood to the power ``weight``."""
@@ -125,8 +127,9 @@ class EmissionModel:
     def kernel_model(self, T: np.ndarray, P0: np.ndarray) -> KernelModel:
         return KernelModel.dense(T, P0)
 
+    @abstractmethod
     def frame(self, outputs: np.ndarray, V: np.ndarray) -> Frame:
-        raise NotImplementedError
+        """The kernel inputs (W, O, log scale) for output rows and input codes V."""
 
 
 class IndependentEmission(EmissionModel):
@@ -270,7 +273,7 @@ class JointEmission(EmissionModel):
         pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
         np.add.at(blocks, (pair_of_entry, z, zn), correction)
         blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
-        return KernelModel(T, Td, Td.sum(axis=2), P0, True, blocks, blocks.sum(axis=2))
+        return KernelModel(T, Td, P0, True, blocks, blocks.sum(axis=2))
 
     def _pair_index(self, pair_key):
         """Index of each (input, symbol) key among the observed pairs; len(pairs) if absent."""

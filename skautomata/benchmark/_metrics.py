@@ -60,18 +60,9 @@ def expected_calibration_error(y_true, proba, labels, n_bins=10):
     >>> round(expected_calibration_error([0, 0, 1, 1], p, [0, 1], n_bins=5), 3)
     0.3
     """
-    y_true = np.asarray(y_true)
-    labels = np.asarray(labels)
-    conf = proba.max(axis=1)
-    correct = labels[np.argmax(proba, axis=1)] == y_true
-    edges = np.linspace(0.0, 1.0, n_bins + 1)
-    which = np.clip(np.searchsorted(edges, conf, side="left") - 1, 0, n_bins - 1)
-    ece = 0.0
-    for b in range(n_bins):
-        sel = which == b
-        if sel.any():
-            ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
-    return float(ece)
+    if len(np.asarray(y_true)) == 0:
+        return 0.0
+    return pooled_reliability(reliability_bins(y_true, proba, labels, n_bins))[3]
 
 
 def brier_score(y_true, proba, labels):

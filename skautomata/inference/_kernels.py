@@ -76,7 +76,7 @@ def _emission(k, W, O, base, n_states, n_tables):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik, n_states,
+def _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik, n_states,
                 n_tables):
     """Fill base (E_k) and lik (P(w_k | z, v_k), up to the returned log scale).
 
@@ -93,7 +93,7 @@ def _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik, n_sta
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
+def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, block_lik,
                       filtered, predicted, store_predicted, step_loglik,
                       want_loglik, mode, final, n_states, n_tables):
     # The prediction is carried unnormalised and rescaled only when its mass
@@ -104,7 +104,7 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, blocks,
     lik = np.empty(n_states)
     nxt = np.empty(n_states)
     for k in range(lo, hi):
-        log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base,
+        log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
                                 lik, n_states, n_tables)
         s = 0.0
         for z in range(n_states):
@@ -179,11 +179,11 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, Tdr, P0, init, has_sparse, blocks,
 # numba's disk cache keys closures by their cell contents, so every variant
 # compiles once per machine, on first use.
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
+def _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik,
                  want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
                  step_loglik, mode, final):
     for s in range(starts.shape[0] - 1):
-        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, Tdr, P0, init, has_sparse,
+        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, P0, init, has_sparse,
                           blocks, block_lik, filtered, predicted, store_predicted,
                           step_loglik, want_loglik, mode, final[s], n_states, n_tables)
 
@@ -201,7 +201,7 @@ class KernelModel(NamedTuple):
 
     ``T`` (n_inputs, N, N): the transition matrix (used alone on mode-2
     steps); ``Td``: the dense transition factor (``T`` except in the joint
-    model) and ``Tdr`` its row sums; ``P0``: the initial distribution;
+    model); ``P0``: the initial distribution;
     ``has_sparse`` (the joint model) and ``blocks, block_lik``: the dense
     step matrices of the observed (input, symbol) pairs and their row sums.
     The emission table O and the per-step indices W are given with each call.
@@ -209,7 +209,6 @@ class KernelModel(NamedTuple):
 
     T: np.ndarray
     Td: np.ndarray
-    Tdr: np.ndarray
     P0: np.ndarray
     has_sparse: bool
     blocks: np.ndarray
@@ -219,7 +218,7 @@ class KernelModel(NamedTuple):
     def dense(cls, T, P0):
         """A model without corrections (Td = T)."""
         n_states = T.shape[1]
-        return cls(T, T, np.ones(T.shape[:2]), P0, False, np.zeros((0, n_states, n_states)),
+        return cls(T, T, P0, False, np.zeros((0, n_states, n_states)),
                    np.zeros((0, n_states)))
 
     @property
@@ -237,9 +236,9 @@ def _sizes(model, W, O):
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, init, blocks, block_lik, filtered,
+    def kernel(W, V, starts, O, T, Td, P0, init, blocks, block_lik, filtered,
                predicted, step_loglik, mode, final):
-        _forward_all(W, V, starts, O, T, Td, Tdr, P0, init, has_sparse, blocks, block_lik,
+        _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik,
                      want_loglik, store_predicted, n_states, n_tables, filtered,
                      predicted, step_loglik, mode, final)
     return kernel
@@ -260,12 +259,12 @@ def forward_filter(W, V, starts, O, model, init=None, want_loglik=False,
     out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
                            store_predicted)
     init = model.P0 if init is None else init
-    kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, init, *model.sparse, *out)
+    kernel(W, V, starts, O, model.T, model.Td, model.P0, init, *model.sparse, *out)
     return out
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md, base, lik,
+def _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md, base, lik,
                  M, n_states, n_tables):
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
@@ -276,7 +275,7 @@ def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md, base
             for zn in range(n_states):
                 M[z, zn] = T[v, z, zn]
         return 0.0
-    log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base, lik,
+    log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik,
                             n_states, n_tables)
     if has_sparse:
         p = W[k, n_tables]
@@ -293,10 +292,10 @@ def _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md, base
 @functools.lru_cache(maxsize=None)
 def _make_step_matrix(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(k, W, V, O, T, Td, Tdr, blocks, block_lik, md, M):
+    def kernel(k, W, V, O, T, Td, blocks, block_lik, md, M):
         base = np.empty(n_states)
         lik = np.empty(n_states)
-        return _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md,
+        return _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md,
                             base, lik, M, n_states, n_tables)
     return kernel
 
@@ -306,25 +305,25 @@ def step_matrix(k, W, V, O, model, md=0):
     n_states, n_tables = _sizes(model, W, O)
     M = np.empty((n_states, n_states))
     log_scale = _make_step_matrix(bool(model.has_sparse), n_states, n_tables)(
-        k, W, V, O, model.T, model.Td, model.Tdr, *model.sparse, md, M)
+        k, W, V, O, model.T, model.Td, *model.sparse, md, M)
     return M * np.exp(log_scale)
 
 
 @functools.lru_cache(maxsize=None)
 def _make_forward_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, blocks, block_lik, filtered, predicted,
+    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, filtered, predicted,
                step_loglik, mode, final, smoothed):
-        _forward_all(W, V, starts, O, T, Td, Tdr, P0, P0, has_sparse, blocks, block_lik,
+        _forward_all(W, V, starts, O, T, Td, P0, P0, has_sparse, blocks, block_lik,
                      False, True, n_states, n_tables, filtered, predicted,
                      step_loglik, mode, final)
-        _backward(W, V, starts, O, T, Td, Tdr, has_sparse, blocks, block_lik,
+        _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
                   filtered, predicted, mode, n_states, n_tables, smoothed)
     return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, blocks, block_lik,
+def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
               filtered, predicted, mode, n_states, n_tables, smoothed):
     beta = np.empty(n_states)
     new_beta = np.empty(n_states)
@@ -335,7 +334,7 @@ def _backward(W, V, starts, O, T, Td, Tdr, has_sparse, blocks, block_lik,
         lo, hi = starts[s], starts[s + 1]
         for k in range(hi - 1, lo - 1, -1):
             md = mode[k]
-            _step_matrix(k, W, V, O, T, Td, Tdr, has_sparse, blocks, block_lik, md,
+            _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md,
                          base, lik, M, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # last step of a segment: no successor, only the output term
@@ -371,12 +370,12 @@ def forward_backward(W, V, starts, O, model):
     kernel = _make_forward_backward(bool(model.has_sparse), n_states, n_tables)
     out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, False, True)
     smoothed = np.empty((W.shape[0], n_states))
-    kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, *model.sparse, *out, smoothed)
+    kernel(W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, *out, smoothed)
     return smoothed, out[3]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mode,
+def _viterbi(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, mode,
              n_states, n_tables):
     # Max-product in probability space, the path scores renormalised by their
     # maximum at every step (one logarithm a step, not one per transition).
@@ -404,7 +403,7 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mod
                     base[z] = 1.0
                     lik[z] = 1.0
             else:
-                log_scale = _likelihood(k, W, V, O, Tdr, has_sparse, blocks, block_lik, base,
+                log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
                                         lik, n_states, n_tables)
             if k == hi - 1 or mode[k + 1] == 1:
                 # close the segment: best end state, then restart from P0
@@ -456,8 +455,8 @@ def _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik, mod
 @functools.lru_cache(maxsize=None)
 def _make_viterbi(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, Tdr, P0, blocks, block_lik, mode):
-        return _viterbi(W, V, starts, O, T, Td, Tdr, P0, has_sparse, blocks, block_lik,
+    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, mode):
+        return _viterbi(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
                         mode, n_states, n_tables)
     return kernel
 
@@ -469,4 +468,4 @@ def viterbi(W, V, starts, O, model, mode):
     from P0 at mode-1 steps, mode-2 steps carry no output.
     """
     kernel = _make_viterbi(bool(model.has_sparse), *_sizes(model, W, O))
-    return kernel(W, V, starts, O, model.T, model.Td, model.Tdr, model.P0, *model.sparse, mode)
+    return kernel(W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, mode)

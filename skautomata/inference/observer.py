@@ -378,7 +378,7 @@ class RecursiveObserver:
             kernel = self._kernels[key] = _make_forward(key[0], True, False, self.n_states,
                                                         key[1])
         filtered, predicted, loglik, mode, final = self._buffers
-        kernel(W, V, _ONE_STEP, O, model.T, model.Td, model.Tdr, model.P0, self.prediction,
+        kernel(W, V, _ONE_STEP, O, model.T, model.Td, model.P0, self.prediction,
                *model.sparse, filtered, predicted, loglik, mode, final)
         self.prediction = final[0].copy()
         self.belief = np.minimum(filtered[0], 1.0)
