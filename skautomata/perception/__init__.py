@@ -12,18 +12,22 @@ list of them) and gives one row per frame:
 
 :func:`make_signal_table` / :func:`write_signal_table` rebuild the table that
 :func:`skautomata.datasets.load_orchard_signals` ships.
+
+Layering, lowest first (no module imports from its own layer or above, tested
+in ``tests/perception/test_perception_imports.py``): the primitives of
+``_base`` and ``_geometry``; the signal modules ``_ground``, ``_obstacles``,
+``_linear``, ``_free_space`` and ``_permeability``; the frame loop ``_frame``;
+the transformers of ``_transformers`` and ``_signals``; ``_signal_table``.
 """
 
 from ._base import SIGNAL_NAMES
-from ._free_space import FreeSpaceSignal, free_space
+from ._free_space import free_space
 from ._geometry import Plane, fit_plane_ransac, heron_areas, strongest_line
-from ._ground import GroundPlaneSignal
-from ._linear import LinearStructureSignal
-from ._obstacles import ObstacleSignal
-from ._permeability import (DEFAULT_MODELS, PermeabilityModels,
-                            VegetationPermeabilitySignal, saliency_features)
+from ._permeability import DEFAULT_MODELS, PermeabilityModels, saliency_features
 from ._signal_table import make_signal_table, write_signal_table
 from ._signals import PerceptionSignals
+from ._transformers import (FreeSpaceSignal, GroundPlaneSignal, LinearStructureSignal,
+                            ObstacleSignal, VegetationPermeabilitySignal)
 
 __all__ = [
     "DEFAULT_MODELS", "FreeSpaceSignal", "GroundPlaneSignal", "LinearStructureSignal",

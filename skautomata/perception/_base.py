@@ -1,10 +1,16 @@
-"""Common machinery of the perception transformers.
+"""Shared primitives of the perception transformers.
 
-The transformers take raw recordings (:class:`~skautomata.datasets.SensorRecording`)
-instead of arrays and give one row per frame. ``X`` may also be a list or
-tuple of recordings: they are taken one after the other. This is also what
-scikit-learn's cross-validation produces, because ``_safe_indexing`` indexes a
-non-array container element by element (a list of one-frame recordings).
+Signal names, every parameter's constraint and default, the grid-size check
+and the validation of the input: the transformers take raw recordings
+(:class:`~skautomata.datasets.SensorRecording`) instead of arrays and give one
+row per frame. ``X`` may also be a list or tuple of recordings: they are taken
+one after the other. This is also what scikit-learn's cross-validation
+produces, because ``_safe_indexing`` indexes a non-array container element by
+element (a list of one-frame recordings).
+
+Layering: this is the bottom layer with :mod:`._geometry` -- it imports no other
+module of the package, and the frame loop (:mod:`._frame`) and the transformers
+(:mod:`._transformers`, :mod:`._signals`) build on it.
 """
 
 from __future__ import annotations
@@ -12,11 +18,7 @@ from __future__ import annotations
 from numbers import Integral, Real
 
 import numpy as np
-from joblib import Parallel, delayed, effective_n_jobs
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
-from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted
 
 from ..datasets._recording import SensorRecording
 
@@ -154,139 +156,3 @@ def _frame_items(recordings):
             items.append((scans[i], angles, float(rec.max_range),
                           float(rec.laser_height), rec.clouds[i]))
     return items
-
-
-class FrameSignalTransformer(TransformerMixin, BaseEstimator):
-    """Base of the perception transformers: one row of signals per frame.
-
-    Subclasses declare ``_signal_names`` and store their parameters; anything
-    they do not expose takes its value from :data:`DEFAULTS`.
-    """
-
-    _signal_names: tuple = ()
-
-    def __init_subclass__(cls, **kwargs):
-        super().__init_subclass__(**kwargs)
-        params = cls._get_param_names()
-        cls._parameter_constraints = {p: PARAMETER_CONSTRAINTS.get(p, "no_validation")
-                                      for p in params}
-
-    # -- configuration -------------------------------------------------------
-    def _names(self):
-        """Output columns."""
-        return tuple(self._signal_names)
-
-    def _computed_names(self):
-        """The signals among the output columns."""
-        return self._names()
-
-    def _config(self):
-        cfg = dict(DEFAULTS)
-        params = self.get_params(deep=False)
-        for key in DEFAULTS:
-            if key in params:
-                cfg[key] = params[key]
-        if "vp_summary" in params:
-            cfg["summary"] = params["vp_summary"]
-        for key in ("x_range", "y_range"):
-            low, high = (float(v) for v in cfg[key])
-            if not (high > low and np.isfinite(low) and np.isfinite(high)):
-                raise ValueError(f"{key} must be (low, high) with finite low < high, "
-                                 f"got {cfg[key]!r}")
-            cfg[key] = (low, high)
-        check_grid_sizes(cfg, self._computed_names())
-        return cfg
-
-    def _seed(self):
-        rs = self.get_params(deep=False).get("random_state", 0)
-        return int(check_random_state(rs).randint(np.iinfo(np.int32).max))
-
-    # -- estimator API -------------------------------------------------------
-    @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y=None):
-        """Check the parameters and ``X``; fit the permeability class models.
-
-        Parameters
-        ----------
-        X : SensorRecording or list of SensorRecording
-            Raw frames.
-        y : ignored
-            Accepted for pipelines (e.g. the true zone of each frame).
-
-        Returns
-        -------
-        self : object
-        """
-        recordings = as_recordings(X)
-        self._cfg_ = self._config()
-        if "y_vp" in self._computed_names():
-            self.class_models_ = self._fit_class_models(recordings)
-        self.feature_names_out_ = np.asarray(self._names(), dtype=object)
-        return self
-
-    def _fit_class_models(self, recordings):
-        from ._frame import fit_class_models
-        return fit_class_models(recordings, self._cfg_)
-
-    def transform(self, X):
-        """Compute the signals of every frame.
-
-        Parameters
-        ----------
-        X : SensorRecording or list of SensorRecording
-            Raw frames.
-
-        Returns
-        -------
-        signals : ndarray of shape (n_frames, n_signals)
-            One row per frame in order; NaN where a frame cannot give a value
-            (see the class notes).
-        """
-        check_is_fitted(self)
-        recordings = as_recordings(X)
-        extra = self._extra_columns(recordings)   # fails early, before the signals
-        signals = self._signals_of(recordings)
-        return signals if extra is None else np.hstack([signals, extra])
-
-    def _extra_columns(self, recordings):
-        return None
-
-    def _signals_of(self, recordings):
-        from ._frame import frame_block
-        items = _frame_items(recordings)
-        names = self._computed_names()
-        models = getattr(self, "class_models_", None)
-        seed = self._seed()
-        n_jobs = self.get_params(deep=False).get("n_jobs")
-        n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
-        if n_workers == 1 or len(items) < 2:
-            return frame_block(items, 0, names, self._cfg_, models, seed)
-        # threads: the numba kernels release the GIL and frames need no pickling
-        bounds = np.linspace(0, len(items), 4 * n_workers + 1).astype(int)
-        blocks = Parallel(n_jobs=n_workers, prefer="threads")(
-            delayed(frame_block)(items[a:b], a, names, self._cfg_, models, seed)
-            for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
-        return np.vstack(blocks)
-
-    def get_feature_names_out(self, input_features=None):
-        """Names of the signals, e.g. ``["y_gp", "y_o", ...]``.
-
-        Parameters
-        ----------
-        input_features : ignored
-            The input is a recording, not named columns.
-
-        Returns
-        -------
-        feature_names_out : ndarray of str objects
-        """
-        check_is_fitted(self)
-        return self.feature_names_out_.copy()
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.two_d_array = False
-        tags.input_tags.allow_nan = True
-        tags.requires_fit = True
-        tags.non_deterministic = False
-        return tags

@@ -1,11 +1,18 @@
-"""Signals of one frame, sharing the plane fit and the voxel grid."""
+"""The frame loop: the signals of every frame, sharing the plane fit and the voxel grid.
+
+Layering: this module sits above the signal modules and below the
+transformers -- it calls every signal module and :mod:`._base`, and only the
+transformer base :class:`~._transformers.FrameSignalTransformer` calls it.
+"""
 
 from __future__ import annotations
 
 import warnings
 
 import numpy as np
+from joblib import Parallel, delayed, effective_n_jobs
 
+from ._base import _frame_items
 from ._free_space import free_space
 from ._geometry import NOMINAL_GROUND, fit_plane_ransac, plane_coordinates
 from ._ground import visible_ground
@@ -76,6 +83,23 @@ def frame_block(items, start, names, cfg, models, seed):
     return result
 
 
+def signals_of_frames(recordings, names, cfg, models, seed, n_jobs=None):
+    """Signals ``names`` of every frame of ``recordings``, shape (n_frames, len(names)).
+
+    With more than one job, chunks of consecutive frames are computed in
+    threads: the numba kernels release the GIL and frames need no pickling.
+    """
+    items = _frame_items(recordings)
+    n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
+    if n_workers == 1 or len(items) < 2:
+        return frame_block(items, 0, names, cfg, models, seed)
+    bounds = np.linspace(0, len(items), 4 * n_workers + 1).astype(int)
+    blocks = Parallel(n_jobs=n_workers, prefer="threads")(
+        delayed(frame_block)(items[a:b], a, names, cfg, models, seed)
+        for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
+    return np.vstack(blocks)
+
+
 def fit_class_models(recordings, cfg):
     """Permeability class models for ``cfg["class_models"]`` (see the signal)."""
     mode = cfg["class_models"]
@@ -101,6 +125,6 @@ def fit_class_models(recordings, cfg):
             raise ValueError("too few labelled foliage or solid returns to fit "
                              "the permeability models")
         warnings.warn("too few labelled foliage or solid returns; using the "
-                      "default permeability models", UserWarning, stacklevel=3)
+                      "default permeability models", UserWarning, stacklevel=4)
         return DEFAULT_MODELS
     return models

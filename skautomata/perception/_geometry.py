@@ -2,6 +2,9 @@
 
 Every signal of Sec. 2.3 is built from these few pieces, so they live once.
 The hot loops (RANSAC scoring) are compiled with numba; the rest is numpy.
+
+Layering: this is the bottom layer with :mod:`._base` -- it imports no module of
+the package, and the signal modules and the frame loop build on it.
 """
 
 from __future__ import annotations

@@ -6,6 +6,10 @@ scan plane. Foliage scatters returns in depth (``l1 ~ l2``); a wall, a trunk
 or a person gives an edge (``l1 >> l2``, ``l2`` at the sensor noise). Each
 return is classified by maximum likelihood between two Gaussian class models
 of the features ``(log10(l2 / l1), log10(sqrt(l2)))``.
+
+Layering: a signal module -- it imports no other module of the package, the
+frame loop (:mod:`._frame`) calls it and
+:class:`~._transformers.VegetationPermeabilitySignal` wraps it.
 """
 
 from __future__ import annotations
@@ -16,7 +20,6 @@ import numpy as np
 from numba import njit
 
 from ..datasets._recording import HIT_FOLIAGE, HIT_PERSON, HIT_STRUCTURE, HIT_TRUNK
-from ._base import FrameSignalTransformer
 
 SOLID, PERMEABLE = 0, 1
 SOLID_HITS = (HIT_TRUNK, HIT_PERSON, HIT_STRUCTURE)
@@ -162,69 +165,3 @@ def permeability(features, models, *, summary):
     if summary == "count":
         return float(n_perm)
     return n_perm / n if n else np.nan
-
-
-class VegetationPermeabilitySignal(FrameSignalTransformer):
-    """Vegetation permeability ``y_vp`` from the laser scan (Sec. 2.3.5).
-
-    Each laser return gets the eigenvalues ``l1 >= l2`` of the covariance of
-    its neighbours in the scan plane (Lalonde et al., 2006 saliency: scatter
-    vs linear/surface) and is classified foliage (permeable) or solid by
-    maximum likelihood under two Gaussian models of ``(log10(l2/l1),
-    log10(sqrt(l2)))``. The signal summarises the permeable returns.
-
-    Parameters
-    ----------
-    radius : float, default=0.5
-        Neighbours of a return are the returns within this distance (metres).
-    max_half_window : int, default=60
-        Neighbours are searched among at most this many beams on each side.
-    min_neighbours : int, default=5
-        Returns with fewer neighbours (itself included) are not classified.
-    class_models : {"auto", "labels", "default"}, default="auto"
-        ``"labels"`` fits the two models in :meth:`fit` from the recording's
-        ``scan_labels`` (foliage vs trunk, structure, person); ``"default"``
-        uses :data:`DEFAULT_MODELS`; ``"auto"`` fits when labels exist and
-        falls back to the defaults otherwise.
-    summary : {"share", "count"}, default="share"
-        Share of classified returns that are permeable, or their number.
-    n_jobs : int, default=None
-        Parallel jobs over chunks of frames (joblib).
-
-    Attributes
-    ----------
-    class_models_ : PermeabilityModels
-        The models used, with ``source`` telling where they came from.
-    feature_names_out_ : ndarray of str
-        ``["y_vp"]``.
-
-    Notes
-    -----
-    The region of interest is the whole scan: every return short of the
-    laser's maximum range. With ``summary="share"`` a scan without classifiable returns (open field,
-    every beam at max range) gives NaN; with ``"count"`` it gives 0.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from skautomata.datasets import SensorRecording
-    >>> from skautomata.perception import VegetationPermeabilitySignal
-    >>> angles = np.linspace(-np.pi / 2, np.pi / 2, 361)
-    >>> wall = 4.0 / np.maximum(np.cos(angles), 0.5)   # the wall x = 4 m
-    >>> scans = np.stack([np.minimum(wall, 8.0)])
-    >>> rec = SensorRecording(time=np.zeros(1), scans=scans, scan_angles=angles,
-    ...                       max_range=8.0, clouds=[np.zeros((0, 3))])
-    >>> VegetationPermeabilitySignal().fit_transform(rec)
-    array([[0.]])
-    """
-
-    _signal_names = ("y_vp",)
-
-    def __init__(self, *, radius=0.5, max_half_window=60, min_neighbours=5,
-                 class_models="auto", summary="share", n_jobs=None):
-        self.radius = radius
-        self.max_half_window = max_half_window
-        self.min_neighbours = min_neighbours
-        self.class_models = class_models
-        self.summary = summary
-        self.n_jobs = n_jobs

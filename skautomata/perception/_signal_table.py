@@ -6,6 +6,9 @@
 ``skautomata/datasets/data/orchard_signals.csv.gz`` and is read back by
 :func:`~skautomata.datasets.load_orchard_signals`. Regenerate it with
 ``python benchmarks/make_signal_table.py``.
+
+Layering: above every transformer -- it imports :mod:`._signals` and
+:mod:`._base`, and only the package imports it.
 """
 
 from __future__ import annotations

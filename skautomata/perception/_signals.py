@@ -1,10 +1,16 @@
-"""All five perception signals of Sec. 2.3 in one transformer."""
+"""All five perception signals of Sec. 2.3 in one transformer.
+
+Layering: a transformer on the top layer -- it subclasses
+:class:`~._transformers.FrameSignalTransformer`, and only :mod:`._signal_table`
+and the package import it.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._base import SIGNAL_NAMES, FrameSignalTransformer
+from ._base import SIGNAL_NAMES
+from ._transformers import FrameSignalTransformer
 
 
 class PerceptionSignals(FrameSignalTransformer):
