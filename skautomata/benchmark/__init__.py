@@ -2,8 +2,9 @@
 
 * :class:`GaussianMixtureHMMClassifier` -- the supervised GHMM baseline
 * :func:`make_methods` -- the registry of compared methods
-* :class:`PerFrameClassifier`, :class:`CalibratedSearchClassifier` -- a sequence
-  model run frame by frame; an SVM tuned then calibrated inside the training fold
+* :class:`PerFrameClassifier`, :class:`CalibratedSearchClassifier`,
+  :class:`TunedOnceClassifier` -- a sequence model run frame by frame; an SVM tuned
+  then calibrated inside the training fold; an over-time model whose SVM is tuned once
 * :func:`paper_splits`, :func:`sequence_splits` -- the two 5x2 protocols
 * :func:`run_benchmark` -- folds x methods x repetitions through joblib/Dask
 * :func:`run_scaling` -- the timing study of Fig. 15
@@ -23,7 +24,7 @@ from ._protocols import (Split, blocked_splits, contiguous_blocks, fixed_size_bl
 from ._report import markdown_summary, scaling_slopes, write_report
 from ._runner import BenchmarkResult, run_benchmark
 from ._scaling import replicate_features, run_scaling, tile_rows
-from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier
+from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier, TunedOnceClassifier
 
 __all__ = [
     "BenchmarkData", "UserDataError", "check_table", "read_csv_table", "markdown_summary",
@@ -34,5 +35,6 @@ __all__ = [
     "fixed_size_blocks", "make_methods", "multiclass_log_loss", "orchard_transition_mask",
     "paired_ttest_5x2cv", "paper_splits", "run_benchmark", "sequence_splits",
     "BUILTIN_METHODS", "CalibratedSearchClassifier", "PerFrameClassifier", "temporal_pairs",
+    "TunedOnceClassifier",
     "pooled_reliability", "reliability_bins",
 ]

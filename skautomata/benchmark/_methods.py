@@ -27,7 +27,7 @@ from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
 from ._ghmm import GaussianMixtureHMMClassifier
-from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier
+from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier, TunedOnceClassifier
 
 #: Zones of the orchard (paper, Fig. 2 and Sec. 2.2).
 ORCHARD_ZONES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse trees"}
@@ -176,10 +176,12 @@ def _svm(kernel, quick, random_state, impute, full=False):
     """Tuned, calibrated SVC pipeline.
 
     ``full=True``: exhaustive :class:`~sklearn.model_selection.GridSearchCV`
-    over :data:`SVM_GRIDS`; ``full=False``: successive halving
+    over :data:`SVM_GRIDS` on 3 inner folds; ``full=False``: successive halving
     (:class:`~sklearn.model_selection.HalvingGridSearchCV`, factor 3) over the
-    same grid. The chosen configuration is then sigmoid-calibrated on inner
-    folds of the training fold (:class:`CalibratedSearchClassifier`).
+    same grid on 2 inner folds (most of a search's time is the fixed cost of
+    each of its many small fits, so the fold count sets its length). The
+    chosen configuration is then sigmoid-calibrated on 3 inner folds of the
+    training fold (:class:`CalibratedSearchClassifier`; quick: 2).
     """
     grid = SVM_GRIDS[kernel]
     if quick:
@@ -191,7 +193,8 @@ def _svm(kernel, quick, random_state, impute, full=False):
     if full:
         search = GridSearchCV(pipe, grid, cv=inner, n_jobs=1, refit=False)
     else:
-        search = HalvingGridSearchCV(pipe, grid, cv=inner, factor=3, n_jobs=1, refit=False,
+        search_cv = StratifiedKFold(n_splits=2, shuffle=True, random_state=random_state)
+        search = HalvingGridSearchCV(pipe, grid, cv=search_cv, factor=3, n_jobs=1, refit=False,
                                      random_state=random_state)
     return CalibratedSearchClassifier(search, method="sigmoid", cv=inner)
 
@@ -222,17 +225,30 @@ def _automaton_input_pipeline(n_signals, classes, n_inputs, still_level):
     return Pipeline([("columns", columns), ("automaton", sac)])
 
 
-def _over_time(frame_classifier):
+#: Inner folds of the over-time methods' output weight: default run, ``--full``.
+OVER_TIME_CV = {"default": 2, "full": 3}
+
+
+def _over_time(frame_classifier, tune_once=False, cv=3):
     """The automaton's causal observer over a frame classifier's posteriors.
 
     ``StochasticAutomatonClassifier(output_model=frame_classifier)``: counted
     transitions (all allowed), the classifier's scaled likelihoods
     P(z | x) / P(z) as outputs, ``output_weight="auto"``; X is exactly what
-    the frame classifier reads.
+    the frame classifier reads. ``tune_once`` (a searched SVM, default run):
+    wrapped in :class:`TunedOnceClassifier`, so the parameter search runs once
+    on the training fold, as for the frame classifier on its own, instead of
+    once more in every inner fold of the output weight's cross-fitting.
+    ``cv``: inner folds of that cross-fitting (the frame classifier is fitted
+    ``cv + 1`` times).
     """
     from skautomata import StochasticAutomatonClassifier
 
-    return _with_requests(StochasticAutomatonClassifier(output_model=frame_classifier))
+    automaton = _with_requests(StochasticAutomatonClassifier(output_model=frame_classifier,
+                                                             cv=cv))
+    if tune_once and isinstance(frame_classifier, CalibratedSearchClassifier):
+        return _with_requests(TunedOnceClassifier(automaton))
+    return automaton
 
 
 def _ghmm(random_state, impute):
@@ -342,10 +358,15 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     random_state : int, default=0
         Seed given to every randomised estimator.
     full : bool, default=False
-        SVM tuning by exhaustive ``GridSearchCV``; ``False``: successive
-        halving (``HalvingGridSearchCV``, factor 3) over the same grids.
-        Either way the chosen SVC is sigmoid-calibrated on inner folds of
-        the training fold, so every SVM has probabilities.
+        The exhaustive configuration: SVM tuning by ``GridSearchCV`` on 3
+        inner folds, and the over-time methods re-run their classifier's
+        search in each of their 3 inner folds. ``False`` (the default run):
+        successive halving (``HalvingGridSearchCV``, factor 3) over the same
+        grids on 2 inner folds; the over-time methods choose their output
+        weight on 2 inner folds and an SVM inside them is tuned once on the
+        training fold (:class:`TunedOnceClassifier`). Either way the chosen
+        SVC is sigmoid-calibrated on inner folds of the training fold, so
+        every SVM has probabilities.
 
     Returns
     -------
@@ -438,12 +459,13 @@ def _frame_classifier(name, *, has_nan, quick, random_state, full):
     """Estimator and description of a built-in frame classifier."""
     if name in _SVM_KERNELS:
         kernel = _SVM_KERNELS[name]
-        search = "exhaustive grid search" if full else "successive-halving grid search"
+        search = ("exhaustive grid search on 3" if full else
+                  "successive-halving grid search on 2")
         return (_svm(kernel, quick, random_state, has_nan, full=full),
                 f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) on standardised "
-                f"features, {search} on inner folds of the training fold, then sigmoid "
-                "calibration of the chosen SVC on inner folds (probabilities never see the "
-                "test fold)" + (_NAN_NOTE if has_nan else ""))
+                f"features, {search} inner folds of the training fold, then sigmoid "
+                f"calibration of the chosen SVC on {2 if quick else 3} inner folds "
+                "(probabilities never see the test fold)" + (_NAN_NOTE if has_nan else ""))
     if name == "adaboost":
         est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
                                  random_state=random_state)
@@ -497,12 +519,24 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
         base = name[:-len(OVER_TIME_SUFFIX)]
         est, _ = _frame_classifier(base, has_nan=has_nan, quick=quick,
                                    random_state=random_state, full=full)
-        return Method(name, _over_time(est), sequence=True, uses_input=frame_input,
+        searched = isinstance(est, CalibratedSearchClassifier)
+        cv = OVER_TIME_CV["full" if full else "default"]
+        tuning = (f"; the output weight chosen on {cv} inner folds of the training fold "
+                  f"(the classifier fitted {cv + 1} times)")
+        if searched:
+            tuning = ("; every fit of the SVM inside (inner folds of the output weight, then "
+                      "all of the training fold) re-runs its search" if full else
+                      f"; the SVM's search runs once on the training fold (as for {base}, "
+                      "same parameters), then every fit of it inside (inner folds of the "
+                      "output weight, then all of the training fold) calibrates those "
+                      "parameters without searching again")
+        return Method(name, _over_time(est, tune_once=not full, cv=cv), sequence=True,
+                      uses_input=frame_input,
                       description=f"StochasticAutomatonClassifier(output_model={base} as "
                                   "above): the automaton's causal observer over the "
                                   f"classifier's scaled posteriors, same features as {base}, "
                                   "counted transitions (all allowed), output_weight='auto'"
-                                  + (_INPUT_NOTE if frame_input else ""))
+                                  + tuning + (_INPUT_NOTE if frame_input else ""))
     est, text = _frame_classifier(name, has_nan=has_nan, quick=quick,
                                   random_state=random_state, full=full)
     return Method(name, est, uses_input=frame_input,

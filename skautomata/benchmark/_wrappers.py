@@ -1,5 +1,6 @@
-"""Meta-estimators of the comparison: a sequence model run frame by frame, and an
-SVM tuned then calibrated inside the training fold."""
+"""Meta-estimators of the comparison: a sequence model run frame by frame, an SVM
+tuned then calibrated inside the training fold, and an over-time model whose frame
+classifier is tuned once."""
 
 from __future__ import annotations
 
@@ -131,10 +132,14 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
         rows than folds, as many stratified folds as it has rows; with a
         single row, the chosen model is calibrated on the training rows
         themselves (``calibration_ == "in-sample"``).
+    best_params : dict, default=None
+        Parameters of the searched estimator chosen beforehand: the search
+        is then not run and this configuration is calibrated directly (see
+        :class:`TunedOnceClassifier`).
 
     Attributes
     ----------
-    search_ : fitted search
+    search_ : fitted search, or None when ``best_params`` is given
     best_params_ : dict
     calibrated_ : CalibratedClassifierCV
     calibration_ : {"inner folds", "in-sample"}
@@ -153,10 +158,11 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
     [1.0, 1.0]
     """
 
-    def __init__(self, search, *, method="sigmoid", cv=3):
+    def __init__(self, search, *, method="sigmoid", cv=3, best_params=None):
         self.search = search
         self.method = method
         self.cv = cv
+        self.best_params = best_params
 
     def fit(self, X, y):
         """Search, then calibrate the best configuration on inner folds.
@@ -170,9 +176,13 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
         -------
         self : CalibratedSearchClassifier
         """
-        self.search_ = clone(self.search).fit(X, y)
-        self.best_params_ = dict(self.search_.best_params_)
-        best = clone(self.search_.estimator).set_params(**self.best_params_)
+        if self.best_params is None:
+            self.search_ = clone(self.search).fit(X, y)
+            self.best_params_ = dict(self.search_.best_params_)
+        else:
+            self.search_ = None
+            self.best_params_ = dict(self.best_params)
+        best = clone(self.search.estimator).set_params(**self.best_params_)
         cv = self.cv
         smallest = int(np.min(np.unique(np.asarray(y), return_counts=True)[1]))
         n_splits = cv if isinstance(cv, int) else getattr(cv, "n_splits", None)
@@ -230,4 +240,116 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
 
         tags = super().__sklearn_tags__()
         tags.input_tags.allow_nan = get_tags(self.search.estimator).input_tags.allow_nan
+        return tags
+
+
+class TunedOnceClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+    """A sequence model over a searched frame classifier, with the search run once.
+
+    ``StochasticAutomatonClassifier(output_model=CalibratedSearchClassifier(...))``
+    fits its output model several times: once per inner fold of
+    ``output_weight="auto"`` (cross-fitted posteriors) and once on all of the
+    training data, and each of those fits would run the whole parameter
+    search again. Here the search runs once, on the training data given to
+    :meth:`fit` (the same rows, in the same order, as the frame classifier
+    run on its own, so it picks the same parameters); every fit of the output
+    model then calibrates that configuration without searching
+    (``CalibratedSearchClassifier(best_params=...)``). No test row is used;
+    the inner folds that choose the output weight see parameters chosen on
+    the whole training data, a small optimism of that inner choice only.
+
+    Parameters
+    ----------
+    estimator : StochasticAutomatonClassifier
+        Its ``output_model`` is a :class:`CalibratedSearchClassifier`
+        (anything else: fitted as it is).
+
+    Attributes
+    ----------
+    estimator_ : StochasticAutomatonClassifier
+        The fitted clone, its output model carrying the chosen parameters.
+    best_params_ : dict or None
+        The parameters the search chose (None: nothing was searched).
+    classes_ : ndarray of shape (n_classes,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.model_selection import GridSearchCV
+    >>> from sklearn.svm import SVC
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import CalibratedSearchClassifier, TunedOnceClassifier
+    >>> X, y = make_quantisation_demo(300, random_state=0)
+    >>> svm = CalibratedSearchClassifier(GridSearchCV(SVC(), {"C": [0.1, 1.0]}, cv=2,
+    ...                                               refit=False))
+    >>> model = TunedOnceClassifier(StochasticAutomatonClassifier(output_model=svm))
+    >>> model.fit(X, y).best_params_ == svm.fit(X, y).best_params_
+    True
+    """
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+
+    def fit(self, X, y, sequence_ids=None):
+        """Run the frame classifier's search once, then fit the sequence model.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            What the frame classifier reads (raw signals).
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Passed to the sequence model's ``fit``.
+
+        Returns
+        -------
+        self : TunedOnceClassifier
+        """
+        est = clone(self.estimator)
+        frame = est.get_params().get("output_model")
+        self.best_params_ = None
+        if isinstance(frame, CalibratedSearchClassifier) and frame.best_params is None:
+            self.best_params_ = dict(clone(frame.search).fit(X, y).best_params_)
+            est.set_params(output_model=clone(frame).set_params(best_params=self.best_params_))
+        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+        self.estimator_ = est.fit(X, y, **params)
+        self.classes_ = _classes_of(self.estimator_)
+        return self
+
+    def predict_proba(self, X, sequence_ids=None):
+        """The sequence model's causal belief.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        check_is_fitted(self, "estimator_")
+        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+        return self.estimator_.predict_proba(X, **params)
+
+    def predict(self, X, sequence_ids=None):
+        """Arg-max of :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+        """
+        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
+
+    def __sklearn_tags__(self):
+        from sklearn.utils import get_tags
+
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = get_tags(self.estimator).input_tags.allow_nan
         return tags
