@@ -222,6 +222,18 @@ def _warm_up(method, Xm, y, seq, tr):
         pass
 
 
+def _cost_rank(method):
+    """Rough order of a task's length (0: longest): over-time methods, SVMs, boosting, rest."""
+    name = method.name
+    if name.endswith("_over_time"):
+        return 0
+    if name.startswith("svm_"):
+        return 1
+    if name.startswith("hgb"):
+        return 2
+    return 3
+
+
 def _run_one(method: Method, X, inp, y, seq, split, labels):
     """Fit on the training rows, predict the test rows, measure (one task)."""
     Xm = np.column_stack([X, inp]) if method.uses_input else X
@@ -514,6 +526,8 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         store = _Checkpoint(checkpoint, _settings_fingerprint(X, y, seq, inp, method_list, splits))
     key = (lambda m, sp: _task_key(sp.protocol, sp.repeat, sp.fold, m.name))
     todo = [(m, sp) for m, sp in tasks if store is None or key(m, sp) not in store.done]
+    # the longest tasks first, so that no worker waits alone for one at the end
+    todo.sort(key=lambda t: _cost_rank(t[0]))
     _log(verbose, f"benchmark: {len(method_list)} methods x {len(splits)} splits "
                   f"= {len(tasks)} fits on {n} rows, n_jobs={n_jobs}"
                   + (f", scheduler={scheduler}" if scheduler is not None else ""))
