@@ -681,6 +681,10 @@ def markdown_summary(result):
         lines += ["Fold times were measured with tasks running concurrently; compare them "
                   "with care.", ""]
     lines += ["## Methods", ""] + [f"- **{m}**: {d}" for m, d in result.methods.items()] + [""]
+    left = meta.get("left_out") or {}
+    if left.get("methods"):
+        lines += [f"Not run on this data set: {', '.join(left['methods'])} "
+                  f"({left.get('why', 'left out')}).", ""]
     lines += ["What each method reads (the same signals for all):", ""] + inputs_table(result)
     lines += ["", "`*_per_frame`: the same fitted model, every test row its own sequence; "
               "`*_over_time`: the automaton's observer over that frame classifier's "

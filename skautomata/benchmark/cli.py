@@ -57,9 +57,14 @@ REAL_DATA = {"wall_following": 500, "occupancy": 1000}
 #: 2,281 frames (one tour in the paper; here every 6th frame of six tours).
 DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 3500}
 
+#: Built-in methods left out of the real sequences in the default and quick runs (``--full``
+#: and ``--methods`` run them): the paper's comparison of four SVM kernels is the orchard
+#: table's; on the real sequences the linear and RBF SVMs (and RBF over time) stay.
+REAL_DATA_LEFT_OUT = ("svm_poly3", "svm_sigmoid")
+
 #: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
 _SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
-            "default": ([1000, 3000, 10000, 30000], 10.0, 60.0),
+            "default": ([1000, 3000, 10000, 30000], 10.0, 30.0),
             "full": ([1000, 3000, 10000, 30000, 100000], 60.0, None)}
 
 
@@ -432,8 +437,11 @@ def _orchard_or_user_data(args):
                           input=args.input, columns=args.columns, drop=args.drop)
 
 
-def _method_names(args, data, still_level, full):
-    """Methods that apply to ``data`` (built-ins needing an absent input column dropped)."""
+def _method_names(args, data, still_level, full, names=None):
+    """Methods that apply to ``data`` (built-ins needing an absent input column dropped).
+
+    ``names``: the built-ins to build when ``--methods`` is not given (default: all).
+    """
     import numpy as np
 
     from ._methods import make_methods
@@ -446,12 +454,11 @@ def _method_names(args, data, still_level, full):
         kwargs["full"] = full
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        methods = make_methods(args.methods, **kwargs)
+        methods = make_methods(args.methods if args.methods is not None else names, **kwargs)
     return methods, kwargs
 
 
 def _run(args):
-    from ._report import write_report
     from ._runner import run_benchmark
     from ._scaling import run_scaling
 
@@ -489,8 +496,11 @@ def _run(args):
     plans, n_tasks = [], 0
     for folder, data, protocol, still in jobs:
         still_level = _still_level(data, still)
+        names = None
+        if folder in REAL_DATA and args.methods is None and not args.full:
+            names = [m for m in DEFAULT_METHODS if m not in REAL_DATA_LEFT_OUT]
         try:
-            methods, mkw = _method_names(args, data, still_level, args.full)
+            methods, mkw = _method_names(args, data, still_level, args.full, names)
         except ValueError as exc:  # unknown method names, not a classifier, ...
             raise UserDataError(str(exc).splitlines()[0]) from None
         n_splits = 2 * args.repeats * (2 if protocol == "both" else 1)
@@ -511,10 +521,7 @@ def _run(args):
                                 sizes, budget, total_budget)
         finally:
             console.close()
-    paths = {}
-    for (folder, *_), result in zip(plans, results):
-        where = out if folder is None else out / folder
-        paths[folder] = write_report(result, where)
+    paths = _write_reports(plans, results, out, args)
     written = [p for ps in paths.values() for p in ps.values()]
     index = None
     if plans[0][0] is not None:
@@ -532,6 +539,30 @@ def _run(args):
     first = index if index is not None else paths[None]["summary.md"]
     print(_final_table(plans, results, elapsed, first))
     return 0
+
+
+def _write_reports(plans, results, out, args):
+    """Every data set's report folder; several at once on as many workers as the run used.
+
+    Returns
+    -------
+    paths : dict
+        Folder (None: the report's top level) -> the paths :func:`write_report` wrote.
+    """
+    import joblib
+
+    from ._report import write_report
+
+    folders = [folder for folder, *_ in plans]
+    where = [out if f is None else out / f for f in folders]
+    n_jobs = 1 if args.scheduler is not None else joblib.effective_n_jobs(args.n_jobs)
+    n_jobs = max(1, min(len(plans), n_jobs))
+    if n_jobs == 1:
+        return {f: write_report(r, w) for f, r, w in zip(folders, results, where)}
+    # the largest report (the orchard: two protocols and the scaling study) first
+    written = joblib.Parallel(n_jobs=n_jobs)(
+        joblib.delayed(write_report)(r, w) for r, w in zip(results, where))
+    return dict(zip(folders, written))
 
 
 def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes, budget,
@@ -571,6 +602,12 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
             raise UserDataError(f"cannot use the Dask scheduler {args.scheduler!r}: "
                                 f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
                                 ) from None
+        if folder in REAL_DATA and args.methods is None and not args.full:
+            result.meta["left_out"] = {
+                "methods": list(REAL_DATA_LEFT_OUT),
+                "why": "left out of the real sequences in the default run to keep it short "
+                       "(the four SVM kernels are compared on the orchard table); "
+                       "`skautomata benchmark --full` runs them"}
         results.append(result)
         if k == 0 and not args.no_scaling:
             console.phase(f"{label}: scaling study")
@@ -647,8 +684,10 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
              "One folder per data set, each with its own `summary.md` (tables, significance "
              "tests, findings), figures and raw results:", ""]
     for (folder, data, protocol, *_), res in zip(plans, results):
+        left = res.meta.get("left_out") or {}
         lines.append(f"* [{folder}]({folder}/summary.md): {data.name}; protocol "
-                     f"{'paper and sequence' if protocol == 'both' else protocol}")
+                     f"{'paper and sequence' if protocol == 'both' else protocol}"
+                     + (f"; {', '.join(left['methods'])} not run here" if left else ""))
     for note in notes:
         lines.append(f"* {note}")
     if mode == "quick":
@@ -657,8 +696,11 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     elif mode == "default":
         lines += ["", "Default run: every table cut to a fixed number of rows by keeping every "
                       "k-th row (named above; the orchard keeps the paper's 2,281 frames), SVMs "
-                      "tuned by successive halving, a time budget on the scaling study. "
-                      "`skautomata benchmark --full` runs every row with exhaustive grids."]
+                      "tuned by successive halving on 2 inner folds, the over-time methods' "
+                      "output weight on 2 inner folds with an SVM inside tuned once per "
+                      "training fold, " + " and ".join(REAL_DATA_LEFT_OUT) + " on the orchard "
+                      "only, a time budget on the scaling study. `skautomata benchmark --full` "
+                      "runs every row and every method with exhaustive grids."]
     for (folder, data, protocol, *_), res in zip(plans, results):
         summ = res.summary()
         protos = list(dict.fromkeys(summ.index.get_level_values(0))) if len(summ) else []
