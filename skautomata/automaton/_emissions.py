@@ -45,7 +45,7 @@ from sklearn.base import clone, is_classifier
 
 from ..inference._kernels import KernelModel
 from ._identification import count_sequences
-from ._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable
+from ._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 
 # Table entries are kept at or above this floor where the model gives a
 # positive probability, so a product over many columns cannot underflow to an
@@ -275,48 +275,75 @@ class JointEmission(EmissionModel):
         blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
         return KernelModel(T, Td, P0, True, blocks, blocks.sum(axis=2))
 
+    def _direct_pair_table(self):
+        """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
+        or None when the key span is too large for one."""
+        n_pairs = len(self.pairs)
+        span = int(self.pairs[-1]) + 1 if n_pairs else 0
+        if span > _DENSE_SPAN:
+            return None
+        table = self.__dict__.get("_pair_lookup")
+        if table is None:
+            table = np.full(span + 1, n_pairs, dtype=np.int64)
+            table[self.pairs] = np.arange(n_pairs)
+            self._pair_lookup = table
+        return table
+
     def _pair_index(self, pair_key):
         """Index of each (input, symbol) key among the observed pairs; len(pairs) if absent."""
         n_pairs = len(self.pairs)
-        span = int(self.pairs[-1]) + 1 if n_pairs else 0
-        if span <= _DENSE_SPAN:
-            table = getattr(self, "_pair_table", None)
-            if table is None:
-                table = np.full(span + 1, n_pairs, dtype=np.int64)
-                table[self.pairs] = np.arange(n_pairs)
-                self._pair_table = table
-            return table[np.minimum(pair_key, span)]
+        table = self._direct_pair_table()
+        if table is not None:
+            return table[np.minimum(pair_key, len(table) - 1)]
         pair = np.searchsorted(self.pairs, pair_key)
         found = pair < n_pairs
         found[found] = self.pairs[pair[found]] == pair_key[found]
         return np.where(found, pair, n_pairs)
 
-    def frame(self, outputs, V):
-        """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
-        step whose tuple was never seen; W = (row of O, block)."""
-        codes = self.factorised.codes.encode(outputs)
-        sym = self.symbols.encode(codes)
-        R, n, n_pairs = self.n_symbols, len(sym), len(self.pairs)
+    def _indices(self, outputs, V):
+        """(row, block) per step, with -1 as the row of a tuple never seen; and the codes
+        of those unseen rows."""
+        codes = self.factorised.codes
+        flat = codes.flat_tables()
+        pair_table = self._direct_pair_table()
+        if flat is not None and self.symbols.dense is not None and pair_table is not None \
+                and outputs.shape[1]:
+            # the common case (few levels): one compiled pass, no temporaries
+            W = np.empty((len(outputs), 2), dtype=np.int64)
+            n_unseen = encode_joint_pairs(np.ascontiguousarray(outputs), *flat, codes.sizes,
+                                          self.symbols.dense, self.n_symbols, V, pair_table,
+                                          len(self.pairs), W)
+            unseen = np.flatnonzero(W[:, 0] < 0) if n_unseen else np.zeros(0, np.int64)
+            return W, unseen, codes.encode(outputs[unseen])
+        all_codes = codes.encode(outputs)
+        sym = self.symbols.encode(all_codes)
+        R, n_pairs = self.n_symbols, len(self.pairs)
         seen = sym < R
         pair = self._pair_index(V * np.int64(R) + np.where(seen, sym, 0))
         found = (pair < n_pairs) & seen
-        block = np.where(found, pair, n_pairs + V)
-        row = np.where(found, R, sym)           # observed pair: the block holds E already
+        W = np.column_stack([np.where(found, R, np.where(seen, sym, -1)),
+                             np.where(found, pair, n_pairs + V)]).astype(np.int64)
         unseen = np.flatnonzero(~seen)
+        return W, unseen, all_codes[unseen]
+
+    def frame(self, outputs, V):
+        """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
+        step whose tuple was never seen; W = (row of O, block)."""
+        W, unseen, unseen_codes = self._indices(outputs, V)
+        R, n = self.n_symbols, len(W)
         log_scale = None
         O = np.vstack([self.symbol_table, np.ones((1, self.symbol_table.shape[1]))])
         if unseen.size:
             # back-off rows: (mu prod_j P(w_j | z))^g, computed in logs, one row per step
             with np.errstate(divide="ignore"):
-                logp = self.weight * (self.factorised.log_probability(codes[unseen])
+                logp = self.weight * (self.factorised.log_probability(unseen_codes)
                                       + np.log(self.mu))
             peak = logp.max(axis=1, keepdims=True)
             peak[~np.isfinite(peak)] = 0.0
             O = np.vstack([O, np.exp(logp - peak)])
-            row[unseen] = R + 1 + np.arange(unseen.size)
+            W[unseen, 0] = R + 1 + np.arange(unseen.size)
             log_scale = np.zeros(n)
             log_scale[unseen] = peak[:, 0]
-        W = np.column_stack([row, block]).astype(np.int64)
         return Frame(W=W, O=O[None], log_scale=log_scale, unseen=unseen.size / max(n, 1))
 
 

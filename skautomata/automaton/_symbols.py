@@ -48,6 +48,21 @@ class ColumnCodes:
         codes._tables = [_dense_table(v) for v in codes.values]
         return codes
 
+    def flat_tables(self):
+        """All columns' direct tables as one array, for compiled encoders.
+
+        Returns ``(first, offset, span, table)`` (code of value x in column j:
+        ``table[offset[j] + x - first[j]]`` when ``0 <= x - first[j] < span[j]``,
+        else the unseen code ``sizes[j]``), or None when a column has no direct table.
+        """
+        if any(t is None for t in self._tables):
+            return None
+        span = np.array([len(t) for t in self._tables], dtype=np.int64)
+        offset = np.concatenate([[0], np.cumsum(span)[:-1]]).astype(np.int64)
+        first = np.array([v[0] for v in self.values], dtype=np.int64)
+        table = np.concatenate(self._tables) if self._tables else np.zeros(0, np.int64)
+        return first, offset, span, table.astype(np.int64)
+
     def encode(self, X: np.ndarray) -> np.ndarray:
         out = np.empty(X.shape, dtype=np.int64)
         for j, values in enumerate(self.values):
@@ -166,3 +181,39 @@ class SymbolTable:
             symbols = self.child.encode(sub)
         symbols[out_of_range] = self.n_symbols
         return symbols
+
+
+@njit(cache=True)
+def encode_joint_pairs(outputs, first, offset, span, table, sizes, dense_symbols, R, V,
+                       pair_table, n_pairs, W):
+    """Rows of output values to joint symbols and (input, symbol) pairs, in one pass.
+
+    For the common case where every lookup is a direct table (few levels):
+    ``W[i] = (R, pair)`` for an observed (input, symbol) pair, ``(symbol,
+    n_pairs + V[i])`` for a seen symbol in an unobserved pair, and ``(-1,
+    n_pairs + V[i])`` for a tuple never seen in training (its row of the
+    emission table is added by the caller). ``R`` (the number of symbols) is
+    the unseen entry of ``dense_symbols``, ``n_pairs`` that of ``pair_table``.
+    Returns the number of rows with an unseen tuple.
+    """
+    n, m = outputs.shape
+    last = pair_table.shape[0] - 1
+    n_unseen = 0
+    for i in range(n):
+        key = 0
+        for j in range(m):
+            # unsigned offsets: one comparison for both bounds, and no wraparound
+            # handling of negative indices in the loads
+            off = np.uint64(outputs[i, j] - first[j])
+            code = table[offset[j] + off] if off < np.uint64(span[j]) else sizes[j]
+            key = key * (sizes[j] + 1) + code
+        s = dense_symbols[np.uint64(key)]
+        v = V[i]
+        seen = s < R
+        # selects, not branches: whether a pair was observed is data-dependent
+        p = pair_table[np.uint64(min(v * R + s, last) if seen else last)]
+        found = p < n_pairs
+        W[i, 0] = R if found else (s if seen else -1)
+        W[i, 1] = p if found else n_pairs + v
+        n_unseen += not seen
+    return n_unseen

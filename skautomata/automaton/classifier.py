@@ -539,7 +539,6 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         frame, V, layout = self._prepare(X, sequence_ids)
         filtered, _, step_loglik, mode, _ = forward_filter(
             frame.W, V, layout.starts, frame.O, self.behaviour_.kernel, None, want_loglik)
-        np.minimum(filtered, 1.0, out=filtered)  # a row's largest value can round to 1 + eps
         if want_loglik and frame.log_scale is not None:
             step_loglik = step_loglik + frame.log_scale
         filtered, mode = layout.scatter(filtered), layout.scatter(mode)
@@ -621,11 +620,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         states : ndarray of shape (n_samples,)
         """
         frame, V, layout = self._prepare(X, sequence_ids)
-        kernel = self.behaviour_.kernel
-        mode = forward_filter(frame.W, V, layout.starts, frame.O, kernel)[3]
+        path, _, mode = viterbi(frame.W, V, layout.starts, frame.O, self.behaviour_.kernel)
         _warn_if_recovered(layout.scatter(mode))
-        path, _ = viterbi(frame.W, V, layout.starts, frame.O, kernel, mode)
-        return self.classes_[layout.scatter(path)]
+        return self.classes_.take(layout.scatter(path))
 
     def score_samples(self, X, sequence_ids=None):
         """Per-step log-likelihood log P(w_k | v_0..k, w_0..k-1); sums to the sequence's.

@@ -27,9 +27,13 @@ Observation modes per step (``mode``), the documented recovery rule:
      restarts from the initial distribution and corrects with it;
   2  the observation has zero likelihood in every state: it is ignored
      (belief kept, transition without output, L(z'|z, v) = T[v, z, z']).
-Steps with mode 1 or 2 have a per-step log-likelihood of -inf. The smoother
-and Viterbi cut the sequence at mode-1 steps and treat mode-2 steps as
-output-free, so all three agree on the segments.
+"Impossible" is numerical: a probability below 1e-300 after the step's
+likelihood has been rescaled to a peak of 1 (a product of many tiny
+probabilities must not overflow 1 / s). Steps with mode 1 or 2 have a
+per-step log-likelihood of -inf. The smoother cuts the sequence at the
+filter's mode-1 steps and treats mode-2 steps as output-free; Viterbi finds
+the modes on its own path scores, which have the filter's support, so all
+three agree on the segments (short of path scores 1e-280 below the best).
 """
 
 from __future__ import annotations
@@ -40,7 +44,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ._buffers import state_vector
+
 _RESCALE_BELOW = 1e-150
+# Below this a step's probability counts as zero (1 / s must stay finite) ...
+_IMPOSSIBLE = 1e-300
+# ... and below this the likelihood is first rescaled to a peak of 1.
+_TINY = 1e-280
 # Reassociation and contraction only: inf and NaN keep their IEEE meaning.
 _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
@@ -93,28 +103,46 @@ def _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik, n_states,
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
+def _rescale_tiny(base, lik, n_states):
+    """Divide a tiny likelihood (peak below 1e-200) by its peak; returns the log of the
+    factor taken out. Rare: called only when a step's probability nears underflow."""
+    peak = 0.0
+    for z in range(n_states):
+        peak = lik[z] if lik[z] > peak else peak
+    if not 0.0 < peak < 1e-200:
+        return 0.0
+    for z in range(n_states):
+        base[z] /= peak
+        lik[z] /= peak
+    return np.log(peak)
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, block_lik,
                       filtered, predicted, store_predicted, step_loglik,
-                      want_loglik, mode, final, n_states, n_tables):
+                      want_loglik, mode, final, n_states, n_tables, pred, base, lik, nxt):
     # The prediction is carried unnormalised and rescaled only when its mass
     # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
     # double the latency of a step. Every output row is still normalised.
-    pred = init.copy()
-    base = np.empty(n_states)
-    lik = np.empty(n_states)
-    nxt = np.empty(n_states)
+    for z in range(n_states):
+        pred[z] = init[z]
     for k in range(lo, hi):
         log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
                                 lik, n_states, n_tables)
         s = 0.0
         for z in range(n_states):
             s += pred[z] * lik[z]
+        if s < _TINY:
+            log_scale += _rescale_tiny(base, lik, n_states)
+            s = 0.0
+            for z in range(n_states):
+                s += pred[z] * lik[z]
         md = 0
-        if not s > 0.0:
+        if not s > _IMPOSSIBLE:
             s0 = 0.0
             for z in range(n_states):
                 s0 += P0[z] * lik[z]
-            if s0 > 0.0:
+            if s0 > _IMPOSSIBLE:
                 for z in range(n_states):
                     pred[z] = P0[z]
                 s = s0
@@ -142,14 +170,15 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, bloc
                 mass += pred[z]
             inv = 1.0 / mass
             for z in range(n_states):
-                filtered[k, z] = pred[z] * inv
                 b = pred[z] * inv
+                filtered[k, z] = min(b, 1.0)
                 for zn in range(n_states):
                     nxt[zn] += b * T[v, z, zn]
         else:
             inv = 1.0 / s
             for z in range(n_states):
-                filtered[k, z] = pred[z] * lik[z] * inv
+                # the largest entry can round to 1 + eps
+                filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
             if has_sparse:
                 p = W[k, n_tables]
                 for z in range(n_states):
@@ -164,7 +193,8 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, bloc
             if s < 1e-30 or s > 1e30:
                 for zn in range(n_states):
                     nxt[zn] *= inv
-        pred, nxt = nxt, pred
+        for zn in range(n_states):
+            pred[zn] = nxt[zn]
     mass = 0.0
     for z in range(n_states):
         mass += pred[z]
@@ -182,10 +212,14 @@ def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, bloc
 def _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik,
                  want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
                  step_loglik, mode, final):
+    # the working vectors are reserved here, in the outermost compiled function
+    pred, base = state_vector(n_states), state_vector(n_states)
+    lik, nxt = state_vector(n_states), state_vector(n_states)
     for s in range(starts.shape[0] - 1):
         _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, P0, init, has_sparse,
                           blocks, block_lik, filtered, predicted, store_predicted,
-                          step_loglik, want_loglik, mode, final[s], n_states, n_tables)
+                          step_loglik, want_loglik, mode, final[s], n_states, n_tables,
+                          pred, base, lik, nxt)
 
 
 def _forward_outputs(n, n_states, n_sequences, want_loglik, store_predicted):
@@ -293,8 +327,7 @@ def _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md, base, lik
 def _make_step_matrix(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(k, W, V, O, T, Td, blocks, block_lik, md, M):
-        base = np.empty(n_states)
-        lik = np.empty(n_states)
+        base, lik = state_vector(n_states), state_vector(n_states)
         return _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md,
                             base, lik, M, n_states, n_tables)
     return kernel
@@ -325,10 +358,8 @@ def _make_forward_backward(has_sparse, n_states, n_tables):
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
               filtered, predicted, mode, n_states, n_tables, smoothed):
-    beta = np.empty(n_states)
-    new_beta = np.empty(n_states)
-    base = np.empty(n_states)
-    lik = np.empty(n_states)
+    beta, new_beta = state_vector(n_states), state_vector(n_states)
+    base, lik = state_vector(n_states), state_vector(n_states)
     M = np.empty((n_states, n_states))
     for s in range(starts.shape[0] - 1):
         lo, hi = starts[s], starts[s + 1]
@@ -375,97 +406,211 @@ def forward_backward(W, V, starts, O, model):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _viterbi(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, mode,
-             n_states, n_tables):
-    # Max-product in probability space, the path scores renormalised by their
-    # maximum at every step (one logarithm a step, not one per transition).
-    n = W.shape[0]
-    path = np.empty(n, dtype=np.int64)
-    back = np.empty((n, n_states), dtype=np.int64)
-    n_seq = starts.shape[0] - 1
-    log_prob = np.empty(n_seq)
-    delta = np.empty(n_states)
-    new_delta = np.empty(n_states)
-    base = np.empty(n_states)
-    lik = np.empty(n_states)
-    score = np.empty(n_states)
-    for s in range(n_seq):
+def _best_end(delta, lik, n_states):
+    """max_z delta[z] lik[z] and its arg-max."""
+    best, arg = delta[0] * lik[0], 0
+    for z in range(1, n_states):
+        val = delta[z] * lik[z]
+        better = val > best
+        best = val if better else best
+        arg = z if better else arg
+    return best, arg
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _viterbi_mode(k, lo, W, V, O, P0, has_sparse, blocks, block_lik, n_states, n_tables,
+                  delta, prev, base, lik, prev_base, prev_lik, back, mode, log_prev):
+    """The exact treatment of step k: its likelihood, its mode and the best end state.
+
+    Fills ``base`` and ``lik``; on a mode-1 step closes the segment at k - 1 (whose
+    path scores are in ``prev``) and restarts ``delta`` from P0; on a mode-2 step
+    sets the likelihood to one. Returns (mode, best, arg, log scale, log of the
+    path score so far or NaN when the segment was not closed).
+    """
+    log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik,
+                            n_states, n_tables)
+    best, arg = _best_end(delta, lik, n_states)
+    if best < _TINY:
+        log_scale += _rescale_tiny(base, lik, n_states)
+        best, arg = _best_end(delta, lik, n_states)
+    closed = np.nan
+    if best > _IMPOSSIBLE:
+        return 0, best, arg, log_scale, closed
+    best, arg = _best_end(P0, lik, n_states)
+    if best > _IMPOSSIBLE and k > lo:
+        # mode 1: end the segment at k - 1, then restart from the initial distribution
+        if mode[k - 1] == 2:
+            prev_scale = 0.0
+            for z in range(n_states):
+                prev_lik[z] = 1.0
+        else:
+            prev_scale = _likelihood(k - 1, W, V, O, has_sparse, blocks, block_lik,
+                                     prev_base, prev_lik, n_states, n_tables)
+            prev_scale += _rescale_tiny(prev_base, prev_lik, n_states)
+        end, end_arg = _best_end(prev, prev_lik, n_states)
+        closed = log_prev + prev_scale + np.log(end)
+        for z in range(n_states):
+            back[k, z] = end_arg
+            delta[z] = P0[z]
+        return 1, best, arg, log_scale, closed
+    # mode 2: no state explains the output; a transition without it
+    for z in range(n_states):
+        base[z] = 1.0
+        lik[z] = 1.0
+    best, arg = _best_end(delta, lik, n_states)
+    return 2, best, arg, 0.0, closed
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _max_product(score, trans, nxt, back, k, n_states):
+    """nxt[z'] = max_z score[z] trans[z, z'] with its arg-max in back[k]; returns the peak."""
+    peak = 0.0
+    for zn in range(n_states):
+        # selects rather than branches: the arg-max is data-dependent
+        best = score[0] * trans[0, zn]
+        arg = 0
+        for z in range(1, n_states):
+            val = score[z] * trans[z, zn]
+            better = val > best
+            best = val if better else best
+            arg = z if better else arg
+        nxt[zn] = best
+        back[k, zn] = arg
+        peak = best if best > peak else peak
+    return peak
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _backtrack(lo, hi, back, path):
+    """path[k - 1] = back[k, path[k]] from the end of a sequence (path[hi - 1] is set)."""
+    state = path[hi - 1]  # carried in a register, not reloaded from path
+    for k in range(hi - 1, lo, -1):
+        state = back[k, state]
+        path[k - 1] = state
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _commit(delta, prev, nxt, peak, n_states):
+    """Move to the next step's path scores; returns the log of a rescaling (or 0)."""
+    for zn in range(n_states):
+        prev[zn] = delta[zn]
+        delta[zn] = nxt[zn]
+    if (peak < 1e-30 or peak > 1e30) and peak > 0.0:
+        for zn in range(n_states):
+            delta[zn] /= peak  # a division: 1 / peak may overflow
+        return np.log(peak)
+    return 0.0
+
+
+# Viterbi comes in two variants of one interface (closure constant ``exact``).
+# The fast one assumes every step is possible and gives up (returns False) at
+# the first sign of trouble: a path-score peak below 1e-250, or a last step
+# whose best score is below 1e-280. The exact one then decides every step's
+# mode. A recovery check on the step loop of the fast one would cost a third
+# of its speed, since the compiler then no longer keeps the path scores in
+# registers. Every row of a transition factor with mass has a positive entry,
+# so a step whose max-product peak is positive is possible.
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _viterbi_fast(W, V, starts, O, Td, P0, has_sparse, blocks, block_lik, n_states,
+                  n_tables, path, back, log_prob):
+    delta, prev, nxt = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+    base, lik, score = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+    for s in range(starts.shape[0] - 1):
         lo, hi = starts[s], starts[s + 1]
-        log_acc = 0.0
+        log_prob[s] = 0.0
+        if hi <= lo:
+            continue
         for z in range(n_states):
             delta[z] = P0[z]
-        for k in range(lo, hi):
-            md = mode[k]
-            v = V[k]
-            if md == 2:  # output-free step: base 1, the plain transition matrix
-                log_scale = 0.0
-                for z in range(n_states):
-                    base[z] = 1.0
-                    lik[z] = 1.0
-            else:
-                log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
-                                        lik, n_states, n_tables)
-            if k == hi - 1 or mode[k + 1] == 1:
-                # close the segment: best end state, then restart from P0
-                best, arg = -1.0, 0
-                for z in range(n_states):
-                    val = delta[z] * lik[z]
-                    if val > best:
-                        best, arg = val, z
-                log_acc += np.log(best) + log_scale
-                if k == hi - 1:
-                    log_prob[s] = log_acc
-                    path[k] = arg
-                else:
-                    for zn in range(n_states):
-                        delta[zn] = P0[zn]
-                        back[k + 1, zn] = arg
-                continue
+        log_acc = 0.0
+        for k in range(lo, hi - 1):
+            log_acc += _emission(k, W, O, base, n_states, n_tables)
             for z in range(n_states):
                 score[z] = delta[z] * base[z]
-            if md == 2:
-                trans = T[v]
-            elif has_sparse:
-                trans = blocks[W[k, n_tables]]
-            else:
-                trans = Td[v]
-            peak = 0.0
-            for zn in range(n_states):
-                # selects rather than branches: the arg-max is data-dependent
-                best = score[0] * trans[0, zn]
-                arg = 0
-                for z in range(1, n_states):
-                    val = score[z] * trans[z, zn]
-                    better = val > best
-                    best = val if better else best
-                    arg = z if better else arg
-                new_delta[zn] = best
-                back[k + 1, zn] = arg
-                peak = best if best > peak else peak
-            inv = 1.0 / peak if peak > 0.0 else 1.0
-            for zn in range(n_states):
-                delta[zn] = new_delta[zn] * inv
-            if peak > 0.0:
-                log_acc += np.log(peak) + log_scale
-        for k in range(hi - 1, lo, -1):
-            path[k - 1] = back[k, path[k]]
-    return path, log_prob
+            trans = blocks[W[k, n_tables]] if has_sparse else Td[V[k]]
+            peak = _max_product(score, trans, nxt, back, k + 1, n_states)
+            if not peak >= 1e-250:
+                return False
+            log_acc += _commit(delta, prev, nxt, peak, n_states)
+        log_scale = _likelihood(hi - 1, W, V, O, has_sparse, blocks, block_lik, base, lik,
+                                n_states, n_tables)
+        best, arg = _best_end(delta, lik, n_states)
+        if not best >= _TINY:
+            return False
+        log_prob[s] = log_acc + log_scale + np.log(best)
+        path[hi - 1] = arg
+        _backtrack(lo, hi, back, path)
+    return True
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_states,
+                   n_tables, path, back, mode, log_prob):
+    # The modes are found on the path scores: a step is impossible on every
+    # path exactly when the filter's prediction gives it zero probability,
+    # since both have the same support (up to underflow of a path score 1e-280
+    # below the best one).
+    delta, prev, nxt = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+    base, lik, score = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+    prev_base, prev_lik = state_vector(n_states), state_vector(n_states)
+    for s in range(starts.shape[0] - 1):
+        lo, hi = starts[s], starts[s + 1]
+        log_prob[s] = 0.0
+        for z in range(n_states):
+            delta[z] = P0[z]
+        log_acc, log_prev = 0.0, 0.0
+        for k in range(lo, hi):
+            md, best, arg, log_scale, closed = _viterbi_mode(
+                k, lo, W, V, O, P0, has_sparse, blocks, block_lik, n_states, n_tables,
+                delta, prev, base, lik, prev_base, prev_lik, back, mode, log_prev)
+            mode[k] = md
+            if not np.isnan(closed):
+                log_acc = closed
+            if k == hi - 1:  # the last step: the best end state
+                log_prob[s] = log_acc + log_scale + np.log(best)
+                path[k] = arg
+                break
+            for z in range(n_states):
+                score[z] = delta[z] * base[z]
+            trans = T[V[k]] if md == 2 else (blocks[W[k, n_tables]] if has_sparse
+                                             else Td[V[k]])
+            peak = _max_product(score, trans, nxt, back, k + 1, n_states)
+            log_prev = log_acc
+            log_acc += log_scale + _commit(delta, prev, nxt, peak, n_states)
+        _backtrack(lo, hi, back, path)
 
 
 @functools.lru_cache(maxsize=None)
-def _make_viterbi(has_sparse, n_states, n_tables):
+def _make_viterbi(has_sparse, n_states, n_tables, exact):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, mode):
-        return _viterbi(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
-                        mode, n_states, n_tables)
+    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, path, back, mode, log_prob):
+        if exact:
+            _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
+                           n_states, n_tables, path, back, mode, log_prob)
+            return True
+        return _viterbi_fast(W, V, starts, O, Td, P0, has_sparse, blocks, block_lik,
+                             n_states, n_tables, path, back, log_prob)
     return kernel
 
 
-def viterbi(W, V, starts, O, model, mode):
-    """Most probable state path (state indices) and its log-probability per sequence.
+def _state_dtype(n_states):
+    return np.uint8 if n_states <= 256 else np.int32
 
-    ``mode`` comes from :func:`forward_filter`: the path is cut and restarted
-    from P0 at mode-1 steps, mode-2 steps carry no output.
+
+def viterbi(W, V, starts, O, model):
+    """Most probable state path, its log-probability per sequence, and the modes.
+
+    Returns ``path`` (n,) of state indices, ``log_prob`` (n_sequences,) and
+    ``mode`` (n,) as :func:`forward_filter` defines it: the path is cut and
+    restarted from P0 at mode-1 steps, mode-2 steps carry no output.
     """
-    kernel = _make_viterbi(bool(model.has_sparse), *_sizes(model, W, O))
-    return kernel(W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, mode)
+    n_states, n_tables = _sizes(model, W, O)
+    n, dtype = W.shape[0], _state_dtype(n_states)
+    # intp states: numpy gathers the class labels 5x faster with them than with uint8
+    path, back = np.empty(n, np.intp), np.empty((n, n_states), dtype)
+    mode, log_prob = np.zeros(n, np.int8), np.empty(starts.shape[0] - 1)
+    args = (W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, path, back, mode,
+            log_prob)
+    if not _make_viterbi(bool(model.has_sparse), n_states, n_tables, False)(*args):
+        _make_viterbi(bool(model.has_sparse), n_states, n_tables, True)(*args)
+    return path, log_prob, mode

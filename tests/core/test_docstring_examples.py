@@ -7,7 +7,7 @@ import pytest
 
 MODULES = ["skautomata.automaton.classifier", "skautomata.automaton._output_weight",
            "skautomata.automaton._symbols", "skautomata.inference.observer",
-           "skautomata._sequences"]
+           "skautomata._sequences", "skautomata.inference._buffers"]
 
 
 @pytest.mark.parametrize("name", MODULES)

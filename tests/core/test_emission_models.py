@@ -164,3 +164,22 @@ def test_estimator_output_models_validate_their_inputs():
         clf.predict_proba(bad)
     with pytest.raises(ValueError, match="Input X contains NaN"):
         clf.predict_proba(np.column_stack([np.full((5, 2), np.nan), np.ones(5)]))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_joint_encoding_equals_the_general_path(seed, monkeypatch):
+    """The one-pass compiled encoder of the joint model gives the numpy path's (row, block)."""
+    rng = np.random.default_rng(seed)
+    X, y = _known_model(rng, 600, n_columns=3, n_levels=4)
+    X = np.column_stack([rng.integers(0, 2, len(X)), X])  # an input column
+    clf = StochasticAutomatonClassifier(input_features=[0], output_weight=1.0).fit(X, y)
+    test = np.column_stack([rng.integers(0, 2, 400), rng.integers(-1, 6, (400, 3))])
+    emission = clf.behaviour_.emission
+    fast = clf._prepare(test, None, warn_unseen=False)[0]
+    assert 0 < fast.unseen < 1  # seen and unseen tuples both present
+    # without direct tables the general numpy path runs
+    monkeypatch.setattr(type(emission.factorised.codes), "flat_tables", lambda self: None)
+    slow = clf._prepare(test, None, warn_unseen=False)[0]
+    np.testing.assert_array_equal(fast.W, slow.W)
+    np.testing.assert_array_equal(fast.O, slow.O)
+    np.testing.assert_array_equal(fast.log_scale, slow.log_scale)

@@ -9,10 +9,11 @@ message names the problem.
 import warnings
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
+from skautomata.inference._kernels import forward_filter, viterbi
 
 
 @st.composite
@@ -89,6 +90,30 @@ def test_beliefs_stay_probabilities_whatever_the_model(problem):
     assert np.all(np.isfinite(smoothed))
     np.testing.assert_allclose(smoothed.sum(axis=1), 1.0, atol=1e-9)
     assert set(path) <= set(clf.classes_)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_viterbi_finds_the_filters_recovery_steps(problem):
+    """Viterbi detects impossible steps on its own path scores: the same steps as the filter."""
+    X, y, ids, params, X_test, test_ids = problem
+    # strengths of 1e-300 put path scores at the edge of underflow, where the two may differ
+    assume(1e-300 not in (params["transition_bias"], params["output_pseudocount"],
+                          params["joint_smoothing"]))
+    clf = StochasticAutomatonClassifier(**params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            clf.fit(X, y, sequence_ids=ids)
+        except ValueError:
+            return
+        if clf.input_columns_.size:
+            X_test[:, 0] = np.minimum(X_test[:, 0], clf.input_radices_[0] - 1)
+        frame, V, layout = clf._prepare(X_test, test_ids)
+        _, _, _, filter_mode, _ = forward_filter(frame.W, V, layout.starts, frame.O,
+                                                 clf.behaviour_.kernel)
+        _, _, viterbi_mode = viterbi(frame.W, V, layout.starts, frame.O, clf.behaviour_.kernel)
+    np.testing.assert_array_equal(viterbi_mode, filter_mode)
 
 
 @settings(max_examples=30, deadline=None)
