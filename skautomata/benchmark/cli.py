@@ -170,7 +170,7 @@ def build_parser():
                         "quick: 5): a measurement predicted from the smaller ones to take "
                         "longer is skipped, not started")
     r.add_argument("--scaling-budget", type=float, metavar="S",
-                   help="seconds allowed for the whole scaling study (default 60; full: no "
+                   help="seconds allowed for the whole scaling study (default 30; full: no "
                         "limit; quick: 30)")
     r.add_argument("--no-scaling", action="store_true", help="skip the scaling study")
     r.add_argument("--quick", action="store_true",
@@ -180,9 +180,11 @@ def build_parser():
                         "(default: orchard 2281, the paper's frame count; wall-following "
                         "2728; occupancy 3500; your --data table: all; quick: 500; full: all)")
     r.add_argument("--full", action="store_true",
-                   help="the exhaustive run: full SVM grid searches, every row of the real "
-                        "sequences, scaling sizes up to 100000 at 60 s per measurement "
-                        "(half an hour and more on 2 cores)")
+                   help="the exhaustive run: every row of every table, exhaustive SVM grid "
+                        "searches on 3 inner folds, over-time methods re-tuning their SVM in "
+                        "each of their 3 inner folds, every method on the real sequences, "
+                        "scaling sizes up to 100000 at 60 s per measurement (hours on 2 "
+                        "cores)")
     r.add_argument("--seed", type=int, default=0, help="seed of splits and estimators")
     r.add_argument("--n-jobs", type=int, default=-1,
                    help="joblib workers of the cross-validation (default: %(default)s, all "
@@ -437,6 +439,28 @@ def _orchard_or_user_data(args):
                           input=args.input, columns=args.columns, drop=args.drop)
 
 
+def default_method_names(folder, args):
+    """The built-in methods a data set of the run gets when ``--methods`` is not given.
+
+    All of :data:`DEFAULT_METHODS`, except on the real sequences in the default and quick
+    runs, which leave out :data:`REAL_DATA_LEFT_OUT`; ``None`` when ``--methods`` decides.
+
+    Examples
+    --------
+    >>> from skautomata.benchmark.cli import build_parser, default_method_names
+    >>> args = build_parser().parse_args(["benchmark"])
+    >>> "svm_sigmoid" in default_method_names("orchard", args)
+    True
+    >>> "svm_sigmoid" in default_method_names("occupancy", args)
+    False
+    """
+    if args.methods is not None:
+        return None
+    if folder in REAL_DATA and not args.full:
+        return [m for m in DEFAULT_METHODS if m not in REAL_DATA_LEFT_OUT]
+    return list(DEFAULT_METHODS)
+
+
 def _method_names(args, data, still_level, full, names=None):
     """Methods that apply to ``data`` (built-ins needing an absent input column dropped).
 
@@ -496,9 +520,7 @@ def _run(args):
     plans, n_tasks = [], 0
     for folder, data, protocol, still in jobs:
         still_level = _still_level(data, still)
-        names = None
-        if folder in REAL_DATA and args.methods is None and not args.full:
-            names = [m for m in DEFAULT_METHODS if m not in REAL_DATA_LEFT_OUT]
+        names = default_method_names(folder, args)
         try:
             methods, mkw = _method_names(args, data, still_level, args.full, names)
         except ValueError as exc:  # unknown method names, not a classifier, ...

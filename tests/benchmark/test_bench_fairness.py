@@ -10,8 +10,10 @@ from sklearn.impute import SimpleImputer
 from sklearn.model_selection import GridSearchCV, HalvingGridSearchCV
 
 from skautomata.benchmark import (DEFAULT_METHODS, CalibratedSearchClassifier,
-                                  PerFrameClassifier, expected_calibration_error, make_methods,
-                                  pooled_reliability, reliability_bins, temporal_pairs)
+                                  PerFrameClassifier, TunedOnceClassifier,
+                                  expected_calibration_error, make_methods, pooled_reliability,
+                                  reliability_bins, temporal_pairs)
+from skautomata.benchmark._methods import OVER_TIME_CV
 from skautomata.datasets import make_quantisation_demo
 
 pytest.importorskip("skautomata.automaton")
@@ -113,13 +115,66 @@ def test_over_time_is_the_automaton_over_the_classifier(demo):
     X, y, ids = demo
     (m,) = make_methods(["hgb_over_time"], quick=True)
     by_hand = StochasticAutomatonClassifier(
-        output_model=HistGradientBoostingClassifier(max_iter=20, random_state=0))
+        output_model=HistGradientBoostingClassifier(max_iter=20, random_state=0),
+        cv=OVER_TIME_CV["default"])
     with sklearn.config_context(enable_metadata_routing=True):
         got = clone(m.estimator).fit(X[:240], y[:240], sequence_ids=ids[:240])
         got = got.predict_proba(X[240:], sequence_ids=ids[240:])
     want = by_hand.fit(X[:240], y[:240], sequence_ids=ids[:240]).predict_proba(
         X[240:], sequence_ids=ids[240:])
     np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_over_time_svm_is_tuned_once_with_the_frame_svms_parameters(demo):
+    from skautomata import StochasticAutomatonClassifier
+
+    X, y, ids = demo
+    frame, over = make_methods(["svm_rbf", "svm_rbf_over_time"], quick=True)
+    assert isinstance(over.estimator, TunedOnceClassifier)
+    with sklearn.config_context(enable_metadata_routing=True):
+        svm = clone(frame.estimator).fit(X[:240], y[:240])
+        got = clone(over.estimator).fit(X[:240], y[:240], sequence_ids=ids[:240])
+        proba = got.predict_proba(X[240:], sequence_ids=ids[240:])
+    # the same search on the same rows: the frame SVM's parameters, fixed inside
+    assert got.best_params_ == svm.best_params_
+    inner = got.estimator_.output_model
+    assert inner.best_params == svm.best_params_ and inner.search.estimator is not None
+    assert got.estimator_.cv == OVER_TIME_CV["default"]
+    # = the automaton over the SVM with those parameters given by hand
+    by_hand = StochasticAutomatonClassifier(
+        output_model=clone(frame.estimator).set_params(best_params=svm.best_params_),
+        cv=OVER_TIME_CV["default"]).fit(X[:240], y[:240], sequence_ids=ids[:240])
+    np.testing.assert_allclose(proba, by_hand.predict_proba(X[240:], sequence_ids=ids[240:]),
+                               atol=1e-12)
+    np.testing.assert_array_equal(got.classes_, np.unique(y))
+
+
+def test_full_run_over_time_svm_searches_in_every_fit():
+    (over,) = make_methods(["svm_rbf_over_time"], quick=True, full=True)
+    est = over.estimator
+    assert not isinstance(est, TunedOnceClassifier)
+    assert est.cv == OVER_TIME_CV["full"]
+    assert isinstance(est.output_model, CalibratedSearchClassifier)
+    assert est.output_model.best_params is None
+    assert isinstance(est.output_model.search, GridSearchCV)
+
+
+def test_given_parameters_skip_the_search(demo):
+    X, y, _ = demo
+    (m,) = make_methods(["svm_rbf"], quick=True)
+    params = {"svc__C": 1.0, "svc__gamma": "scale"}
+    est = clone(m.estimator).set_params(best_params=params).fit(X[:240], y[:240])
+    assert est.search_ is None and est.best_params_ == params
+    np.testing.assert_allclose(est.predict_proba(X[240:]).sum(axis=1), 1.0)
+
+
+def test_default_svm_search_on_two_inner_folds_full_on_three():
+    (default,) = make_methods(["svm_rbf"])
+    (full,) = make_methods(["svm_rbf"], full=True)
+    assert isinstance(default.estimator.search, HalvingGridSearchCV)
+    assert default.estimator.search.cv.get_n_splits() == 2
+    assert full.estimator.search.cv.get_n_splits() == 3
+    assert default.estimator.cv.get_n_splits() == full.estimator.cv.get_n_splits() == 3
 
 
 def test_calibrated_svm_fits_inside_the_training_data(demo):

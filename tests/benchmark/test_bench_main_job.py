@@ -203,3 +203,34 @@ def test_real_data_absent_is_a_note_not_an_error(tmp_path, monkeypatch, capsys):
     args = build_parser().parse_args(["benchmark", "--quick"])
     data, why = cli._real_data("occupancy", args)
     assert data is None and why.startswith("occupancy skipped: not available in")
+
+
+def test_default_run_leaves_two_kernels_out_of_the_real_sequences_only():
+    from skautomata.benchmark.cli import (DATASET_FOLDERS, REAL_DATA_LEFT_OUT,
+                                          default_method_names)
+    from skautomata.benchmark import DEFAULT_METHODS
+
+    default = build_parser().parse_args(["benchmark"])
+    full = build_parser().parse_args(["benchmark", "--full"])
+    chosen = build_parser().parse_args(["benchmark", "--methods", "svm_sigmoid,hgb"])
+    assert default_method_names("orchard", default) == list(DEFAULT_METHODS)
+    for folder in DATASET_FOLDERS[1:]:
+        names = default_method_names(folder, default)
+        assert not set(REAL_DATA_LEFT_OUT) & set(names)
+        # the rest of the protocol stays: both sides of every per-frame / over-time pair
+        assert {"svm_rbf", "svm_rbf_over_time", "hgb", "hgb_over_time", "automaton",
+                "automaton_per_frame", "ghmm", "ghmm_per_frame", "svm_linear",
+                "adaboost"} <= set(names)
+        assert default_method_names(folder, full) == list(DEFAULT_METHODS)
+        assert default_method_names(folder, chosen) is None  # --methods decides
+
+
+def test_a_left_out_method_is_named_in_the_summaries():
+    from skautomata.benchmark import markdown_summary
+
+    X, y = make_quantisation_demo(200, random_state=0)
+    res = run_benchmark(X, y, methods=["adaboost"], n_repeats=1, protocol="paper",
+                        verbose=False)
+    res.meta["left_out"] = {"methods": ["svm_poly3", "svm_sigmoid"], "why": "to be short"}
+    assert "Not run on this data set: svm_poly3, svm_sigmoid (to be short)" in \
+        markdown_summary(res)
