@@ -524,7 +524,7 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
         tuning = (f"; the output weight chosen on {cv} inner folds of the training fold "
                   f"(the classifier fitted {cv + 1} times)")
         if searched:
-            tuning = ("; every fit of the SVM inside (inner folds of the output weight, then "
+            tuning += ("; every fit of the SVM inside (inner folds of the output weight, then "
                       "all of the training fold) re-runs its search" if full else
                       f"; the SVM's search runs once on the training fold (as for {base}, "
                       "same parameters), then every fit of it inside (inner folds of the "
