@@ -490,10 +490,12 @@ def _backtrack(lo, hi, back, path):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _commit(delta, prev, nxt, peak, n_states):
-    """Move to the next step's path scores; returns the log of a rescaling (or 0)."""
+def _commit(delta, prev, nxt, peak, n_states, keep_previous):
+    """Move to the next step's path scores (the old ones to ``prev`` if ``keep_previous``);
+    returns the log of a rescaling (or 0)."""
     for zn in range(n_states):
-        prev[zn] = delta[zn]
+        if keep_previous:
+            prev[zn] = delta[zn]
         delta[zn] = nxt[zn]
     if (peak < 1e-30 or peak > 1e30) and peak > 0.0:
         for zn in range(n_states):
@@ -531,7 +533,7 @@ def _viterbi_fast(W, V, starts, O, Td, P0, has_sparse, blocks, block_lik, n_stat
             peak = _max_product(score, trans, nxt, back, k + 1, n_states)
             if not peak >= 1e-250:
                 return False
-            log_acc += _commit(delta, prev, nxt, peak, n_states)
+            log_acc += _commit(delta, prev, nxt, peak, n_states, False)
         log_scale = _likelihood(hi - 1, W, V, O, has_sparse, blocks, block_lik, base, lik,
                                 n_states, n_tables)
         best, arg = _best_end(delta, lik, n_states)
@@ -576,7 +578,7 @@ def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_
                                              else Td[V[k]])
             peak = _max_product(score, trans, nxt, back, k + 1, n_states)
             log_prev = log_acc
-            log_acc += log_scale + _commit(delta, prev, nxt, peak, n_states)
+            log_acc += log_scale + _commit(delta, prev, nxt, peak, n_states, True)
         _backtrack(lo, hi, back, path)
 
 
