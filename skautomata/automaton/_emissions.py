@@ -21,9 +21,11 @@ elsewhere (:mod:`._identification`) and are the same for every model.
     with n the steps and u the distinct symbols seen in the context, and
     ``a = joint_smoothing``. A context whose symbols keep repeating keeps its
     counts (the paper's frequencies as a -> 0); a context where nearly every
-    tuple is new (many columns) falls back to the factorised model. The
-    marginal over w is T exactly, so ``transition_bias`` acts as in the
-    independent model.
+    tuple is new (many columns) falls back to the factorised model; a = inf
+    is the factorised model itself (the independent one). The counts are
+    kept apart from ``a`` (:meth:`JointEmission.set_smoothing`), so the
+    held-out choice of ``a`` refits nothing. The marginal over w is T
+    exactly, so ``transition_bias`` acts as in the independent model.
 ``EstimatorEmission``
     Any scikit-learn estimator on the raw signals: a classifier gives scaled
     likelihoods P(z | x) / P(z); a density model (``score_samples``), one
@@ -176,7 +178,9 @@ class IndependentEmission(EmissionModel):
 
 
 def _witten_bell(n_steps, n_types, strength):
-    """Back-off weight a u / (n + a u); 1 where the context was never seen."""
+    """Back-off weight a u / (n + a u); 1 where the context was never seen (and for a = inf)."""
+    if np.isinf(strength):
+        return np.ones(np.shape(n_steps))
     prior = strength * n_types
     total = n_steps + prior
     return np.divide(prior, total, out=np.ones_like(total, dtype=float), where=total > 0)
@@ -192,7 +196,7 @@ class JointEmission(EmissionModel):
         self.joint_smoothing = joint_smoothing
 
     def fit(self, outputs, steps):
-        N, a = steps.n_states, self.joint_smoothing
+        N = steps.n_states
         self.factorised = IndependentEmission(self.output_pseudocount).fit(outputs, steps)
         codes = self.factorised.codes.encode(outputs)
         self.symbols = SymbolTable(codes, self.factorised.codes.sizes + 1)
@@ -202,19 +206,16 @@ class JointEmission(EmissionModel):
         _, first = np.unique(sym, return_index=True)
         self.symbol_rows = outputs[first]
 
-        # state level: P(w | z) = mu P_ind + (1 - mu) C(z, w) / N(z)
+        # state level counts C(z, w); the back-off P_ind(w | z) of every seen symbol
         Z, wt = steps.Z, steps.weight[steps.Z]
         C = np.zeros((R, N))
         np.add.at(C, (sym, Z), wt)
         n_state = C.sum(axis=0)
-        mu = _witten_bell(np.bincount(Z, minlength=N), (C > 0).sum(axis=0), a)
+        self._state_steps = np.bincount(Z, minlength=N)
+        self._state_types = (C > 0).sum(axis=0)
         with np.errstate(divide="ignore"):
-            log_backoff = np.log(mu) + self.factorised.log_probability(codes[first])
-        freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
-        p_z = np.exp(log_backoff) + (1 - mu) * freq
-        positive = np.isfinite(log_backoff) | (freq > 0)
-        self.state_probabilities = np.where(positive, np.maximum(p_z, _TABLE_FLOOR), 0.0)
-        self.mu = mu
+            self._log_factorised = self.factorised.log_probability(codes[first])
+        self._state_freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
 
         # transition level: counts C(v, z, z', w) inside sequences, masked
         k = steps.inside()
@@ -228,9 +229,9 @@ class JointEmission(EmissionModel):
         self._ctx = key // R
         self._sym = key % R
         n_ctx_w = np.bincount(ctx, weights=w, minlength=steps.n_inputs * N * N)
-        n_ctx = np.bincount(ctx, minlength=steps.n_inputs * N * N)
-        types = np.bincount(self._ctx, minlength=steps.n_inputs * N * N)
-        self.lam = _witten_bell(n_ctx, types, a).reshape(steps.n_inputs, N, N)
+        self._ctx_steps = np.bincount(ctx, minlength=steps.n_inputs * N * N)
+        self._ctx_types = np.bincount(self._ctx, minlength=steps.n_inputs * N * N)
+        self._ctx_shape = (steps.n_inputs, N, N)
         self._freq = counts / n_ctx_w[self._ctx]
         # pair index of each entry: the observed (input, symbol) pairs, sorted
         ent_v = self._ctx // (N * N)
@@ -239,8 +240,29 @@ class JointEmission(EmissionModel):
         self._order = order
         self.pairs, pair_of_entry = np.unique(pair_key[order], return_inverse=True)
         self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
-        self.set_weight(1.0)
+        self.weight = 1.0
+        self.set_smoothing(self.joint_smoothing)
         return self
+
+    def set_smoothing(self, joint_smoothing: float) -> None:
+        """Back-off weights for strength ``joint_smoothing`` from the stored counts.
+
+        P(w | z) = mu(z) P_ind(w | z) + (1 - mu) C(z, w) / N(z) and the
+        per-transition weights lam; ``inf`` gives mu = lam = 1, the factorised
+        model alone. Keeps the output weight.
+        """
+        a = float(joint_smoothing)
+        self.joint_smoothing = a
+        mu = _witten_bell(self._state_steps, self._state_types, a)
+        with np.errstate(divide="ignore"):
+            log_backoff = np.log(mu) + self._log_factorised
+        freq = self._state_freq
+        p_z = np.exp(log_backoff) + (1 - mu) * freq
+        positive = np.isfinite(log_backoff) | (freq > 0)
+        self.state_probabilities = np.where(positive, np.maximum(p_z, _TABLE_FLOOR), 0.0)
+        self.mu = mu
+        self.lam = _witten_bell(self._ctx_steps, self._ctx_types, a).reshape(self._ctx_shape)
+        self.set_weight(self.weight)
 
     def set_weight(self, weight):
         super().set_weight(weight)

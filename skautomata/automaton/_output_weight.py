@@ -1,4 +1,4 @@
-"""Choosing the output weight by cross-validation over whole training sequences.
+"""Choosing the output weight (and the joint back-off) by cross-validation over whole sequences.
 
 The output weight g is an exponent on the output likelihood (1 = the paper).
 A product of many per-column likelihoods, joint counts read as certain, or a
@@ -9,6 +9,24 @@ split into folds (whole sequences, or contiguous pieces of them when there
 are too few), every fold's model is identified on the other folds only —
 an estimator output model is refitted there too, so its posteriors are
 out-of-fold — and each candidate g filters the held-out fold.
+
+For the joint model with ``joint_smoothing="auto"`` the same held-out
+log-loss chooses g together with the back-off strength a from
+:data:`JOINT_SMOOTHING_GRID`: a = 1 (the joint tuple counts with
+Witten-Bell back-off) or a = inf (no joint counts: the factorised model).
+A tempered g shrinks every likelihood ratio alike; it cannot tell tuple
+counts that carry over to new sequences from counts of a coincidence of the
+training period (an interaction between columns that a shift between
+recordings breaks), which the joint model then trusts as much as the
+per-column evidence, so that the belief goes wrong with confidence.
+Sequences the counts never saw decide whether the joint model earns its
+extra parameters: the factorised model replaces it when its held-out
+log-loss is lower by more than one standard error of the per-fold
+differences (a gain within the noise of the folds keeps the paper's
+counts). The fold models are counted once; each a only re-weights the
+stored counts. Intermediate strengths and a plain arg-min were tried on the
+orchard and the shared real data: they moved the choice from fold to fold
+on noise, and cost accuracy there.
 """
 
 from __future__ import annotations
@@ -17,9 +35,13 @@ import numpy as np
 
 from ..inference._kernels import forward_filter
 from ._emissions import LabelledSteps
+from ._identification import BehaviouralModel
 
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
+# Back-off strengths a tried by joint_smoothing="auto": 1 is Witten-Bell, inf drops the joint
+# tuple counts (the factorised model, the same as output_model="independent").
+JOINT_SMOOTHING_GRID = (1.0, float("inf"))
 _LOG_LOSS_FLOOR = 1e-15
 
 
@@ -60,7 +82,7 @@ def _starts_of(piece: np.ndarray) -> np.ndarray:
 
 
 def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
-                      grid=OUTPUT_WEIGHT_GRID) -> np.ndarray:
+                      grid=OUTPUT_WEIGHT_GRID, smoothing_grid=None, per_fold=False):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``fit_fold(outputs, steps)`` identifies a :class:`BehaviouralModel` from
@@ -68,10 +90,19 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
     kept (that state then has no data there); a fold with fewer than two
     states in training is skipped. Returns NaN for every weight when no fold
     could be used.
+
+    With ``smoothing_grid`` (joint model only), every fold model is also set
+    to each back-off strength in it (:meth:`JointEmission.set_smoothing`, no
+    refit; ``inf`` is scored as the factorised model, which it equals) and
+    the result has shape ``(len(smoothing_grid), len(grid))``; otherwise
+    shape ``(len(grid),)``. ``per_fold=True`` returns also the mean
+    log-loss of every scored fold (the same shape after a leading fold axis).
     """
     fold, piece = sequence_folds(steps.starts, n_folds)
-    total = np.zeros(len(grid))
+    smoothings = (None,) if smoothing_grid is None else tuple(smoothing_grid)
+    total = np.zeros((len(smoothings), len(grid)))
     n_scored = 0
+    folds = []
     for f in range(n_folds):
         train, test = np.flatnonzero(fold != f), np.flatnonzero(fold == f)
         if test.size == 0 or np.unique(steps.Z[train]).size < 2:
@@ -82,19 +113,35 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
         model = fit_fold(outputs[train], part)
         test_starts = _starts_of(piece[test])
         z_test = steps.Z[test]
-        model.set_output_weight(1.0)
-        frame = model.emission.frame(outputs[test], steps.V[test])
-        for i, g in enumerate(grid):
-            model.set_output_weight(g)
-            weighted = frame.weighted(g)
-            filtered = forward_filter(weighted.W, steps.V[test], test_starts, weighted.O,
-                                      model.kernel)[0]
-            p = filtered[np.arange(test.size), z_test]
-            total[i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
+        rows = np.arange(test.size)
+        before = total.copy()
+        for r, smoothing in enumerate(smoothings):
+            scorer = model
+            if smoothing is not None and np.isinf(smoothing):
+                # no joint counts left: the factorised model itself, on its cheaper kernel
+                scorer = BehaviouralModel(model.transition, model.initial,
+                                          model.emission.factorised)
+            elif smoothing is not None:
+                model.emission.set_smoothing(smoothing)
+            scorer.set_output_weight(1.0)
+            frame = scorer.emission.frame(outputs[test], steps.V[test])
+            for i, g in enumerate(grid):
+                scorer.set_output_weight(g)
+                weighted = frame.weighted(g)
+                filtered = forward_filter(weighted.W, steps.V[test], test_starts, weighted.O,
+                                          scorer.kernel)[0]
+                p = filtered[rows, z_test]
+                total[r, i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
         n_scored += test.size
+        folds.append((total - before) / test.size)
     if n_scored == 0:
-        return np.full(len(grid), np.nan)
-    return total / n_scored
+        total[:] = np.nan
+    else:
+        total /= n_scored
+    folds = np.array(folds).reshape(len(folds), *total.shape)
+    if smoothing_grid is None:
+        total, folds = total[0], folds[:, 0]
+    return (total, folds) if per_fold else total
 
 
 def best_weight(scores: np.ndarray, grid=OUTPUT_WEIGHT_GRID) -> float:
@@ -104,3 +151,43 @@ def best_weight(scores: np.ndarray, grid=OUTPUT_WEIGHT_GRID) -> float:
     best = np.nanmin(scores)
     candidates = [g for g, s in zip(grid, scores) if s <= best + 1e-9]
     return float(min(candidates, key=lambda g: abs(np.log(g))))
+
+
+def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING_GRID,
+                              grid=OUTPUT_WEIGHT_GRID, fold_scores=None) -> tuple[float, float]:
+    """(a, g) from a ``(len(smoothing_grid), len(grid))`` table of held-out log-loss.
+
+    Each strength gets its best weight (:func:`best_weight`). The first
+    strength (Witten-Bell, the paper's counts) is the reference; another one
+    replaces it only when its mean held-out log-loss is lower by more than
+    one standard error of the per-fold differences (``fold_scores``: the
+    per-fold tables, shape ``(n_folds, *scores.shape)``) -- the
+    one-standard-error rule, so that a gain that rests on the noise of a
+    few folds does not move the model away from its counts. Without
+    ``fold_scores`` (or with fewer than two folds) the least mean log-loss
+    decides. No finite score gives ``(smoothing_grid[0], 1)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scores = np.array([[0.5, 0.4], [0.45, 0.3]])
+    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0))
+    (inf, 1.0)
+    >>> folds = np.array([[[0.5, 0.2], [0.45, 0.4]], [[0.5, 0.6], [0.45, 0.2]]])
+    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0), folds)
+    (1.0, 1.0)
+    """
+    scores = np.asarray(scores, dtype=float)
+    if not np.isfinite(scores).any():
+        return float(smoothing_grid[0]), 1.0
+    weights = [best_weight(row, grid) for row in scores]
+    cols = [list(grid).index(g) for g in weights]
+    best = [scores[r, i] if np.isfinite(scores[r, i]) else np.inf for r, i in enumerate(cols)]
+    r = int(np.argmin(best))
+    if r != 0 and np.isfinite(best[0]) and fold_scores is not None and len(fold_scores) >= 2:
+        fold_scores = np.asarray(fold_scores, dtype=float)
+        gain = fold_scores[:, 0, cols[0]] - fold_scores[:, r, cols[r]]
+        standard_error = gain.std(ddof=1) / np.sqrt(len(gain))
+        if not best[0] - best[r] > standard_error:
+            r = 0
+    return float(smoothing_grid[r]), float(weights[r])

@@ -18,7 +18,8 @@ from ..inference._kernels import forward_backward, forward_filter, step_matrix, 
 from ._emissions import (EstimatorEmission, IndependentEmission, JointEmission, LabelledSteps,
                          make_emission)
 from ._identification import identify
-from ._output_weight import OUTPUT_WEIGHT_GRID, best_weight, held_out_log_loss
+from ._output_weight import (JOINT_SMOOTHING_GRID, OUTPUT_WEIGHT_GRID, best_smoothing_and_weight,
+                             best_weight, held_out_log_loss)
 
 # Beyond this many input values x states^2 the transition tables alone would
 # take gigabytes: the input columns are then not discrete commands.
@@ -123,12 +124,29 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         Pseudo-count added to every value of every output column, and to one
         "unseen" value that stands for any value not met in training, so an
         unseen value never zeroes the belief. ``0`` gives pure frequencies.
-    joint_smoothing : float >= 0, default=1.0
+    joint_smoothing : float >= 0, inf or "auto", default="auto"
         Joint model only: strength of the back-off. A context (a transition,
         or a state) seen n times with u distinct tuples gives its counts the
         weight n / (n + a u) and the back-off the rest, ``a`` being this
         parameter (1: Witten-Bell). ``0`` is the paper's pure frequency
-        count (a tuple never seen is then impossible).
+        count (a tuple never seen is then impossible); ``inf`` drops the
+        joint counts (the factorised model: ``"independent"``).
+        ``"auto"``: with ``output_weight="auto"``, a is chosen together with
+        g, on the same held-out log-loss over whole training sequences,
+        between 1 (the joint counts, Witten-Bell) and inf (the factorised
+        model) (``joint_smoothing_grid_``); with a fixed output weight,
+        a = 1. Why: g tempers all evidence alike, but the tuple counts can
+        be sharp about an interaction between columns that holds in the
+        training period only (a shift between recordings), and the observer
+        then goes wrong with confidence. Sequences the counts never saw tell
+        whether they carry over; where they clearly do not -- the factorised
+        model's held-out log-loss lower by more than one standard error of
+        the per-fold differences -- the joint model gives way to the
+        factorised one, so that on a test period like the held-out ones the
+        default does no worse than ``"independent"``; a gain within the noise
+        of the folds keeps the paper's counts. The fold models are counted
+        once; each a only re-weights the counts. The choice is
+        ``joint_smoothing_``.
     output_weight : float > 0 or "auto", default="auto"
         Exponent g on the output likelihood: L = T Q^g (joint), T prod_j
         P(w_j | z)^g (independent), T (P(z | x) / P(z))^g (classifier).
@@ -141,7 +159,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         The default because it is what makes the probabilities mean what
         they say (on the orchard and two real data sets, the held-out
         log-loss fell 3 to 6 times against g = 1, see the README); set
-        ``output_weight=1`` for the paper's automaton.
+        ``output_weight=1`` for the paper's automaton. The joint model's
+        back-off strength is chosen with it (see ``joint_smoothing``).
     cv : int >= 2, default=3
         Folds for ``output_weight="auto"``.
     class_weight : "balanced", dict or None, default=None
@@ -173,7 +192,14 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         The output weight in use.
     output_weight_grid_, output_weight_log_loss_ : ndarray
         With ``output_weight="auto"``: the candidates and their mean held-out
-        log-loss.
+        log-loss (at the chosen ``joint_smoothing_``).
+    joint_smoothing_ : float
+        Joint model: the back-off strength in use (``inf``: the factorised
+        model alone).
+    joint_smoothing_grid_, joint_smoothing_log_loss_ : ndarray
+        Joint model with both ``"auto"``: the strengths tried and the mean
+        held-out log-loss of every (strength, weight), shape
+        ``(len(joint_smoothing_grid_), len(output_weight_grid_))``.
     output_values_ : list of ndarray
         Quantised models: per output column, the values seen in training.
     emission_probabilities_ : list of ndarray of shape (n_values + 1, n_states)
@@ -244,7 +270,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         "transition_mask": ["array-like", None],
         "transition_bias": [Interval(Real, 0, None, closed="left")],
         "output_pseudocount": [Interval(Real, 0, None, closed="left")],
-        "joint_smoothing": [Interval(Real, 0, None, closed="left")],
+        "joint_smoothing": [Interval(Real, 0, None, closed="both"), StrOptions({"auto"})],
         "output_weight": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
         "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
@@ -252,7 +278,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
-                 transition_bias=1.0, output_pseudocount=1.0, joint_smoothing=1.0,
+                 transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
                  output_weight="auto", cv=3, class_weight=None, initial_state="frequency"):
         self.input_features = input_features
         self.output_model = output_model
@@ -270,9 +296,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return not isinstance(self.output_model, str)
 
     def _check_parameters(self):
-        for name in ("transition_bias", "output_pseudocount", "joint_smoothing"):
+        for name in ("transition_bias", "output_pseudocount"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if not isinstance(self.joint_smoothing, str) and np.isnan(self.joint_smoothing):
+            raise ValueError(f"joint_smoothing must be a number or 'auto', got "
+                             f"{self.joint_smoothing!r}")
         if not isinstance(self.output_weight, str) and not np.isfinite(self.output_weight):
             raise ValueError(f"output_weight must be finite or 'auto', got {self.output_weight!r}")
 
@@ -461,25 +490,46 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                               mask=self._mask(self.n_inputs_, n_states))
         outputs = self._outputs(X)
 
-        def fit_fold(outputs_part, steps_part):
-            return identify(self._new_emission(), outputs_part, steps_part,
+        joint = isinstance(self.output_model, str) and self.output_model == "joint"
+        auto_smoothing = self.joint_smoothing == "auto"
+        # "auto" with a fixed output weight: Witten-Bell (a = 1)
+        smoothing = 1.0 if auto_smoothing else float(self.joint_smoothing)
+
+        def fit_fold(outputs_part, steps_part, joint_smoothing=smoothing):
+            return identify(self._new_emission(joint_smoothing), outputs_part, steps_part,
                             transition_bias=self.transition_bias,
                             initial_state=self.initial_state)
 
+        for name in ("joint_smoothing_", "joint_smoothing_grid_", "joint_smoothing_log_loss_"):
+            self.__dict__.pop(name, None)
         if self.output_weight == "auto":
             self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
-            self.output_weight_log_loss_ = held_out_log_loss(fit_fold, outputs, steps, self.cv)
-            weight = best_weight(self.output_weight_log_loss_)
+            if auto_smoothing and joint:
+                self.joint_smoothing_grid_ = np.array(JOINT_SMOOTHING_GRID)
+                self.joint_smoothing_log_loss_, per_fold = held_out_log_loss(
+                    fit_fold, outputs, steps, self.cv, smoothing_grid=JOINT_SMOOTHING_GRID,
+                    per_fold=True)
+                smoothing, weight = best_smoothing_and_weight(
+                    self.joint_smoothing_log_loss_, JOINT_SMOOTHING_GRID, OUTPUT_WEIGHT_GRID,
+                    per_fold)
+                self.output_weight_log_loss_ = self.joint_smoothing_log_loss_[
+                    JOINT_SMOOTHING_GRID.index(smoothing)]
+            else:
+                self.output_weight_log_loss_ = held_out_log_loss(fit_fold, outputs, steps,
+                                                                 self.cv)
+                weight = best_weight(self.output_weight_log_loss_)
         else:
             weight = float(self.output_weight)
-        self.behaviour_ = fit_fold(outputs, steps).set_output_weight(weight)
+        self.behaviour_ = fit_fold(outputs, steps, smoothing).set_output_weight(weight)
         self.output_weight_ = weight
+        if joint:
+            self.joint_smoothing_ = smoothing
         self._publish_model()
         return self
 
-    def _new_emission(self):
+    def _new_emission(self, joint_smoothing):
         return make_emission(self.output_model, output_pseudocount=self.output_pseudocount,
-                             joint_smoothing=self.joint_smoothing)
+                             joint_smoothing=joint_smoothing)
 
     def _publish_model(self):
         model = self.behaviour_
