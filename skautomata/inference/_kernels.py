@@ -117,91 +117,6 @@ def _rescale_tiny(base, lik, n_states):
     return np.log(peak)
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_sequence(lo, hi, W, V, O, T, Td, P0, init, has_sparse, blocks, block_lik,
-                      filtered, predicted, store_predicted, step_loglik,
-                      want_loglik, mode, final, n_states, n_tables, pred, base, lik, nxt):
-    # The prediction is carried unnormalised and rescaled only when its mass
-    # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
-    # double the latency of a step. Every output row is still normalised.
-    for z in range(n_states):
-        pred[z] = init[z]
-    for k in range(lo, hi):
-        log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
-                                lik, n_states, n_tables)
-        s = 0.0
-        for z in range(n_states):
-            s += pred[z] * lik[z]
-        if s < _TINY:
-            log_scale += _rescale_tiny(base, lik, n_states)
-            s = 0.0
-            for z in range(n_states):
-                s += pred[z] * lik[z]
-        md = 0
-        if not s > _IMPOSSIBLE:
-            s0 = 0.0
-            for z in range(n_states):
-                s0 += P0[z] * lik[z]
-            if s0 > _IMPOSSIBLE:
-                for z in range(n_states):
-                    pred[z] = P0[z]
-                s = s0
-                md = 1
-            else:
-                md = 2
-        mode[k] = md
-        if store_predicted:
-            for z in range(n_states):
-                predicted[k, z] = pred[z]
-        if want_loglik:
-            if md == 0:
-                mass = 0.0
-                for z in range(n_states):
-                    mass += pred[z]
-                step_loglik[k] = np.log(s) - np.log(mass) + log_scale
-            else:
-                step_loglik[k] = -np.inf
-        v = V[k]
-        for zn in range(n_states):
-            nxt[zn] = 0.0
-        if md == 2:
-            mass = 0.0
-            for z in range(n_states):
-                mass += pred[z]
-            inv = 1.0 / mass
-            for z in range(n_states):
-                b = pred[z] * inv
-                filtered[k, z] = min(b, 1.0)
-                for zn in range(n_states):
-                    nxt[zn] += b * T[v, z, zn]
-        else:
-            inv = 1.0 / s
-            for z in range(n_states):
-                # the largest entry can round to 1 + eps
-                filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
-            if has_sparse:
-                p = W[k, n_tables]
-                for z in range(n_states):
-                    b = pred[z] * base[z]
-                    for zn in range(n_states):
-                        nxt[zn] += b * blocks[p, z, zn]
-            else:
-                for z in range(n_states):
-                    b = pred[z] * base[z]
-                    for zn in range(n_states):
-                        nxt[zn] += b * Td[v, z, zn]
-            if s < 1e-30 or s > 1e30:
-                for zn in range(n_states):
-                    nxt[zn] *= inv
-        for zn in range(n_states):
-            pred[zn] = nxt[zn]
-    mass = 0.0
-    for z in range(n_states):
-        mass += pred[z]
-    for z in range(n_states):
-        final[z] = pred[z] / mass
-
-
 # Flags, the number of states and of emission tables are closure constants, so
 # each compiled variant has its dead branches removed and its loops unrolled: a
 # runtime flag or size inside the step loop costs 2x to 4x each, because LLVM
@@ -215,11 +130,89 @@ def _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik
     # the working vectors are reserved here, in the outermost compiled function
     pred, base = state_vector(n_states), state_vector(n_states)
     lik, nxt = state_vector(n_states), state_vector(n_states)
-    for s in range(starts.shape[0] - 1):
-        _forward_sequence(starts[s], starts[s + 1], W, V, O, T, Td, P0, init, has_sparse,
-                          blocks, block_lik, filtered, predicted, store_predicted,
-                          step_loglik, want_loglik, mode, final[s], n_states, n_tables,
-                          pred, base, lik, nxt)
+    # one function, not a per-sequence helper: numba's inlining deep-copies the
+    # callee's IR, and a nested copy of this body doubled the compile time
+    for q in range(starts.shape[0] - 1):
+        lo, hi = starts[q], starts[q + 1]
+        # The prediction is carried unnormalised and rescaled only when its mass
+        # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
+        # double the latency of a step. Every output row is still normalised.
+        for z in range(n_states):
+            pred[z] = init[z]
+        for k in range(lo, hi):
+            log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
+                                    lik, n_states, n_tables)
+            s = 0.0
+            for z in range(n_states):
+                s += pred[z] * lik[z]
+            if s < _TINY:
+                log_scale += _rescale_tiny(base, lik, n_states)
+                s = 0.0
+                for z in range(n_states):
+                    s += pred[z] * lik[z]
+            md = 0
+            if not s > _IMPOSSIBLE:
+                s0 = 0.0
+                for z in range(n_states):
+                    s0 += P0[z] * lik[z]
+                if s0 > _IMPOSSIBLE:
+                    for z in range(n_states):
+                        pred[z] = P0[z]
+                    s = s0
+                    md = 1
+                else:
+                    md = 2
+            mode[k] = md
+            if store_predicted:
+                for z in range(n_states):
+                    predicted[k, z] = pred[z]
+            if want_loglik:
+                if md == 0:
+                    mass = 0.0
+                    for z in range(n_states):
+                        mass += pred[z]
+                    step_loglik[k] = np.log(s) - np.log(mass) + log_scale
+                else:
+                    step_loglik[k] = -np.inf
+            v = V[k]
+            for zn in range(n_states):
+                nxt[zn] = 0.0
+            if md == 2:
+                mass = 0.0
+                for z in range(n_states):
+                    mass += pred[z]
+                inv = 1.0 / mass
+                for z in range(n_states):
+                    b = pred[z] * inv
+                    filtered[k, z] = min(b, 1.0)
+                    for zn in range(n_states):
+                        nxt[zn] += b * T[v, z, zn]
+            else:
+                inv = 1.0 / s
+                for z in range(n_states):
+                    # the largest entry can round to 1 + eps
+                    filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
+                if has_sparse:
+                    p = W[k, n_tables]
+                    for z in range(n_states):
+                        b = pred[z] * base[z]
+                        for zn in range(n_states):
+                            nxt[zn] += b * blocks[p, z, zn]
+                else:
+                    for z in range(n_states):
+                        b = pred[z] * base[z]
+                        for zn in range(n_states):
+                            nxt[zn] += b * Td[v, z, zn]
+                if s < 1e-30 or s > 1e30:
+                    for zn in range(n_states):
+                        nxt[zn] *= inv
+            for zn in range(n_states):
+                pred[zn] = nxt[zn]
+        mass = 0.0
+        for z in range(n_states):
+            mass += pred[z]
+        for z in range(n_states):
+            final[q, z] = pred[z] / mass
 
 
 def _forward_outputs(n, n_states, n_sequences, want_loglik, store_predicted):
