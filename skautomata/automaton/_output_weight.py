@@ -35,7 +35,6 @@ import numpy as np
 
 from ..inference._kernels import forward_filter
 from ._emissions import LabelledSteps
-from ._identification import BehaviouralModel
 
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
@@ -93,7 +92,7 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
 
     With ``smoothing_grid`` (joint model only), every fold model is also set
     to each back-off strength in it (:meth:`JointEmission.set_smoothing`, no
-    refit; ``inf`` is scored as the factorised model, which it equals) and
+    refit; ``inf`` is the factorised model, which it equals) and
     the result has shape ``(len(smoothing_grid), len(grid))``; otherwise
     shape ``(len(grid),)``. ``per_fold=True`` returns also the mean
     log-loss of every scored fold (the same shape after a leading fold axis).
@@ -116,20 +115,17 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
         rows = np.arange(test.size)
         before = total.copy()
         for r, smoothing in enumerate(smoothings):
-            scorer = model
-            if smoothing is not None and np.isinf(smoothing):
-                # no joint counts left: the factorised model itself, on its cheaper kernel
-                scorer = BehaviouralModel(model.transition, model.initial,
-                                          model.emission.factorised)
-            elif smoothing is not None:
+            if smoothing is not None:
+                # inf too stays a joint model (equal to the factorised one): the same
+                # compiled kernel as the other strengths, not a second one to compile
                 model.emission.set_smoothing(smoothing)
-            scorer.set_output_weight(1.0)
-            frame = scorer.emission.frame(outputs[test], steps.V[test])
+            model.set_output_weight(1.0)
+            frame = model.emission.frame(outputs[test], steps.V[test])
             for i, g in enumerate(grid):
-                scorer.set_output_weight(g)
+                model.set_output_weight(g)
                 weighted = frame.weighted(g)
                 filtered = forward_filter(weighted.W, steps.V[test], test_starts, weighted.O,
-                                          scorer.kernel)[0]
+                                          model.kernel)[0]
                 p = filtered[rows, z_test]
                 total[r, i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
         n_scored += test.size
