@@ -16,33 +16,43 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-from numba import njit
 
 
-@njit(cache=True)
 def count_sequences(Z, V, W, starts, weight, n_inputs, n_states, n_codes):
     """Weighted counts of transitions, outputs, states and sequence starts.
 
     ``trans[v, z, z']`` counts k -> k + 1 inside a sequence with input V[k];
-    ``out[j, W[k, j], z]`` and ``state[z]`` count every step.
+    ``out[j, W[k, j], z]`` and ``state[z]`` count every step. Vectorised
+    (``np.bincount``): nothing to compile on a first fit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Z, V = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 0])
+    >>> W, starts = np.array([[0], [1], [1], [1]]), np.array([0, 2, 4])
+    >>> trans, out, state, start = count_sequences(Z, V, W, starts, np.ones(2), 2, 2, 2)
+    >>> trans[0].tolist()   # 0 -> 0 and 1 -> 1; nothing across the boundary (row 1 -> 2)
+    [[1.0, 0.0], [0.0, 1.0]]
+    >>> trans[1].sum(), state.tolist(), start.tolist()
+    (np.float64(0.0), [2.0, 2.0], [1.0, 1.0])
     """
-    trans = np.zeros((n_inputs, n_states, n_states))
+    Z = np.asarray(Z, dtype=np.int64)
+    wt = np.asarray(weight, dtype=float)[Z]
+    n = len(Z)
+    state = np.bincount(Z, weights=wt, minlength=n_states).astype(float)
+    firsts = starts[:-1][starts[1:] > starts[:-1]]
+    start = np.bincount(Z[firsts], weights=wt[firsts], minlength=n_states).astype(float)
+    inside = np.ones(n, dtype=bool)  # k -> k + 1 stays in the sequence
+    ends = starts[1:]
+    inside[ends[ends > 0] - 1] = False
+    k = np.flatnonzero(inside)
+    cell = (V[k] * n_states + Z[k]) * n_states + Z[k + 1]
+    trans = np.bincount(cell, weights=wt[k], minlength=n_inputs * n_states * n_states)
     out = np.zeros((W.shape[1], n_codes, n_states))
-    state = np.zeros(n_states)
-    start = np.zeros(n_states)
-    for s in range(starts.shape[0] - 1):
-        lo, hi = starts[s], starts[s + 1]
-        if hi > lo:
-            start[Z[lo]] += weight[Z[lo]]
-        for k in range(lo, hi):
-            z = Z[k]
-            wt = weight[z]
-            state[z] += wt
-            for j in range(W.shape[1]):
-                out[j, W[k, j], z] += wt
-            if k + 1 < hi:
-                trans[V[k], z, Z[k + 1]] += wt
-    return trans, out, state, start
+    for j in range(W.shape[1]):
+        out[j] = np.bincount(W[:, j] * n_states + Z, weights=wt,
+                             minlength=n_codes * n_states).reshape(n_codes, n_states)
+    return trans.reshape(n_inputs, n_states, n_states), out, state, start
 
 
 @dataclass

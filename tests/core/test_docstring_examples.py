@@ -7,7 +7,8 @@ import pytest
 
 MODULES = ["skautomata.automaton.classifier", "skautomata.automaton._output_weight",
            "skautomata.automaton._symbols", "skautomata.inference.observer",
-           "skautomata._sequences", "skautomata.inference._buffers"]
+           "skautomata._sequences", "skautomata.inference._buffers",
+           "skautomata.automaton._identification"]
 
 
 @pytest.mark.parametrize("name", MODULES)

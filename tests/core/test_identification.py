@@ -199,3 +199,33 @@ def test_symbol_table_is_a_bijection_on_seen_rows(rng):
     changed = X[:5].copy()
     changed[:, 0] = 99
     assert np.all(table.encode(codes.encode(changed)) == table.n_symbols)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_count_sequences_equals_a_loop_over_steps(seed):
+    """The vectorised counts against a plain loop, with empty and one-step sequences."""
+    from skautomata.automaton._identification import count_sequences
+
+    rng = np.random.default_rng(seed)
+    lengths = rng.integers(0, 6, size=8)
+    starts = np.concatenate([[0], np.cumsum(lengths)])
+    n, n_states, n_inputs, n_codes = int(starts[-1]), 3, 2, 4
+    Z = rng.integers(0, n_states, n)
+    V = rng.integers(0, n_inputs, n)
+    W = rng.integers(0, n_codes, (n, 2))
+    weight = rng.random(n_states) + 0.5
+    trans, out, state, start = count_sequences(Z, V, W, starts, weight, n_inputs, n_states,
+                                               n_codes)
+    ref_trans = np.zeros_like(trans)
+    ref_out, ref_state, ref_start = np.zeros_like(out), np.zeros(n_states), np.zeros(n_states)
+    for lo, hi in zip(starts[:-1], starts[1:]):
+        for k in range(lo, hi):
+            ref_state[Z[k]] += weight[Z[k]]
+            for j in range(2):
+                ref_out[j, W[k, j], Z[k]] += weight[Z[k]]
+            if k == lo:
+                ref_start[Z[k]] += weight[Z[k]]
+            if k + 1 < hi:
+                ref_trans[V[k], Z[k], Z[k + 1]] += weight[Z[k]]
+    for ours, ref in ((trans, ref_trans), (out, ref_out), (state, ref_state), (start, ref_start)):
+        np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=0)
