@@ -70,15 +70,17 @@ class ColumnCodes:
             if table is None:
                 out[:, j] = _lookup(values, X[:, j])
             else:
-                _encode_dense(X[:, j], values[0], table, len(values), out[:, j])
+                _encode_dense(X, j, values[0], table, len(values), out)
         return out
 
 
 @njit(cache=True)
-def _encode_dense(column, first, table, unseen, out):
-    for i in range(column.shape[0]):
-        offset = column[i] - first
-        out[i] = table[offset] if 0 <= offset < table.shape[0] else unseen
+def _encode_dense(X, j, first, table, unseen, out):
+    # whole 2-d arrays and a column index: one compiled signature for any number of
+    # columns (a column view of a wider array would be a second one)
+    for i in range(X.shape[0]):
+        offset = X[i, j] - first
+        out[i, j] = table[offset] if 0 <= offset < table.shape[0] else unseen
 
 
 def _dense_table(values: np.ndarray):
