@@ -66,7 +66,8 @@ class Method:
     extra : dict
         ``"build"``: a callable ``build(n_signals) -> estimator`` for
         estimators whose columns depend on the number of signals (used by
-        the scaling study).
+        the scaling study); ``"jit": False``: nothing is compiled on first
+        use, so the runner does not warm the method up before timing it.
 
     Examples
     --------
@@ -539,5 +540,5 @@ def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick,
                                   + tuning + (_INPUT_NOTE if frame_input else ""))
     est, text = _frame_classifier(name, has_nan=has_nan, quick=quick,
                                   random_state=random_state, full=full)
-    return Method(name, est, uses_input=frame_input,
+    return Method(name, est, uses_input=frame_input, extra={"jit": False},
                   description=text + (_INPUT_NOTE if frame_input else ""))

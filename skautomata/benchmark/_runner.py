@@ -203,8 +203,10 @@ def _warm_up(method, Xm, y, seq, tr):
     """Fit and predict once on a few rows so that JIT compilation is not timed.
 
     Runs once per method and worker process; failures are left to the timed run.
+    Skipped for a method whose ``extra["jit"]`` is False (the built-in
+    scikit-learn frame classifiers: nothing of theirs is compiled on first use).
     """
-    if method.name in _WARMED:
+    if method.name in _WARMED or method.extra.get("jit", True) is False:
         return
     _WARMED.add(method.name)
     rows = tr[::max(1, len(tr) // 300)]

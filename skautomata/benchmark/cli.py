@@ -59,8 +59,9 @@ DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 3500}
 
 #: Built-in methods left out of the real sequences in the default and quick runs (``--full``
 #: and ``--methods`` run them): the paper's comparison of four SVM kernels is the orchard
-#: table's; on the real sequences the linear and RBF SVMs (and RBF over time) stay.
-REAL_DATA_LEFT_OUT = ("svm_poly3", "svm_sigmoid")
+#: table's; on the real sequences the linear and RBF SVMs stay, and what filtering adds to a
+#: frame classifier is measured on HistGradientBoosting (``hgb_over_time``).
+REAL_DATA_LEFT_OUT = ("svm_poly3", "svm_sigmoid", "svm_rbf_over_time")
 
 #: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
 _SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
@@ -720,8 +721,8 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
                       "k-th row (named above; the orchard keeps the paper's 2,281 frames), SVMs "
                       "tuned by successive halving on 2 inner folds, the over-time methods' "
                       "output weight on 2 inner folds with an SVM inside tuned once per "
-                      "training fold, " + " and ".join(REAL_DATA_LEFT_OUT) + " on the orchard "
-                      "only, a time budget on the scaling study. `skautomata benchmark --full` "
+                      "training fold, " + ", ".join(REAL_DATA_LEFT_OUT) + " on the orchard only, "
+                      "a time budget on the scaling study. `skautomata benchmark --full` "
                       "runs every row and every method with exhaustive grids."]
     for (folder, data, protocol, *_), res in zip(plans, results):
         summ = res.summary()

@@ -205,7 +205,7 @@ def test_real_data_absent_is_a_note_not_an_error(tmp_path, monkeypatch, capsys):
     assert data is None and why.startswith("occupancy skipped: not available in")
 
 
-def test_default_run_leaves_two_kernels_out_of_the_real_sequences_only():
+def test_default_run_leaves_methods_out_of_the_real_sequences_only():
     from skautomata.benchmark.cli import (DATASET_FOLDERS, REAL_DATA_LEFT_OUT,
                                           default_method_names)
     from skautomata.benchmark import DEFAULT_METHODS
@@ -217,10 +217,9 @@ def test_default_run_leaves_two_kernels_out_of_the_real_sequences_only():
     for folder in DATASET_FOLDERS[1:]:
         names = default_method_names(folder, default)
         assert not set(REAL_DATA_LEFT_OUT) & set(names)
-        # the rest of the protocol stays: both sides of every per-frame / over-time pair
-        assert {"svm_rbf", "svm_rbf_over_time", "hgb", "hgb_over_time", "automaton",
-                "automaton_per_frame", "ghmm", "ghmm_per_frame", "svm_linear",
-                "adaboost"} <= set(names)
+        # the rest stays, with both sides of the per-frame / over-time pairs that remain
+        assert {"svm_rbf", "hgb", "hgb_over_time", "automaton", "automaton_per_frame", "ghmm",
+                "ghmm_per_frame", "svm_linear", "adaboost"} <= set(names)
         assert default_method_names(folder, full) == list(DEFAULT_METHODS)
         assert default_method_names(folder, chosen) is None  # --methods decides
 
