@@ -11,7 +11,8 @@ Format ``skautomata-model`` version 1
 -------------------------------------
 Header (JSON): ``format``, ``version``, ``checksum`` (:func:`checksum`), ``output_model`` ("joint" or
 "independent"), ``classes`` (the state labels), ``params`` (the automaton's
-scalar parameters), ``n_features`` (automaton columns), ``n_raw`` (raw
+scalar parameters; for the joint model ``joint_smoothing`` is the strength in
+use, a number or "inf", never "auto"), ``n_features`` (automaton columns), ``n_raw`` (raw
 columns), ``input_columns``, ``output_columns``, ``input_radices``,
 ``output_weight``, ``front_end`` (per automaton column ``["level",
 raw_column, nan_level]`` with its cut points in array ``cuts_<k>``, or
@@ -142,6 +143,9 @@ def save_model(model, path) -> Path:
     params = {k: _jsonable(v) for k, v in automaton.get_params().items()
               if k in ("transition_bias", "output_pseudocount", "joint_smoothing", "cv",
                        "initial_state") and not isinstance(v, np.ndarray)}
+    if joint:  # the strength in use, not "auto"; "inf" as a string (JSON has no infinity)
+        chosen = float(getattr(automaton, "joint_smoothing_", emission.joint_smoothing))
+        params["joint_smoothing"] = "inf" if np.isinf(chosen) else chosen
     header = {
         "format": FORMAT, "version": VERSION, "output_model": "joint" if joint else "independent",
         "classes": _jsonable(automaton.classes_), "params": params,
@@ -319,6 +323,9 @@ def load_model(path):
     automaton.n_inputs_ = M
     automaton.behaviour_ = BehaviouralModel(T, P0, emission).set_output_weight(float(weight))
     automaton.output_weight_ = float(weight)
+    if header.get("output_model") == "joint":
+        automaton.joint_smoothing_ = emission.joint_smoothing
+        automaton.joint_smoothing = emission.joint_smoothing
     automaton._publish_model()
     return RecursiveObserver.from_quantisation(automaton, spec, n_raw)
 
@@ -357,7 +364,12 @@ def _joint_emission(path, arrays, columns, codes, N, M, SymbolTable, JointEmissi
         _fail(path, "array 'state_probabilities' sums above one for a state")
     emission = JointEmission.__new__(JointEmission)
     emission.output_pseudocount = params.get("output_pseudocount", 1.0)
-    emission.joint_smoothing = params.get("joint_smoothing", 1.0)
+    try:
+        emission.joint_smoothing = float(params.get("joint_smoothing", 1.0))
+    except (TypeError, ValueError):
+        _fail(path, "header entry 'joint_smoothing' must be a number or \"inf\"")
+    if not emission.joint_smoothing >= 0:
+        _fail(path, "header entry 'joint_smoothing' must be >= 0")
     emission.factorised, emission.symbols, emission.n_symbols = columns, table, R
     emission.symbol_rows, emission.state_probabilities, emission.mu = rows, state, mu
     emission.lam, emission._ctx, emission._sym, emission._freq = lam, ctx, sym, freq

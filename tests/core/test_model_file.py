@@ -51,6 +51,20 @@ def test_round_trip_gives_identical_outputs(demo, tmp_path, output_model):
     np.testing.assert_array_equal(again.predict_proba(X_test), pipe.predict_proba(X_test))
 
 
+@pytest.mark.parametrize("strength", [0.0, 1.0, 7.5, np.inf])
+def test_the_joint_back_off_in_use_is_recorded(demo, tmp_path, strength):
+    """The file says which strength the model uses (not "auto"), inf included, and the
+    loaded observer is that model."""
+    X, y = demo
+    levels = OptimisedQuantiser().fit(X[:800], y[:800]).transform(X)
+    clf = StochasticAutomatonClassifier(output_weight=0.5, joint_smoothing=strength)
+    clf.fit(levels[:800], y[:800])
+    obs = load_model(save_model(clf, tmp_path / "model.npz"))
+    assert obs.automaton.joint_smoothing_ == strength == clf.joint_smoothing_
+    np.testing.assert_allclose(obs.automaton.predict_proba(levels[800:]),
+                               clf.predict_proba(levels[800:]), atol=1e-12)
+
+
 def test_orchard_pipeline_with_input_and_topology(tmp_path):
     data = load_orchard_signals(as_frame=True)
     X = data.data.assign(moving=data.moving)
