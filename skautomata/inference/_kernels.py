@@ -117,104 +117,6 @@ def _rescale_tiny(base, lik, n_states):
     return np.log(peak)
 
 
-# Flags, the number of states and of emission tables are closure constants, so
-# each compiled variant has its dead branches removed and its loops unrolled: a
-# runtime flag or size inside the step loop costs 2x to 4x each, because LLVM
-# can then no longer keep the belief in registers.
-# numba's disk cache keys closures by their cell contents, so every variant
-# compiles once per machine, on first use.
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik,
-                 want_loglik, store_predicted, n_states, n_tables, filtered, predicted,
-                 step_loglik, mode, final):
-    # the working vectors are reserved here, in the outermost compiled function
-    pred, base = state_vector(n_states), state_vector(n_states)
-    lik, nxt = state_vector(n_states), state_vector(n_states)
-    # one function, not a per-sequence helper: numba's inlining deep-copies the
-    # callee's IR, and a nested copy of this body doubled the compile time
-    for q in range(starts.shape[0] - 1):
-        lo, hi = starts[q], starts[q + 1]
-        # The prediction is carried unnormalised and rescaled only when its mass
-        # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
-        # double the latency of a step. Every output row is still normalised.
-        for z in range(n_states):
-            pred[z] = init[z]
-        for k in range(lo, hi):
-            log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
-                                    lik, n_states, n_tables)
-            s = 0.0
-            for z in range(n_states):
-                s += pred[z] * lik[z]
-            if s < _TINY:
-                log_scale += _rescale_tiny(base, lik, n_states)
-                s = 0.0
-                for z in range(n_states):
-                    s += pred[z] * lik[z]
-            md = 0
-            if not s > _IMPOSSIBLE:
-                s0 = 0.0
-                for z in range(n_states):
-                    s0 += P0[z] * lik[z]
-                if s0 > _IMPOSSIBLE:
-                    for z in range(n_states):
-                        pred[z] = P0[z]
-                    s = s0
-                    md = 1
-                else:
-                    md = 2
-            mode[k] = md
-            if store_predicted:
-                for z in range(n_states):
-                    predicted[k, z] = pred[z]
-            if want_loglik:
-                if md == 0:
-                    mass = 0.0
-                    for z in range(n_states):
-                        mass += pred[z]
-                    step_loglik[k] = np.log(s) - np.log(mass) + log_scale
-                else:
-                    step_loglik[k] = -np.inf
-            v = V[k]
-            for zn in range(n_states):
-                nxt[zn] = 0.0
-            if md == 2:
-                mass = 0.0
-                for z in range(n_states):
-                    mass += pred[z]
-                inv = 1.0 / mass
-                for z in range(n_states):
-                    b = pred[z] * inv
-                    filtered[k, z] = min(b, 1.0)
-                    for zn in range(n_states):
-                        nxt[zn] += b * T[v, z, zn]
-            else:
-                inv = 1.0 / s
-                for z in range(n_states):
-                    # the largest entry can round to 1 + eps
-                    filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
-                if has_sparse:
-                    p = W[k, n_tables]
-                    for z in range(n_states):
-                        b = pred[z] * base[z]
-                        for zn in range(n_states):
-                            nxt[zn] += b * blocks[p, z, zn]
-                else:
-                    for z in range(n_states):
-                        b = pred[z] * base[z]
-                        for zn in range(n_states):
-                            nxt[zn] += b * Td[v, z, zn]
-                if s < 1e-30 or s > 1e30:
-                    for zn in range(n_states):
-                        nxt[zn] *= inv
-            for zn in range(n_states):
-                pred[zn] = nxt[zn]
-        mass = 0.0
-        for z in range(n_states):
-            mass += pred[z]
-        for z in range(n_states):
-            final[q, z] = pred[z] / mass
-
-
 def _forward_outputs(n, n_states, n_sequences, want_loglik, store_predicted):
     """Output arrays of the forward pass, allocated by numpy (whose large
     allocations ask for huge pages: a fresh 32 MB result faults in far faster)."""
@@ -260,14 +162,103 @@ def _sizes(model, W, O):
     return int(model.P0.shape[0]), n_tables
 
 
+# Flags, the number of states and of emission tables are closure constants, so
+# each compiled variant has its dead branches removed and its loops unrolled: a
+# runtime flag or size inside the step loop costs 2x to 4x each, because LLVM
+# can then no longer keep the belief in registers.
+# numba's disk cache keys closures by their cell contents, so every variant
+# compiles once per machine, on first use.
+# The forward pass is written inside its factory, not inlined from a helper:
+# numba's inliner deep-copies a callee's IR, and for this body that copy was
+# half of the compile time of a first fit.
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, O, T, Td, P0, init, blocks, block_lik, filtered,
                predicted, step_loglik, mode, final):
-        _forward_all(W, V, starts, O, T, Td, P0, init, has_sparse, blocks, block_lik,
-                     want_loglik, store_predicted, n_states, n_tables, filtered,
-                     predicted, step_loglik, mode, final)
+        pred, base = state_vector(n_states), state_vector(n_states)
+        lik, nxt = state_vector(n_states), state_vector(n_states)
+        for q in range(starts.shape[0] - 1):
+            lo, hi = starts[q], starts[q + 1]
+            # The prediction is carried unnormalised and rescaled only when its mass
+            # leaves [1e-30, 1e30]: a division per step on the loop-carried path would
+            # double the latency of a step. Every output row is still normalised.
+            for z in range(n_states):
+                pred[z] = init[z]
+            for k in range(lo, hi):
+                log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
+                                        lik, n_states, n_tables)
+                s = 0.0
+                for z in range(n_states):
+                    s += pred[z] * lik[z]
+                if s < _TINY:
+                    log_scale += _rescale_tiny(base, lik, n_states)
+                    s = 0.0
+                    for z in range(n_states):
+                        s += pred[z] * lik[z]
+                md = 0
+                if not s > _IMPOSSIBLE:
+                    s0 = 0.0
+                    for z in range(n_states):
+                        s0 += P0[z] * lik[z]
+                    if s0 > _IMPOSSIBLE:
+                        for z in range(n_states):
+                            pred[z] = P0[z]
+                        s = s0
+                        md = 1
+                    else:
+                        md = 2
+                mode[k] = md
+                if store_predicted:
+                    for z in range(n_states):
+                        predicted[k, z] = pred[z]
+                if want_loglik:
+                    if md == 0:
+                        mass = 0.0
+                        for z in range(n_states):
+                            mass += pred[z]
+                        step_loglik[k] = np.log(s) - np.log(mass) + log_scale
+                    else:
+                        step_loglik[k] = -np.inf
+                v = V[k]
+                for zn in range(n_states):
+                    nxt[zn] = 0.0
+                if md == 2:
+                    mass = 0.0
+                    for z in range(n_states):
+                        mass += pred[z]
+                    inv = 1.0 / mass
+                    for z in range(n_states):
+                        b = pred[z] * inv
+                        filtered[k, z] = min(b, 1.0)
+                        for zn in range(n_states):
+                            nxt[zn] += b * T[v, z, zn]
+                else:
+                    inv = 1.0 / s
+                    for z in range(n_states):
+                        # the largest entry can round to 1 + eps
+                        filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
+                    if has_sparse:
+                        p = W[k, n_tables]
+                        for z in range(n_states):
+                            b = pred[z] * base[z]
+                            for zn in range(n_states):
+                                nxt[zn] += b * blocks[p, z, zn]
+                    else:
+                        for z in range(n_states):
+                            b = pred[z] * base[z]
+                            for zn in range(n_states):
+                                nxt[zn] += b * Td[v, z, zn]
+                    if s < 1e-30 or s > 1e30:
+                        for zn in range(n_states):
+                            nxt[zn] *= inv
+                for zn in range(n_states):
+                    pred[zn] = nxt[zn]
+            mass = 0.0
+            for z in range(n_states):
+                mass += pred[z]
+            for z in range(n_states):
+                final[q, z] = pred[z] / mass
     return kernel
 
 
@@ -336,15 +327,12 @@ def step_matrix(k, W, V, O, model, md=0):
 
 
 @functools.lru_cache(maxsize=None)
-def _make_forward_backward(has_sparse, n_states, n_tables):
+def _make_backward(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, filtered, predicted,
-               step_loglik, mode, final, smoothed):
-        _forward_all(W, V, starts, O, T, Td, P0, P0, has_sparse, blocks, block_lik,
-                     False, True, n_states, n_tables, filtered, predicted,
-                     step_loglik, mode, final)
-        _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
-                  filtered, predicted, mode, n_states, n_tables, smoothed)
+    def kernel(W, V, starts, O, T, Td, blocks, block_lik, filtered, predicted, mode,
+               smoothed):
+        _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik, filtered,
+                  predicted, mode, n_states, n_tables, smoothed)
     return kernel
 
 
@@ -391,11 +379,12 @@ def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
 def forward_backward(W, V, starts, O, model):
     """Smoothed P(z_k | whole sequence) and the mode of each step."""
     n_states, n_tables = _sizes(model, W, O)
-    kernel = _make_forward_backward(bool(model.has_sparse), n_states, n_tables)
-    out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, False, True)
+    filtered, predicted, _, mode, _ = forward_filter(W, V, starts, O, model,
+                                                     store_predicted=True)
     smoothed = np.empty((W.shape[0], n_states))
-    kernel(W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, *out, smoothed)
-    return smoothed, out[3]
+    _make_backward(bool(model.has_sparse), n_states, n_tables)(
+        W, V, starts, O, model.T, model.Td, *model.sparse, filtered, predicted, mode, smoothed)
+    return smoothed, mode
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
