@@ -381,7 +381,7 @@ class RecursiveObserver:
         kernel(W, V, _ONE_STEP, O, model.T, model.Td, model.P0, self.prediction,
                *model.sparse, filtered, predicted, loglik, mode, final)
         self.prediction = final[0].copy()
-        self.belief = np.minimum(filtered[0], 1.0)
+        self.belief = filtered[0].copy()  # the kernel clips to 1; the buffer is reused
         self.log_likelihood = float(loglik[0]) + log_scale
         self.last_mode = int(mode[0])
         self.n_steps += 1
