@@ -78,13 +78,13 @@ def observer_throughput(n_steps, repeats, rng, states=(2, 4, 8, 16)):
         X, _ = reference.sample(n_steps, random_state=2)
         assert np.isclose(one.score_samples(X[:5000]).sum(), hmm.score(X[:5000]))
         theirs = [median_time(lambda: hmm.score(X), repeats),
-                  median_time(lambda: hmm.predict_proba(X), max(1, repeats // 2)),
-                  median_time(lambda: hmm.decode(X), max(1, repeats // 2))]
+                  median_time(lambda: hmm.predict_proba(X), repeats),
+                  median_time(lambda: hmm.decode(X), repeats)]
         X_joint = np.column_stack([X[:, 0] // 4, X[:, 0] % 4])
         for name, model, data in (("independent", one, X), ("joint", joint, X_joint)):
             ours = [median_time(lambda: model.predict_proba(data), repeats),
-                    median_time(lambda: model.predict_proba_smoothed(data), max(1, repeats // 2)),
-                    median_time(lambda: model.predict_viterbi(data), max(1, repeats // 2))]
+                    median_time(lambda: model.predict_proba_smoothed(data), repeats),
+                    median_time(lambda: model.predict_viterbi(data), repeats)]
             r = [t / o for t, o in zip(theirs, ours)]
             ratios[(n_states, name)] = r
             print(f"  {n_states:>6} {name:11} {ours[0] * 1e3:7.1f}ms {r[0]:5.1f}x "

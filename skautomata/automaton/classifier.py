@@ -14,7 +14,8 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sequences import sequence_layout
-from ..inference._kernels import forward_backward, forward_filter, step_matrix, viterbi
+from ..inference._kernels import (forward_backward, forward_filter, state_values,
+                                  step_matrix, viterbi)
 from ._emissions import (EstimatorEmission, IndependentEmission, JointEmission, LabelledSteps,
                          make_emission)
 from ._identification import identify
@@ -672,7 +673,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         frame, V, layout = self._prepare(X, sequence_ids)
         path, _, mode = viterbi(frame.W, V, layout.starts, frame.O, self.behaviour_.kernel)
         _warn_if_recovered(layout.scatter(mode))
-        return self.classes_.take(layout.scatter(path))
+        return state_values(self.classes_, layout.scatter(path))
 
     def score_samples(self, X, sequence_ids=None):
         """Per-step log-likelihood log P(w_k | v_0..k, w_0..k-1); sums to the sequence's.

@@ -45,6 +45,7 @@ import numpy as np
 from numba import njit
 
 from ._buffers import state_vector
+from ._max_plus import VECTOR_STATES, max_plus_step
 
 _RESCALE_BELOW = 1e-150
 # Below this a step's probability counts as zero (1 / s must stay finite) ...
@@ -486,45 +487,89 @@ def _commit(delta, prev, nxt, peak, n_states, keep_previous):
     return 0.0
 
 
-# Viterbi comes in two variants of one interface (closure constant ``exact``).
-# The fast one assumes every step is possible and gives up (returns False) at
-# the first sign of trouble: a path-score peak below 1e-250, or a last step
-# whose best score is below 1e-280. The exact one then decides every step's
-# mode. A recovery check on the step loop of the fast one would cost a third
-# of its speed, since the compiler then no longer keeps the path scores in
-# registers. Every row of a transition factor with mass has a positive entry,
-# so a step whose max-product peak is positive is possible.
+# Viterbi comes in two kernels. The fast one works in logs (no rescaling, no
+# division, one addition per product) and assumes every step is possible. It
+# checks this with a lower bound on each step's probability gain and gives up
+# (returns False) when the bound falls below 1e-250; the exact kernel, in
+# products like the filter, then decides every step's mode. The bound: with
+# path scores d and emissions E in logs, the step's best end score
+# max_z d[z] + E[z] + log P(w | z) (relative to the peaks of d and E, as the
+# filter's rescaled likelihood would see it) is at least
+#     max(next path scores) - max(d) - max(E),
+# because every transition factor is at most one. Above log(1e-250) the exact
+# kernel would find the step possible (its path scores peak within 1e30 of
+# one), so both give the same path, up to ties.
+_LOG_GIVE_UP = float(np.log(1e-250))
+
+
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _viterbi_fast(W, V, starts, O, Td, P0, has_sparse, blocks, block_lik, n_states,
-                  n_tables, path, back, log_prob):
-    delta, prev, nxt = state_vector(n_states), state_vector(n_states), state_vector(n_states)
-    base, lik, score = state_vector(n_states), state_vector(n_states), state_vector(n_states)
-    for s in range(starts.shape[0] - 1):
-        lo, hi = starts[s], starts[s + 1]
-        log_prob[s] = 0.0
-        if hi <= lo:
-            continue
-        for z in range(n_states):
-            delta[z] = P0[z]
-        log_acc = 0.0
-        for k in range(lo, hi - 1):
-            log_acc += _emission(k, W, O, base, n_states, n_tables)
+def _log_scores(k, W, LO, delta, score, n_states, n_tables):
+    """score[z] = delta[z] + sum_j LO[j, W[k, j], z]; returns the peak of the emission sum."""
+    peak = -np.inf
+    for z in range(n_states):
+        e = 0.0
+        for j in range(n_tables):
+            e += LO[j, W[k, j], z]
+        score[z] = delta[z] + e
+        peak = max(peak, e)
+    return peak
+
+
+@functools.lru_cache(maxsize=None)
+def _make_viterbi_fast(has_sparse, n_states, n_tables):
+    @njit(cache=True, fastmath=_FAST)
+    def kernel(W, V, starts, LO, LTd, LP0, Lblocks, Lblock_lik, path, back, log_prob):
+        delta, score, arg = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+        for s in range(starts.shape[0] - 1):
+            lo, hi = starts[s], starts[s + 1]
+            log_prob[s] = 0.0
+            if hi <= lo:
+                continue
+            peak = -np.inf
             for z in range(n_states):
-                score[z] = delta[z] * base[z]
-            trans = blocks[W[k, n_tables]] if has_sparse else Td[V[k]]
-            peak = _max_product(score, trans, nxt, back, k + 1, n_states)
-            if not peak >= 1e-250:
+                delta[z] = LP0[z]
+                peak = max(peak, LP0[z])
+            possible = True
+            for k in range(lo, hi - 1):
+                e_peak = _log_scores(k, W, LO, delta, score, n_states, n_tables)
+                # delta[z'] = max_z score[z] + trans[z, z'] and its arg-max in back[k + 1]
+                trans = Lblocks[W[k, n_tables]] if has_sparse else LTd[V[k]]
+                if n_states <= VECTOR_STATES:
+                    max_plus_step(score, trans, delta, back, k + 1, n_states)
+                else:  # the same in scalar code, rows outermost (each read once, in order)
+                    for zn in range(n_states):
+                        delta[zn] = score[0] + trans[0, zn]
+                        arg[zn] = 0.0
+                    for z in range(1, n_states):
+                        for zn in range(n_states):
+                            val = score[z] + trans[z, zn]
+                            better = val > delta[zn]
+                            delta[zn] = val if better else delta[zn]
+                            arg[zn] = z if better else arg[zn]
+                    for zn in range(n_states):
+                        back[k + 1, zn] = int(arg[zn])
+                new_peak = -np.inf
+                for zn in range(n_states):
+                    new_peak = max(new_peak, delta[zn])
+                # a flag, not a branch, so the loop runs without one; NaN (from a
+                # peak of -inf) clears it too
+                possible &= new_peak - peak - e_peak >= _LOG_GIVE_UP
+                peak = new_peak
+            # the best end state, scored by the last step's likelihood
+            e_peak = _log_scores(hi - 1, W, LO, delta, score, n_states, n_tables)
+            best, end = -np.inf, 0
+            for z in range(n_states):
+                val = score[z] + (Lblock_lik[W[hi - 1, n_tables], z] if has_sparse else 0.0)
+                end = z if val > best else end
+                best = max(best, val)
+            possible &= best - peak - e_peak >= _LOG_GIVE_UP
+            log_prob[s] = best
+            path[hi - 1] = end
+            if not possible:
                 return False
-            log_acc += _commit(delta, prev, nxt, peak, n_states, False)
-        log_scale = _likelihood(hi - 1, W, V, O, has_sparse, blocks, block_lik, base, lik,
-                                n_states, n_tables)
-        best, arg = _best_end(delta, lik, n_states)
-        if not best >= _TINY:
-            return False
-        log_prob[s] = log_acc + log_scale + np.log(best)
-        path[hi - 1] = arg
-        _backtrack(lo, hi, back, path)
-    return True
+            _backtrack(lo, hi, back, path)
+        return True
+    return kernel
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -565,15 +610,11 @@ def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_
 
 
 @functools.lru_cache(maxsize=None)
-def _make_viterbi(has_sparse, n_states, n_tables, exact):
+def _make_viterbi_exact(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, path, back, mode, log_prob):
-        if exact:
-            _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
-                           n_states, n_tables, path, back, mode, log_prob)
-            return True
-        return _viterbi_fast(W, V, starts, O, Td, P0, has_sparse, blocks, block_lik,
-                             n_states, n_tables, path, back, log_prob)
+        _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
+                       n_states, n_tables, path, back, mode, log_prob)
     return kernel
 
 
@@ -584,17 +625,42 @@ def _state_dtype(n_states):
 def viterbi(W, V, starts, O, model):
     """Most probable state path, its log-probability per sequence, and the modes.
 
-    Returns ``path`` (n,) of state indices, ``log_prob`` (n_sequences,) and
+    Returns ``path`` (n,) of state indices (uint8 up to 256 states, else int32;
+    :func:`state_values` maps them to labels), ``log_prob`` (n_sequences,) and
     ``mode`` (n,) as :func:`forward_filter` defines it: the path is cut and
     restarted from P0 at mode-1 steps, mode-2 steps carry no output.
     """
     n_states, n_tables = _sizes(model, W, O)
     n, dtype = W.shape[0], _state_dtype(n_states)
-    # intp states: numpy gathers the class labels 5x faster with them than with uint8
-    path, back = np.empty(n, np.intp), np.empty((n, n_states), dtype)
+    path, back = np.empty(n, dtype), np.empty((n, n_states), dtype)
     mode, log_prob = np.zeros(n, np.int8), np.empty(starts.shape[0] - 1)
-    args = (W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, path, back, mode,
+    has_sparse = bool(model.has_sparse)
+    with np.errstate(divide="ignore"):
+        logs = [np.log(a) for a in (O, model.Td, model.P0, *model.sparse)]
+    if not _make_viterbi_fast(has_sparse, n_states, n_tables)(W, V, starts, *logs, path,
+                                                               back, log_prob):
+        _make_viterbi_exact(has_sparse, n_states, n_tables)(
+            W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, path, back, mode,
             log_prob)
-    if not _make_viterbi(bool(model.has_sparse), n_states, n_tables, False)(*args):
-        _make_viterbi(bool(model.has_sparse), n_states, n_tables, True)(*args)
     return path, log_prob, mode
+
+
+@njit(cache=True)
+def _gather(values, states, out):
+    for i in range(states.shape[0]):
+        out[i] = values[states[i]]
+
+
+def state_values(values, states):
+    """``values[states]`` for a state path of small integers (:func:`viterbi`'s uint8).
+
+    numpy first converts small index types to intp, in chunks, which makes
+    its gather 3x to 5x slower than this loop; object and string values take
+    numpy's way.
+    """
+    values = np.asarray(values)
+    if values.dtype.kind not in "biuf" or not values.flags.c_contiguous:
+        return values.take(states.astype(np.intp))
+    out = np.empty(states.shape[0], dtype=values.dtype)
+    _gather(values, states, out)
+    return out

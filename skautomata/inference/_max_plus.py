@@ -1,0 +1,100 @@
+"""One Viterbi step in vector instructions: the max-plus product of path scores and a factor.
+
+numba compiles the kernels' loops over states to scalar code (its SLP
+vectoriser is off by default, for a miscompilation in LLVM). The Viterbi
+step is where that costs most: for each next state it takes a maximum and
+its arg-max over all previous states. :func:`max_plus_step` writes that step
+in LLVM vector operations over the next states, one vector of N lanes per
+previous state, which makes the whole Viterbi kernel about 1.4x faster at
+4 states on this machine. The arg-max rule is the scalar loop's: a strictly
+greater score replaces the best so far, so ties go to the first state, and
+NaN never wins.
+
+Above :data:`VECTOR_STATES` states the kernels use their scalar loop instead
+(the unrolled vector code would grow with N squared).
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import types
+from numba.core import errors
+from numba.extending import intrinsic
+
+VECTOR_STATES = 32
+
+
+def _check_array(name, array, ndim, dtype):
+    if not (isinstance(array, types.Array) and array.ndim == ndim and array.dtype == dtype
+            and array.layout == "C"):
+        raise errors.TypingError(f"max_plus_step: {name} must be a C-contiguous {ndim}-d "
+                                 f"{dtype} array, got {array}")
+
+
+@intrinsic
+def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
+    """``nxt[z'] = max_z score[z] + trans[z, z']`` and ``back[k, z'] =`` its arg-max.
+
+    ``n_states`` must be a compile-time constant of at most
+    :data:`VECTOR_STATES`; ``score`` and ``nxt`` hold (at least) that many
+    float64 values, ``trans`` is a C-contiguous (n_states, n_states) float64
+    array and ``back`` a C-contiguous 2-d uint8 array with n_states columns.
+    No bounds are checked.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from numba import njit
+    >>> @njit
+    ... def step(score, trans, nxt, back):
+    ...     max_plus_step(score, trans, nxt, back, 0, 2)
+    >>> nxt, back = np.empty(2), np.empty((1, 2), np.uint8)
+    >>> step(np.log([0.5, 0.5]), np.log([[0.9, 0.1], [0.2, 0.8]]), nxt, back)
+    >>> np.exp(nxt).round(3).tolist(), back.tolist()
+    ([0.45, 0.4], [[0, 1]])
+    """
+    if not isinstance(n_states, types.IntegerLiteral):
+        raise errors.TypingError(f"max_plus_step needs a compile-time constant number of "
+                                 f"states, got {n_states}")
+    n = int(n_states.literal_value)
+    if not 1 <= n <= VECTOR_STATES:
+        raise errors.TypingError(f"max_plus_step takes 1 to {VECTOR_STATES} states, got {n}")
+    _check_array("score", score, 1, types.float64)
+    _check_array("trans", trans, 2, types.float64)
+    _check_array("nxt", nxt, 1, types.float64)
+    _check_array("back", back, 2, types.uint8)
+    if not isinstance(k, types.Integer):
+        raise errors.TypingError(f"max_plus_step: k must be an integer, got {k}")
+
+    def codegen(context, builder, signature, args):
+        score_value, trans_value, nxt_value, back_value, k_value, _ = args
+        arrays = [context.make_array(t)(context, builder, v) for t, v in
+                  zip(signature.args[:4], (score_value, trans_value, nxt_value, back_value))]
+        score_a, trans_a, nxt_a, back_a = arrays
+        i32, i64 = ir.IntType(32), ir.IntType(64)
+        lanes = ir.VectorType(ir.DoubleType(), n)
+        codes = ir.VectorType(ir.IntType(8), n)
+        splat_mask = ir.Constant(ir.VectorType(i32, n), [0] * n)
+        best = arg = None
+        for z in range(n):  # unrolled: one vector of next states per previous state
+            s = builder.load(builder.gep(score_a.data, [ir.Constant(i64, z)]))
+            s = builder.insert_element(ir.Constant(lanes, ir.Undefined), s, ir.Constant(i32, 0))
+            s = builder.shuffle_vector(s, ir.Constant(lanes, ir.Undefined), splat_mask)
+            row = builder.bitcast(builder.gep(trans_a.data, [ir.Constant(i64, z * n)]),
+                                  lanes.as_pointer())
+            val = builder.fadd(s, builder.load(row, align=8))
+            if z == 0:
+                best, arg = val, ir.Constant(codes, [0] * n)
+                continue
+            better = builder.fcmp_ordered(">", val, best)
+            best = builder.select(better, val, best)
+            arg = builder.select(better, ir.Constant(codes, [z] * n), arg)
+        builder.store(best, builder.bitcast(nxt_a.data, lanes.as_pointer()), align=8)
+        k_value = context.cast(builder, k_value, signature.args[4], types.intp)
+        row_start = builder.mul(k_value, builder.extract_value(back_a.strides, 0))
+        target = builder.gep(builder.bitcast(back_a.data, ir.IntType(8).as_pointer()),
+                             [row_start])
+        builder.store(arg, builder.bitcast(target, codes.as_pointer()), align=1)
+        return context.get_dummy_value()
+
+    return types.none(score, trans, nxt, back, k, n_states), codegen
