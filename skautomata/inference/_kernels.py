@@ -400,7 +400,7 @@ def _best_end(delta, lik, n_states):
     return best, arg
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
+@njit(cache=True, fastmath=_FAST)
 def _viterbi_mode(k, lo, W, V, O, P0, has_sparse, blocks, block_lik, n_states, n_tables,
                   delta, prev, base, lik, prev_base, prev_lik, back, mode, log_prev):
     """The exact treatment of step k: its likelihood, its mode and the best end state.
@@ -473,12 +473,11 @@ def _backtrack(lo, hi, back, path):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _commit(delta, prev, nxt, peak, n_states, keep_previous):
-    """Move to the next step's path scores (the old ones to ``prev`` if ``keep_previous``);
-    returns the log of a rescaling (or 0)."""
+def _commit(delta, prev, nxt, peak, n_states):
+    """Move to the next step's path scores, the old ones to ``prev``; returns the log of a
+    rescaling (or 0)."""
     for zn in range(n_states):
-        if keep_previous:
-            prev[zn] = delta[zn]
+        prev[zn] = delta[zn]
         delta[zn] = nxt[zn]
     if (peak < 1e-30 or peak > 1e30) and peak > 0.0:
         for zn in range(n_states):
@@ -572,16 +571,20 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
     return kernel
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
+# The exact kernel is the rare path (a sequence with a recovery step), so it
+# is compiled once for every model: sizes and flags are runtime values and the
+# vectors live on the heap. Specialised like the others, it took 8 s to
+# compile at 4 states and over 5 minutes at 32, where LLVM unrolled every loop.
+@njit(cache=True, fastmath=_FAST)
 def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_states,
                    n_tables, path, back, mode, log_prob):
     # The modes are found on the path scores: a step is impossible on every
     # path exactly when the filter's prediction gives it zero probability,
     # since both have the same support (up to underflow of a path score 1e-280
     # below the best one).
-    delta, prev, nxt = state_vector(n_states), state_vector(n_states), state_vector(n_states)
-    base, lik, score = state_vector(n_states), state_vector(n_states), state_vector(n_states)
-    prev_base, prev_lik = state_vector(n_states), state_vector(n_states)
+    delta, prev, nxt = np.empty(n_states), np.empty(n_states), np.empty(n_states)
+    base, lik, score = np.empty(n_states), np.empty(n_states), np.empty(n_states)
+    prev_base, prev_lik = np.empty(n_states), np.empty(n_states)
     for s in range(starts.shape[0] - 1):
         lo, hi = starts[s], starts[s + 1]
         log_prob[s] = 0.0
@@ -605,17 +608,8 @@ def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_
                                              else Td[V[k]])
             peak = _max_product(score, trans, nxt, back, k + 1, n_states)
             log_prev = log_acc
-            log_acc += log_scale + _commit(delta, prev, nxt, peak, n_states, True)
+            log_acc += log_scale + _commit(delta, prev, nxt, peak, n_states)
         _backtrack(lo, hi, back, path)
-
-
-@functools.lru_cache(maxsize=None)
-def _make_viterbi_exact(has_sparse, n_states, n_tables):
-    @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, O, T, Td, P0, blocks, block_lik, path, back, mode, log_prob):
-        _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik,
-                       n_states, n_tables, path, back, mode, log_prob)
-    return kernel
 
 
 def _state_dtype(n_states):
@@ -639,9 +633,8 @@ def viterbi(W, V, starts, O, model):
         logs = [np.log(a) for a in (O, model.Td, model.P0, *model.sparse)]
     if not _make_viterbi_fast(has_sparse, n_states, n_tables)(W, V, starts, *logs, path,
                                                                back, log_prob):
-        _make_viterbi_exact(has_sparse, n_states, n_tables)(
-            W, V, starts, O, model.T, model.Td, model.P0, *model.sparse, path, back, mode,
-            log_prob)
+        _viterbi_exact(W, V, starts, O, model.T, model.Td, model.P0, has_sparse,
+                       *model.sparse, n_states, n_tables, path, back, mode, log_prob)
     return path, log_prob, mode
 
 

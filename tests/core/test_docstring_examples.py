@@ -8,6 +8,7 @@ import pytest
 MODULES = ["skautomata.automaton.classifier", "skautomata.automaton._output_weight",
            "skautomata.automaton._symbols", "skautomata.inference.observer",
            "skautomata._sequences", "skautomata.inference._buffers",
+           "skautomata.inference._max_plus",
            "skautomata.automaton._identification"]
 
 
