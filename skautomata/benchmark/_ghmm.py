@@ -54,7 +54,7 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         a real-time observer does. ``"smooth"`` is the forward-backward
         posterior and also uses future observations of the same sequence.
         Both are always available as :meth:`predict_proba_filtered` and
-        :meth:`predict_proba_smoothed`; :meth:`decode_viterbi` gives the most
+        :meth:`predict_proba_smoothed`; :meth:`predict_viterbi` gives the most
         likely path.
     max_iter : int, default=100
         EM iterations of each mixture.
