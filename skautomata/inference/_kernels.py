@@ -502,14 +502,14 @@ _LOG_GIVE_UP = float(np.log(1e-250))
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _log_emission(k, W, LO, emission, n_states, n_tables):
-    """emission[z] = sum_j LO[j, W[k, j], z]; returns its peak."""
+def _log_scores(k, W, LO, delta, score, n_states, n_tables):
+    """score[z] = delta[z] + sum_j LO[j, W[k, j], z]; returns the peak of the emission sum."""
     peak = -np.inf
     for z in range(n_states):
         e = 0.0
         for j in range(n_tables):
             e += LO[j, W[k, j], z]
-        emission[z] = e
+        score[z] = delta[z] + e
         peak = max(peak, e)
     return peak
 
@@ -518,7 +518,7 @@ def _log_emission(k, W, LO, emission, n_states, n_tables):
 def _make_viterbi_fast(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
     def kernel(W, V, starts, LO, LTd, LP0, Lblocks, Lblock_lik, path, back, log_prob):
-        delta, emission, arg = state_vector(n_states), state_vector(n_states), state_vector(n_states)
+        delta, score, arg = state_vector(n_states), state_vector(n_states), state_vector(n_states)
         for s in range(starts.shape[0] - 1):
             lo, hi = starts[s], starts[s + 1]
             log_prob[s] = 0.0
@@ -530,21 +530,18 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
                 peak = max(peak, LP0[z])
             possible = True
             for k in range(lo, hi - 1):
-                e_peak = _log_emission(k, W, LO, emission, n_states, n_tables)
-                # delta[z'] = max_z delta[z] + emission[z] + trans[z, z'], its arg-max in
-                # back[k + 1]
+                e_peak = _log_scores(k, W, LO, delta, score, n_states, n_tables)
+                # delta[z'] = max_z score[z] + trans[z, z'] and its arg-max in back[k + 1]
                 trans = Lblocks[W[k, n_tables]] if has_sparse else LTd[V[k]]
                 if n_states <= VECTOR_STATES:
-                    new_peak = max_plus_step(delta, emission, trans, back, k + 1, n_states)
+                    new_peak = max_plus_step(score, trans, delta, back, k + 1, n_states)
                 else:  # the same in scalar code, rows outermost (each read once, in order)
-                    for z in range(n_states):
-                        emission[z] += delta[z]
                     for zn in range(n_states):
-                        delta[zn] = emission[0] + trans[0, zn]
+                        delta[zn] = score[0] + trans[0, zn]
                         arg[zn] = 0.0
                     for z in range(1, n_states):
                         for zn in range(n_states):
-                            val = emission[z] + trans[z, zn]
+                            val = score[z] + trans[z, zn]
                             better = val > delta[zn]
                             delta[zn] = val if better else delta[zn]
                             arg[zn] = z if better else arg[zn]
@@ -557,11 +554,10 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
                 possible &= new_peak - peak - e_peak >= _LOG_GIVE_UP
                 peak = new_peak
             # the best end state, scored by the last step's likelihood
-            e_peak = _log_emission(hi - 1, W, LO, emission, n_states, n_tables)
+            e_peak = _log_scores(hi - 1, W, LO, delta, score, n_states, n_tables)
             best, end = -np.inf, 0
             for z in range(n_states):
-                val = delta[z] + emission[z] + (Lblock_lik[W[hi - 1, n_tables], z]
-                                                if has_sparse else 0.0)
+                val = score[z] + (Lblock_lik[W[hi - 1, n_tables], z] if has_sparse else 0.0)
                 end = z if val > best else end
                 best = max(best, val)
             possible &= best - peak - e_peak >= _LOG_GIVE_UP

@@ -32,27 +32,27 @@ def _check_array(name, array, ndim, dtype):
 
 
 @intrinsic
-def max_plus_step(typingctx, delta, emission, trans, back, k, n_states):
-    """One step of Viterbi in logs, in place: ``delta[z'] <- max_z delta[z] + emission[z] +
-    trans[z, z']``, ``back[k, z'] <-`` its arg-max; returns the new ``max(delta)``.
+def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
+    """``nxt[z'] = max_z score[z] + trans[z, z']`` and ``back[k, z'] =`` its arg-max; returns
+    ``max(nxt)``.
 
     ``n_states`` must be a compile-time constant of at most
-    :data:`VECTOR_STATES`; ``delta`` and ``emission`` hold (at least) that
-    many float64 values, ``trans`` is a C-contiguous (n_states, n_states)
-    float64 array and ``back`` a C-contiguous 2-d uint8 array with n_states
-    columns. No bounds are checked.
+    :data:`VECTOR_STATES`; ``score`` and ``nxt`` hold (at least) that many
+    float64 values, ``trans`` is a C-contiguous (n_states, n_states) float64
+    array and ``back`` a C-contiguous 2-d uint8 array with n_states columns.
+    No bounds are checked.
 
     Examples
     --------
     >>> import numpy as np
     >>> from numba import njit
     >>> @njit
-    ... def step(delta, emission, trans, back):
-    ...     return max_plus_step(delta, emission, trans, back, 0, 2)
-    >>> delta, back = np.log([0.5, 0.5]), np.empty((1, 2), np.uint8)
-    >>> peak = step(delta, np.log([1.0, 0.5]), np.log([[0.9, 0.1], [0.2, 0.8]]), back)
-    >>> np.exp(delta).round(3).tolist(), back.tolist(), round(float(np.exp(peak)), 3)
-    ([0.45, 0.2], [[0, 1]], 0.45)
+    ... def step(score, trans, nxt, back):
+    ...     return max_plus_step(score, trans, nxt, back, 0, 2)
+    >>> nxt, back = np.empty(2), np.empty((1, 2), np.uint8)
+    >>> peak = step(np.log([0.5, 0.5]), np.log([[0.9, 0.1], [0.2, 0.8]]), nxt, back)
+    >>> np.exp(nxt).round(3).tolist(), back.tolist(), round(float(np.exp(peak)), 3)
+    ([0.45, 0.4], [[0, 1]], 0.45)
     """
     if not isinstance(n_states, types.IntegerLiteral):
         raise errors.TypingError(f"max_plus_step needs a compile-time constant number of "
@@ -60,27 +60,25 @@ def max_plus_step(typingctx, delta, emission, trans, back, k, n_states):
     n = int(n_states.literal_value)
     if not 1 <= n <= VECTOR_STATES:
         raise errors.TypingError(f"max_plus_step takes 1 to {VECTOR_STATES} states, got {n}")
-    _check_array("delta", delta, 1, types.float64)
-    _check_array("emission", emission, 1, types.float64)
+    _check_array("score", score, 1, types.float64)
     _check_array("trans", trans, 2, types.float64)
+    _check_array("nxt", nxt, 1, types.float64)
     _check_array("back", back, 2, types.uint8)
     if not isinstance(k, types.Integer):
         raise errors.TypingError(f"max_plus_step: k must be an integer, got {k}")
 
     def codegen(context, builder, signature, args):
-        delta_a, emission_a, trans_a, back_a = [
-            context.make_array(t)(context, builder, v)
-            for t, v in zip(signature.args[:4], args[:4])]
-        k_value = args[4]
+        score_value, trans_value, nxt_value, back_value, k_value, _ = args
+        arrays = [context.make_array(t)(context, builder, v) for t, v in
+                  zip(signature.args[:4], (score_value, trans_value, nxt_value, back_value))]
+        score_a, trans_a, nxt_a, back_a = arrays
         i32, i64 = ir.IntType(32), ir.IntType(64)
         lanes = ir.VectorType(ir.DoubleType(), n)
         codes = ir.VectorType(ir.IntType(8), n)
         splat_mask = ir.Constant(ir.VectorType(i32, n), [0] * n)
         best = arg = None
-        delta_vector = builder.load(builder.bitcast(delta_a.data, lanes.as_pointer()), align=8)
         for z in range(n):  # unrolled: one vector of next states per previous state
-            s = builder.fadd(builder.extract_element(delta_vector, ir.Constant(i32, z)),
-                             builder.load(builder.gep(emission_a.data, [ir.Constant(i64, z)])))
+            s = builder.load(builder.gep(score_a.data, [ir.Constant(i64, z)]))
             s = builder.insert_element(ir.Constant(lanes, ir.Undefined), s, ir.Constant(i32, 0))
             s = builder.shuffle_vector(s, ir.Constant(lanes, ir.Undefined), splat_mask)
             row = builder.bitcast(builder.gep(trans_a.data, [ir.Constant(i64, z * n)]),
@@ -92,9 +90,9 @@ def max_plus_step(typingctx, delta, emission, trans, back, k, n_states):
             better = builder.fcmp_ordered(">", val, best)
             best = builder.select(better, val, best)
             arg = builder.select(better, ir.Constant(codes, [z] * n), arg)
-        builder.store(best, builder.bitcast(delta_a.data, lanes.as_pointer()), align=8)
-        # the peak from the registers: reading delta back right after the vector store
-        # cost 1 ms per million steps (a stall of store-to-load forwarding, likely)
+        builder.store(best, builder.bitcast(nxt_a.data, lanes.as_pointer()), align=8)
+        # the peak from the registers: reading nxt back right after the vector store
+        # cost 1 ms per million steps at 4 states (store-to-load forwarding, likely)
         peak = builder.extract_element(best, ir.Constant(i32, 0))
         for zn in range(1, n):
             val = builder.extract_element(best, ir.Constant(i32, zn))
@@ -106,4 +104,4 @@ def max_plus_step(typingctx, delta, emission, trans, back, k, n_states):
         builder.store(arg, builder.bitcast(target, codes.as_pointer()), align=1)
         return peak
 
-    return types.float64(delta, emission, trans, back, k, n_states), codegen
+    return types.float64(score, trans, nxt, back, k, n_states), codegen

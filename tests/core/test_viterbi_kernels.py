@@ -19,8 +19,8 @@ from skautomata.inference._max_plus import VECTOR_STATES, max_plus_step
 
 def _stepper(n_states):
     @njit
-    def step(delta, emission, trans, back, k):
-        return max_plus_step(delta, emission, trans, back, k, n_states)
+    def step(score, trans, nxt, back, k):
+        return max_plus_step(score, trans, nxt, back, k, n_states)
     return step
 
 
@@ -29,16 +29,16 @@ def test_max_plus_step_is_numpys_max_and_first_argmax(n_states):
     rng = np.random.default_rng(n_states)
     step = _stepper(n_states)
     for trial in range(20):
-        delta, emission = np.log(rng.random(n_states)), np.log(rng.random(n_states))
+        score = np.log(rng.random(n_states))
         trans = np.log(rng.random((n_states, n_states)))
         if trial % 3 == 0:  # ties: repeated scores and rows, and impossible entries
-            delta, emission = np.round(delta, 1), np.zeros(n_states)
+            score = np.round(score, 1)
             trans = np.round(trans, 1)
             trans[rng.random(trans.shape) < 0.3] = -np.inf
-        total = (delta + emission)[:, None] + trans
-        back = np.zeros((3, n_states), np.uint8)
-        peak = step(delta, emission, trans, back, 1)
-        np.testing.assert_array_equal(delta, total.max(axis=0))  # in place
+        nxt, back = np.full(n_states, np.nan), np.zeros((3, n_states), np.uint8)
+        peak = step(score, trans, nxt, back, 1)
+        total = score[:, None] + trans
+        np.testing.assert_array_equal(nxt, total.max(axis=0))
         np.testing.assert_array_equal(back[1], total.argmax(axis=0))  # first on ties
         assert peak == total.max()
         assert not back[[0, 2]].any()  # only row k is written
@@ -47,9 +47,9 @@ def test_max_plus_step_is_numpys_max_and_first_argmax(n_states):
 def test_max_plus_step_refuses_what_it_cannot_vectorise():
     n = VECTOR_STATES + 1
     with pytest.raises(TypingError, match="states"):
-        _stepper(n)(np.zeros(n), np.zeros(n), np.zeros((n, n)), np.zeros((1, n), np.uint8), 0)
+        _stepper(n)(np.zeros(n), np.zeros((n, n)), np.zeros(n), np.zeros((1, n), np.uint8), 0)
     with pytest.raises(TypingError, match="uint8"):
-        _stepper(2)(np.zeros(2), np.zeros(2), np.zeros((2, 2)), np.zeros((1, 2), np.int32), 0)
+        _stepper(2)(np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros((1, 2), np.int32), 0)
 
 
 def _hmm(rng, n_states, n_symbols):
