@@ -489,11 +489,12 @@ def _commit(delta, prev, nxt, peak, n_states):
 # Viterbi comes in two kernels. The fast one works in logs (no rescaling, no
 # division, one addition per product) and assumes every step is possible. It
 # checks this with a lower bound on each step's probability gain and gives up
-# (returns False) when the bound falls below 1e-250; the exact kernel, in
-# products like the filter, then decides every step's mode. The bound: with
-# path scores d and emissions E in logs, the step's best end score
-# max_z d[z] + E[z] + log P(w | z) (relative to the peaks of d and E, as the
-# filter's rescaled likelihood would see it) is at least
+# on a sequence (flags it in ``failed``) when the bound falls below 1e-250;
+# the exact kernel, in products like the filter, then decodes that sequence
+# and decides each step's mode. The bound: with path scores d and emissions E
+# in logs, the step's best end score max_z d[z] + E[z] + log P(w | z)
+# (relative to the peaks of d and E, as the filter's rescaled likelihood
+# would see it) is at least
 #     max(next path scores) - max(d) - max(E),
 # because every transition factor is at most one. Above log(1e-250) the exact
 # kernel would find the step possible (its path scores peak within 1e30 of
@@ -517,7 +518,8 @@ def _log_scores(k, W, LO, delta, score, n_states, n_tables):
 @functools.lru_cache(maxsize=None)
 def _make_viterbi_fast(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
-    def kernel(W, V, starts, LO, LTd, LP0, Lblocks, Lblock_lik, path, back, log_prob):
+    def kernel(W, V, starts, LO, LTd, LP0, Lblocks, Lblock_lik, path, back, log_prob, failed):
+        n_failed = 0
         delta, score, arg = state_vector(n_states), state_vector(n_states), state_vector(n_states)
         for s in range(starts.shape[0] - 1):
             lo, hi = starts[s], starts[s + 1]
@@ -563,10 +565,12 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
             possible &= best - peak - e_peak >= _LOG_GIVE_UP
             log_prob[s] = best
             path[hi - 1] = end
-            if not possible:
-                return False
-            _backtrack(lo, hi, back, path)
-        return True
+            failed[s] = not possible
+            if possible:
+                _backtrack(lo, hi, back, path)
+            else:
+                n_failed += 1
+        return n_failed
     return kernel
 
 
@@ -630,10 +634,15 @@ def viterbi(W, V, starts, O, model):
     has_sparse = bool(model.has_sparse)
     with np.errstate(divide="ignore"):
         logs = [np.log(a) for a in (O, model.Td, model.P0, *model.sparse)]
-    if not _make_viterbi_fast(has_sparse, n_states, n_tables)(W, V, starts, *logs, path,
-                                                               back, log_prob):
-        _viterbi_exact(W, V, starts, O, model.T, model.Td, model.P0, has_sparse,
-                       *model.sparse, n_states, n_tables, path, back, mode, log_prob)
+    failed = np.zeros(starts.shape[0] - 1, dtype=np.bool_)
+    if _make_viterbi_fast(has_sparse, n_states, n_tables)(W, V, starts, *logs, path, back,
+                                                           log_prob, failed):
+        # the exact kernel on the flagged sequences only, one call per run of them
+        bad = np.flatnonzero(failed)
+        for run in np.split(bad, np.flatnonzero(np.diff(bad) != 1) + 1):
+            a, b = run[0], run[-1] + 1
+            _viterbi_exact(W, V, starts[a:b + 1], O, model.T, model.Td, model.P0, has_sparse,
+                           *model.sparse, n_states, n_tables, path, back, mode, log_prob[a:b])
     return path, log_prob, mode
 
 

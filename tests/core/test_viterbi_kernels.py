@@ -134,8 +134,8 @@ def test_the_fast_kernel_returns_a_best_path_or_defers(n_states, output_model, s
     log_prob, mode = np.empty(1), np.zeros(n_test, np.int8)
     with np.errstate(divide="ignore"):
         logs = [np.log(a) for a in (frame.O, model.Td, model.P0, *model.sparse)]
-    answered = _make_viterbi_fast(bool(model.has_sparse), n_states, n_tables)(
-        frame.W, V, layout.starts, *logs, path, back, log_prob)
+    answered = not _make_viterbi_fast(bool(model.has_sparse), n_states, n_tables)(
+        frame.W, V, layout.starts, *logs, path, back, log_prob, np.zeros(1, bool))
     exact_path, exact_log_prob = np.empty_like(path), np.empty(1)
     _viterbi_exact(frame.W, V, layout.starts, frame.O, model.T, model.Td, model.P0,
                    bool(model.has_sparse), *model.sparse, n_states, n_tables, exact_path, back,
@@ -161,18 +161,33 @@ def test_state_values_is_numpys_gather(labels):
 
 
 def test_the_fast_kernel_defers_on_an_impossible_step():
-    """A symbol no state can emit after the predicted state: the fast kernel gives up, and
-    the exact one cuts the path there, as the filter does."""
+    """A symbol no state can emit after the predicted state: the fast kernel gives up on that
+    sequence only, and the exact one cuts the path there, as the filter does."""
     T = np.array([[[0.9, 0.1, 0.0], [0.0, 0.9, 0.1], [0.0, 0.0, 1.0]]])
     O = np.eye(3)[None]  # O[0, symbol, state]: symbol s only in state s
     model = KernelModel.dense(T, np.array([1.0, 0.0, 0.0]))
-    W = np.array([[0], [0], [1], [1], [0], [1], [2]])  # back to state 0: impossible at row 4
-    V, starts = np.zeros(len(W), np.int64), np.array([0, len(W)])
+    healthy = [[0], [1], [1], [2]]
+    broken = [[0], [0], [1], [1], [0], [1], [2]]  # back to state 0: impossible at its row 4
+    W = np.array(healthy + broken + healthy + healthy + broken)
+    V = np.zeros(len(W), np.int64)
+    starts = np.cumsum([0, 4, 7, 4, 4, 7])
     with np.errstate(divide="ignore"):
         logs = [np.log(a) for a in (O, model.Td, model.P0, *model.sparse)]
     path, back = np.empty(len(W), np.uint8), np.empty((len(W), 3), np.uint8)
-    assert not _make_viterbi_fast(False, 3, 1)(W, V, starts, *logs, path, back, np.empty(1))
-    path, _, mode = viterbi(W, V, starts, O, model)
-    assert mode.tolist() == [0, 0, 0, 0, 1, 0, 0]
-    assert path.tolist() == [0, 0, 1, 1, 0, 1, 2]
+    failed = np.zeros(5, bool)
+    assert _make_viterbi_fast(False, 3, 1)(W, V, starts, *logs, path, back, np.empty(5),
+                                           failed) == 2
+    assert failed.tolist() == [False, True, False, False, True]
+    path, log_prob, mode = viterbi(W, V, starts, O, model)
+    assert mode.tolist() == [0] * 8 + [1] + [0] * 14 + [1, 0, 0]
+    assert path.tolist() == [0, 1, 1, 2, 0, 0, 1, 1, 0, 1, 2] + [0, 1, 1, 2] * 2 + \
+        [0, 0, 1, 1, 0, 1, 2]
     np.testing.assert_array_equal(mode, forward_filter(W, V, starts, O, model)[3])
+    # the same as the exact kernel on every sequence
+    exact_path, exact_log_prob = np.empty_like(path), np.empty(5)
+    exact_mode = np.zeros(len(W), np.int8)
+    _viterbi_exact(W, V, starts, O, model.T, model.Td, model.P0, False, *model.sparse, 3, 1,
+                   exact_path, back, exact_mode, exact_log_prob)
+    np.testing.assert_array_equal(exact_path, path)
+    np.testing.assert_array_equal(exact_mode, mode)
+    np.testing.assert_allclose(exact_log_prob, log_prob, rtol=1e-12)
