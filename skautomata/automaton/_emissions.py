@@ -332,7 +332,7 @@ class JointEmission(EmissionModel):
                 and outputs.shape[1]:
             # the common case (few levels): one compiled pass, no temporaries
             W = np.empty((len(outputs), 2), dtype=np.int64)
-            n_unseen = encode_joint_pairs(np.ascontiguousarray(outputs), *flat, codes.sizes,
+            n_unseen = encode_joint_pairs(np.ascontiguousarray(outputs), *flat,
                                           self.symbols.dense, self.n_symbols, V, pair_table,
                                           len(self.pairs), W)
             unseen = np.flatnonzero(W[:, 0] < 0) if n_unseen else np.zeros(0, np.int64)
