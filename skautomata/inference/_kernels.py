@@ -515,6 +515,26 @@ def _log_scores(k, W, LO, delta, score, n_states, n_tables):
     return peak
 
 
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _max_plus_scalar(score, trans, nxt, back, k, n_states, arg):
+    """:func:`max_plus_step` in scalar code, for more states than it vectorises: rows
+    outermost (each read once, in order), ``arg`` a working vector."""
+    for zn in range(n_states):
+        nxt[zn] = score[0] + trans[0, zn]
+        arg[zn] = 0.0
+    for z in range(1, n_states):
+        for zn in range(n_states):
+            val = score[z] + trans[z, zn]
+            better = val > nxt[zn]
+            nxt[zn] = val if better else nxt[zn]
+            arg[zn] = z if better else arg[zn]
+    peak = nxt[0]
+    for zn in range(n_states):
+        back[k, zn] = int(arg[zn])
+        peak = nxt[zn] if nxt[zn] > peak else peak
+    return peak
+
+
 @functools.lru_cache(maxsize=None)
 def _make_viterbi_fast(has_sparse, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST)
@@ -537,20 +557,9 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
                 trans = Lblocks[W[k, n_tables]] if has_sparse else LTd[V[k]]
                 if n_states <= VECTOR_STATES:
                     new_peak = max_plus_step(score, trans, delta, back, k + 1, n_states)
-                else:  # the same in scalar code, rows outermost (each read once, in order)
-                    for zn in range(n_states):
-                        delta[zn] = score[0] + trans[0, zn]
-                        arg[zn] = 0.0
-                    for z in range(1, n_states):
-                        for zn in range(n_states):
-                            val = score[z] + trans[z, zn]
-                            better = val > delta[zn]
-                            delta[zn] = val if better else delta[zn]
-                            arg[zn] = z if better else arg[zn]
-                    new_peak = delta[0]
-                    for zn in range(n_states):
-                        back[k + 1, zn] = int(arg[zn])
-                        new_peak = delta[zn] if delta[zn] > new_peak else new_peak
+                else:
+                    new_peak = _max_plus_scalar(score, trans, delta, back, k + 1, n_states,
+                                                arg)
                 # a flag, not a branch, so the loop runs without one; NaN (from a
                 # peak of -inf) clears it too
                 possible &= new_peak - peak - e_peak >= _LOG_GIVE_UP
