@@ -22,7 +22,7 @@ from ._paths import get_data_home
 from ._plotting import plot_orchard_tour
 from ._recording import (HIT_FOLIAGE, HIT_GROUND, HIT_NAMES, HIT_NOTHING, HIT_PERSON,
                          HIT_STRUCTURE, HIT_TRUNK, SensorRecording)
-from ._signals import load_orchard_signals
+from ._signals import ORCHARD_SIGNALS, load_orchard_signals
 from ._stereo import simulate_stereo_cloud
 from ._synthetic import make_quantisation_demo
 from ._wall_following import load_wall_following
@@ -31,7 +31,7 @@ from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
 
 __all__ = [
     "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
-    "HIT_TRUNK", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
+    "HIT_TRUNK", "ORCHARD_SIGNALS", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
     "DataDownloadError", "SensorRecording", "fetch_file", "get_data_home", "load_carmen_log", "load_occupancy",
     "load_orchard_signals", "load_wall_following",
     "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",

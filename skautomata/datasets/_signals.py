@@ -10,7 +10,9 @@ from sklearn.utils import Bunch
 
 from ._world import ZONE_NAMES
 
-FEATURE_NAMES = ["y_gp", "y_o", "y_ls", "y_fs", "y_vp"]
+#: The five perception signals of the built-in table (paper, Sec. 2.3), in column order.
+ORCHARD_SIGNALS = ("y_gp", "y_o", "y_ls", "y_fs", "y_vp")
+FEATURE_NAMES = list(ORCHARD_SIGNALS)
 _FILE = "orchard_signals.csv.gz"
 
 DESCR = """Perception signals of simulated orchard tours
