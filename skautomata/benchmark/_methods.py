@@ -13,7 +13,6 @@ import inspect
 from functools import partial
 from dataclasses import dataclass, field
 
-import numpy as np
 import sklearn
 from sklearn.base import clone
 from sklearn.compose import ColumnTransformer
@@ -26,17 +25,12 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
+from skautomata.datasets import ZONE_ADJACENCY as ORCHARD_ADJACENCY  # noqa: F401 (re-exported)
+from skautomata.datasets import ZONE_NAMES as ORCHARD_ZONES
+from skautomata.orchard import orchard_transition_mask
+
 from ._ghmm import GaussianMixtureHMMClassifier
 from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier, TunedOnceClassifier
-
-#: Zones of the orchard (paper, Fig. 2 and Sec. 2.2).
-ORCHARD_ZONES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse trees"}
-
-#: Zone pairs that are physically adjacent (Fig. 2): the road (1) leads to the
-#: headland (2); the headland borders the dense (3) and the sparse (4)
-#: orchard; the road also passes the sparse orchard. Self-transitions are
-#: always allowed.
-ORCHARD_ADJACENCY = ((1, 2), (2, 3), (2, 4), (1, 4))
 
 DEFAULT_METHODS = ("automaton", "automaton_per_frame", "automaton_topology", "svm_linear",
                    "svm_poly3", "svm_rbf", "svm_rbf_over_time", "svm_sigmoid", "adaboost",
@@ -105,51 +99,6 @@ def _zone_numbers(classes):
     if sorted(nums) == [0, 1, 2, 3]:
         return [n + 1 for n in nums]
     return None
-
-
-def orchard_transition_mask(classes, n_inputs, *, still_level=0, adjacency=ORCHARD_ADJACENCY):
-    """Feasible transitions of the orchard automaton, per motion input.
-
-    Parameters
-    ----------
-    classes : array-like of shape (n_states,)
-        State labels in the automaton's order (sorted). Zones are recognised
-        as 1..4, 0..3 or by name; other labels get all transitions allowed.
-    n_inputs : int
-        Number of levels of the input column.
-    still_level : int, default=0
-        Input level meaning "standing still": only self-transitions.
-    adjacency : sequence of (int, int), default=ORCHARD_ADJACENCY
-        Undirected zone pairs between which the vehicle may move.
-
-    Returns
-    -------
-    mask : ndarray of bool of shape (n_inputs, n_states, n_states)
-        ``mask[v, i, j]``: the move from state ``i`` to state ``j`` is
-        feasible under input ``v``.
-
-    Examples
-    --------
-    >>> from skautomata.benchmark import orchard_transition_mask
-    >>> m = orchard_transition_mask([1, 2, 3, 4], 2)
-    >>> m[0].astype(int).tolist()
-    [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
-    >>> m[1].astype(int).tolist()
-    [[1, 1, 0, 1], [1, 1, 1, 1], [0, 1, 1, 0], [1, 1, 0, 1]]
-    """
-    n_states = len(classes)
-    zones = _zone_numbers(classes)
-    moving = np.ones((n_states, n_states), dtype=bool)
-    if zones is not None:
-        moving = np.eye(n_states, dtype=bool)
-        pos = {z: i for i, z in enumerate(zones)}
-        for a, b in adjacency:
-            if a in pos and b in pos:
-                moving[pos[a], pos[b]] = moving[pos[b], pos[a]] = True
-    mask = np.repeat(moving[None], n_inputs, axis=0)
-    if 0 <= still_level < n_inputs and n_inputs > 1:
-        mask[still_level] = np.eye(n_states, dtype=bool)
-    return mask
 
 
 #: Parameter grids of the SVM kernels (Sec. 4.2.2), searched on every training fold.

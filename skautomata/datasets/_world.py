@@ -24,7 +24,9 @@ from ._recording import HIT_PERSON, HIT_STRUCTURE, HIT_TRUNK
 OPEN_FIELD, HEADLAND, DENSE_TREES, SPARSE_TREES = 1, 2, 3, 4
 ZONE_NAMES = {1: "open field", 2: "headland", 3: "dense trees", 4: "sparse trees"}
 
-#: Pairs of zones that share a border on the default map (unordered).
+#: Pairs of zones that share a border on the default map (unordered): the
+#: headland surrounds both orchard blocks and lies between them and the road,
+#: so every change of zone on a tour passes through it.
 ZONE_ADJACENCY = frozenset({(1, 2), (2, 3), (2, 4)})
 
 #: Foliage multiplier per season: (laser density, crown size).
