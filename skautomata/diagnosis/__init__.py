@@ -1,4 +1,4 @@
-"""Diagnosis and alarms on top of a fitted automaton (issue 11).
+"""Diagnosis and alarms on top of a fitted automaton.
 
 Everything here uses only the public API of a fitted
 :class:`~skautomata.StochasticAutomatonClassifier` or of a Pipeline ending in
@@ -19,11 +19,17 @@ one (``filter()``: belief, per-step log-likelihood, recovered rows).
 * :mod:`~skautomata.diagnosis.faults` -- :func:`freeze_laser`,
   :func:`blind_camera` (raw recording), :func:`stick_signal` (signal table).
 * :func:`held_out_filter` -- out-of-fold beliefs and log-likelihoods over
-  whole sequences, to fit the thresholds on data the model has not seen.
+  whole sequences, to fit the thresholds on data the model has not seen;
+  :func:`split_by_sequence` (its folds), :func:`fit_on_sequences` and
+  :func:`run_filter` (fit, and filter raw rows with, an automaton or a
+  Pipeline ending in one).
+
+A sequence is the set of rows sharing one ``sequence_ids`` value, in row
+order; its rows need not be contiguous.
 * :func:`plot_diagnosis` -- the belief with the flags under it.
 """
 
-from ._model import held_out_filter
+from ._model import fit_on_sequences, held_out_filter, run_filter, split_by_sequence
 from ._plot import plot_diagnosis
 from .consistency import ConsistencyMonitor, detection_delay, windowed_log_likelihood
 from .decisions import ConfidentDecision, decide, decision_curve, decision_report
@@ -31,8 +37,9 @@ from .faults import blind_camera, freeze_laser, stick_signal
 from .mission import MissionMonitor, zone_plan
 from .stuck import StuckSignalMonitor, repeat_runs
 
-__all__ = ["ConfidentDecision", "ConsistencyMonitor", "MissionMonitor", "blind_camera",
-           "decide", "decision_curve", "decision_report", "detection_delay", "freeze_laser",
-           "held_out_filter", "plot_diagnosis", "repeat_runs", "stick_signal",
-           "StuckSignalMonitor", "windowed_log_likelihood",
-           "zone_plan"]
+__all__ = [
+    "ConfidentDecision", "ConsistencyMonitor", "MissionMonitor", "StuckSignalMonitor",
+    "blind_camera", "decide", "decision_curve", "decision_report", "detection_delay",
+    "fit_on_sequences", "freeze_laser", "held_out_filter", "plot_diagnosis", "repeat_runs",
+    "run_filter", "split_by_sequence", "stick_signal", "windowed_log_likelihood", "zone_plan",
+]

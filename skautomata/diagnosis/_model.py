@@ -4,6 +4,11 @@ A *model* is a fitted :class:`~skautomata.StochasticAutomatonClassifier` or a
 fitted :class:`~sklearn.pipeline.Pipeline` whose last step is one (e.g. the
 README's quantiser + automaton). The helpers below run its ``filter()`` on raw
 rows, fit clones of it on whole sequences, and collect out-of-fold results.
+
+A sequence is the set of rows sharing one ``sequence_ids`` value, in row order,
+as everywhere in the package: its rows need not be contiguous. Whatever walks
+a sequence in time (runs, windows, delays, a plan) takes the rows in
+:func:`sequence_rows` order.
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 from sklearn.utils import Bunch, _safe_indexing
+
+from skautomata._sequences import sequence_layout
 
 
 def split_model(model):
@@ -31,14 +38,62 @@ def split_model(model):
 
 
 def run_filter(model, X, sequence_ids=None):
-    """``filter()`` of the model's automaton on raw rows X (a Bunch, see the automaton)."""
+    """``filter()`` of a fitted model's automaton on raw rows X.
+
+    Parameters
+    ----------
+    model : automaton or Pipeline
+        A fitted :class:`~skautomata.StochasticAutomatonClassifier` or a
+        fitted Pipeline ending in one; the steps before the automaton
+        transform X first.
+    X : array-like or DataFrame of shape (n_samples, n_features)
+        Rows in the model's input format.
+    sequence_ids : array-like of shape (n_samples,), default=None
+        Sequence of each row; ``None``: one sequence in row order.
+
+    Returns
+    -------
+    result : Bunch
+        The automaton's ``filter()`` result: ``proba``, ``confidence``,
+        ``state``, ``log_likelihood``, ``recovered``, ``mode``.
+
+    Examples
+    --------
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.diagnosis import fit_on_sequences, run_filter
+    >>> X, y = make_quantisation_demo(600, random_state=0)
+    >>> model = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier(output_weight=1))
+    >>> model = fit_on_sequences(model, X, y, sequence_ids=[0] * 300 + [1] * 300)
+    >>> run_filter(model, X[:5]).proba.shape
+    (5, 3)
+    """
     transform, automaton = split_model(model)
     kwargs = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
     return automaton.filter(transform(X), **kwargs)
 
 
-def fit_model(model, X, y, sequence_ids=None):
-    """Fit ``model`` (automaton or Pipeline) on labelled sequences; returns it."""
+def fit_on_sequences(model, X, y, sequence_ids=None):
+    """Fit a model (automaton or Pipeline ending in one) on labelled sequences.
+
+    The ids go to the automaton's ``fit``, through the Pipeline's
+    ``<step>__sequence_ids`` parameter when ``model`` is a Pipeline.
+
+    Parameters
+    ----------
+    model : automaton or Pipeline
+        Fitted in place.
+    X : array-like or DataFrame of shape (n_samples, n_features)
+    y : array-like of shape (n_samples,)
+    sequence_ids : array-like of shape (n_samples,), default=None
+        Sequence of each row; ``None``: one sequence in row order.
+
+    Returns
+    -------
+    model
+        The fitted ``model``.
+    """
     if sequence_ids is None:
         return model.fit(X, y)
     steps = getattr(model, "steps", None)
@@ -46,10 +101,17 @@ def fit_model(model, X, y, sequence_ids=None):
     return model.fit(X, y, **{key: np.asarray(sequence_ids)})
 
 
-def sequence_folds(sequence_ids, cv=None):
-    """Folds of whole sequences: ``cv=None`` leaves one sequence out at a time.
+def split_by_sequence(sequence_ids, cv=None):
+    """Train and test rows that keep every sequence whole: ``cv=None`` holds one out at a time.
 
-    Yields ``(train_rows, test_rows)`` index arrays.
+    Sequences are taken in sorted order of their ids and dealt into ``cv``
+    consecutive groups (:func:`numpy.array_split`); each group is the test
+    set once.
+
+    Yields
+    ------
+    train_rows, test_rows : ndarray of int
+        Row indices (increasing).
     """
     ids = np.asarray(sequence_ids)
     labels = np.unique(ids)
@@ -90,8 +152,8 @@ def held_out_filter(estimator, X, y, sequence_ids, cv=None):
     n = len(y)
     proba = loglik = recovered = classes = None
     fold_of = np.full(n, -1)
-    for k, (train, test) in enumerate(sequence_folds(ids, cv)):
-        fitted = fit_model(clone(estimator), _safe_indexing(X, train), y[train], ids[train])
+    for k, (train, test) in enumerate(split_by_sequence(ids, cv)):
+        fitted = fit_on_sequences(clone(estimator), _safe_indexing(X, train), y[train], ids[train])
         result = run_filter(fitted, _safe_indexing(X, test), ids[test])
         automaton = split_model(fitted)[1]
         if classes is None:
@@ -111,12 +173,57 @@ def held_out_filter(estimator, X, y, sequence_ids, cv=None):
                  fold=fold_of)
 
 
-def sequence_starts(sequence_ids, n):
-    """Bool mask of the first row of each sequence run (rows in time order)."""
+def sequence_rows(sequence_ids, n):
+    """Rows sequence after sequence, and where each sequence begins in that order.
+
+    Parameters
+    ----------
+    sequence_ids : array-like of shape (n,) or None
+        Sequence of each row (rows of a sequence need not be contiguous);
+        ``None``: one sequence in row order.
+    n : int
+        Number of rows.
+
+    Returns
+    -------
+    order : ndarray of int of shape (n,)
+        Row indices: the rows of the first sequence (by first appearance) in
+        row order, then those of the next, and so on.
+    start : ndarray of bool of shape (n,)
+        ``start[k]``: row ``order[k]`` is the first row of its sequence.
+
+    Examples
+    --------
+    >>> order, start = sequence_rows(["a", "b", "a", "b"], 4)
+    >>> order.tolist(), start.tolist()
+    ([0, 2, 1, 3], [True, False, True, False])
+    """
+    layout = sequence_layout(sequence_ids, n)
     start = np.zeros(n, dtype=bool)
-    if n:
-        start[0] = True
-        if sequence_ids is not None:
-            ids = np.asarray(sequence_ids)
-            start[1:] = ids[1:] != ids[:-1]
-    return start
+    first = layout.starts[:-1]
+    start[first[first < n]] = True
+    return np.asarray(layout.order), start
+
+
+def in_row_order(order, values):
+    """Scatter ``values`` computed on rows taken in ``order`` back to the rows' own order."""
+    values = np.asarray(values)
+    out = np.empty_like(values)
+    out[order] = values
+    return out
+
+
+def rising_edges(flag, sequence_ids=None):
+    """Rows where a flag rises within its sequence (a flag on a sequence's first row counts).
+
+    Examples
+    --------
+    >>> rising_edges([1, 1, 0, 1, 1], sequence_ids=[0, 1, 0, 1, 0]).tolist()
+    [0, 1, 4]
+    """
+    flag = np.asarray(flag, dtype=bool)
+    order, start = sequence_rows(sequence_ids, flag.size)
+    walked = flag[order]
+    before = np.roll(walked, 1)
+    before[start] = False
+    return np.sort(order[walked & ~before])

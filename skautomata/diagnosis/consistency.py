@@ -20,7 +20,14 @@ from sklearn.utils import Bunch
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
-from ._model import held_out_filter, run_filter, sequence_starts, split_model
+from ._model import (
+    held_out_filter,
+    in_row_order,
+    rising_edges,
+    run_filter,
+    sequence_rows,
+    split_model,
+)
 
 
 def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
@@ -36,7 +43,8 @@ def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
     log_likelihood : array-like of shape (n_samples,)
     window : int >= 1
     sequence_ids : array-like of shape (n_samples,), default=None
-        Each sequence contiguous and in time order.
+        Sequence of each row; each sequence in time order, its rows need not
+        be contiguous (the window is over a sequence's own rows).
 
     Returns
     -------
@@ -53,26 +61,21 @@ def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
     """
     ll = np.asarray(log_likelihood, dtype=float)
     n = ll.size
-    finite = np.isfinite(ll)
-    value = np.where(finite, ll, 0.0)
+    order, start = sequence_rows(sequence_ids, n)
+    walked = ll[order]
+    finite = np.isfinite(walked)
+    value = np.where(finite, walked, 0.0)
     c_sum = np.concatenate([[0.0], np.cumsum(value)])
     c_cnt = np.concatenate([[0], np.cumsum(finite)])
     rows = np.arange(n)
-    start_rows = np.flatnonzero(sequence_starts(sequence_ids, n))
+    start_rows = np.flatnonzero(start)
     seq_start = start_rows[np.searchsorted(start_rows, rows, side="right") - 1] if n else rows
     lo = np.maximum(rows - int(window) + 1, seq_start)
     total = c_sum[rows + 1] - c_sum[lo]
     count = c_cnt[rows + 1] - c_cnt[lo]
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
-
-
-def _alarm_onsets(flag, sequence_ids=None):
-    """Rows where a flag rises (a flag on the first row of a sequence counts)."""
-    flag = np.asarray(flag, dtype=bool)
-    prev = np.roll(flag, 1)
-    prev[sequence_starts(sequence_ids, flag.size)] = False
-    return np.flatnonzero(flag & ~prev)
+        score = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    return in_row_order(order, score)
 
 
 def _threshold_per_step(score, rate):
@@ -89,8 +92,10 @@ def _threshold_onsets(score, sequence_ids, max_onsets):
     An onset at row k occurs for t in (score[k], previous score] (previous = +inf
     at a sequence start); counting those intervals gives every candidate at once.
     """
+    order, start = sequence_rows(sequence_ids, score.size)
+    score = score[order]
     prev = np.roll(score, 1)
-    prev[sequence_starts(sequence_ids, score.size)] = np.inf
+    prev[start] = np.inf
     rising = score < prev
     lows, highs = np.sort(score[rising]), np.sort(prev[rising])
     candidates = np.unique(score)
@@ -204,8 +209,8 @@ class ConsistencyMonitor(BaseEstimator):
         Parameters
         ----------
         X : array-like or DataFrame of shape (n_samples, n_features)
-            Healthy rows in the estimator's input format, time-ordered, each
-            sequence contiguous.
+            Healthy rows in the estimator's input format, each sequence in
+            time order (its rows need not be contiguous).
         y : array-like of shape (n_samples,), default=None
             True states; needed only with ``cv``.
         sequence_ids : array-like of shape (n_samples,), default=None
@@ -240,7 +245,7 @@ class ConsistencyMonitor(BaseEstimator):
         self.healthy_alarms_per_hour_ = None
         if self.frame_period is not None:
             hours = flag.size * self.frame_period / 3600.0
-            self.healthy_alarms_per_hour_ = _alarm_onsets(flag, sequence_ids).size / hours
+            self.healthy_alarms_per_hour_ = rising_edges(flag, sequence_ids).size / hours
         return self
 
     def monitor(self, X, sequence_ids=None):
@@ -269,7 +274,7 @@ class ConsistencyMonitor(BaseEstimator):
         flag = unlikely | impossible
         return Bunch(log_likelihood=ll, score=score, threshold=self.threshold_,
                      unlikely=unlikely, impossible=impossible, flag=flag,
-                     onsets=_alarm_onsets(flag, sequence_ids), proba=result.proba,
+                     onsets=rising_edges(flag, sequence_ids), proba=result.proba,
                      state=result.state, confidence=result.confidence)
 
     def predict(self, X, sequence_ids=None):

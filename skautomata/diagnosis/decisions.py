@@ -19,7 +19,7 @@ from sklearn.utils import Bunch
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
-from ._model import sequence_starts
+from ._model import sequence_rows
 
 
 def _check_proba(proba, classes=None):
@@ -77,7 +77,8 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
     Parameters
     ----------
     y_true : array-like of shape (n_samples,)
-        True state per step; rows in time order, each sequence contiguous.
+        True state per step; each sequence in time order (its rows need not be
+        contiguous).
     decisions : array-like of shape (n_samples,)
         A state or ``uncertain`` per step (e.g. :meth:`ConfidentDecision.predict`).
     uncertain : object, default="uncertain"
@@ -115,20 +116,23 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
     unsure = _is_uncertain(decisions, uncertain)
     correct = np.array([d == t for d, t in zip(decisions, y_true)], dtype=bool) & ~unsure
     wrong = ~unsure & ~correct
-    start = sequence_starts(sequence_ids, n)
+    # changes and delays are counted along each sequence, its rows taken in order
+    order, start = sequence_rows(sequence_ids, n)
+    walked_truth, walked_correct = y_true[order], correct[order]
     change = np.zeros(n, dtype=bool)
     if n > 1:
-        change[1:] = (y_true[1:] != y_true[:-1]) & ~start[1:]
-    change_rows = np.flatnonzero(change)
+        change[1:] = (walked_truth[1:] != walked_truth[:-1]) & ~start[1:]
+    changes = np.flatnonzero(change)
     # a segment ends at the next change or at the end of its sequence
-    ends = np.flatnonzero(change | start)
-    ends = np.append(ends, n)
-    delays = np.full(change_rows.size, np.nan)
-    for i, c in enumerate(change_rows):
+    ends = np.append(np.flatnonzero(change | start), n)
+    delays = np.full(changes.size, np.nan)
+    for i, c in enumerate(changes):
         stop = ends[np.searchsorted(ends, c, side="right")]
-        hit = np.flatnonzero(correct[c:stop])
+        hit = np.flatnonzero(walked_correct[c:stop])
         if hit.size:
             delays[i] = hit[0]
+    by_row = np.argsort(order[changes], kind="stable")
+    change_rows, delays = order[changes][by_row], delays[by_row]
     share = (lambda mask: float(mask.mean())) if n else (lambda mask: float("nan"))
     finite = delays[np.isfinite(delays)]
     return Bunch(false_alarm_rate=share(wrong), missed_detection_rate=share(~correct),

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils import Bunch
 
-from ._model import run_filter, sequence_starts, split_model
+from ._model import in_row_order, rising_edges, run_filter, sequence_rows, split_model
 
 
 def zone_plan(zones):
@@ -138,9 +138,11 @@ class MissionMonitor:
             raise ValueError(f"planned zones {unknown} are not states of the model "
                              f"({classes.tolist()})")
         n = len(proba)
+        # the plan is followed along each sequence, its rows taken in order
+        order, starts = sequence_rows(sequence_ids, n)
+        proba = proba[order]
         best = np.argmax(proba, axis=1) if n else np.zeros(0, dtype=int)
         sure = proba[np.arange(n), best] >= self.threshold if n else np.zeros(0, bool)
-        starts = sequence_starts(sequence_ids, n)
         progress = np.zeros(n, dtype=int)
         alarm = np.zeros(n, dtype=bool)
         confident = np.empty(n, dtype=object)
@@ -174,11 +176,11 @@ class MissionMonitor:
             progress[t] = i
         if n:
             completed.append(i == plan.size - 1)
-        prev = np.roll(alarm, 1)
-        prev[starts] = False
+        progress, alarm = in_row_order(order, progress), in_row_order(order, alarm)
         planned = plan[progress] if n else plan[:0]
-        return Bunch(progress=progress, planned=planned, confident=confident, alarm=alarm,
-                     onsets=np.flatnonzero(alarm & ~prev), plan=plan,
+        return Bunch(progress=progress, planned=planned,
+                     confident=in_row_order(order, confident), alarm=alarm,
+                     onsets=rising_edges(alarm, sequence_ids), plan=plan,
                      completed=np.array(completed, dtype=bool))
 
     def run_estimator(self, model, X, sequence_ids=None):

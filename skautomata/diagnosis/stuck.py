@@ -19,13 +19,14 @@ from sklearn.utils import Bunch
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
-from ._model import sequence_starts
+from ._model import in_row_order, rising_edges, sequence_rows
 
 
 def repeat_runs(X, sequence_ids=None):
     """Per row and column, how many rows in a row (this one included) hold exactly this value.
 
-    NaN repeats NaN. Runs restart at each new sequence.
+    NaN repeats NaN. Runs restart at each new sequence and follow a sequence's own rows
+    (which need not be contiguous).
 
     Examples
     --------
@@ -38,14 +39,16 @@ def repeat_runs(X, sequence_ids=None):
     if values.ndim == 1:
         values = values[:, None]
     n = len(values)
+    order, start = sequence_rows(sequence_ids, n)
+    values = values[order]
     same = np.zeros(values.shape, dtype=bool)
     if n > 1:
         same[1:] = (values[1:] == values[:-1]) | (np.isnan(values[1:]) & np.isnan(values[:-1]))
-    same[sequence_starts(sequence_ids, n)] = False
+    same[start] = False
     runs = np.ones(values.shape, dtype=np.int64)
     for k in range(1, n):
         runs[k] = np.where(same[k], runs[k - 1] + 1, 1)
-    return runs
+    return in_row_order(order, runs)
 
 
 class StuckSignalMonitor(BaseEstimator):
@@ -123,12 +126,10 @@ class StuckSignalMonitor(BaseEstimator):
         runs = repeat_runs(self._values(X), sequence_ids)
         stuck = runs > self.max_run_ + self.margin
         flag = stuck.any(axis=1)
-        prev = np.roll(flag, 1)
-        prev[sequence_starts(sequence_ids, flag.size)] = False
         names = np.array(self.columns_, dtype=object)
         return Bunch(flag=flag, stuck=stuck,
                      stuck_columns=[names[row].tolist() for row in stuck],
-                     onsets=np.flatnonzero(flag & ~prev))
+                     onsets=rising_edges(flag, sequence_ids))
 
     def predict(self, X, sequence_ids=None):
         """The flag per step, as a bool array."""

@@ -10,7 +10,8 @@ from sklearn.utils import Bunch
 from skautomata.diagnosis import (ConsistencyMonitor, detection_delay, stick_signal,
                                   windowed_log_likelihood)
 from skautomata.diagnosis import consistency as consistency_module
-from skautomata.diagnosis.consistency import _alarm_onsets, _threshold_onsets
+from skautomata.diagnosis._model import rising_edges
+from skautomata.diagnosis.consistency import _threshold_onsets
 
 
 def test_docstring_examples():
@@ -35,7 +36,7 @@ def test_onset_threshold_counts_rising_edges():
     assert _threshold_onsets(score, None, 0) == -6.0    # nothing flagged
     assert _threshold_onsets(score, None, 1) == -5.0
     assert _threshold_onsets(score, None, 2) == np.inf or _threshold_onsets(score, None, 2) >= 0
-    assert _alarm_onsets(score < 0).tolist() == [1, 3]
+    assert rising_edges(score < 0).tolist() == [1, 3]
 
 
 class _FakeAutomaton:
