@@ -40,7 +40,7 @@ def per_update_us(update, rows, repeats=5):
 def hmmlearn_update(pipe):
     """The same online step with hmmlearn: quantise, one-step forward from the belief."""
     automaton = pipe[-1]
-    emission = automaton.behaviour_.emission
+    emission = automaton.behaviour_.output_model
     hmm = CategoricalHMM(n_components=len(automaton.classes_))
     hmm.transmat_ = automaton.transition_matrix_[0]
     hmm.emissionprob_ = emission.tables[0].T / emission.tables[0].T.sum(axis=1, keepdims=True)

@@ -1,8 +1,13 @@
-"""The stochastic automaton (Sec. 3.1, 3.2, 3.4): identification, emission models, the classifier."""
+"""The stochastic automaton (Sec. 3.1, 3.2, 3.4): identification, output models, the classifier."""
 
+from .._core import Frame, RecoveryMode
 from ._output_weight import OUTPUT_WEIGHT_GRID
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
+from .output_models import (EstimatorOutputModel, IndependentOutputModel, JointOutputModel,
+                            LabelledSteps, OnlineEncoder, OutputModel)
 
-__all__ = ["ImpossibleObservationWarning", "OUTPUT_WEIGHT_GRID", "StochasticAutomatonClassifier",
+__all__ = ["EstimatorOutputModel", "Frame", "ImpossibleObservationWarning",
+           "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
+           "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
            "UnseenSymbolWarning"]

@@ -5,7 +5,7 @@ transition only when both steps belong to the same sequence, never across a
 boundary. Each (state, input) row is normalised on its own, with
 ``transition_bias`` added where a transition is feasible (mask) but unseen:
 the paper's bias for physically feasible transitions missing from the data.
-The output side is identified by an emission model (:mod:`._emissions`);
+The output side is identified by an output model (:mod:`.output_models`);
 :func:`identify` puts both together into a :class:`BehaviouralModel`.
 """
 
@@ -57,7 +57,7 @@ def count_sequences(Z, V, W, starts, weight, n_inputs, n_states, n_codes):
 
 @dataclass
 class BehaviouralModel:
-    """The identified automaton: transitions, initial distribution and emission model.
+    """The identified automaton: transitions, initial distribution and output model.
 
     Attributes
     ----------
@@ -65,20 +65,20 @@ class BehaviouralModel:
         T[v, z, z'] = P(z' | z, v), rows summing to one.
     initial : ndarray of shape (n_states,)
         P(z_0).
-    emission : EmissionModel
-        The output side of L (see :mod:`skautomata.automaton._emissions`).
+    output_model : OutputModel
+        The output side of L (see :mod:`skautomata.automaton.output_models`).
     kernel : KernelModel
         What the compiled kernels take, for the current output weight.
     """
 
     transition: np.ndarray
     initial: np.ndarray
-    emission: object
+    output_model: object
     kernel: Optional[object] = None
 
     def set_output_weight(self, weight: float) -> "BehaviouralModel":
-        self.emission.set_weight(weight)
-        self.kernel = self.emission.kernel_model(self.transition, self.initial)
+        self.output_model.set_weight(weight)
+        self.kernel = self.output_model.kernel_model(self.transition, self.initial)
         return self
 
 
@@ -118,14 +118,14 @@ def _warn_masked(counts, mask):
                       "training labels; those counts are ignored", UserWarning, stacklevel=5)
 
 
-def identify(emission, outputs, steps, *, transition_bias, initial_state,
+def identify(output_model, outputs, steps, *, transition_bias, initial_state,
              output_weight=1.0) -> BehaviouralModel:
-    """Count transitions and starts, fit the emission model, at the given output weight."""
+    """Count transitions and starts, fit the output model, at the given output weight."""
     no_codes = np.zeros((len(steps.Z), 0), dtype=np.int64)
     trans, _, state, start = count_sequences(steps.Z, steps.V, no_codes, steps.starts,
                                              steps.weight, steps.n_inputs, steps.n_states, 1)
     _warn_masked(trans, steps.mask)
     model = BehaviouralModel(transition=_transition_matrix(trans, steps.mask, transition_bias),
                              initial=_initial(initial_state, state, start),
-                             emission=emission.fit(outputs, steps))
+                             output_model=output_model.fit(outputs, steps))
     return model.set_output_weight(output_weight)

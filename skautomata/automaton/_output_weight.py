@@ -33,14 +33,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..inference._kernels import forward_filter
-from ._emissions import LabelledSteps
+from .._core import forward_filter
+from ._steps import LabelledSteps
 
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
-# Back-off strengths a tried by joint_smoothing="auto": 1 is Witten-Bell, inf drops the joint
-# tuple counts (the factorised model, the same as output_model="independent").
-JOINT_SMOOTHING_GRID = (1.0, float("inf"))
 _LOG_LOSS_FLOOR = 1e-15
 
 
@@ -81,7 +78,7 @@ def _starts_of(piece: np.ndarray) -> np.ndarray:
 
 
 def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
-                      grid=OUTPUT_WEIGHT_GRID, smoothing_grid=None, per_fold=False):
+                      grid=OUTPUT_WEIGHT_GRID, tuning_grid=None, per_fold=False):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``fit_fold(outputs, steps)`` identifies a :class:`BehaviouralModel` from
@@ -90,16 +87,16 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
     states in training is skipped. Returns NaN for every weight when no fold
     could be used.
 
-    With ``smoothing_grid`` (joint model only), every fold model is also set
-    to each back-off strength in it (:meth:`JointEmission.set_smoothing`, no
-    refit; ``inf`` is the factorised model, which it equals) and
-    the result has shape ``(len(smoothing_grid), len(grid))``; otherwise
+    With ``tuning_grid`` (an output model's :meth:`~OutputModel.tuning_grid`),
+    every fold model is also set to each candidate in it
+    (:meth:`~OutputModel.set_tuning`, no refit) and the result has shape
+    ``(len(tuning_grid), len(grid))``; otherwise
     shape ``(len(grid),)``. ``per_fold=True`` returns also the mean
     log-loss of every scored fold (the same shape after a leading fold axis).
     """
     fold, piece = sequence_folds(steps.starts, n_folds)
-    smoothings = (None,) if smoothing_grid is None else tuple(smoothing_grid)
-    total = np.zeros((len(smoothings), len(grid)))
+    candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
+    total = np.zeros((len(candidates), len(grid)))
     n_scored = 0
     folds = []
     for f in range(n_folds):
@@ -114,13 +111,11 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
         z_test = steps.Z[test]
         rows = np.arange(test.size)
         before = total.copy()
-        for r, smoothing in enumerate(smoothings):
-            if smoothing is not None:
-                # inf too stays a joint model (equal to the factorised one): the same
-                # compiled kernel as the other strengths, not a second one to compile
-                model.emission.set_smoothing(smoothing)
+        for r, candidate in enumerate(candidates):
+            if candidate is not None:
+                model.output_model.set_tuning(candidate)
             model.set_output_weight(1.0)
-            frame = model.emission.frame(outputs[test], steps.V[test])
+            frame = model.output_model.frame(outputs[test], steps.V[test])
             for i, g in enumerate(grid):
                 model.set_output_weight(g)
                 weighted = frame.weighted(g)
@@ -135,7 +130,7 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
     else:
         total /= n_scored
     folds = np.array(folds).reshape(len(folds), *total.shape)
-    if smoothing_grid is None:
+    if tuning_grid is None:
         total, folds = total[0], folds[:, 0]
     return (total, folds) if per_fold else total
 
@@ -147,43 +142,3 @@ def best_weight(scores: np.ndarray, grid=OUTPUT_WEIGHT_GRID) -> float:
     best = np.nanmin(scores)
     candidates = [g for g, s in zip(grid, scores) if s <= best + 1e-9]
     return float(min(candidates, key=lambda g: abs(np.log(g))))
-
-
-def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING_GRID,
-                              grid=OUTPUT_WEIGHT_GRID, fold_scores=None) -> tuple[float, float]:
-    """(a, g) from a ``(len(smoothing_grid), len(grid))`` table of held-out log-loss.
-
-    Each strength gets its best weight (:func:`best_weight`). The first
-    strength (Witten-Bell, the paper's counts) is the reference; another one
-    replaces it only when its mean held-out log-loss is lower by more than
-    one standard error of the per-fold differences (``fold_scores``: the
-    per-fold tables, shape ``(n_folds, *scores.shape)``) -- the
-    one-standard-error rule, so that a gain that rests on the noise of a
-    few folds does not move the model away from its counts. Without
-    ``fold_scores`` (or with fewer than two folds) the least mean log-loss
-    decides. No finite score gives ``(smoothing_grid[0], 1)``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> scores = np.array([[0.5, 0.4], [0.45, 0.3]])
-    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0))
-    (inf, 1.0)
-    >>> folds = np.array([[[0.5, 0.2], [0.45, 0.4]], [[0.5, 0.6], [0.45, 0.2]]])
-    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0), folds)
-    (1.0, 1.0)
-    """
-    scores = np.asarray(scores, dtype=float)
-    if not np.isfinite(scores).any():
-        return float(smoothing_grid[0]), 1.0
-    weights = [best_weight(row, grid) for row in scores]
-    cols = [list(grid).index(g) for g in weights]
-    best = [scores[r, i] if np.isfinite(scores[r, i]) else np.inf for r, i in enumerate(cols)]
-    r = int(np.argmin(best))
-    if r != 0 and np.isfinite(best[0]) and fold_scores is not None and len(fold_scores) >= 2:
-        fold_scores = np.asarray(fold_scores, dtype=float)
-        gain = fold_scores[:, 0, cols[0]] - fold_scores[:, r, cols[r]]
-        standard_error = gain.std(ddof=1) / np.sqrt(len(gain))
-        if not best[0] - best[r] > standard_error:
-            r = 0
-    return float(smoothing_grid[r]), float(weights[r])

@@ -67,6 +67,23 @@ class ColumnCodes:
         return (tuple(first), tuple(offset), tuple(span), tuple(int(z) for z in self.sizes),
                 table.astype(np.int64))
 
+    def encode_row(self, row) -> list:
+        """Codes of one row of values (a sequence of numbers), without numpy: the online path.
+
+        Raises ValueError for a value that is not an integer (NaN included).
+        """
+        maps = self.__dict__.get("_maps")
+        if maps is None:
+            maps = self._maps = [{int(v): c for c, v in enumerate(values)}
+                                 for values in self.values]
+        codes = []
+        for j, value in enumerate(row):
+            if not (value == value and abs(value) < _MAX_KEY and value == int(value)):
+                raise ValueError("X must hold integer-coded symbols (quantise first); "
+                                 f"output {j} has {value!r}")
+            codes.append(maps[j].get(int(value), len(maps[j])))
+        return codes
+
     def encode(self, X: np.ndarray) -> np.ndarray:
         out = np.empty(X.shape, dtype=np.int64)
         for j, values in enumerate(self.values):

@@ -6,21 +6,18 @@ import warnings
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
+from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils import Bunch
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._core import forward_backward, forward_filter, state_values, step_matrix, viterbi
 from .._sequences import sequence_layout
-from ..inference._kernels import (forward_backward, forward_filter, state_values,
-                                  step_matrix, viterbi)
-from ._emissions import (EstimatorEmission, IndependentEmission, JointEmission, LabelledSteps,
-                         make_emission)
-from ._identification import identify
-from ._output_weight import (JOINT_SMOOTHING_GRID, OUTPUT_WEIGHT_GRID, best_smoothing_and_weight,
-                             best_weight, held_out_log_loss)
+from ._identification import BehaviouralModel, identify
+from ._output_weight import OUTPUT_WEIGHT_GRID, best_weight, held_out_log_loss
+from .output_models import LabelledSteps, OutputModel, make_output_model
 
 # Beyond this many input values x states^2 the transition tables alone would
 # take gigabytes: the input columns are then not discrete commands.
@@ -88,7 +85,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         input value. With one input column, input value ``v`` is row ``v`` of
         a 3-D ``transition_mask``; several input columns combine in row-major
         order of their ranges (``input_radices_``).
-    output_model : {"joint", "independent"} or estimator, default="joint"
+    output_model : {"joint", "independent"}, OutputModel or estimator, default="joint"
         How the outputs w (all columns that are not inputs) enter L:
 
         * ``"joint"`` (the paper's): w is the tuple of all output columns,
@@ -110,6 +107,11 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         With an estimator, X holds raw continuous signals (NaN only where the
         estimator accepts it) besides the integer input columns; no quantiser
         is needed.
+        * an :class:`~skautomata.automaton.OutputModel` instance: your own
+          output model (cloned and fitted like the built-in ones, which are
+          :class:`~skautomata.automaton.JointOutputModel`,
+          :class:`~skautomata.automaton.IndependentOutputModel` and
+          :class:`~skautomata.automaton.EstimatorOutputModel`).
     transition_mask : array-like of bool, shape (n_states, n_states) or (n_inputs, n_states, n_states), default=None
         Feasible transitions z -> z' (the topology), states ordered as
         ``classes_``; per input if 3-D (e.g. standing still forbids state
@@ -266,7 +268,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     _parameter_constraints: dict = {
         "input_features": ["array-like", None],
-        "output_model": [StrOptions({"joint", "independent"}),
+        "output_model": [StrOptions({"joint", "independent"}), OutputModel,
                          HasMethods(["fit", "predict_proba"]), HasMethods(["fit", "score_samples"])],
         "transition_mask": ["array-like", None],
         "transition_bias": [Interval(Real, 0, None, closed="left")],
@@ -293,8 +295,15 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.initial_state = initial_state
 
     # ------------------------------------------------------------ validation
-    def _uses_estimator(self) -> bool:
-        return not isinstance(self.output_model, str)
+    def _output_spec(self) -> OutputModel:
+        """A new, unfitted output model from the parameters."""
+        return make_output_model(self.output_model, output_pseudocount=self.output_pseudocount,
+                                 joint_smoothing=self.joint_smoothing)
+
+    def _takes_levels(self) -> bool:
+        fitted = self.__dict__.get("behaviour_")
+        spec = fitted.output_model if fitted is not None else self._output_spec()
+        return spec.takes_levels
 
     def _check_parameters(self):
         for name in ("transition_bias", "output_pseudocount"):
@@ -324,7 +333,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return X.astype(np.int64, copy=False)
 
     def _validate_X(self, X, reset):
-        if not self._uses_estimator():
+        if self._takes_levels():
             try:
                 X = validate_data(self, X, reset=reset, dtype="numeric")
             except ValueError as exc:
@@ -363,30 +372,47 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         outputs = np.setdiff1d(np.arange(n), inputs)
         return inputs, outputs
 
-    def _input_levels(self, X: np.ndarray) -> np.ndarray:
+    def _input_levels(self, X: np.ndarray, levels=None) -> np.ndarray:
         values = X[:, self.input_columns_]
-        if self._uses_estimator():
+        if not (self._takes_levels() if levels is None else levels):
             values = self._as_levels(values, "input columns must hold non-negative integers",
                                      columns=self.input_columns_)
         return values
 
-    def _encode_inputs(self, X: np.ndarray) -> np.ndarray:
+    def _encode_inputs(self, X: np.ndarray, levels=None) -> np.ndarray:
         if self.input_columns_.size == 0:
             # a single input value; calloc'd zeros, and the same array type as with inputs,
             # so the kernels compile once for both
             return np.zeros(X.shape[0], dtype=np.int64)
-        values = self._input_levels(X)
+        values = self._input_levels(X, levels)
         bad = (values < 0) | (values >= self.input_radices_)
         if bad.any():
             i, j = np.argwhere(bad)[0]
-            raise ValueError(
-                f"input column {self.input_columns_[j]} has value {values[i, j]} at row {i}, "
-                f"outside the input range [0, {self.input_radices_[j]}) known from training "
-                "and transition_mask")
+            self._raise_input_range(j, values[i, j], f" at row {i}")
         v = np.zeros(X.shape[0], dtype=np.int64)
         for j in range(values.shape[1]):
             v = v * self.input_radices_[j] + values[:, j]
         return v
+
+    def _raise_input_range(self, j, value, where=""):
+        raise ValueError(
+            f"input column {self.input_columns_[j]} has value {value}{where}, outside the "
+            f"input range [0, {self.input_radices_[j]}) known from training and "
+            "transition_mask")
+
+    def _online_row(self, row):
+        """(output values, input code) of one row of ``n_features_in_`` numbers, without
+        numpy: the online observer's lean path (the same checks as the batch one)."""
+        if len(row) != self.n_features_in_:
+            raise ValueError(f"X has {len(row)} features, but {type(self).__name__} is "
+                             f"expecting {self.n_features_in_} features as input")
+        v = 0
+        for j, (column, radix) in enumerate(zip(self._input_list, self._radix_list)):
+            value = row[column]
+            if not (0 <= value < radix and value == int(value)):
+                self._raise_input_range(j, value)
+            v = v * radix + int(value)
+        return [row[c] for c in self._output_list], v
 
     def _outputs(self, X: np.ndarray) -> np.ndarray:
         return X if self.input_columns_.size == 0 else X[:, self.output_columns_]
@@ -429,8 +455,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             weights[hit[0]] = w
         return weights
 
-    def _set_input_ranges(self, X: np.ndarray, n_states: int) -> None:
-        inputs = self._input_levels(X)
+    def _set_input_ranges(self, X: np.ndarray, n_states: int, levels: bool) -> None:
+        inputs = self._input_levels(X, levels)
         if inputs.size and inputs.min() < 0:
             raise ValueError("input columns must hold non-negative integers")
         radices = inputs.max(axis=0) + 1 if inputs.size else np.ones(0, dtype=np.int64)
@@ -468,12 +494,13 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self : StochasticAutomatonClassifier
         """
         self._check_parameters()
+        spec = self._output_spec()
+        levels = spec.takes_levels
         try:
-            X, y = validate_data(self, X, y, dtype="numeric",
-                                 ensure_all_finite=not self._uses_estimator())
+            X, y = validate_data(self, X, y, dtype="numeric", ensure_all_finite=levels)
         except ValueError as exc:
             _raise_quantise_first(exc)
-        X = np.asarray(X, dtype=np.float64) if self._uses_estimator() else self._as_levels(X)
+        X = self._as_levels(X) if levels else np.asarray(X, dtype=np.float64)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X, y = layout.gather(X), layout.gather(y)
         try:
@@ -485,98 +512,89 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         y_code = y_code.ravel().astype(np.int64)
         n_states = len(self.classes_)
         self.input_columns_, self.output_columns_ = self._resolve_columns()
-        self._set_input_ranges(X, n_states)
-        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X), starts=layout.starts,
+        self._set_input_ranges(X, n_states, levels)
+        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X, levels), starts=layout.starts,
                               weight=self._sample_weights(y_code, n_states),
                               mask=self._mask(self.n_inputs_, n_states))
         outputs = self._outputs(X)
 
-        joint = isinstance(self.output_model, str) and self.output_model == "joint"
-        auto_smoothing = self.joint_smoothing == "auto"
-        # "auto" with a fixed output weight: Witten-Bell (a = 1)
-        smoothing = 1.0 if auto_smoothing else float(self.joint_smoothing)
-
-        def fit_fold(outputs_part, steps_part, joint_smoothing=smoothing):
-            return identify(self._new_emission(joint_smoothing), outputs_part, steps_part,
+        def fit_fold(outputs_part, steps_part):
+            return identify(clone(spec), outputs_part, steps_part,
                             transition_bias=self.transition_bias,
                             initial_state=self.initial_state)
 
-        for name in ("joint_smoothing_", "joint_smoothing_grid_", "joint_smoothing_log_loss_"):
-            self.__dict__.pop(name, None)
+        self._forget_published()
+        tuning, candidate = spec.tuning_name, None
         if self.output_weight == "auto":
             self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
-            if auto_smoothing and joint:
-                self.joint_smoothing_grid_ = np.array(JOINT_SMOOTHING_GRID)
-                self.joint_smoothing_log_loss_, per_fold = held_out_log_loss(
-                    fit_fold, outputs, steps, self.cv, smoothing_grid=JOINT_SMOOTHING_GRID,
-                    per_fold=True)
-                smoothing, weight = best_smoothing_and_weight(
-                    self.joint_smoothing_log_loss_, JOINT_SMOOTHING_GRID, OUTPUT_WEIGHT_GRID,
-                    per_fold)
-                self.output_weight_log_loss_ = self.joint_smoothing_log_loss_[
-                    JOINT_SMOOTHING_GRID.index(smoothing)]
+            grid = spec.tuning_grid()
+            if grid is not None:
+                scores, per_fold = held_out_log_loss(fit_fold, outputs, steps, self.cv,
+                                                     tuning_grid=grid, per_fold=True)
+                candidate, weight = spec.select_tuning(scores, per_fold, grid,
+                                                       OUTPUT_WEIGHT_GRID)
+                setattr(self, f"{tuning}_grid_", np.array(grid))
+                setattr(self, f"{tuning}_log_loss_", scores)
+                self.output_weight_log_loss_ = scores[list(grid).index(candidate)]
             else:
                 self.output_weight_log_loss_ = held_out_log_loss(fit_fold, outputs, steps,
                                                                  self.cv)
                 weight = best_weight(self.output_weight_log_loss_)
         else:
             weight = float(self.output_weight)
-        self.behaviour_ = fit_fold(outputs, steps, smoothing).set_output_weight(weight)
+        behaviour = fit_fold(outputs, steps)
+        if candidate is not None:
+            behaviour.output_model.set_tuning(candidate)
+        self.behaviour_ = behaviour.set_output_weight(weight)
         self.output_weight_ = weight
-        if joint:
-            self.joint_smoothing_ = smoothing
         self._publish_model()
         return self
 
-    def _new_emission(self, joint_smoothing):
-        return make_emission(self.output_model, output_pseudocount=self.output_pseudocount,
-                             joint_smoothing=joint_smoothing)
+    def _restore(self, *, classes, input_columns, output_columns, input_radices, transition,
+                 initial, output_model, output_weight):
+        """Make this unfitted automaton the fitted one of these parts (a model file's)."""
+        self.classes_ = np.asarray(classes)
+        self.input_columns_ = np.asarray(input_columns, dtype=np.int64)
+        self.output_columns_ = np.asarray(output_columns, dtype=np.int64)
+        self.n_features_in_ = len(self.input_columns_) + len(self.output_columns_)
+        self.input_radices_ = np.asarray(input_radices, dtype=np.int64)
+        self.n_inputs_ = int(np.prod(self.input_radices_)) if self.input_radices_.size else 1
+        self.behaviour_ = BehaviouralModel(transition, initial, output_model).set_output_weight(
+            output_weight)
+        self.output_weight_ = float(output_weight)
+        self._publish_model()
+        return self
+
+    def _forget_published(self):
+        """Drop the attributes a previous fit's output model published."""
+        previous = self.__dict__.get("behaviour_")
+        names = [] if previous is None else list(previous.output_model.fitted_attributes())
+        if previous is not None and previous.output_model.tuning_name:
+            names += [f"{previous.output_model.tuning_name}_{suffix}"
+                      for suffix in ("grid_", "log_loss_")]
+        for name in names:
+            self.__dict__.pop(name, None)
 
     def _publish_model(self):
         model = self.behaviour_
-        emission = model.emission
         self.transition_matrix_ = model.transition.copy()
         self.initial_distribution_ = model.initial.copy()
-        if isinstance(emission, JointEmission):
-            self.output_symbols_ = emission.symbol_rows
-            self.symbol_probabilities_ = emission.state_probabilities
-            emission = emission.factorised
-        if isinstance(emission, IndependentEmission):
-            self.output_values_ = emission.codes.values
-            self.emission_probabilities_ = [
-                emission.probabilities[j, :size + 1]
-                for j, size in enumerate(emission.codes.sizes)]
-        if isinstance(emission, EstimatorEmission):
-            self.output_estimator_ = (emission.estimator_ if emission.is_classifier
-                                      else emission.estimators_)
+        for name, value in model.output_model.fitted_attributes().items():
+            setattr(self, name, value)
+        # plain lists for the online observer's per-row path
+        self._input_list = [int(j) for j in self.input_columns_]
+        self._output_list = [int(j) for j in self.output_columns_]
+        self._radix_list = [int(r) for r in self.input_radices_]
 
     # ------------------------------------------------------------ inference
-    def _validate_row(self, row):
-        """One row for the online observer: the checks of validation without its overhead."""
-        row = np.asarray(row)
-        if row.shape != (1, self.n_features_in_):
-            raise ValueError(f"X has {row.shape[-1]} features, but {type(self).__name__} is "
-                             f"expecting {self.n_features_in_} features as input")
-        if row.dtype.kind not in "biuf":
-            row = row.astype(np.float64)
-        if self._uses_estimator():
-            return row.astype(np.float64)
-        if row.dtype.kind == "f" and not np.isfinite(row).all():
-            raise ValueError("Input X contains NaN or infinity: quantise first (a quantiser "
-                             "gives NaN its own level)")
-        return self._as_levels(row)
-
-    def _prepare(self, X, sequence_ids, warn_unseen=True, row=False):
-        """Validated X in sequence-major order, as kernel inputs: (frame, V, layout).
-
-        ``row=True``: X is one row from the online observer (lean validation).
-        """
+    def _prepare(self, X, sequence_ids, warn_unseen=True):
+        """Validated X in sequence-major order, as kernel inputs: (frame, V, layout)."""
         check_is_fitted(self)
-        X = self._validate_row(X) if row else self._validate_X(X, reset=False)
+        X = self._validate_X(X, reset=False)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X = layout.gather(X)
         V = self._encode_inputs(X)
-        frame = self.behaviour_.emission.frame(self._outputs(X), V)
+        frame = self.behaviour_.output_model.frame(self._outputs(X), V)
         if warn_unseen and frame.unseen > _UNSEEN_WARNING_SHARE \
                 and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
             warnings.warn(
@@ -614,8 +632,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             ``log_likelihood``: log P(w_k | v_0..k, w_0..k-1) per row (-inf
             where the observation was impossible; with a classifier output
             model, up to the per-row constant log p(x_k)); ``recovered``: bool
-            rows where the observer had to recover; ``mode``: 0 normal, 1
-            restarted from the initial distribution, 2 observation ignored.
+            rows where the observer had to recover; ``mode``: the
+            :class:`~skautomata.automaton.RecoveryMode` of each row as int8
+            (0 normal, 1 restarted from the initial distribution, 2
+            observation ignored).
         """
         proba, step_loglik, mode = self._run_filter(X, sequence_ids, True)
         return Bunch(proba=proba, confidence=proba.max(axis=1),
@@ -734,21 +754,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             L = L * np.exp(frame.log_scale[0])
         return L
 
-    def observer(self):
-        """A :class:`~skautomata.inference.RecursiveObserver` for online use, one row at a time."""
-        from ..inference.observer import RecursiveObserver
-
-        return RecursiveObserver(self)
-
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
-        if self._uses_estimator():
-            try:
-                inner = self.output_model.__sklearn_tags__()
-                tags.input_tags.allow_nan = inner.input_tags.allow_nan
-            except AttributeError:  # pragma: no cover - estimators without tags
-                pass
-        else:
+        spec = self._output_spec()
+        if spec.takes_levels:
             tags.input_tags.categorical = True
+        else:
+            tags.input_tags.allow_nan = spec.allows_nan()
         tags.target_tags.required = True
         return tags

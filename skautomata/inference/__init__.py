@@ -1,7 +1,11 @@
-"""Inference with a fitted automaton: compiled filter, smoother and Viterbi; online observer;
-a safe model file for the robot."""
+"""Online use of a fitted automaton: the streaming observer and a safe model file for the robot.
 
-from ._model_file import ModelFileError, load_model, save_model
+The compiled filter, smoother and Viterbi kernels that both use live in the
+private core below :mod:`skautomata.automaton`.
+"""
+
+from ..automaton.output_models import ModelFileError
+from ._model_file import load_model, save_model
 from .observer import RecursiveObserver
 from .plotting import plot_belief
 

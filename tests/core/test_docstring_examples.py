@@ -1,15 +1,21 @@
-"""The runnable examples in the core modules' docstrings run and print what they say."""
+"""The runnable examples in the docstrings of the model's modules run and print what they say."""
 
 import doctest
 import importlib
+import pkgutil
 
 import pytest
 
-MODULES = ["skautomata.automaton.classifier", "skautomata.automaton._output_weight",
-           "skautomata.automaton._symbols", "skautomata.inference.observer",
-           "skautomata._sequences", "skautomata.inference._buffers",
-           "skautomata.inference._max_plus",
-           "skautomata.automaton._identification"]
+
+PACKAGES = ("_core", "automaton", "inference", "quantisation")
+MODULES = ["skautomata._sequences"] + sorted(
+    info.name for package in PACKAGES
+    for info in pkgutil.walk_packages(
+        importlib.import_module(f"skautomata.{package}").__path__, f"skautomata.{package}."))
+
+
+def test_the_model_packages_are_all_covered():
+    assert "skautomata.automaton.output_models._joint" in MODULES
 
 
 @pytest.mark.parametrize("name", MODULES)

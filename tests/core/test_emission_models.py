@@ -174,7 +174,7 @@ def test_compiled_joint_encoding_equals_the_general_path(seed, monkeypatch):
     X = np.column_stack([rng.integers(0, 2, len(X)), X])  # an input column
     clf = StochasticAutomatonClassifier(input_features=[0], output_weight=1.0).fit(X, y)
     test = np.column_stack([rng.integers(0, 2, 400), rng.integers(-1, 6, (400, 3))])
-    emission = clf.behaviour_.emission
+    emission = clf.behaviour_.output_model
     fast = clf._prepare(test, None, warn_unseen=False)[0]
     assert 0 < fast.unseen < 1  # seen and unseen tuples both present
     # without direct tables the general numpy path runs

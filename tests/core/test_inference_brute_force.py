@@ -8,6 +8,7 @@ import pytest
 from sklearn.linear_model import LogisticRegression
 from sklearn.mixture import GaussianMixture
 
+from skautomata.inference import RecursiveObserver
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
 
 from conftest import random_sequences
@@ -98,7 +99,7 @@ def test_against_enumeration(rng, params):
     ids = np.repeat([1, 0], len(X_test))
     np.testing.assert_allclose(clf.predict_proba(both, sequence_ids=ids)[:len(X_test)], filtered,
                                atol=1e-12)
-    obs = clf.observer()
+    obs = RecursiveObserver(clf)
     np.testing.assert_allclose(np.vstack([obs.update(r) for r in X_test]), filtered, atol=1e-12)
 
 
@@ -125,7 +126,7 @@ def test_impossible_observation_restarts_and_is_reported():
         np.testing.assert_array_equal(clf.predict_viterbi(X), [0, 0, 1, 1])
     with pytest.warns(ImpossibleObservationWarning):
         np.testing.assert_allclose(clf.predict_proba_smoothed(X), result.proba)
-    obs = clf.observer()
+    obs = RecursiveObserver(clf)
     [obs.update(r) for r in X[:3]]
     assert obs.last_mode == 1
 

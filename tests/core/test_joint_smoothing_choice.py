@@ -17,8 +17,8 @@ import pytest
 from sklearn.metrics import log_loss
 
 from skautomata import StochasticAutomatonClassifier
-from skautomata.automaton._output_weight import (JOINT_SMOOTHING_GRID, OUTPUT_WEIGHT_GRID,
-                                                 best_smoothing_and_weight)
+from skautomata.automaton import OUTPUT_WEIGHT_GRID
+from skautomata.automaton.output_models import JOINT_SMOOTHING_GRID, best_smoothing_and_weight
 
 
 def _interaction_model(rng, signs, length=400, dwell=0.97, noise=0.3):
@@ -113,7 +113,7 @@ def test_set_smoothing_equals_a_refit_and_auto_with_a_fixed_weight_is_witten_bel
     for a in (0.0, 10.0, np.inf):
         refit = StochasticAutomatonClassifier(joint_smoothing=a, output_weight=0.7)
         refit.fit(X, y, sequence_ids=ids)
-        base.behaviour_.emission.set_smoothing(a)
+        base.behaviour_.output_model.set_smoothing(a)
         base.behaviour_.set_output_weight(0.7)
         np.testing.assert_allclose(base.predict_proba(X, ids), refit.predict_proba(X, ids),
                                    rtol=0, atol=1e-12)

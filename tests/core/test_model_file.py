@@ -171,7 +171,7 @@ def test_any_corrupted_array_is_a_model_file_error(saved, tmp_path_factory, data
 
 
 @pytest.mark.parametrize("change, match", [
-    (lambda h: h.update(version=2), "version 2"),
+    (lambda h: h.update(version=1), "version 1"),
     (lambda h: h.update(format="pickle"), "format"),
     (lambda h: h.update(classes=[0]), "classes"),
     (lambda h: h.update(output_model="estimator"), "output_model"),

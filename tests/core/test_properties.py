@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
-from skautomata.inference._kernels import forward_filter, viterbi
+from skautomata._core.kernels import forward_filter, viterbi
 
 
 @st.composite

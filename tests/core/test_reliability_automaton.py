@@ -5,6 +5,7 @@ import warnings
 import numpy as np
 import pytest
 
+from skautomata.inference import RecursiveObserver
 from skautomata import StochasticAutomatonClassifier
 
 from conftest import random_sequences
@@ -66,12 +67,12 @@ def test_mixed_label_types_are_a_clear_error(data):
 def test_observer_detects_a_refit(rng):
     X, y = random_sequences(rng, 300, n_states=2)
     clf = StochasticAutomatonClassifier().fit(X, y)
-    obs = clf.observer()
+    obs = RecursiveObserver(clf)
     X3, y3 = random_sequences(rng, 300, n_states=3)
     clf.fit(X3, y3)
     with pytest.raises(RuntimeError, match="refitted"):
         obs.update(X3[0])
-    fresh = clf.observer()
+    fresh = RecursiveObserver(clf)
     np.testing.assert_allclose(fresh.update(X3[0]), clf.predict_proba(X3[:1])[0])
 
 

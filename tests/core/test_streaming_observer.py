@@ -77,7 +77,7 @@ def test_estimator_output_model_and_split_outputs_inputs():
     Xi = np.column_stack([X, moving])
     clf = StochasticAutomatonClassifier(output_model=LogisticRegression(), input_features=[2],
                                         output_weight=0.5).fit(Xi[:600], y[:600])
-    obs = clf.observer()
+    obs = RecursiveObserver(clf)
     proba, _, _ = _online(obs, Xi[600:700])
     np.testing.assert_allclose(proba, clf.predict_proba(Xi[600:700]), atol=1e-12)
     obs.reset()
@@ -97,7 +97,7 @@ def test_bad_rows_are_refused():
         obs.update([1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="inputs=None"):
         obs.update([1.0], inputs=[0])
-    bare = pipe[-1].observer()
+    bare = RecursiveObserver(pipe[-1])
     with pytest.raises(ValueError, match="integer"):
         bare.update([0.5, 1])
     with pytest.raises(ValueError, match="integer"):

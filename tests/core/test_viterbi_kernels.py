@@ -12,9 +12,9 @@ from numba import njit
 from numba.core.errors import TypingError
 
 from skautomata import StochasticAutomatonClassifier
-from skautomata.inference._kernels import (KernelModel, _make_viterbi_fast, _viterbi_exact,
+from skautomata._core.kernels import (KernelModel, _make_viterbi_fast, _viterbi_exact,
                                            forward_filter, state_values, viterbi)
-from skautomata.inference._max_plus import VECTOR_STATES, max_plus_step
+from skautomata._core.max_plus import VECTOR_STATES, max_plus_step
 
 
 def _stepper(n_states):

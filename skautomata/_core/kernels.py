@@ -21,11 +21,11 @@ the behavioural function for a step k with input v = V[k]:
 So P(w_k | z, v) = sum_z' L(z', w_k | z, v), and the prediction is
 ``next[z'] = sum_z pred[z] L(z', w_k | z, v)`` normalised.
 
-Observation modes per step (``mode``), the documented recovery rule:
-  0  normal update;
-  1  the observation is impossible under the predicted belief: the observer
+Observation modes per step (``mode``, :class:`RecoveryMode`), the documented recovery rule:
+  0  NORMAL: a normal update;
+  1  RESTARTED: the observation is impossible under the predicted belief: the observer
      restarts from the initial distribution and corrects with it;
-  2  the observation has zero likelihood in every state: it is ignored
+  2  IGNORED: the observation has zero likelihood in every state: it is ignored
      (belief kept, transition without output, L(z'|z, v) = T[v, z, z']).
 "Impossible" is numerical: a probability below 1e-300 after the step's
 likelihood has been rescaled to a peak of 1 (a product of many tiny
@@ -44,8 +44,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ._buffers import state_vector
-from ._max_plus import VECTOR_STATES, max_plus_step
+from .buffers import state_vector
+from .max_plus import VECTOR_STATES, max_plus_step
+from .recovery import RecoveryMode
+
+# the recovery modes as plain integers: compile-time constants inside the kernels
+NORMAL, RESTARTED, IGNORED = (int(m) for m in RecoveryMode)
 
 _RESCALE_BELOW = 1e-150
 # Below this a step's probability counts as zero (1 / s must stay finite) ...
@@ -197,7 +201,7 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                     s = 0.0
                     for z in range(n_states):
                         s += pred[z] * lik[z]
-                md = 0
+                md = NORMAL
                 if not s > _IMPOSSIBLE:
                     s0 = 0.0
                     for z in range(n_states):
@@ -206,15 +210,15 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                         for z in range(n_states):
                             pred[z] = P0[z]
                         s = s0
-                        md = 1
+                        md = RESTARTED
                     else:
-                        md = 2
+                        md = IGNORED
                 mode[k] = md
                 if store_predicted:
                     for z in range(n_states):
                         predicted[k, z] = pred[z]
                 if want_loglik:
-                    if md == 0:
+                    if md == NORMAL:
                         mass = 0.0
                         for z in range(n_states):
                             mass += pred[z]
@@ -224,7 +228,7 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                 v = V[k]
                 for zn in range(n_states):
                     nxt[zn] = 0.0
-                if md == 2:
+                if md == IGNORED:
                     mass = 0.0
                     for z in range(n_states):
                         mass += pred[z]
@@ -288,7 +292,7 @@ def _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md, base, lik
     """M[z, z'] = L(z', w_k | z, v_k) and lik = P(w_k | z, v_k), both up to the
     returned log scale; mode 2: T and ones."""
     v = V[k]
-    if md == 2:
+    if md == IGNORED:
         for z in range(n_states):
             lik[z] = 1.0
             for zn in range(n_states):
@@ -349,7 +353,7 @@ def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
             md = mode[k]
             _step_matrix(k, W, V, O, T, Td, has_sparse, blocks, block_lik, md,
                          base, lik, M, n_states, n_tables)
-            if k == hi - 1 or mode[k + 1] == 1:
+            if k == hi - 1 or mode[k + 1] == RESTARTED:
                 # last step of a segment: no successor, only the output term
                 for z in range(n_states):
                     new_beta[z] = lik[z]
@@ -418,11 +422,11 @@ def _viterbi_mode(k, lo, W, V, O, P0, has_sparse, blocks, block_lik, n_states, n
         best, arg = _best_end(delta, lik, n_states)
     closed = np.nan
     if best > _IMPOSSIBLE:
-        return 0, best, arg, log_scale, closed
+        return NORMAL, best, arg, log_scale, closed
     best, arg = _best_end(P0, lik, n_states)
     if best > _IMPOSSIBLE and k > lo:
         # mode 1: end the segment at k - 1, then restart from the initial distribution
-        if mode[k - 1] == 2:
+        if mode[k - 1] == IGNORED:
             prev_scale = 0.0
             for z in range(n_states):
                 prev_lik[z] = 1.0
@@ -435,13 +439,13 @@ def _viterbi_mode(k, lo, W, V, O, P0, has_sparse, blocks, block_lik, n_states, n
         for z in range(n_states):
             back[k, z] = end_arg
             delta[z] = P0[z]
-        return 1, best, arg, log_scale, closed
+        return RESTARTED, best, arg, log_scale, closed
     # mode 2: no state explains the output; a transition without it
     for z in range(n_states):
         base[z] = 1.0
         lik[z] = 1.0
     best, arg = _best_end(delta, lik, n_states)
-    return 2, best, arg, 0.0, closed
+    return IGNORED, best, arg, 0.0, closed
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -616,7 +620,7 @@ def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_
                 break
             for z in range(n_states):
                 score[z] = delta[z] * base[z]
-            trans = T[V[k]] if md == 2 else (blocks[W[k, n_tables]] if has_sparse
+            trans = T[V[k]] if md == IGNORED else (blocks[W[k, n_tables]] if has_sparse
                                              else Td[V[k]])
             peak = _max_product(score, trans, nxt, back, k + 1, n_states)
             log_prev = log_acc

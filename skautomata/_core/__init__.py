@@ -1,0 +1,15 @@
+"""The compiled inference core: filter, smoother and Viterbi over one kernel model.
+
+Private, below :mod:`skautomata.automaton`: it knows nothing of output models
+or estimators. An output model turns rows into a :class:`Frame` (W, O) and
+its fitted tables into a :class:`KernelModel`; the kernels do the rest.
+"""
+
+from .frame import Frame
+from .kernels import (KernelModel, forward_backward, forward_filter, state_values, step_matrix,
+                      viterbi)
+from .recovery import RecoveryMode
+from .step import OneStepFilter
+
+__all__ = ["Frame", "KernelModel", "OneStepFilter", "RecoveryMode", "forward_backward",
+           "forward_filter", "state_values", "step_matrix", "viterbi"]

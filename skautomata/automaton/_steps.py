@@ -1,0 +1,46 @@
+"""The labelled training steps, as identification and every output model see them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class LabelledSteps:
+    """Labelled training steps in sequence-major order, as every output model sees them.
+
+    Attributes
+    ----------
+    Z : ndarray of int64, shape (n_steps,)
+        State codes (indices into ``classes_``).
+    V : ndarray of int64, shape (n_steps,)
+        Input codes.
+    starts : ndarray of int64, shape (n_sequences + 1,)
+        Sequence boundaries: sequence s is ``Z[starts[s]:starts[s + 1]]``.
+    weight : ndarray of shape (n_states,)
+        Weight of each state's samples (``class_weight``).
+    mask : ndarray of bool, shape (n_inputs, n_states, n_states)
+        Feasible transitions.
+    """
+
+    Z: np.ndarray
+    V: np.ndarray
+    starts: np.ndarray
+    weight: np.ndarray
+    mask: np.ndarray
+
+    @property
+    def n_states(self) -> int:
+        return self.mask.shape[1]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.mask.shape[0]
+
+    def inside(self) -> np.ndarray:
+        """Steps k with a successor k + 1 in the same sequence."""
+        inside = np.ones(len(self.Z), dtype=bool)
+        inside[self.starts[1:] - 1] = False
+        return np.flatnonzero(inside)

@@ -1,0 +1,139 @@
+"""Any scikit-learn estimator on the raw outputs: a classifier or a density per state."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import clone, is_classifier
+
+from ..._core import Frame
+from ._base import OutputModel
+
+# A classifier's posteriors are mixed with this share of the uniform
+# distribution: a classifier that says 0 never makes an observation impossible.
+POSTERIOR_FLOOR = 1e-6
+
+
+class EstimatorOutputModel(OutputModel):
+    """A scikit-learn estimator on the raw output columns.
+
+    A **classifier** (``predict_proba``) gives scaled likelihoods
+    P(z | x) / P(z) (P(z): its training class frequencies; posteriors mixed
+    with 1e-6 of the uniform distribution); a **density model**
+    (``score_samples``), one clone per state fitted on that state's rows,
+    gives p(x | z). What ``output_model=<estimator>`` of
+    :class:`StochasticAutomatonClassifier` builds.
+
+    Parameters
+    ----------
+    estimator : estimator
+        Unfitted; cloned for every fit.
+
+    Attributes
+    ----------
+    estimator_ : estimator
+        Classifier: the fitted clone.
+    estimators_ : list of estimator or None
+        Density model: one fitted clone per state (``None`` for a state without rows).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.mixture import GaussianMixture
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.automaton import EstimatorOutputModel
+    >>> rng = np.random.default_rng(0)
+    >>> y = np.repeat([0, 1], 100)
+    >>> X = rng.normal(3.0 * y, 1.0)[:, None]
+    >>> outputs = EstimatorOutputModel(GaussianMixture(n_components=1))
+    >>> clf = StochasticAutomatonClassifier(output_model=outputs, output_weight=1.0)
+    >>> clf.fit(X, y).score(X, y) > 0.9
+    True
+    """
+
+    takes_levels = False
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+
+    @property
+    def is_classifier(self) -> bool:
+        return is_classifier(self.estimator)
+
+    def check(self) -> None:
+        """Raise ValueError unless the estimator can serve as an output model."""
+        estimator = self.estimator
+        if not self.is_classifier and not hasattr(estimator, "score_samples"):
+            raise ValueError(
+                f"output_model={estimator!r} is neither a classifier with predict_proba nor a "
+                "density model with score_samples (such as GaussianMixture)")
+        if self.is_classifier and not hasattr(estimator, "predict_proba"):
+            raise ValueError(f"output_model={estimator!r} has no predict_proba")
+
+    def allows_nan(self) -> bool:
+        try:
+            return bool(self.estimator.__sklearn_tags__().input_tags.allow_nan)
+        except AttributeError:  # pragma: no cover - estimators without tags
+            return False
+
+    def fit(self, outputs, steps):
+        self.check()
+        N = steps.n_states
+        Z = steps.Z
+        counts = np.bincount(Z, minlength=N)
+        if self.is_classifier:
+            self.estimator_ = clone(self.estimator).fit(outputs, Z)
+            # a state without rows here (a cross-validation fold) gets the prior of one row,
+            # so its floored posterior stays a finite, small scaled likelihood
+            self.prior_ = np.maximum(counts, 1) / counts.sum()
+        else:
+            self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
+                                for z in range(N)]
+        self.n_states = N
+        return self
+
+    def _fit_density(self, rows):
+        est = clone(self.estimator)
+        n_components = est.get_params().get("n_components")
+        if isinstance(n_components, (int, np.integer)) and n_components > len(rows):
+            est.set_params(n_components=len(rows))
+        return est.fit(rows)
+
+    def log_likelihood(self, outputs) -> np.ndarray:
+        """log P(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""
+        n, N = outputs.shape[0], self.n_states
+        if n == 0:
+            return np.zeros((0, N))
+        if self.is_classifier:
+            proba = np.zeros((n, N))
+            classes = np.asarray(self.estimator_.classes_, dtype=np.int64)
+            proba[:, classes] = self.estimator_.predict_proba(outputs)
+            proba = (1 - POSTERIOR_FLOOR) * proba + POSTERIOR_FLOOR / N
+            with np.errstate(divide="ignore"):
+                out = np.log(proba) - np.log(self.prior_)
+        else:
+            out = np.full((n, N), -np.inf)
+            for z, est in enumerate(self.estimators_):
+                if est is not None:
+                    out[:, z] = est.score_samples(outputs)
+        bad = np.isnan(out) | np.isposinf(out)
+        if bad.any():
+            i = np.argwhere(bad)[0]
+            raise ValueError(f"output_model gave a non-finite log-likelihood {out[i[0], i[1]]} "
+                             f"at row {i[0]} (state {i[1]})")
+        return out
+
+    def frame(self, outputs, V):
+        logp = self.weight * self.log_likelihood(outputs)
+        peak = logp.max(axis=1, keepdims=True) if len(logp) else np.zeros((0, 1))
+        peak[~np.isfinite(peak)] = 0.0
+        O = np.exp(logp - peak)[None]
+        W = np.arange(len(logp), dtype=np.int64)[:, None]
+        return Frame(W=W, O=O, log_scale=peak[:, 0])
+
+    def fitted_attributes(self):
+        return {"output_estimator_": self.estimator_ if self.is_classifier
+                else self.estimators_}
+
+    def to_arrays(self):
+        raise ValueError("an estimator output model cannot be written without pickle; use "
+                         "pickle or joblib (and load only files you trust)")

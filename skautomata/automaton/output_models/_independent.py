@@ -1,0 +1,134 @@
+"""Outputs independent given the state: one frequency table per output column."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..._core import Frame
+from .._identification import count_sequences
+from .._symbols import ColumnCodes
+from ._base import OnlineEncoder, OutputModel, floored
+
+
+class IndependentOutputModel(OutputModel):
+    """L = T[v, z, z'] prod_j P(w_j | z)^g: a frequency table per output column.
+
+    ``output_model="independent"`` of :class:`StochasticAutomatonClassifier`.
+
+    Parameters
+    ----------
+    output_pseudocount : float >= 0, default=1.0
+        Added to every value of every column and to one "unseen" value that
+        stands for any value not met in training.
+
+    Attributes
+    ----------
+    codes : ColumnCodes
+        Per column, the values seen in training.
+    probabilities : ndarray of shape (n_outputs, n_codes, n_states)
+        P(w_j = code | z) at output weight 1; row ``len(values_j)`` of column j
+        is the unseen value.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.automaton import IndependentOutputModel
+    >>> X = np.array([[0, 1], [0, 1], [1, 0], [1, 0]])
+    >>> clf = StochasticAutomatonClassifier(output_model=IndependentOutputModel(),
+    ...                                     output_weight=1.0).fit(X, [0, 0, 1, 1])
+    >>> clf.predict(X).tolist()
+    [0, 0, 1, 1]
+    """
+
+    name = "independent"
+
+    def __init__(self, output_pseudocount: float = 1.0):
+        self.output_pseudocount = output_pseudocount
+
+    def fit(self, outputs, steps):
+        self.codes = ColumnCodes(outputs)
+        codes = self.codes.encode(outputs)
+        sizes = self.codes.sizes
+        n_codes = int(sizes.max()) + 1 if sizes.size else 1
+        _, out, state, _ = count_sequences(steps.Z, steps.V, codes, steps.starts, steps.weight,
+                                           steps.n_inputs, steps.n_states, n_codes)
+        pc = self.output_pseudocount
+        tables = np.zeros_like(out)
+        for j, size in enumerate(sizes):
+            # size seen codes plus the unseen code, each with the pseudo-count
+            denom = state + pc * (size + 1)
+            tables[j, :size + 1] = np.divide(out[j, :size + 1] + pc, denom,
+                                             out=np.zeros((size + 1, len(state))),
+                                             where=denom > 0)
+        if tables.shape[0] == 0:
+            tables = np.ones((0, 1, steps.n_states))
+        self._set_tables(floored(tables))
+        return self
+
+    def _set_tables(self, probabilities):
+        self.probabilities = probabilities
+        self.tables = probabilities
+        self.weight = 1.0
+
+    def set_weight(self, weight):
+        super().set_weight(weight)
+        self.tables = self.probabilities if weight == 1.0 else self.probabilities ** weight
+
+    def log_probability(self, codes: np.ndarray) -> np.ndarray:
+        """log prod_j P(w_j | z) for rows of codes, shape (n, N), weight 1."""
+        out = np.zeros((codes.shape[0], self.probabilities.shape[2]))
+        with np.errstate(divide="ignore"):
+            for j in range(codes.shape[1]):
+                out += np.log(self.probabilities[j, codes[:, j]])
+        return out
+
+    def frame(self, outputs, V):
+        return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables)
+
+    def online_encoder(self):
+        return _IndependentEncoder(self)
+
+    def fitted_attributes(self):
+        return {"output_values_": self.codes.values,
+                "emission_probabilities_": [self.probabilities[j, :size + 1]
+                                            for j, size in enumerate(self.codes.sizes)]}
+
+    # ------------------------------------------------------------ model file
+    def to_arrays(self):
+        arrays = {"probabilities": self.probabilities}
+        for j, values in enumerate(self.codes.values):
+            arrays[f"values_{j}"] = np.asarray(values, dtype=np.int64)
+        return {"output_pseudocount": float(self.output_pseudocount)}, arrays
+
+    @classmethod
+    def from_arrays(cls, meta, arrays, *, n_states, n_inputs, n_outputs):
+        pc = meta.get("output_pseudocount")
+        if isinstance(pc, bool) or not isinstance(pc, (int, float)) or not 0 <= pc < np.inf:
+            arrays.fail("the output model's 'output_pseudocount' must be a finite number >= 0")
+        probs = arrays.array("probabilities", ndim=3)
+        if probs.shape[0] != n_outputs or probs.shape[2] != n_states:
+            arrays.fail(f"array 'probabilities' has shape {probs.shape}, expected "
+                        f"({n_outputs}, n_codes, {n_states})")
+        values = [arrays.array(f"values_{j}", kind="i", ndim=1) for j in range(n_outputs)]
+        for j, v in enumerate(values):
+            if v.size + 1 > probs.shape[1] or np.any(np.diff(v) <= 0):
+                arrays.fail(f"array 'values_{j}' must be increasing, with a probability row "
+                            "per value")
+            arrays.check_probabilities("probabilities", probs[j, :v.size + 1], axis=0)
+        model = cls(float(pc))
+        model.codes = ColumnCodes.from_values(values)
+        model._set_tables(probs)
+        return model
+
+
+class _IndependentEncoder(OnlineEncoder):
+    """A row costs a few dictionary lookups."""
+
+    def __init__(self, output_model):
+        super().__init__(output_model)
+        self.W = np.zeros((1, len(output_model.codes.values)), dtype=np.int64)
+
+    def encode(self, outputs, v):
+        self.W[0, :] = self.output_model.codes.encode_row(outputs)
+        return self.W, self.output_model.tables, 0.0

@@ -1,0 +1,433 @@
+"""The paper's joint output symbol, backed off hierarchically to the factorised model.
+
+    L = T[v, z, z'] Q(w | z, v, z')^g
+    Q(w | z, v, z') = lam (v, z, z') P(w | z) + (1 - lam) C(v, z, z', w) / N(v, z, z')
+    P(w | z)        = mu(z) prod_j P(w_j | z) + (1 - mu) C(z, w) / N(z)
+
+The back-off weights follow Witten and Bell: ``lam = a u / (n + a u)`` with
+n the steps and u the distinct symbols seen in the context, and
+``a = joint_smoothing``. A context whose symbols keep repeating keeps its
+counts (the paper's frequencies as a -> 0); a context where nearly every
+tuple is new (many columns) falls back to the factorised model; a = inf is
+the factorised model itself (the independent one). The counts are kept apart
+from ``a`` (:meth:`JointOutputModel.set_smoothing`), so the held-out choice
+of ``a`` refits nothing, and a model read from a file holds the same counts.
+The marginal over w is T exactly, so ``transition_bias`` acts as in the
+independent model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..._core import Frame, KernelModel
+from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight
+from .._symbols import _DENSE_SPAN, SymbolTable, encode_joint_pairs
+from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
+from ._independent import IndependentOutputModel
+
+# The dense step matrices (pairs x states x states) stop here (512 MB).
+_MAX_BLOCK_CELLS = 2**26
+# Back-off strengths a tried by joint_smoothing="auto": 1 is Witten-Bell, inf drops the joint
+# tuple counts (the factorised model, the same as output_model="independent").
+JOINT_SMOOTHING_GRID = (1.0, float("inf"))
+
+
+def _witten_bell(n_steps, n_types, strength):
+    """Back-off weight a u / (n + a u); 1 where the context was never seen (and for a = inf)."""
+    if np.isinf(strength):
+        return np.ones(np.shape(n_steps))
+    prior = strength * n_types
+    total = n_steps + prior
+    return np.divide(prior, total, out=np.ones_like(total, dtype=float), where=total > 0)
+
+
+def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING_GRID,
+                              grid=OUTPUT_WEIGHT_GRID, fold_scores=None) -> tuple[float, float]:
+    """(a, g) from a ``(len(smoothing_grid), len(grid))`` table of held-out log-loss.
+
+    Each strength gets its best weight (:func:`best_weight`). The first
+    strength (Witten-Bell, the paper's counts) is the reference; another one
+    replaces it only when its mean held-out log-loss is lower by more than
+    one standard error of the per-fold differences (``fold_scores``: the
+    per-fold tables, shape ``(n_folds, *scores.shape)``) -- the
+    one-standard-error rule, so that a gain that rests on the noise of a
+    few folds does not move the model away from its counts. Without
+    ``fold_scores`` (or with fewer than two folds) the least mean log-loss
+    decides. No finite score gives ``(smoothing_grid[0], 1)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scores = np.array([[0.5, 0.4], [0.45, 0.3]])
+    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0))
+    (inf, 1.0)
+    >>> folds = np.array([[[0.5, 0.2], [0.45, 0.4]], [[0.5, 0.6], [0.45, 0.2]]])
+    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0), folds)
+    (1.0, 1.0)
+    """
+    scores = np.asarray(scores, dtype=float)
+    if not np.isfinite(scores).any():
+        return float(smoothing_grid[0]), 1.0
+    weights = [best_weight(row, grid) for row in scores]
+    cols = [list(grid).index(g) for g in weights]
+    best = [scores[r, i] if np.isfinite(scores[r, i]) else np.inf for r, i in enumerate(cols)]
+    r = int(np.argmin(best))
+    if r != 0 and np.isfinite(best[0]) and fold_scores is not None and len(fold_scores) >= 2:
+        fold_scores = np.asarray(fold_scores, dtype=float)
+        gain = fold_scores[:, 0, cols[0]] - fold_scores[:, r, cols[r]]
+        standard_error = gain.std(ddof=1) / np.sqrt(len(gain))
+        if not best[0] - best[r] > standard_error:
+            r = 0
+    return float(smoothing_grid[r]), float(weights[r])
+
+
+class JointOutputModel(OutputModel):
+    """The joint symbol w (the tuple of all output columns) with a Witten-Bell back-off.
+
+    ``output_model="joint"`` of :class:`StochasticAutomatonClassifier` (the
+    paper's automaton); see the module docstring for the equations.
+
+    Parameters
+    ----------
+    output_pseudocount : float >= 0, default=1.0
+        Pseudo-count of the factorised back-off's per-column tables.
+    joint_smoothing : float >= 0, inf or "auto", default=1.0
+        Back-off strength a. ``"auto"``: chosen on held-out sequences with the
+        output weight, between 1 and inf (:meth:`tuning_grid`); 1 otherwise.
+
+    Attributes
+    ----------
+    factorised : IndependentOutputModel
+        The back-off prod_j P(w_j | z).
+    symbol_rows : ndarray of shape (n_symbols, n_outputs)
+        The output tuples seen in training.
+    state_probabilities : ndarray of shape (n_symbols, n_states)
+        The backed-off P(w | z) of each seen tuple, at output weight 1.
+    smoothing : float
+        The back-off strength in use.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.automaton import JointOutputModel
+    >>> X = np.array([[0, 1], [0, 1], [1, 0], [1, 0], [0, 1], [1, 0]])
+    >>> clf = StochasticAutomatonClassifier(output_model=JointOutputModel(), output_weight=1.0)
+    >>> clf.fit(X, [0, 0, 1, 1, 0, 1]).output_symbols_.tolist()
+    [[0, 1], [1, 0]]
+    """
+
+    name = "joint"
+    tuning_name = "joint_smoothing"
+
+    def __init__(self, output_pseudocount: float = 1.0, joint_smoothing=1.0):
+        self.output_pseudocount = output_pseudocount
+        self.joint_smoothing = joint_smoothing
+
+    # ---------------------------------------------------------- identification
+    def fit(self, outputs, steps):
+        N = steps.n_states
+        factorised = IndependentOutputModel(self.output_pseudocount).fit(outputs, steps)
+        codes = factorised.codes.encode(outputs)
+        symbols = SymbolTable(codes, factorised.codes.sizes + 1)
+        sym = symbols.encode(codes)
+        R = symbols.n_symbols
+        _, first = np.unique(sym, return_index=True)
+
+        # state level counts C(z, w)
+        Z, wt = steps.Z, steps.weight[steps.Z]
+        C = np.zeros((R, N))
+        np.add.at(C, (sym, Z), wt)
+        n_state = C.sum(axis=0)
+        state_freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
+
+        # transition level: counts C(v, z, z', w) inside sequences, masked
+        k = steps.inside()
+        v, z, zn, s = steps.V[k], Z[k], Z[k + 1], sym[k]
+        keep = steps.mask[v, z, zn]
+        v, z, zn, s, w = v[keep], z[keep], zn[keep], s[keep], wt[k][keep]
+        n_contexts = steps.n_inputs * N * N
+        ctx = (v * N + z) * N + zn
+        key, inverse = np.unique(ctx * np.int64(R) + s, return_inverse=True)
+        counts = np.bincount(inverse.ravel(), weights=w, minlength=len(key))
+        n_ctx_w = np.bincount(ctx, weights=w, minlength=n_contexts)
+        entry_ctx = key // R
+        self._set_counts(factorised, symbols, outputs[first], state_freq,
+                         np.bincount(Z, minlength=N), entry_ctx, key % R,
+                         counts / n_ctx_w[entry_ctx], np.bincount(ctx, minlength=n_contexts),
+                         (steps.n_inputs, N, N))
+        return self
+
+    def _set_counts(self, factorised, symbols, symbol_rows, state_freq, state_steps, ctx, sym,
+                    freq, ctx_steps, ctx_shape):
+        """Everything the model derives from its counts (the one path of fit and file)."""
+        N = ctx_shape[1]
+        R = symbols.n_symbols
+        self.factorised, self.symbols, self.n_symbols = factorised, symbols, R
+        self.symbol_rows = symbol_rows
+        self._state_freq, self._state_steps = state_freq, state_steps
+        self._state_types = (state_freq > 0).sum(axis=0)
+        with np.errstate(divide="ignore"):
+            self._log_factorised = factorised.log_probability(factorised.codes.encode(symbol_rows))
+        self._ctx, self._sym, self._freq = ctx, sym, freq
+        self._ctx_steps = ctx_steps
+        self._ctx_types = np.bincount(ctx, minlength=int(np.prod(ctx_shape)))
+        self._ctx_shape = ctx_shape
+        # pair index of each entry: the observed (input, symbol) pairs, sorted
+        pair_key = (ctx // (N * N)) * np.int64(R) + sym
+        self._order = np.argsort(pair_key, kind="stable")
+        self.pairs, pair_of_entry = np.unique(pair_key[self._order], return_inverse=True)
+        self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
+        self.__dict__.pop("_pair_lookup", None)
+        self.weight = 1.0
+        a = self.joint_smoothing
+        self.set_smoothing(1.0 if isinstance(a, str) else a)
+
+    def set_smoothing(self, joint_smoothing: float) -> None:
+        """Back-off weights for strength ``joint_smoothing`` from the stored counts.
+
+        P(w | z) = mu(z) P_ind(w | z) + (1 - mu) C(z, w) / N(z) and the
+        per-transition weights lam; ``inf`` gives mu = lam = 1, the factorised
+        model alone. Keeps the output weight.
+        """
+        a = float(joint_smoothing)
+        self.smoothing = a
+        mu = _witten_bell(self._state_steps, self._state_types, a)
+        with np.errstate(divide="ignore"):
+            log_backoff = np.log(mu) + self._log_factorised
+        freq = self._state_freq
+        p_z = np.exp(log_backoff) + (1 - mu) * freq
+        positive = np.isfinite(log_backoff) | (freq > 0)
+        self.state_probabilities = np.where(positive, np.maximum(p_z, TABLE_FLOOR), 0.0)
+        self.mu = mu
+        self.lam = _witten_bell(self._ctx_steps, self._ctx_types, a).reshape(self._ctx_shape)
+        self.set_weight(self.weight)
+
+    def set_weight(self, weight):
+        super().set_weight(weight)
+        g = self.weight
+        self.symbol_table = self.state_probabilities ** g
+        self.factorised.set_weight(g)
+
+    # ---------------------------------------------------------------- tuning
+    def tuning_grid(self):
+        return JOINT_SMOOTHING_GRID if self.joint_smoothing == "auto" else None
+
+    def set_tuning(self, value):
+        # inf too stays a joint model (equal to the factorised one): the same compiled
+        # kernel as the other strengths, not a second one to compile
+        self.set_smoothing(value)
+
+    def select_tuning(self, scores, fold_scores, grid, weights):
+        return best_smoothing_and_weight(scores, grid, weights, fold_scores)
+
+    # ------------------------------------------------------------- inference
+    def kernel_model(self, T, P0):
+        N, g, R = T.shape[1], self.weight, self.n_symbols
+        n_pairs = len(self.pairs)
+        if n_pairs * N * N > _MAX_BLOCK_CELLS:
+            raise ValueError(
+                f"the joint model has {n_pairs} observed (input, symbol) pairs for {N} states: "
+                f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
+                f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
+                "or levels, or an estimator output model")
+        order = self._order
+        ctx = self._ctx[order]
+        v, z, zn = ctx // (N * N), (ctx // N) % N, ctx % N
+        s = self._sym[order]
+        lam = self.lam[v, z, zn]
+        backoff = lam * self.state_probabilities[s, z]
+        q = backoff + (1 - lam) * self._freq[order]
+        correction = T[v, z, zn] * (q ** g - backoff ** g)
+        Td = np.ascontiguousarray(T * self.lam ** g)
+        # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
+        # blocks Td[v] used (with their own E) by every other step
+        pair_v, pair_s = self.pairs // R, self.pairs % R
+        blocks = self.symbol_table[pair_s][:, :, None] * Td[pair_v]
+        pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
+        np.add.at(blocks, (pair_of_entry, z, zn), correction)
+        blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
+        return KernelModel(T, Td, P0, True, blocks, blocks.sum(axis=2))
+
+    def _direct_pair_table(self):
+        """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
+        or None when the key span is too large for one."""
+        n_pairs = len(self.pairs)
+        span = int(self.pairs[-1]) + 1 if n_pairs else 0
+        if span > _DENSE_SPAN:
+            return None
+        table = self.__dict__.get("_pair_lookup")
+        if table is None:
+            table = np.full(span + 1, n_pairs, dtype=np.int64)
+            table[self.pairs] = np.arange(n_pairs)
+            self._pair_lookup = table
+        return table
+
+    def _pair_index(self, pair_key):
+        """Index of each (input, symbol) key among the observed pairs; len(pairs) if absent."""
+        n_pairs = len(self.pairs)
+        table = self._direct_pair_table()
+        if table is not None:
+            return table[np.minimum(pair_key, len(table) - 1)]
+        pair = np.searchsorted(self.pairs, pair_key)
+        found = pair < n_pairs
+        found[found] = self.pairs[pair[found]] == pair_key[found]
+        return np.where(found, pair, n_pairs)
+
+    def _indices(self, outputs, V):
+        """(row, block) per step, with -1 as the row of a tuple never seen; and the codes
+        of those unseen rows."""
+        codes = self.factorised.codes
+        flat = codes.flat_tables()
+        pair_table = self._direct_pair_table()
+        if flat is not None and self.symbols.dense is not None and pair_table is not None \
+                and outputs.shape[1]:
+            # the common case (few levels): one compiled pass, no temporaries
+            W = np.empty((len(outputs), 2), dtype=np.int64)
+            n_unseen = encode_joint_pairs(np.ascontiguousarray(outputs), *flat,
+                                          self.symbols.dense, self.n_symbols, V, pair_table,
+                                          len(self.pairs), W)
+            unseen = np.flatnonzero(W[:, 0] < 0) if n_unseen else np.zeros(0, np.int64)
+            return W, unseen, codes.encode(outputs[unseen])
+        all_codes = codes.encode(outputs)
+        sym = self.symbols.encode(all_codes)
+        R, n_pairs = self.n_symbols, len(self.pairs)
+        seen = sym < R
+        pair = self._pair_index(V * np.int64(R) + np.where(seen, sym, 0))
+        found = (pair < n_pairs) & seen
+        W = np.column_stack([np.where(found, R, np.where(seen, sym, -1)),
+                             np.where(found, pair, n_pairs + V)]).astype(np.int64)
+        unseen = np.flatnonzero(~seen)
+        return W, unseen, all_codes[unseen]
+
+    def backoff_log_probability(self, codes: np.ndarray) -> np.ndarray:
+        """log (mu prod_j P(w_j | z))^g for rows of codes of tuples never seen, shape (n, N)."""
+        with np.errstate(divide="ignore"):
+            return self.weight * (self.factorised.log_probability(codes) + np.log(self.mu))
+
+    def frame(self, outputs, V):
+        """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
+        step whose tuple was never seen; W = (row of O, block)."""
+        W, unseen, unseen_codes = self._indices(outputs, V)
+        R, n = self.n_symbols, len(W)
+        log_scale = None
+        O = np.vstack([self.symbol_table, np.ones((1, self.symbol_table.shape[1]))])
+        if unseen.size:
+            logp = self.backoff_log_probability(unseen_codes)
+            peak = logp.max(axis=1, keepdims=True)
+            peak[~np.isfinite(peak)] = 0.0
+            O = np.vstack([O, np.exp(logp - peak)])
+            W[unseen, 0] = R + 1 + np.arange(unseen.size)
+            log_scale = np.zeros(n)
+            log_scale[unseen] = peak[:, 0]
+        return Frame(W=W, O=O[None], log_scale=log_scale, unseen=unseen.size / max(n, 1))
+
+    def online_encoder(self):
+        return _JointEncoder(self)
+
+    def fitted_attributes(self):
+        return {**self.factorised.fitted_attributes(),
+                "output_symbols_": self.symbol_rows,
+                "symbol_probabilities_": self.state_probabilities,
+                "joint_smoothing_": self.smoothing}
+
+    # ------------------------------------------------------------ model file
+    def to_arrays(self):
+        meta, arrays = self.factorised.to_arrays()
+        arrays = {f"factorised.{k}": a for k, a in arrays.items()}
+        arrays.update(symbol_rows=self.symbol_rows.astype(np.int64), state_freq=self._state_freq,
+                      state_steps=self._state_steps.astype(np.int64),
+                      ctx=self._ctx.astype(np.int64), sym=self._sym.astype(np.int64),
+                      freq=self._freq, ctx_steps=self._ctx_steps.astype(np.int64))
+        # the strength in use, never "auto"; "inf" as a string (JSON has no infinity)
+        a = self.smoothing
+        return {"factorised": meta, "smoothing": "inf" if np.isinf(a) else a}, arrays
+
+    @classmethod
+    def from_arrays(cls, meta, arrays, *, n_states, n_inputs, n_outputs):
+        N, M = n_states, n_inputs
+        factorised_meta = meta.get("factorised")
+        if not isinstance(factorised_meta, dict):
+            arrays.fail("the joint output model has no 'factorised' section")
+        sub = type(arrays)(arrays._arrays, arrays.source, arrays.prefix + "factorised.")
+        factorised = IndependentOutputModel.from_arrays(factorised_meta, sub, n_states=N,
+                                                        n_inputs=M, n_outputs=n_outputs)
+        a = meta.get("smoothing")
+        a = np.inf if a == "inf" else a
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not a >= 0:
+            arrays.fail("the joint output model's 'smoothing' must be a number >= 0 or \"inf\"")
+        codes = factorised.codes
+        rows = arrays.array("symbol_rows", kind="i", ndim=2)
+        if rows.shape[1] != len(codes.values) or rows.shape[0] == 0:
+            arrays.fail("array 'symbol_rows' must hold one row of output values per symbol")
+        R = rows.shape[0]
+        symbols = SymbolTable(codes.encode(rows), codes.sizes + 1)
+        if not np.array_equal(symbols.encode(codes.encode(rows)), np.arange(R)):
+            arrays.fail("array 'symbol_rows' is not the sorted list of distinct training tuples")
+        state_freq = arrays.array("state_freq", (R, N))
+        seen_states = state_freq.sum(axis=0) > 0
+        arrays.check_probabilities("state_freq", state_freq[:, seen_states], axis=0)
+        state_steps = arrays.array("state_steps", (N,), kind="i")
+        ctx = arrays.array("ctx", kind="i", ndim=1)
+        n = ctx.shape[0]
+        sym = arrays.array("sym", (n,), kind="i")
+        freq = arrays.array("freq", (n,))
+        ctx_steps = arrays.array("ctx_steps", (M * N * N,), kind="i")
+        arrays.in_range("ctx", ctx, 0, M * N * N)
+        arrays.in_range("sym", sym, 0, R)
+        arrays.in_range("state_steps", state_steps, 0, np.iinfo(np.int64).max)
+        arrays.in_range("ctx_steps", ctx_steps, 0, np.iinfo(np.int64).max)
+        if np.any((freq <= 0) | (freq > 1)):
+            arrays.fail("array 'freq' must hold frequencies in (0, 1]")
+        keys = ctx * np.int64(R) + sym
+        if np.any(np.diff(keys) <= 0):
+            arrays.fail("arrays 'ctx' and 'sym' must list distinct (context, symbol) entries "
+                        "in sorted order")
+        per_context = np.bincount(ctx, weights=freq, minlength=M * N * N)[np.unique(ctx)]
+        if np.any(np.abs(per_context - 1) > 1e-6):
+            arrays.fail("array 'freq' does not sum to one within each transition context")
+        if np.any(ctx_steps[ctx] == 0) or np.any((state_steps == 0) & seen_states):
+            arrays.fail("the joint counts are inconsistent: frequencies in a context never seen")
+        model = cls(factorised.output_pseudocount, float(a))
+        model._set_counts(factorised, symbols, rows, state_freq, state_steps, ctx, sym, freq,
+                          ctx_steps, (M, N, N))
+        return model
+
+
+class _JointEncoder(OnlineEncoder):
+    """Dictionaries replace the vectorised encoders: a row costs a few lookups, and an
+    unseen tuple one small numpy product."""
+
+    def __init__(self, output_model):
+        super().__init__(output_model)
+        m = output_model
+        R = m.n_symbols
+        self.R = R
+        rows = m.factorised.codes.encode(m.symbol_rows)
+        self.symbol_of = {tuple(int(c) for c in row): s for s, row in enumerate(rows)}
+        self.pair_of = {(int(k) // R, int(k) % R): p for p, k in enumerate(m.pairs)}
+        self.no_pair = len(m.pairs)
+        self.W = np.zeros((1, 2), dtype=np.int64)
+        n_states = m.symbol_table.shape[1]
+        self.O = np.vstack([m.symbol_table, np.ones((1, n_states)), np.zeros((1, n_states))])[None]
+
+    def encode(self, outputs, v):
+        m = self.output_model
+        codes = m.factorised.codes.encode_row(outputs)
+        symbol = self.symbol_of.get(tuple(codes))
+        if symbol is not None:
+            pair = self.pair_of.get((v, symbol))
+            if pair is None:  # a seen tuple under an input it never met: E = P(w|z)^g, Td[v]
+                self.W[0, 0], self.W[0, 1] = symbol, self.no_pair + v
+            else:             # the pair's block holds the whole step matrix
+                self.W[0, 0], self.W[0, 1] = self.R, pair
+            return self.W, self.O, 0.0
+        # a tuple never seen: the factorised back-off, (mu prod_j P(w_j | z))^g
+        logp = m.backoff_log_probability(np.asarray([codes], dtype=np.int64))[0]
+        peak = logp.max()
+        peak = peak if np.isfinite(peak) else 0.0
+        self.O[0, self.R + 1] = np.exp(logp - peak)
+        self.W[0, 0] = self.R + 1
+        self.W[0, 1] = self.no_pair + v
+        return self.W, self.O, float(peak)
