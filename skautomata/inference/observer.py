@@ -120,8 +120,7 @@ class RecursiveObserver:
     def _check_model(self):
         if self.automaton.behaviour_ is not self._model:
             raise RuntimeError("the automaton was refitted after this observer was made; "
-                               "make a new one with RecursiveObserver(model) or "
-                               "automaton.observer()")
+                               "make a new one with RecursiveObserver(model)")
 
     def reset(self):
         """Forget the past: the next update starts from the initial distribution."""
