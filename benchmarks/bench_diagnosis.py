@@ -1,4 +1,4 @@
-"""Diagnosis and alarms on the orchard (issue 11): decisions, fault detection, false alarms.
+"""Diagnosis and alarms on the orchard: decisions, fault detection, false alarms.
 
 Leave one tour out over the six tours of the built-in signal table: the
 README's pipeline (quantiser on the five signals, motion input, stand-still
@@ -33,16 +33,13 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from sklearn.compose import ColumnTransformer
-from sklearn.pipeline import make_pipeline
 
-from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import load_orchard_signals
 from skautomata.diagnosis import (ConfidentDecision, ConsistencyMonitor, MissionMonitor,
                                   decision_curve, decision_report, detection_delay,
-                                  StuckSignalMonitor, held_out_filter, stick_signal,
-                                  zone_plan)
-from skautomata.diagnosis._model import fit_model, run_filter
+                                  StuckSignalMonitor, fit_on_sequences, held_out_filter,
+                                  run_filter, stick_signal, zone_plan)
+from skautomata.orchard import make_orchard_pipeline
 
 FALSE_ALARM_RATES = (0.01, 0.05)   # decisions: share of steps with a wrong zone reported
 STEP_RATE = 0.001            # monitor: at most 0.1% of healthy steps flagged unlikely
@@ -51,16 +48,8 @@ THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
 
 
 def orchard_pipeline(output_weight="auto"):
-    """The README's orchard pipeline."""
-    data = load_orchard_signals()
-    quantise = ColumnTransformer([("levels", OptimisedQuantiser(), list(data.feature_names))],
-                                 remainder="passthrough",
-                                 verbose_feature_names_out=False).set_output(transform="pandas")
-    still = np.eye(4, dtype=bool)
-    automaton = StochasticAutomatonClassifier(
-        input_features=["moving"], output_weight=output_weight,
-        transition_mask=np.stack([still, np.ones((4, 4), bool)]))
-    return make_pipeline(quantise, automaton)
+    """The README's orchard pipeline: every zone change allowed while moving."""
+    return make_orchard_pipeline(adjacency=None, output_weight=output_weight)
 
 
 def table(rows, title):
@@ -91,7 +80,7 @@ def main(argv=None):
         Xtr, ytr, idtr = X[train], y[train], ids[train]
         Xte, yte = X[test], y[test]
         for weight in ("auto", 1.0):
-            model = fit_model(orchard_pipeline(weight), Xtr, ytr, idtr)
+            model = fit_on_sequences(orchard_pipeline(weight), Xtr, ytr, idtr)
             models[tour, weight] = model
             result = run_filter(model, Xte)
             if weight == "auto":
