@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 from sklearn.base import clone
 from sklearn.pipeline import Pipeline
-from sklearn.utils._param_validation import InvalidParameterError
 
 from .._json import to_jsonable
+from .._sklearn_compat import InvalidParameterError
 from ..automaton import StochasticAutomatonClassifier
 from ..automaton.output_models import ModelFileError, StoredArrays, output_model_class
 from ._front_end import LevelColumn, PassColumn, quantisation_rules

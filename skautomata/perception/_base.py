@@ -18,8 +18,8 @@ from __future__ import annotations
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.utils._param_validation import Interval, StrOptions
 
+from .._sklearn_compat import Interval, StrOptions
 from ..datasets._recording import SensorRecording
 
 SIGNAL_NAMES = ("y_gp", "y_o", "y_ls", "y_fs", "y_vp")

@@ -13,10 +13,11 @@ primitives of :mod:`._base`, and only :mod:`._signals` and the package import it
 from __future__ import annotations
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
+from .._sklearn_compat import _fit_context
 from ._base import DEFAULTS, PARAMETER_CONSTRAINTS, as_recordings, check_grid_sizes
 from ._frame import fit_class_models, signals_of_frames
 

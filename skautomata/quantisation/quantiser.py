@@ -6,11 +6,11 @@ from numbers import Real
 
 import numpy as np
 import pandas as pd
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
 from ._kde import (BANDWIDTH_RULES, fit_grid_density, likelihood_cv_bandwidth,
                    outlier_fences, robust_spread, rule_of_thumb_bandwidth)
 from ._levels import (initial_cut_points, interval_masses, merge_dominated,
@@ -351,8 +351,6 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         ``name_nan``; ``"posterior"``: ``name_P(class)``.
         """
         check_is_fitted(self)
-        from sklearn.utils.validation import _check_feature_names_in
-
         names = _check_feature_names_in(self, input_features)
         if self.encode == "ordinal":
             return np.asarray(names, dtype=object)
