@@ -1,4 +1,4 @@
-"""First fit + predict in a fresh process with an empty compile cache (issue 11: <= 3 s).
+"""First fit + predict in a fresh process with an empty compile cache (<= 3 s).
 
 Run: python benchmarks/bench_cold_start.py [--repeats 3]
 

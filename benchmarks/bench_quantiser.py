@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_quantiser.py [--rows 200000] [--repeats 3]
 
-Target (issue 2): fit in under 2 s on one core. Printed next to it, on the
+Target: fit in under 2 s on one core. Printed next to it, on the
 same data: scikit-learn's KBinsDiscretizer (unsupervised, quantile bins) and
 a decision-tree discretiser (one tree per feature, as many leaves as our
 levels) -- the best supervised peer in our notes. Quality: accuracy of the

@@ -139,10 +139,15 @@ def save_model(model, path) -> Path:
             front.append(["pass", rule.raw_column])
     params = {k: v for k, v in automaton.get_params().items()
               if k in _PARAMS and (v is None or isinstance(v, (str, bool, int, float)))}
+    # JSON has no infinity (joint_smoothing=inf): written as the string "inf"
+    params = {k: "inf" if isinstance(v, float) and math.isinf(v) else v
+              for k, v in params.items()}
     header = {
         "format": FORMAT, "version": VERSION,
-        "output_model": {"name": output_model.name, "meta": to_jsonable(meta)},
-        "classes": to_jsonable(automaton.classes_), "params": to_jsonable(params),
+        "output_model": {"name": output_model.name,
+                         "meta": to_jsonable(meta, non_finite="raise")},
+        "classes": to_jsonable(automaton.classes_),
+        "params": to_jsonable(params, non_finite="raise"),
         "n_features": int(automaton.n_features_in_), "n_raw": int(n_raw),
         "input_columns": to_jsonable(automaton.input_columns_),
         "output_columns": to_jsonable(automaton.output_columns_),
@@ -241,6 +246,8 @@ def _automaton_params(path, header, output_model, inputs):
     params = header.get("params")
     params = {k: v for k, v in params.items() if k in _PARAMS} if isinstance(params, dict) \
         else {}
+    if params.get("joint_smoothing") == "inf":
+        params["joint_smoothing"] = math.inf
     if params.get("output_model") is None or not isinstance(params.get("output_model"), str):
         params["output_model"] = clone(output_model)
     automaton = StochasticAutomatonClassifier(**params, input_features=inputs or None)

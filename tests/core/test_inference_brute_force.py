@@ -11,7 +11,7 @@ from sklearn.mixture import GaussianMixture
 from skautomata.inference import RecursiveObserver
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
 
-from conftest import random_sequences
+from sequence_data import random_sequences
 
 
 def _step_matrices(clf, X):

@@ -6,7 +6,7 @@ from hmmlearn.hmm import CategoricalHMM
 
 from skautomata import StochasticAutomatonClassifier
 
-from conftest import random_sequences
+from sequence_data import random_sequences
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""Importing never fails because numba cannot write its cache (issue 9).
+"""Importing never fails because numba cannot write its cache.
 
 Each test runs a fresh interpreter on a copy of the package that numba cannot write to:
 every ``__pycache__`` is a regular file (so even root cannot create the folder) and the

@@ -1,6 +1,6 @@
 """Loaders: every broken file is a ValueError naming the file (and the line), never a raw crash.
 
-Issue 9: fractional or missing occupancy targets, unsorted rows, header-only and empty files,
+Fractional or missing occupancy targets, unsorted rows, header-only and empty files,
 bad dates; truncated or corrupted gzip CARMEN logs.
 """
 

@@ -1,5 +1,5 @@
 """Bad scan angles and oversized grids are clear errors, never a segfault or a 400 TiB
-allocation (issue 9)."""
+allocation."""
 
 import subprocess
 import sys

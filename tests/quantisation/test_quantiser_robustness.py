@@ -1,4 +1,4 @@
-"""OptimisedQuantiser against sensor glitches: outliers, huge values, huge offsets (issue 9)."""
+"""OptimisedQuantiser against sensor glitches: outliers, huge values, huge offsets."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,6 @@
+"""Random labelled sequences for the model tests."""
+
 import numpy as np
-import pytest
 
 
 def random_sequences(rng, n, n_states=3, n_outputs=2, n_levels=3, n_inputs=0, dwell=0.8):
@@ -13,8 +14,3 @@ def random_sequences(rng, n, n_states=3, n_outputs=2, n_levels=3, n_inputs=0, dw
         moving = rng.integers(0, n_inputs, size=n)
         return np.column_stack([moving, outputs]), y
     return outputs, y
-
-
-@pytest.fixture
-def rng():
-    return np.random.default_rng(12345)

@@ -1,4 +1,4 @@
-"""Faults found by attacking the automaton (issue 9): each gives a clear error or a copy."""
+"""Faults found by attacking the automaton: each gives a clear error or a copy."""
 
 import warnings
 
@@ -8,7 +8,7 @@ import pytest
 from skautomata.inference import RecursiveObserver
 from skautomata import StochasticAutomatonClassifier
 
-from conftest import random_sequences
+from sequence_data import random_sequences
 
 
 @pytest.fixture

@@ -8,7 +8,7 @@ import pytest
 from skautomata import StochasticAutomatonClassifier
 from skautomata.automaton._symbols import ColumnCodes, SymbolTable
 
-from conftest import random_sequences
+from sequence_data import random_sequences
 
 
 def _reference_counts(X_out, V, y, ids, n_states, n_inputs, weight):

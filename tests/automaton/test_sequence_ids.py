@@ -1,4 +1,4 @@
-"""Missing sequence ids are errors naming the row, never a silent merge of sequences (issue 9)."""
+"""Missing sequence ids are errors naming the row, never a silent merge of sequences."""
 
 import numpy as np
 import pandas as pd
