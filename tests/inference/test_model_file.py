@@ -208,3 +208,21 @@ def test_not_a_model_file(saved, tmp_path):
     (tmp_path / "pickle.npz").write_bytes(buffer.getvalue())
     with pytest.raises(ModelFileError):
         load_model(tmp_path / "pickle.npz")
+
+
+@pytest.mark.parametrize("strength", [0.5, np.inf])
+def test_a_loaded_joint_model_takes_another_back_off_strength(demo, tmp_path, strength):
+    X, y = demo
+    pipe = make_pipeline(OptimisedQuantiser(),
+                         StochasticAutomatonClassifier(output_weight=0.7)).fit(X[:600], y[:600])
+    obs = load_model(save_model(pipe, tmp_path / "model.npz"))
+    levels = pipe[0].transform(X[600:700])
+    loaded, fitted = obs.automaton.behaviour_, pipe[-1].behaviour_
+    for model in (loaded, fitted):
+        model.output_model.set_smoothing(strength)
+        model.set_output_weight(0.7)
+    frame_loaded = loaded.output_model.frame(levels, np.zeros(len(levels), dtype=np.int64))
+    frame_fitted = fitted.output_model.frame(levels, np.zeros(len(levels), dtype=np.int64))
+    np.testing.assert_array_equal(frame_loaded.W, frame_fitted.W)
+    np.testing.assert_allclose(frame_loaded.O, frame_fitted.O, rtol=1e-12)
+    np.testing.assert_allclose(loaded.kernel.blocks, fitted.kernel.blocks, rtol=1e-12)
