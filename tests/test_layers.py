@@ -11,6 +11,7 @@ import ast
 from pathlib import Path
 
 import pytest
+from import_graph import find_cycle
 
 import skautomata
 
@@ -72,28 +73,7 @@ def _cycle(edges):
     graph = {}
     for a, b in edges:
         graph.setdefault(a, set()).add(b)
-    state, stack = {}, []
-
-    def visit(node):
-        state[node] = "open"
-        stack.append(node)
-        for nxt in sorted(graph.get(node, ())):
-            if state.get(nxt) == "open":
-                return stack[stack.index(nxt):] + [nxt]
-            if nxt not in state:
-                found = visit(nxt)
-                if found:
-                    return found
-        stack.pop()
-        state[node] = "done"
-        return None
-
-    for node in sorted(graph):
-        if node not in state:
-            found = visit(node)
-            if found:
-                return found
-    return None
+    return find_cycle(graph)
 
 
 def test_the_reader_sees_lazy_imports():

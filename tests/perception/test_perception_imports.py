@@ -10,6 +10,7 @@ import ast
 from pathlib import Path
 
 import pytest
+from import_graph import find_cycle
 
 import skautomata.perception
 
@@ -69,32 +70,6 @@ def import_graph(folder=FOLDER):
             edges.update(t for t in map(local, targets) if t is not None and t != name)
         graph[name] = edges
     return graph
-
-
-def find_cycle(graph):
-    """One cycle of ``graph`` as a list of nodes (first == last), or ``None``."""
-    state, stack = {}, []
-
-    def visit(node):
-        state[node] = "open"
-        stack.append(node)
-        for nxt in sorted(graph.get(node, ())):
-            if state.get(nxt) == "open":
-                return stack[stack.index(nxt):] + [nxt]
-            if nxt not in state:
-                cycle = visit(nxt)
-                if cycle:
-                    return cycle
-        state[node] = "done"
-        stack.pop()
-        return None
-
-    for node in sorted(graph):
-        if node not in state:
-            cycle = visit(node)
-            if cycle:
-                return cycle
-    return None
 
 
 def test_find_cycle_finds_cycles():
