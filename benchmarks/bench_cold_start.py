@@ -40,7 +40,8 @@ print(json.dumps({{"import": t1 - t0, "fit": t2 - t1, "predict": t3 - t2}}))
 _OURS = dict(imports="from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier\n"
                      "from skautomata.datasets import make_quantisation_demo",
              model="make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier())")
-_SVC = dict(imports="from sklearn.svm import SVC\nfrom sklearn.preprocessing import StandardScaler\n"
+_SVC = dict(imports="from sklearn.svm import SVC\n"
+                    "from sklearn.preprocessing import StandardScaler\n"
                     "from skautomata.datasets import make_quantisation_demo",
             model="make_pipeline(StandardScaler(), SVC(probability=True))")
 
@@ -73,7 +74,8 @@ def main(argv=None):
         warms.append(again)
         print(f"  run {i + 1}: cold import {cold['import']:.2f} fit {cold['fit']:.2f} predict "
               f"{cold['predict']:.2f} -> fit + predict {first:.2f} s ({functions} compiled "
-              f"functions cached);  warm {again:.2f} s;  RBF SVC {svc['fit'] + svc['predict']:.2f} s")
+              f"functions cached);  warm {again:.2f} s;  "
+              f"RBF SVC {svc['fit'] + svc['predict']:.2f} s")
     colds.sort()
     warms.sort()
     print(f"median first fit + predict: {colds[len(colds) // 2]:.2f} s cold, "

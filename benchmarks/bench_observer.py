@@ -99,7 +99,8 @@ def small_fit_predict(repeats, rng):
     y = np.repeat(np.arange(n_states), n // n_states + 1)[:n]
     X = rng.normal(size=(n, 5)) + y[:, None] * np.array([1.0, -0.5, 0.8, 0.3, 1.2])
     methods = {
-        "quantiser + automaton": make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()),
+        "quantiser + automaton": make_pipeline(OptimisedQuantiser(),
+                                               StochasticAutomatonClassifier()),
         "AdaBoost (10 stumps)": AdaBoostClassifier(DecisionTreeClassifier(max_depth=1),
                                                    n_estimators=10, random_state=0),
         "SVC (RBF)": make_pipeline(StandardScaler(), SVC(kernel="rbf")),

@@ -76,7 +76,8 @@ def main(argv=None):
         ("OptimisedQuantiser", ours_time,
          majority_accuracy(ours.transform(X), y, ours.transform(X_test), y_test)),
         ("KBinsDiscretizer (quantile)", kb_time,
-         majority_accuracy(kb.transform(X).astype(int), y, kb.transform(X_test).astype(int), y_test)),
+         majority_accuracy(kb.transform(X).astype(int), y, kb.transform(X_test).astype(int),
+                           y_test)),
         ("decision-tree discretiser", tree_time,
          majority_accuracy(tree_levels(X), y, tree_levels(X_test), y_test)),
     ]

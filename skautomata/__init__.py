@@ -19,8 +19,8 @@ from ._numba_cache import NumbaCacheWarning, ensure_numba_cache
 
 ensure_numba_cache()
 
-from .automaton import ImpossibleObservationWarning, StochasticAutomatonClassifier
-from .quantisation import OptimisedQuantiser
+from .automaton import ImpossibleObservationWarning, StochasticAutomatonClassifier  # noqa: E402
+from .quantisation import OptimisedQuantiser  # noqa: E402
 
 __all__ = ["ImpossibleObservationWarning", "NumbaCacheWarning", "OptimisedQuantiser",
            "StochasticAutomatonClassifier", "__version__"]

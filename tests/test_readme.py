@@ -1,4 +1,4 @@
-"""Every Python example of the README runs on its own, in a fresh namespace, as a newcomer pastes it."""
+"""Every Python example of the README runs on its own, in a fresh namespace, as pasted."""
 
 import re
 from pathlib import Path

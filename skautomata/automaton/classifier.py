@@ -112,9 +112,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
           :class:`~skautomata.automaton.JointOutputModel`,
           :class:`~skautomata.automaton.IndependentOutputModel` and
           :class:`~skautomata.automaton.EstimatorOutputModel`).
-    transition_mask : array-like of bool, shape (n_states, n_states) or (n_inputs, n_states, n_states), default=None
-        Feasible transitions z -> z' (the topology), states ordered as
-        ``classes_``; per input if 3-D (e.g. standing still forbids state
+    transition_mask : array-like of bool of shape (N, N) or (n_inputs, N, N), default=None
+        Feasible transitions z -> z' (the topology) between the N states,
+        ordered as ``classes_``; per input if 3-D (e.g. standing still forbids state
         changes). ``None``: all transitions allowed. Forbidden transitions
         have probability zero even if the labels contain them (a warning
         then says how many counts were dropped).
@@ -269,7 +269,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     _parameter_constraints: dict = {
         "input_features": ["array-like", None],
         "output_model": [StrOptions({"joint", "independent"}), OutputModel,
-                         HasMethods(["fit", "predict_proba"]), HasMethods(["fit", "score_samples"])],
+                         HasMethods(["fit", "predict_proba"]),
+                         HasMethods(["fit", "score_samples"])],
         "transition_mask": ["array-like", None],
         "transition_bias": [Interval(Real, 0, None, closed="left")],
         "output_pseudocount": [Interval(Real, 0, None, closed="left")],

@@ -105,7 +105,8 @@ def load_wall_following(path=None, *, as_frame=False):
     ------
     ValueError
         If the default file cannot be downloaded or does not match its
-        checksum (:class:`DataDownloadError`), the file is missing, has no data rows, or a line has the wrong
+        checksum (:class:`DataDownloadError`), the file is missing, has no data rows, or a line
+        has the wrong
         number of columns, a range that is not a number or an empty action
         (the message names the file and the line).
 

@@ -41,7 +41,8 @@ def plot_belief(proba, classes, *, y_true=None, time=None, ax=None):
     >>> matplotlib.use("Agg")
     >>> import numpy as np
     >>> from skautomata.inference import plot_belief
-    >>> ax = plot_belief(np.array([[0.9, 0.1], [0.4, 0.6]]), ["road", "trees"], y_true=["road", "trees"])
+    >>> ax = plot_belief(np.array([[0.9, 0.1], [0.4, 0.6]]), ["road", "trees"],
+    ...                  y_true=["road", "trees"])
     >>> ax.get_ylabel()
     'P(state | past)'
     """

@@ -1,4 +1,4 @@
-"""Pictures of a fitted quantiser: the paper's Fig. 10 (CDFs and the probability grid) and Fig. 11/12 (PDFs and levels).
+"""Pictures of a fitted quantiser: Fig. 10 (CDFs, probability grid), Fig. 11/12 (PDFs, levels).
 
 A thin wrapper over :class:`skautomata.plotting.QuantisationDisplay`.
 """

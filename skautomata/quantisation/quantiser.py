@@ -333,7 +333,8 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             X = np.column_stack([np.argmax(X[:, bounds[j]:bounds[j + 1]], axis=1)
                                  for j in range(len(widths))])
         if X.ndim != 2 or X.shape[1] != self.n_features_in_:
-            raise ValueError(f"expected {self.n_features_in_} columns of levels, got shape {X.shape}")
+            raise ValueError(f"expected {self.n_features_in_} columns of levels, "
+                             f"got shape {X.shape}")
         out = np.empty(X.shape, dtype=float)
         for j in range(self.n_features_in_):
             lev = X[:, j].astype(np.int64)

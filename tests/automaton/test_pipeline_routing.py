@@ -1,4 +1,4 @@
-"""Quantiser -> automaton inside Pipeline, cross_val_score and GridSearchCV with routed sequence ids."""
+"""Quantiser -> automaton in Pipeline, cross_val_score and GridSearchCV, sequence ids routed."""
 
 import numpy as np
 import pytest

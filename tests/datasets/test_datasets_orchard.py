@@ -149,7 +149,9 @@ def test_winter_foliage_lets_more_beams_through():
 def test_missing_trees_rate():
     full = make_orchard_world(missing_tree_rate=0.0, random_state=0)
     gappy = make_orchard_world(missing_tree_rate=0.3, random_state=0)
-    in_sparse = lambda w: np.sum(w.zone_at(w.trunks[:, :2]) == 4)
+    def in_sparse(w):
+        return np.sum(w.zone_at(w.trunks[:, :2]) == 4)
+
     assert in_sparse(gappy) / in_sparse(full) == pytest.approx(0.7, abs=0.08)
 
 

@@ -107,7 +107,9 @@ def test_crown_is_permeable_with_beer_lambert_transmission():
     assert returns.min() >= 3.0 - 1e-9 and returns.max() <= 5.0 + 1e-9
     # depths inside the crown follow an exponential law truncated at the chord
     depth = returns - 3.0
-    cdf = lambda x: (1 - np.exp(-density * x)) / (1 - np.exp(-density * 2 * radius))
+    def cdf(x):
+        return (1 - np.exp(-density * x)) / (1 - np.exp(-density * 2 * radius))
+
     assert stats.kstest(depth, cdf).pvalue > 1e-3
     assert np.std(depth) > 0.3
 

@@ -63,7 +63,9 @@ def test_degradation_adds_noise_and_removes_points():
     bad, lb = simulate_stereo_cloud(world, (0, 0, 0), n_points=5000, degradation=1.0,
                                     random_state=0)
     assert len(bad) < 0.7 * len(good)
-    spread = lambda p, l: np.std(p[l == HIT_STRUCTURE][:, 0])
+    def spread(p, l):
+        return np.std(p[l == HIT_STRUCTURE][:, 0])
+
     assert spread(bad, lb) > 2 * spread(good, lg)
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from skautomata.datasets._recording import HIT_FOLIAGE, HIT_STRUCTURE
+from skautomata.datasets._recording import HIT_STRUCTURE
 from skautomata.perception import (DEFAULT_MODELS, VegetationPermeabilitySignal,
                                    saliency_features)
 
