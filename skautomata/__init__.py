@@ -1,14 +1,20 @@
 """skautomata: stochastic-automaton classification with optimised signal quantisation.
 
-The layout follows the method of Caponetti, Blas & Blanke:
+The layout follows the method of Caponetti, Blas & Blanke, bottom-up (each
+layer imports only the ones above it in this list):
 
 * :mod:`skautomata.datasets`     raw recordings, simulator, real-data loaders
 * :mod:`skautomata.perception`   perception signals from laser and stereo
-* :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
-* :mod:`skautomata.automaton`    the stochastic automaton and its identification (Sec. 3.1, 3.4)
-* :mod:`skautomata.inference`    compiled observer, smoother and Viterbi kernels (Sec. 3.2)
-* :mod:`skautomata.benchmark`    the paper's comparison with SVMs, AdaBoost, a GHMM (Sec. 4.2)
+* :mod:`skautomata.metrics`      calibration and scores of probabilistic predictions
 * :mod:`skautomata.plotting`     figures in scikit-learn's Display style
+* :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
+* ``skautomata._core``           the compiled filter, smoother and Viterbi kernels (Sec. 3.2)
+* :mod:`skautomata.automaton`    the stochastic automaton, its output models and identification
+  (Sec. 3.1, 3.4)
+* :mod:`skautomata.inference`    online use: the streaming observer and a safe model file
+* :mod:`skautomata.diagnosis`    fault alarms and decisions from the observer
+* :mod:`skautomata.orchard`      the paper's orchard study: its pipeline and findings
+* :mod:`skautomata.benchmark`    the comparison harness and the command line (Sec. 4.2)
 """
 
 __version__ = "0.1.0.dev0"
