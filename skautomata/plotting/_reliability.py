@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..metrics import pooled_reliability, reliability_bins
 from ._base import check_matplotlib
 
 
@@ -17,7 +18,7 @@ class ReliabilityDisplay:
     confidence. A calibrated model lies on the diagonal; below it, it is
     over-confident. The lower panel shows how many rows fall in each bin.
     The legend gives each model's expected calibration error
-    (:func:`skautomata.benchmark.expected_calibration_error`).
+    (:func:`skautomata.metrics.expected_calibration_error`).
 
     Build it with :meth:`from_predictions` (one or several models' probabilities)
     or :meth:`from_estimator`.
@@ -98,8 +99,6 @@ class ReliabilityDisplay:
         -------
         display : ReliabilityDisplay
         """
-        from ..benchmark._metrics import expected_calibration_error
-
         if isinstance(proba, dict):
             models = {str(k): np.asarray(v, dtype=float) for k, v in proba.items()}
         else:
@@ -118,16 +117,8 @@ class ReliabilityDisplay:
             if p.ndim != 2 or p.shape != (len(y_true), len(labels)):
                 raise ValueError(f"probabilities of {model!r} must have shape "
                                  f"({len(y_true)}, {len(labels)}), got {p.shape}")
-            conf = p.max(axis=1)
-            correct = labels[np.argmax(p, axis=1)] == y_true
-            which = np.clip(np.searchsorted(edges, conf, side="left") - 1, 0, n_bins - 1)
-            counts[m] = np.bincount(which, minlength=n_bins)
-            full = counts[m] > 0
-            accuracy[m, full] = (np.bincount(which, weights=correct, minlength=n_bins)[full]
-                                 / counts[m, full])
-            confidence[m, full] = (np.bincount(which, weights=conf, minlength=n_bins)[full]
-                                   / counts[m, full])
-            ece[m] = expected_calibration_error(y_true, p, labels, n_bins=n_bins)
+            accuracy[m], confidence[m], counts[m], ece[m] = pooled_reliability(
+                reliability_bins(y_true, p, labels, n_bins=n_bins))
         display = cls(accuracy, confidence, counts, edges, list(models), ece)
         return display.plot(ax=ax, count_ax=count_ax)
 
@@ -177,7 +168,7 @@ class ReliabilityDisplay:
         """
         plt = check_matplotlib("ReliabilityDisplay")
         if ax is None:
-            fig, (ax, count_ax) = plt.subplots(
+            _, (ax, count_ax) = plt.subplots(
                 2, 1, sharex=True, figsize=(5.5, 6), gridspec_kw={"height_ratios": [3, 1]})
         diagonal = [(line.get_label() == "calibrated") for line in ax.get_lines()]
         if not any(diagonal):

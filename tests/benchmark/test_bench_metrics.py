@@ -5,9 +5,11 @@ import pytest
 from scipy import stats
 from sklearn.metrics import brier_score_loss, confusion_matrix, log_loss
 
-from skautomata.benchmark import (brier_score, confusion_predicted_by_actual,
-                                  expected_calibration_error, multiclass_log_loss,
-                                  paired_ttest_5x2cv)
+import skautomata.benchmark
+from skautomata import metrics
+from skautomata.metrics import (brier_score, confusion_predicted_by_actual,
+                                expected_calibration_error, multiclass_log_loss,
+                                paired_ttest_5x2cv)
 
 
 def test_ttest_on_hand_made_numbers():
@@ -63,3 +65,17 @@ def test_ece_hand_made():
     # confidence 0.65, accuracy 1.0
     expected = 0.5 * abs(0.5 - 0.95) + 0.5 * abs(1.0 - 0.65)
     assert expected_calibration_error(y, p, [0, 1]) == pytest.approx(expected)
+
+
+def test_names_stay_importable_from_the_benchmark():
+    for name in metrics.__all__:
+        assert getattr(skautomata.benchmark, name) is getattr(metrics, name)
+
+
+@pytest.mark.parametrize("module", ["_calibration", "_confusion", "_scores", "_significance"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"skautomata.metrics.{module}"))
+    assert result.attempted > 0 and result.failed == 0
