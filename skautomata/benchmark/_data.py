@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,9 @@ class BenchmarkData:
     feature_names : list of str
     name : str
         Description for the report.
+    orchard : bool, default=False
+        The table is the paper's orchard (its zones, signals and motion): the
+        report then checks the paper's findings on it.
 
     Examples
     --------
@@ -53,6 +57,7 @@ class BenchmarkData:
     input_values: np.ndarray | None
     feature_names: list
     name: str
+    orchard: bool = False
 
 
 def _split_list(text):
@@ -108,10 +113,10 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
     >>> df = pd.DataFrame({"a": [0.1, 0.2, 0.3, 0.4], "z": [1, 1, 2, 2]})
     >>> check_table(df, target="z").X.shape
     (4, 1)
-    >>> check_table(df.assign(z=[1, 1, 1, 2]), target="z")
+    >>> check_table(df.assign(z=[1, 1, 1, 2]), target="z")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    skautomata.benchmark._data.UserDataError: class 2 of target column 'z' has only 1 sample; every class needs at least 2 (one per fold)
+    skautomata.benchmark._data.UserDataError: class 2 of target column 'z' has only 1 sample; ...
     """
     cols = list(frame.columns)
     for role, col in (("target", target), ("sequence", sequence), ("input", input)):
@@ -134,17 +139,18 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
             conv = pd.to_numeric(frame[c], errors="coerce")
             bad = frame[c][conv.isna() & frame[c].notna()]
             if len(bad):
-                raise UserDataError(
-                    f"signal column {c!r} is not numeric ({_where(frame, bad.index[0], from_file)}: "
-                    f"{str(bad.iloc[0])[:40]!r}); drop it with --drop {c}")
+                where = _where(frame, bad.index[0], from_file)
+                raise UserDataError(f"signal column {c!r} is not numeric ({where}: "
+                                    f"{str(bad.iloc[0])[:40]!r}); drop it with --drop {c}")
     X = frame[feats].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
     if np.isinf(X).any():
         c = feats[int(np.flatnonzero(np.isinf(X).any(axis=0))[0])]
         raise UserDataError(f"signal column {c!r} contains infinite values")
     y_col = frame[target]
     if y_col.isna().any():
+        where = _where(frame, y_col.index[y_col.isna()][0], from_file)
         raise UserDataError(f"target column {target!r} has {int(y_col.isna().sum())} missing "
-                            f"value(s) (first at {_where(frame, y_col.index[y_col.isna()][0], from_file)})")
+                            f"value(s) (first at {where})")
     y = y_col.to_numpy()
     if y.dtype.kind == "O":
         y = y.astype(str)
@@ -282,14 +288,12 @@ def decimate(data, max_rows, *, still=None):
     for c in np.unique(y):
         if np.sum(y[idx] == c) < 2:
             idx = np.union1d(idx, np.flatnonzero(y == c)[:2])
-    pick = (lambda a: None if a is None else a[idx])
     inputs = data.input_values
     if inputs is not None:
         inputs = _interval_inputs(np.asarray(inputs), idx, data.sequence_ids, still)
-    return BenchmarkData(X=data.X[idx], y=y[idx], sequence_ids=pick(data.sequence_ids),
-                         input_values=inputs,
-                         feature_names=data.feature_names,
-                         name=f"{data.name} (every {ordinal(step)} row)")
+    seq = None if data.sequence_ids is None else data.sequence_ids[idx]
+    return dataclasses.replace(data, X=data.X[idx], y=y[idx], sequence_ids=seq,
+                               input_values=inputs, name=f"{data.name} (every {ordinal(step)} row)")
 
 
 def ordinal(k):

@@ -1,24 +1,23 @@
 """The registry of compared methods (Sec. 4.2.2 of the paper, plus references).
 
-Every method is a scikit-learn estimator wrapped in a :class:`Method` that says
-whether it is a sequence model (it gets ``sequence_ids`` in ``fit`` and in
-prediction, through metadata routing) and whether it reads the discrete input
-column (the tractor's motion).
+Every built-in name maps to a builder of a :class:`Method`: the estimator and
+typed fields saying whether it is a sequence model (it gets ``sequence_ids``
+in ``fit`` and in prediction, through metadata routing), whether it reads the
+discrete input column (the tractor's motion), whether it filters over time,
+which method it pairs with and how it reads NaN.
 """
 
 from __future__ import annotations
 
-import importlib
-import inspect
+import warnings
+from dataclasses import dataclass
 from functools import partial
-from dataclasses import dataclass, field
 
 import sklearn
-from sklearn.base import clone
 from sklearn.compose import ColumnTransformer
 from sklearn.ensemble import AdaBoostClassifier, HistGradientBoostingClassifier
-from sklearn.impute import SimpleImputer
 from sklearn.experimental import enable_halving_search_cv  # noqa: F401
+from sklearn.impute import SimpleImputer
 from sklearn.model_selection import GridSearchCV, HalvingGridSearchCV, StratifiedKFold
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -26,12 +25,21 @@ from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
 from skautomata.datasets import ZONE_ADJACENCY as ORCHARD_ADJACENCY  # noqa: F401 (re-exported)
-from skautomata.datasets import ZONE_NAMES as ORCHARD_ZONES
+from skautomata.datasets import ZONE_NAMES as ORCHARD_ZONES  # noqa: F401 (re-exported)
 from skautomata.orchard import orchard_transition_mask
 
 from ._ghmm import GaussianMixtureHMMClassifier
-from ._wrappers import CalibratedSearchClassifier, PerFrameClassifier, TunedOnceClassifier
+from ._method import Method
+from ._user_methods import user_method
+from ._wrappers import (
+    CalibratedSearchClassifier,
+    PerFrameClassifier,
+    TunedOnceClassifier,
+)
 
+#: The frame classifiers: each classifies one row on its own and has an
+#: ``<name>_over_time`` version (the automaton's observer over its posteriors).
+FRAME_CLASSIFIERS = ("svm_linear", "svm_poly3", "svm_rbf", "svm_sigmoid", "adaboost", "hgb")
 DEFAULT_METHODS = ("automaton", "automaton_per_frame", "automaton_topology", "svm_linear",
                    "svm_poly3", "svm_rbf", "svm_rbf_over_time", "svm_sigmoid", "adaboost",
                    "ghmm", "ghmm_per_frame", "hgb", "hgb_over_time")
@@ -41,64 +49,8 @@ BUILTIN_METHODS = DEFAULT_METHODS + ("svm_linear_over_time", "svm_poly3_over_tim
                                      "svm_sigmoid_over_time", "adaboost_over_time")
 
 
-@dataclass
-class Method:
-    """A compared method.
-
-    Attributes
-    ----------
-    name : str
-        Key in results and figures.
-    estimator : estimator
-        Unfitted scikit-learn estimator (cloned for every fold).
-    sequence : bool
-        Gets ``sequence_ids`` in ``fit``, ``predict`` and ``predict_proba``.
-    uses_input : bool
-        Reads the discrete input column (appended as the last column).
-    description : str
-        One line for the report.
-    extra : dict
-        ``"build"``: a callable ``build(n_signals) -> estimator`` for
-        estimators whose columns depend on the number of signals (used by
-        the scaling study); ``"jit": False``: nothing is compiled on first
-        use, so the runner does not warm the method up before timing it.
-
-    Examples
-    --------
-    >>> from sklearn.tree import DecisionTreeClassifier
-    >>> from skautomata.benchmark import Method
-    >>> Method("tree", DecisionTreeClassifier(max_depth=3), description="a shallow tree").sequence
-    False
-    """
-
-    name: str
-    estimator: object
-    sequence: bool = False
-    uses_input: bool = False
-    description: str = ""
-    extra: dict = field(default_factory=dict)
-
-
-def _zone_numbers(classes):
-    """Map class labels to orchard zone numbers 1..4, or None if they are not zones."""
-    classes = list(classes)
-    if len(classes) != 4:
-        return None
-    try:
-        nums = [int(c) for c in classes]
-    except (TypeError, ValueError):
-        names = [str(c).strip().lower() for c in classes]
-        lookup = {}
-        for z, zname in ORCHARD_ZONES.items():
-            for key in (zname, zname.split()[0]):
-                lookup[key] = z
-        nums = [lookup.get(n) for n in names]
-        return nums if None not in nums and len(set(nums)) == 4 else None
-    if sorted(nums) == [1, 2, 3, 4]:
-        return nums
-    if sorted(nums) == [0, 1, 2, 3]:
-        return [n + 1 for n in nums]
-    return None
+#: Inner folds of the over-time methods' output weight: default run, ``--full``.
+OVER_TIME_CV = {"default": 2, "full": 3}
 
 
 #: Parameter grids of the SVM kernels (Sec. 4.2.2), searched on every training fold.
@@ -175,8 +127,6 @@ def _automaton_input_pipeline(n_signals, classes, n_inputs, still_level):
     return Pipeline([("columns", columns), ("automaton", sac)])
 
 
-#: Inner folds of the over-time methods' output weight: default run, ``--full``.
-OVER_TIME_CV = {"default": 2, "full": 3}
 
 
 def _over_time(frame_classifier, tune_once=False, cv=3):
@@ -207,63 +157,145 @@ def _ghmm(random_state, impute):
     return Pipeline(steps + [("scale", StandardScaler()), ("ghmm", ghmm)])
 
 
-def _user_method(spec, random_state):
-    """A user estimator: an object, a class name in sklearn, or ``module:Class``.
+@dataclass(frozen=True)
+class _Context:
+    """What the built-in methods are built for: the data's shape and the run's settings."""
 
-    Only scikit-learn classifiers are accepted (``sklearn.base.is_classifier``
-    of an instance): a dotted path naming a function, a transformer or a class
-    that cannot be created without arguments is a ``ValueError`` saying so,
-    and nothing named by it is called except the class itself.
-    """
-    from sklearn.base import is_classifier
+    classes: object = None
+    n_signals: int | None = None
+    n_inputs: int = 0
+    still_level: int = 0
+    has_nan: bool = False
+    quick: bool = False
+    random_state: int = 0
+    full: bool = False
 
-    hint = "give a scikit-learn classifier class such as sklearn.ensemble.RandomForestClassifier"
-    if isinstance(spec, str):
-        modname, _, clsname = spec.rpartition(":") if ":" in spec else spec.rpartition(".")
-        if not modname:
-            raise ValueError(
-                f"unknown method {spec!r}: use one of {', '.join(BUILTIN_METHODS)}, "
-                "a dotted class path such as sklearn.ensemble.RandomForestClassifier, "
-                "or module:Class")
-        try:
-            cls = getattr(importlib.import_module(modname), clsname)
-        except (ImportError, AttributeError) as exc:
-            raise ValueError(f"cannot import method {spec!r}: {exc}") from None
-        if not inspect.isclass(cls) or not all(
-                callable(getattr(cls, m, None)) for m in ("fit", "predict", "get_params")):
-            what = "class" if inspect.isclass(cls) else type(cls).__name__
-            raise ValueError(f"method {spec!r} is a {what}, not a scikit-learn classifier; "
-                             f"{hint}")
-        try:
-            est = cls()
-        except Exception as exc:  # a required argument, or a failing constructor
-            raise ValueError(f"method {spec!r} cannot be created without arguments "
-                             f"({type(exc).__name__}: {exc}); {hint}") from None
-        name = clsname
+    @property
+    def frame_input(self):
+        return self.n_inputs >= 1
+
+
+class _Skip(Exception):
+    """A built-in method that does not apply to the data (e.g. it needs an input column)."""
+
+
+_NAN_NOTE = "; NaN: training median plus a 0/1 missing indicator per signal"
+_INPUT_NOTE = "; the motion input as one more feature column"
+_SVM_KERNELS = {"svm_linear": "linear", "svm_poly3": "poly", "svm_rbf": "rbf",
+                "svm_sigmoid": "sigmoid"}
+
+
+def _automaton(ctx):
+    return Method("automaton", _automaton_pipeline(ctx.random_state), sequence=True,
+                  over_time=True, nan_handling="own level", reference=True,
+                  description="OptimisedQuantiser -> StochasticAutomatonClassifier, "
+                              "all transitions allowed, output_weight='auto' (the paper's "
+                              "comparison); NaN is its own level; filters each test "
+                              "sequence causally")
+
+
+def _automaton_per_frame(ctx):
+    per_frame = _with_requests(PerFrameClassifier(_automaton_pipeline(ctx.random_state)))
+    return Method("automaton_per_frame", per_frame,
+                  sequence=True, pair_of="automaton", nan_handling="own level",
+                  description="the automaton pipeline fitted on the training sequences "
+                              "as above, but every test row its own sequence "
+                              "(sequence_ids=arange): no temporal context")
+
+
+def _automaton_topology(ctx):
+    if ctx.n_inputs < 1 or ctx.n_signals is None or ctx.classes is None:
+        raise _Skip("needs an input column (--input)")
+    moving = orchard_transition_mask(ctx.classes, 2, still_level=0)[1]
+    topo = "all moves allowed" if moving.all() else "orchard topology of Fig. 2"
+    build = partial(_automaton_input_pipeline, classes=ctx.classes, n_inputs=ctx.n_inputs,
+                    still_level=ctx.still_level)
+    return Method("automaton_topology", build(ctx.n_signals), sequence=True, uses_input=True,
+                  over_time=True, nan_handling="own level", input_drives_transitions=True,
+                  build=build,
+                  description=f"automaton with the motion input driving the transitions "
+                              f"({topo}; standing still forbids state changes)")
+
+
+def _ghmm_method(ctx):
+    return Method("ghmm", _ghmm(ctx.random_state, ctx.has_nan), sequence=True, over_time=True,
+                  nan_handling="imputed" if ctx.has_nan else "estimator",
+                  description="supervised GHMM: 2-component GaussianMixture per state on "
+                              "standardised features, counted transitions, causal forward "
+                              "filter (hmmlearn)" + (_NAN_NOTE if ctx.has_nan else ""))
+
+
+def _ghmm_per_frame(ctx):
+    per_frame = _with_requests(PerFrameClassifier(_ghmm(ctx.random_state, ctx.has_nan)))
+    return Method("ghmm_per_frame", per_frame,
+                  sequence=True, pair_of="ghmm",
+                  nan_handling="imputed" if ctx.has_nan else "estimator",
+                  description="the GHMM, every test row its own sequence "
+                              "(sequence_ids=arange): its per-state mixtures and prior only")
+
+
+def _frame_method(name, ctx):
+    """A built-in frame classifier (one of :data:`FRAME_CLASSIFIERS`)."""
+    nan_note = _NAN_NOTE if ctx.has_nan else ""
+    imputed = "imputed" if ctx.has_nan else "estimator"
+    if name in _SVM_KERNELS:
+        kernel = _SVM_KERNELS[name]
+        search = ("exhaustive grid search on 3" if ctx.full else
+                  "successive-halving grid search on 2")
+        est = _svm(kernel, ctx.quick, ctx.random_state, ctx.has_nan, full=ctx.full)
+        text = (f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) on standardised "
+                f"features, {search} inner folds of the training fold, then sigmoid "
+                f"calibration of the chosen SVC on {2 if ctx.quick else 3} inner folds "
+                "(probabilities never see the test fold)" + nan_note)
+        nan, cost = imputed, 1
+    elif name == "adaboost":
+        est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
+                                 random_state=ctx.random_state)
+        if ctx.has_nan:
+            est = make_pipeline(_imputer(), est)
+        text = ("AdaBoost, at most 10 decision stumps (its probabilities are "
+                "normalised weighted votes)" + nan_note)
+        nan, cost = imputed, 3
     else:
-        name = type(spec).__name__
-        try:
-            est = clone(spec)
-        except TypeError:
-            raise ValueError(f"method object {name} is not a scikit-learn estimator; "
-                             f"{hint}") from None
-    try:
-        classifier = is_classifier(est)
-    except Exception:  # not an estimator at all
-        classifier = False
-    if not classifier:
-        label = repr(spec) if isinstance(spec, str) else f"object {name}"
-        raise ValueError(f"method {label} is not a classifier "
-                         f"(sklearn.base.is_classifier is False); {hint}")
-    if "random_state" in est.get_params():
-        est.set_params(random_state=random_state)
-    sequence = "sequence_ids" in inspect.signature(est.fit).parameters
-    if sequence:
-        for what in ("fit", "predict", "predict_proba"):
-            setter = getattr(est, f"set_{what}_request", None)
-            if setter is not None:
-                est = setter(sequence_ids=True)
-    return Method(name, est, sequence=sequence, description=f"user estimator {name}")
+        est = HistGradientBoostingClassifier(max_iter=20 if ctx.quick else 100,
+                                             random_state=ctx.random_state)
+        text = "HistGradientBoostingClassifier (a modern per-frame reference; reads NaN)"
+        nan, cost = "native", 2
+    return Method(name, est, uses_input=ctx.frame_input, nan_handling=nan, cost_rank=cost,
+                  jit=False, description=text + (_INPUT_NOTE if ctx.frame_input else ""))
+
+
+def _over_time_method(base, ctx):
+    """The automaton's observer over the frame classifier ``base``."""
+    frame = _frame_method(base, ctx)
+    searched = isinstance(frame.estimator, CalibratedSearchClassifier)
+    cv = OVER_TIME_CV["full" if ctx.full else "default"]
+    tuning = (f"; the output weight chosen on {cv} inner folds of the training fold "
+              f"(the classifier fitted {cv + 1} times)")
+    if searched:
+        tuning += ("; every fit of the SVM inside (inner folds of the output weight, then "
+                   "all of the training fold) re-runs its search" if ctx.full else
+                   f"; the SVM's search runs once on the training fold (as for {base}, "
+                   "same parameters), then every fit of it inside (inner folds of the "
+                   "output weight, then all of the training fold) calibrates those "
+                   "parameters without searching again")
+    return Method(f"{base}_over_time", _over_time(frame.estimator, tune_once=not ctx.full, cv=cv),
+                  sequence=True, uses_input=ctx.frame_input, over_time=True, pair_of=base,
+                  nan_handling=frame.nan_handling, cost_rank=0,
+                  description=f"StochasticAutomatonClassifier(output_model={base} as "
+                              "above): the automaton's causal observer over the "
+                              f"classifier's scaled posteriors, same features as {base}, "
+                              "counted transitions (all allowed), output_weight='auto'"
+                              + tuning + (_INPUT_NOTE if ctx.frame_input else ""))
+
+
+#: Built-in name -> builder of its :class:`Method`.
+_BUILDERS = {"automaton": _automaton, "automaton_per_frame": _automaton_per_frame,
+             "automaton_topology": _automaton_topology, "ghmm": _ghmm_method,
+             "ghmm_per_frame": _ghmm_per_frame,
+             **{name: partial(_frame_method, name) for name in FRAME_CLASSIFIERS},
+             **{f"{name}_over_time": partial(_over_time_method, name)
+                for name in FRAME_CLASSIFIERS}}
 
 
 def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_level=0,
@@ -332,162 +364,18 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     >>> [m.name for m in make_methods(["automaton_per_frame", "hgb_over_time"])]
     ['automaton_per_frame', 'hgb_over_time']
     """
-    import warnings
-
     names = list(DEFAULT_METHODS if names is None else names)
+    ctx = _Context(classes=classes, n_signals=n_signals, n_inputs=n_inputs,
+                   still_level=still_level, has_nan=has_nan, quick=quick,
+                   random_state=random_state, full=full)
     out = []
     with sklearn.config_context(enable_metadata_routing=True):
         for spec in names:
-            if not isinstance(spec, str) or spec not in BUILTIN_METHODS:
-                out.append(_user_method(spec, random_state))
+            if not isinstance(spec, str) or spec not in _BUILDERS:
+                out.append(user_method(spec, random_state, BUILTIN_METHODS))
                 continue
             try:
-                out.append(_builtin(spec, classes=classes, n_signals=n_signals,
-                                    n_inputs=n_inputs, still_level=still_level,
-                                    has_nan=has_nan, quick=quick, random_state=random_state,
-                                    full=full))
-            except ImportError as exc:
-                warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
-            except _Skip as exc:
+                out.append(_BUILDERS[spec](ctx))
+            except (ImportError, _Skip) as exc:
                 warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
     return out
-
-
-_NAN_NOTE = "; NaN: training median plus a 0/1 missing indicator per signal"
-_INPUT_NOTE = "; the motion input as one more feature column"
-
-
-class _Skip(Exception):
-    pass
-
-
-#: Frame classifiers, their "over time" version (the automaton's observer over
-#: their posteriors) and sequence models' "per frame" version (every test row
-#: its own sequence) are named ``<base>_over_time`` and ``<base>_per_frame``.
-OVER_TIME_SUFFIX, PER_FRAME_SUFFIX = "_over_time", "_per_frame"
-
-
-def temporal_pairs(names):
-    """Pairs (per-frame method, over-time method) among ``names``.
-
-    Parameters
-    ----------
-    names : iterable of str
-        Method names of a run.
-
-    Returns
-    -------
-    pairs : list of (str, str, str)
-        ``(base, per_frame, over_time)``: ``<base>_per_frame`` pairs with the
-        sequence model ``<base>``, ``<base>_over_time`` with the frame
-        classifier ``<base>``; only pairs whose two methods are both present.
-
-    Examples
-    --------
-    >>> from skautomata.benchmark import temporal_pairs
-    >>> temporal_pairs(["automaton", "automaton_per_frame", "hgb", "hgb_over_time", "ghmm"])
-    [('automaton', 'automaton_per_frame', 'automaton'), ('hgb', 'hgb', 'hgb_over_time')]
-    """
-    names = list(names)
-    out = []
-    for m in names:
-        if m.endswith(PER_FRAME_SUFFIX) and m[:-len(PER_FRAME_SUFFIX)] in names:
-            base = m[:-len(PER_FRAME_SUFFIX)]
-            out.append((base, m, base))
-        elif m.endswith(OVER_TIME_SUFFIX) and m[:-len(OVER_TIME_SUFFIX)] in names:
-            base = m[:-len(OVER_TIME_SUFFIX)]
-            out.append((base, base, m))
-    order = {m: k for k, m in enumerate(names)}
-    return sorted(out, key=lambda t: order[t[0]])
-
-
-_SVM_KERNELS = {"svm_linear": "linear", "svm_poly3": "poly", "svm_rbf": "rbf",
-                "svm_sigmoid": "sigmoid"}
-
-
-def _frame_classifier(name, *, has_nan, quick, random_state, full):
-    """Estimator and description of a built-in frame classifier."""
-    if name in _SVM_KERNELS:
-        kernel = _SVM_KERNELS[name]
-        search = ("exhaustive grid search on 3" if full else
-                  "successive-halving grid search on 2")
-        return (_svm(kernel, quick, random_state, has_nan, full=full),
-                f"SVC({kernel}{', degree 3' if kernel == 'poly' else ''}) on standardised "
-                f"features, {search} inner folds of the training fold, then sigmoid "
-                f"calibration of the chosen SVC on {2 if quick else 3} inner folds "
-                "(probabilities never see the test fold)" + (_NAN_NOTE if has_nan else ""))
-    if name == "adaboost":
-        est = AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
-                                 random_state=random_state)
-        if has_nan:
-            est = make_pipeline(_imputer(), est)
-        return est, ("AdaBoost, at most 10 decision stumps (its probabilities are "
-                     "normalised weighted votes)" + (_NAN_NOTE if has_nan else ""))
-    if name == "hgb":
-        est = HistGradientBoostingClassifier(max_iter=20 if quick else 100,
-                                             random_state=random_state)
-        return est, "HistGradientBoostingClassifier (a modern per-frame reference; reads NaN)"
-    raise ValueError(f"unknown method {name!r}")  # pragma: no cover
-
-
-def _builtin(name, *, classes, n_signals, n_inputs, still_level, has_nan, quick, random_state,
-             full=False):
-    frame_input = n_inputs >= 1
-    if name == "automaton":
-        return Method(name, _automaton_pipeline(random_state), sequence=True,
-                      description="OptimisedQuantiser -> StochasticAutomatonClassifier, "
-                                  "all transitions allowed, output_weight='auto' (the paper's "
-                                  "comparison); NaN is its own level; filters each test "
-                                  "sequence causally")
-    if name == "automaton_per_frame":
-        return Method(name, PerFrameClassifier(_automaton_pipeline(random_state)),
-                      sequence=True,
-                      description="the automaton pipeline fitted on the training sequences "
-                                  "as above, but every test row its own sequence "
-                                  "(sequence_ids=arange): no temporal context")
-    if name == "automaton_topology":
-        if n_inputs < 1 or n_signals is None or classes is None:
-            raise _Skip("needs an input column (--input)")
-        zones = _zone_numbers(classes)
-        topo = "orchard topology of Fig. 2" if zones is not None else "all moves allowed"
-        build = partial(_automaton_input_pipeline, classes=classes, n_inputs=n_inputs,
-                        still_level=still_level)
-        return Method(name, build(n_signals), sequence=True, uses_input=True,
-                      extra={"build": build},
-                      description=f"automaton with the motion input driving the transitions "
-                                  f"({topo}; standing still forbids state changes)")
-    if name == "ghmm":
-        return Method(name, _ghmm(random_state, has_nan), sequence=True,
-                      description="supervised GHMM: 2-component GaussianMixture per state on "
-                                  "standardised features, counted transitions, causal forward "
-                                  "filter (hmmlearn)" + (_NAN_NOTE if has_nan else ""))
-    if name == "ghmm_per_frame":
-        return Method(name, PerFrameClassifier(_ghmm(random_state, has_nan)), sequence=True,
-                      description="the GHMM, every test row its own sequence "
-                                  "(sequence_ids=arange): its per-state mixtures and prior only")
-    if name.endswith(OVER_TIME_SUFFIX):
-        base = name[:-len(OVER_TIME_SUFFIX)]
-        est, _ = _frame_classifier(base, has_nan=has_nan, quick=quick,
-                                   random_state=random_state, full=full)
-        searched = isinstance(est, CalibratedSearchClassifier)
-        cv = OVER_TIME_CV["full" if full else "default"]
-        tuning = (f"; the output weight chosen on {cv} inner folds of the training fold "
-                  f"(the classifier fitted {cv + 1} times)")
-        if searched:
-            tuning += ("; every fit of the SVM inside (inner folds of the output weight, then "
-                      "all of the training fold) re-runs its search" if full else
-                      f"; the SVM's search runs once on the training fold (as for {base}, "
-                      "same parameters), then every fit of it inside (inner folds of the "
-                      "output weight, then all of the training fold) calibrates those "
-                      "parameters without searching again")
-        return Method(name, _over_time(est, tune_once=not full, cv=cv), sequence=True,
-                      uses_input=frame_input,
-                      description=f"StochasticAutomatonClassifier(output_model={base} as "
-                                  "above): the automaton's causal observer over the "
-                                  f"classifier's scaled posteriors, same features as {base}, "
-                                  "counted transitions (all allowed), output_weight='auto'"
-                                  + tuning + (_INPUT_NOTE if frame_input else ""))
-    est, text = _frame_classifier(name, has_nan=has_nan, quick=quick,
-                                  random_state=random_state, full=full)
-    return Method(name, est, uses_input=frame_input, extra={"jit": False},
-                  description=text + (_INPUT_NOTE if frame_input else ""))

@@ -9,13 +9,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ._methods import OVER_TIME_SUFFIX, PER_FRAME_SUFFIX, temporal_pairs
-from ._metrics import paired_ttest_5x2cv, pooled_reliability
-
-#: The methods of the paper's comparison (Sec. 4.2.2); the paper's findings are
-#: checked among these only, the added variants are reported beside them.
-PAPER_METHODS = ("automaton", "automaton_topology", "svm_linear", "svm_poly3", "svm_rbf",
-                 "svm_sigmoid", "adaboost", "ghmm")
+from ..metrics import paired_ttest_5x2cv
+from ..orchard import paper_findings
+from ._figures import (
+    _pooled_bins,
+    plot_accuracy,
+    plot_confusions,
+    plot_reliability,
+    plot_scaling,
+    plot_timings,
+)
+from ._method import temporal_pairs
 
 PROTOCOL_TEXT = {
     "paper": ("paper protocol (Sec. 4.2.2): 5x2-fold CV with stratified *random sampling* of "
@@ -26,15 +30,6 @@ PROTOCOL_TEXT = {
                  "fewer than 6 sequences); no "
                  "test row has a training neighbour"),
 }
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _fmt(mean, std, digits=3):
@@ -49,245 +44,13 @@ def _fmt_time(x):
     return f"{x * 1e3:.1f} ms" if x < 1 else f"{x:.2f} s"
 
 
-def plot_accuracy(result, path):
-    """Bar chart of correct-classification rate, mean ± std (Fig. 13)."""
-    plt = _plt()
-    summ = result.summary().reset_index()
-    protocols = list(dict.fromkeys(summ["protocol"]))
-    methods = list(dict.fromkeys(summ["method"]))
-    fig, ax = plt.subplots(figsize=(max(6, 0.9 * len(methods) + 2), 4))
-    width = 0.8 / max(len(protocols), 1)
-    for i, p in enumerate(protocols):
-        s = summ[summ["protocol"] == p].set_index("method").reindex(methods)
-        ax.bar(np.arange(len(methods)) + i * width, s["accuracy_mean"], width,
-               yerr=s["accuracy_std"], capsize=3, label=p)
-    ax.set_xticks(np.arange(len(methods)) + width * (len(protocols) - 1) / 2)
-    ax.set_xticklabels(methods, rotation=30, ha="right")
-    lo = np.nanmin(summ["accuracy_mean"] - summ["accuracy_std"].fillna(0))
-    ax.set_ylim(max(0.0, lo - 0.05), 1.0)
-    ax.set_ylabel("correct classification rate")
-    ax.set_title("Correct classification rate, mean ± std over folds")
-    ax.legend(title="protocol", loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-#: Up to this many classes every cell of a confusion matrix gets its value as text;
-#: beyond, the cells are only shaded (thousands of labels are unreadable and slow).
-ANNOTATE_MAX_CLASSES = 20
-#: At most this many class names along each axis of a confusion matrix.
-MAX_TICK_LABELS = 20
-
-
-def _confusion_panel_inches(n_classes):
-    """Side of one confusion panel: room for the values, or a shaded matrix that stays legible."""
-    if n_classes <= ANNOTATE_MAX_CLASSES:
-        return max(2.6, 0.3 * n_classes)
-    return min(6.0, 2.6 + 0.015 * n_classes)
-
-
-def _draw_confusion(ax, cm, labels, title):
-    n = cm.shape[0]
-    ax.axis("on")
-    ax.imshow(cm, cmap="Greys", vmin=0, vmax=1, interpolation="nearest")
-    if n <= ANNOTATE_MAX_CLASSES:
-        for i in range(n):
-            for j in range(n):
-                ax.text(j, i, f"{cm[i, j]:.2f}", ha="center", va="center", fontsize=7,
-                        color="white" if cm[i, j] > 0.5 else "black")
-    ticks = np.arange(0, n, max(1, int(np.ceil(n / MAX_TICK_LABELS))))
-    ax.set_xticks(ticks, [labels[k] for k in ticks], fontsize=7, rotation=90 if n > 10 else 0)
-    ax.set_yticks(ticks, [labels[k] for k in ticks], fontsize=7)
-    ax.set_title(title, fontsize=9)
-    ax.set_xlabel("actual", fontsize=7)
-    ax.set_ylabel("predicted", fontsize=7)
-
-
-def plot_confusions(result, protocol, path):
-    """Mean confusion matrices, rows predicted, columns actual (Fig. 14).
-
-    Up to :data:`ANNOTATE_MAX_CLASSES` classes each cell shows its value;
-    with more, cells are only shaded (darker: a larger share), panels grow
-    with the class count and at most :data:`MAX_TICK_LABELS` class names
-    label each axis.
-    """
-    plt = _plt()
-    methods = [m for m in result.methods
-               if ((result.folds["method"] == m) & (result.folds["protocol"] == protocol)
-                   & (result.folds["error"] == "")).any()]
-    labels = [str(c) for c in result.labels]
-    side = _confusion_panel_inches(len(labels))
-    ncol = min(len(methods), max(1, int(15 // side))) or 1
-    nrow = int(np.ceil(len(methods) / ncol)) or 1
-    fig, axes = plt.subplots(nrow, ncol, figsize=(side * ncol, (side + 0.1) * nrow + 0.6),
-                             squeeze=False)
-    for ax in axes.ravel():
-        ax.axis("off")
-    for ax, m in zip(axes.ravel(), methods):
-        _draw_confusion(ax, result.mean_confusion(protocol, m), labels, m)
-    shading = ("each column sums to 1" if len(labels) <= ANNOTATE_MAX_CLASSES else
-               "each column sums to 1; darker = larger share")
-    fig.suptitle(f"Mean confusion ({protocol} protocol): rows = predicted class, "
-                 f"columns = actual class; {shading}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_timings(result, path):
-    """Training and classification time per fold (log scale), one horizontal bar per method."""
-    plt = _plt()
-    summ = result.summary().reset_index()
-    p = summ["protocol"].iloc[0]
-    s = summ[summ["protocol"] == p]
-    names = list(s["method"])
-    pos = np.arange(len(names))
-    fig, axes = plt.subplots(1, 2, figsize=(11, max(3.0, 0.32 * len(names) + 1.4)),
-                             sharey=True)
-    for ax, col, title in ((axes[0], "fit_time", "training"),
-                           (axes[1], "predict_time", "classification")):
-        ax.barh(pos, s[f"{col}_mean"], xerr=s[f"{col}_std"].fillna(0), capsize=3)
-        ax.set_xscale("log")
-        from matplotlib.ticker import NullFormatter
-
-        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: no crowded labels
-        ax.set_xlabel("seconds per fold")
-        ax.set_title(f"{title} time ({p} protocol, {int(s['n_folds'].max())} folds)",
-                     fontsize=10)
-        ax.grid(axis="x", which="major", alpha=0.3)
-    axes[0].set_yticks(pos, names, fontsize=8)
-    axes[0].invert_yaxis()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _plain_ticks(axis, ticks):
-    """Ticks at the measured values, labelled as plain integers (5, 10, 15; 1000, ...)."""
-    from matplotlib.ticker import NullFormatter, NullLocator
-
-    axis.set_minor_locator(NullLocator())
-    axis.set_minor_formatter(NullFormatter())
-    axis.set_ticks(ticks, [f"{int(t)}" for t in ticks])
-
-
-def plot_scaling(scaling, path):
-    """Log-log times versus features and samples (Fig. 15)."""
-    plt = _plt()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    for r, study, xcol in ((0, "features", "n_features"), (1, "samples", "n_samples")):
-        df = scaling[(scaling["study"] == study) & scaling["fit_time"].notna()]
-        for c, col, title in ((0, "fit_time", "training"), (1, "predict_time", "classification")):
-            ax = axes[r, c]
-            for k, (m, g) in enumerate(df.groupby("method", sort=False)):
-                # ten colours, then the next line style: no two methods look alike
-                ax.plot(g[xcol], g[col], marker="os^D"[k // 10 % 4],
-                        linestyle=("-", "--", ":", "-.")[k // 10 % 4], label=m)
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            if len(df):
-                _plain_ticks(ax.xaxis, sorted(df[xcol].unique()))
-            ax.set_xlabel("features" if study == "features" else "training = test rows")
-            ax.set_ylabel("seconds")
-            ax.set_title(f"{title} time vs {study}")
-    handles, labels = axes[1, 0].get_legend_handles_labels()
-    if not handles:
-        handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 5) or 1, fontsize=8)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _filters_over_time(name):
-    """Whether a built-in method's prediction uses the test sequence (True) or one frame."""
-    return (name in ("automaton", "automaton_topology", "ghmm")
-            or name.endswith(OVER_TIME_SUFFIX))
-
-
-def _pooled_bins(result, protocol):
-    """Method -> reliability bins summed over the successful folds of ``protocol``."""
-    out = {}
-    if "reliability" not in result.folds:
-        return out
-    sel = result.folds[(result.folds["protocol"] == protocol) & (result.folds["error"] == "")]
-    for m in result.methods:
-        bins = [np.asarray(b, dtype=float) for b in sel.loc[sel["method"] == m, "reliability"]
-                if isinstance(b, (list, np.ndarray))]
-        if bins:
-            out[m] = np.sum(bins, axis=0)
-    return out
-
-
-#: Reliability bins with fewer pooled rows are counted (ECE, count panel) but not drawn.
-RELIABILITY_MIN_ROWS = 10
-
-
-def plot_reliability(result, protocol, path):
-    """Reliability diagrams of every method with probabilities, test rows of all folds pooled.
-
-    Left: methods that classify each frame on its own (frame classifiers and
-    the ``*_per_frame`` versions); right: methods that filter over the test
-    sequence. Drawn by :class:`skautomata.plotting.ReliabilityDisplay` from
-    the per-fold bin sums kept by the runner (:func:`reliability_bins`), so
-    the pooled bins are exact without storing the probabilities.
-
-    Parameters
-    ----------
-    result : BenchmarkResult
-        With the ``reliability`` column of :attr:`BenchmarkResult.folds`.
-    protocol : str
-        Which protocol's folds to pool.
-    path : str or Path
-        The PNG written.
-    """
-    from skautomata.plotting import ReliabilityDisplay
-
-    plt = _plt()
-    pooled = _pooled_bins(result, protocol)
-    groups = (("per frame", [m for m in pooled if not _filters_over_time(m)]),
-              ("over time (filtering the test sequence)",
-               [m for m in pooled if _filters_over_time(m)]))
-    groups = [(t, ms) for t, ms in groups if ms] or [("no probabilities", [])]
-    n_legend = max(len(ms) for _, ms in groups)
-    fig, axes = plt.subplots(2, len(groups),
-                             figsize=(5.6 * len(groups), 6.6 + 0.22 * ((n_legend + 1) // 2)),
-                             sharex=True, squeeze=False, gridspec_kw={"height_ratios": [3, 1]})
-    for k, (title, names) in enumerate(groups):
-        ax, cax = axes[0, k], axes[1, k]
-        if names:
-            stats = [pooled_reliability(pooled[m]) for m in names]
-            acc, conf = [], []
-            for a, c, n, _ in stats:  # a bin of a handful of rows is noise: not drawn
-                few = n < RELIABILITY_MIN_ROWS
-                acc.append(np.where(few, np.nan, a))
-                conf.append(np.where(few, np.nan, c))
-            n_bins = pooled[names[0]].shape[1]
-            ReliabilityDisplay(acc, conf, [st[2] for st in stats],
-                               np.linspace(0.0, 1.0, n_bins + 1), names,
-                               [st[3] for st in stats]).plot(ax=ax, count_ax=cax)
-            # the legend under the panels, where it hides no point
-            handles, labels = ax.get_legend_handles_labels()
-            ax.get_legend().remove()
-            cax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.42),
-                       ncol=2, fontsize=7, frameon=False)
-        ax.set_title(f"{title}", fontsize=10)
-    fig.suptitle(f"Reliability ({protocol} protocol): test rows of all folds pooled; below "
-                 f"the diagonal = over-confident; bins of fewer than {RELIABILITY_MIN_ROWS} rows "
-                 "not drawn (ECE counts them)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def temporal_table(result):
     """What filtering over time adds: each model per frame against over time.
 
-    Pairs come from :func:`temporal_pairs`: a sequence model against its
-    ``*_per_frame`` version (every test row its own sequence), a frame
-    classifier against its ``*_over_time`` version (the automaton's observer
-    over its posteriors). Both members of a pair are scored on the same
+    Pairs come from :func:`temporal_pairs` (``MethodInfo.pair_of``): a
+    sequence model against its per-frame version (every test row its own
+    sequence), a frame classifier against its over-time version (the
+    automaton's observer over its posteriors). Both members of a pair are scored on the same
     folds, so the difference is paired.
 
     Parameters
@@ -306,7 +69,7 @@ def temporal_table(result):
     """
     rows = []
     ok = result.folds[result.folds["error"] == ""]
-    pairs = temporal_pairs(result.methods)
+    pairs = temporal_pairs(result.methods.values())
     for protocol, df in ok.groupby("protocol", sort=False):
         acc = df.pivot_table(index=["repeat", "fold"], columns="method", values="accuracy")
         ll = df.groupby("method")["log_loss"].mean()
@@ -336,33 +99,14 @@ def temporal_table(result):
                                        "errors_removed", "ll_frame", "ll_time", "p_F"])
 
 
-def _motion_text(name, has_input):
-    if not has_input:
-        return "—"
-    if name == "automaton_topology":
-        return "drives the transitions"
-    base = _base_name(name)
-    if base.startswith("svm_") or base in ("adaboost", "hgb"):
-        return "feature column"
-    return "not read"
+_NAN_TEXT = {"imputed": "median + missing indicator", "own level": "own level",
+             "native": "native", "estimator": "as the estimator does"}
 
 
-def _base_name(name):
-    for suffix in (OVER_TIME_SUFFIX, PER_FRAME_SUFFIX):
-        if name.endswith(suffix):
-            return name[:-len(suffix)]
-    return name
-
-
-def _missing_text(name, methods):
-    base = _base_name(name)
-    if "missing indicator" in methods.get(base, methods.get(name, "")):
-        return "median + missing indicator"
-    if base.startswith("automaton"):
-        return "own level"
-    if base == "hgb":
-        return "native"
-    return "as the estimator does"
+def _motion_text(info):
+    if not info.uses_input:
+        return "not read"
+    return "drives the transitions" if info.input_drives_transitions else "feature column"
 
 
 def inputs_table(result):
@@ -378,14 +122,14 @@ def inputs_table(result):
         A Markdown table.
     """
     has_input = bool(result.meta.get("input_levels"))
-    has_nan = any("missing indicator" in d for d in result.methods.values())
+    has_nan = bool(result.meta.get("has_nan"))
     lines = ["| method | missing values (NaN) | motion input | test rows classified |",
              "|---|---|---|---|"]
-    for m in result.methods:
-        ctx = ("over the test sequence (causal filter)" if _filters_over_time(m)
+    for m, info in result.methods.items():
+        ctx = ("over the test sequence (causal filter)" if info.over_time
                else "each row on its own")
-        nan = _missing_text(m, result.methods) if has_nan else "—"
-        lines.append(f"| {m} | {nan} | {_motion_text(m, has_input)} | {ctx} |")
+        nan = _NAN_TEXT[info.nan_handling] if has_nan else "—"
+        lines.append(f"| {m} | {nan} | {_motion_text(info) if has_input else '—'} | {ctx} |")
     return lines
 
 
@@ -422,18 +166,9 @@ def scaling_slopes(scaling):
     return pd.DataFrame(rows)
 
 
-def _zone_confusion(result, protocol, method, a, b):
-    """Share of actual ``a`` predicted ``b`` plus actual ``b`` predicted ``a``, halved."""
-    labels = [str(c) for c in result.labels]
-    cm = result.mean_confusion(protocol, method)
-    i, j = labels.index(a), labels.index(b)
-    return 0.5 * (cm[j, i] + cm[i, j])
-
-
-def _temporal_findings(result, temporal):
+def _temporal_findings(temporal):
     """Claims read off the per-frame / over-time table."""
     out = []
-    summ = result.summary()
     for p, t in temporal.groupby("protocol", sort=False):
         for _, r in t.iterrows():
             p_text = f"; 5x2cv F p = {r['p_F']:.3g}" if np.isfinite(r["p_F"]) else ""
@@ -448,34 +183,10 @@ def _temporal_findings(result, temporal):
                        f"{r['acc_time_mean']:.3f} over time: temporal filtering {verb} "
                        f"{abs(r['gain_mean']):.3f} ± {r['gain_std']:.3f} of accuracy"
                        f"{removed}{p_text}.")
-        s = summ.loc[p]
-        frame = [m for m in s.index if not _filters_over_time(m)]
-        timed = [m for m in s.index if _filters_over_time(m)]
-        if "automaton_per_frame" in frame and len(frame) > 1:
-            acc = s.loc[frame, "accuracy_mean"].sort_values(ascending=False)
-            rank = list(acc.index).index("automaton_per_frame") + 1
-            out.append(f"- [{p}] compared frame by frame (no method sees the test sequence), "
-                       f"the automaton (automaton_per_frame {acc['automaton_per_frame']:.3f}) "
-                       f"ranks {rank} of {len(acc)}; best {acc.index[0]} {acc.iloc[0]:.3f}.")
-        if "automaton" in timed and len(timed) > 1:
-            acc = s.loc[timed, "accuracy_mean"].sort_values(ascending=False)
-            rank = list(acc.index).index("automaton") + 1
-            out.append(f"- [{p}] compared over time (every method filters the test sequence), "
-                       f"the automaton ({acc['automaton']:.3f}) ranks {rank} of {len(acc)}; "
-                       f"best {acc.index[0]} {acc.iloc[0]:.3f}.")
-        svms = [m for m in s.index if m.startswith("svm_") and not m.endswith(OVER_TIME_SUFFIX)]
-        if {"automaton", "automaton_per_frame"} <= set(s.index) and svms:
-            best = s.loc[svms, "accuracy_mean"].idxmax()
-            a, pf, b = (s.loc["automaton", "accuracy_mean"],
-                        s.loc["automaton_per_frame", "accuracy_mean"],
-                        s.loc[best, "accuracy_mean"])
-            out.append(f"- [{p}] the automaton's lead over the best SVM ({best}), {a - b:+.3f}, "
-                       f"splits into {pf - b:+.3f} frame by frame (quantisation + counting "
-                       f"against the SVM) and {a - pf:+.3f} from filtering over time.")
     return out
 
 
-def _calibration_findings(result, summ, temporal):
+def _calibration_findings(summ, temporal):
     """Claims read off the log-loss / ECE columns of the protocol tables."""
     out = []
     for p in dict.fromkeys(summ.index.get_level_values(0)):
@@ -486,22 +197,10 @@ def _calibration_findings(result, summ, temporal):
             continue
         ll = s["log_loss_mean"].sort_values()
         ece = s["ece_mean"].sort_values()
-        text = (f"- [{p}] calibration: lowest log-loss {ll.index[0]} {ll.iloc[0]:.3f}, highest "
-                f"{ll.index[-1]} {ll.iloc[-1]:.3f}; lowest ECE {ece.index[0]} "
-                f"{ece.iloc[0]:.3f}, highest {ece.index[-1]} {ece.iloc[-1]:.3f}")
-        if "automaton" in s.index:
-            rank = list(ll.index).index("automaton") + 1
-            text += (f"; the automaton ranks {rank} of {len(ll)} by log-loss "
-                     f"({s.loc['automaton', 'log_loss_mean']:.3f}, ECE "
-                     f"{s.loc['automaton', 'ece_mean']:.3f})")
-        out.append(text + (f"; no probabilities: {', '.join(missing)}" if missing else "") + ".")
-        svms = [m for m in s.index if m.startswith("svm_") and not m.endswith(OVER_TIME_SUFFIX)]
-        if svms:
-            out.append(f"- [{p}] the SVMs, sigmoid-calibrated inside the training fold: "
-                       f"log-loss {s.loc[svms, 'log_loss_mean'].min():.3f} to "
-                       f"{s.loc[svms, 'log_loss_mean'].max():.3f}, ECE "
-                       f"{s.loc[svms, 'ece_mean'].min():.3f} to "
-                       f"{s.loc[svms, 'ece_mean'].max():.3f}.")
+        out.append(f"- [{p}] calibration: lowest log-loss {ll.index[0]} {ll.iloc[0]:.3f}, "
+                   f"highest {ll.index[-1]} {ll.iloc[-1]:.3f}; lowest ECE {ece.index[0]} "
+                   f"{ece.iloc[0]:.3f}, highest {ece.index[-1]} {ece.iloc[-1]:.3f}"
+                   + (f"; no probabilities: {', '.join(missing)}" if missing else "") + ".")
         t = temporal[temporal["protocol"] == p] if len(temporal) else temporal
         t = t[np.isfinite(t["ll_frame"]) & np.isfinite(t["ll_time"])] if len(t) else t
         if len(t):
@@ -516,111 +215,35 @@ def _calibration_findings(result, summ, temporal):
     return out
 
 
-def _method_findings(result, p, s, svms):
-    """Findings of the paper that do not involve the automaton (its methods only)."""
-    out = []
-    present = [m for m in svms if m in s.index]
-    if present:
-        best = s.loc[present, "accuracy_mean"].idxmax()
-        verdict = "reproduced" if best in ("svm_poly3", "svm_rbf") else "NOT reproduced"
-        out.append(f"- [{p}] polynomial and RBF kernels are the best SVMs: best is {best} "
-                   f"({s.loc[best, 'accuracy_mean']:.3f}) — **{verdict}**.")
-    if "ghmm" in s.index and len(s) > 1:
-        worst = s["accuracy_mean"].idxmin()
-        verdict = "reproduced" if worst == "ghmm" else "NOT reproduced"
-        out.append(f"- [{p}] the GHMM has the worst accuracy: worst is {worst} "
-                   f"({s.loc[worst, 'accuracy_mean']:.3f}; GHMM "
-                   f"{_fmt(s.loc['ghmm', 'accuracy_mean'], s.loc['ghmm', 'accuracy_std'])}) — "
-                   f"**{verdict}**.")
-    if "adaboost" in s.index and len(s) > 1:
-        rank = int((s["fit_time_mean"] < s.loc["adaboost", "fit_time_mean"]).sum()) + 1
-        out.append(f"- [{p}] AdaBoost trains remarkably fast: rank {rank} of {len(s)} by fit "
-                   f"time ({_fmt_time(s.loc['adaboost', 'fit_time_mean'])}) — "
-                   f"**{'reproduced' if rank <= 2 else 'NOT reproduced'}** (criterion: top 2).")
-    labels = [str(c) for c in result.labels]
-    if "1" in labels and "4" in labels and len(labels) == 4:
-        conf = {m: _zone_confusion(result, p, m, "1", "4") for m in s.index}
-        best = min(conf, key=conf.get)
-        text = ", ".join(f"{m} {v:.3f}" for m, v in conf.items())
-        verdict = ("reproduced" if best == "ghmm" else "NOT reproduced"
-                   if "ghmm" in conf else "not checkable (no GHMM)")
-        out.append(f"- [{p}] only the GHMM separates open field (1) from sparse trees (4): "
-                   f"mean 1<->4 confusion {text}; least confused {best} — **{verdict}**.")
-    return out
-
-
-def _paper_findings(result, summ, reference="automaton"):
-    """The paper's qualitative findings, checked among the paper's methods."""
-    out = []
-    svms = [m for m in result.methods if m.startswith("svm_") and m in PAPER_METHODS]
-    for p in dict.fromkeys(summ.index.get_level_values(0)):
-        s = summ.loc[p]
-        s = s.loc[[m for m in s.index if m in PAPER_METHODS]]
-        if not len(s):
-            continue
-        out += _method_findings(result, p, s, svms)
-        if reference not in s.index:
-            out.append(f"- [{p}] automaton not run: findings about it cannot be checked.")
-            continue
-        a = s.loc[reference]
-        if svms and any(m in s.index for m in svms):
-            best = s.loc[[m for m in svms if m in s.index], "accuracy_mean"]
-            gap = best.max() - a["accuracy_mean"]
-            verdict = ("reproduced" if abs(gap) <= 0.03 else
-                       "NOT reproduced: the automaton is clearly better" if gap < 0 else
-                       "NOT reproduced")
-            out.append(f"- [{p}] automaton accuracy close to the best SVM ({best.idxmax()}): "
-                       f"{a['accuracy_mean']:.3f} vs {best.max():.3f} (best SVM minus automaton "
-                       f"{gap:+.3f}) — **{verdict}** (criterion: within 0.03; a sequence model "
-                       "against frame classifiers: see the per-frame table for the split).")
-            slowest = s["fit_time_mean"].idxmax()
-            verdict = "reproduced" if slowest in svms else "NOT reproduced"
-            out.append(f"- [{p}] SVM training the slowest: slowest fit is {slowest} "
-                       f"({_fmt_time(s.loc[slowest, 'fit_time_mean'])}; automaton "
-                       f"{_fmt_time(a['fit_time_mean'])}; SVM times include tuning and "
-                       "calibration) — **" + verdict + "**.")
-        if "ghmm" in s.index:
-            g = s.loc["ghmm"]
-            verdict = ("reproduced" if g["predict_time_mean"] > a["predict_time_mean"]
-                       else "NOT reproduced")
-            out.append(f"- [{p}] GHMM classification slower than the automaton: "
-                       f"{_fmt_time(g['predict_time_mean'])} vs "
-                       f"{_fmt_time(a['predict_time_mean'])} per fold — **{verdict}**.")
-        if np.isfinite(a["log_loss_mean"]):
-            out.append(f"- [{p}] the automaton gives a confidence: log-loss "
-                       f"{a['log_loss_mean']:.3f}, expected calibration error "
-                       f"{a['ece_mean']:.3f}, Brier {a['brier_mean']:.3f} — **reproduced** "
-                       "(how it compares: see the calibration findings).")
+def _orchard_findings(result, summ):
+    """The paper's findings about the orchard (:func:`skautomata.orchard.paper_findings`)."""
+    protocols = list(dict.fromkeys(summ.index.get_level_values(0)))
+    confusions = {p: {m: result.mean_confusion(p, m) for m in summ.loc[p].index}
+                  for p in protocols}
+    slopes = None
     if result.scaling is not None and len(result.scaling):
-        sl = scaling_slopes(result.scaling).set_index("method")
-        sl = sl.loc[[m for m in sl.index if m in PAPER_METHODS]]
-        svm_sl = sl.loc[[m for m in sl.index if m.startswith("svm_")], "fit_slope"]
-        rest = sl.loc[[m for m in sl.index if not m.startswith("svm_")], "fit_slope"]
-        if len(svm_sl) and len(rest) and svm_sl.notna().any() and rest.notna().any():
-            verdict = ("reproduced" if np.nanmax(svm_sl) > np.nanmax(rest) else "NOT reproduced")
-            out.append(f"- SVM training scaling the worst: steepest SVM log-log slope "
-                       f"{np.nanmax(svm_sl):.2f} ({svm_sl.idxmax()}) vs steepest other "
-                       f"{np.nanmax(rest):.2f} ({rest.idxmax()}) — **{verdict}**.")
-    return out
+        slopes = scaling_slopes(result.scaling)
+    return paper_findings(summ, confusions, result.labels,
+                          {m: info.over_time for m, info in result.methods.items()}, slopes)
 
 
 def _quick_caveat(meta):
     if not meta.get("quick"):
         return []
-    return [f"> **Quick mode**: every claim below rests on about {meta.get('n_samples')} rows "
+    return [(f"> **Quick mode**: every claim below rests on about {meta.get('n_samples')} rows "
             "(a decimated table), small SVM grids and short boosting; differences of a few "
             "points are within the noise. Decimation keeps every k-th row, so consecutive "
             "rows are k steps apart and filtering over time has less to work with than on "
-            "the whole table. Run without `--quick` before drawing conclusions.",
+            "the whole table. Run without `--quick` before drawing conclusions."),
             ""]
 
 
-def _findings(result, summ, reference="automaton"):
+def _findings(result, summ):
     """Every claim of the findings section, each read off a table of the same run.
 
-    Three groups: what temporal filtering contributes (the per-frame /
-    over-time table), calibration (the log-loss and ECE columns) and the
-    paper's findings (among the paper's methods).
+    What temporal filtering contributes (the per-frame / over-time table),
+    calibration (the log-loss and ECE columns) and, on the orchard, the
+    paper's findings.
 
     Returns
     -------
@@ -629,16 +252,18 @@ def _findings(result, summ, reference="automaton"):
     """
     temporal = temporal_table(result)
     out = _quick_caveat(result.meta)
-    tf = _temporal_findings(result, temporal)
-    if tf:
-        out += ["### Per frame against over time", ""] + tf + [""]
-    cf = _calibration_findings(result, summ, temporal)
-    if cf:
-        out += ["### Calibration", ""] + cf + [""]
-    pf = _paper_findings(result, summ, reference)
-    if pf:
-        out += ["### The paper's findings", ""] + pf
+    for title, lines in (("Per frame against over time", _temporal_findings(temporal)),
+                         ("Calibration", _calibration_findings(summ, temporal))):
+        if lines:
+            out += [f"### {title}", ""] + lines + [""]
+    if result.meta.get("orchard"):
+        pf = _orchard_findings(result, summ)
+        if pf:
+            out += ["### The paper's findings", ""] + pf
     return out
+
+
+_SVM_TUNING = {True: "exhaustive grid search", False: "successive halving"}
 
 
 def markdown_summary(result):
@@ -668,28 +293,32 @@ def markdown_summary(result):
               f"{meta.get('n_sequences')} sequence(s), classes {', '.join(meta.get('classes', []))}"
               + (f", input levels {', '.join(meta['input_levels'])}" if meta.get("input_levels")
                  else "") + ".",
-              f"Seed {meta.get('random_state')}, {meta.get('n_repeats')} repetitions x 2 folds"
+              (f"Seed {meta.get('random_state')}, {meta.get('n_repeats')} repetitions x 2 folds"
               f"{' (quick mode)' if meta.get('quick') else ''}; n_jobs={meta.get('n_jobs')}"
               f"{', Dask scheduler ' + meta['scheduler'] if meta.get('scheduler') else ''}; "
               f"{meta.get('machine')}, {meta.get('cpu_count')} CPUs, Python {meta.get('python')}, "
-              f"scikit-learn {meta.get('sklearn')}.",
+              f"scikit-learn {meta.get('sklearn')}."),
               f"Report written {time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC "
               f"(cross-validation finished {meta.get('date_utc')} UTC)"
-              + (f"; SVM tuning: {'exhaustive grid search' if meta.get('full') else 'successive halving'}"
-                 if "full" in meta else "") + ".", ""]
+              + (f"; SVM tuning: {_SVM_TUNING[bool(meta['full'])]}" if "full" in meta else "")
+              + ".", ""]
     if (meta.get("n_jobs") or 1) != 1 or meta.get("scheduler"):
-        lines += ["Fold times were measured with tasks running concurrently; compare them "
-                  "with care.", ""]
-    lines += ["## Methods", ""] + [f"- **{m}**: {d}" for m, d in result.methods.items()] + [""]
+        lines += [("Fold times were measured with tasks running concurrently; compare them "
+                  "with care."), ""]
+    lines += ["## Methods", ""] + [f"- **{m}**: {info.description}"
+                                   for m, info in result.methods.items()] + [""]
     left = meta.get("left_out") or {}
     if left.get("methods"):
-        lines += [f"Not run on this data set: {', '.join(left['methods'])} "
-                  f"({left.get('why', 'left out')}).", ""]
+        lines += [(f"Not run on this data set: {', '.join(left['methods'])} "
+                  f"({left.get('why', 'left out')})."), ""]
     lines += ["What each method reads (the same signals for all):", ""] + inputs_table(result)
-    lines += ["", "`*_per_frame`: the same fitted model, every test row its own sequence; "
-              "`*_over_time`: the automaton's observer over that frame classifier's "
-              "posteriors. Each pair isolates what filtering over the test sequence adds.", ""]
     temporal = temporal_table(result)
+    if len(temporal):
+        lines += ["", ("Per-frame versions: the same fitted model, every test row its own "
+                  "sequence; over-time versions: the automaton's observer over that frame "
+                  "classifier's posteriors. Each pair isolates what filtering over the test "
+                  "sequence adds.")]
+    lines.append("")
     for p in dict.fromkeys(summ.index.get_level_values(0)):
         text = PROTOCOL_TEXT.get(p, p)
         if p == "sequence" and meta.get("sequence_protocol_groups"):
@@ -703,17 +332,17 @@ def markdown_summary(result):
                          f"{_fmt(r['ece_mean'], r['ece_std'])} | "
                          f"{_fmt(r['brier_mean'], r['brier_std'])} | "
                          f"{_fmt_time(r['fit_time_mean'])} | {_fmt_time(r['predict_time_mean'])} |")
-        lines += ["", "Accuracy is the correct-classification rate over each test half "
+        lines += ["", ("Accuracy is the correct-classification rate over each test half "
                   "(mean ± std over folds); log-loss, ECE (top-label, 10 bins) and Brier from "
-                  "each method's test probabilities; n/a: the method gives no probabilities.",
+                  "each method's test probabilities; n/a: the method gives no probabilities."),
                   ""]
         t = temporal[temporal["protocol"] == p]
         if len(t):
-            lines += [f"Per frame against over time (`{p}` protocol): the difference is what "
-                      "filtering the test sequence contributes, paired over the same folds.", "",
-                      "| model | per frame | accuracy per frame | over time | accuracy over "
+            lines += [(f"Per frame against over time (`{p}` protocol): the difference is what "
+                      "filtering the test sequence contributes, paired over the same folds."), "",
+                      ("| model | per frame | accuracy per frame | over time | accuracy over "
                       "time | difference | per-frame errors removed | log-loss per frame → "
-                      "over time |", "|---|---|---|---|---|---|---|---|"]
+                      "over time |"), "|---|---|---|---|---|---|---|---|"]
             for _, r in t.iterrows():
                 removed = (f"{100 * r['errors_removed']:.0f} %"
                            if np.isfinite(r["errors_removed"]) else "n/a")
@@ -731,12 +360,13 @@ def markdown_summary(result):
         lines.append("")
     sig = result.significance()
     if len(sig):
-        lines += ["## Significance: automaton vs each method (5x2cv paired t-test)", "",
-                  "Dietterich (1998) t with n_repeats degrees of freedom, and Alpaydin's (1999) "
-                  "combined F; mean diff = automaton minus method accuracy, averaged over "
+        ref = result.reference()
+        lines += [f"## Significance: {ref} vs each method (5x2cv paired t-test)", "",
+                  ("Dietterich (1998) t with n_repeats degrees of freedom, and Alpaydin's (1999) "
+                  f"combined F; mean diff = {ref} minus method accuracy, averaged over "
                   "the ten folds. Dietterich's t uses only the first fold's difference in its "
                   "numerator, so its sign can differ from the mean difference; the F-test uses "
-                  "all ten.", "",
+                  "all ten."), "",
                   "| protocol | method | mean diff | t | p (t) | F | p (F) |",
                   "|---|---|---|---|---|---|---|"]
         for _, r in sig.iterrows():
@@ -745,8 +375,8 @@ def markdown_summary(result):
         lines.append("")
     if result.scaling is not None and len(result.scaling):
         lines += ["## Scaling (Fig. 15)", "",
-                  "Fit on n rows and classify n other rows; features replicated cyclically; "
-                  "run serially.", "", "| method | fit slope | predict slope | largest n |",
+                  ("Fit on n rows and classify n other rows; features replicated cyclically; "
+                  "run serially."), "", "| method | fit slope | predict slope | largest n |",
                   "|---|---|---|---|"]
         for _, r in scaling_slopes(result.scaling).iterrows():
             lines.append(f"| {r['method']} | {r['fit_slope']:.2f} | {r['predict_slope']:.2f} | "
@@ -802,8 +432,9 @@ def write_report(result, out_dir):
     >>> res = run_benchmark(X, y, methods=["adaboost"], n_repeats=2, protocol="paper",
     ...                     verbose=False)
     >>> paths = write_report(res, tempfile.mkdtemp())
-    >>> sorted(paths)
-    ['accuracy.png', 'confusion_paper.png', 'reliability_paper.png', 'results.csv', 'results.json', 'summary.md', 'timings.png']
+    >>> sorted(paths)  # doctest: +NORMALIZE_WHITESPACE
+    ['accuracy.png', 'confusion_paper.png', 'reliability_paper.png', 'results.csv',
+     'results.json', 'summary.md', 'timings.png']
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -817,19 +448,16 @@ def write_report(result, out_dir):
     paths["results.csv"] = out / "results.csv"
     folds.to_csv(paths["results.csv"], index=False)
     summ = result.summary().reset_index()
-    doc = {"meta": result.meta, "labels": [str(c) for c in result.labels],
-           "methods": result.methods, "summary": summ.to_dict(orient="records"),
+    doc = {**result.to_dict(), "summary": summ.to_dict(orient="records"),
            "significance": result.significance().to_dict(orient="records"),
            "mean_confusion": {p: {m: result.mean_confusion(p, m).tolist()
                                   for m in summ.loc[summ["protocol"] == p, "method"]}
                               for p in summ["protocol"].unique()},
            "confusion_orientation": "rows predicted, columns actual, columns sum to 1",
-           "per_frame_vs_over_time": temporal_table(result).to_dict(orient="records"),
-           "folds": result.folds.to_dict(orient="records")}
+           "per_frame_vs_over_time": temporal_table(result).to_dict(orient="records")}
     if result.scaling is not None:
         paths["scaling.csv"] = out / "scaling.csv"
         result.scaling.to_csv(paths["scaling.csv"], index=False)
-        doc["scaling"] = result.scaling.to_dict(orient="records")
     paths["results.json"] = out / "results.json"
     paths["results.json"].write_text(json.dumps(_clean(doc), indent=1, default=_jsonable))
     if len(summ):

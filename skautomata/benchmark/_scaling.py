@@ -5,6 +5,7 @@ Runs serially in the calling process (parallel runs would distort times).
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 
@@ -14,8 +15,8 @@ import sklearn
 from sklearn.base import clone
 from threadpoolctl import threadpool_limits
 
-from ._methods import Method
-from ._runner import _warm_up
+from ._fold import warm_up
+from ._method import Method
 
 
 def replicate_features(X, n_features):
@@ -246,7 +247,9 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     >>> df = run_scaling(make_methods(["adaboost"]), X, y, feature_counts=(2, 4),
     ...                  sample_sizes=(200, 400), verbose=False)
     >>> df[["study", "n_features", "n_samples", "status"]].values.tolist()
-    [['features', 2, 200, 'ok'], ['features', 4, 200, 'ok'], ['samples', 2, 200, 'ok'], ['samples', 2, 400, 'ok']]
+    ... # doctest: +NORMALIZE_WHITESPACE
+    [['features', 2, 200, 'ok'], ['features', 4, 200, 'ok'], ['samples', 2, 200, 'ok'],
+     ['samples', 2, 400, 'ok']]
     """
     X = np.asarray(X, dtype=float)
     y = np.asarray(y)
@@ -262,11 +265,14 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         if verbose:
             print(msg, file=sys.stderr, flush=True)
 
-    def budget_check(pred, study):
+    over_measurement = set()  # (study, method) predicted or measured over time_budget
+
+    def budget_check(m, pred, study):
         """Why a measurement predicted to take ``pred`` seconds is skipped, or ''."""
         if pred is None:
             return ""
         if pred > time_budget:
+            over_measurement.add((study, m.name))
             return f"skipped: predicted {pred:.1f}s > budget {time_budget:g}s per measurement"
         if total_budget is not None:
             # the features study may use a third of the study's time, the samples the rest
@@ -282,19 +288,21 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         row = {"study": study, "method": m.name, "n_features": int(k), "n_samples": int(size),
                "fit_time": np.nan, "predict_time": np.nan,
                "predicted_time": np.nan if pred is None else float(pred)}
-        why = why or budget_check(pred, study)
+        why = why or budget_check(m, pred, study)
         if why:
             row["status"] = why
         else:
             try:
                 mk = m
-                if study == "features" and "build" in m.extra:
+                if study == "features" and m.build is not None:
                     with sklearn.config_context(enable_metadata_routing=True):
-                        mk = Method(m.name, m.extra["build"](int(k)), m.sequence, m.uses_input)
+                        mk = dataclasses.replace(m, estimator=m.build(int(k)))
                 ft, pt = _time_one(mk, Xs, ys, ss, is_, size)
                 row.update(fit_time=ft, predict_time=pt,
                            status="ok" if ft + pt <= time_budget else "over budget")
-            except Exception as exc:  # e.g. a class missing from a small sample: go on
+                if ft + pt > time_budget:
+                    over_measurement.add((study, m.name))
+            except Exception as exc:  # noqa: BLE001 - e.g. a class missing from a small sample
                 row["status"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
         rows.append(row)
         done = len(rows)
@@ -315,7 +323,7 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     Xb, yb, sb, ib = tile_rows(X, y, seq, inp, 2 * base, block=block,
                                random_state=random_state)
     for m in methods:
-        _warm_up(m, Xb if not m.uses_input else np.column_stack([Xb, ib]), yb, sb,
+        warm_up(m, Xb if not m.uses_input else np.column_stack([Xb, ib]), yb, sb,
                  np.arange(base))
     t_start = time.perf_counter()  # the budget counts measurements, not the compiling warm-up
     feat_known = {m.name: [] for m in methods}   # (n_features, seconds) at base rows
@@ -350,8 +358,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
             row = measure(m, "samples", X.shape[1], size, Xs, ys, ss, is_, pred, why)
             if total(row) is not None:
                 samp_known[m.name].append((size, total(row)))
-            if row["status"] == "over budget" or "per measurement" in row["status"]:
-                stopped.add(m.name)  # the study's own time, once spent, stops every method
+            if ("samples", m.name) in over_measurement:  # larger sizes are not tried
+                stopped.add(m.name)
     order = {m.name: i for i, m in enumerate(methods)}
     df = pd.DataFrame(rows, columns=["study", "method", "n_features", "n_samples", "fit_time",
                                      "predict_time", "predicted_time", "status"])

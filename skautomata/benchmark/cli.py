@@ -15,18 +15,26 @@ On your own table (one row per time step, rows in time order per sequence)::
 from __future__ import annotations
 
 import argparse
-import inspect
+import dataclasses
 import os
 import re
 import shlex
+import shutil
 import sys
 import tempfile
 import time
 import warnings
 from pathlib import Path
 
-from ._data import (BenchmarkData, UserDataError, check_table, decimate, load_default_table,
-                    ordinal, read_csv_table)
+from ._data import (
+    BenchmarkData,
+    UserDataError,
+    check_table,
+    decimate,
+    load_default_table,
+    ordinal,
+    read_csv_table,
+)
 from ._methods import DEFAULT_METHODS
 
 #: Column roles of the built-in orchard table, tried in order.
@@ -35,8 +43,9 @@ _DEFAULT_ROLES = {"target": ("zone", "state", "target"),
                   "input": ("motion", "moving", "input", "u")}
 
 
-#: Finished tasks of a run in progress, in the report folder (removed once the report is written).
-CHECKPOINT_NAME = "partial-results.jsonl"
+#: Folder of the finished tasks of a run in progress (a :class:`joblib.Memory`), in the
+#: report folder; removed once the report is written.
+CHECKPOINT_NAME = "partial-results"
 
 #: List of the files a run wrote into the report folder, so that the next run removes them.
 MANIFEST_NAME = ".skautomata-report"
@@ -195,7 +204,7 @@ def build_parser():
     r.add_argument("--out", default="benchmark-report", metavar="DIR",
                    help="report folder (default: %(default)s), checked before any work; the "
                         "files of an earlier report there are removed first; finished tasks "
-                        f"are kept in {CHECKPOINT_NAME} files as they come, so that a rerun "
+                        f"are kept in {CHECKPOINT_NAME} folders as they come, so that a rerun "
                         "with the same settings resumes an interrupted run")
     r.add_argument("--quiet", action="store_true",
                    help="no progress bar or lines (warnings and the final table still shown)")
@@ -223,8 +232,9 @@ def _default_data(args):
     sequence = pick("sequence", args.sequence)
     inp = pick("input", args.input)
     columns = args.columns or ([c for c in signals if c not in args.drop] or None)
-    return check_table(frame, target=target, sequence=sequence, input=inp,
+    data = check_table(frame, target=target, sequence=sequence, input=inp,
                        columns=columns, drop=args.drop, name="built-in orchard table")
+    return dataclasses.replace(data, orchard=True)
 
 
 def _still_value(args, data):
@@ -258,21 +268,13 @@ def _still_level(data, still_value):
     return int(where[0]) if where.size else -1
 
 
-def _accepts(func, name):
-    """Whether ``func`` takes a keyword ``name`` (so that ``--full`` never breaks a call)."""
-    try:
-        return name in inspect.signature(func).parameters
-    except (TypeError, ValueError):  # pragma: no cover
-        return False
-
-
 def clear_report(out):
     """Remove the files an earlier run of this tool wrote into ``out`` (not checkpoints).
 
     The files listed in the folder's manifest (:data:`MANIFEST_NAME`) and, for
     reports without one, the fixed names that :func:`write_report` writes, in
     ``out`` and its data-set sub-folders. Other files are left alone, and so
-    are the ``partial-results.jsonl`` checkpoints: resuming is the one
+    are the ``partial-results`` folders of finished tasks: resuming is the one
     legitimate reuse of a report folder.
 
     Parameters
@@ -471,12 +473,10 @@ def _method_names(args, data, still_level, full, names=None):
 
     from ._methods import make_methods
 
-    kwargs = dict(classes=np.unique(data.y), n_signals=data.X.shape[1],
-                  n_inputs=0 if data.input_values is None else len(np.unique(data.input_values)),
-                  still_level=still_level, has_nan=bool(np.isnan(data.X).any()),
-                  quick=args.quick, random_state=args.seed)
-    if _accepts(make_methods, "full"):
-        kwargs["full"] = full
+    kwargs = {"classes": np.unique(data.y), "n_signals": data.X.shape[1],
+                  "n_inputs": 0 if data.input_values is None else len(np.unique(data.input_values)),
+                  "still_level": still_level, "has_nan": bool(np.isnan(data.X).any()),
+                  "quick": args.quick, "random_state": args.seed, "full": full}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         methods = make_methods(args.methods if args.methods is not None else names, **kwargs)
@@ -556,8 +556,8 @@ def _run(args):
     (out / MANIFEST_NAME).write_text(
         "\n".join(sorted(str(p.relative_to(out)) for p in written)) + "\n")
     for folder, *_ in plans:  # everything is in results.json now
-        (out if folder is None else out / folder).joinpath(CHECKPOINT_NAME).unlink(
-            missing_ok=True)
+        shutil.rmtree((out if folder is None else out / folder) / CHECKPOINT_NAME,
+                      ignore_errors=True)
     elapsed = time.perf_counter() - t_wall
     first = index if index is not None else paths[None]["summary.md"]
     print(_final_table(plans, results, elapsed, first))
@@ -604,18 +604,15 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
             built = {m.name for m in methods}
             specs = [m for m in (args.methods or DEFAULT_METHODS)
                      if m not in DEFAULT_METHODS or m in built]
-        kwargs = dict(input_values=data.input_values, methods=specs,
-                      protocol=protocol, n_repeats=args.repeats, quick=args.quick,
-                      random_state=args.seed, n_jobs=args.n_jobs, scheduler=args.scheduler,
-                      verbose=console.lines, still_level=still_level, data_name=data.name,
-                      checkpoint=where / CHECKPOINT_NAME)
-        if _accepts(run_benchmark, "full"):
-            kwargs["full"] = args.full
-        if _accepts(run_benchmark, "progress"):
-            kwargs["progress"] = bar
+        kwargs = {"input_values": data.input_values, "methods": specs,
+                      "protocol": protocol, "n_repeats": args.repeats, "quick": args.quick,
+                      "random_state": args.seed, "n_jobs": args.n_jobs, "scheduler": args.scheduler,
+                      "verbose": console.lines, "still_level": still_level, "data_name": data.name,
+                      "memory": where / CHECKPOINT_NAME, "full": args.full, "progress": bar,
+                      "orchard": data.orchard}
         try:
             result = run_benchmark(data.X, data.y, data.sequence_ids, **kwargs)
-        except ValueError as exc:  # unknown method names, a checkpoint of other settings, ...
+        except ValueError as exc:  # unknown method names, ...
             raise UserDataError(str(exc).splitlines()[0]) from None
         except ImportError as exc:  # --scheduler without the optional extra
             raise UserDataError(str(exc).splitlines()[0]) from None
@@ -700,12 +697,12 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     import joblib
 
     lines = ["# skautomata benchmark", "",
-             f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+             (f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{mode} run, {elapsed / 60:.1f} min wall time on {joblib.cpu_count()} CPUs "
              f"(n_jobs={args.n_jobs}; load average {load_start:.1f} at the start, "
-             f"{load_end:.1f} at the end).", "",
-             "One folder per data set, each with its own `summary.md` (tables, significance "
-             "tests, findings), figures and raw results:", ""]
+             f"{load_end:.1f} at the end)."), "",
+             ("One folder per data set, each with its own `summary.md` (tables, significance "
+             "tests, findings), figures and raw results:"), ""]
     for (folder, data, protocol, *_), res in zip(plans, results):
         left = res.meta.get("left_out") or {}
         lines.append(f"* [{folder}]({folder}/summary.md): {data.name}; protocol "
@@ -714,8 +711,8 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     for note in notes:
         lines.append(f"* {note}")
     if mode == "quick":
-        lines += ["", "Quick run: every table decimated to about 500 rows and small grids; "
-                      "the verdicts in the folders rest on these few rows."]
+        lines += ["", ("Quick run: every table decimated to about 500 rows and small grids; "
+                      "the verdicts in the folders rest on these few rows.")]
     elif mode == "default":
         lines += ["", "Default run: every table cut to a fixed number of rows by keeping every "
                       "k-th row (named above; the orchard keeps the paper's 2,281 frames), SVMs "
@@ -727,8 +724,8 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     for (folder, data, protocol, *_), res in zip(plans, results):
         summ = res.summary()
         protos = list(dict.fromkeys(summ.index.get_level_values(0))) if len(summ) else []
-        lines += ["", f"## {folder}", "", f"{data.name}. Accuracy, mean ± std over the folds "
-                  f"([details]({folder}/summary.md)):", ""]
+        lines += ["", f"## {folder}", "", (f"{data.name}. Accuracy, mean ± std over the folds "
+                  f"([details]({folder}/summary.md)):"), ""]
         lines.append("| method | " + " | ".join(f"{p} protocol" for p in protos) + " |")
         lines.append("|---|" + "---|" * len(protos))
         for m in res.methods:

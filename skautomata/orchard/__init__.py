@@ -9,3 +9,4 @@
 from ._pipeline import make_orchard_pipeline, orchard_transition_mask
 
 __all__ = ["make_orchard_pipeline", "orchard_transition_mask"]
+from ._study import PAPER_METHODS, paper_findings  # noqa: F401 (the paper's study)

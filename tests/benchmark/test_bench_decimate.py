@@ -1,4 +1,4 @@
-"""Quick runs decimate the table; the input's "still" value decides the interval rule (issue 9)."""
+"""Quick runs decimate the table; the input's "still" value decides the interval rule."""
 
 import numpy as np
 import pandas as pd

@@ -1,4 +1,4 @@
-"""Issue 10: fair inputs, per frame against over time, probabilities for every method."""
+"""Fair inputs, per frame against over time, probabilities for every method."""
 
 import numpy as np
 import pytest
@@ -9,8 +9,8 @@ from sklearn.experimental import enable_halving_search_cv  # noqa: F401
 from sklearn.impute import SimpleImputer
 from sklearn.model_selection import GridSearchCV, HalvingGridSearchCV
 
-from skautomata.benchmark import (DEFAULT_METHODS, CalibratedSearchClassifier,
-                                  PerFrameClassifier, TunedOnceClassifier,
+from skautomata.benchmark import (CalibratedSearchClassifier,
+                                  TunedOnceClassifier,
                                   expected_calibration_error, make_methods, pooled_reliability,
                                   reliability_bins, temporal_pairs)
 from skautomata.benchmark._methods import OVER_TIME_CV
@@ -79,8 +79,8 @@ def test_halving_by_default_exhaustive_when_full(full, search):
     assert other.estimator.search.param_grid == est.search.param_grid
 
 
-def test_default_methods_pair_up():
-    pairs = temporal_pairs(DEFAULT_METHODS)
+def test_default_methods_pair_up(nan_methods):
+    pairs = temporal_pairs(nan_methods.values())
     assert ("automaton", "automaton_per_frame", "automaton") in pairs
     assert ("hgb", "hgb", "hgb_over_time") in pairs
     assert ("svm_rbf", "svm_rbf", "svm_rbf_over_time") in pairs

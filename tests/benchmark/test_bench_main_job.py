@@ -1,4 +1,4 @@
-"""The main job (issue 10): the default run's layout, progress, budget, stale outputs, messages."""
+"""The main job: the default run's layout, progress, budget, stale outputs, messages."""
 
 import re
 
@@ -69,14 +69,17 @@ def test_a_second_run_leaves_no_stale_output_and_keeps_other_files(table, tmp_pa
 def test_clearing_keeps_the_checkpoint_so_that_a_run_resumes(table, tmp_path, capsys):
     out = tmp_path / "r"
     out.mkdir()
-    for name in ("summary.md", "scaling.csv", "accuracy.png", CHECKPOINT_NAME):
+    for name in ("summary.md", "scaling.csv", "accuracy.png"):
         (out / name).write_text("x")
+    (out / CHECKPOINT_NAME).mkdir()
+    (out / CHECKPOINT_NAME / "a-finished-fold").write_text("x")
     (out / "orchard").mkdir()
     (out / "orchard" / "results.json").write_text("{}")
     removed = clear_report(out)
     assert sorted(p.name for p in removed) == ["accuracy.png", "results.json", "scaling.csv",
                                                "summary.md"]
-    assert (out / CHECKPOINT_NAME).exists() and not (out / "orchard").exists()
+    assert (out / CHECKPOINT_NAME / "a-finished-fold").exists()
+    assert not (out / "orchard").exists()
 
 
 def test_interrupted_run_resumes_after_clearing(table, tmp_path, capsys):
@@ -100,7 +103,7 @@ def test_interrupted_run_resumes_after_clearing(table, tmp_path, capsys):
             _run(table, out, "--methods", "adaboost,hgb", "--no-scaling")
     finally:
         _runner._run_one = original
-    assert (out / CHECKPOINT_NAME).is_file() and not (out / "results.csv").exists()
+    assert (out / CHECKPOINT_NAME).is_dir() and not (out / "results.csv").exists()
     capsys.readouterr()
     assert _run(table, out, "--methods", "adaboost,hgb", "--no-scaling") == 0
     assert "resuming: 2 of 8 tasks already finished" in capsys.readouterr().err

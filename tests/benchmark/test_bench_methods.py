@@ -6,11 +6,12 @@ import sklearn
 
 from skautomata.benchmark import make_methods, orchard_transition_mask, run_benchmark
 
-# Fig. 2 of the paper, written out by hand: 1 open field, 2 headland, 3 dense, 4 sparse.
-FIG2_MOVING = np.array([[1, 1, 0, 1],
+# The map's adjacency, written out by hand: 1 open field, 2 headland, 3 dense, 4 sparse;
+# the headland lies between the road and both orchard blocks.
+FIG2_MOVING = np.array([[1, 1, 0, 0],
                         [1, 1, 1, 1],
                         [0, 1, 1, 0],
-                        [1, 1, 0, 1]], dtype=bool)
+                        [0, 1, 0, 1]], dtype=bool)
 
 
 @pytest.mark.parametrize("classes", [[1, 2, 3, 4], [0, 1, 2, 3],

@@ -1,7 +1,6 @@
 """`skautomata benchmark` loses no work: the output folder is checked first, finished tasks are
-kept as they come and a rerun resumes (issue 9)."""
+kept as they come and a rerun resumes."""
 
-import json
 import os
 
 import numpy as np
@@ -75,6 +74,11 @@ def _stable(path):
         ["protocol", "repeat", "fold", "method"]).reset_index(drop=True)
 
 
+def _stored_folds(folder):
+    """The folds kept in a run's store of finished tasks (one output file each)."""
+    return sorted(folder.rglob("output.pkl"))
+
+
 def test_interrupted_run_keeps_finished_tasks_and_resumes(table, tmp_path, monkeypatch, capsys):
     real_run_one = _runner._run_one
     calls = []
@@ -89,15 +93,11 @@ def test_interrupted_run_keeps_finished_tasks_and_resumes(table, tmp_path, monke
     monkeypatch.setattr(_runner, "_run_one", dies_after_five)
     with pytest.raises(KeyboardInterrupt):
         main(_args(table, out))
-    lines = (out / CHECKPOINT_NAME).read_text().splitlines()
-    assert json.loads(lines[0])["settings"]
-    kept = [json.loads(line) for line in lines[1:]]
-    assert len(kept) == 5 and all(row["error"] == "" for row in kept)
+    kept = _stored_folds(out / CHECKPOINT_NAME)
+    assert len(kept) == 5 and not (out / "results.csv").exists()
 
-    # a kill in the middle of a write leaves half a line: it is ignored
-    with open(out / CHECKPOINT_NAME, "a") as fh:
-        fh.write('{"protocol": "paper", "rep')
-
+    # a kill in the middle of a write leaves a broken file: that fold runs again
+    kept[0].write_bytes(kept[0].read_bytes()[:20])
     resumed_calls = []
 
     def counting(*args, **kwargs):
@@ -107,9 +107,9 @@ def test_interrupted_run_keeps_finished_tasks_and_resumes(table, tmp_path, monke
     monkeypatch.setattr(_runner, "_run_one", counting)
     capsys.readouterr()
     assert main(_args(table, out)) == 0
-    assert len(resumed_calls) == N_TASKS - 5
     err = capsys.readouterr().err
     assert f"resuming: 5 of {N_TASKS} tasks already finished" in err
+    assert len(resumed_calls) == N_TASKS - 5 + 1  # the broken one again
     assert not (out / CHECKPOINT_NAME).exists()  # the report holds everything now
 
     # the same as a run that was never interrupted (all but the times)
@@ -119,7 +119,7 @@ def test_interrupted_run_keeps_finished_tasks_and_resumes(table, tmp_path, monke
     pd.testing.assert_frame_equal(_stable(out / "results.csv"), _stable(fresh / "results.csv"))
 
 
-def test_checkpoint_of_other_settings_is_not_mixed_in(table, tmp_path, monkeypatch, capsys):
+def test_tasks_of_other_settings_are_not_mixed_in(table, tmp_path, monkeypatch):
     real_run_one = _runner._run_one
     calls = []
 
@@ -133,7 +133,16 @@ def test_checkpoint_of_other_settings_is_not_mixed_in(table, tmp_path, monkeypat
     monkeypatch.setattr(_runner, "_run_one", dies_after_two)
     with pytest.raises(RuntimeError):
         main(_args(table, out) + ["--quiet"])
-    monkeypatch.setattr(_runner, "_run_one", real_run_one)
-    assert main(_args(table, out) + ["--quiet", "--seed", "7"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "other data or settings" in err[0]
+    assert len(_stored_folds(out / CHECKPOINT_NAME)) == 2
+    rerun = []
+
+    def counting(*args, **kwargs):
+        rerun.append(1)
+        return real_run_one(*args, **kwargs)
+
+    monkeypatch.setattr(_runner, "_run_one", counting)
+    assert main(_args(table, out) + ["--quiet", "--seed", "7"]) == 0
+    assert len(rerun) == N_TASKS  # another seed: nothing stored applies
+    fresh = tmp_path / "fresh"
+    assert main(_args(table, fresh) + ["--quiet", "--seed", "7"]) == 0
+    pd.testing.assert_frame_equal(_stable(out / "results.csv"), _stable(fresh / "results.csv"))

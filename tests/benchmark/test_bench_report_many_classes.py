@@ -1,5 +1,5 @@
 """A report for many classes stays readable and cheap: no per-cell labels above a class count
-(issue 9: 200 classes took minutes and gave a solid black confusion figure)."""
+(200 classes must not take minutes nor give a solid black confusion figure)."""
 
 import numpy as np
 import pandas as pd
@@ -7,9 +7,9 @@ import pytest
 from matplotlib.axes import Axes
 from PIL import Image
 
-from skautomata.benchmark import write_report
-from skautomata.benchmark._report import ANNOTATE_MAX_CLASSES
-from skautomata.benchmark._runner import RESULT_COLUMNS, TIME_COLUMNS, BenchmarkResult
+from skautomata.benchmark import BenchmarkResult, MethodInfo, write_report
+from skautomata.benchmark._figures import ANNOTATE_MAX_CLASSES
+from skautomata.benchmark._result import RESULT_COLUMNS, TIME_COLUMNS
 
 
 def _result(n_classes, methods=("automaton", "svm_rbf")):
@@ -27,7 +27,7 @@ def _result(n_classes, methods=("automaton", "svm_rbf")):
                                      fit_time=0.01, predict_time=0.001, confusion=cm.tolist()))
     folds = pd.DataFrame(rows, columns=RESULT_COLUMNS + TIME_COLUMNS + ["confusion"])
     return BenchmarkResult(folds=folds, labels=list(range(n_classes)),
-                           methods={m: m for m in methods}, meta={})
+                           methods={m: MethodInfo(m) for m in methods}, meta={})
 
 
 @pytest.fixture

@@ -1,11 +1,12 @@
-"""Issue 10: the report of a quick run with every default method."""
+"""The report of a quick run with every default method on part of the orchard."""
 
 import numpy as np
 import pytest
 
 from skautomata.benchmark import (DEFAULT_METHODS, BenchmarkResult, markdown_summary,
                                   run_benchmark, write_report)
-from skautomata.benchmark._report import plot_scaling, plot_timings, temporal_table
+from skautomata.benchmark._figures import plot_scaling, plot_timings
+from skautomata.benchmark._report import temporal_table
 
 pytest.importorskip("skautomata.automaton")
 
@@ -27,7 +28,8 @@ def result():
     keep = np.flatnonzero(np.isin(b.sequence_id, [0, 1, 2, 3]))[::40]
     return run_benchmark(b.data[keep], b.target[keep], b.sequence_id[keep],
                          input_values=b.moving[keep], methods=list(DEFAULT_METHODS),
-                         n_repeats=1, quick=True, verbose=False, data_name="orchard subset")
+                         n_repeats=1, quick=True, verbose=False, data_name="orchard subset",
+                         orchard=True)
 
 
 def test_every_method_has_probabilities(result):
@@ -104,10 +106,10 @@ class _KeepFigures:
 def test_plain_feature_ticks_and_readable_timings(result, tmp_path, monkeypatch):
     import pandas as pd
 
-    import skautomata.benchmark._report as report
+    import skautomata.benchmark._figures as figures
 
     keep = _KeepFigures()
-    monkeypatch.setattr(report, "_plt", lambda: keep)
+    monkeypatch.setattr(figures, "_plt", lambda: keep)
     scaling = pd.DataFrame(
         [{"study": s, "method": m, "n_features": k, "n_samples": n, "fit_time": 0.01 * k,
           "predict_time": 0.001 * k, "status": "ok"}

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from skautomata.benchmark import run_benchmark
-from skautomata.benchmark._runner import RESULT_COLUMNS
+from skautomata.benchmark._result import RESULT_COLUMNS
 from skautomata.datasets import make_quantisation_demo
 
 METHODS = ["svm_rbf", "adaboost", "ghmm"]

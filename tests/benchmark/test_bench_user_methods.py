@@ -1,4 +1,4 @@
-"""--methods accepts only scikit-learn classifiers, with one line and exit code 2 (issue 9)."""
+"""--methods accepts only scikit-learn classifiers, with one line and exit code 2."""
 
 import os
 
