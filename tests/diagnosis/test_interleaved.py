@@ -37,7 +37,7 @@ def same_rows(interleaved_rows, perm, contiguous_rows):
 
 @pytest.fixture(scope="module")
 def two_tours(orchard):
-    """Held-out tour 0 with a stuck obstacle count from row 600, then training tour 1 (900 rows each)."""
+    """Held-out tour 0 with a stuck obstacle count from row 600, then tour 1; 900 rows each."""
     X, y, ids = orchard["X"], orchard["y"], orchard["ids"]
     first = X[ids == 0].iloc[:900]
     faulty = stick_signal(first, "y_o", 600, value=50 * X["y_o"].max())
