@@ -304,7 +304,7 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
 
     Parameters
     ----------
-    names : sequence of (str or estimator), default=None
+    names : sequence of (str, estimator or Method), default=None
         Built-in names (``DEFAULT_METHODS``: ``automaton``,
         ``automaton_per_frame``, ``automaton_topology``, ``svm_linear``,
         ``svm_poly3``, ``svm_rbf``, ``svm_rbf_over_time``, ``svm_sigmoid``,
@@ -312,7 +312,8 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
         also ``svm_linear_over_time``, ``svm_poly3_over_time``,
         ``svm_sigmoid_over_time`` and ``adaboost_over_time``), a dotted class
         path (``sklearn.ensemble.RandomForestClassifier``), ``module:Class``,
-        or an estimator object. ``None``: all of ``DEFAULT_METHODS``.
+        an estimator object, or a :class:`Method` (taken as it is). ``None``:
+        all of ``DEFAULT_METHODS``.
         ``<m>_per_frame`` is the sequence model ``<m>`` with every test row its
         own sequence (:class:`PerFrameClassifier`); ``<m>_over_time`` is the
         automaton's observer over the frame classifier ``<m>``'s posteriors.
@@ -371,6 +372,9 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     out = []
     with sklearn.config_context(enable_metadata_routing=True):
         for spec in names:
+            if isinstance(spec, Method):
+                out.append(spec)
+                continue
             if not isinstance(spec, str) or spec not in _BUILDERS:
                 out.append(user_method(spec, random_state, BUILTIN_METHODS))
                 continue

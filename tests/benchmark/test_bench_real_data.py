@@ -1,4 +1,4 @@
-"""benchmarks/bench_real_data.py: a quick run on a slice of the shared real data."""
+"""benchmarks/bench_real_data.py: the harness on the real sequences, a block a sequence."""
 
 import doctest
 import importlib.util
@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from skautomata.datasets import get_data_home
 
@@ -18,77 +19,64 @@ DATA = get_data_home()
 def bench():
     spec = importlib.util.spec_from_file_location("bench_real_data", SCRIPT)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     yield module
     sys.modules.pop(spec.name, None)
 
 
-def _need(*subfolders):
-    for sub in subfolders:
-        if not (DATA / sub).is_dir():
-            pytest.skip(f"real data not available: {DATA / sub}")
+@pytest.fixture(scope="module")
+def toy():
+    rng = np.random.default_rng(0)
+    y = np.repeat([0, 1, 0, 1, 0, 1, 0, 1], 25)
+    return y[:, None] + rng.normal(scale=0.4, size=(200, 2)), y
 
 
 def test_quick_run_prints_a_table_per_data_set(bench, capsys):
-    _need("wall_following", "occupancy")
-    status = bench.main(["--quick", "--max-rows", "1000", "--block-size", "250",
+    for sub in ("wall_following", "occupancy"):
+        if not (DATA / sub).is_dir():
+            pytest.skip(f"real data not available: {DATA / sub}")
+    status = bench.main(["--quick", "--max-rows", "1000", "--block-size", "100",
+                         "--methods", "adaboost", "automaton", "hgb_over_time",
                          "--data-dir", str(DATA)])
     assert status == 0
     out = capsys.readouterr().out
-    names = list(bench.method_builders())
     for data in ("wall_following [--quick]", "occupancy [--quick]"):
-        assert f"{data} (blocked CV, 2 folds; best frame baseline:" in out
-    table = out.split("occupancy [--quick] (blocked CV")[-1]
-    for name in names:  # every method has a row: scores or the reason it was skipped
-        rows = [line for line in table.splitlines() if line.startswith(name + " ")]
-        assert len(rows) == 1, name
-        assert "±" in rows[0] or "skipped:" in rows[0]
-    for name in ("hgb", "svm_rbf", "svm_linear", "adaboost"):
-        assert f"[occupancy] {name:<22} fold  2/2" in out  # progress, one line a fold
-    assert "Δacc vs best" in out
+        assert f"{data} (sequence protocol, 2 folds; best frame classifier: adaboost)" in out
+    for name in ("adaboost", "automaton", "hgb_over_time"):
+        assert sum(line.startswith(name + " ") for line in out.splitlines()) == 2
 
 
-def test_run_dataset_scores_and_differences(bench):
-    _need("wall_following")
-    X, y, rec = bench.load_dataset("wall_following", DATA, max_rows=1000)
-    assert X.shape == (1000, 24) and rec is None
-    log = []
-    results = bench.run_dataset("wf", X, y, rec, block_size=250, n_repeats=1, quick=True,
-                                methods=["hgb", "adaboost", "automaton_independent"],
-                                log=log.append)
-    assert len(log) == 1 + 3 * 2
-    by_name = {r.name: r for r in results}
-    for r in results:
-        assert r.skipped is None
-        assert len(r.accuracy) == len(r.log_loss) == len(r.ece) == 2
-        assert all(0 <= a <= 1 for a in r.accuracy) and all(v >= 0 for v in r.log_loss)
-    assert np.mean(by_name["hgb"].accuracy) > 0.5  # well above chance (4 actions)
-    best = bench.best_frame(results)
-    assert best.kind == "frame"
-    table = bench.format_table("wf", results)
-    row = next(line for line in table.splitlines() if line.startswith("automaton_independent"))
-    diff = np.mean(by_name["automaton_independent"].accuracy) - np.mean(best.accuracy)
-    assert f"{diff:+.3f}" in row
+def test_scores_and_difference_against_the_best_frame_classifier(bench, toy):
+    X, y = toy
+    res = bench.run_dataset("toy", X, y, None, block_size=25, n_repeats=1, quick=True,
+                            methods=["hgb", "adaboost", *bench.extra_methods()])
+    assert (res.folds["error"] == "").all(), res.folds["error"].tolist()
+    assert set(res.folds["protocol"]) == {"sequence"} and len(res.folds) == 4 * 2
+    table = bench.format_table("toy", res)
+    best = max(("hgb", "adaboost"),
+               key=lambda m: res.folds.loc[res.folds["method"] == m, "accuracy"].mean())
+    assert f"best frame classifier: {best})" in table
+    acc = res.folds.pivot_table(index="fold", columns="method", values="accuracy")
+    diff = (acc["automaton_paper"] - acc[best]).mean()
+    row = next(line for line in table.splitlines() if line.startswith("automaton_paper"))
+    assert row.endswith(f"{diff:+.3f}")
+    frame_row = next(line for line in table.splitlines() if line.startswith("hgb "))
+    assert not frame_row.rstrip().endswith(("+", "-")) and "±" in frame_row
 
 
-def test_a_method_that_cannot_be_built_is_skipped(bench, monkeypatch):
-    X = np.random.default_rng(0).normal(size=(40, 2))
-    y = np.repeat([0, 1], 20)
-
-    def broken():
+class _Broken(ClassifierMixin, BaseEstimator):
+    def fit(self, X, y):
         raise TypeError("unexpected keyword argument 'output_weight'")
 
-    builders = bench.method_builders(quick=True)
-    builders["automaton_hgb_auto"] = ("sequence", broken)
-    monkeypatch.setattr(bench, "method_builders", lambda **kw: builders)
-    log = []
-    results = bench.run_dataset("toy", X, y, None, block_size=10, n_repeats=1, quick=True,
-                                methods=["adaboost", "automaton_hgb_auto"], log=log.append)
-    assert results[1].skipped.startswith("TypeError: unexpected keyword")
-    assert results[0].skipped is None and len(results[0].accuracy) == 2
-    assert "automaton_hgb_auto" in log[-1] and "skipped:" in log[-1]
-    assert "skipped: TypeError" in bench.format_table("toy", results)
+
+def test_a_method_that_fails_is_reported_with_its_error(bench, toy):
+    X, y = toy
+    res = bench.run_dataset("toy", X, y, None, block_size=25, n_repeats=1,
+                            methods=["adaboost", _Broken()])
+    table = bench.format_table("toy", res)
+    assert "_Broken                failed: TypeError: unexpected keyword" in table
+    assert "adaboost " in table and "±" in table
 
 
 def test_missing_data_dir_returns_2(bench, tmp_path, capsys):
@@ -98,4 +86,4 @@ def test_missing_data_dir_returns_2(bench, tmp_path, capsys):
 
 def test_docstring_examples_run(bench):
     result = doctest.testmod(bench, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.failed == 0
+    assert result.attempted > 0 and result.failed == 0

@@ -1,8 +1,9 @@
-"""The harness: determinism, joblib and Dask give the same results."""
+"""The harness: determinism, joblib and Dask give the same results, errors per fold, memory."""
 
 import numpy as np
 import pandas as pd
 import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from skautomata.benchmark import run_benchmark
 from skautomata.benchmark._result import RESULT_COLUMNS
@@ -109,3 +110,62 @@ def test_failing_fold_is_recorded_not_raised(data):
     broken = res.folds[res.folds["method"] == "Broken"]
     assert (broken["error"] == "RuntimeError: boom").all()
     assert "Broken" not in res.summary().index.get_level_values(1)
+
+
+class _FailsOnSentinel(ClassifierMixin, BaseEstimator):
+    """A frame classifier that cannot be trained on the row holding a sentinel value."""
+
+    def fit(self, X, y):
+        if np.any(np.asarray(X) == SENTINEL):
+            raise ValueError("sentinel in the training rows")
+        self.classes_ = np.unique(y)
+        self.mode_ = self.classes_[np.argmax(np.unique(y, return_counts=True)[1])]
+        return self
+
+    def predict(self, X):
+        return np.full(len(X), self.mode_)
+
+
+SENTINEL = 1e6
+
+
+def test_errors_are_kept_per_fold(data):
+    X, y, ids = data
+    X = X.copy()
+    X[0, 0] = SENTINEL  # row 0 is a training row of one fold of every repetition
+    res = run_benchmark(X, y, ids, methods=[_FailsOnSentinel(), "adaboost"], protocol="paper",
+                        n_repeats=3, verbose=False)
+    mine = res.folds[res.folds["method"] == "_FailsOnSentinel"]
+    failed = mine[mine["error"] != ""]
+    assert len(failed) == 3 and set(failed["repeat"]) == {0, 1, 2}
+    assert (failed["error"] == "ValueError: sentinel in the training rows").all()
+    assert failed["accuracy"].isna().all()
+    ok = mine[mine["error"] == ""]
+    assert len(ok) == 3 and ok["accuracy"].notna().all() and ok["log_loss"].isna().all()
+    assert res.summary().loc[("paper", "_FailsOnSentinel"), "n_folds"] == 3
+    assert (res.folds.loc[res.folds["method"] == "adaboost", "error"] == "").all()
+
+
+def test_memory_keeps_finished_folds_across_runs(data, tmp_path, monkeypatch):
+    from skautomata.benchmark import _runner
+
+    X, y, ids = data
+    kwargs = dict(protocol="paper", n_repeats=1, verbose=False, memory=tmp_path / "store")
+    first = run_benchmark(X, y, ids, methods=["adaboost", "ghmm"], **kwargs)
+    calls = []
+    real = _runner._run_one
+
+    def counting(*args, **kw):
+        calls.append(args[0].name)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(_runner, "_run_one", counting)
+    again = run_benchmark(X, y, ids, methods=["adaboost", "ghmm"], **kwargs)
+    assert calls == []  # every fold read back, times included
+    pd.testing.assert_frame_equal(first.folds, again.folds)
+    more = run_benchmark(X, y, ids, methods=["adaboost", "ghmm", "hgb"], **kwargs)
+    assert calls == ["hgb", "hgb"]  # only the new method's folds run
+    pd.testing.assert_frame_equal(more.folds[more.folds["method"] != "hgb"].reset_index(drop=True),
+                                  first.folds)
+    other_seed = run_benchmark(X, y, ids, methods=["adaboost"], random_state=1, **kwargs)
+    assert calls[2:] == ["adaboost", "adaboost"] and len(other_seed.folds) == 2
