@@ -17,6 +17,7 @@ from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
 from skautomata.inference._model_file import checksum
+from skautomata.orchard import make_orchard_pipeline
 
 
 def _online(obs, rows):
@@ -68,11 +69,8 @@ def test_the_joint_back_off_in_use_is_recorded(demo, tmp_path, strength):
 def test_orchard_pipeline_with_input_and_topology(tmp_path):
     data = load_orchard_signals(as_frame=True)
     X = data.data.assign(moving=data.moving)
-    quantise = ColumnTransformer([("levels", OptimisedQuantiser(), list(data.feature_names))],
-                                 remainder="passthrough")
+    pipe = make_orchard_pipeline()
     still = np.eye(4, dtype=bool)
-    pipe = make_pipeline(quantise, StochasticAutomatonClassifier(
-        input_features=[5], transition_mask=np.stack([still, np.ones((4, 4), bool)])))
     ids = np.asarray(data.sequence_id)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
