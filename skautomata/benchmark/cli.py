@@ -50,7 +50,7 @@ CHECKPOINT_NAME = "partial-results"
 #: List of the files a run wrote into the report folder, so that the next run removes them.
 MANIFEST_NAME = ".skautomata-report"
 
-#: Files that :func:`write_report` writes (reports of earlier versions have no manifest).
+#: Files that :func:`write_report` writes (removed from a report folder without a manifest).
 _REPORT_FILES = ("summary.md", "results.csv", "results.json", "scaling.csv", "accuracy.png",
                  "confusion_paper.png", "confusion_sequence.png", "timings.png", "scaling.png")
 
