@@ -15,6 +15,7 @@ _SUPPORTED = "scikit-learn 1.6 to 1.9"
 
 try:
     from sklearn.base import _fit_context
+    from sklearn.metrics._scorer import _BaseScorer
     from sklearn.utils import _safe_indexing
     from sklearn.utils._param_validation import (HasMethods, Interval, InvalidParameterError,
                                                  StrOptions)
@@ -23,5 +24,11 @@ except ImportError as exc:  # pragma: no cover - only on an unsupported scikit-l
     raise ImportError(f"skautomata supports {_SUPPORTED}; scikit-learn {sklearn.__version__} "
                       f"moved an internal it relies on ({exc})") from exc
 
+
+def is_scorer(obj) -> bool:
+    """Whether ``obj`` is a scorer made by scikit-learn (``make_scorer``, ``get_scorer``)."""
+    return isinstance(obj, _BaseScorer)
+
+
 __all__ = ["HasMethods", "Interval", "InvalidParameterError", "StrOptions",
-           "_check_feature_names_in", "_fit_context", "_safe_indexing"]
+           "_check_feature_names_in", "_fit_context", "_safe_indexing", "is_scorer"]

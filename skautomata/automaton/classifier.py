@@ -266,6 +266,14 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     True
     """
 
+    # With metadata routing on, sequence ids reach every method of the automaton without a
+    # set_*_request call: a sequence model is never meant to see a fold as one sequence.
+    __metadata_request__fit = {"sequence_ids": True}
+    __metadata_request__predict = {"sequence_ids": True}
+    __metadata_request__predict_proba = {"sequence_ids": True}
+    __metadata_request__predict_log_proba = {"sequence_ids": True}
+    __metadata_request__score = {"sequence_ids": True}
+
     _parameter_constraints: dict = {
         "input_features": ["array-like", None],
         "output_model": [StrOptions({"joint", "independent"}), OutputModel,
