@@ -31,8 +31,9 @@ from ._world import (SEASONS, ZONE_ADJACENCY, ZONE_NAMES, OrchardWorld, Person,
 
 __all__ = [
     "HIT_FOLIAGE", "HIT_GROUND", "HIT_NAMES", "HIT_NOTHING", "HIT_PERSON", "HIT_STRUCTURE",
-    "HIT_TRUNK", "ORCHARD_SIGNALS", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld", "Person",
-    "DataDownloadError", "SensorRecording", "fetch_file", "get_data_home", "load_carmen_log", "load_occupancy",
+    "HIT_TRUNK", "ORCHARD_SIGNALS", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld",
+    "Person", "DataDownloadError", "SensorRecording", "fetch_file", "get_data_home",
+    "load_carmen_log", "load_occupancy",
     "load_orchard_signals", "load_wall_following",
     "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",
     "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",

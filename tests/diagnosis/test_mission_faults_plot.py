@@ -1,4 +1,4 @@
-"""Mission monitor on hand-made beliefs and an orchard tour; fault injection; stuck monitor; plot."""
+"""Mission monitor on hand-made beliefs and an orchard tour; fault injection; stuck monitor."""
 
 import doctest
 import warnings
