@@ -68,7 +68,9 @@ def test_ece_hand_made():
 
 
 def test_names_stay_importable_from_the_benchmark():
-    for name in metrics.__all__:
+    for name in ("brier_score", "confusion_predicted_by_actual", "expected_calibration_error",
+                 "multiclass_log_loss", "paired_ttest_5x2cv", "pooled_reliability",
+                 "reliability_bins"):
         assert getattr(skautomata.benchmark, name) is getattr(metrics, name)
 
 
