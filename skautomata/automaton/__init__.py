@@ -1,7 +1,7 @@
 """The stochastic automaton (Sec. 3.1, 3.2, 3.4): identification, output models, the classifier."""
 
 from .._core import Frame, RecoveryMode
-from ._output_weight import OUTPUT_WEIGHT_GRID
+from ._output_weight import OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
 from .output_models import (EstimatorOutputModel, IndependentOutputModel, JointOutputModel,
@@ -10,4 +10,5 @@ from .output_models import (EstimatorOutputModel, IndependentOutputModel, JointO
 __all__ = ["EstimatorOutputModel", "Frame", "ImpossibleObservationWarning",
            "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
+           "TEMPORAL_STRENGTH_GRID",
            "UnseenSymbolWarning"]

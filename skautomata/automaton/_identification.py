@@ -62,24 +62,73 @@ class BehaviouralModel:
     Attributes
     ----------
     transition : ndarray of shape (n_inputs, n_states, n_states)
-        T[v, z, z'] = P(z' | z, v), rows summing to one.
+        T[v, z, z'] = P(z' | z, v) in use, rows summing to one: the counted
+        transitions mixed with the initial distribution by the temporal
+        strength (:meth:`set_temporal_strength`).
     initial : ndarray of shape (n_states,)
         P(z_0).
     output_model : OutputModel
         The output side of L (see :mod:`skautomata.automaton.output_models`).
     kernel : KernelModel
         What the compiled kernels take, for the current output weight.
+    counted : ndarray or None
+        The transitions as identified, before any mixing (None: ``transition``).
+    mask : ndarray of bool or None
+        The feasible transitions, which the mixing keeps.
+    temporal_strength : float
+        s in T_s = s T + (1 - s) P0 (restricted to the feasible successors).
     """
 
     transition: np.ndarray
     initial: np.ndarray
     output_model: object
     kernel: Optional[object] = None
+    counted: Optional[np.ndarray] = None
+    mask: Optional[np.ndarray] = None
+    temporal_strength: float = 1.0
 
     def set_output_weight(self, weight: float) -> "BehaviouralModel":
         self.output_model.set_weight(weight)
         self.kernel = self.output_model.kernel_model(self.transition, self.initial)
         return self
+
+    def identified_transition(self) -> np.ndarray:
+        """The transitions as counted, before the temporal strength mixes them."""
+        return self.transition if self.counted is None else self.counted
+
+    def set_temporal_strength(self, strength: float) -> "BehaviouralModel":
+        """Mix the counted transitions with the initial distribution: s = 1 is the automaton,
+        s = 0 a frame model whose every step starts from P(z_0) (within the feasible
+        successors). Keeps the output weight."""
+        if self.counted is None:
+            self.counted = self.transition
+        self.temporal_strength = float(strength)
+        self.transition = mix_with_initial(self.counted, self.initial, self.mask, strength)
+        return self.set_output_weight(self.output_model.weight)
+
+
+def mix_with_initial(T, P0, mask, strength):
+    """s T + (1 - s) P0, P0 restricted to each row's feasible successors and renormalised.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> T = np.array([[[0.9, 0.1], [0.2, 0.8]]])
+    >>> mix_with_initial(T, np.array([0.5, 0.5]), None, 0.0).tolist()
+    [[[0.5, 0.5], [0.5, 0.5]]]
+    >>> mix_with_initial(T, np.array([0.5, 0.5]), None, 0.5).tolist()
+    [[[0.7, 0.3], [0.35, 0.65]]]
+    """
+    strength = float(strength)
+    if strength == 1.0:
+        return T
+    feasible = np.ones(T.shape, dtype=bool) if mask is None else mask
+    prior = np.where(feasible, P0[None, None, :], 0.0)
+    total = prior.sum(axis=2, keepdims=True)
+    # a row whose feasible successors all have P0 = 0: uniform over them
+    uniform = feasible / np.maximum(feasible.sum(axis=2, keepdims=True), 1)
+    prior = np.where(total > 0, prior / np.where(total > 0, total, 1.0), uniform)
+    return strength * T + (1.0 - strength) * prior
 
 
 def _transition_matrix(counts, mask, bias):
@@ -127,5 +176,5 @@ def identify(output_model, outputs, steps, *, transition_bias, initial_state,
     _warn_masked(trans, steps.mask)
     model = BehaviouralModel(transition=_transition_matrix(trans, steps.mask, transition_bias),
                              initial=_initial(initial_state, state, start),
-                             output_model=output_model.fit(outputs, steps))
+                             output_model=output_model.fit(outputs, steps), mask=steps.mask)
     return model.set_output_weight(output_weight)

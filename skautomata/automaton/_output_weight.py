@@ -36,6 +36,9 @@ import numpy as np
 from .._core import forward_filter
 from ._steps import LabelledSteps
 
+# Temporal strengths s tried by temporal_strength="auto": 1 is the automaton, 0 the frame model
+# (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
+TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
 _LOG_LOSS_FLOOR = 1e-15
@@ -78,7 +81,8 @@ def _starts_of(piece: np.ndarray) -> np.ndarray:
 
 
 def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
-                      grid=OUTPUT_WEIGHT_GRID, tuning_grid=None, per_fold=False):
+                      grid=OUTPUT_WEIGHT_GRID, tuning_grid=None, temporal_grid=None,
+                      per_fold=False):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``fit_fold(outputs, steps)`` identifies a :class:`BehaviouralModel` from
@@ -89,14 +93,17 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
 
     With ``tuning_grid`` (an output model's :meth:`~OutputModel.tuning_grid`),
     every fold model is also set to each candidate in it
-    (:meth:`~OutputModel.set_tuning`, no refit) and the result has shape
-    ``(len(tuning_grid), len(grid))``; otherwise
-    shape ``(len(grid),)``. ``per_fold=True`` returns also the mean
-    log-loss of every scored fold (the same shape after a leading fold axis).
+    (:meth:`~OutputModel.set_tuning`, no refit); with ``temporal_grid``, to
+    each temporal strength in it (:meth:`BehaviouralModel.set_temporal_strength`).
+    The result has an axis for each grid given, in the order (tuning,
+    temporal, weight): shape ``(len(grid),)`` with neither. ``per_fold=True``
+    returns also the mean log-loss of every scored fold (the same shape after
+    a leading fold axis).
     """
     fold, piece = sequence_folds(steps.starts, n_folds)
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
-    total = np.zeros((len(candidates), len(grid)))
+    strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
+    total = np.zeros((len(candidates), len(strengths), len(grid)))
     n_scored = 0
     folds = []
     for f in range(n_folds):
@@ -107,22 +114,29 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
                              starts=_starts_of(piece[train]), weight=steps.weight,
                              mask=steps.mask)
         model = fit_fold(outputs[train], part)
+        test_outputs, test_inputs = outputs[test], steps.V[test]
         test_starts = _starts_of(piece[test])
         z_test = steps.Z[test]
         rows = np.arange(test.size)
         before = total.copy()
-        for r, candidate in enumerate(candidates):
-            if candidate is not None:
-                model.output_model.set_tuning(candidate)
+        model.set_output_weight(1.0)
+        if tuning_grid is None:
+            frames = [(None, model.output_model.frame(test_outputs, test_inputs))]
+        else:
+            frames = model.output_model.tuned_frames(test_outputs, test_inputs, candidates)
+        # each frame is made at output weight 1 (the candidate set), then weighted
+        for r, (_, frame) in enumerate(frames):
+            for t, strength in enumerate(strengths):
+                if strength is not None:
+                    model.set_temporal_strength(strength)
+                for i, g in enumerate(grid):
+                    model.set_output_weight(g)
+                    weighted = frame.weighted(g)
+                    filtered = forward_filter(weighted.W, test_inputs, test_starts, weighted.O,
+                                              model.kernel)[0]
+                    p = filtered[rows, z_test]
+                    total[r, t, i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
             model.set_output_weight(1.0)
-            frame = model.output_model.frame(outputs[test], steps.V[test])
-            for i, g in enumerate(grid):
-                model.set_output_weight(g)
-                weighted = frame.weighted(g)
-                filtered = forward_filter(weighted.W, steps.V[test], test_starts, weighted.O,
-                                          model.kernel)[0]
-                p = filtered[rows, z_test]
-                total[r, i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
         n_scored += test.size
         folds.append((total - before) / test.size)
     if n_scored == 0:
@@ -130,9 +144,35 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
     else:
         total /= n_scored
     folds = np.array(folds).reshape(len(folds), *total.shape)
-    if tuning_grid is None:
-        total, folds = total[0], folds[:, 0]
+    squeeze = tuple(axis for axis, given in ((0, tuning_grid), (1, temporal_grid))
+                    if given is None)
+    total, folds = total.squeeze(axis=squeeze), folds.squeeze(axis=tuple(a + 1 for a in squeeze))
     return (total, folds) if per_fold else total
+
+
+def clearly_better(reference_folds: np.ndarray, candidate_folds: np.ndarray,
+                   mean_gain=None) -> bool:
+    """Whether a candidate's held-out log-loss beats the reference's by more than one
+    standard error of the per-fold differences (with fewer than two folds: any gain).
+
+    ``mean_gain``: the gain to test (default: the mean of the per-fold gains;
+    the pooled means' difference weighs folds by their rows).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> clearly_better(np.array([0.5, 0.6, 0.55]), np.array([0.4, 0.5, 0.45]))
+    True
+    >>> clearly_better(np.array([0.5, 0.6, 0.55]), np.array([0.3, 0.7, 0.6]))
+    False
+    """
+    gain = np.asarray(reference_folds, float) - np.asarray(candidate_folds, float)
+    if not np.all(np.isfinite(gain)) or gain.size == 0:
+        return False
+    mean_gain = gain.mean() if mean_gain is None else mean_gain
+    if gain.size < 2:
+        return bool(mean_gain > 0)
+    return bool(mean_gain > gain.std(ddof=1) / np.sqrt(gain.size))
 
 
 def best_weight(scores: np.ndarray, grid=OUTPUT_WEIGHT_GRID) -> float:

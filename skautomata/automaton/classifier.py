@@ -16,7 +16,8 @@ from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
 from .._core import forward_backward, forward_filter, state_values, step_matrix, viterbi
 from .._sequences import sequence_layout
 from ._identification import BehaviouralModel, identify
-from ._output_weight import OUTPUT_WEIGHT_GRID, best_weight, held_out_log_loss
+from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, best_weight,
+                             clearly_better, held_out_log_loss)
 from .output_models import LabelledSteps, OutputModel, make_output_model
 
 # Beyond this many input values x states^2 the transition tables alone would
@@ -52,6 +53,28 @@ def _raise_quantise_first(exc: ValueError):
                          "quantise first (OptimisedQuantiser gives NaN its own level), or use "
                          "an estimator output_model that reads NaN") from exc
     raise exc
+
+
+def _clearly_best_strength(scores, per_fold, strengths) -> int:
+    """Index of the temporal strength to use: the automaton's s = 1 unless the strength of
+    least held-out log-loss (each at its best candidate and weight) is clearly better.
+
+    ``scores``: (candidates, strengths, weights); ``per_fold``: the same after a fold axis.
+    """
+    best, folds = [], []
+    for t in range(len(strengths)):
+        table = np.where(np.isfinite(scores[:, t]), scores[:, t], np.inf)
+        r, i = np.unravel_index(np.argmin(table), table.shape)
+        best.append(table[r, i])
+        folds.append(per_fold[:, r, t, i])
+    reference = list(strengths).index(1.0)
+    t = int(np.argmin(best))
+    if t == reference or not np.isfinite(best[t]):
+        return reference
+    if not np.isfinite(best[reference]):
+        return t
+    better = clearly_better(folds[reference], folds[t], mean_gain=best[reference] - best[t])
+    return t if better else reference
 
 
 def _warn_if_recovered(mode: np.ndarray) -> None:
@@ -163,7 +186,31 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         they say (on the orchard and two real data sets, the held-out
         log-loss fell 3 to 6 times against g = 1, see the README); set
         ``output_weight=1`` for the paper's automaton. The joint model's
-        back-off strength is chosen with it (see ``joint_smoothing``).
+        back-off strength, the temporal strength and a classifier's emission
+        floor are chosen with it (see ``joint_smoothing``,
+        ``temporal_strength`` and ``emission_floor``).
+    temporal_strength : float in [0, 1] or "auto", default="auto"
+        How much the transition model counts: the transitions in use are
+        T_s = s T + (1 - s) P(z_0), P(z_0) restricted to the feasible
+        successors of each row (``transition_mask`` still holds). ``1`` is the
+        automaton; ``0`` predicts every step from P(z_0), a frame model: over a
+        classifier with ``output_weight=1`` and ``emission_floor=0`` it equals
+        the classifier's own ``predict_proba``. ``"auto"``: with
+        ``output_weight="auto"``, chosen from ``TEMPORAL_STRENGTH_GRID``
+        (0, 0.5, 1) on the same held-out log-loss, where s = 1 gives way only
+        to a strength whose log-loss is lower by more than one standard error
+        of the per-fold differences: where the sequence model does not help on
+        held-out sequences, the automaton falls back towards its frame model
+        instead of doing worse than it; with a fixed output weight, s = 1.
+        The choice is ``temporal_strength_``.
+    emission_floor : float in [0, 1) or "auto", default="auto"
+        Classifier output models only: the share f of the uniform
+        distribution mixed into the classifier's posteriors, P' = (1 - f) P +
+        f / N, so that a few frames where the classifier is sure and wrong
+        cannot dominate the belief (an exponent alone cannot calibrate them).
+        ``"auto"``: with ``output_weight="auto"``, chosen with it from
+        ``EMISSION_FLOOR_GRID`` (1e-6 to 0.2) by the held-out log-loss;
+        otherwise 1e-6. The choice is ``emission_floor_``.
     cv : int >= 2, default=3
         Folds for ``output_weight="auto"``.
     class_weight : "balanced", dict or None, default=None
@@ -188,7 +235,16 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     input_radices_ : ndarray of int
         Range of each input column.
     transition_matrix_ : ndarray of shape (n_inputs_, n_states, n_states)
-        P(z' | z, v), the marginal of L over w.
+        P(z' | z, v) as identified, the marginal of L over w at temporal
+        strength 1 (the observer uses s T + (1 - s) P(z_0), see
+        ``temporal_strength``).
+    temporal_strength_ : float
+        The temporal strength s in use.
+    temporal_strength_grid_, temporal_strength_log_loss_ : ndarray
+        With both ``"auto"``: the strengths tried and the least held-out
+        log-loss at each.
+    emission_floor_ : float
+        Classifier output models: the emission floor in use.
     initial_distribution_ : ndarray of shape (n_states,)
         P(z_0) (a copy: changing it does not change the model).
     output_weight_ : float
@@ -284,6 +340,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         "output_pseudocount": [Interval(Real, 0, None, closed="left")],
         "joint_smoothing": [Interval(Real, 0, None, closed="both"), StrOptions({"auto"})],
         "output_weight": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
+        "temporal_strength": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
+        "emission_floor": [Interval(Real, 0, 1, closed="left"), StrOptions({"auto"})],
         "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
@@ -291,7 +349,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
-                 output_weight="auto", cv=3, class_weight=None, initial_state="frequency"):
+                 output_weight="auto", temporal_strength="auto", emission_floor="auto", cv=3,
+                 class_weight=None, initial_state="frequency"):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -299,6 +358,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.output_pseudocount = output_pseudocount
         self.joint_smoothing = joint_smoothing
         self.output_weight = output_weight
+        self.temporal_strength = temporal_strength
+        self.emission_floor = emission_floor
         self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
@@ -307,7 +368,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     def _output_spec(self) -> OutputModel:
         """A new, unfitted output model from the parameters."""
         return make_output_model(self.output_model, output_pseudocount=self.output_pseudocount,
-                                 joint_smoothing=self.joint_smoothing)
+                                 joint_smoothing=self.joint_smoothing,
+                                 emission_floor=self.emission_floor)
 
     def _takes_levels(self) -> bool:
         fitted = self.__dict__.get("behaviour_")
@@ -533,60 +595,69 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                             initial_state=self.initial_state)
 
         self._forget_published()
-        tuning, candidate = spec.tuning_name, None
+        candidate, strength = None, self.temporal_strength
         if self.output_weight == "auto":
-            self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
-            grid = spec.tuning_grid()
-            if grid is not None:
-                scores, per_fold = held_out_log_loss(fit_fold, outputs, steps, self.cv,
-                                                     tuning_grid=grid, per_fold=True)
-                candidate, weight = spec.select_tuning(scores, per_fold, grid,
-                                                       OUTPUT_WEIGHT_GRID)
-                setattr(self, f"{tuning}_grid_", np.array(grid))
-                setattr(self, f"{tuning}_log_loss_", scores)
-                self.output_weight_log_loss_ = scores[list(grid).index(candidate)]
-            else:
-                self.output_weight_log_loss_ = held_out_log_loss(fit_fold, outputs, steps,
-                                                                 self.cv)
-                weight = best_weight(self.output_weight_log_loss_)
+            candidate, strength, weight = self._choose_by_held_out_loss(spec, fit_fold, outputs,
+                                                                        steps)
         else:
             weight = float(self.output_weight)
+            strength = 1.0 if strength == "auto" else float(strength)
         behaviour = fit_fold(outputs, steps)
         if candidate is not None:
             behaviour.output_model.set_tuning(candidate)
+        behaviour.set_temporal_strength(strength)
         self.behaviour_ = behaviour.set_output_weight(weight)
         self.output_weight_ = weight
+        self.temporal_strength_ = float(strength)
         self._publish_model()
         return self
 
-    def _restore(self, *, classes, input_columns, output_columns, input_radices, transition,
-                 initial, output_model, output_weight):
-        """Make this unfitted automaton the fitted one of these parts (a model file's)."""
-        self.classes_ = np.asarray(classes)
-        self.input_columns_ = np.asarray(input_columns, dtype=np.int64)
-        self.output_columns_ = np.asarray(output_columns, dtype=np.int64)
-        self.n_features_in_ = len(self.input_columns_) + len(self.output_columns_)
-        self.input_radices_ = np.asarray(input_radices, dtype=np.int64)
-        self.n_inputs_ = int(np.prod(self.input_radices_)) if self.input_radices_.size else 1
-        self.behaviour_ = BehaviouralModel(transition, initial, output_model).set_output_weight(
-            output_weight)
-        self.output_weight_ = float(output_weight)
-        self._publish_model()
-        return self
+    def _choose_by_held_out_loss(self, spec, fit_fold, outputs, steps):
+        """(output-model candidate or None, temporal strength, output weight) of least
+        held-out log-loss, the paper's s = 1 kept unless another is clearly better."""
+        grid = spec.tuning_grid()
+        strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
+        scores, per_fold = held_out_log_loss(fit_fold, outputs, steps, self.cv,
+                                             tuning_grid=grid, temporal_grid=strengths,
+                                             per_fold=True)
+        # as (candidate, strength, weight), with a fold axis in front for per_fold
+        if grid is None:
+            scores, per_fold = scores[None], per_fold[:, None]
+        if strengths is None:
+            scores, per_fold = scores[:, None], per_fold[:, :, None]
+        t = 0
+        if strengths is not None:
+            self.temporal_strength_grid_ = np.array(strengths)
+            least = np.where(np.isfinite(scores), scores, np.inf).min(axis=(0, 2))
+            self.temporal_strength_log_loss_ = np.where(np.isfinite(least), least, np.nan)
+            t = _clearly_best_strength(scores, per_fold, strengths)
+        strength = strengths[t] if strengths is not None else float(self.temporal_strength)
+        scores, per_fold = scores[:, t], per_fold[:, :, t]
+        self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
+        if grid is None:
+            self.output_weight_log_loss_ = scores[0]
+            return None, strength, best_weight(scores[0])
+        candidate, weight = spec.select_tuning(scores, per_fold, grid, OUTPUT_WEIGHT_GRID)
+        setattr(self, f"{spec.tuning_name}_grid_", np.array(grid))
+        setattr(self, f"{spec.tuning_name}_log_loss_", scores)
+        self.output_weight_log_loss_ = scores[list(grid).index(candidate)]
+        return candidate, strength, weight
 
     def _forget_published(self):
-        """Drop the attributes a previous fit's output model published."""
+        """Drop the attributes a previous fit published."""
         previous = self.__dict__.get("behaviour_")
         names = [] if previous is None else list(previous.output_model.fitted_attributes())
         if previous is not None and previous.output_model.tuning_name:
             names += [f"{previous.output_model.tuning_name}_{suffix}"
                       for suffix in ("grid_", "log_loss_")]
+        names += ["temporal_strength_grid_", "temporal_strength_log_loss_",
+                  "output_weight_grid_", "output_weight_log_loss_"]
         for name in names:
             self.__dict__.pop(name, None)
 
     def _publish_model(self):
         model = self.behaviour_
-        self.transition_matrix_ = model.transition.copy()
+        self.transition_matrix_ = model.identified_transition().copy()
         self.initial_distribution_ = model.initial.copy()
         for name, value in model.output_model.fitted_attributes().items():
             setattr(self, name, value)
@@ -594,6 +665,23 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self._input_list = [int(j) for j in self.input_columns_]
         self._output_list = [int(j) for j in self.output_columns_]
         self._radix_list = [int(r) for r in self.input_radices_]
+
+    def _restore(self, *, classes, input_columns, output_columns, input_radices, transition,
+                 initial, output_model, output_weight, temporal_strength=1.0, mask=None):
+        """Make this unfitted automaton the fitted one of these parts (a model file's)."""
+        self.classes_ = np.asarray(classes)
+        self.input_columns_ = np.asarray(input_columns, dtype=np.int64)
+        self.output_columns_ = np.asarray(output_columns, dtype=np.int64)
+        self.n_features_in_ = len(self.input_columns_) + len(self.output_columns_)
+        self.input_radices_ = np.asarray(input_radices, dtype=np.int64)
+        self.n_inputs_ = int(np.prod(self.input_radices_)) if self.input_radices_.size else 1
+        output_model.set_weight(output_weight)
+        self.behaviour_ = BehaviouralModel(transition, initial, output_model, mask=mask)
+        self.behaviour_.set_temporal_strength(temporal_strength)
+        self.output_weight_ = float(output_weight)
+        self.temporal_strength_ = float(temporal_strength)
+        self._publish_model()
+        return self
 
     # ------------------------------------------------------------ inference
     def _prepare(self, X, sequence_ids, warn_unseen=True):

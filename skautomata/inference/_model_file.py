@@ -16,9 +16,11 @@ parameters), ``n_features`` (automaton columns), ``n_raw`` (raw columns),
 ``input_columns``, ``output_columns``, ``input_radices``, ``output_weight``,
 ``front_end`` (per automaton column ``["level", raw_column, nan_level]``
 with its cut points in array ``cuts_<k>``, or ``["pass", raw_column]``),
-``feature_names`` (or null), and ``output_model``: ``{"name": ...,
+``temporal_strength`` (s: the observer uses s T + (1 - s) P0 within the
+mask), ``feature_names`` (or null), and ``output_model``: ``{"name": ...,
 "meta": {...}}``, the output model's name and metadata.
-Arrays: ``transition`` (M, N, N), ``initial`` (N,), ``cuts_<k>``, and the
+Arrays: ``transition`` (M, N, N, as identified), ``initial`` (N,), ``mask``
+(M, N, N, int8 0/1: the feasible transitions), ``cuts_<k>``, and the
 output model's own arrays, each named ``output.<name>`` (see each output
 model's ``to_arrays``).
 """
@@ -127,8 +129,11 @@ def save_model(model, path) -> Path:
     else:
         n_raw = automaton.n_features_in_
         rules = [PassColumn(j) for j in range(n_raw)]
-    arrays = {"transition": automaton.behaviour_.transition,
-              "initial": automaton.behaviour_.initial}
+    behaviour = automaton.behaviour_
+    mask = behaviour.mask if behaviour.mask is not None else \
+        np.ones(behaviour.transition.shape, dtype=bool)
+    arrays = {"transition": behaviour.identified_transition(), "initial": behaviour.initial,
+              "mask": mask.astype(np.int8)}
     arrays.update({_OUTPUT_PREFIX + name: a for name, a in own_arrays.items()})
     front = []
     for k, rule in enumerate(rules):
@@ -152,7 +157,8 @@ def save_model(model, path) -> Path:
         "input_columns": to_jsonable(automaton.input_columns_),
         "output_columns": to_jsonable(automaton.output_columns_),
         "input_radices": to_jsonable(automaton.input_radices_),
-        "output_weight": float(automaton.output_weight_), "front_end": front,
+        "output_weight": float(automaton.output_weight_),
+        "temporal_strength": float(behaviour.temporal_strength), "front_end": front,
         "feature_names": to_jsonable(getattr(model, "feature_names_in_", None)),
     }
     header["checksum"] = checksum(header, arrays)
@@ -299,6 +305,16 @@ def load_model(path):
     if isinstance(weight, bool) or not isinstance(weight, (int, float)) \
             or not 0 < weight < np.inf:
         _fail(path, "header entry 'output_weight' must be a positive number")
+    mask = stored.array("mask", (M, N, N), kind="i")
+    stored.in_range("mask", mask, 0, 2)
+    mask = mask.astype(bool)
+    if not mask.any(axis=2).all() or np.any(T[~mask] != 0):
+        _fail(path, "array 'mask' must leave every state a feasible successor, and the "
+                    "transitions must be zero where it forbids them")
+    strength = header.get("temporal_strength")
+    if isinstance(strength, bool) or not isinstance(strength, (int, float)) \
+            or not 0 <= strength <= 1:
+        _fail(path, "header entry 'temporal_strength' must be a number in [0, 1]")
     rules = _rules(path, header, arrays, n_features, n_raw)
 
     section = header.get("output_model")
@@ -315,5 +331,6 @@ def load_model(path):
     automaton = _automaton_params(path, header, output_model, inputs)
     automaton._restore(classes=np.asarray(classes), input_columns=inputs,
                        output_columns=outputs, input_radices=radices, transition=T,
-                       initial=P0, output_model=output_model, output_weight=float(weight))
+                       initial=P0, output_model=output_model, output_weight=float(weight),
+                       temporal_strength=float(strength), mask=mask)
     return RecursiveObserver.from_quantisation(automaton, rules, n_raw)

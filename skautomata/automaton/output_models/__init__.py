@@ -14,18 +14,20 @@ from sklearn.base import clone
 
 from .._steps import LabelledSteps
 from ._base import OnlineEncoder, OutputModel, output_model_class
-from ._estimator import EstimatorOutputModel
+from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
 from ._independent import IndependentOutputModel
 from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel, best_smoothing_and_weight
 from ._stored import ModelFileError, StoredArrays
 
 
-def make_output_model(output_model, *, output_pseudocount, joint_smoothing) -> OutputModel:
+def make_output_model(output_model, *, output_pseudocount, joint_smoothing,
+                      emission_floor="auto") -> OutputModel:
     """The unfitted output model named by the classifier's ``output_model`` parameter.
 
     ``"joint"`` and ``"independent"`` take the classifier's pseudo-count and
     back-off strength; an :class:`OutputModel` is cloned; any other
-    estimator is wrapped in an :class:`EstimatorOutputModel`.
+    estimator is wrapped in an :class:`EstimatorOutputModel` with the
+    classifier's emission floor.
     """
     if isinstance(output_model, str):
         if output_model == "joint":
@@ -33,10 +35,10 @@ def make_output_model(output_model, *, output_pseudocount, joint_smoothing) -> O
         return IndependentOutputModel(output_pseudocount)
     if isinstance(output_model, OutputModel):
         return clone(output_model)
-    return EstimatorOutputModel(output_model)
+    return EstimatorOutputModel(output_model, emission_floor)
 
 
-__all__ = ["EstimatorOutputModel", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
-           "JointOutputModel", "LabelledSteps", "ModelFileError", "OnlineEncoder", "OutputModel",
-           "StoredArrays", "best_smoothing_and_weight", "make_output_model",
-           "output_model_class"]
+__all__ = ["EMISSION_FLOOR_GRID", "EstimatorOutputModel", "IndependentOutputModel",
+           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "ModelFileError",
+           "OnlineEncoder", "OutputModel", "StoredArrays", "best_smoothing_and_weight",
+           "make_output_model", "output_model_class"]

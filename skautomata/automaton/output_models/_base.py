@@ -196,6 +196,17 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         """Set the parameter of :meth:`tuning_grid` on the fitted model."""
         raise NotImplementedError(f"{type(self).__name__} has no tuned parameter")
 
+    def tuned_frames(self, outputs: np.ndarray, V: np.ndarray, candidates):
+        """(candidate, frame) for each candidate of :meth:`tuning_grid` on the same rows.
+
+        The default sets each candidate and calls :meth:`frame`; a model
+        whose candidates share an expensive part (a classifier's posteriors)
+        computes it once.
+        """
+        for candidate in candidates:
+            self.set_tuning(candidate)
+            yield candidate, self.frame(outputs, V)
+
     def select_tuning(self, scores: np.ndarray, fold_scores: np.ndarray, grid: tuple,
                       weights: tuple) -> tuple:
         """(candidate, weight) from held-out log-loss of shape (len(grid), len(weights)).

@@ -8,17 +8,21 @@ from sklearn.base import clone, is_classifier
 from ..._core import Frame
 from ._base import OutputModel
 
-# A classifier's posteriors are mixed with this share of the uniform
-# distribution: a classifier that says 0 never makes an observation impossible.
+# A classifier's posteriors are mixed with a share of the uniform distribution (the floor),
+# so a classifier that says 0 never makes an observation impossible, and one that is sure and
+# wrong on a few frames cannot dominate the belief. This share unless chosen:
 POSTERIOR_FLOOR = 1e-6
+# Floors tried by emission_floor="auto" (with the output weight, on held-out sequences).
+EMISSION_FLOOR_GRID = (1e-6, 0.01, 0.05, 0.2)
 
 
 class EstimatorOutputModel(OutputModel):
     """A scikit-learn estimator on the raw output columns.
 
     A **classifier** (``predict_proba``) gives scaled likelihoods
-    P(z | x) / P(z) (P(z): its training class frequencies; posteriors mixed
-    with 1e-6 of the uniform distribution); a **density model**
+    P'(z | x) / P(z) (P(z): its training class frequencies; P' = (1 - f) P +
+    f / N, the posteriors mixed with the share ``floor`` of the uniform
+    distribution); a **density model**
     (``score_samples``), one clone per state fitted on that state's rows,
     gives p(x | z). What ``output_model=<estimator>`` of
     :class:`StochasticAutomatonClassifier` builds.
@@ -27,6 +31,10 @@ class EstimatorOutputModel(OutputModel):
     ----------
     estimator : estimator
         Unfitted; cloned for every fit.
+    floor : float in [0, 1) or "auto", default=1e-6
+        Classifier only: the uniform share f mixed into its posteriors.
+        ``"auto"``: chosen from ``EMISSION_FLOOR_GRID`` with the output weight
+        (:meth:`tuning_grid`); 1e-6 otherwise.
 
     Attributes
     ----------
@@ -51,9 +59,11 @@ class EstimatorOutputModel(OutputModel):
     """
 
     takes_levels = False
+    tuning_name = "emission_floor"
 
-    def __init__(self, estimator):
+    def __init__(self, estimator, floor=POSTERIOR_FLOOR):
         self.estimator = estimator
+        self.floor = floor
 
     @property
     def is_classifier(self) -> bool:
@@ -85,11 +95,32 @@ class EstimatorOutputModel(OutputModel):
             # a state without rows here (a cross-validation fold) gets the prior of one row,
             # so its floored posterior stays a finite, small scaled likelihood
             self.prior_ = np.maximum(counts, 1) / counts.sum()
+            self.floor_ = POSTERIOR_FLOOR if isinstance(self.floor, str) else float(self.floor)
         else:
             self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
                                 for z in range(N)]
         self.n_states = N
         return self
+
+    def tuning_grid(self):
+        return EMISSION_FLOOR_GRID if self.is_classifier and self.floor == "auto" else None
+
+    def set_tuning(self, value):
+        self.floor_ = float(value)
+
+    def tuned_frames(self, outputs, V, candidates):
+        # the classifier's posteriors once, then each floor on them
+        posteriors = self._posteriors(outputs)
+        for floor in candidates:
+            self.floor_ = float(floor)
+            yield floor, self._frame(self._log_likelihood(outputs, posteriors))
+
+    def _posteriors(self, outputs):
+        """The classifier's P(z | x) on every state."""
+        proba = np.zeros((outputs.shape[0], self.n_states))
+        classes = np.asarray(self.estimator_.classes_, dtype=np.int64)
+        proba[:, classes] = self.estimator_.predict_proba(outputs)
+        return proba
 
     def _fit_density(self, rows):
         est = clone(self.estimator)
@@ -99,15 +130,18 @@ class EstimatorOutputModel(OutputModel):
         return est.fit(rows)
 
     def log_likelihood(self, outputs) -> np.ndarray:
-        """log P(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""
+        """log P'(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""
+        return self._log_likelihood(outputs)
+
+    def _log_likelihood(self, outputs, posteriors=None) -> np.ndarray:
         n, N = outputs.shape[0], self.n_states
         if n == 0:
             return np.zeros((0, N))
         if self.is_classifier:
-            proba = np.zeros((n, N))
-            classes = np.asarray(self.estimator_.classes_, dtype=np.int64)
-            proba[:, classes] = self.estimator_.predict_proba(outputs)
-            proba = (1 - POSTERIOR_FLOOR) * proba + POSTERIOR_FLOOR / N
+            floor = self.floor_
+            if posteriors is None:
+                posteriors = self._posteriors(outputs)
+            proba = (1 - floor) * posteriors + floor / N
             with np.errstate(divide="ignore"):
                 out = np.log(proba) - np.log(self.prior_)
         else:
@@ -123,7 +157,10 @@ class EstimatorOutputModel(OutputModel):
         return out
 
     def frame(self, outputs, V):
-        logp = self.weight * self.log_likelihood(outputs)
+        return self._frame(self.log_likelihood(outputs))
+
+    def _frame(self, log_likelihood):
+        logp = self.weight * log_likelihood
         peak = logp.max(axis=1, keepdims=True) if len(logp) else np.zeros((0, 1))
         peak[~np.isfinite(peak)] = 0.0
         O = np.exp(logp - peak)[None]
@@ -131,8 +168,9 @@ class EstimatorOutputModel(OutputModel):
         return Frame(W=W, O=O, log_scale=peak[:, 0])
 
     def fitted_attributes(self):
-        return {"output_estimator_": self.estimator_ if self.is_classifier
-                else self.estimators_}
+        if self.is_classifier:
+            return {"output_estimator_": self.estimator_, "emission_floor_": self.floor_}
+        return {"output_estimator_": self.estimators_}
 
     def to_arrays(self):
         raise ValueError("an estimator output model cannot be written without pickle; use "

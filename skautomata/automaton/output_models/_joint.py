@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._core import Frame, KernelModel
-from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight
+from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
 from .._symbols import _DENSE_SPAN, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
 from ._independent import IndependentOutputModel
@@ -75,9 +75,8 @@ def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING
     r = int(np.argmin(best))
     if r != 0 and np.isfinite(best[0]) and fold_scores is not None and len(fold_scores) >= 2:
         fold_scores = np.asarray(fold_scores, dtype=float)
-        gain = fold_scores[:, 0, cols[0]] - fold_scores[:, r, cols[r]]
-        standard_error = gain.std(ddof=1) / np.sqrt(len(gain))
-        if not best[0] - best[r] > standard_error:
+        if not clearly_better(fold_scores[:, 0, cols[0]], fold_scores[:, r, cols[r]],
+                              mean_gain=best[0] - best[r]):
             r = 0
     return float(smoothing_grid[r]), float(weights[r])
 
