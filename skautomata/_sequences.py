@@ -9,10 +9,12 @@ whatever the order of its rows.
 from __future__ import annotations
 
 import functools
+import inspect
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+import sklearn
 
 
 @dataclass(frozen=True)
@@ -129,3 +131,88 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
     labels = uniques[np.argsort(first, kind="stable")]
     identity = bool(np.all(order[1:] > order[:-1]))
     return SequenceLayout(order=order, starts=starts, labels=labels, is_identity=identity)
+
+
+def sequence_folds(starts: np.ndarray, n_folds: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fold and piece of every row (sequence-major order).
+
+    With at least ``n_folds`` sequences, whole sequences go to folds
+    (largest first, each to the fold with fewest rows); otherwise every
+    sequence is cut into ``n_folds`` contiguous pieces and piece c goes to
+    fold c. ``piece`` numbers the contiguous runs that stay one sequence.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fold, piece = sequence_folds(np.array([0, 6]), 3)
+    >>> fold.tolist(), piece.tolist()
+    ([0, 0, 1, 1, 2, 2], [0, 0, 1, 1, 2, 2])
+    """
+    lengths = np.diff(starts)
+    n = int(starts[-1])
+    seq = np.repeat(np.arange(len(lengths)), lengths)
+    if len(lengths) >= n_folds:
+        fold_of_seq = np.empty(len(lengths), dtype=np.int64)
+        load = np.zeros(n_folds)
+        for s in np.argsort(-lengths, kind="stable"):
+            f = int(np.argmin(load))
+            fold_of_seq[s] = f
+            load[f] += lengths[s]
+        return fold_of_seq[seq], seq
+    position = np.arange(n) - starts[seq]
+    fold = (position * n_folds) // np.maximum(lengths[seq], 1)
+    return fold.astype(np.int64), seq * n_folds + fold
+
+
+def held_out_folds(sequence_ids, n_samples: int, n_folds: int):
+    """Train and test rows of ``n_folds`` folds that keep sequences whole (:func:`sequence_folds`).
+
+    Returns
+    -------
+    folds : list of (train_rows, test_rows)
+        Row indices in the caller's order.
+    pieces : ndarray of shape (n_samples,)
+        The sequence (or the contiguous piece of one) each row belongs to in
+        the folds: what to pass as ``sequence_ids`` to models fitted on them.
+    """
+    layout = sequence_layout(sequence_ids, n_samples)
+    fold_sorted, piece_sorted = sequence_folds(layout.starts, n_folds)
+    fold, piece = layout.scatter(fold_sorted), layout.scatter(piece_sorted)
+    folds = [(np.flatnonzero(fold != f), np.flatnonzero(fold == f)) for f in range(n_folds)]
+    return [(train, test) for train, test in folds if test.size and train.size], piece
+
+
+def _last_step(estimator):
+    steps = getattr(estimator, "steps", None)
+    return (steps[-1][0], steps[-1][1]) if steps else (None, estimator)
+
+
+def takes_sequence_ids(estimator, method: str = "fit") -> bool:
+    """Whether the estimator (or a Pipeline's last step) takes ``sequence_ids`` in ``method``."""
+    _, last = _last_step(estimator)
+    function = getattr(last, method, None)
+    return function is not None and "sequence_ids" in inspect.signature(function).parameters
+
+
+def fit_with_sequences(estimator, X, y, sequence_ids):
+    """``estimator.fit`` with the sequence ids where the estimator takes them.
+
+    A Pipeline gets them through metadata routing when it is on, else as
+    ``<last step>__sequence_ids``; an estimator that takes no ids is fitted
+    without them (a frame classifier).
+    """
+    if sequence_ids is None or not takes_sequence_ids(estimator):
+        return estimator.fit(X, y)
+    name, _ = _last_step(estimator)
+    if name is None or sklearn.get_config().get("enable_metadata_routing", False):
+        return estimator.fit(X, y, sequence_ids=sequence_ids)
+    return estimator.fit(X, y, **{f"{name}__sequence_ids": sequence_ids})
+
+
+def predict_with_sequences(estimator, method: str, X, sequence_ids):
+    """``estimator.<method>(X)`` with the sequence ids where the estimator takes them
+    (a Pipeline passes them to its last step in either routing mode)."""
+    function = getattr(estimator, method)
+    if sequence_ids is None or not takes_sequence_ids(estimator, method):
+        return function(X)
+    return function(X, sequence_ids=sequence_ids)

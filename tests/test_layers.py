@@ -20,7 +20,7 @@ ROOT = Path(skautomata.__file__).parent
 LAYERS = ["_numba_cache", "_sklearn_compat", "_sequences", "_json", "datasets", "perception",
           "metrics",
           "plotting", "quantisation", "_core", "automaton", "<package>", "inference",
-          "diagnosis", "orchard", "benchmark"]
+          "diagnosis", "model_selection", "orchard", "benchmark"]
 OUTPUT_MODEL_CLASSES = ("OutputModel", "JointOutputModel", "IndependentOutputModel",
                         "EstimatorOutputModel")
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._core import forward_filter
+from .._sequences import sequence_folds
 from ._steps import LabelledSteps
 
 # Temporal strengths s tried by temporal_strength="auto": 1 is the automaton, 0 the frame model
@@ -42,37 +43,6 @@ TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
 _LOG_LOSS_FLOOR = 1e-15
-
-
-def sequence_folds(starts: np.ndarray, n_folds: int) -> tuple[np.ndarray, np.ndarray]:
-    """Fold and piece of every row (sequence-major order).
-
-    With at least ``n_folds`` sequences, whole sequences go to folds
-    (largest first, each to the fold with fewest rows); otherwise every
-    sequence is cut into ``n_folds`` contiguous pieces and piece c goes to
-    fold c. ``piece`` numbers the contiguous runs that stay one sequence.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> fold, piece = sequence_folds(np.array([0, 6]), 3)
-    >>> fold.tolist(), piece.tolist()
-    ([0, 0, 1, 1, 2, 2], [0, 0, 1, 1, 2, 2])
-    """
-    lengths = np.diff(starts)
-    n = int(starts[-1])
-    seq = np.repeat(np.arange(len(lengths)), lengths)
-    if len(lengths) >= n_folds:
-        fold_of_seq = np.empty(len(lengths), dtype=np.int64)
-        load = np.zeros(n_folds)
-        for s in np.argsort(-lengths, kind="stable"):
-            f = int(np.argmin(load))
-            fold_of_seq[s] = f
-            load[f] += lengths[s]
-        return fold_of_seq[seq], seq
-    position = np.arange(n) - starts[seq]
-    fold = (position * n_folds) // np.maximum(lengths[seq], 1)
-    return fold.astype(np.int64), seq * n_folds + fold
 
 
 def _starts_of(piece: np.ndarray) -> np.ndarray:

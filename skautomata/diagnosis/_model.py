@@ -17,7 +17,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.utils import Bunch, _safe_indexing
 
-from skautomata._sequences import sequence_layout
+from skautomata._sequences import fit_with_sequences, sequence_layout
 
 
 def split_model(model):
@@ -77,8 +77,8 @@ def run_filter(model, X, sequence_ids=None):
 def fit_on_sequences(model, X, y, sequence_ids=None):
     """Fit a model (automaton or Pipeline ending in one) on labelled sequences.
 
-    The ids go to the automaton's ``fit``, through the Pipeline's
-    ``<step>__sequence_ids`` parameter when ``model`` is a Pipeline.
+    The ids go to the automaton's ``fit``, through a Pipeline by metadata
+    routing when it is on, else as its ``<step>__sequence_ids`` parameter.
 
     Parameters
     ----------
@@ -94,11 +94,8 @@ def fit_on_sequences(model, X, y, sequence_ids=None):
     model
         The fitted ``model``.
     """
-    if sequence_ids is None:
-        return model.fit(X, y)
-    steps = getattr(model, "steps", None)
-    key = f"{steps[-1][0]}__sequence_ids" if steps else "sequence_ids"
-    return model.fit(X, y, **{key: np.asarray(sequence_ids)})
+    ids = None if sequence_ids is None else np.asarray(sequence_ids)
+    return fit_with_sequences(model, X, y, ids)
 
 
 def split_by_sequence(sequence_ids, cv=None):

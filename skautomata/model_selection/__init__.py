@@ -1,0 +1,15 @@
+"""Choosing a model for a table of your own, and scoring it the way it will be used.
+
+* :class:`SequenceModelSelector` -- the candidate of least held-out log-loss over
+  whole training sequences, refitted on all rows
+* :func:`default_candidates` -- the paper's quantised automata and the automaton
+  over a gradient-boosting and over a logistic classifier
+
+The scorers that score a sequence model per test sequence inside scikit-learn's
+own model selection are :func:`skautomata.metrics.sequence_scorer`.
+"""
+
+from ._candidates import default_candidates
+from ._selector import SequenceModelSelector
+
+__all__ = ["SequenceModelSelector", "default_candidates"]

@@ -1,0 +1,248 @@
+"""One call for a user's own table: the candidate of least held-out log-loss over sequences."""
+
+from __future__ import annotations
+
+import time
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.metrics import accuracy_score
+from sklearn.utils.validation import check_is_fitted
+
+from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
+from .._sklearn_compat import Interval
+from ..diagnosis import run_filter
+from ._candidates import default_candidates
+
+# log-loss floor for a probability of exactly zero (scikit-learn's log_loss clips alike)
+_EPS = 1e-15
+
+
+def _columns(X, spec):
+    """(inputs, outputs) as column names (DataFrame with names) or indices."""
+    names = list(getattr(X, "columns", []))
+    n = X.shape[1]
+    spec = [] if spec is None else list(np.atleast_1d(spec))
+    if names and all(isinstance(c, str) for c in spec):
+        unknown = [c for c in spec if c not in names]
+        if unknown:
+            raise ValueError(f"input_features {unknown} are not columns of X ({names})")
+        return spec, [c for c in names if c not in spec]
+    index = []
+    for c in spec:
+        if isinstance(c, str) or not 0 <= int(c) < n:
+            raise ValueError(f"input_features entry {c!r} must be a column name of a "
+                             f"DataFrame or an integer index in [0, {n})")
+        index.append(int(c))
+    return index, [j for j in range(n) if j not in index]
+
+
+class SequenceModelSelector(ClassifierMixin, BaseEstimator):
+    """The candidate model of least held-out log-loss over whole training sequences.
+
+    One call for a table of your own: every candidate (by default the
+    paper's quantised automata and the automaton over a gradient-boosting
+    and over a logistic classifier, see :func:`default_candidates`) is fitted
+    on ``cv`` folds of whole training sequences (contiguous pieces when there
+    are fewer sequences than folds) and scored by the log-loss of its
+    probabilities on the held-out sequences, each predicted with its own
+    sequence ids; the best is refitted on all rows (``best_estimator_``) and
+    answers every prediction. The candidates' own ``"auto"`` choices are made
+    inside each fit, on the training rows only.
+
+    Parameters
+    ----------
+    candidates : dict of str to estimator, default=None
+        Unfitted estimators by name (cloned for every fit): sequence models
+        taking ``sequence_ids`` (an automaton or a Pipeline ending in one)
+        or frame classifiers. ``None``: :func:`default_candidates` for the
+        columns of X.
+    input_features : list of int or str, default=None
+        Discrete input columns of X (e.g. motion), for the default candidates:
+        passed through unquantised and given to each automaton as inputs.
+    transition_mask : array-like of bool, default=None
+        The default candidates' automata's topology (see
+        :class:`~skautomata.StochasticAutomatonClassifier`).
+    cv : int >= 2, default=3
+        Folds over whole sequences.
+    offline : bool, default=False
+        Choose by the log-loss of the smoothed probabilities (the whole
+        sequence seen, ``predict_proba_smoothed``) where a candidate has
+        them, for labelling recordings after the fact; frame classifiers are
+        scored by ``predict_proba`` either way.
+
+    Attributes
+    ----------
+    best_name_ : str
+        The chosen candidate.
+    best_estimator_ : estimator
+        The chosen candidate fitted on all rows.
+    cv_results_ : dict of ndarray
+        As ``GridSearchCV``'s: ``candidate``, ``mean_test_score`` and
+        ``std_test_score`` (negative log-loss), ``split<k>_test_score``,
+        ``mean_test_accuracy``, ``rank_test_score``, ``mean_fit_time``; one
+        entry per candidate, in the order of ``candidates_``.
+    candidates_ : dict of str to estimator
+        The candidates compared (unfitted).
+    classes_ : ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.model_selection import SequenceModelSelector
+    >>> X, y = make_quantisation_demo(1200, random_state=0)
+    >>> ids = np.repeat(np.arange(6), 200)
+    >>> selector = SequenceModelSelector().fit(X, y, sequence_ids=ids)
+    >>> selector.best_name_ in selector.candidates_
+    True
+    >>> selector.predict_proba(X[:3], sequence_ids=ids[:3]).shape
+    (3, 3)
+    """
+
+    __metadata_request__fit = {"sequence_ids": True}
+    __metadata_request__predict = {"sequence_ids": True}
+    __metadata_request__predict_proba = {"sequence_ids": True}
+    __metadata_request__score = {"sequence_ids": True}
+
+    _parameter_constraints: dict = {
+        "candidates": [dict, None],
+        "input_features": ["array-like", None],
+        "transition_mask": ["array-like", None],
+        "cv": [Interval(Integral, 2, None, closed="left")],
+        "offline": ["boolean"],
+    }
+
+    def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
+                 offline=False):
+        self.candidates = candidates
+        self.input_features = input_features
+        self.transition_mask = transition_mask
+        self.cv = cv
+        self.offline = offline
+
+    def _candidates(self, X):
+        if self.candidates is not None:
+            if not self.candidates:
+                raise ValueError("candidates is empty: give at least one estimator")
+            return dict(self.candidates)
+        inputs, outputs = _columns(X, self.input_features)
+        params = {} if self.transition_mask is None else \
+            {"transition_mask": self.transition_mask}
+        return default_candidates(inputs, outputs, **params)
+
+    def _held_out_proba(self, model, X, ids):
+        pipeline = hasattr(model, "steps")
+        last = model[-1] if pipeline else model
+        if self.offline and hasattr(last, "predict_proba_smoothed"):
+            if pipeline and len(model) > 1:
+                X = model[:-1].transform(X)
+            return last.predict_proba_smoothed(X, sequence_ids=ids)
+        return predict_with_sequences(model, "predict_proba", X, ids)
+
+    def fit(self, X, y, sequence_ids=None):
+        """Score every candidate on held-out sequences, then refit the best on all rows.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            ``None``: one sequence in row order (cut into ``cv`` contiguous pieces).
+
+        Returns
+        -------
+        self
+        """
+        self._validate_params()
+        y = np.asarray(y)
+        n = len(y)
+        if getattr(X, "shape", (n,))[0] != n:
+            raise ValueError(f"X has {X.shape[0]} rows but y has {n}")
+        self.classes_ = np.unique(y)
+        self.candidates_ = self._candidates(X)
+        folds, pieces = held_out_folds(sequence_ids, n, self.cv)
+        if not folds:
+            raise ValueError("no fold with both training and held-out rows: give more "
+                             "sequences or rows")
+        take = (lambda rows: X.iloc[rows]) if hasattr(X, "iloc") else (lambda rows: X[rows])
+        names = list(self.candidates_)
+        scores = np.full((len(names), len(folds)), np.nan)
+        accuracy = np.full((len(names), len(folds)), np.nan)
+        fit_time = np.zeros(len(names))
+        errors = {}
+        for c, name in enumerate(names):
+            start = time.perf_counter()
+            for f, (train, test) in enumerate(folds):
+                model = clone(self.candidates_[name])
+                try:
+                    fit_with_sequences(model, take(train), y[train], pieces[train])
+                    proba = self._held_out_proba(model, take(test), pieces[test])
+                except ValueError as exc:  # a candidate that cannot fit this fold
+                    errors.setdefault(name, f"{type(exc).__name__}: {exc}")
+                    break
+                classes = np.asarray(model.classes_)
+                # a held-out state the fold's model never saw has probability 0
+                column = np.clip(np.searchsorted(classes, y[test]), 0, len(classes) - 1)
+                seen = classes[column] == y[test]
+                p = np.where(seen, proba[np.arange(len(test)), column], 0.0)
+                scores[c, f] = np.mean(np.log(np.maximum(p, _EPS)))
+                predicted = classes[np.argmax(proba, axis=1)]
+                accuracy[c, f] = accuracy_score(y[test], predicted)
+            fit_time[c] = (time.perf_counter() - start) / len(folds)
+        if np.isnan(scores).all(axis=1).all():
+            raise ValueError(f"no candidate could be fitted: {errors}")
+        usable = ~np.isnan(scores).any(axis=1)
+        mean = np.where(usable, scores.mean(axis=1), -np.inf)
+        order = np.argsort(-mean, kind="stable")
+        rank = np.empty(len(names), dtype=np.int64)
+        rank[order] = np.arange(1, len(names) + 1)
+        self.cv_results_ = {
+            "candidate": np.array(names, dtype=object),
+            "mean_test_score": np.where(usable, mean, np.nan),
+            "std_test_score": np.where(usable, scores.std(axis=1), np.nan),
+            "mean_test_accuracy": np.where(usable, accuracy.mean(axis=1), np.nan),
+            "rank_test_score": rank,
+            "mean_fit_time": fit_time,
+            **{f"split{f}_test_score": scores[:, f] for f in range(len(folds))},
+        }
+        self.errors_ = errors
+        self.best_name_ = names[int(order[0])]
+        best = clone(self.candidates_[self.best_name_])
+        ids = None if sequence_ids is None else np.asarray(sequence_ids)
+        self.best_estimator_ = fit_with_sequences(best, X, y, ids)
+        return self
+
+    # ------------------------------------------------------------ predictions
+    def _predict(self, method, X, sequence_ids):
+        check_is_fitted(self)
+        return predict_with_sequences(self.best_estimator_, method, X, sequence_ids)
+
+    def predict_proba(self, X, sequence_ids=None):
+        """The chosen model's probabilities (causal for an automaton), columns as ``classes_``."""
+        return self._predict("predict_proba", X, sequence_ids)
+
+    def predict(self, X, sequence_ids=None):
+        """The chosen model's predicted states."""
+        return self._predict("predict", X, sequence_ids)
+
+    def score(self, X, y, sequence_ids=None, sample_weight=None):
+        """Accuracy of :meth:`predict` on the sequences of X."""
+        return accuracy_score(y, self.predict(X, sequence_ids), sample_weight=sample_weight)
+
+    def filter(self, X, sequence_ids=None):
+        """The chosen automaton's ``filter()`` result (a frame classifier has none)."""
+        check_is_fitted(self)
+        last = self.best_estimator_[-1] if hasattr(self.best_estimator_, "steps") \
+            else self.best_estimator_
+        if not hasattr(last, "filter"):
+            raise AttributeError(f"the chosen candidate {self.best_name_!r} is a frame "
+                                 "classifier: it has no filter()")
+        return run_filter(self.best_estimator_, X, sequence_ids)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = True
+        tags.target_tags.required = True
+        return tags
