@@ -45,7 +45,14 @@ def test_claims_next_to_the_examples():
     held_out = ns["data"].target[~ns["train"]]
     assert (ns["result"].state == held_out).mean() > 0.85
     ns = block_with("cross_val_score(")
-    assert ns["scores"].shape == (3,) and ns["scores"].mean() > 0.75
+    # negative held-out log-loss per fold, scored per sequence
+    assert ns["scores"].shape == (3,) and -0.6 < ns["scores"].mean() < 0
+    assert ns["search"].best_params_["stochasticautomatonclassifier__output_model"] in (
+        "joint", "independent")
+    ns = block_with("SequenceModelSelector(input_features")
+    selector = ns["selector"]
+    assert selector.best_name_ in selector.cv_results_["candidate"]
+    assert selector.score(ns["X"][~ns["train"]], ns["data"].target[~ns["train"]]) > 0.85
     ns = block_with("ReliabilityDisplay.from_estimator(")
     assert ns["reliability"].counts.sum() == 1000
     plt.close("all")

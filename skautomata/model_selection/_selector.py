@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from numbers import Integral
 
 import numpy as np
@@ -23,7 +24,7 @@ def _columns(X, spec):
     """(inputs, outputs) as column names (DataFrame with names) or indices."""
     names = list(getattr(X, "columns", []))
     n = X.shape[1]
-    spec = [] if spec is None else list(np.atleast_1d(spec))
+    spec = [] if spec is None else np.atleast_1d(spec).tolist()
     if names and all(isinstance(c, str) for c in spec):
         unknown = [c for c in spec if c not in names]
         if unknown:
@@ -85,6 +86,9 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         entry per candidate, in the order of ``candidates_``.
     candidates_ : dict of str to estimator
         The candidates compared (unfitted).
+    errors_ : dict of str to str
+        Candidates left out because they failed on a fold (a warning says so
+        too), with the first error.
     classes_ : ndarray
 
     Examples
@@ -193,6 +197,9 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
             fit_time[c] = (time.perf_counter() - start) / len(folds)
         if np.isnan(scores).all(axis=1).all():
             raise ValueError(f"no candidate could be fitted: {errors}")
+        for name, error in errors.items():
+            warnings.warn(f"candidate {name!r} was left out: it failed on a fold ({error})",
+                          UserWarning, stacklevel=2)
         usable = ~np.isnan(scores).any(axis=1)
         mean = np.where(usable, scores.mean(axis=1), -np.inf)
         order = np.argsort(-mean, kind="stable")

@@ -116,3 +116,13 @@ def test_bad_input_is_a_clear_error(noisy):
         SequenceModelSelector(input_features=[7]).fit(X, y, sequence_ids=ids)
     with pytest.raises(ValueError, match="rows"):
         SequenceModelSelector(_quick()).fit(X[:10], y, sequence_ids=ids)
+
+
+def test_a_candidate_that_fails_is_left_out_with_a_warning(noisy):
+    X, y, ids = noisy
+    broken = StochasticAutomatonClassifier()     # raw floats where it wants levels
+    with pytest.warns(UserWarning, match="'broken' was left out"):
+        selector = SequenceModelSelector({"broken": broken, "logistic": LogisticRegression()})
+        selector.fit(X, y, sequence_ids=ids)
+    assert selector.best_name_ == "logistic" and "broken" in selector.errors_
+    assert np.isnan(selector.cv_results_["mean_test_score"][0])
