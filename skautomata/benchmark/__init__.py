@@ -1,10 +1,14 @@
 """Benchmark harness: the paper's comparison (Sec. 4.2) as a reusable tool.
 
 * :class:`GaussianMixtureHMMClassifier` -- the supervised GHMM baseline
+* :class:`LinearChainCRFClassifier` -- a linear-chain CRF baseline (offline; the
+  optional extra ``pip install skautomata[crf]``)
 * :func:`make_methods`, :class:`Method` -- the registry of compared methods, typed
-* :class:`PerFrameClassifier`, :class:`CalibratedSearchClassifier`,
-  :class:`TunedOnceClassifier` -- a sequence model run frame by frame; an SVM tuned
-  then calibrated inside the training fold; an over-time model whose SVM is tuned once
+* :class:`PerFrameClassifier`, :class:`SmoothedClassifier`,
+  :class:`CalibratedSearchClassifier`, :class:`TunedOnceClassifier` -- a sequence
+  model run frame by frame; a sequence model predicting with its offline smoother; an
+  SVM tuned then calibrated inside the training fold; an over-time model whose SVM is
+  tuned once
 * :func:`paper_splits`, :func:`sequence_splits` -- the two 5x2 protocols
 * :func:`run_benchmark` -- folds x methods x repetitions through ``cross_validate``
   and joblib (or Dask), finished folds kept by ``joblib.Memory``
@@ -24,12 +28,14 @@ from ..metrics import (
                        pooled_reliability,
                        reliability_bins,
 )
+from ._crf import LinearChainCRFClassifier
 from ._data import BenchmarkData, UserDataError, check_table, read_csv_table
 from ._ghmm import GaussianMixtureHMMClassifier
 from ._method import Method, MethodInfo, temporal_pairs
 from ._methods import (
                        BUILTIN_METHODS,
                        DEFAULT_METHODS,
+                       OFFLINE_METHODS,
                        ORCHARD_ADJACENCY,
                        ORCHARD_ZONES,
                        make_methods,
@@ -43,24 +49,27 @@ from ._protocols import (
                        paper_splits,
                        sequence_splits,
 )
-from ._report import markdown_summary, scaling_slopes, write_report
+from ._report import markdown_summary, offline_table, scaling_slopes, write_report
 from ._result import BenchmarkResult
 from ._runner import BenchmarkWarning, run_benchmark
 from ._scaling import replicate_features, run_scaling, tile_rows
 from ._wrappers import (
                        CalibratedSearchClassifier,
                        PerFrameClassifier,
+                       SmoothedClassifier,
                        TunedOnceClassifier,
 )
 
 __all__ = [
-    "BUILTIN_METHODS", "DEFAULT_METHODS", "ORCHARD_ADJACENCY", "ORCHARD_ZONES",
+    "BUILTIN_METHODS", "DEFAULT_METHODS", "OFFLINE_METHODS", "ORCHARD_ADJACENCY", "ORCHARD_ZONES",
     "BenchmarkData", "BenchmarkResult", "BenchmarkWarning", "CalibratedSearchClassifier",
-    "GaussianMixtureHMMClassifier", "Method", "MethodInfo", "PerFrameClassifier", "Split",
-    "TunedOnceClassifier", "UserDataError", "blocked_splits", "brier_score", "check_table",
+    "GaussianMixtureHMMClassifier", "LinearChainCRFClassifier", "Method", "MethodInfo",
+    "PerFrameClassifier", "SmoothedClassifier", "Split", "TunedOnceClassifier",
+    "UserDataError", "blocked_splits", "brier_score", "check_table",
     "confusion_predicted_by_actual", "contiguous_blocks", "expected_calibration_error",
     "fixed_size_blocks", "make_methods", "markdown_summary", "multiclass_log_loss",
-    "orchard_transition_mask", "paired_ttest_5x2cv", "paper_splits", "pooled_reliability",
-    "read_csv_table", "reliability_bins", "replicate_features", "run_benchmark", "run_scaling",
-    "scaling_slopes", "sequence_splits", "temporal_pairs", "tile_rows", "write_report",
+    "offline_table", "orchard_transition_mask", "paired_ttest_5x2cv", "paper_splits",
+    "pooled_reliability", "read_csv_table", "reliability_bins", "replicate_features",
+    "run_benchmark", "run_scaling", "scaling_slopes", "sequence_splits", "temporal_pairs",
+    "tile_rows", "write_report",
 ]

@@ -189,8 +189,9 @@ RELIABILITY_MIN_ROWS = 10
 def plot_reliability(result, protocol, path):
     """Reliability diagrams of every method with probabilities, test rows of all folds pooled.
 
-    Left: methods that classify each frame on its own; right: methods that
-    filter over the test sequence (``MethodInfo.over_time``). Drawn by
+    Left: methods that classify each frame on its own; then methods that
+    filter over the test sequence (``MethodInfo.over_time``); right, when
+    there are any, the offline methods (``MethodInfo.offline``). Drawn by
     :class:`skautomata.plotting.ReliabilityDisplay` from the per-fold bin sums
     kept by the runner (:func:`~skautomata.metrics.reliability_bins`), so
     the pooled bins are exact without storing the probabilities.
@@ -206,9 +207,11 @@ def plot_reliability(result, protocol, path):
     """
     plt = _plt()
     pooled = _pooled_bins(result, protocol)
-    groups = (("per frame", [m for m in pooled if not result.methods[m].over_time]),
+    info = {m: result.methods[m] for m in pooled}
+    groups = (("per frame", [m for m in pooled if not info[m].over_time and not info[m].offline]),
               ("over time (filtering the test sequence)",
-               [m for m in pooled if result.methods[m].over_time]))
+               [m for m in pooled if info[m].over_time and not info[m].offline]),
+              ("offline (the whole test sequence)", [m for m in pooled if info[m].offline]))
     groups = [(t, ms) for t, ms in groups if ms] or [("no probabilities", [])]
     n_legend = max(len(ms) for _, ms in groups)
     fig, axes = plt.subplots(2, len(groups),

@@ -155,6 +155,33 @@ def _warning_lines(caught):
     return out
 
 
+def fitted_choice(estimator, attribute) -> str:
+    """What a fitted method chose: ``attribute`` of it, or of its last step.
+
+    Parameters
+    ----------
+    estimator : fitted estimator or Pipeline
+    attribute : str
+        E.g. ``"best_name_"`` of a model selector.
+
+    Returns
+    -------
+    chosen : str
+        The attribute's value as text; empty when neither has it.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from skautomata.benchmark._fold import fitted_choice
+    >>> fitted_choice(SimpleNamespace(best_name_="paper_joint"), "best_name_")
+    'paper_joint'
+    """
+    for obj in (estimator, estimator[-1] if hasattr(estimator, "steps") else None):
+        if obj is not None and hasattr(obj, attribute):
+            return str(getattr(obj, attribute))
+    return ""
+
+
 def run_fold(method: Method, X, inp, y, seq, split: Split, labels) -> dict:
     """Fit on the training rows, score the test rows: one row of the result.
 
@@ -176,7 +203,9 @@ def run_fold(method: Method, X, inp, y, seq, split: Split, labels) -> dict:
     Returns
     -------
     row : dict
-        The columns of :attr:`BenchmarkResult.folds`, plus ``warnings``.
+        The columns of :attr:`BenchmarkResult.folds`, plus ``warnings``;
+        ``chosen`` is :func:`fitted_choice` of the fitted estimator for a
+        method with a ``choice_attribute`` (empty otherwise).
     """
     Xm = np.column_stack([X, inp]) if method.uses_input else X
     warm_up(method, Xm, y, seq, split.train)
@@ -184,6 +213,7 @@ def run_fold(method: Method, X, inp, y, seq, split: Split, labels) -> dict:
     row = {"protocol": split.protocol, "repeat": split.repeat, "fold": split.fold,
            "method": method.name, "n_train": len(split.train), "n_test": len(split.test),
            "accuracy": np.nan, "log_loss": np.nan, "ece": np.nan, "brier": np.nan, "error": "",
+           "chosen": "",
            "fit_time": np.nan, "predict_time": np.nan,
            "confusion": np.zeros((n, n), dtype=int).tolist(), "reliability": None}
     # routing only for sequence models: estimators that do not implement it
@@ -199,9 +229,12 @@ def run_fold(method: Method, X, inp, y, seq, split: Split, labels) -> dict:
             # error_score=np.nan would leave only a warning summed over folds
             cv = cross_validate(method.estimator, Xm, y, cv=[(split.train, split.test)],
                                 params={"sequence_ids": seq} if method.sequence else None,
-                                scoring=FoldScorer(labels, method.sequence), error_score="raise")
+                                scoring=FoldScorer(labels, method.sequence), error_score="raise",
+                                return_estimator=method.choice_attribute is not None)
             scores = {k[len("test_"):]: v[0] for k, v in cv.items() if k.startswith("test_")}
             row.update(unflatten_scores(scores, n), fit_time=float(cv["fit_time"][0]))
+            if method.choice_attribute is not None:
+                row["chosen"] = fitted_choice(cv["estimator"][0], method.choice_attribute)
         except Exception as exc:  # noqa: BLE001 - one failing fold must not sink the run
             row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
     row["warnings"] = _warning_lines(caught)

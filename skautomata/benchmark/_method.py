@@ -8,9 +8,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 #: How a method treats NaN in the signals: an imputer with missing indicators in
-#: front of it, NaN as a quantisation level of its own, read natively, or whatever
-#: the (user's) estimator does.
-NanHandling = Literal["imputed", "own level", "native", "estimator"]
+#: front of it, NaN as a quantisation level of its own, read natively, a
+#: missing-indicator feature in place of the value, or whatever the (user's)
+#: estimator does.
+NanHandling = Literal["imputed", "own level", "native", "indicator", "estimator"]
 
 
 @dataclass(frozen=True)
@@ -36,13 +37,21 @@ class MethodInfo:
         The method this one is the other side of in a per-frame / over-time
         pair: the same model with (``over_time=True``) or without temporal
         context.
-    nan_handling : {"imputed", "own level", "native", "estimator"}
+    nan_handling : {"imputed", "own level", "native", "indicator", "estimator"}
         How NaN in the signals is read.
     input_drives_transitions : bool
         The input column drives the automaton's transitions instead of being
         one more feature.
     reference : bool
         The method the significance tests compare the others with.
+    offline : bool
+        Its prediction of a test row uses the whole test sequence, the rows
+        after it too (a smoother, a CRF's marginals): the report puts it
+        beside the other offline methods, never among the causal ones.
+    choice_attribute : str or None
+        A fitted attribute naming what the method chose inside the training
+        fold (``"best_name_"`` of a model selector): recorded per fold in the
+        ``chosen`` column of the results.
 
     Examples
     --------
@@ -60,6 +69,8 @@ class MethodInfo:
     nan_handling: NanHandling = "estimator"
     input_drives_transitions: bool = False
     reference: bool = False
+    offline: bool = False
+    choice_attribute: str | None = None
 
     @classmethod
     def from_dict(cls, doc) -> MethodInfo:
@@ -98,6 +109,8 @@ class Method:
         One line for the report.
     over_time, pair_of, nan_handling, input_drives_transitions, reference
         As in :class:`MethodInfo`.
+    offline, choice_attribute
+        As in :class:`MethodInfo`.
     cost_rank : int, default=3
         Rough order of a fold's length, 0 the longest: the longest folds are
         started first so that no worker waits alone for one at the end.
@@ -127,6 +140,8 @@ class Method:
     nan_handling: NanHandling = "estimator"
     input_drives_transitions: bool = False
     reference: bool = False
+    offline: bool = False
+    choice_attribute: str | None = None
     cost_rank: int = 3
     jit: bool = True
     build: Callable[[int], object] | None = None

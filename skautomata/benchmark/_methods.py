@@ -28,12 +28,14 @@ from skautomata.datasets import ZONE_ADJACENCY as ORCHARD_ADJACENCY  # noqa: F40
 from skautomata.datasets import ZONE_NAMES as ORCHARD_ZONES  # noqa: F401 (re-exported)
 from skautomata.orchard import orchard_transition_mask
 
+from ._crf import LinearChainCRFClassifier, import_crfsuite
 from ._ghmm import GaussianMixtureHMMClassifier
 from ._method import Method
 from ._user_methods import user_method
 from ._wrappers import (
     CalibratedSearchClassifier,
     PerFrameClassifier,
+    SmoothedClassifier,
     TunedOnceClassifier,
 )
 
@@ -42,11 +44,15 @@ from ._wrappers import (
 FRAME_CLASSIFIERS = ("svm_linear", "svm_poly3", "svm_rbf", "svm_sigmoid", "adaboost", "hgb")
 DEFAULT_METHODS = ("automaton", "automaton_per_frame", "automaton_topology", "svm_linear",
                    "svm_poly3", "svm_rbf", "svm_rbf_over_time", "svm_sigmoid", "adaboost",
-                   "ghmm", "ghmm_per_frame", "hgb", "hgb_over_time")
-#: Every built-in name: the defaults plus the over-time versions of the other
-#: frame classifiers.
+                   "ghmm", "ghmm_per_frame", "hgb", "hgb_over_time", "selector")
+#: The offline methods (each test row classified from its whole test sequence, the
+#: rows after it too): the automaton's smoother and a linear-chain CRF (optional extra).
+OFFLINE_METHODS = ("automaton_smoother", "crf")
+#: Every built-in name: the defaults, the over-time versions of the other frame
+#: classifiers and the offline methods.
 BUILTIN_METHODS = DEFAULT_METHODS + ("svm_linear_over_time", "svm_poly3_over_time",
-                                     "svm_sigmoid_over_time", "adaboost_over_time")
+                                     "svm_sigmoid_over_time", "adaboost_over_time"
+                                     ) + OFFLINE_METHODS
 
 
 #: Inner folds of the over-time methods' output weight: default run, ``--full``.
@@ -289,10 +295,56 @@ def _over_time_method(base, ctx):
                               + tuning + (_INPUT_NOTE if ctx.frame_input else ""))
 
 
+def _selector(ctx):
+    """The model selector over the default candidates, with the data's input column."""
+    from skautomata.model_selection import SequenceModelSelector
+
+    params, note = {"cv": 2 if ctx.quick else 3}, "all transitions allowed"
+    if ctx.frame_input and ctx.n_signals is not None:
+        params["input_features"] = [ctx.n_signals]
+        if ctx.classes is not None:
+            params["transition_mask"] = orchard_transition_mask(ctx.classes, ctx.n_inputs,
+                                                                still_level=ctx.still_level)
+            note = ("the motion input driving the transitions as in automaton_topology "
+                    "(standing still forbids state changes)")
+    selector = _with_requests(SequenceModelSelector(**params))
+    return Method("selector", selector, sequence=True, uses_input=ctx.frame_input,
+                  over_time=True, input_drives_transitions=ctx.frame_input,
+                  choice_attribute="best_name_", cost_rank=0,
+                  description=f"SequenceModelSelector: of its default candidates (the "
+                              f"quantised automata with joint and independent outputs, the "
+                              f"automaton over gradient boosting and over a logistic model) "
+                              f"the one of least log-loss on {params['cv']} folds of whole "
+                              f"training sequences, refitted on the training fold; {note}; "
+                              "filters each test sequence causally")
+
+
+def _automaton_smoother(ctx):
+    smoother = _with_requests(SmoothedClassifier(_automaton_pipeline(ctx.random_state)))
+    return Method("automaton_smoother", smoother, sequence=True, offline=True,
+                  nan_handling="own level",
+                  description="the automaton pipeline fitted as `automaton`, its test "
+                              "probabilities from forward-backward smoothing "
+                              "(predict_proba_smoothed): P(z_k | whole test sequence), offline")
+
+
+def _crf(ctx):
+    import_crfsuite()  # ImportError naming the extra: the method is skipped with that note
+    crf = LinearChainCRFClassifier()
+    return Method("crf", crf, sequence=True, offline=True, nan_handling="indicator",
+                  cost_rank=2, jit=False,
+                  description=f"linear-chain CRF (sklearn-crfsuite, L-BFGS, c1={crf.c1}, "
+                              f"c2={crf.c2}, at most {crf.max_iterations} iterations, every "
+                              "transition possible) on the standardised signals, NaN as a "
+                              "missing-indicator feature; test probabilities are its marginals "
+                              "P(z_k | whole test sequence), offline")
+
+
 #: Built-in name -> builder of its :class:`Method`.
 _BUILDERS = {"automaton": _automaton, "automaton_per_frame": _automaton_per_frame,
              "automaton_topology": _automaton_topology, "ghmm": _ghmm_method,
-             "ghmm_per_frame": _ghmm_per_frame,
+             "ghmm_per_frame": _ghmm_per_frame, "selector": _selector,
+             "automaton_smoother": _automaton_smoother, "crf": _crf,
              **{name: partial(_frame_method, name) for name in FRAME_CLASSIFIERS},
              **{f"{name}_over_time": partial(_over_time_method, name)
                 for name in FRAME_CLASSIFIERS}}
@@ -317,6 +369,13 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
         ``<m>_per_frame`` is the sequence model ``<m>`` with every test row its
         own sequence (:class:`PerFrameClassifier`); ``<m>_over_time`` is the
         automaton's observer over the frame classifier ``<m>``'s posteriors.
+        ``selector`` is :class:`~skautomata.model_selection.SequenceModelSelector`
+        (its choice per fold recorded in the results' ``chosen`` column).
+        The offline methods (``offline=True``: a test row's probabilities use
+        its whole test sequence): ``automaton_smoother``, the ``automaton``
+        pipeline predicting with its smoother (:class:`SmoothedClassifier`),
+        and ``crf``, a :class:`LinearChainCRFClassifier` (needs the optional
+        extra ``pip install skautomata[crf]``; skipped with a warning without).
     classes : array-like, default=None
         Sorted class labels (used by the orchard topology).
     n_signals : int, default=None
@@ -326,8 +385,10 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
         (``automaton_topology`` is then skipped). With an input column, every
         frame classifier and its over-time version read it as one more
         feature (``Method.uses_input``); ``automaton_topology`` uses it to
-        drive its transitions; ``automaton``, ``automaton_per_frame`` and the
-        GHMM do not read it (the paper's comparison).
+        drive its transitions, and so does ``selector`` (its candidates get it
+        as their automata's input, with the same transition mask);
+        ``automaton``, ``automaton_per_frame``, the GHMM and the offline
+        methods do not read it (the paper's comparison).
     still_level : int, default=0
         Input level meaning "standing still".
     has_nan : bool, default=False

@@ -100,7 +100,8 @@ def temporal_table(result):
 
 
 _NAN_TEXT = {"imputed": "median + missing indicator", "own level": "own level",
-             "native": "native", "estimator": "as the estimator does"}
+             "native": "native", "indicator": "missing-indicator feature",
+             "estimator": "as the estimator does"}
 
 
 def _motion_text(info):
@@ -126,11 +127,108 @@ def inputs_table(result):
     lines = ["| method | missing values (NaN) | motion input | test rows classified |",
              "|---|---|---|---|"]
     for m, info in result.methods.items():
-        ctx = ("over the test sequence (causal filter)" if info.over_time
+        ctx = ("the whole test sequence (offline: looks ahead)" if info.offline else
+               "over the test sequence (causal filter)" if info.over_time
                else "each row on its own")
         nan = _NAN_TEXT[info.nan_handling] if has_nan else "—"
         lines.append(f"| {m} | {nan} | {_motion_text(info) if has_input else '—'} | {ctx} |")
     return lines
+
+
+def _offline(result):
+    """Names of the offline methods (``MethodInfo.offline``)."""
+    return [m for m, info in result.methods.items() if info.offline]
+
+
+def _causal_summary(result, summ):
+    """``summ`` without the offline methods."""
+    offline = set(_offline(result))
+    keep = [m not in offline for m in summ.index.get_level_values(1)]
+    return summ[keep]
+
+
+def offline_table(result):
+    """The offline methods, each against the causal reference on the same folds.
+
+    Offline methods (``MethodInfo.offline``: a smoother, a CRF's marginals)
+    see the whole test sequence, the rows after a test row too; they are
+    compared with each other, and with the reference method (a causal
+    filter, ``MethodInfo.reference``) by the paired accuracy difference:
+    what looking ahead buys.
+
+    Parameters
+    ----------
+    result : BenchmarkResult
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per (protocol, offline method): ``method``, ``accuracy_mean``,
+        ``accuracy_std``, ``log_loss_mean``, ``ece_mean``, ``brier_mean``,
+        ``fit_time_mean``, ``predict_time_mean``, ``n_folds``, ``reference``
+        and ``gain_mean``, ``gain_std`` (method minus reference, per fold;
+        NaN without a reference).
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import offline_table, run_benchmark
+    >>> X, y = make_quantisation_demo(200, random_state=0)
+    >>> res = run_benchmark(X, y, methods=["automaton", "automaton_smoother"],
+    ...                     protocol="paper", n_repeats=1, verbose=False)
+    >>> offline_table(res)[["method", "reference"]].values.tolist()
+    [['automaton_smoother', 'automaton']]
+    """
+    columns = ["protocol", "method", "accuracy_mean", "accuracy_std", "log_loss_mean",
+               "ece_mean", "brier_mean", "fit_time_mean", "predict_time_mean", "n_folds",
+               "reference", "gain_mean", "gain_std"]
+    offline = _offline(result)
+    summ = result.summary()
+    if not offline or not len(summ):
+        return pd.DataFrame(columns=columns)
+    ref = result.reference()
+    ok = result.folds[result.folds["error"] == ""]
+    rows = []
+    for protocol in dict.fromkeys(summ.index.get_level_values(0)):
+        s = summ.loc[protocol]
+        acc = ok[ok["protocol"] == protocol].pivot_table(index=["repeat", "fold"],
+                                                         columns="method", values="accuracy")
+        for m in offline:
+            if m not in s.index:
+                continue
+            gain = (acc[[m, ref]].dropna().pipe(lambda d: d[m] - d[ref])
+                    if ref is not None and ref in acc and m in acc else pd.Series(dtype=float))
+            rows.append({"protocol": protocol, "method": m,
+                         **{c: s.loc[m, c] for c in columns[2:10]},
+                         "reference": ref if len(gain) else None,
+                         "gain_mean": gain.mean() if len(gain) else np.nan,
+                         "gain_std": gain.std() if len(gain) else np.nan})
+    return pd.DataFrame(rows, columns=columns)
+
+
+def choices_lines(result, protocol):
+    """Markdown: how many folds chose each candidate, for every method that chooses.
+
+    Parameters
+    ----------
+    result : BenchmarkResult
+    protocol : str
+
+    Returns
+    -------
+    lines : list of str
+        Empty when no method of the run records a choice
+        (``MethodInfo.choice_attribute``).
+    """
+    counts = result.choices()
+    counts = counts[counts["protocol"] == protocol]
+    if not len(counts):
+        return []
+    lines = [f"Candidates chosen on the training folds (`{protocol}` protocol): how many "
+             "folds chose each.", "", "| method | chosen | folds |", "|---|---|---|"]
+    for _, r in counts.iterrows():
+        lines.append(f"| {r['method']} | {r['chosen']} | {int(r['n_folds'])} |")
+    return lines + [""]
 
 
 def _slope(df, col):
@@ -215,6 +313,21 @@ def _calibration_findings(summ, temporal):
     return out
 
 
+def _offline_findings(result):
+    """Claims read off the offline table."""
+    out = []
+    for p, t in offline_table(result).groupby("protocol", sort=False):
+        best = t.sort_values("accuracy_mean", ascending=False, kind="stable").iloc[0]
+        parts = ", ".join(f"{r['method']} {r['accuracy_mean']:.3f}" for _, r in t.iterrows())
+        line = (f"- [{p}] offline (the whole test sequence seen), accuracy: {parts}; best "
+                f"{best['method']}")
+        if np.isfinite(best["gain_mean"]):
+            line += (f", {best['gain_mean']:+.3f} ± {best['gain_std']:.3f} against the causal "
+                     f"{best['reference']} on the same folds")
+        out.append(line + ".")
+    return out
+
+
 def _orchard_findings(result, summ):
     """The paper's findings about the orchard (:func:`skautomata.orchard.paper_findings`)."""
     protocols = list(dict.fromkeys(summ.index.get_level_values(0)))
@@ -242,8 +355,9 @@ def _findings(result, summ):
     """Every claim of the findings section, each read off a table of the same run.
 
     What temporal filtering contributes (the per-frame / over-time table),
-    calibration (the log-loss and ECE columns) and, on the orchard, the
-    paper's findings.
+    calibration (the log-loss and ECE columns of the causal methods), the
+    offline methods (their own table) and, on the orchard, the paper's
+    findings (causal methods only).
 
     Returns
     -------
@@ -252,8 +366,10 @@ def _findings(result, summ):
     """
     temporal = temporal_table(result)
     out = _quick_caveat(result.meta)
+    summ = _causal_summary(result, summ)
     for title, lines in (("Per frame against over time", _temporal_findings(temporal)),
-                         ("Calibration", _calibration_findings(summ, temporal))):
+                         ("Calibration", _calibration_findings(summ, temporal)),
+                         ("Offline methods", _offline_findings(result))):
         if lines:
             out += [f"### {title}", ""] + lines + [""]
     if result.meta.get("orchard"):
@@ -319,6 +435,8 @@ def markdown_summary(result):
                   "classifier's posteriors. Each pair isolates what filtering over the test "
                   "sequence adds.")]
     lines.append("")
+    offline = offline_table(result)
+    causal = _causal_summary(result, summ)
     for p in dict.fromkeys(summ.index.get_level_values(0)):
         text = PROTOCOL_TEXT.get(p, p)
         if p == "sequence" and meta.get("sequence_protocol_groups"):
@@ -326,7 +444,8 @@ def markdown_summary(result):
         lines += [f"## Protocol `{p}`", "", text + ".", "",
                   "| method | accuracy | log-loss | ECE | Brier | fit time | predict time |",
                   "|---|---|---|---|---|---|---|"]
-        for m, r in summ.loc[p].iterrows():
+        rows = causal.loc[p] if p in causal.index.get_level_values(0) else causal.iloc[:0]
+        for m, r in rows.iterrows():
             lines.append(f"| {m} | {_fmt(r['accuracy_mean'], r['accuracy_std'])} | "
                          f"{_fmt(r['log_loss_mean'], r['log_loss_std'])} | "
                          f"{_fmt(r['ece_mean'], r['ece_std'])} | "
@@ -334,8 +453,31 @@ def markdown_summary(result):
                          f"{_fmt_time(r['fit_time_mean'])} | {_fmt_time(r['predict_time_mean'])} |")
         lines += ["", ("Accuracy is the correct-classification rate over each test half "
                   "(mean ± std over folds); log-loss, ECE (top-label, 10 bins) and Brier from "
-                  "each method's test probabilities; n/a: the method gives no probabilities."),
-                  ""]
+                  "each method's test probabilities; n/a: the method gives no probabilities."
+                  + (" Causal methods only: the offline ones are in the next table."
+                     if len(offline) else "")), ""]
+        o = offline[offline["protocol"] == p]
+        if len(o):
+            ref = next((r for r in o["reference"] if r), None)
+            lines += [(f"Offline methods (`{p}` protocol): each test row classified from its "
+                      "whole test sequence, the rows after it too; not comparable with the "
+                      "causal filters above"
+                      + (f", so the last column is what looking ahead buys over the causal "
+                         f"{ref}, paired over the same folds" if ref else "") + "."), "",
+                      ("| method | accuracy | log-loss | ECE | Brier | fit time | predict time "
+                       + ("| vs " + ref + " |" if ref else "|")),
+                      "|---|---|---|---|---|---|---|" + ("---|" if ref else "")]
+            for _, r in o.iterrows():
+                row = (f"| {r['method']} | {_fmt(r['accuracy_mean'], r['accuracy_std'])} | "
+                       f"{_fmt(r['log_loss_mean'], np.nan)} | {_fmt(r['ece_mean'], np.nan)} | "
+                       f"{_fmt(r['brier_mean'], np.nan)} | {_fmt_time(r['fit_time_mean'])} | "
+                       f"{_fmt_time(r['predict_time_mean'])} |")
+                if ref:
+                    row += (f" {r['gain_mean']:+.3f} ± {r['gain_std']:.3f} |"
+                            if np.isfinite(r["gain_mean"]) else " n/a |")
+                lines.append(row)
+            lines.append("")
+        lines += choices_lines(result, p)
         t = temporal[temporal["protocol"] == p]
         if len(t):
             lines += [(f"Per frame against over time (`{p}` protocol): the difference is what "
@@ -359,6 +501,8 @@ def markdown_summary(result):
             lines.append(f"- {p} / {m}: {len(g)} fold(s) — {g['error'].iloc[0]}")
         lines.append("")
     sig = result.significance()
+    if len(sig):  # causal methods only: the offline ones are compared in their own table
+        sig = sig[~sig["method"].isin(_offline(result))]
     if len(sig):
         ref = result.reference()
         lines += [f"## Significance: {ref} vs each method (5x2cv paired t-test)", "",
@@ -454,7 +598,9 @@ def write_report(result, out_dir):
                                   for m in summ.loc[summ["protocol"] == p, "method"]}
                               for p in summ["protocol"].unique()},
            "confusion_orientation": "rows predicted, columns actual, columns sum to 1",
-           "per_frame_vs_over_time": temporal_table(result).to_dict(orient="records")}
+           "per_frame_vs_over_time": temporal_table(result).to_dict(orient="records"),
+           "offline": offline_table(result).to_dict(orient="records"),
+           "choices": result.choices().to_dict(orient="records")}
     if result.scaling is not None:
         paths["scaling.csv"] = out / "scaling.csv"
         result.scaling.to_csv(paths["scaling.csv"], index=False)

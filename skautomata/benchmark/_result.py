@@ -15,7 +15,7 @@ from ._method import MethodInfo
 
 #: Columns of :attr:`BenchmarkResult.folds` that do not depend on the machine.
 RESULT_COLUMNS = ["protocol", "repeat", "fold", "method", "n_train", "n_test", "accuracy",
-                  "log_loss", "ece", "brier", "error"]
+                  "log_loss", "ece", "brier", "error", "chosen"]
 TIME_COLUMNS = ["fit_time", "predict_time"]
 #: Per-fold arrays: ``confusion`` (rows predicted, columns actual) and
 #: ``reliability`` (:func:`~skautomata.metrics.reliability_bins` of the test
@@ -36,7 +36,9 @@ class BenchmarkResult:
         thread): ``accuracy``, ``log_loss``, ``ece`` (top-label expected
         calibration error), ``brier`` (NaN for methods without
         ``predict_proba``), ``fit_time`` and ``predict_time`` in seconds,
-        ``error`` (empty unless the fold failed), ``confusion`` (rows
+        ``error`` (empty unless the fold failed), ``chosen`` (what a method
+        with a ``choice_attribute`` chose on the fold's training rows, e.g.
+        the model selector's candidate; empty otherwise), ``confusion`` (rows
         predicted, columns actual) and ``reliability``.
     labels : list
         Class order of the confusion matrices.
@@ -101,7 +103,8 @@ class BenchmarkResult:
         folds = pd.DataFrame(doc["folds"], columns=FOLD_COLUMNS)
         for c in ["accuracy", "log_loss", "ece", "brier"] + TIME_COLUMNS:
             folds[c] = folds[c].astype(float)
-        folds["error"] = folds["error"].fillna("").astype(str)
+        for c in ("error", "chosen"):
+            folds[c] = folds[c].astype(object).fillna("").astype(str)
         scaling = pd.DataFrame(doc["scaling"]) if doc.get("scaling") is not None else None
         if scaling is not None:
             for c in TIME_COLUMNS:
@@ -149,6 +152,34 @@ class BenchmarkResult:
         if normalize:
             cm = cm / np.maximum(cm.sum(axis=0, keepdims=True), 1.0)
         return cm
+
+    def choices(self) -> pd.DataFrame:
+        """How many folds chose each candidate, per protocol and method.
+
+        Only methods with a ``choice_attribute`` (e.g. the model selector)
+        record a choice; failed folds are left out.
+
+        Returns
+        -------
+        counts : pandas.DataFrame
+            Columns ``protocol``, ``method``, ``chosen``, ``n_folds``; in
+            the order methods were given, the most chosen first.
+        """
+        columns = ["protocol", "method", "chosen", "n_folds"]
+        folds = self.folds
+        if "chosen" not in folds:
+            return pd.DataFrame(columns=columns)
+        ok = folds[(folds["error"] == "") & (folds["chosen"].fillna("") != "")]
+        if not len(ok):
+            return pd.DataFrame(columns=columns)
+        counts = ok.groupby(["protocol", "method", "chosen"], sort=False).size()
+        out = counts.rename("n_folds").reset_index()
+        order = {m: k for k, m in enumerate(self.methods)}
+        out["_m"] = out["method"].map(order)
+        out["_p"] = out["protocol"].map({p: k for k, p in enumerate(folds["protocol"].unique())})
+        out = out.sort_values(["_p", "_m", "n_folds", "chosen"],
+                              ascending=[True, True, False, True], kind="stable")
+        return out[columns].reset_index(drop=True)
 
     def reference(self) -> str | None:
         """The method marked as the reference of the significance tests, if any ran.

@@ -238,6 +238,7 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
             if progress is not None:
                 progress.update(1)
     folds = pd.DataFrame([finished[k] for k in range(len(tasks))], columns=FOLD_COLUMNS)
+    folds["chosen"] = folds["chosen"].astype(object).fillna("").astype(str)  # stored without it
     meta = {"data": data_name, "n_samples": int(n), "n_signals": int(X.shape[1]),
             "n_sequences": len(np.unique(seq)), "classes": [str(c) for c in labels],
             "input_levels": [str(v) for v in input_levels], "protocol": protocol,

@@ -1,6 +1,6 @@
-"""Meta-estimators of the comparison: a sequence model run frame by frame, an SVM
-tuned then calibrated inside the training fold, and an over-time model whose frame
-classifier is tuned once."""
+"""Meta-estimators of the comparison: a sequence model run frame by frame, a sequence
+model's offline smoother, an SVM tuned then calibrated inside the training fold, and an
+over-time model whose frame classifier is tuned once."""
 
 from __future__ import annotations
 
@@ -107,6 +107,101 @@ class PerFrameClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
         y_pred : ndarray of shape (n_samples,)
         """
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+
+class SmoothedClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+    """A sequence model fitted as it is, predicting with its offline smoother.
+
+    ``fit`` passes ``sequence_ids`` to the wrapped model unchanged, so the
+    fitted model is exactly the one that filters causally; ``predict_proba``
+    returns its ``predict_proba_smoothed`` (forward-backward, P(z_k | whole
+    sequence)) on the test sequences: each row's belief also uses the rows
+    after it, as a CRF's marginals do. The wrapped model is a classifier with
+    ``predict_proba_smoothed`` or a Pipeline ending in one (the steps before
+    it transform X).
+
+    Parameters
+    ----------
+    estimator : estimator
+        A sequence model whose ``fit`` takes ``sequence_ids`` through
+        metadata routing (requests set), or a Pipeline ending in one.
+
+    Attributes
+    ----------
+    estimator_ : estimator
+        The fitted clone.
+    classes_ : ndarray of shape (n_classes,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.benchmark import SmoothedClassifier
+    >>> X = np.array([[0], [0], [1], [1], [0], [1]]); y = np.array([0, 0, 1, 1, 0, 1])
+    >>> model = SmoothedClassifier(StochasticAutomatonClassifier(output_weight=1))
+    >>> ids = [0, 0, 0, 1, 1, 1]
+    >>> model.fit(X, y, sequence_ids=ids).predict(X, sequence_ids=ids).tolist()
+    [0, 0, 1, 1, 0, 1]
+    """
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+
+    def fit(self, X, y, sequence_ids=None):
+        """Fit the wrapped model on sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Passed to the wrapped model's ``fit``.
+
+        Returns
+        -------
+        self : SmoothedClassifier
+        """
+        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+        with sklearn.config_context(enable_metadata_routing=True):
+            self.estimator_ = clone(self.estimator).fit(X, y, **params)
+        self.classes_ = _classes_of(self.estimator_)
+        return self
+
+    def predict_proba(self, X, sequence_ids=None):
+        """Smoothed probabilities P(z_k | whole sequence) (offline: looks ahead).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            ``None``: one sequence in row order.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        check_is_fitted(self, "estimator_")
+        model = self.estimator_
+        if hasattr(model, "steps"):
+            if len(model) > 1:
+                X = model[:-1].transform(X)
+            model = model[-1]
+        ids = None if sequence_ids is None else np.asarray(sequence_ids)
+        return model.predict_proba_smoothed(X, sequence_ids=ids)
+
+    def predict(self, X, sequence_ids=None):
+        """Arg-max of :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+        """
+        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
 
 
 class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):

@@ -69,8 +69,10 @@ DEFAULT_MAX_ROWS = {"orchard": 2281, "wall_following": 2728, "occupancy": 3500}
 #: Built-in methods left out of the real sequences in the default and quick runs (``--full``
 #: and ``--methods`` run them): the paper's comparison of four SVM kernels is the orchard
 #: table's; on the real sequences the linear and RBF SVMs stay, and what filtering adds to a
-#: frame classifier is measured on HistGradientBoosting (``hgb_over_time``).
-REAL_DATA_LEFT_OUT = ("svm_poly3", "svm_sigmoid", "svm_rbf_over_time")
+#: frame classifier is measured on HistGradientBoosting (``hgb_over_time``). The model
+#: selector fits its four candidates on three folds of every training fold (on the
+#: wall-following table about 14 times the fit time of ``hgb``): the orchard's run shows it.
+REAL_DATA_LEFT_OUT = ("svm_poly3", "svm_sigmoid", "svm_rbf_over_time", "selector")
 
 #: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
 _SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
@@ -626,8 +628,8 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
             result.meta["left_out"] = {
                 "methods": list(REAL_DATA_LEFT_OUT),
                 "why": "left out of the real sequences in the default run to keep it short "
-                       "(the four SVM kernels are compared on the orchard table); "
-                       "`skautomata benchmark --full` runs them"}
+                       "(the four SVM kernels and the model selector are compared on the "
+                       "orchard table); `skautomata benchmark --full` runs them"}
         results.append(result)
         if k == 0 and not args.no_scaling:
             console.phase(f"{label}: scaling study")
@@ -728,8 +730,10 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
                   f"([details]({folder}/summary.md)):"), ""]
         lines.append("| method | " + " | ".join(f"{p} protocol" for p in protos) + " |")
         lines.append("|---|" + "---|" * len(protos))
-        for m in res.methods:
-            lines.append(f"| {m} | " + " | ".join(_fmt_acc(summ, p, m) for p in protos) + " |")
+        for m, info in res.methods.items():
+            name = f"{m} (offline)" if info.offline else m
+            lines.append(f"| {name} | " + " | ".join(_fmt_acc(summ, p, m) for p in protos)
+                         + " |")
         if res.scaling is not None:
             sk = res.scaling[~res.scaling["status"].isin(["ok"])]
             budget = res.meta.get("scaling_budget", {})

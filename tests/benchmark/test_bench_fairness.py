@@ -61,7 +61,9 @@ def test_missing_indicators_where_nan_cannot_be_read(nan_methods):
 def test_motion_input_for_every_frame_classifier(nan_methods):
     for name, m in nan_methods.items():
         frame = name.startswith(("svm_", "adaboost", "hgb"))
-        assert m.uses_input == (frame or name == "automaton_topology"), name
+        # the automata that the input drives: the topology automaton and the selector's
+        assert m.uses_input == (frame or name in ("automaton_topology", "selector")), name
+        assert m.input_drives_transitions == (name in ("automaton_topology", "selector")), name
     without = make_methods(["svm_rbf", "hgb_over_time"], n_inputs=0)
     assert not any(m.uses_input for m in without)
 
