@@ -13,13 +13,18 @@ Data (from the shared data folder, see ``../shared/data/README.md``):
 Every block is a sequence, and :func:`skautomata.benchmark.run_benchmark`
 compares the methods under its sequence-aware 5x2 protocol (whole blocks on
 either side, each filtered causally from its first row), single-threaded.
-Methods: built-in ones of the harness (frame classifiers, the automaton, the
-automaton over a frame classifier) and, from :func:`extra_methods`, the
-paper's pipeline with its other output models and weights.
+Methods, all in the same run on the same folds: built-in ones of the harness
+(frame classifiers, the automaton, the automaton over a frame classifier, the
+model selector, and the offline methods: the automaton's smoother and the
+linear-chain CRF, the latter skipped with a note without the optional extra
+``pip install skautomata[crf]``) and, from :func:`extra_methods`, the paper's
+pipeline with its other output models and weights.
 
 Printed per data set: the harness's accuracy, log-loss, ECE and fit time per
-method and, for every method that filters over time, its mean paired accuracy
-difference against the best frame classifier of the run. ``--out DIR`` also
+method, causal methods first, then the offline ones; for every method that
+uses the sequence (causally or offline), its mean paired accuracy difference
+against the best frame classifier of the run; and how many folds chose each of
+the model selector's candidates. ``--out DIR`` also
 writes the harness's report folder of each data set. Usage::
 
     python benchmarks/bench_real_data.py            # full run
@@ -47,7 +52,7 @@ QUICK_BLOCK_SIZE = 250
 QUICK_MAX_ROWS = 2500
 #: Built-in methods of the harness compared here.
 BUILTIN = ("hgb", "svm_rbf", "svm_linear", "adaboost", "automaton", "hgb_over_time",
-           "svm_linear_over_time")
+           "svm_linear_over_time", "selector", "automaton_smoother", "crf")
 
 
 def load_dataset(name, data_dir=None, max_rows=None):
@@ -198,7 +203,11 @@ def format_table(title, result):
              f"{best or 'none'})",
              f"{'method':<23}{'accuracy':>16}{'log-loss':>16}{'ECE':>16}{'fit s':>8}"
              f"{'Δacc vs best':>14}"]
-    for m, info in result.methods.items():
+    # causal methods first, then the offline ones (they see the whole test sequence)
+    order = sorted(result.methods.items(), key=lambda item: item[1].offline)
+    for k, (m, info) in enumerate(order):
+        if info.offline and (k == 0 or not order[k - 1][1].offline):
+            lines.append("offline (each test row from its whole test sequence):")
         if summ is None or m not in summ.index:
             errors = result.folds.loc[result.folds["method"] == m, "error"]
             lines.append(f"{m:<23}failed: {errors.iloc[0] if len(errors) else 'not run'}")
@@ -207,9 +216,13 @@ def format_table(title, result):
         row = "".join(f"{r[f'{c}_mean']:.3f} ± {r[f'{c}_std']:.3f}".rjust(16)
                       for c in ("accuracy", "log_loss", "ece"))
         row = f"{m:<23}{row}{r['fit_time_mean']:>8.2f}"
-        if info.over_time and best is not None:
+        if (info.over_time or info.offline) and best is not None:
             row += f"{(acc[m] - acc[best]).mean():>+14.3f}"
         lines.append(row)
+    choices = result.choices()
+    for m, g in choices.groupby("method", sort=False):
+        lines.append(f"{m} chose: " + ", ".join(f"{r['chosen']} in {r['n_folds']} folds"
+                                                for _, r in g.iterrows()))
     return "\n".join(lines)
 
 

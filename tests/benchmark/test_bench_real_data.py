@@ -87,3 +87,23 @@ def test_missing_data_dir_returns_2(bench, tmp_path, capsys):
 def test_docstring_examples_run(bench):
     result = doctest.testmod(bench, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_selector_crf_and_frame_classifiers_in_one_run(bench, toy):
+    pytest.importorskip("sklearn_crfsuite")
+    assert {"selector", "crf", "automaton_smoother", "hgb"} <= set(bench.BUILTIN)
+    X, y = toy
+    res = bench.run_dataset("toy", X, y, None, block_size=25, n_repeats=1, quick=True,
+                            methods=["hgb", "automaton", "selector", "automaton_smoother",
+                                     "crf"])
+    assert (res.folds["error"] == "").all(), res.folds["error"].tolist()
+    lines = bench.format_table("toy", res).splitlines()
+    names = [line.split()[0] for line in lines[2:]]
+    head = names.index("offline")
+    assert set(names[:head]) == {"hgb", "automaton", "selector"}
+    assert names[head + 1:head + 3] == ["automaton_smoother", "crf"]
+    chose = next(line for line in lines if line.startswith("selector chose: "))
+    import re
+
+    assert sum(int(n) for n in re.findall(r" in (\d+) folds", chose)) == len(
+        res.folds[res.folds["method"] == "selector"])
