@@ -218,8 +218,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         state the same total weight (the paper's equal proportion per state).
         Rows are normalised per (state, input), so weights act on the
         initial distribution and on the relative strength of pseudo-counts.
-        An estimator output model is fitted without them (give it its own
-        ``class_weight``).
+        An estimator output model is fitted without them: give it its own
+        ``class_weight`` ("balanced", or a dict keyed by state code, the
+        position in ``classes_``: it is fitted on the codes); its scaled
+        likelihoods are then divided by the prior it was trained under.
     initial_state : {"frequency", "uniform", "start"} or array-like, default="frequency"
         P(z_0): weighted state frequencies, uniform, the (Laplace-smoothed)
         first states of the training sequences, or given probabilities.

@@ -52,6 +52,11 @@ _PARAMS = ("output_model", "transition_bias", "output_pseudocount", "joint_smoot
            "output_weight", "cv", "initial_state")
 # above this many transition cells the tables could not be built (as in the classifier)
 _MAX_CELLS = 2**25
+# a model file's arrays deflate at most this much (numbers compress a few times; zeros by
+# a thousand): beyond, the file is refused before anything is decompressed
+_MAX_EXPANSION = 64
+_SLACK_BYTES = 2**20
+_MAX_MEMBERS = 10_000
 
 
 def checksum(header: dict, arrays: dict) -> str:
@@ -174,15 +179,48 @@ def _fail(path, message):
     raise ModelFileError(f"{path}: {message}")
 
 
-def _read(path):
+def _check_sizes(path):
+    """Refuse a file whose members declare more bytes than a model file can hold, before
+    anything is decompressed or allocated (a small file of deflated zeros, a header
+    declaring a huge shape)."""
     try:
-        with np.load(path, allow_pickle=False) as archive:
-            if not hasattr(archive, "files"):
-                _fail(path, "a single array, not a skautomata model file")
-            arrays = {name: archive[name] for name in archive.files}
+        size = Path(path).stat().st_size
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            if len(members) > _MAX_MEMBERS:
+                _fail(path, f"{len(members)} members: not a skautomata model file")
+            total = 0
+            for info in members:
+                if not info.filename.endswith(".npy"):
+                    _fail(path, f"member {info.filename!r} is not a numpy array")
+                total += info.file_size
+                if info.file_size > _MAX_EXPANSION * size + _SLACK_BYTES or \
+                        total > _MAX_EXPANSION * size + _SLACK_BYTES:
+                    _fail(path, f"member {info.filename!r} expands to {info.file_size:,} bytes "
+                                f"from a {size:,}-byte file: refused")
+                with archive.open(info) as member:
+                    version = np.lib.format.read_magic(member)
+                    read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                            else np.lib.format.read_array_header_2_0)
+                    shape, _, dtype = read(member)
+                if dtype.hasobject:
+                    _fail(path, f"member {info.filename!r} holds Python objects")
+                declared = math.prod(shape) * dtype.itemsize
+                if declared > info.file_size:
+                    _fail(path, f"member {info.filename!r} declares shape {shape} "
+                                f"({declared:,} bytes) in {info.file_size:,} bytes")
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         if isinstance(exc, ModelFileError):
             raise
+        _fail(path, f"not a skautomata model file ({type(exc).__name__}: {exc})")
+
+
+def _read(path):
+    _check_sizes(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         _fail(path, f"not a skautomata model file ({exc})")
     if "__header__" not in arrays:
         _fail(path, "no __header__: not a skautomata model file")

@@ -223,3 +223,75 @@ def test_a_loaded_joint_model_takes_another_back_off_strength(demo, tmp_path, st
     np.testing.assert_array_equal(frame_loaded.W, frame_fitted.W)
     np.testing.assert_allclose(frame_loaded.O, frame_fitted.O, rtol=1e-12)
     np.testing.assert_allclose(loaded.kernel.blocks, fitted.kernel.blocks, rtol=1e-12)
+
+
+def _zip(path, members, compression=0):
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", compression) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return path
+
+
+def _npy(array):
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
+
+
+def test_a_file_of_deflated_zeros_is_refused_before_decompression(tmp_path):
+    import zipfile
+
+    path = _zip(tmp_path / "bomb.npz", {"zeros.npy": _npy(np.zeros(20_000_000))},
+                zipfile.ZIP_DEFLATED)
+    assert path.stat().st_size < 1_000_000
+    with pytest.raises(ModelFileError, match="expands to 160,000,128 bytes"):
+        load_model(path)
+
+
+def test_a_member_declaring_a_huge_shape_is_refused_before_allocation(tmp_path):
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False,
+                                                  "shape": (10**12,)})
+    path = _zip(tmp_path / "shape.npz", {"transition.npy": header.getvalue() + bytes(64)})
+    with pytest.raises(ModelFileError, match="declares shape"):
+        load_model(path)
+
+
+@pytest.mark.parametrize("members, match", [
+    ({"notes.txt": b"not an array"}, "not a numpy array"),
+    ({"objects.npy": _npy(np.array([{"a": 1}], dtype=object))}, "Python objects"),
+])
+def test_foreign_members_are_refused(tmp_path, members, match):
+    with pytest.raises(ModelFileError, match=match):
+        load_model(_zip(tmp_path / "foreign.npz", members))
+
+
+def test_a_plain_npy_file_is_a_model_file_error(tmp_path):
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    with pytest.raises(ModelFileError, match="not a skautomata model file"):
+        load_model(tmp_path / "plain.npy")
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda h: h.update(input_columns=[0, 1], output_columns=[],
+                        input_radices=[2**40, 2**40]), "input radices"),
+    (lambda h: h.update(classes=[[1], [2], [3]]), "classes"),
+    (lambda h: h.update(temporal_strength=2.0), "temporal_strength"),
+    (lambda h: h.update(output_model={"name": "joint"}), "output_model"),
+])
+def test_more_tampered_headers(saved, tmp_path, change, match):
+    _, arrays = saved
+    header = _header(arrays)
+    change(header)
+    with pytest.raises(ModelFileError, match=match):
+        load_model(_write(_with_header(arrays, header), tmp_path / "bad.npz"))
+
+
+def test_a_deeply_nested_header_is_a_model_file_error(saved, tmp_path):
+    _, arrays = saved
+    bad = dict(arrays)
+    bad["__header__"] = np.frombuffer(b"[" * 100_000 + b"]" * 100_000, dtype=np.uint8)
+    with pytest.raises(ModelFileError, match="header"):
+        load_model(_write(bad, tmp_path / "deep.npz"))

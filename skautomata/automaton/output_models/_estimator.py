@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import clone, is_classifier
+from sklearn.utils.class_weight import compute_class_weight
 
 from ..._core import Frame
 from ._base import OutputModel
@@ -14,6 +15,29 @@ from ._base import OutputModel
 POSTERIOR_FLOOR = 1e-6
 # Floors tried by emission_floor="auto" (with the output weight, on held-out sequences).
 EMISSION_FLOOR_GRID = (1e-6, 0.01, 0.05, 0.2)
+
+
+def _class_weights(estimator, Z, n_states):
+    """Per state, the weight the classifier's own ``class_weight`` gives its rows (1 without).
+
+    Looks for a ``class_weight`` parameter on the estimator or, in a Pipeline, on its steps
+    (the last one that sets it).
+    """
+    params = estimator.get_params(deep=True)
+    keys = [k for k in params if (k == "class_weight" or k.endswith("__class_weight"))
+            and params[k] is not None]
+    weights = np.ones(n_states)
+    if not keys:
+        return weights
+    spec = params[keys[-1]]
+    present = np.unique(Z)
+    if isinstance(spec, str) and spec == "balanced":
+        weights[present] = compute_class_weight("balanced", classes=present, y=Z)
+    elif isinstance(spec, dict):
+        for z, w in spec.items():
+            if isinstance(z, (int, np.integer)) and 0 <= z < n_states:
+                weights[z] = float(w)
+    return weights
 
 
 class EstimatorOutputModel(OutputModel):
@@ -90,11 +114,16 @@ class EstimatorOutputModel(OutputModel):
         N = steps.n_states
         Z = steps.Z
         counts = np.bincount(Z, minlength=N)
+        self.n_states_fit = N
         if self.is_classifier:
             self.estimator_ = clone(self.estimator).fit(outputs, Z)
-            # a state without rows here (a cross-validation fold) gets the prior of one row,
-            # so its floored posterior stays a finite, small scaled likelihood
-            self.prior_ = np.maximum(counts, 1) / counts.sum()
+            self._check_classes()
+            # the prior the classifier was trained under: the state frequencies, re-weighted
+            # by its own class_weight; a state without rows here (a cross-validation fold)
+            # gets the prior of one row, so its floored posterior stays a finite, small
+            # scaled likelihood
+            trained = np.maximum(counts, 1) * _class_weights(self.estimator, Z, N)
+            self.prior_ = trained / trained.sum()
             self.floor_ = POSTERIOR_FLOOR if isinstance(self.floor, str) else float(self.floor)
         else:
             self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
@@ -115,12 +144,29 @@ class EstimatorOutputModel(OutputModel):
             self.floor_ = float(floor)
             yield floor, self._frame(self._log_likelihood(outputs, posteriors))
 
+    def _check_classes(self):
+        classes = np.asarray(getattr(self.estimator_, "classes_", []))
+        if classes.dtype.kind not in "iu" or classes.ndim != 1 or classes.size == 0 or \
+                np.any((classes < 0) | (classes >= self.n_states_fit)) or \
+                np.unique(classes).size != classes.size:
+            raise ValueError(f"output_model={self.estimator!r} was fitted on the state codes "
+                             f"0..{self.n_states_fit - 1} but reports classes_ {classes!r}")
+
     def _posteriors(self, outputs):
-        """The classifier's P(z | x) on every state."""
-        proba = np.zeros((outputs.shape[0], self.n_states))
+        """The classifier's P(z | x) on every state; a row it leaves at zero everywhere is
+        uninformative (uniform), never a vote for the rare states."""
         classes = np.asarray(self.estimator_.classes_, dtype=np.int64)
-        proba[:, classes] = self.estimator_.predict_proba(outputs)
-        return proba
+        given = np.asarray(self.estimator_.predict_proba(outputs), dtype=float)
+        if given.shape != (outputs.shape[0], classes.size):
+            raise ValueError(f"output_model's predict_proba gave shape {given.shape} for "
+                             f"{outputs.shape[0]} rows and {classes.size} classes")
+        if not np.all(np.isfinite(given)) or np.any(given < 0):
+            raise ValueError("output_model's predict_proba gave negative or non-finite "
+                             "probabilities")
+        proba = np.zeros((outputs.shape[0], self.n_states))
+        proba[:, classes] = given
+        total = proba.sum(axis=1, keepdims=True)
+        return np.where(total > 0, proba / np.where(total > 0, total, 1.0), self.prior_)
 
     def _fit_density(self, rows):
         est = clone(self.estimator)
