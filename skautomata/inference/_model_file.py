@@ -371,4 +371,8 @@ def load_model(path):
                        output_columns=outputs, input_radices=radices, transition=T,
                        initial=P0, output_model=output_model, output_weight=float(weight),
                        temporal_strength=float(strength), mask=mask)
-    return RecursiveObserver.from_quantisation(automaton, rules, n_raw)
+    names = header.get("feature_names")
+    if names is not None and (not isinstance(names, list) or len(names) != n_raw
+                              or not all(isinstance(n, str) for n in names)):
+        _fail(path, f"header entry 'feature_names' must be null or {n_raw} column names")
+    return RecursiveObserver.from_quantisation(automaton, rules, n_raw, names)

@@ -25,7 +25,9 @@ class RecursiveObserver:
     """The recursive observer of Eq. 1-2, stepped one raw observation at a time.
 
     Gives exactly the rows of the model's ``predict_proba`` on the same
-    sequence, recovery rows included.
+    sequence, recovery rows included. A pandas row (Series) of a model
+    fitted on a DataFrame is read by column name, in any order. An observer
+    holds one belief: give each thread (each robot) its own.
 
     Parameters
     ----------
@@ -95,6 +97,8 @@ class RecursiveObserver:
             self._transformers = model[:-1]
             self._n_raw = model.n_features_in_ if hasattr(model, "n_features_in_") else None
             self.rules = quantisation_rules(list(self._transformers), self._n_raw)
+        names = getattr(model, "feature_names_in_", None)
+        self._feature_names = None if names is None else [str(n) for n in names]
         self.n_states = len(automaton.classes_)
         self._encoder = self._model.output_model.online_encoder()
         self._step = OneStepFilter(self._model.kernel)
@@ -102,18 +106,20 @@ class RecursiveObserver:
         self.reset()
 
     @classmethod
-    def from_quantisation(cls, automaton, rules, n_raw):
+    def from_quantisation(cls, automaton, rules, n_raw, feature_names=None):
         """An observer of ``automaton`` behind the quantisation described by ``rules``.
 
         ``rules`` (one :class:`LevelColumn` or :class:`PassColumn` per
         automaton column) say how each automaton column is computed from a
-        raw row of ``n_raw`` values; used by
+        raw row of ``n_raw`` values (named ``feature_names``, if given: a
+        pandas row is then read by name); used by
         :func:`~skautomata.inference.load_model`.
         """
         obs = cls(automaton)
         obs.rules = list(rules)
         obs._n_raw = int(n_raw)
         obs._transformers = ()  # raw rows are expected; no scikit-learn transformer to call
+        obs._feature_names = None if feature_names is None else [str(n) for n in feature_names]
         return obs
 
     # ---------------------------------------------------------------- state
@@ -145,9 +151,23 @@ class RecursiveObserver:
         return self.belief > 0
 
     # --------------------------------------------------------------- update
+    def _in_fitted_order(self, x):
+        """A pandas row (Series) in the column order the model was fitted with."""
+        if self._feature_names is None or not hasattr(x, "index") or \
+                isinstance(x, np.ndarray):
+            return x
+        index = [str(n) for n in x.index]
+        if index == self._feature_names:
+            return x
+        missing = [n for n in self._feature_names if n not in index]
+        if missing:
+            raise ValueError(f"the row lacks the model's columns {missing} (it has {index})")
+        return x.set_axis(index)[self._feature_names]
+
     def _automaton_row(self, x, inputs):
         """The automaton's row (a 1-d sequence of its columns' values) for one observation."""
         automaton = self.automaton
+        x = self._in_fitted_order(x)
         if inputs is not None:
             if self._transformers is not None:
                 raise ValueError("with a pipeline, pass the whole raw row as the model takes "

@@ -104,3 +104,30 @@ def test_bad_rows_are_refused():
         bare.update([np.nan, 1])
     with pytest.raises(TypeError, match="StochasticAutomatonClassifier"):
         RecursiveObserver(make_pipeline(OptimisedQuantiser()))
+
+
+def test_a_pandas_row_is_read_by_name_in_any_order(tmp_path):
+    import pandas as pd
+
+    from skautomata.inference import load_model, save_model
+
+    X, y = make_quantisation_demo(600, random_state=0)
+    frame = pd.DataFrame(X, columns=["a", "b"])
+    pipe = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(frame, y)
+    expected = pipe.predict_proba(frame.iloc[:30])
+    for obs in (RecursiveObserver(pipe), load_model(save_model(pipe, tmp_path / "m.npz"))):
+        shuffled = [obs.update(frame.iloc[k][["b", "a"]]).copy() for k in range(30)]
+        np.testing.assert_allclose(shuffled, expected, atol=1e-12)
+        with pytest.raises(ValueError, match="lacks the model's columns"):
+            obs.update(frame.iloc[0][["a"]])
+
+
+def test_an_observer_pickles_with_its_belief():
+    import pickle
+
+    X, y = make_quantisation_demo(600, random_state=0)
+    pipe = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(X, y)
+    obs = RecursiveObserver(pipe)
+    obs.update(X[0])
+    copy = pickle.loads(pickle.dumps(obs))
+    np.testing.assert_array_equal(copy.update(X[1]), obs.update(X[1]))
