@@ -221,8 +221,9 @@ def format_table(title, result):
         lines.append(row)
     choices = result.choices()
     for m, g in choices.groupby("method", sort=False):
-        lines.append(f"{m} chose: " + ", ".join(f"{r['chosen']} in {r['n_folds']} folds"
-                                                for _, r in g.iterrows()))
+        counts = [f"{r['chosen']} in {r['n_folds']} fold" + "s" * (r["n_folds"] != 1)
+                  for _, r in g.iterrows()]
+        lines.append(f"{m} chose: " + ", ".join(counts))
     return "\n".join(lines)
 
 

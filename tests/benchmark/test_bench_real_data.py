@@ -105,5 +105,5 @@ def test_selector_crf_and_frame_classifiers_in_one_run(bench, toy):
     chose = next(line for line in lines if line.startswith("selector chose: "))
     import re
 
-    assert sum(int(n) for n in re.findall(r" in (\d+) folds", chose)) == len(
+    assert sum(int(n) for n in re.findall(r" in (\d+) folds?\b", chose)) == len(
         res.folds[res.folds["method"] == "selector"])
