@@ -622,6 +622,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         scores, per_fold = held_out_log_loss(fit_fold, outputs, steps, self.cv,
                                              tuning_grid=grid, temporal_grid=strengths,
                                              per_fold=True)
+        if not np.isfinite(scores).any():
+            warnings.warn(
+                "output_weight='auto' could not score any held-out fold (too few rows, "
+                "sequences or states in the training folds): the paper's automaton is used "
+                "(output weight 1, temporal strength 1, default back-off and floor)",
+                UserWarning, stacklevel=3)
         # as (candidate, strength, weight), with a fold axis in front for per_fold
         if grid is None:
             scores, per_fold = scores[None], per_fold[:, None]
@@ -795,9 +801,14 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return state_values(self.classes_, layout.scatter(path))
 
     def score_samples(self, X, sequence_ids=None):
-        """Per-step log-likelihood log P(w_k | v_0..k, w_0..k-1); sums to the sequence's.
+        """Per-step log-likelihood log P(w_k | v_0..k, w_0..k-1) of the model in use.
 
-        -inf where the observation was impossible (see :meth:`filter`).
+        At output weight 1 (and temporal strength 1) the steps sum to the
+        sequence's log-likelihood under the identified automaton; at another
+        weight g the output likelihood is raised to g, which is no longer a
+        normalised distribution over w: compare such scores only between
+        models of the same weight. -inf where the observation was impossible
+        (see :meth:`filter`).
         """
         return self._run_filter(X, sequence_ids, True)[1]
 

@@ -137,3 +137,12 @@ def test_the_floors_scored_together_equal_each_floor_set_alone(demo):
         alone = outputs.frame(X[:200], V)
         np.testing.assert_allclose(frame.O, alone.O, rtol=1e-14)
         np.testing.assert_allclose(frame.log_scale, alone.log_scale, rtol=1e-14)
+
+
+@pytest.mark.parametrize("output_model", ["joint", LogisticRegression()])
+def test_auto_on_data_too_small_to_score_warns_and_keeps_the_paper(output_model):
+    X, y = np.array([[0.0], [1.0]]), np.array([0, 1])
+    with pytest.warns(UserWarning, match="could not score any held-out fold"):
+        model = StochasticAutomatonClassifier(output_model=output_model).fit(X, y)
+    assert model.output_weight_ == 1.0 and model.temporal_strength_ == 1.0
+    assert np.all(np.isfinite(model.predict_proba(X)))

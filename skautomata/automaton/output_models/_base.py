@@ -211,8 +211,11 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
                       weights: tuple) -> tuple:
         """(candidate, weight) from held-out log-loss of shape (len(grid), len(weights)).
 
-        The default takes the least mean log-loss.
+        The default takes the least mean log-loss (the first candidate at weight 1
+        when nothing could be scored).
         """
+        if not np.isfinite(scores).any():
+            return grid[0], 1.0
         r, i = np.unravel_index(np.nanargmin(scores), scores.shape)
         return grid[r], float(weights[i])
 
