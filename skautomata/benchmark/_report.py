@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._format import duration, mean_std
 from ..metrics import paired_ttest_5x2cv
 from ..orchard import paper_findings
 from ._figures import (
@@ -30,18 +31,6 @@ PROTOCOL_TEXT = {
                  "fewer than 6 sequences); no "
                  "test row has a training neighbour"),
 }
-
-
-def _fmt(mean, std, digits=3):
-    if not np.isfinite(mean):
-        return "n/a"
-    return f"{mean:.{digits}f} ± {std:.{digits}f}" if np.isfinite(std) else f"{mean:.{digits}f}"
-
-
-def _fmt_time(x):
-    if not np.isfinite(x):
-        return "n/a"
-    return f"{x * 1e3:.1f} ms" if x < 1 else f"{x:.2f} s"
 
 
 def temporal_table(result):
@@ -446,11 +435,11 @@ def markdown_summary(result):
                   "|---|---|---|---|---|---|---|"]
         rows = causal.loc[p] if p in causal.index.get_level_values(0) else causal.iloc[:0]
         for m, r in rows.iterrows():
-            lines.append(f"| {m} | {_fmt(r['accuracy_mean'], r['accuracy_std'])} | "
-                         f"{_fmt(r['log_loss_mean'], r['log_loss_std'])} | "
-                         f"{_fmt(r['ece_mean'], r['ece_std'])} | "
-                         f"{_fmt(r['brier_mean'], r['brier_std'])} | "
-                         f"{_fmt_time(r['fit_time_mean'])} | {_fmt_time(r['predict_time_mean'])} |")
+            lines.append(f"| {m} | {mean_std(r['accuracy_mean'], r['accuracy_std'])} | "
+                         f"{mean_std(r['log_loss_mean'], r['log_loss_std'])} | "
+                         f"{mean_std(r['ece_mean'], r['ece_std'])} | "
+                         f"{mean_std(r['brier_mean'], r['brier_std'])} | "
+                         f"{duration(r['fit_time_mean'])} | {duration(r['predict_time_mean'])} |")
         lines += ["", ("Accuracy is the correct-classification rate over each test half "
                   "(mean ± std over folds); log-loss, ECE (top-label, 10 bins) and Brier from "
                   "each method's test probabilities; n/a: the method gives no probabilities."
@@ -468,10 +457,11 @@ def markdown_summary(result):
                        + ("| vs " + ref + " |" if ref else "|")),
                       "|---|---|---|---|---|---|---|" + ("---|" if ref else "")]
             for _, r in o.iterrows():
-                row = (f"| {r['method']} | {_fmt(r['accuracy_mean'], r['accuracy_std'])} | "
-                       f"{_fmt(r['log_loss_mean'], np.nan)} | {_fmt(r['ece_mean'], np.nan)} | "
-                       f"{_fmt(r['brier_mean'], np.nan)} | {_fmt_time(r['fit_time_mean'])} | "
-                       f"{_fmt_time(r['predict_time_mean'])} |")
+                row = (f"| {r['method']} | {mean_std(r['accuracy_mean'], r['accuracy_std'])} | "
+                       f"{mean_std(r['log_loss_mean'], np.nan)} | "
+                       f"{mean_std(r['ece_mean'], np.nan)} | "
+                       f"{mean_std(r['brier_mean'], np.nan)} | {duration(r['fit_time_mean'])} | "
+                       f"{duration(r['predict_time_mean'])} |")
                 if ref:
                     row += (f" {r['gain_mean']:+.3f} ± {r['gain_std']:.3f} |"
                             if np.isfinite(r["gain_mean"]) else " n/a |")
@@ -489,10 +479,12 @@ def markdown_summary(result):
                 removed = (f"{100 * r['errors_removed']:.0f} %"
                            if np.isfinite(r["errors_removed"]) else "n/a")
                 lines.append(f"| {r['method']} | {r['per_frame']} | "
-                             f"{_fmt(r['acc_frame_mean'], r['acc_frame_std'])} | "
-                             f"{r['over_time']} | {_fmt(r['acc_time_mean'], r['acc_time_std'])} | "
+                             f"{mean_std(r['acc_frame_mean'], r['acc_frame_std'])} | "
+                             f"{r['over_time']} | "
+                             f"{mean_std(r['acc_time_mean'], r['acc_time_std'])} | "
                              f"{r['gain_mean']:+.3f} ± {r['gain_std']:.3f} | {removed} | "
-                             f"{_fmt(r['ll_frame'], np.nan)} → {_fmt(r['ll_time'], np.nan)} |")
+                             f"{mean_std(r['ll_frame'], np.nan)} → "
+                             f"{mean_std(r['ll_time'], np.nan)} |")
             lines.append("")
     failed = result.folds[result.folds["error"] != ""]
     if len(failed):

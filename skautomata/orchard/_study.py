@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .._format import duration, mean_std
+
 #: The methods of the paper's comparison (Sec. 4.2.2); its findings are checked
 #: among these only, other methods are reported beside them.
 PAPER_METHODS = ("automaton", "automaton_topology", "svm_linear", "svm_poly3", "svm_rbf",
@@ -23,18 +25,6 @@ PAPER_SVMS = ("svm_linear", "svm_poly3", "svm_rbf", "svm_sigmoid")
 PER_FRAME_AUTOMATON = "automaton_per_frame"
 #: Within this accuracy of the best SVM, the automaton counts as "close to it".
 CLOSE_TO_BEST_SVM = 0.03
-
-
-def _fmt(mean, std, digits=3):
-    if not np.isfinite(mean):
-        return "n/a"
-    return f"{mean:.{digits}f} ± {std:.{digits}f}" if np.isfinite(std) else f"{mean:.{digits}f}"
-
-
-def _fmt_time(x):
-    if not np.isfinite(x):
-        return "n/a"
-    return f"{x * 1e3:.1f} ms" if x < 1 else f"{x:.2f} s"
 
 
 def _verdict(ok):
@@ -108,12 +98,12 @@ def _baselines(p, s, confusions, labels):
         worst = s["accuracy_mean"].idxmin()
         out.append(f"- [{p}] the GHMM has the worst accuracy: worst is {worst} "
                    f"({s.loc[worst, 'accuracy_mean']:.3f}; GHMM "
-                   f"{_fmt(s.loc['ghmm', 'accuracy_mean'], s.loc['ghmm', 'accuracy_std'])}) — "
+                   f"{mean_std(s.loc['ghmm', 'accuracy_mean'], s.loc['ghmm', 'accuracy_std'])}) — "
                    f"**{_verdict(worst == 'ghmm')}**.")
     if "adaboost" in s.index and len(s) > 1:
         rank = int((s["fit_time_mean"] < s.loc["adaboost", "fit_time_mean"]).sum()) + 1
         out.append(f"- [{p}] AdaBoost trains remarkably fast: rank {rank} of {len(s)} by fit "
-                   f"time ({_fmt_time(s.loc['adaboost', 'fit_time_mean'])}) — "
+                   f"time ({duration(s.loc['adaboost', 'fit_time_mean'])}) — "
                    f"**{_verdict(rank <= 2)}** (criterion: top 2).")
     if "1" in labels and "4" in labels and len(labels) == 4:
         conf = {m: _zone_confusion(confusions[m], labels, "1", "4") for m in s.index
@@ -146,14 +136,14 @@ def _automaton_claims(p, s):
                    "split).")
         slowest = s["fit_time_mean"].idxmax()
         out.append(f"- [{p}] SVM training the slowest: slowest fit is {slowest} "
-                   f"({_fmt_time(s.loc[slowest, 'fit_time_mean'])}; automaton "
-                   f"{_fmt_time(a['fit_time_mean'])}; SVM times include tuning and "
+                   f"({duration(s.loc[slowest, 'fit_time_mean'])}; automaton "
+                   f"{duration(a['fit_time_mean'])}; SVM times include tuning and "
                    f"calibration) — **{_verdict(slowest in svms)}**.")
     if "ghmm" in s.index:
         g = s.loc["ghmm"]
         out.append(f"- [{p}] GHMM classification slower than the automaton: "
-                   f"{_fmt_time(g['predict_time_mean'])} vs "
-                   f"{_fmt_time(a['predict_time_mean'])} per fold — "
+                   f"{duration(g['predict_time_mean'])} vs "
+                   f"{duration(a['predict_time_mean'])} per fold — "
                    f"**{_verdict(g['predict_time_mean'] > a['predict_time_mean'])}**.")
     if np.isfinite(a["log_loss_mean"]):
         out.append(f"- [{p}] the automaton gives a confidence: log-loss "
