@@ -32,8 +32,10 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
     :class:`~sklearn.mixture.GaussianMixture`, fitted on the rows labelled with
     that class. Start and transition probabilities are counted inside each
     training sequence only (the jump from the end of one sequence to the start
-    of the next is never counted), with an additive prior ``alpha`` on every
-    cell. Decoding runs in hmmlearn on the fitted parameters.
+    of the next is never counted), with the paper's bias ``alpha`` on every
+    transition never seen in training; start probabilities are the
+    Laplace-smoothed first states of the training sequences. Filtering,
+    smoothing and Viterbi run in the automaton's compiled core.
 
     Parameters
     ----------
@@ -47,7 +49,8 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         Added to the covariance diagonals; guards against the singular
         covariances the paper blames for the GHMM's variance.
     alpha : float, default=1.0
-        Additive (Dirichlet) count added to every start and transition cell.
+        Pseudo-count added to every transition never seen in training (seen
+        transitions keep their counts): the automaton's ``transition_bias``.
     decoding : {"filter", "smooth"}, default="filter"
         What :meth:`predict_proba` and :meth:`predict` return. ``"filter"`` is
         causal: the posterior at ``t`` uses observations up to ``t`` only, as

@@ -228,7 +228,7 @@ def _ghmm_method(ctx):
                   nan_handling="imputed" if ctx.has_nan else "estimator",
                   description="supervised GHMM: 2-component GaussianMixture per state on "
                               "standardised features, counted transitions, causal forward "
-                              "filter (hmmlearn)" + (_NAN_NOTE if ctx.has_nan else ""))
+                              "filter" + (_NAN_NOTE if ctx.has_nan else ""))
 
 
 def _ghmm_per_frame(ctx):
