@@ -129,6 +129,16 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
             raise UserDataError(f"column {c!r} not found in {name} "
                                 f"(columns: {', '.join(map(str, cols))})")
     special = {target, sequence, input}
+    # the labels must never be a feature: not as the input, nor among the signal columns
+    if input is not None and input == target:
+        raise UserDataError(f"the input column {input!r} is the target column: the labels "
+                            "would be given to every method as a feature")
+    if sequence is not None and sequence == target:
+        raise UserDataError(f"the sequence column {sequence!r} is the target column")
+    leaked = [c for c in (columns or []) if c in (target, sequence)]
+    if leaked:
+        raise UserDataError(f"--columns names {', '.join(map(repr, leaked))}, the target or "
+                            "sequence column: a signal column must be neither")
     feats = list(columns) if columns else [c for c in cols if c not in special and c not in drop]
     if not feats:
         raise UserDataError(f"{name} has no signal columns besides the target/sequence/input")

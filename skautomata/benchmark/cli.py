@@ -270,48 +270,66 @@ def _still_level(data, still_value):
     return int(where[0]) if where.size else -1
 
 
-def clear_report(out):
+def clear_report(out, protect=()):
     """Remove the files an earlier run of this tool wrote into ``out`` (not checkpoints).
 
-    The files listed in the folder's manifest (:data:`MANIFEST_NAME`) and, for
-    reports without one, the fixed names that :func:`write_report` writes, in
-    ``out`` and its data-set sub-folders. Other files are left alone, and so
-    are the ``partial-results`` folders of finished tasks: resuming is the one
-    legitimate reuse of a report folder.
+    Only the files listed in the folder's manifest (:data:`MANIFEST_NAME`),
+    which a finished run writes, are removed, in ``out`` and its data-set
+    sub-folders; the ``partial-results`` folders of finished tasks are kept,
+    so that an interrupted run resumes. A file named like a report file that
+    no manifest lists was not written by this tool (a user's ``results.csv``,
+    say): the folder is refused, and nothing is touched, rather than risk it.
 
     Parameters
     ----------
     out : Path
         The report folder.
+    protect : iterable of Path, default=()
+        Files that must never be removed (the run's input tables): refused if
+        the manifest lists one.
 
     Returns
     -------
     removed : list of Path
         The files removed.
 
+    Raises
+    ------
+    UserDataError
+        A report-like file that no manifest lists, or a protected file listed.
+
     Examples
     --------
     >>> import tempfile
     >>> from pathlib import Path
-    >>> from skautomata.benchmark.cli import clear_report
+    >>> from skautomata.benchmark.cli import MANIFEST_NAME, clear_report
     >>> out = Path(tempfile.mkdtemp())
     >>> _ = (out / "scaling.csv").write_text("old"), (out / "notes.txt").write_text("mine")
+    >>> _ = (out / MANIFEST_NAME).write_text("scaling.csv\n")
     >>> [p.name for p in clear_report(out)], sorted(p.name for p in out.iterdir())
     (['scaling.csv'], ['notes.txt'])
     """
     out = Path(out)
-    candidates = []
     manifest = out / MANIFEST_NAME
+    listed = []
     if manifest.is_file():
         for line in manifest.read_text().splitlines():
             rel = Path(line.strip())
             if line.strip() and not rel.is_absolute() and ".." not in rel.parts:
-                candidates.append(out / rel)
-        candidates.append(manifest)
-    for folder in [out] + [out / d for d in DATASET_FOLDERS]:
-        candidates += [folder / f for f in _REPORT_FILES]
+                listed.append(out / rel)
+    known = {p.resolve() for p in listed}
+    protected = {Path(p).resolve() for p in protect}
+    foreign = [folder / f for folder in [out] + [out / d for d in DATASET_FOLDERS]
+               for f in _REPORT_FILES
+               if (folder / f).is_file() and (folder / f).resolve() not in known]
+    clash = [p for p in listed if p.resolve() in protected]
+    if foreign or clash:
+        names = ", ".join(str(p.relative_to(out)) for p in (foreign or clash))
+        raise UserDataError(
+            f"--out {str(out)!r} holds {names}, which this tool did not write (or which is the "
+            "input table): nothing was removed; choose another --out folder or move them")
     removed = []
-    for path in dict.fromkeys(candidates):
+    for path in dict.fromkeys(listed + ([manifest] if manifest.is_file() else [])):
         if path.is_file() and path.name != CHECKPOINT_NAME:
             path.unlink()
             removed.append(path)
@@ -532,7 +550,8 @@ def _run(args):
         n_tasks += len(methods) * n_splits
         plans.append((folder, data, protocol, still_level, methods, mkw))
     n_scaling = 0 if args.no_scaling else len(plans[0][4]) * (len(args.features) + len(sizes))
-    removed = clear_report(out)  # only once the data and methods are known to be good
+    # only once the data and methods are known to be good; never the input table
+    removed = clear_report(out, protect=[args.data] if args.data else [])
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = console.showwarning

@@ -75,9 +75,11 @@ def test_clearing_keeps_the_checkpoint_so_that_a_run_resumes(table, tmp_path, ca
     (out / CHECKPOINT_NAME / "a-finished-fold").write_text("x")
     (out / "orchard").mkdir()
     (out / "orchard" / "results.json").write_text("{}")
+    (out / MANIFEST_NAME).write_text("summary.md\nscaling.csv\naccuracy.png\n"
+                                     "orchard/results.json\n")
     removed = clear_report(out)
-    assert sorted(p.name for p in removed) == ["accuracy.png", "results.json", "scaling.csv",
-                                               "summary.md"]
+    assert sorted(p.name for p in removed) == [MANIFEST_NAME, "accuracy.png", "results.json",
+                                               "scaling.csv", "summary.md"]
     assert (out / CHECKPOINT_NAME / "a-finished-fold").exists()
     assert not (out / "orchard").exists()
 
@@ -236,3 +238,46 @@ def test_a_left_out_method_is_named_in_the_summaries():
     res.meta["left_out"] = {"methods": ["svm_poly3", "svm_sigmoid"], "why": "to be short"}
     assert "Not run on this data set: svm_poly3, svm_sigmoid (to be short)" in \
         markdown_summary(res)
+
+
+def test_a_folder_of_the_users_own_files_is_refused_and_left_alone(table, tmp_path, capsys):
+    """The user's results.csv (the input) and summary.md in --out, no manifest: untouched."""
+    import os
+
+    folder = tmp_path / "work"
+    folder.mkdir()
+    data = folder / "results.csv"
+    data.write_text(table.read_text())
+    (folder / "summary.md").write_text("my notes")
+    cwd = os.getcwd()
+    try:
+        os.chdir(folder)
+        code = _run(data, folder, "--methods", "adaboost", "--no-scaling", "--quiet")
+    finally:
+        os.chdir(cwd)
+    assert code != 0
+    assert "did not write" in capsys.readouterr().err
+    assert data.read_text() == table.read_text()
+    assert (folder / "summary.md").read_text() == "my notes"
+
+
+def test_the_input_table_listed_by_a_manifest_is_never_removed(table, tmp_path, capsys):
+    out = tmp_path / "r"
+    assert _run(table, out, "--methods", "adaboost", "--no-scaling", "--quiet") == 0
+    data = out / "results.csv"               # listed by the manifest, now the user's input
+    data.write_text(table.read_text())
+    capsys.readouterr()
+    assert _run(data, out, "--methods", "adaboost", "--no-scaling", "--quiet") != 0
+    assert "input table" in capsys.readouterr().err
+    assert data.is_file()
+
+
+
+@pytest.mark.parametrize("extra, match", [
+    (("--input", "state"), "is the target column"),
+    (("--columns", "signal_1,state"), "the target or sequence"),
+])
+def test_the_target_never_becomes_a_feature(table, tmp_path, capsys, extra, match):
+    assert _run(table, tmp_path / "r", "--methods", "adaboost", "--no-scaling", "--quiet",
+                *extra) != 0
+    assert match in capsys.readouterr().err
