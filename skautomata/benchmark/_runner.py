@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import platform
 import sys
@@ -36,6 +37,30 @@ class BenchmarkWarning(UserWarning):
     """
 
 
+#: Seconds to wait for a Dask scheduler to answer before giving up.
+SCHEDULER_TIMEOUT = 30
+
+
+def _probe_scheduler(address, timeout):
+    """Raise ConnectionError unless a Dask scheduler completes the handshake within
+    ``timeout`` seconds (a port that accepts and never answers would hang the client)."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe():
+        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
+        await comm.close()
+
+    # in a thread of its own: the caller may be inside an event loop (a notebook)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+        try:
+            pool.submit(asyncio.run, probe()).result(timeout + 5)
+        except (OSError, asyncio.TimeoutError, TimeoutError) as exc:
+            raise ConnectionError(f"no Dask scheduler answered at {address!r} within "
+                                  f"{timeout} s ({type(exc).__name__})") from exc
+
+
 @contextlib.contextmanager
 def _backend(scheduler):
     if scheduler is None:
@@ -47,7 +72,11 @@ def _backend(scheduler):
         raise ImportError("a Dask scheduler needs the optional extra: "
                           "pip install 'skautomata[distributed]'") from exc
     own = isinstance(scheduler, str)
-    client = Client(scheduler) if own else scheduler
+    if own:
+        _probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    else:
+        client = scheduler
     try:
         with joblib.parallel_config(backend="dask"):
             yield

@@ -169,3 +169,23 @@ def test_memory_keeps_finished_folds_across_runs(data, tmp_path, monkeypatch):
                                   first.folds)
     other_seed = run_benchmark(X, y, ids, methods=["adaboost"], random_state=1, **kwargs)
     assert calls[2:] == ["adaboost", "adaboost"] and len(other_seed.folds) == 2
+
+
+def test_a_scheduler_that_never_answers_is_an_error_within_the_deadline(monkeypatch):
+    """A port that accepts the connection and then says nothing."""
+    import socket
+    import threading
+
+    pytest.importorskip("distributed")
+    from skautomata.benchmark import _runner
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    accepted = []
+    threading.Thread(target=lambda: accepted.append(server.accept()), daemon=True).start()
+    monkeypatch.setattr(_runner, "SCHEDULER_TIMEOUT", 2)
+    with pytest.raises(ConnectionError, match="no Dask scheduler answered"):
+        with _runner._backend(f"tcp://127.0.0.1:{server.getsockname()[1]}"):
+            pass
+    server.close()
