@@ -210,9 +210,20 @@ def fit_with_sequences(estimator, X, y, sequence_ids):
 
 
 def predict_with_sequences(estimator, method: str, X, sequence_ids):
-    """``estimator.<method>(X)`` with the sequence ids where the estimator takes them
-    (a Pipeline passes them to its last step in either routing mode)."""
-    function = getattr(estimator, method)
+    """``estimator.<method>(X)`` with the sequence ids where the estimator takes them.
+
+    A Pipeline passes them to its last step in either routing mode; a method
+    the Pipeline itself lacks (``predict_proba_smoothed``, ``filter``) is
+    called on its last step after the other steps transform X.
+    """
+    name, last = _last_step(estimator)
+    function = getattr(estimator, method, None)
+    if function is None and name is not None:
+        if len(estimator) > 1:
+            X = estimator[:-1].transform(X)
+        estimator, function = last, getattr(last, method)
+    elif function is None:
+        raise AttributeError(f"{type(estimator).__name__} has no {method}")
     if sequence_ids is None or not takes_sequence_ids(estimator, method):
         return function(X)
     return function(X, sequence_ids=sequence_ids)

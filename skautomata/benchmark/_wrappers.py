@@ -11,6 +11,8 @@ from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import StratifiedKFold, check_cv
 from sklearn.utils.validation import check_is_fitted
 
+from .._sequences import predict_with_sequences
+
 
 def _classes_of(est):
     for obj in (est, getattr(est, "best_estimator_", None)):
@@ -19,7 +21,34 @@ def _classes_of(est):
     return np.asarray(est[-1].classes_)
 
 
-class PerFrameClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+class _FittedOnSequences(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+    """A wrapped sequence model fitted as it is: ``sequence_ids`` go to its ``fit``."""
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+
+    def fit(self, X, y, sequence_ids=None):
+        """Fit the wrapped model on sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Passed to the wrapped model's ``fit``.
+
+        Returns
+        -------
+        self
+        """
+        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+        with sklearn.config_context(enable_metadata_routing=True):
+            self.estimator_ = clone(self.estimator).fit(X, y, **params)
+        self.classes_ = _classes_of(self.estimator_)
+        return self
+
+
+class PerFrameClassifier(_FittedOnSequences):
     """A sequence model fitted on sequences, but predicting every row on its own.
 
     ``fit`` passes ``sequence_ids`` to the wrapped model unchanged, so the
@@ -52,29 +81,6 @@ class PerFrameClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
     >>> model.fit(X, y, sequence_ids=[0, 0, 0, 1, 1, 1]).predict(X).tolist()
     [0, 0, 1, 1, 0, 1]
     """
-
-    def __init__(self, estimator):
-        self.estimator = estimator
-
-    def fit(self, X, y, sequence_ids=None):
-        """Fit the wrapped model on sequences.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        y : array-like of shape (n_samples,)
-        sequence_ids : array-like of shape (n_samples,), default=None
-            Passed to the wrapped model's ``fit``.
-
-        Returns
-        -------
-        self : PerFrameClassifier
-        """
-        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
-        with sklearn.config_context(enable_metadata_routing=True):
-            self.estimator_ = clone(self.estimator).fit(X, y, **params)
-        self.classes_ = _classes_of(self.estimator_)
-        return self
 
     def predict_proba(self, X, sequence_ids=None):
         """Probabilities with every row its own sequence.
@@ -109,7 +115,7 @@ class PerFrameClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
 
 
-class SmoothedClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+class SmoothedClassifier(_FittedOnSequences):
     """A sequence model fitted as it is, predicting with its offline smoother.
 
     ``fit`` passes ``sequence_ids`` to the wrapped model unchanged, so the
@@ -144,29 +150,6 @@ class SmoothedClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
     [0, 0, 1, 1, 0, 1]
     """
 
-    def __init__(self, estimator):
-        self.estimator = estimator
-
-    def fit(self, X, y, sequence_ids=None):
-        """Fit the wrapped model on sequences.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        y : array-like of shape (n_samples,)
-        sequence_ids : array-like of shape (n_samples,), default=None
-            Passed to the wrapped model's ``fit``.
-
-        Returns
-        -------
-        self : SmoothedClassifier
-        """
-        params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
-        with sklearn.config_context(enable_metadata_routing=True):
-            self.estimator_ = clone(self.estimator).fit(X, y, **params)
-        self.classes_ = _classes_of(self.estimator_)
-        return self
-
     def predict_proba(self, X, sequence_ids=None):
         """Smoothed probabilities P(z_k | whole sequence) (offline: looks ahead).
 
@@ -181,13 +164,8 @@ class SmoothedClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
         proba : ndarray of shape (n_samples, n_classes)
         """
         check_is_fitted(self, "estimator_")
-        model = self.estimator_
-        if hasattr(model, "steps"):
-            if len(model) > 1:
-                X = model[:-1].transform(X)
-            model = model[-1]
         ids = None if sequence_ids is None else np.asarray(sequence_ids)
-        return model.predict_proba_smoothed(X, sequence_ids=ids)
+        return predict_with_sequences(self.estimator_, "predict_proba_smoothed", X, ids)
 
     def predict(self, X, sequence_ids=None):
         """Arg-max of :meth:`predict_proba`.

@@ -13,7 +13,6 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval
-from ..diagnosis import run_filter
 from ._candidates import default_candidates
 
 # log-loss floor for a probability of exactly zero (scikit-learn's log_loss clips alike)
@@ -137,13 +136,10 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         return default_candidates(inputs, outputs, **params)
 
     def _held_out_proba(self, model, X, ids):
-        pipeline = hasattr(model, "steps")
-        last = model[-1] if pipeline else model
-        if self.offline and hasattr(last, "predict_proba_smoothed"):
-            if pipeline and len(model) > 1:
-                X = model[:-1].transform(X)
-            return last.predict_proba_smoothed(X, sequence_ids=ids)
-        return predict_with_sequences(model, "predict_proba", X, ids)
+        last = model[-1] if hasattr(model, "steps") else model
+        smoothed = self.offline and hasattr(last, "predict_proba_smoothed")
+        method = "predict_proba_smoothed" if smoothed else "predict_proba"
+        return predict_with_sequences(model, method, X, ids)
 
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.
@@ -246,7 +242,7 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         if not hasattr(last, "filter"):
             raise AttributeError(f"the chosen candidate {self.best_name_!r} is a frame "
                                  "classifier: it has no filter()")
-        return run_filter(self.best_estimator_, X, sequence_ids)
+        return self._predict("filter", X, sequence_ids)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

@@ -175,6 +175,11 @@ def test_any_corrupted_array_is_a_model_file_error(saved, tmp_path_factory, data
     (lambda h: h.update(output_weight=float("nan")), "output_weight"),
     (lambda h: h.update(front_end=[["exec", 0]]), "front_end"),
     (lambda h: h.update(input_columns=[5]), "partition"),
+    (lambda h: h.update(input_columns=[0, 1], output_columns=[],
+                        input_radices=[2**40, 2**40]), "input radices"),
+    (lambda h: h.update(classes=[[1], [2], [3]]), "classes"),
+    (lambda h: h.update(temporal_strength=2.0), "temporal_strength"),
+    (lambda h: h.update(output_model={"name": "joint"}), "output_model"),
 ])
 def test_tampered_header_is_a_model_file_error(saved, tmp_path, change, match):
     _, arrays = saved
@@ -272,21 +277,6 @@ def test_a_plain_npy_file_is_a_model_file_error(tmp_path):
     np.save(tmp_path / "plain.npy", np.zeros(3))
     with pytest.raises(ModelFileError, match="not a skautomata model file"):
         load_model(tmp_path / "plain.npy")
-
-
-@pytest.mark.parametrize("change, match", [
-    (lambda h: h.update(input_columns=[0, 1], output_columns=[],
-                        input_radices=[2**40, 2**40]), "input radices"),
-    (lambda h: h.update(classes=[[1], [2], [3]]), "classes"),
-    (lambda h: h.update(temporal_strength=2.0), "temporal_strength"),
-    (lambda h: h.update(output_model={"name": "joint"}), "output_model"),
-])
-def test_more_tampered_headers(saved, tmp_path, change, match):
-    _, arrays = saved
-    header = _header(arrays)
-    change(header)
-    with pytest.raises(ModelFileError, match=match):
-        load_model(_write(_with_header(arrays, header), tmp_path / "bad.npz"))
 
 
 def test_a_deeply_nested_header_is_a_model_file_error(saved, tmp_path):

@@ -194,7 +194,8 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
 
     def set_tuning(self, value) -> None:
         """Set the parameter of :meth:`tuning_grid` on the fitted model."""
-        raise NotImplementedError(f"{type(self).__name__} has no tuned parameter")
+        raise ValueError(f"{type(self).__name__} has no parameter chosen with the output "
+                         "weight (its tuning_grid() is None)")
 
     def tuned_frames(self, outputs: np.ndarray, V: np.ndarray, candidates):
         """(candidate, frame) for each candidate of :meth:`tuning_grid` on the same rows.
