@@ -19,7 +19,7 @@ import skautomata
 
 from ._fold import run_fold
 from ._methods import make_methods
-from ._protocols import paper_splits, sequence_splits
+from ._protocols import contiguous_blocks, paper_splits, sequence_splits
 from ._result import FOLD_COLUMNS, BenchmarkResult
 
 #: What runs one task (a module attribute, so that a task can be stood in for).
@@ -147,7 +147,11 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
         State labels.
     sequence_ids : array-like of shape (n_samples,), default=None
         Sequence (tour) of every row; rows of a sequence in time order.
-        ``None``: one sequence in row order.
+        ``None``: one sequence in row order. With fewer than six sequences
+        the sequence protocol cuts them into contiguous blocks
+        (:func:`contiguous_blocks`), and each block is then its own sequence
+        for the methods of that protocol: no transition is learnt across a
+        cut and no test block is filtered across one.
     input_values : array-like of shape (n_samples,), default=None
         Discrete input (e.g. motion), read only by methods that use it;
         coded to levels ``0..n_inputs-1`` in sorted order.
@@ -232,11 +236,16 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
     if protocol in ("sequence", "both"):
         s, seq_kind = sequence_splits(seq, n, n_repeats=n_repeats, random_state=random_state)
         splits += s
+    # Where the sequence protocol cut the sequences into blocks, each block is its own sequence
+    # there: no transition is counted across a cut, and no test block is filtered across one.
+    seq_of = {"paper": seq, "sequence": seq}
+    if seq_kind == "blocks":
+        seq_of["sequence"] = contiguous_blocks(seq, n)[0]
     tasks = [(m, sp) for sp in splits for m in method_list]
     versions = (skautomata.__version__, sklearn.__version__)
     store = _memory(memory)
     stored = None if store is None else store.cache(_stored_fold, ignore=["computed"])
-    args = [(m, X, inp, y, seq, sp, labels, versions) for m, sp in tasks]
+    args = [(m, X, inp, y, seq_of[sp.protocol], sp, labels, versions) for m, sp in tasks]
     finished = {}
     if stored is not None:
         finished = {k: stored(*a) for k, a in enumerate(args) if stored.check_call_in_cache(*a)}

@@ -1,6 +1,7 @@
 """The two 5x2 protocols."""
 
 import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from skautomata.benchmark import contiguous_blocks, paper_splits, sequence_splits
 
@@ -49,3 +50,45 @@ def test_sequence_repetitions_are_distinct_partitions():
     parts4 = [frozenset(frozenset(ids4[s.test]) for s in splits4[2 * r:2 * r + 2])
               for r in range(5)]
     assert len(set(parts4)) == 3 and parts4[3] == parts4[0] and parts4[4] == parts4[1]
+
+
+SEEN = []
+
+
+class _SequenceSpy(ClassifierMixin, BaseEstimator):
+    """Predicts the training class frequencies; records the sequence ids it is given."""
+
+    def fit(self, X, y, sequence_ids=None):
+        SEEN.append(("fit", np.asarray(y).size, np.asarray(sequence_ids).copy()))
+        self.classes_, counts = np.unique(y, return_counts=True)
+        self.prior_ = counts / counts.sum()
+        return self
+
+    def predict_proba(self, X, sequence_ids=None):
+        SEEN.append(("predict", len(X), np.asarray(sequence_ids).copy()))
+        return np.tile(self.prior_, (len(X), 1))
+
+    def predict(self, X, sequence_ids=None):
+        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
+
+
+def test_sequence_protocol_on_few_sequences_gives_each_block_its_own_id():
+    from skautomata.benchmark import run_benchmark
+
+    rng = np.random.default_rng(0)
+    n = 200
+    ids = np.array([7] * 120 + [3] * 80)  # two sequences: cut into blocks
+    X, y = rng.normal(size=(n, 2)), np.arange(n) // 25 % 2
+    SEEN.clear()
+    res = run_benchmark(X, y, sequence_ids=ids, methods=[_SequenceSpy()], protocol="sequence",
+                        n_repeats=1, verbose=False)
+    assert res.meta["sequence_protocol_groups"] == "blocks"
+    blocks, _ = contiguous_blocks(ids, n)
+    calls = [c for c in SEEN if c[1] < n]  # the folds' calls (not a warm-up on all rows)
+    assert calls
+    seen_ids = set()
+    for _, size, given in calls:
+        assert size == len(given)
+        seen_ids |= set(np.unique(given).tolist())
+    # every id given is a block, never one of the original two sequence ids
+    assert seen_ids <= set(np.unique(blocks).tolist()) and len(seen_ids) == 10
