@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 from dataclasses import dataclass
 
@@ -64,10 +65,30 @@ def _split_list(text):
     return [c.strip() for c in text.split(",") if c.strip()] if text else []
 
 
+def _record_lines(path):
+    """The line of the file (1-based) on which each data record of a CSV file starts.
+
+    Read as :func:`pandas.read_csv` reads it: blank lines are skipped (before
+    the header too) and a quoted field may span several lines.
+    """
+    starts, line = [], 1
+    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+        reader = csv.reader(f)
+        for record in reader:
+            if any(field.strip() for field in record):
+                starts.append(line)
+            line = reader.line_num + 1
+    return starts[1:]  # the first record is the header
+
+
 def _where(frame, label, from_file):
     """Where row ``label`` of ``frame`` is: its line in the CSV file, else its index label."""
     if from_file:
         pos = int(frame.index.get_loc(label))
+        if not isinstance(from_file, bool):
+            lines = _record_lines(from_file)
+            if pos < len(lines):
+                return f"line {lines[pos]} of the file"
         return f"line {pos + 2} of the file"  # 1-based, the header is line 1
     return f"row {label}"
 
@@ -92,10 +113,12 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
         Columns to ignore.
     name : str, default="table"
         Name used in messages.
-    from_file : bool, default=False
-        ``frame`` was read from a CSV file with a header line, one row per
-        line: messages then name the line of the file (1-based, the header
-        is line 1) instead of the row's index label.
+    from_file : bool or path-like, default=False
+        ``frame`` was read from a CSV file with a header line: messages then
+        name the line of the file (1-based) instead of the row's index label.
+        Given the file's path, the line is found in the file (blank lines
+        and quoted fields over several lines counted); ``True`` assumes one
+        row per line after the header.
 
     Returns
     -------
@@ -232,7 +255,7 @@ def read_csv_table(path, **kwargs):
         raise UserDataError(f"cannot read {str(path)!r} as CSV: {msg}") from None
     if not isinstance(frame.index, pd.RangeIndex) or frame.index.start != 0:
         frame = frame.reset_index(drop=True)  # so that row k is line k + 2 of the file
-    return check_table(frame, name=str(path), from_file=True, **kwargs)
+    return check_table(frame, name=str(path), from_file=path, **kwargs)
 
 
 def load_default_table():

@@ -15,8 +15,11 @@ def user_method(spec, random_state=0, builtin_names=()) -> Method:
 
     Only scikit-learn classifiers are accepted (``sklearn.base.is_classifier``
     of an instance): a dotted path naming a function, a transformer or a class
-    that cannot be created without arguments is a ``ValueError`` saying so,
-    and nothing named by it is called except the class itself.
+    that cannot be created without arguments is a ``ValueError`` saying so.
+    Naming a class path runs code: its module is imported (which runs that
+    module's top-level code, as any ``import`` does) and the class is created
+    without arguments. Nothing else named by it is called. Give only modules
+    you trust, as you would to ``python -c "import module"``.
 
     Parameters
     ----------

@@ -116,6 +116,14 @@ def _str_list(text):
     return [v.strip() for v in text.split(",") if v.strip()]
 
 
+def _names(text):
+    """A non-empty comma-separated list of names (``--methods``, ``--columns``)."""
+    names = _str_list(text)
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected one name or more, got {text!r}")
+    return names
+
+
 def build_parser():
     """The argument parser of the ``skautomata`` console script.
 
@@ -158,7 +166,7 @@ def build_parser():
                    help="discrete input column (e.g. motion), never quantised")
     d.add_argument("--still", metavar="VALUE",
                    help="input value meaning 'standing still' (default: the smallest)")
-    d.add_argument("--columns", type=_str_list, metavar="C1,C2",
+    d.add_argument("--columns", type=_names, metavar="C1,C2",
                    help="signal columns (default: all others)")
     d.add_argument("--drop", type=_str_list, default=[], metavar="C1,C2",
                    help="columns to ignore (e.g. a timestamp)")
@@ -168,9 +176,10 @@ def build_parser():
                         "neighbouring frames on both sides); sequence: 5 x 2-fold over whole "
                         "sequences (contiguous blocks when fewer than 6); both (default: "
                         "%(default)s). The real sequences always use the sequence protocol")
-    r.add_argument("--methods", type=_str_list, metavar="M1,M2",
+    r.add_argument("--methods", type=_names, metavar="M1,M2",
                    help=f"built-ins: {', '.join(DEFAULT_METHODS)}; or a class path such as "
-                        "sklearn.ensemble.RandomForestClassifier (default: all built-ins)")
+                        "sklearn.ensemble.RandomForestClassifier, whose module is imported "
+                        "(name only modules you trust; default: all built-ins)")
     r.add_argument("--repeats", type=int, default=5, help="repetitions of 2-fold CV (5)")
     r.add_argument("--features", type=_int_list, default=[5, 10, 15], metavar="5,10,15",
                    help="feature counts of the scaling study (signals replicated)")

@@ -153,6 +153,34 @@ def test_csv_errors_name_the_line_of_the_file(tmp_path, capsys):
     assert "line 4 of the file" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("text, line", [
+    ("\na,b,z\n\n0.1,p,x\n\n\n0.2,p,x\noops,p,y\n0.4,p,y\n", 8),  # blank lines
+    ('a,b,z\n0.1,"two\nlines",x\n0.2,"x",x\noops,"three\nline\nnote",y\n0.4,r,y\n'
+     '0.5,s,x\n', 5),
+    ('a,b,z\n0.1,"a\n\nb",x\n0.2,c,y\n\n0.3,d,x\n0.4,"e",y\n0.5,f,\n', 9),  # no label
+])
+def test_csv_errors_name_the_line_after_blank_lines_and_quoted_newlines(tmp_path, capsys, text,
+                                                                        line):
+    csv = tmp_path / "t.csv"
+    csv.write_text(text)
+    assert main(["benchmark", "--data", str(csv), "--target", "z", "--drop", "b", "--out",
+                 str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert f"line {line} of the file" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("methods", [",", " , ", ""])
+def test_empty_method_list_is_refused(tmp_path, capsys, methods):
+    csv = tmp_path / "t.csv"
+    csv.write_text("a,z\n0.1,x\n0.2,x\n0.3,y\n0.4,y\n")
+    with pytest.raises(SystemExit) as exc:
+        main(["benchmark", "--data", str(csv), "--target", "z", "--methods", methods,
+              "--out", str(tmp_path / "r")])
+    assert exc.value.code == 2
+    assert "--methods" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
 def test_progress_counts_every_task_and_measurement():
     X, y = make_quantisation_demo(200, random_state=0)
     bar = _Counter()
