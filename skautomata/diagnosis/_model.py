@@ -19,6 +19,8 @@ from sklearn.utils import Bunch, _safe_indexing
 
 from skautomata._sequences import fit_with_sequences, sequence_layout
 
+from ._validation import check_1d, check_int, check_sequence_ids, n_samples
+
 
 def split_model(model):
     """``(transform, automaton)`` of a fitted automaton or of a Pipeline ending in one.
@@ -49,7 +51,8 @@ def run_filter(model, X, sequence_ids=None):
     X : array-like or DataFrame of shape (n_samples, n_features)
         Rows in the model's input format.
     sequence_ids : array-like of shape (n_samples,), default=None
-        Sequence of each row; ``None``: one sequence in row order.
+        Sequence of each row (one id per row of X, none missing); ``None``:
+        one sequence in row order.
 
     Returns
     -------
@@ -70,7 +73,8 @@ def run_filter(model, X, sequence_ids=None):
     (5, 3)
     """
     transform, automaton = split_model(model)
-    kwargs = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
+    ids = check_sequence_ids(sequence_ids, n_samples(X))
+    kwargs = {} if ids is None else {"sequence_ids": ids}
     return automaton.filter(transform(X), **kwargs)
 
 
@@ -86,15 +90,33 @@ def fit_on_sequences(model, X, y, sequence_ids=None):
         Fitted in place.
     X : array-like or DataFrame of shape (n_samples, n_features)
     y : array-like of shape (n_samples,)
+        One label per row of X.
     sequence_ids : array-like of shape (n_samples,), default=None
-        Sequence of each row; ``None``: one sequence in row order.
+        Sequence of each row (one id per row of X); ``None``: one sequence in
+        row order.
 
     Returns
     -------
     model
         The fitted ``model``.
+
+    Raises
+    ------
+    ValueError
+        If ``y`` or ``sequence_ids`` does not have one entry per row of X.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.diagnosis import fit_on_sequences
+    >>> X, y = np.array([[0], [0], [1], [1]]), np.array([0, 0, 1, 1])
+    >>> fit_on_sequences(StochasticAutomatonClassifier(), X, y, [0, 0, 1, 1]).classes_.tolist()
+    [0, 1]
     """
-    ids = None if sequence_ids is None else np.asarray(sequence_ids)
+    n = n_samples(X)
+    y = check_1d("y", y, n, "X")
+    ids = check_sequence_ids(sequence_ids, n)
     return fit_with_sequences(model, X, y, ids)
 
 
@@ -105,20 +127,39 @@ def split_by_sequence(sequence_ids, cv=None):
     consecutive groups (:func:`numpy.array_split`); each group is the test
     set once.
 
+    Parameters
+    ----------
+    sequence_ids : array-like of shape (n_samples,)
+        Sequence of each row, none missing; at least two sequences.
+    cv : int, default=None
+        Number of folds, an integer from 2 to the number of sequences;
+        ``None``: one fold per sequence.
+
     Yields
     ------
     train_rows, test_rows : ndarray of int
         Row indices (increasing).
+
+    Raises
+    ------
+    ValueError
+        If there are fewer than two sequences or ``cv`` is out of range.
+    TypeError
+        If ``cv`` is not an integer.
+
+    Examples
+    --------
+    >>> from skautomata.diagnosis import split_by_sequence
+    >>> [test.tolist() for _, test in split_by_sequence(["a", "b", "a", "c"], cv=2)]
+    [[0, 1, 2], [3]]
     """
-    ids = np.asarray(sequence_ids)
+    ids = check_1d("sequence_ids", sequence_ids)
+    ids = check_sequence_ids(ids, ids.size)
     labels = np.unique(ids)
     if labels.size < 2:
-        raise ValueError("out-of-fold results need at least two sequences, got "
-                         f"{labels.size}")
-    n_folds = labels.size if cv is None else int(cv)
-    if not 2 <= n_folds <= labels.size:
-        raise ValueError(f"cv must be between 2 and the number of sequences ({labels.size}), "
-                         f"got {cv}")
+        raise ValueError("out-of-fold results need at least two sequences in sequence_ids, "
+                         f"got {labels.size}")
+    n_folds = labels.size if cv is None else check_int("cv", cv, min_val=2, max_val=labels.size)
     for part in np.array_split(labels, n_folds):
         test = np.isin(ids, part)
         yield np.flatnonzero(~test), np.flatnonzero(test)
@@ -133,9 +174,12 @@ def held_out_filter(estimator, X, y, sequence_ids, cv=None):
         Unfitted or fitted; clones are fitted, ``estimator`` is left alone.
     X : array-like or DataFrame of shape (n_samples, n_features)
     y : array-like of shape (n_samples,)
+        One label per row of X.
     sequence_ids : array-like of shape (n_samples,)
+        One id per row of X, none missing; at least two sequences.
     cv : int, default=None
-        Number of folds of whole sequences; ``None``: leave one sequence out.
+        Number of folds of whole sequences (an integer from 2 to the number
+        of sequences); ``None``: leave one sequence out.
 
     Returns
     -------
@@ -143,10 +187,29 @@ def held_out_filter(estimator, X, y, sequence_ids, cv=None):
         ``proba``, ``log_likelihood``, ``recovered`` in the rows of X, ``classes``
         (those of the first fold's model, checked equal in every fold) and
         ``fold`` (the fold of each row).
+
+    Raises
+    ------
+    ValueError
+        If ``y`` or ``sequence_ids`` does not have one entry per row of X,
+        there are fewer than two sequences, ``cv`` is out of range, or a fold
+        misses a state.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.diagnosis import held_out_filter
+    >>> y, ids = np.tile([0, 0, 1, 1], 3), np.repeat([0, 1, 2], 4)
+    >>> out = held_out_filter(StochasticAutomatonClassifier(), y[:, None], y, ids)
+    >>> out.proba.shape, out.fold.tolist()
+    ((12, 2), [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2])
     """
-    y = np.asarray(y)
-    ids = np.asarray(sequence_ids)
-    n = len(y)
+    n = n_samples(X)
+    y = check_1d("y", y, n, "X")
+    if sequence_ids is None:
+        raise ValueError("held_out_filter needs sequence_ids (one id per row of X)")
+    ids = check_sequence_ids(sequence_ids, n)
     proba = loglik = recovered = classes = None
     fold_of = np.full(n, -1)
     for k, (train, test) in enumerate(split_by_sequence(ids, cv)):

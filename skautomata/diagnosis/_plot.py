@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._validation import check_classes, check_flag, check_proba
+
 
 def plot_diagnosis(proba, classes, flags, *, y_true=None, time=None, threshold=0.6, ax=None,
                    colors=None):
@@ -12,10 +14,14 @@ def plot_diagnosis(proba, classes, flags, *, y_true=None, time=None, threshold=0
     Parameters
     ----------
     proba : array-like of shape (n_samples, n_states)
+        Beliefs: finite, non-negative, each row summing to 1, one column per
+        class.
     classes : array-like of shape (n_states,)
+        The states of the columns, without repeats.
     flags : dict of str -> array-like of bool, shape (n_samples,)
-        One row of ticks per flag, e.g. ``{"unlikely": r.unlikely, "mission
-        alarm": m.alarm}``, drawn under the belief from y = -0.2 downwards.
+        One row of ticks per flag (booleans or 0 and 1, one per row of
+        ``proba``), e.g. ``{"unlikely": r.unlikely, "mission alarm":
+        m.alarm}``, drawn under the belief from y = -0.2 downwards.
     y_true, time, threshold, ax, colors
         As in :meth:`BeliefDisplay.from_predictions`.
 
@@ -35,6 +41,10 @@ def plot_diagnosis(proba, classes, flags, *, y_true=None, time=None, threshold=0
     """
     from ..plotting import BeliefDisplay
 
+    classes = check_classes(classes)
+    proba = check_proba(proba, n_classes=classes.size)
+    flags = {name: check_flag(f"flags[{name!r}]", flag, len(proba), "proba")
+             for name, flag in dict(flags).items()}
     display = BeliefDisplay.from_predictions(proba, classes, y_true=y_true, time=time,
                                              threshold=threshold, ax=ax, colors=colors)
     ax = display.ax_
@@ -43,9 +53,6 @@ def plot_diagnosis(proba, classes, flags, *, y_true=None, time=None, threshold=0
     display.flag_lines_ = {}
     bottom = ax.get_ylim()[0]
     for row, (name, flag) in enumerate(flags.items()):
-        flag = np.asarray(flag, dtype=bool)
-        if flag.shape != (n,):
-            raise ValueError(f"flag {name!r} must have shape ({n},), got {flag.shape}")
         y0 = bottom - 0.12 * (row + 1)
         lines = None
         if flag.any():

@@ -28,6 +28,7 @@ from ._model import (
     sequence_rows,
     split_model,
 )
+from ._validation import check_1d, check_flag, check_int, check_real, check_sequence_ids, n_samples
 
 
 def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
@@ -41,14 +42,27 @@ def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
     Parameters
     ----------
     log_likelihood : array-like of shape (n_samples,)
+        Per-step log-likelihood, 1-D (NaN and infinite values are left out of
+        the mean).
     window : int >= 1
+        An integer (a float, even ``5.0``, is refused).
     sequence_ids : array-like of shape (n_samples,), default=None
-        Sequence of each row; each sequence in time order, its rows need not
-        be contiguous (the window is over a sequence's own rows).
+        Sequence of each row (one id per row of ``log_likelihood``); each
+        sequence in time order, its rows need not be contiguous (the window is
+        over a sequence's own rows).
 
     Returns
     -------
     score : ndarray of shape (n_samples,)
+        NaN only where the window holds no finite value.
+
+    Raises
+    ------
+    ValueError
+        If ``log_likelihood`` is not 1-D, ``window`` < 1, or ``sequence_ids``
+        does not have one id per row.
+    TypeError
+        If ``window`` is not an integer.
 
     Examples
     --------
@@ -59,8 +73,10 @@ def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
     >>> windowed_log_likelihood([-1.0, -3.0, -5.0], 2, sequence_ids=[0, 1, 1]).tolist()
     [-1.0, -3.0, -4.0]
     """
-    ll = np.asarray(log_likelihood, dtype=float)
+    ll = check_1d("log_likelihood", log_likelihood, dtype=float)
+    window = check_int("window", window, min_val=1)
     n = ll.size
+    sequence_ids = check_sequence_ids(sequence_ids, n, "log_likelihood")
     order, start = sequence_rows(sequence_ids, n)
     walked = ll[order]
     finite = np.isfinite(walked)
@@ -70,7 +86,7 @@ def windowed_log_likelihood(log_likelihood, window, sequence_ids=None):
     rows = np.arange(n)
     start_rows = np.flatnonzero(start)
     seq_start = start_rows[np.searchsorted(start_rows, rows, side="right") - 1] if n else rows
-    lo = np.maximum(rows - int(window) + 1, seq_start)
+    lo = np.maximum(rows - window + 1, seq_start)
     total = c_sum[rows + 1] - c_sum[lo]
     count = c_cnt[rows + 1] - c_cnt[lo]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -212,15 +228,26 @@ class ConsistencyMonitor(BaseEstimator):
             Healthy rows in the estimator's input format, each sequence in
             time order (its rows need not be contiguous).
         y : array-like of shape (n_samples,), default=None
-            True states; needed only with ``cv``.
+            True states, one per row of X; needed only with ``cv``.
         sequence_ids : array-like of shape (n_samples,), default=None
+            One id per row of X; needed with ``cv``.
 
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValueError
+            If ``y`` or ``sequence_ids`` does not have one entry per row of
+            X, a parameter is out of range, or no healthy score is finite.
         """
         self._validate_params()
         split_model(self.estimator)
+        n = n_samples(X)
+        if y is not None:
+            y = check_1d("y", y, n, "X")
+        sequence_ids = check_sequence_ids(sequence_ids, n)
         if self.per == "step" and self.false_alarm_rate > 1:
             raise ValueError("false_alarm_rate per step must be at most 1, got "
                              f"{self.false_alarm_rate}")
@@ -255,6 +282,7 @@ class ConsistencyMonitor(BaseEstimator):
         ----------
         X : array-like or DataFrame of shape (n_samples, n_features)
         sequence_ids : array-like of shape (n_samples,), default=None
+            One id per row of X.
 
         Returns
         -------
@@ -265,6 +293,7 @@ class ConsistencyMonitor(BaseEstimator):
             rises), and the belief: ``proba``, ``state``, ``confidence``.
         """
         check_is_fitted(self)
+        sequence_ids = check_sequence_ids(sequence_ids, n_samples(X))
         result = run_filter(self.estimator, X, sequence_ids)
         ll = result.log_likelihood
         score = windowed_log_likelihood(ll, self.window, sequence_ids)
@@ -288,10 +317,12 @@ def detection_delay(flag, onset, *, frame_period=None):
     Parameters
     ----------
     flag : array-like of bool, shape (n_samples,)
+        Booleans (or 0 and 1), at least one.
     onset : int
-        First faulty row.
-    frame_period : float, default=None
-        Seconds per step.
+        First faulty row: an integer in ``[0, n_samples - 1]`` (a float, even
+        ``3.0``, is refused).
+    frame_period : float > 0, default=None
+        Seconds per step (finite).
 
     Returns
     -------
@@ -300,6 +331,14 @@ def detection_delay(flag, onset, *, frame_period=None):
         ``flags_before`` (flagged rows before the onset), ``share_after``
         (share of rows from the onset on that are flagged).
 
+    Raises
+    ------
+    ValueError
+        If ``flag`` is empty or holds other values than booleans, ``onset`` is
+        outside the rows, or ``frame_period`` is not a finite positive number.
+    TypeError
+        If ``onset`` is not an integer.
+
     Examples
     --------
     >>> from skautomata.diagnosis import detection_delay
@@ -307,9 +346,14 @@ def detection_delay(flag, onset, *, frame_period=None):
     >>> d.steps, d.seconds, d.flags_before
     (2, 1.0, 1)
     """
-    flag = np.asarray(flag, dtype=bool)
+    flag = check_flag("flag", flag)
+    if flag.size == 0:
+        raise ValueError("flag must have at least one row")
+    onset = check_int("onset", onset, min_val=0, max_val=flag.size - 1)
+    frame_period = check_real("frame_period", frame_period, min_val=0,
+                              include_boundaries="neither", allow_none=True)
     after = np.flatnonzero(flag[onset:])
     steps = int(after[0]) if after.size else None
     seconds = None if steps is None or frame_period is None else steps * frame_period
     return Bunch(steps=steps, seconds=seconds, flags_before=int(flag[:onset].sum()),
-                 share_after=float(flag[onset:].mean()) if flag.size > onset else float("nan"))
+                 share_after=float(flag[onset:].mean()))

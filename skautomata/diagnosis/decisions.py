@@ -20,18 +20,14 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
 from ._model import sequence_rows
-
-
-def _check_proba(proba, classes=None):
-    proba = np.asarray(proba, dtype=float)
-    if proba.ndim != 2 or proba.shape[1] < 1:
-        raise ValueError(f"proba must have shape (n_samples, n_states), got {proba.shape}")
-    if not np.all(np.isfinite(proba)):
-        raise ValueError("proba must be finite")
-    if classes is not None and len(classes) != proba.shape[1]:
-        raise ValueError(f"proba has {proba.shape[1]} columns but there are {len(classes)} "
-                         "classes")
-    return proba
+from ._validation import (
+    check_1d,
+    check_classes,
+    check_labels,
+    check_proba,
+    check_real,
+    check_sequence_ids,
+)
 
 
 def decide(proba, classes, threshold, uncertain="uncertain"):
@@ -40,8 +36,13 @@ def decide(proba, classes, threshold, uncertain="uncertain"):
     Parameters
     ----------
     proba : array-like of shape (n_samples, n_states)
+        Beliefs: finite, non-negative, each row summing to 1, one column per
+        class.
     classes : array-like of shape (n_states,)
+        The states of the columns, without repeats.
     threshold : float
+        A finite number; a row is reported when its confidence is at least
+        ``threshold`` (above 1 nothing is reported, at 0 everything is).
     uncertain : object, default="uncertain"
         The label of a step without a decision.
 
@@ -49,14 +50,23 @@ def decide(proba, classes, threshold, uncertain="uncertain"):
     -------
     decisions : ndarray of shape (n_samples,), dtype object
 
+    Raises
+    ------
+    ValueError
+        If ``proba`` is not a belief matrix with one column per class, a class
+        repeats, or ``threshold`` is not finite.
+    TypeError
+        If ``threshold`` is not a number.
+
     Examples
     --------
     >>> from skautomata.diagnosis import decide
     >>> decide([[0.9, 0.1], [0.6, 0.4], [0.05, 0.95]], ["road", "trees"], 0.8).tolist()
     ['road', 'uncertain', 'trees']
     """
-    classes = np.asarray(classes)
-    proba = _check_proba(proba, classes)
+    classes = check_classes(classes)
+    proba = check_proba(proba, n_classes=classes.size)
+    threshold = check_real("threshold", threshold)
     out = np.empty(len(proba), dtype=object)
     out[:] = uncertain
     if len(proba):
@@ -77,15 +87,17 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
     Parameters
     ----------
     y_true : array-like of shape (n_samples,)
-        True state per step; each sequence in time order (its rows need not be
-        contiguous).
+        True state per step, at least one; each sequence in time order (its
+        rows need not be contiguous).
     decisions : array-like of shape (n_samples,)
-        A state or ``uncertain`` per step (e.g. :meth:`ConfidentDecision.predict`).
+        A state or ``uncertain`` per step (e.g. :meth:`ConfidentDecision.predict`),
+        one per row of ``y_true``.
     uncertain : object, default="uncertain"
     sequence_ids : array-like of shape (n_samples,), default=None
-        A change of sequence is not a change of state (no delay is counted there).
-    frame_period : float, default=None
-        Seconds per step; gives ``delay_seconds``.
+        One id per row of ``y_true``. A change of sequence is not a change of
+        state (no delay is counted there).
+    frame_period : float > 0, default=None
+        Seconds per step (finite); gives ``delay_seconds``.
 
     Returns
     -------
@@ -99,6 +111,13 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
         ``median_delay``, ``delay_seconds`` (``delays * frame_period`` or
         None).
 
+    Raises
+    ------
+    ValueError
+        If ``y_true`` is empty or not 1-D, ``decisions`` or ``sequence_ids``
+        do not have one entry per row of ``y_true``, or ``frame_period`` is not
+        a finite positive number.
+
     Examples
     --------
     >>> from skautomata.diagnosis import decision_report
@@ -108,11 +127,12 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
     >>> r.false_alarm_rate, r.missed_detection_rate, r.delays.tolist()
     (0.14285714285714285, 0.42857142857142855, [2.0])
     """
-    y_true = np.asarray(y_true)
-    decisions = np.asarray(decisions, dtype=object)
+    y_true = check_1d("y_true", y_true, min_samples=1)
     n = len(y_true)
-    if decisions.shape != (n,):
-        raise ValueError(f"decisions must have shape ({n},), got {decisions.shape}")
+    decisions = check_1d("decisions", decisions, n, "y_true", dtype=object)
+    sequence_ids = check_sequence_ids(sequence_ids, n, "y_true")
+    frame_period = check_real("frame_period", frame_period, min_val=0,
+                              include_boundaries="neither", allow_none=True)
     unsure = _is_uncertain(decisions, uncertain)
     correct = np.array([d == t for d, t in zip(decisions, y_true)], dtype=bool) & ~unsure
     wrong = ~unsure & ~correct
@@ -133,10 +153,10 @@ def decision_report(y_true, decisions, *, uncertain="uncertain", sequence_ids=No
             delays[i] = hit[0]
     by_row = np.argsort(order[changes], kind="stable")
     change_rows, delays = order[changes][by_row], delays[by_row]
-    share = (lambda mask: float(mask.mean())) if n else (lambda mask: float("nan"))
     finite = delays[np.isfinite(delays)]
-    return Bunch(false_alarm_rate=share(wrong), missed_detection_rate=share(~correct),
-                 uncertain_rate=share(unsure), correct_rate=share(correct),
+    return Bunch(false_alarm_rate=float(wrong.mean()),
+                 missed_detection_rate=float((~correct).mean()),
+                 uncertain_rate=float(unsure.mean()), correct_rate=float(correct.mean()),
                  change_rows=change_rows, delays=delays,
                  never_detected=int(np.isnan(delays).sum()),
                  median_delay=float(np.median(finite)) if finite.size else float("nan"),
@@ -149,11 +169,15 @@ def decision_curve(proba, y_true, classes, thresholds=None):
     Parameters
     ----------
     proba : array-like of shape (n_samples, n_states)
+        Beliefs, at least one row: finite, non-negative, each row summing to
+        1, one column per class.
     y_true : array-like of shape (n_samples,)
+        True state per row of ``proba``, each one of ``classes``.
     classes : array-like of shape (n_states,)
-    thresholds : array-like, default=None
-        ``None``: every distinct confidence (the largest probability of a
-        row), plus one above the largest.
+        The states of the columns, without repeats.
+    thresholds : array-like of float, default=None
+        Finite numbers; ``None``: every distinct confidence (the largest
+        probability of a row), plus one above the largest.
 
     Returns
     -------
@@ -161,6 +185,13 @@ def decision_curve(proba, y_true, classes, thresholds=None):
         ``thresholds`` (increasing), ``false_alarm_rate``,
         ``missed_detection_rate`` and ``uncertain_rate`` at each: a row is
         reported when its confidence is at least the threshold.
+
+    Raises
+    ------
+    ValueError
+        If ``proba`` is empty or not a belief matrix with one column per
+        class, ``y_true`` does not have one label of ``classes`` per row, or a
+        threshold is not finite.
 
     Examples
     --------
@@ -170,20 +201,19 @@ def decision_curve(proba, y_true, classes, thresholds=None):
     >>> c.false_alarm_rate.tolist(), c.uncertain_rate.tolist()
     ([0.3333333333333333, 0.0], [0.0, 0.6666666666666666])
     """
-    classes = np.asarray(classes)
-    proba = _check_proba(proba, classes)
-    y_true = np.asarray(y_true)
+    classes = check_classes(classes)
+    proba = check_proba(proba, n_classes=classes.size, min_samples=1)
     n = len(proba)
-    if y_true.shape != (n,):
-        raise ValueError(f"y_true must have shape ({n},), got {y_true.shape}")
-    if n == 0:
-        raise ValueError("decision_curve needs at least one row")
+    y_true = check_1d("y_true", y_true, n, "proba")
+    check_labels("y_true", y_true, classes)
     confidence = proba.max(axis=1)
     right = classes[np.argmax(proba, axis=1)] == y_true
     if thresholds is None:
         top = np.nextafter(confidence.max(), np.inf)
         thresholds = np.append(np.unique(confidence), top)
-    thresholds = np.sort(np.asarray(thresholds, dtype=float))
+    thresholds = np.sort(check_1d("thresholds", thresholds, dtype=float))
+    if not np.all(np.isfinite(thresholds)):
+        raise ValueError(f"thresholds must be finite numbers, got {thresholds.tolist()[:5]}")
     # reported(t) = confidence >= t: count with a sort instead of a loop
     order = np.argsort(confidence)
     conf_sorted = confidence[order]
@@ -224,7 +254,8 @@ class ConfidentDecision(BaseEstimator):
     classes_ : ndarray of shape (n_states,)
         Column order of ``proba``.
     threshold_ : float
-        The threshold in use.
+        The threshold in use; just above 1 when only reporting nothing meets
+        the target.
     false_alarm_rate_, missed_detection_rate_, uncertain_rate_ : float
         Achieved on the fitting data at ``threshold_``.
     curve_ : Bunch
@@ -261,19 +292,32 @@ class ConfidentDecision(BaseEstimator):
         Parameters
         ----------
         proba : array-like of shape (n_samples, n_states)
+            Held-out beliefs, at least one row: finite, non-negative, each row
+            summing to 1, one column per class.
         y : array-like of shape (n_samples,)
+            True state per row of ``proba``, each one of ``classes``.
         classes : array-like of shape (n_states,), default=None
-            The states of the columns of ``proba``; ``None``: the sorted
-            distinct values of ``y`` (they must then be as many as columns).
+            The states of the columns of ``proba``, without repeats; ``None``:
+            the sorted distinct values of ``y`` (they must then be as many as
+            columns).
 
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValueError
+            If ``proba`` is not a belief matrix with one column per class,
+            ``y`` does not have one label of ``classes`` per row, or a
+            parameter is out of range.
         """
         self._validate_params()
-        y = np.asarray(y)
-        classes = np.unique(y) if classes is None else np.asarray(classes)
-        proba = _check_proba(proba, classes)
+        y = check_1d("y", y, min_samples=1)
+        classes = np.unique(y) if classes is None else check_classes(classes)
+        proba = check_proba(proba, n_classes=classes.size, min_samples=1)
+        y = check_1d("y", y, len(proba), "proba")
+        check_labels("y", y, classes)
         curve = decision_curve(proba, y, classes)
         if self.threshold is None:
             ok = np.flatnonzero(curve.false_alarm_rate <= self.false_alarm_rate)
@@ -297,6 +341,8 @@ class ConfidentDecision(BaseEstimator):
         Parameters
         ----------
         proba : array-like of shape (n_samples, n_states)
+            Beliefs: finite, non-negative, each row summing to 1, one column
+            per class of ``classes_``.
 
         Returns
         -------
@@ -306,6 +352,12 @@ class ConfidentDecision(BaseEstimator):
         return decide(proba, self.classes_, self.threshold_, self.uncertain)
 
     def report(self, proba, y, *, sequence_ids=None, frame_period=None):
-        """:func:`decision_report` of ``predict(proba)`` against the true states ``y``."""
-        return decision_report(y, self.predict(proba), uncertain=self.uncertain,
+        """:func:`decision_report` of ``predict(proba)`` against the true states ``y``.
+
+        ``y`` and ``sequence_ids`` have one entry per row of ``proba``.
+        """
+        decisions = self.predict(proba)
+        y = check_1d("y", y, len(decisions), "proba")
+        sequence_ids = check_sequence_ids(sequence_ids, len(decisions), "proba")
+        return decision_report(y, decisions, uncertain=self.uncertain,
                                sequence_ids=sequence_ids, frame_period=frame_period)

@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils import check_random_state
 
+from ._validation import check_int, n_samples
+
 
 def _copy_recording(recording):
     copy = recording[np.arange(len(recording))]   # per-frame arrays copied, lists new
@@ -23,11 +25,14 @@ def _copy_recording(recording):
 
 
 def _span(n, onset, stop):
-    onset = int(onset)
-    stop = n if stop is None else int(stop)
-    if not 0 <= onset < n or not onset < stop <= n:
-        raise ValueError(f"the fault must cover frames inside 0..{n - 1}: got onset={onset}, "
-                         f"stop={stop}")
+    """``(onset, stop)`` as ints with ``0 <= onset < stop <= n``; floats are refused."""
+    if n == 0:
+        raise ValueError("the fault needs at least one frame, got an empty recording")
+    try:
+        onset = check_int("onset", onset, min_val=0, max_val=n - 1)
+        stop = n if stop is None else check_int("stop", stop, min_val=onset + 1, max_val=n)
+    except ValueError as exc:
+        raise ValueError(f"the fault must cover frames inside 0..{n - 1}: {exc}") from None
     return onset, stop
 
 
@@ -44,9 +49,10 @@ def freeze_laser(recording, onset, stop=None):
     ----------
     recording : SensorRecording
     onset : int
-        First frozen frame.
+        First frozen frame, an integer in ``[0, n_frames - 1]``.
     stop : int, default=None
-        First healthy frame again; ``None``: to the end.
+        First healthy frame again, an integer in ``(onset, n_frames]``;
+        ``None``: to the end.
 
     Returns
     -------
@@ -81,7 +87,10 @@ def blind_camera(recording, onset, stop=None, *, n_points=0, random_state=None):
     ----------
     recording : SensorRecording
     onset : int
+        First blinded frame, an integer in ``[0, n_frames - 1]``.
     stop : int, default=None
+        First healthy frame again, an integer in ``(onset, n_frames]``;
+        ``None``: to the end.
     n_points : int >= 0, default=0
         Points kept per frame (drawn at random); 0: empty clouds.
     random_state : int, RandomState instance or None, default=None
@@ -103,18 +112,17 @@ def blind_camera(recording, onset, stop=None, *, n_points=0, random_state=None):
     [50, 4, 4]
     """
     onset, stop = _span(len(recording), onset, stop)
-    if int(n_points) < 0:
-        raise ValueError(f"n_points must be >= 0, got {n_points}")
+    n_points = check_int("n_points", n_points, min_val=0)
     rng = check_random_state(random_state)
     copy = _copy_recording(recording)
     labels = copy.cloud_labels
     for i in range(onset, stop):
         cloud = np.asarray(copy.clouds[i])
-        keep = np.sort(rng.permutation(len(cloud))[:int(n_points)])
+        keep = np.sort(rng.permutation(len(cloud))[:n_points])
         copy.clouds[i] = cloud[keep]
         if labels is not None:
             labels[i] = np.asarray(labels[i])[keep]
-    return _note(copy, "blinded camera", onset, stop, n_points=int(n_points))
+    return _note(copy, "blinded camera", onset, stop, n_points=n_points)
 
 
 def stick_signal(X, column, onset, stop=None, *, value=None):
@@ -125,10 +133,12 @@ def stick_signal(X, column, onset, stop=None, *, value=None):
     X : DataFrame or ndarray of shape (n_samples, n_features)
         Rows in time order (one sequence, or positions counted over all rows).
     column : str or int
-        Column name (DataFrame) or position.
+        Column name (DataFrame) or position (an integer).
     onset : int
-        First stuck row (position).
+        First stuck row (position), an integer in ``[0, n_samples - 1]``.
     stop : int, default=None
+        First healthy row again, an integer in ``(onset, n_samples]``;
+        ``None``: to the end.
     value : float, default=None
         The stuck value; ``None``: the value at row ``onset`` (the sensor
         freezes on its last reading).
@@ -136,6 +146,13 @@ def stick_signal(X, column, onset, stop=None, *, value=None):
     Returns
     -------
     faulty : same type as X
+
+    Raises
+    ------
+    ValueError
+        If the rows or the column are outside X.
+    TypeError
+        If ``onset``, ``stop`` or a position ``column`` is not an integer.
 
     Examples
     --------
@@ -145,15 +162,23 @@ def stick_signal(X, column, onset, stop=None, *, value=None):
     >>> stick_signal(X, 1, 2)[:, 1].tolist(), stick_signal(X, 0, 1, 3, value=-1)[:, 0].tolist()
     ([1.0, 3.0, 5.0, 5.0], [0.0, -1.0, -1.0, 6.0])
     """
-    onset, stop = _span(len(X), onset, stop)
+    onset, stop = _span(n_samples(X), onset, stop)
     if hasattr(X, "iloc"):
         faulty = X.copy()
-        j = faulty.columns.get_loc(column) if not isinstance(column, (int, np.integer)) \
-            else int(column)
+        if isinstance(column, (int, np.integer)):
+            j = check_int("column", column, min_val=0, max_val=faulty.shape[1] - 1)
+        elif column in faulty.columns:
+            j = faulty.columns.get_loc(column)
+        else:
+            raise ValueError(f"column {column!r} is not a column of X "
+                             f"({list(faulty.columns)[:10]})")
         stuck = faulty.iloc[onset, j] if value is None else value
         faulty.iloc[onset:stop, j] = stuck
         return faulty
     faulty = np.array(X, dtype=float, copy=True)
-    stuck = faulty[onset, int(column)] if value is None else value
-    faulty[onset:stop, int(column)] = stuck
+    if faulty.ndim != 2:
+        raise ValueError(f"X must be 2-D (n_samples, n_features), got shape {faulty.shape}")
+    j = check_int("column", column, min_val=0, max_val=faulty.shape[1] - 1)
+    stuck = faulty[onset, j] if value is None else value
+    faulty[onset:stop, j] = stuck
     return faulty

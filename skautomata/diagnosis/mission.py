@@ -15,10 +15,30 @@ import numpy as np
 from sklearn.utils import Bunch
 
 from ._model import in_row_order, rising_edges, run_filter, sequence_rows, split_model
+from ._validation import (
+    check_1d,
+    check_classes,
+    check_int,
+    check_labels,
+    check_proba,
+    check_real,
+    check_sequence_ids,
+    n_samples,
+)
 
 
 def zone_plan(zones):
     """The zones visited, in order, with repeats collapsed: the plan a tour followed.
+
+    Parameters
+    ----------
+    zones : array-like of shape (n_samples,)
+        A zone per step (1-D).
+
+    Returns
+    -------
+    plan : ndarray
+        ``zones`` without consecutive repeats.
 
     Examples
     --------
@@ -26,7 +46,7 @@ def zone_plan(zones):
     >>> zone_plan([1, 1, 2, 2, 3, 3, 3, 2, 1]).tolist()
     [1, 2, 3, 2, 1]
     """
-    zones = np.asarray(zones)
+    zones = check_1d("zones", zones)
     if zones.size == 0:
         return zones
     keep = np.ones(zones.size, dtype=bool)
@@ -54,21 +74,26 @@ class MissionMonitor:
     Parameters
     ----------
     plan : sequence of states
-        The planned zones in order (consecutive repeats are collapsed).
-    threshold : float, default=0.9
+        The planned zones in order, 1-D and non-empty, each a state of the
+        model (consecutive repeats are collapsed).
+    threshold : float in [0, 1], default=0.9
         Probability above which the belief counts as confident.
     persistence : int >= 1, default=5
-        Consecutive confident steps needed to move on or to raise an alarm.
+        Consecutive confident steps needed to move on or to raise an alarm;
+        an integer (a float, even ``5.0`` or ``inf``, is refused).
     max_skip : int >= 0, default=0
-        Planned zones that may pass unconfirmed. ``0``: only the current and
-        the next planned zone are expected.
+        Planned zones that may pass unconfirmed (an integer). ``0``: only the
+        current and the next planned zone are expected.
+
+    The parameters are checked when the monitor runs: a bad one is a
+    ``ValueError`` (out of range) or a ``TypeError`` (wrong type) naming it.
 
     Examples
     --------
     >>> import numpy as np
     >>> from skautomata.diagnosis import MissionMonitor
     >>> classes = ["road", "headland", "trees"]
-    >>> sure = {z: np.eye(3)[i] * 0.96 + 0.01 for i, z in enumerate(classes)}
+    >>> sure = {z: np.eye(3)[i] * 0.97 + 0.01 for i, z in enumerate(classes)}
     >>> proba = np.array([sure["road"]] * 4 + [sure["headland"]] * 4 + [sure["trees"]] * 4)
     >>> ok = MissionMonitor(["road", "headland", "trees"], persistence=2).run(proba, classes)
     >>> bool(ok.alarm.any()), str(ok.planned[-1])
@@ -95,16 +120,11 @@ class MissionMonitor:
         self.max_skip = max_skip
 
     def _check(self):
-        plan = zone_plan(np.asarray(self.plan))
-        if plan.ndim != 1 or plan.size == 0:
-            raise ValueError("plan must be a non-empty sequence of zones")
-        if not 0 <= float(self.threshold) <= 1:
-            raise ValueError(f"threshold must be in [0, 1], got {self.threshold}")
-        if int(self.persistence) < 1 or int(self.persistence) != self.persistence:
-            raise ValueError(f"persistence must be an integer >= 1, got {self.persistence}")
-        if int(self.max_skip) < 0 or int(self.max_skip) != self.max_skip:
-            raise ValueError(f"max_skip must be an integer >= 0, got {self.max_skip}")
-        return plan
+        plan = zone_plan(check_1d("plan", self.plan, min_samples=1))
+        threshold = check_real("threshold", self.threshold, min_val=0, max_val=1)
+        persistence = check_int("persistence", self.persistence, min_val=1)
+        max_skip = check_int("max_skip", self.max_skip, min_val=0)
+        return plan, threshold, persistence, max_skip
 
     def run(self, proba, classes, sequence_ids=None):
         """Follow the plan along a belief sequence.
@@ -112,11 +132,14 @@ class MissionMonitor:
         Parameters
         ----------
         proba : array-like of shape (n_samples, n_states)
-            The causal belief, rows in time order.
+            The causal belief, rows in time order: finite, non-negative, each
+            row summing to 1, one column per class.
         classes : array-like of shape (n_states,)
-            The states of the columns.
+            The states of the columns, without repeats; they include every
+            planned zone.
         sequence_ids : array-like of shape (n_samples,), default=None
-            The plan starts again at each new sequence (each a mission).
+            One id per row of ``proba``. The plan starts again at each new
+            sequence (each a mission).
 
         Returns
         -------
@@ -126,28 +149,36 @@ class MissionMonitor:
             None), ``alarm`` (bool), ``onsets`` (rows where an alarm starts),
             ``plan`` (collapsed), ``completed`` (whether the last planned
             zone was reached, per sequence).
+
+        Raises
+        ------
+        ValueError
+            If ``proba`` is not a belief matrix with one column per class, a
+            planned zone is not a class, ``sequence_ids`` does not have one id
+            per row of ``proba``, or a parameter is out of range.
+        TypeError
+            If ``persistence`` or ``max_skip`` is not an integer, or
+            ``threshold`` not a number.
         """
-        plan = self._check()
-        classes = np.asarray(classes)
-        proba = np.asarray(proba, dtype=float)
-        if proba.ndim != 2 or proba.shape[1] != classes.size:
-            raise ValueError(f"proba must have shape (n_samples, {classes.size}), "
-                             f"got {proba.shape}")
-        unknown = [z for z in plan.tolist() if z not in classes.tolist()]
-        if unknown:
-            raise ValueError(f"planned zones {unknown} are not states of the model "
-                             f"({classes.tolist()})")
+        plan, threshold, persistence, max_skip = self._check()
+        classes = check_classes(classes)
+        proba = check_proba(proba, n_classes=classes.size)
+        try:
+            check_labels("plan", plan, classes)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (planned zones are not states of the model)") from None
         n = len(proba)
+        sequence_ids = check_sequence_ids(sequence_ids, n, "proba")
         # the plan is followed along each sequence, its rows taken in order
         order, starts = sequence_rows(sequence_ids, n)
         proba = proba[order]
         best = np.argmax(proba, axis=1) if n else np.zeros(0, dtype=int)
-        sure = proba[np.arange(n), best] >= self.threshold if n else np.zeros(0, bool)
+        sure = proba[np.arange(n), best] >= threshold if n else np.zeros(0, bool)
         progress = np.zeros(n, dtype=int)
         alarm = np.zeros(n, dtype=bool)
         confident = np.empty(n, dtype=object)
         completed = []
-        k = self.persistence
+        k = persistence
         i = 0
         run_zone, run_length = None, 0
         for t in range(n):
@@ -161,7 +192,7 @@ class MissionMonitor:
                 run_length += 1
             else:
                 run_zone, run_length = zone, (1 if zone is not None else 0)
-            ahead = plan[i + 1:i + 2 + int(self.max_skip)].tolist()
+            ahead = plan[i + 1:i + 2 + max_skip].tolist()
             if zone is not None and run_length >= k:
                 if zone == plan[i]:
                     pass
@@ -184,6 +215,11 @@ class MissionMonitor:
                      completed=np.array(completed, dtype=bool))
 
     def run_estimator(self, model, X, sequence_ids=None):
-        """:meth:`run` on the causal belief of a fitted automaton or Pipeline on rows X."""
+        """:meth:`run` on the causal belief of a fitted automaton or Pipeline on rows X.
+
+        ``sequence_ids`` has one id per row of X.
+        """
+        self._check()
+        sequence_ids = check_sequence_ids(sequence_ids, n_samples(X))
         result = run_filter(model, X, sequence_ids)
         return self.run(result.proba, split_model(model)[1].classes_, sequence_ids)

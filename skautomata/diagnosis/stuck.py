@@ -20,6 +20,7 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
 from ._model import in_row_order, rising_edges, sequence_rows
+from ._validation import check_n_columns, check_sequence_ids
 
 
 def repeat_runs(X, sequence_ids=None):
@@ -28,6 +29,23 @@ def repeat_runs(X, sequence_ids=None):
     NaN repeats NaN. Runs restart at each new sequence and follow a sequence's own rows
     (which need not be contiguous).
 
+    Parameters
+    ----------
+    X : array-like of shape (n_samples,) or (n_samples, n_features)
+        Numeric values, rows in time order.
+    sequence_ids : array-like of shape (n_samples,), default=None
+        One id per row of X.
+
+    Returns
+    -------
+    runs : ndarray of int of shape (n_samples, n_features)
+
+    Raises
+    ------
+    ValueError
+        If X is not numeric and 1-D or 2-D, or ``sequence_ids`` does not have
+        one id per row of X.
+
     Examples
     --------
     >>> import numpy as np
@@ -35,10 +53,9 @@ def repeat_runs(X, sequence_ids=None):
     >>> repeat_runs(np.array([[1.0], [1.0], [np.nan], [np.nan], [2.0]]))[:, 0].tolist()
     [1, 2, 1, 2, 1]
     """
-    values = np.asarray(X, dtype=float)
-    if values.ndim == 1:
-        values = values[:, None]
+    values = _numeric(X)
     n = len(values)
+    sequence_ids = check_sequence_ids(sequence_ids, n)
     order, start = sequence_rows(sequence_ids, n)
     values = values[order]
     same = np.zeros(values.shape, dtype=bool)
@@ -49,6 +66,20 @@ def repeat_runs(X, sequence_ids=None):
     for k in range(1, n):
         runs[k] = np.where(same[k], runs[k - 1] + 1, 1)
     return in_row_order(order, runs)
+
+
+def _numeric(X, name="X"):
+    """X as a 2-D float array (a 1-D X is one column)."""
+    try:
+        values = np.asarray(X, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must hold numbers: {exc}") from None
+    if values.ndim == 1:
+        values = values[:, None]
+    if values.ndim != 2:
+        raise ValueError(f"{name} must be 1-D or 2-D (n_samples, n_features), got shape "
+                         f"{values.shape}")
+    return values
 
 
 class StuckSignalMonitor(BaseEstimator):
@@ -65,7 +96,8 @@ class StuckSignalMonitor(BaseEstimator):
     Attributes
     ----------
     columns_ : list
-        The watched columns.
+        The watched columns; ``monitor`` needs X with these columns (the
+        same number of columns as in ``fit`` when ``columns`` is None).
     max_run_ : ndarray of int
         Longest healthy run of each watched column; a run longer than
         ``max_run_ + margin`` is flagged.
@@ -95,15 +127,33 @@ class StuckSignalMonitor(BaseEstimator):
 
     def _values(self, X):
         if self.columns is None:
-            return np.asarray(X, dtype=float)
-        if hasattr(X, "iloc"):
-            return X[self.columns].to_numpy(dtype=float) if all(
-                isinstance(c, str) for c in self.columns) else \
-                X.iloc[:, self.columns].to_numpy(dtype=float)
-        return np.asarray(X, dtype=float)[:, self.columns]
+            return _numeric(X)
+        try:
+            if hasattr(X, "iloc"):
+                picked = X[self.columns] if all(isinstance(c, str) for c in self.columns) \
+                    else X.iloc[:, self.columns]
+            else:
+                picked = _numeric(X)[:, self.columns]
+        except (KeyError, IndexError) as exc:
+            raise ValueError(f"X lacks watched columns {self.columns}: {exc}") from None
+        return _numeric(picked)
 
     def fit(self, X, y=None, sequence_ids=None):
-        """Learn the longest healthy run of each signal (rows in time order)."""
+        """Learn the longest healthy run of each signal (rows in time order).
+
+        Parameters
+        ----------
+        X : array-like or DataFrame of shape (n_samples, n_features)
+            Healthy numeric rows holding the watched columns.
+        y : None
+            Ignored.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            One id per row of X.
+
+        Returns
+        -------
+        self
+        """
         self._validate_params()
         values = self._values(X)
         runs = repeat_runs(values, sequence_ids)
@@ -115,15 +165,31 @@ class StuckSignalMonitor(BaseEstimator):
     def monitor(self, X, sequence_ids=None):
         """Flag each step where a watched signal is stuck.
 
+        Parameters
+        ----------
+        X : array-like or DataFrame of shape (n_samples, n_features)
+            Numeric rows holding the watched columns (as many columns as in
+            ``fit`` when ``columns`` is None).
+        sequence_ids : array-like of shape (n_samples,), default=None
+            One id per row of X.
+
         Returns
         -------
         result : Bunch
             ``flag`` (bool per step), ``stuck`` (bool, n_samples x n_columns),
             ``stuck_columns`` (list per step of the stuck columns), ``onsets``
             (rows where the flag rises).
+
+        Raises
+        ------
+        ValueError
+            If X does not have the watched columns, or ``sequence_ids`` does
+            not have one id per row of X.
         """
         check_is_fitted(self)
-        runs = repeat_runs(self._values(X), sequence_ids)
+        values = self._values(X)
+        check_n_columns(values, len(self.columns_), type(self).__name__)
+        runs = repeat_runs(values, sequence_ids)
         stuck = runs > self.max_run_ + self.margin
         flag = stuck.any(axis=1)
         names = np.array(self.columns_, dtype=object)
