@@ -22,6 +22,7 @@ from ._paths import get_data_home
 from ._plotting import plot_orchard_tour
 from ._recording import (HIT_FOLIAGE, HIT_GROUND, HIT_NAMES, HIT_NOTHING, HIT_PERSON,
                          HIT_STRUCTURE, HIT_TRUNK, SensorRecording)
+from ._rosbag import load_rosbag
 from ._signals import ORCHARD_SIGNALS, load_orchard_signals
 from ._stereo import simulate_stereo_cloud
 from ._synthetic import make_quantisation_demo
@@ -34,7 +35,7 @@ __all__ = [
     "HIT_TRUNK", "ORCHARD_SIGNALS", "SEASONS", "ZONE_ADJACENCY", "ZONE_NAMES", "OrchardWorld",
     "Person", "DataDownloadError", "SensorRecording", "fetch_file", "get_data_home",
     "load_carmen_log", "load_occupancy",
-    "load_orchard_signals", "load_wall_following",
+    "load_orchard_signals", "load_rosbag", "load_wall_following",
     "make_orchard_world", "make_quantisation_demo", "plot_orchard_tour", "scan_angles",
     "simulate_laser_scan", "simulate_orchard_tour", "simulate_stereo_cloud",
 ]
