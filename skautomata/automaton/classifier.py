@@ -130,6 +130,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         With an estimator, X holds raw continuous signals (NaN only where the
         estimator accepts it) besides the integer input columns; no quantiser
         is needed.
+
         * an :class:`~skautomata.automaton.OutputModel` instance: your own
           output model (cloned and fitted like the built-in ones, which are
           :class:`~skautomata.automaton.JointOutputModel`,
@@ -236,7 +237,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         Number of input values M.
     input_radices_ : ndarray of int
         Range of each input column.
-    transition_matrix_ : ndarray of shape (n_inputs_, n_states, n_states)
+    transition_matrix_ : ndarray of shape (n_inputs, n_states, n_states)
         P(z' | z, v) as identified, the marginal of L over w at temporal
         strength 1 (the observer uses s T + (1 - s) P(z_0), see
         ``temporal_strength``).
@@ -726,7 +727,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, n_features)
         sequence_ids : array-like of shape (n_samples,), default=None
 
         Returns
@@ -752,7 +753,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, n_features)
         sequence_ids : array-like of shape (n_samples,), default=None
 
         Returns
