@@ -78,7 +78,7 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
         ``transmat_[i, j] = P(z_{t+1} = j | z_t = i)``; rows sum to one.
     n_features_in_ : int
         Number of features seen in :meth:`fit`.
-    feature_names_in_ : ndarray of shape (n_features_in_,)
+    feature_names_in_ : ndarray of shape (n_features,)
         Names of features seen in :meth:`fit` (only for named columns).
     n_iter_ : ndarray of shape (n_classes,)
         EM iterations run by each class's mixture.

@@ -19,9 +19,9 @@ UP = np.array([0.0, 0.0, 1.0])
 
 
 class Plane(NamedTuple):
-    """A plane in Hessian normal form ``normal . x + offset = 0``.
+    """A plane in Hessian normal form ``normal @ x + offset = 0``.
 
-    ``normal`` is a unit vector pointing up (positive z), so ``normal . x +
+    ``normal`` is a unit vector pointing up (positive z), so ``normal @ x +
     offset`` is the signed height of ``x`` above the plane.
 
     Attributes

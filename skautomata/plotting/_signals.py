@@ -152,7 +152,7 @@ class SignalDensityDisplay:
         ----------
         quantiser : OptimisedQuantiser
             Fitted on columns of ``X``; one panel per quantised column.
-        X : DataFrame or array-like of shape (n_samples, n_features_in_)
+        X : DataFrame or array-like of shape (n_samples, n_features)
         y : array-like of shape (n_samples,)
         class_names, n_points, axes, colors, ncols
             As in :meth:`from_data`.

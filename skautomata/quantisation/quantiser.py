@@ -73,16 +73,16 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
     ----------
     classes_ : ndarray of shape (n_classes,)
     class_prior_ : ndarray of shape (n_classes,)
-    bandwidths_ : ndarray of shape (n_features_in_, n_classes)
+    bandwidths_ : ndarray of shape (n_features, n_classes)
         NaN where a class has no finite value in a feature.
     densities_ : list of list of GridDensity or None
         ``densities_[j][z]``: the KDE of feature j in class z, for plots.
-    initial_bin_edges_ : ndarray of object, shape (n_features_in_,)
+    initial_bin_edges_ : ndarray of object, shape (n_features,)
         Per feature, ``[-inf, x_1, ..., x_last, inf]`` before merging (Fig. 10).
-    bin_edges_ : ndarray of object, shape (n_features_in_,)
+    bin_edges_ : ndarray of object, shape (n_features,)
         Per feature, the edges of the final levels (Fig. 11); level ``l``
         is the interval ``(bin_edges_[j][l], bin_edges_[j][l + 1]]``.
-    n_levels_ : ndarray of int, shape (n_features_in_,)
+    n_levels_ : ndarray of int, shape (n_features,)
         Number of interval levels per feature (the NaN level not counted).
     initial_level_posteriors_ : list of ndarray
         Per feature, P(z | level) of the initial levels.
@@ -286,14 +286,14 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, n_features)
 
         Returns
         -------
         Xt : ndarray
-            ``"ordinal"``: int64 levels of shape (n_samples, n_features_in_);
-            ``"onehot"``: float 0/1 of shape (n_samples, sum(n_levels_ + 1));
-            ``"posterior"``: float of shape (n_samples, n_features_in_ * n_classes).
+            ``"ordinal"``: int64 levels of shape (n_samples, n_features);
+            ``"onehot"``: float 0/1 of shape (n_samples, sum(``n_levels_`` + 1));
+            ``"posterior"``: float of shape (n_samples, n_features * n_classes).
         """
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite=False)
@@ -318,7 +318,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
 
         Returns
         -------
-        X_original : ndarray of shape (n_samples, n_features_in_)
+        X_original : ndarray of shape (n_samples, n_features)
         """
         check_is_fitted(self)
         if self.encode == "posterior":
