@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from sklearn.base import clone, is_classifier
 from sklearn.utils.class_weight import compute_class_weight
 
 from ..._core import Frame
-from ._base import OutputModel
+from ..._core.trees import scaled_likelihood_row
+from . import _skops
+from ._base import OnlineEncoder, OutputModel
+from ._linear import LinearModel
+from ._trees import TreeEnsemble
+
+# the evaluators a classifier is written as, in a model file, by name (else skops)
+_EVALUATORS = {"trees": TreeEnsemble, "linear": LinearModel}
 
 # A classifier's posteriors are mixed with a share of the uniform distribution (the floor),
 # so a classifier that says 0 never makes an observation impossible, and one that is sure and
@@ -82,6 +91,7 @@ class EstimatorOutputModel(OutputModel):
     True
     """
 
+    name = "estimator"
     takes_levels = False
     tuning_name = "emission_floor"
 
@@ -91,6 +101,8 @@ class EstimatorOutputModel(OutputModel):
 
     @property
     def is_classifier(self) -> bool:
+        if isinstance(self.estimator, tuple(_EVALUATORS.values())):
+            return True  # read from a model file
         return is_classifier(self.estimator)
 
     def check(self) -> None:
@@ -104,6 +116,8 @@ class EstimatorOutputModel(OutputModel):
             raise ValueError(f"output_model={estimator!r} has no predict_proba")
 
     def allows_nan(self) -> bool:
+        if isinstance(self.estimator, tuple(_EVALUATORS.values())):
+            return self.estimator.allows_nan
         try:
             return bool(self.estimator.__sklearn_tags__().input_tags.allow_nan)
         except AttributeError:  # pragma: no cover - estimators without tags
@@ -218,6 +232,156 @@ class EstimatorOutputModel(OutputModel):
             return {"output_estimator_": self.estimator_, "emission_floor_": self.floor_}
         return {"output_estimator_": self.estimators_}
 
+    # ------------------------------------------------------------- online path
+    def evaluator(self):
+        """The fitted classifier as a compiled evaluator (trees or linear), or None.
+
+        A ``HistGradientBoostingClassifier`` without categorical features, or
+        a supported linear classifier (see
+        :class:`~skautomata.automaton.output_models._linear.LinearModel`),
+        gives the same posteriors as its ``predict_proba`` (to rounding);
+        any other estimator, or a density model, gives None.
+        """
+        if not self.is_classifier:
+            return None
+        estimator = self.estimator_
+        if isinstance(estimator, tuple(_EVALUATORS.values())):
+            return estimator
+        for kind in _EVALUATORS.values():
+            if kind.supports(estimator):
+                return kind.from_estimator(estimator)
+        return None
+
+    def online_encoder(self):
+        evaluator = self.evaluator()
+        if evaluator is None:
+            return OnlineEncoder(self)
+        return _CompiledClassifierEncoder(self, evaluator)
+
+    # ------------------------------------------------------------ model file
     def to_arrays(self):
-        raise ValueError("an estimator output model cannot be written without pickle; use "
-                         "pickle or joblib (and load only files you trust)")
+        """Metadata and arrays of a model file.
+
+        A classifier is written as its plain arrays when it is a
+        HistGradientBoostingClassifier (trees) or a supported linear
+        classifier, otherwise in skops' format, as is a density model's
+        list of per-state estimators; an estimator that needs a type off
+        :data:`~skautomata.automaton.output_models._skops.TRUSTED_TYPES` is
+        refused (ValueError).
+        """
+        if not self.is_classifier:
+            return ({"kind": "density", "evaluator": "skops"},
+                    {"estimator": _skops.dumps(list(self.estimators_))})
+        meta = {"kind": "classifier", "floor": float(self.floor_)}
+        arrays = {"prior": np.asarray(self.prior_, dtype=np.float64)}
+        evaluator = self.evaluator()
+        if isinstance(evaluator, TreeEnsemble):
+            meta["evaluator"] = "trees"
+        elif isinstance(evaluator, LinearModel):
+            meta.update(evaluator="linear", link=evaluator.link_name)
+        else:
+            meta["evaluator"] = "skops"
+            arrays["estimator"] = _skops.dumps(self.estimator_)
+            return meta, arrays
+        arrays.update(evaluator.to_arrays())
+        return meta, arrays
+
+    @classmethod
+    def from_arrays(cls, meta, arrays, *, n_states, n_inputs, n_outputs):
+        kind, how = meta.get("kind"), meta.get("evaluator")
+        if kind not in ("classifier", "density") or \
+                how not in (("trees", "linear", "skops") if kind == "classifier" else ("skops",)):
+            arrays.fail(f"the estimator output model's 'kind' and 'evaluator' ({kind!r}, "
+                        f"{how!r}) are not a known pair")
+        if kind == "density":
+            estimators = _read_skops(arrays)
+            if not isinstance(estimators, list) or len(estimators) != n_states or \
+                    not all(e is None or hasattr(e, "score_samples") for e in estimators) or \
+                    all(e is None for e in estimators):
+                arrays.fail(f"the density model must be a list of {n_states} estimators with "
+                            "score_samples (None for a state without rows)")
+            _check_n_features(arrays, [e for e in estimators if e is not None], n_outputs)
+            model = cls(next(e for e in estimators if e is not None))
+            model.estimators_ = estimators
+        else:
+            floor = meta.get("floor")
+            if isinstance(floor, bool) or not isinstance(floor, (int, float)) or \
+                    not 0 <= floor < 1:
+                arrays.fail("the estimator output model's 'floor' must be a number in [0, 1)")
+            prior = arrays.probabilities("prior", shape=(n_states,))
+            if np.any(prior <= 0):
+                arrays.fail("array 'prior' must be positive in every state")
+            if how == "trees":
+                estimator = TreeEnsemble.from_arrays(arrays, n_states=n_states,
+                                                     n_features=n_outputs)
+            elif how == "linear":
+                estimator = LinearModel.from_arrays(arrays, meta.get("link"), n_states=n_states,
+                                                    n_features=n_outputs)
+            else:
+                estimator = _read_skops(arrays)
+                if not hasattr(estimator, "predict_proba") or not is_classifier(estimator):
+                    arrays.fail(f"the estimator {type(estimator).__name__} is not a classifier "
+                                "with predict_proba")
+                _check_n_features(arrays, [estimator], n_outputs)
+            model = cls(estimator, float(floor))
+            model.estimator_ = estimator
+            model.n_states_fit = n_states
+            try:
+                model._check_classes()
+            except ValueError as exc:
+                arrays.fail(str(exc))
+            model.prior_ = prior
+            model.floor_ = float(floor)
+        model.n_states = n_states
+        return model
+
+
+def _read_skops(arrays):
+    data = arrays.array("estimator", kind="i", ndim=1)
+    arrays.in_range("estimator", data, 0, 256)
+    try:
+        return _skops.loads(data.astype(np.uint8))
+    except _skops.UntrustedContent as exc:
+        arrays.fail(str(exc))
+    except ImportError as exc:
+        arrays.fail(str(exc))
+
+
+def _check_n_features(arrays, estimators, n_outputs):
+    for est in estimators:
+        n = getattr(est, "n_features_in_", n_outputs)
+        if n != n_outputs:
+            arrays.fail(f"the estimator takes {n} columns, but the automaton has {n_outputs} "
+                        "output columns")
+
+
+class _CompiledClassifierEncoder(OnlineEncoder):
+    """One row's classifier emission in two compiled calls: the posteriors, the likelihood."""
+
+    def __init__(self, output_model, evaluator):
+        super().__init__(output_model)
+        self.evaluator = evaluator
+        self.classes = np.ascontiguousarray(evaluator.classes_, dtype=np.int64)
+        self.x = np.empty(evaluator.n_features_in_)
+        K = evaluator.coef.shape[0] if isinstance(evaluator, LinearModel) else \
+            evaluator.baseline.shape[0]
+        self.raw = np.empty(K)
+        self.given = np.empty(self.classes.size)
+        self.W = np.zeros((1, 1), dtype=np.int64)
+        self.O = np.empty((1, 1, output_model.n_states))
+        self.finite_only = not evaluator.allows_nan
+
+    def encode(self, outputs, v):
+        x = self.x
+        x[:] = outputs
+        if self.finite_only:
+            for j, value in enumerate(outputs):
+                if not math.isfinite(value):
+                    raise ValueError(f"output column {j} is "
+                                     f"{'NaN' if value != value else 'infinite'}: the linear "
+                                     "output model takes finite values only")
+        self.evaluator.proba_row(x, self.raw, self.given)
+        model = self.output_model
+        log_scale = scaled_likelihood_row(self.given, self.classes, model.prior_, model.floor_,
+                                          model.weight, self.O[0, 0])
+        return self.W, self.O, log_scale
