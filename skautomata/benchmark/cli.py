@@ -219,6 +219,7 @@ def build_parser():
                         "with the same settings resumes an interrupted run")
     r.add_argument("--quiet", action="store_true",
                    help="no progress bar or lines (warnings and the final table still shown)")
+    _add_replay_parser(sub)
     return parser
 
 
@@ -820,6 +821,101 @@ def _final_table(plans, results, elapsed, first):
     return "\n".join(out)
 
 
+def _add_replay_parser(sub):
+    p = sub.add_parser(
+        "replay", help="run a saved model over a recorded log (ROS bag or CSV of signals)",
+        description=(
+            "Run a model file (skautomata.inference.save_model) over a recorded log one frame "
+            "at a time, as the robot would: a ROS bag (.bag, a ROS 2 bag folder, .db3, .mcap; "
+            "needs skautomata[ros]) through the perception to the signals, or a CSV table of "
+            "signals with the model's column names. Writes per frame the time, the belief "
+            "p_<state> of each state, the state, its confidence, log_likelihood and the "
+            "alarms: impossible (no state could produce the observation: the observer "
+            "recovered), uncertain (confidence below --min-confidence) and alarm (either)."))
+    p.add_argument("model", metavar="MODEL", help="model file (.npz) from save_model")
+    p.add_argument("log", metavar="LOG", help="ROS bag or CSV table of signals")
+    p.add_argument("--out", metavar="FILE.csv", help="the per-frame table (default: stdout)")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw the belief over time")
+    p.add_argument("--scan-topic", metavar="TOPIC",
+                   help="sensor_msgs/LaserScan topic (default: the bag's only one)")
+    p.add_argument("--cloud-topic", metavar="TOPIC", help="sensor_msgs/PointCloud2 topic")
+    p.add_argument("--odom-topic", metavar="TOPIC",
+                   help="nav_msgs/Odometry topic (needed for a model taking 'moving')")
+    p.add_argument("--tolerance", type=float, default=0.1, metavar="S",
+                   help="a frame takes the latest cloud and odometry message at most S "
+                        "seconds older than its scan (default: %(default)s)")
+    p.add_argument("--drop-unmatched", action="store_true",
+                   help="leave out the frames without a cloud or odometry message within "
+                        "the tolerance")
+    p.add_argument("--max-range", type=float, metavar="M",
+                   help="laser readings at or beyond M are no return (default: range_max)")
+    p.add_argument("--laser-height", type=float, default=0.5, metavar="M",
+                   help="height of the laser above the ground (default: %(default)s)")
+    p.add_argument("--min-confidence", type=float, default=0.5, metavar="P",
+                   help="a frame whose state has less probability is uncertain "
+                        "(default: %(default)s)")
+    p.add_argument("--time", metavar="COL", help="CSV: the time column (default: 'time' if "
+                                                 "present, else the row number)")
+    p.add_argument("--sequence", metavar="COL",
+                   help="CSV: column of sequence ids; the observer starts afresh where it "
+                        "changes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+
+
+def _writable_file(option, path):
+    """``path`` can be created: its folder exists and it is not a folder itself."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserDataError(f"{option} {str(path)!r} is a folder; give a file name")
+    if not path.parent.is_dir():
+        raise UserDataError(f"{option} {str(path)!r}: no folder {str(path.parent)!r}")
+    return path
+
+
+def _replay(args):
+    """The ``replay`` command; returns 0 or raises UserDataError."""
+    from skautomata.inference import plot_replay, replay_log
+
+    out = None if args.out is None else _writable_file("--out", args.out)
+    plot = None if args.plot is None else _writable_file("--plot", args.plot)
+    bag_options = {"tolerance": args.tolerance, "laser_height": args.laser_height,
+                   "unmatched": "drop" if args.drop_unmatched else "keep"}
+    if args.max_range is not None:
+        bag_options["max_range"] = args.max_range
+    shown = set()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            table = replay_log(args.model, args.log, scan_topic=args.scan_topic,
+                               cloud_topic=args.cloud_topic, odom_topic=args.odom_topic,
+                               min_confidence=args.min_confidence, time_column=args.time,
+                               sequence=args.sequence, bag_options=bag_options,
+                               progress=not args.quiet and sys.stderr.isatty())
+        except (ValueError, ImportError) as exc:
+            raise UserDataError(str(exc).splitlines()[0]) from None
+        finally:
+            for w in caught:
+                text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
+                if text not in shown:
+                    shown.add(text)
+                    print(f"skautomata replay: warning: {text}", file=sys.stderr)
+    try:
+        table.to_csv(sys.stdout if out is None else out, index=False)
+        if plot is not None:
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(10, 3.5), layout="constrained")
+            plot_replay(table, ax=fig.add_subplot())
+            fig.savefig(plot)
+    except OSError as exc:
+        raise UserDataError(f"cannot write the output ({exc.strerror or exc})") from None
+    if not args.quiet:
+        print(f"skautomata replay: {len(table)} frames, {int(table['impossible'].sum())} "
+              f"impossible, {int(table['uncertain'].sum())} uncertain"
+              + (f" -> {out}" if out is not None else ""), file=sys.stderr)
+    return 0
+
+
 def main(argv=None):
     """Entry point of the ``skautomata`` console script.
 
@@ -845,6 +941,12 @@ def main(argv=None):
             return _run(args)
         except UserDataError as exc:
             print(f"skautomata benchmark: error: {exc}", file=sys.stderr)
+            return 2
+    if args.command == "replay":
+        try:
+            return _replay(args)
+        except UserDataError as exc:
+            print(f"skautomata replay: error: {exc}", file=sys.stderr)
             return 2
     return 2  # pragma: no cover - argparse requires a command
 

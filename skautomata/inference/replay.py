@@ -1,0 +1,315 @@
+"""Replay of a recorded log through a saved model, one frame at a time as on the robot.
+
+A ROS bag goes through :func:`~skautomata.datasets.load_rosbag` and the
+perception transformers to the signals the model takes; a CSV table holds the
+signals already. Either way each row is given to a :class:`RecursiveObserver`
+on its own, in time order, so the belief of a frame depends only on the frames
+before it, exactly as the observer running on the vehicle would have had it.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from sklearn.pipeline import Pipeline
+
+from .._core import RecoveryMode
+from ..automaton import StochasticAutomatonClassifier
+from ..datasets import SensorRecording
+from ..perception import SIGNAL_NAMES, PerceptionSignals
+from ._model_file import load_model
+from .observer import RecursiveObserver
+
+#: Columns of the replay table besides one ``p_<state>`` per state.
+REPLAY_COLUMNS = ("time", "frame", "state", "confidence", "log_likelihood", "impossible",
+                  "uncertain", "alarm")
+
+# frames of a bag run through the perception at once (the values do not depend on it)
+_CHUNK = 32
+
+
+def _observer(model):
+    if isinstance(model, RecursiveObserver):
+        return model.reset()
+    if isinstance(model, (StochasticAutomatonClassifier, Pipeline)):
+        return RecursiveObserver(model)
+    path = Path(model)
+    if not path.is_file():
+        raise ValueError(f"model file not found: {path}")
+    return load_model(path)
+
+
+def _feature_names(observer):
+    names = observer._feature_names
+    return None if names is None else list(names)
+
+
+def _csv_signals(path, names, n_raw, time_column, sequence):
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the CSV table ({exc})".splitlines()[0]) from None
+    return _table_signals(table, names, n_raw, time_column, sequence, str(path))
+
+
+def _table_signals(table, names, n_raw, time_column, sequence, source):
+    """(X in the model's column order, time, sequence ids or None) of a table of signals."""
+    columns = [str(c) for c in table.columns]
+    table = table.set_axis(columns, axis=1)
+    for role, column in (("time_column", time_column), ("sequence", sequence)):
+        if column is not None and column not in columns:
+            raise ValueError(f"{source}: no column {column!r} ({role}); it has {columns}")
+    if time_column is None and "time" in columns:
+        time_column = "time"
+    if names is None:  # a model fitted on an array: every other column, in order
+        names = [c for c in columns if c not in (time_column or "time", sequence)]
+        if len(names) != n_raw:
+            raise ValueError(f"{source}: the model takes {n_raw} unnamed columns, the table "
+                             f"has {len(names)} besides time and sequence ({names})")
+    missing = [n for n in names if n not in columns]
+    if missing:
+        raise ValueError(f"{source}: lacks the model's columns {missing} (it has {columns})")
+    if len(table) == 0:
+        raise ValueError(f"{source}: no rows")
+    X = table[names]
+    bad = [n for n in names if not pd.api.types.is_numeric_dtype(X[n])]
+    if bad:
+        raise ValueError(f"{source}: columns {bad} are not numeric")
+    if time_column is not None:
+        time = pd.to_numeric(table[time_column], errors="coerce").to_numpy(dtype=float)
+        if np.isnan(time).any():
+            raise ValueError(f"{source}: column {time_column!r} has missing or non-numeric "
+                             f"times (row {int(np.flatnonzero(np.isnan(time))[0])})")
+    else:
+        time = np.arange(len(table), dtype=float)
+    ids = None if sequence is None else table[sequence].to_numpy()
+    return X.to_numpy(dtype=float), time, ids
+
+
+def _perception_for(names, n_raw, perception):
+    """The perception transformer giving the model's columns, and their order in its output."""
+    if names is None:
+        raise ValueError("the model has no column names, so the signals it takes from a "
+                         f"recording are unknown (it takes {n_raw} columns); fit it on a "
+                         f"DataFrame with columns among {list(SIGNAL_NAMES)} and 'moving'")
+    unknown = [n for n in names if n not in SIGNAL_NAMES and n != "moving"]
+    if unknown and perception is None:
+        raise ValueError(f"the model takes columns {unknown} that the perception does not "
+                         f"compute from a recording (it gives {list(SIGNAL_NAMES)} and "
+                         "'moving')")
+    if perception is None:
+        perception = PerceptionSignals(signals=[n for n in SIGNAL_NAMES if n in names],
+                                       add_moving="moving" in names)
+    return perception
+
+
+def _bag_frames(recording, names, n_raw, perception, source):
+    """Yield the model's rows of the frames of ``recording``, a chunk of frames at a time."""
+    perception = _perception_for(names, n_raw, perception)
+    if "moving" in names and recording.moving is None:
+        raise ValueError(f"{source}: the model takes 'moving', but the recording has no "
+                         "motion input (give odom_topic; frames without odometry within the "
+                         "tolerance can be left out with unmatched='drop')")
+    if not hasattr(perception, "feature_names_out_") and \
+            not hasattr(perception, "class_models_"):
+        perception.fit(recording)
+    out = [str(n) for n in perception.get_feature_names_out()]
+    missing = [n for n in names if n not in out]
+    if missing:
+        raise ValueError(f"the perception transformer does not give the model's columns "
+                         f"{missing} (it gives {out})")
+    order = [out.index(n) for n in names]
+    for start in range(0, len(recording), _CHUNK):
+        values = np.asarray(perception.transform(recording[start:start + _CHUNK]), dtype=float)
+        yield values[:, order]
+
+
+def _load_log(log, names, n_raw, *, perception, time_column, sequence, bag_options):
+    """(number of frames, iterator of row blocks, time, sequence ids, source)."""
+    if isinstance(log, pd.DataFrame):
+        X, time, ids = _table_signals(log, names, n_raw, time_column, sequence, "the table")
+        return len(X), iter([X]), time, ids
+    if isinstance(log, SensorRecording):
+        return len(log), _bag_frames(log, names, n_raw, perception, "the recording"), \
+            np.asarray(log.time, dtype=float), None
+    path = Path(log)
+    if not path.exists():
+        raise ValueError(f"log not found: {path}")
+    if path.is_file() and (path.suffix == ".csv" or path.name.endswith(".csv.gz")):
+        X, time, ids = _csv_signals(path, names, n_raw, time_column, sequence)
+        return len(X), iter([X]), time, ids
+    from ..datasets import load_rosbag
+
+    recording = load_rosbag(path, **(bag_options or {}))
+    return len(recording), _bag_frames(recording, names, n_raw, perception, str(path)), \
+        np.asarray(recording.time, dtype=float), None
+
+
+def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None,
+               perception=None, min_confidence=0.5, time_column=None, sequence=None,
+               bag_options=None, progress=False):
+    """Run a saved model over a recorded log, frame by frame as the robot would.
+
+    Parameters
+    ----------
+    model : str, Path, RecursiveObserver, StochasticAutomatonClassifier or Pipeline
+        A model file written by :func:`save_model` (read with
+        :func:`load_model`), an observer (reset first) or a fitted model.
+    log : str, Path, SensorRecording or DataFrame
+        A ROS bag (``.bag``, a ROS 2 bag folder, ``.db3`` or ``.mcap``), a
+        ``.csv`` (or ``.csv.gz``) table of signals with the model's column
+        names as columns (other columns are ignored), a recording, or a table.
+    scan_topic, cloud_topic, odom_topic : str, optional
+        The bag's topics (see :func:`~skautomata.datasets.load_rosbag`);
+        ``odom_topic`` is needed when the model takes ``moving``.
+    perception : PerceptionSignals, optional
+        The transformer from the bag's frames to the model's signals; use the
+        one the training table was made with (fitted) for the same signals.
+        Default: ``PerceptionSignals`` giving the model's columns among
+        ``y_gp, y_o, y_ls, y_fs, y_vp`` and ``moving``, with default
+        parameters (a bag carries no laser labels: the default permeability
+        models).
+    min_confidence : float, default=0.5
+        A frame whose most probable state has less probability is
+        ``uncertain``.
+    time_column : str, optional
+        The table's time column (seconds); default: ``time`` if the table has
+        one, else the row number.
+    sequence : str, optional
+        A column of the table naming the sequence (tour) of each row: the
+        observer starts afresh where it changes.
+    bag_options : dict, optional
+        More keyword arguments of ``load_rosbag`` (``tolerance``,
+        ``max_range``, ``laser_height``, ...).
+    progress : bool, default=False
+        Show a progress bar over the frames (tqdm, on stderr).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per frame: ``time``, ``frame`` (0, 1, ...), ``p_<state>`` the
+        causal belief P(state | frames up to this one) for each state (in
+        ``table.attrs["classes"]`` order), ``state`` (the most probable),
+        ``confidence`` (its probability), ``log_likelihood`` (log P(frame's
+        observation | past); ``-inf`` on an impossible frame), and the alarms:
+        ``impossible`` (1 where no state could have produced the observation
+        from the predicted belief and the observer recovered: restarted from
+        the initial distribution or ignored the frame -- the *impossible*
+        flag of :class:`~skautomata.diagnosis.ConsistencyMonitor`),
+        ``uncertain`` (1 where ``confidence < min_confidence``) and
+        ``alarm`` (either).
+
+    Raises
+    ------
+    ValueError
+        A missing or unreadable model file or log, a table lacking the
+        model's columns, a bag lacking a topic, a model column the perception
+        cannot give, or a row the model refuses (named by its frame).
+    ImportError
+        A bag without the ``rosbags`` package (the ``ros`` extra).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.inference import replay_log
+    >>> X, y = make_quantisation_demo(600, random_state=0)
+    >>> X = pd.DataFrame(X, columns=["a", "b"])
+    >>> model = make_pipeline(OptimisedQuantiser(), StochasticAutomatonClassifier()).fit(X, y)
+    >>> table = replay_log(model, X.iloc[:5].assign(time=0.1 * np.arange(5)))
+    >>> list(table.columns)
+    ['time', 'frame', 'p_0', 'p_1', 'p_2', 'state', 'confidence', 'log_likelihood',
+     'impossible', 'uncertain', 'alarm']
+    >>> bool(np.allclose(table.filter(regex="^p_"), model.predict_proba(X.iloc[:5])))
+    True
+    """
+    if isinstance(min_confidence, bool) or not isinstance(min_confidence, (int, float)) or \
+            not 0 <= min_confidence <= 1:
+        raise ValueError(f"min_confidence must be a number in [0, 1], got {min_confidence!r}")
+    observer = _observer(model)
+    names = _feature_names(observer)
+    n_raw = observer._n_raw if observer._transformers is not None else \
+        observer.automaton.n_features_in_
+    options = dict(bag_options or {})
+    for key, value in (("scan_topic", scan_topic), ("cloud_topic", cloud_topic),
+                       ("odom_topic", odom_topic)):
+        if value is not None:
+            options[key] = value
+    n, blocks, time, ids = _load_log(log, names, n_raw, perception=perception,
+                                     time_column=time_column, sequence=sequence,
+                                     bag_options=options)
+    classes = observer.automaton.classes_
+    proba = np.empty((n, len(classes)))
+    loglik = np.empty(n)
+    impossible = np.zeros(n, dtype=bool)
+    from tqdm.auto import tqdm
+
+    k = 0
+    with tqdm(total=n, disable=not progress, unit="frame", file=sys.stderr,
+              dynamic_ncols=True, leave=False) as bar:
+        for block in blocks:
+            for row in block:
+                if ids is not None and k > 0 and ids[k] != ids[k - 1]:
+                    observer.reset()
+                try:
+                    proba[k] = observer.update(row)
+                except ValueError as exc:
+                    raise ValueError(f"frame {k}: {exc}") from None
+                loglik[k] = observer.log_likelihood
+                impossible[k] = observer.last_mode != RecoveryMode.NORMAL
+                k += 1
+                bar.update()
+    confidence = proba.max(axis=1)
+    uncertain = confidence < min_confidence
+    table = pd.DataFrame({"time": time, "frame": np.arange(n)})
+    for j, c in enumerate(classes):
+        table[f"p_{c}"] = proba[:, j]
+    table["state"] = classes[np.argmax(proba, axis=1)]
+    table["confidence"] = confidence
+    table["log_likelihood"] = loglik
+    table["impossible"] = impossible.astype(np.int64)
+    table["uncertain"] = uncertain.astype(np.int64)
+    table["alarm"] = (impossible | uncertain).astype(np.int64)
+    table.attrs["classes"] = list(classes)
+    table.attrs["min_confidence"] = float(min_confidence)
+    return table
+
+
+def plot_replay(table, *, ax=None):
+    """The belief of a replay over time (:func:`plot_belief`), impossible frames marked.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The output of :func:`replay_log`.
+    ax : matplotlib Axes, default=None
+
+    Returns
+    -------
+    ax : matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import pandas as pd
+    >>> from skautomata.inference import plot_replay
+    >>> table = pd.DataFrame({"time": [0.0, 0.1], "p_road": [0.9, 0.3],
+    ...                       "p_trees": [0.1, 0.7], "impossible": [0, 1]})
+    >>> plot_replay(table).get_xlabel()
+    'time'
+    """
+    from ..plotting import BeliefDisplay
+
+    columns = [c for c in table.columns if str(c).startswith("p_")]
+    classes = table.attrs.get("classes", [str(c)[2:] for c in columns])
+    display = BeliefDisplay.from_predictions(
+        table[columns].to_numpy(dtype=float), classes, time=table["time"].to_numpy(),
+        recovered=table["impossible"].to_numpy(dtype=bool),
+        threshold=table.attrs.get("min_confidence", 0.5), ax=ax)
+    return display.ax_
