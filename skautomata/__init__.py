@@ -17,6 +17,7 @@ layer imports only the ones above it in this list):
 * :mod:`skautomata.benchmark`    the comparison harness and the command line (Sec. 4.2)
 """
 
+#: The installed version of the package.
 __version__ = "0.1.0.dev0"
 
 # First, before any subpackage defines a cached numba kernel: importing must

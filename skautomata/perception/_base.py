@@ -22,6 +22,9 @@ import numpy as np
 from .._sklearn_compat import Interval, StrOptions
 from ..datasets._recording import SensorRecording
 
+#: Names of the five perception signals (Sec. 2.3) in the column order of
+#: :class:`~skautomata.perception.PerceptionSignals`: ground plane, obstacle,
+#: linear structure, free space and vegetation permeability.
 SIGNAL_NAMES = ("y_gp", "y_o", "y_ls", "y_fs", "y_vp")
 
 #: Every parameter any perception transformer knows, with its constraint.
