@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._paths import get_data_home
+from ._fetch import fetch_file
 from ._recording import SensorRecording
 
 _LASERS = {"front": ("FLASER", "ROBOTLASER1"), "rear": ("RLASER", "ROBOTLASER2")}
@@ -129,7 +129,12 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     ----------
     path : str or Path, optional
         The log, plain or gzip-compressed. Defaults to
-        ``<data home>/carmen/intel-corrected.log.gz`` (see :func:`get_data_home`).
+        ``<data home>/carmen/intel-corrected.log.gz`` (see :func:`get_data_home`);
+        the Radish logs are not shipped with the package (no licence to
+        redistribute them), so when the file is not there it is downloaded
+        from the mirror named by ``SKAUTOMATA_DATA_URL`` (see
+        :func:`fetch_file`), or the call fails with a
+        :class:`DataDownloadError` saying where to put the file.
     laser : {"front", "rear"}, default="front"
         Which laser's messages to read.
     max_range : float, optional
@@ -156,9 +161,10 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     Raises
     ------
     ValueError
-        If the file is missing, has no laser message, is a truncated or
-        corrupted gzip file, or a line is malformed (the message names the
-        file and the line number).
+        If the file is missing (the default log: not in the data home and
+        not downloadable, :class:`DataDownloadError`), has no laser
+        message, is a truncated or corrupted gzip file, or a line is
+        malformed (the message names the file and the line number).
 
     Examples
     --------
@@ -175,7 +181,7 @@ def load_carmen_log(path=None, *, laser="front", max_range=None, no_return=80.0,
     if laser not in _LASERS:
         raise ValueError(f"laser must be 'front' or 'rear', got {laser!r}")
     if path is None:
-        path = get_data_home() / "carmen" / "intel-corrected.log.gz"
+        path = fetch_file("carmen/intel-corrected.log.gz")
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"CARMEN log not found: {path}")

@@ -2,26 +2,28 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from ._fetch import fetch_file
+from ._fetch import read_registered
 
 _FILES = {"train": "datatraining.txt", "test": "datatest.txt", "test2": "datatest2.txt"}
 FEATURES = ["Temperature", "Humidity", "Light", "CO2", "HumidityRatio"]
 
 
-def _read(path, name):
-    """One occupancy file as a checked, time-indexed frame.
+def _read(path, name, raw=None):
+    """One occupancy file (or its content ``raw``) as a checked, time-indexed frame.
 
     Every problem is a ``ValueError`` naming the file and, for a bad row,
     its line (the header is line 1).
     """
     try:
-        frame = pd.read_csv(path, index_col=0, skip_blank_lines=False)
+        frame = pd.read_csv(path if raw is None else io.BytesIO(raw), index_col=0,
+                            skip_blank_lines=False)
     except pd.errors.EmptyDataError:
         raise ValueError(f"{path}: empty file; expected a header line and data rows") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
@@ -94,9 +96,11 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     ----------
     path : str or Path, optional
         Folder holding ``datatraining.txt``, ``datatest.txt`` and
-        ``datatest2.txt``. Defaults to ``<data home>/occupancy``
-        (see :func:`get_data_home`); a file missing there is downloaded
-        first, checked against its SHA-256 (see :func:`fetch_file`).
+        ``datatest2.txt``. Default: the copies shipped with the package
+        (checked against their SHA-256), so no download and no data folder
+        is needed; only when a copy is missing, ``<data home>/occupancy``
+        (see :func:`get_data_home`) and then a download (see
+        :func:`fetch_file`).
     subset : {"train", "test", "test2", "all"}, default="train"
         Which file; ``"all"`` concatenates the three (train, test, test2).
     return_X_y : bool, default=False
@@ -118,36 +122,43 @@ def load_occupancy(path=None, *, subset="train", return_X_y=False, as_frame=Fals
     Raises
     ------
     ValueError
-        If ``subset`` is unknown, a default file cannot be downloaded or
-        does not match its checksum (:class:`DataDownloadError`), a file
-        given by ``path`` is missing, empty or has no data
-        rows; and, naming the file and line, for a date that cannot be read,
-        a date earlier than the row before (rows must be in time order), a
-        sensor value that is not a number, or an Occupancy that is missing or
-        not 0 or 1. Empty sensor fields are missing readings (NaN).
+        If ``subset`` is unknown, a packaged copy is damaged, a file given
+        by ``path`` is missing, empty or has no data rows; and, naming the
+        file and line, for a date that cannot be read, a date earlier than
+        the row before (rows must be in time order), a sensor value that is
+        not a number, or an Occupancy that is missing or not 0 or 1. Empty
+        sensor fields are missing readings (NaN).
+
+    Notes
+    -----
+    Candanedo, L. M. and Feldheim, V. (2016), "Accurate occupancy detection
+    of an office room from light, temperature, humidity and CO2
+    measurements using statistical learning models", Energy and Buildings
+    112, 28-39. Data from the UCI Machine Learning Repository,
+    https://archive.ics.uci.edu/dataset/357/occupancy+detection, licensed
+    under CC BY 4.0; the packaged copies are the original files without
+    their row-number column, values unchanged (see
+    ``datasets/data/ATTRIBUTION.md``).
 
     Examples
     --------
-    >>> from skautomata.datasets import load_occupancy, get_data_home
-    >>> if (get_data_home() / "occupancy").is_dir():
-    ...     X, y = load_occupancy(subset="test", return_X_y=True)
-    ...     print(X.shape, sorted(set(y.tolist())))
-    ... else:
-    ...     print((2665, 5), [0, 1])
-    (2665, 5) [0, 1]
+    >>> from skautomata.datasets import load_occupancy
+    >>> X, y = load_occupancy(subset="test", return_X_y=True)
+    >>> X.shape, sorted(set(y.tolist()))
+    ((2665, 5), [0, 1])
     """
     if subset not in (*_FILES, "all"):
         raise ValueError(f"subset must be one of 'train', 'test', 'test2', 'all', got {subset!r}")
     names = list(_FILES) if subset == "all" else [subset]
     frames = []
     for name in names:
-        if path is None:  # the data home, downloaded there if missing
-            file = fetch_file(f"occupancy/{_FILES[name]}")
+        if path is None:  # the packaged copy, else the data home
+            file, raw = read_registered(f"occupancy/{_FILES[name]}")
         else:
-            file = Path(path) / _FILES[name]
-        if not file.is_file():
-            raise ValueError(f"occupancy file not found: {file}")
-        frames.append(_read(file, name))
+            file, raw = Path(path) / _FILES[name], None
+            if not file.is_file():
+                raise ValueError(f"occupancy file not found: {file}")
+        frames.append(_read(file, name, raw))
     frame = pd.concat(frames)
     X = frame[FEATURES].to_numpy(dtype=float)
     y = frame["Occupancy"].to_numpy()

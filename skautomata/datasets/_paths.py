@@ -1,4 +1,4 @@
-"""Where the real data sets live by default."""
+"""Where the real data sets live when they are not the packaged copies."""
 
 from __future__ import annotations
 
@@ -49,7 +49,12 @@ def user_cache_dir() -> Path:
 
 
 def get_data_home(data_home=None) -> Path:
-    """Folder of the real data sets.
+    """Folder of the real data sets that are not shipped with the package.
+
+    The UCI occupancy and wall-following tables ship inside the package and
+    are read from there (see :func:`load_occupancy`); this folder matters
+    for the CARMEN laser logs, which may not be redistributed, and for
+    :func:`fetch_file`.
 
     Parameters
     ----------
@@ -57,8 +62,8 @@ def get_data_home(data_home=None) -> Path:
         Returned as is when given. Otherwise the environment variable
         ``SKAUTOMATA_DATA`` if set; else the project's offline copy
         ``<project>/../shared/data`` when it exists; else the user cache
-        folder (``~/.cache/skautomata`` on Linux), into which the loaders
-        download the public data sets on first use.
+        folder (``~/.cache/skautomata`` on Linux), into which
+        :func:`fetch_file` downloads.
 
     Returns
     -------
@@ -81,12 +86,3 @@ def get_data_home(data_home=None) -> Path:
         return shared
     return user_cache_dir()
 
-
-def resolve_file(path, default_name, subfolder):
-    """``path`` if given, else ``<data home>/<subfolder>/<default_name>``; must exist."""
-    p = Path(path) if path is not None else get_data_home() / subfolder / default_name
-    if p.is_dir():
-        p = p / default_name
-    if not p.is_file():
-        raise ValueError(f"data file not found: {p}")
-    return p

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from ._fetch import fetch_file
+from ._fetch import read_registered
 
 _FILE = "sensor_readings_24.data"
 _SUBFOLDER = "wall_following"
@@ -25,11 +26,15 @@ def _is_header(fields):
     return False
 
 
-def _read(file):
-    """Ranges and actions of ``file``, checked line by line."""
+def _read(file, raw=None):
+    """Ranges and actions of ``file`` (or of its content ``raw``), checked line by line."""
     n_cols = len(FEATURES) + 1
     rows, actions = [], []
-    with open(file, newline="", encoding="utf-8", errors="replace") as fh:
+    if raw is None:
+        stream = open(file, newline="", encoding="utf-8", errors="replace")
+    else:
+        stream = io.StringIO(raw.decode("utf-8", errors="replace"), newline="")
+    with stream as fh:
         for lineno, fields in enumerate(csv.reader(fh), start=1):
             if not fields or all(not f.strip() for f in fields):
                 continue  # blank line
@@ -84,10 +89,11 @@ def load_wall_following(path=None, *, as_frame=False):
     path : str or Path, optional
         The file ``sensor_readings_24.data`` or the folder holding it
         (a CSV with the header ``S1,...,S24,OUTPUT``; a file without the
-        header is read as well). Defaults to
-        ``<data home>/wall_following`` (see :func:`get_data_home`); when
-        missing there it is downloaded first and checked against its
-        SHA-256 (see :func:`fetch_file`).
+        header is read as well). Default: the copy shipped with the package
+        (checked against its SHA-256), so no download and no data folder is
+        needed; only when that copy is missing,
+        ``<data home>/wall_following`` (see :func:`get_data_home`) and then
+        a download (see :func:`fetch_file`).
     as_frame : bool, default=False
         Give ``data`` as a DataFrame and ``target`` as a Series, and fill
         ``frame``.
@@ -104,30 +110,36 @@ def load_wall_following(path=None, *, as_frame=False):
     Raises
     ------
     ValueError
-        If the default file cannot be downloaded or does not match its
-        checksum (:class:`DataDownloadError`), the file is missing, has no data rows, or a line
-        has the wrong
+        If the file is missing, has no data rows, or a line has the wrong
         number of columns, a range that is not a number or an empty action
-        (the message names the file and the line).
+        (the message names the file and the line); if the packaged copy is
+        damaged.
+
+    Notes
+    -----
+    Freire, A. L., Barreto, G. A., Veloso, M. and Varela, A. T. (2009),
+    "Short-term memory mechanisms in neural network learning of robot
+    navigation tasks: a case study", Latin American Robotics Symposium.
+    Data from the UCI Machine Learning Repository,
+    https://archive.ics.uci.edu/dataset/194/wall+following+robot+navigation+data,
+    licensed under CC BY 4.0; the packaged copy is the original file with
+    a header row added, values unchanged (see ``datasets/data/ATTRIBUTION.md``).
 
     Examples
     --------
-    >>> from skautomata.datasets import load_wall_following, get_data_home
-    >>> if (get_data_home() / "wall_following").is_dir():
-    ...     b = load_wall_following()
-    ...     print(b.data.shape, len(b.target_names))
-    ... else:
-    ...     print((5456, 24), 4)
-    (5456, 24) 4
+    >>> from skautomata.datasets import load_wall_following
+    >>> b = load_wall_following()
+    >>> b.data.shape, b.target_names.tolist()
+    ((5456, 24), ['Move-Forward', 'Sharp-Right-Turn', 'Slight-Left-Turn', 'Slight-Right-Turn'])
     """
-    if path is None:  # the data home, downloaded there if missing
-        file = fetch_file(f"{_SUBFOLDER}/{_FILE}")
+    if path is None:  # the packaged copy, else the data home
+        file, raw = read_registered(f"{_SUBFOLDER}/{_FILE}")
     else:
         p = Path(path)
-        file = p / _FILE if p.is_dir() else p
-    if not file.is_file():
-        raise ValueError(f"wall-following file not found: {file}")
-    X, y = _read(file)
+        file, raw = (p / _FILE if p.is_dir() else p), None
+        if not file.is_file():
+            raise ValueError(f"wall-following file not found: {file}")
+    X, y = _read(file, raw)
     frame = None
     if as_frame:
         frame = pd.DataFrame(X, columns=FEATURES)

@@ -8,7 +8,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-MODULES = ["_carmen", "_laser", "_occupancy", "_orchard", "_paths", "_plotting",
+MODULES = ["_carmen", "_fetch", "_laser", "_occupancy", "_orchard", "_paths", "_plotting",
            "_recording", "_stereo", "_synthetic", "_tour", "_world"]
 
 

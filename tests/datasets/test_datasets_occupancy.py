@@ -1,12 +1,11 @@
-"""The UCI Occupancy loader, on a hand-written copy and (if present) the real files."""
+"""The UCI Occupancy loader, on a hand-written copy and on the real files (shipped)."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from skautomata.datasets import get_data_home, load_occupancy
+from skautomata.datasets import load_occupancy
 
-OCCUPANCY = get_data_home() / "occupancy"
 HEADER = '"Date","Temperature","Humidity","Light","CO2","HumidityRatio","Occupancy"\n'
 
 
@@ -51,8 +50,7 @@ def test_bad_subset_and_missing_files(tmp_path, tiny):
 
 
 def test_real_occupancy_files():
-    if not OCCUPANCY.is_dir():
-        pytest.skip(f"real data not available: {OCCUPANCY}")
+    """The packaged copies: no data folder needed."""
     sizes = {"train": 8143, "test": 2665, "test2": 9752}
     for subset, n in sizes.items():
         X, y = load_occupancy(subset=subset, return_X_y=True)

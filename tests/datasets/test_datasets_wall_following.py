@@ -1,4 +1,4 @@
-"""The UCI Wall-Following loader, on hand-written copies and (if present) the real file."""
+"""The UCI Wall-Following loader, on hand-written copies and on the real file (shipped)."""
 
 import doctest
 
@@ -6,9 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skautomata.datasets import _wall_following, get_data_home, load_wall_following
+from skautomata.datasets import _wall_following, load_wall_following
 
-FOLDER = get_data_home() / "wall_following"
 HEADER = ",".join(f"S{k}" for k in range(1, 25)) + ",OUTPUT\n"
 ACTIONS = ["Move-Forward", "Sharp-Right-Turn", "Slight-Left-Turn", "Slight-Right-Turn"]
 
@@ -86,8 +85,7 @@ def test_docstring_example_runs():
 
 
 def test_real_file():
-    if not (FOLDER / "sensor_readings_24.data").is_file():
-        pytest.skip(f"real data not available: {FOLDER}")
+    """The packaged copy: no data folder needed."""
     b = load_wall_following()
     assert b.data.shape == (5456, 24)
     assert np.all(np.isfinite(b.data)) and b.data.min() > 0
