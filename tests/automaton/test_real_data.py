@@ -7,14 +7,12 @@ from sklearn.pipeline import make_pipeline
 from sklearn.tree import DecisionTreeClassifier
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
-from skautomata.datasets import get_data_home, load_occupancy
+from skautomata.datasets import load_occupancy
 
 
 @pytest.fixture(scope="module")
 def occupancy():
-    folder = get_data_home() / "occupancy"
-    if not (folder / "datatraining.txt").is_file() or not (folder / "datatest.txt").is_file():
-        pytest.skip(f"occupancy data not available in {folder}")
+    """The copies shipped with the package: no data folder needed."""
     train = load_occupancy(subset="train")
     test = load_occupancy(subset="test")
     return (np.asarray(train.data), np.asarray(train.target),

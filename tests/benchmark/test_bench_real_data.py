@@ -9,10 +9,19 @@ import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 
-from skautomata.datasets import get_data_home
+from skautomata.datasets._fetch import PACKAGED, read_registered
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_real_data.py"
-DATA = get_data_home()
+
+
+@pytest.fixture(scope="module")
+def data_dir(tmp_path_factory):
+    """The real data as the script reads them (a data folder), from the package's copies."""
+    folder = tmp_path_factory.mktemp("data")
+    for rel in PACKAGED:
+        (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+        (folder / rel).write_bytes(read_registered(rel)[1])
+    return folder
 
 
 @pytest.fixture(scope="module")
@@ -32,13 +41,10 @@ def toy():
     return y[:, None] + rng.normal(scale=0.4, size=(200, 2)), y
 
 
-def test_quick_run_prints_a_table_per_data_set(bench, capsys):
-    for sub in ("wall_following", "occupancy"):
-        if not (DATA / sub).is_dir():
-            pytest.skip(f"real data not available: {DATA / sub}")
+def test_quick_run_prints_a_table_per_data_set(bench, capsys, data_dir):
     status = bench.main(["--quick", "--max-rows", "1000", "--block-size", "100",
                          "--methods", "adaboost", "automaton", "hgb_over_time",
-                         "--data-dir", str(DATA)])
+                         "--data-dir", str(data_dir)])
     assert status == 0
     out = capsys.readouterr().out
     for data in ("wall_following [--quick]", "occupancy [--quick]"):
