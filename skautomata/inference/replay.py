@@ -14,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline
+from sklearn.utils.validation import check_is_fitted
 
 from .._core import RecoveryMode
 from ..automaton import StochasticAutomatonClassifier
@@ -113,9 +116,10 @@ def _bag_frames(recording, names, n_raw, perception, source):
         raise ValueError(f"{source}: the model takes 'moving', but the recording has no "
                          "motion input (give odom_topic; frames without odometry within the "
                          "tolerance can be left out with unmatched='drop')")
-    if not hasattr(perception, "feature_names_out_") and \
-            not hasattr(perception, "class_models_"):
-        perception.fit(recording)
+    try:
+        check_is_fitted(perception)
+    except NotFittedError:
+        perception = clone(perception).fit(recording)
     out = [str(n) for n in perception.get_feature_names_out()]
     missing = [n for n in names if n not in out]
     if missing:

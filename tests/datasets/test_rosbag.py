@@ -72,9 +72,17 @@ def test_ros1_round_trip_of_the_laser(tour, tmp_path):
     assert back.meta["topics"] == {"/scan": "sensor_msgs/LaserScan"}
 
 
-def test_a_storage_file_inside_a_bag_folder_reads_the_bag(ros2_bag, tour):
+def test_a_storage_file_inside_a_bag_folder_reads_the_bag(ros2_bag, tmp_path):
     db3 = next(ros2_bag.glob("*.db3"))
-    np.testing.assert_array_equal(load_rosbag(db3).scans, load_rosbag(ros2_bag).scans)
+    whole = load_rosbag(ros2_bag, cloud_topic="/cloud", odom_topic="/odom")
+    np.testing.assert_array_equal(load_rosbag(db3).scans, whole.scans)
+    # a lone storage file has no metadata.yaml (nor message definitions): still read
+    lone = tmp_path / "lone.db3"
+    lone.write_bytes(db3.read_bytes())
+    alone = load_rosbag(lone, cloud_topic="/cloud", odom_topic="/odom")
+    np.testing.assert_array_equal(alone.scans, whole.scans)
+    np.testing.assert_array_equal(alone.pose, whole.pose)
+    assert all(np.array_equal(a, b) for a, b in zip(alone.clouds, whole.clouds))
 
 
 # ------------------------------------------------------------ hand-made messages

@@ -79,6 +79,23 @@ def test_a_bag_replays_as_the_batch_observer_on_the_recorded_signals(model_file,
     assert (result.state.to_numpy() == tour.zone).mean() > 0.6
 
 
+def test_a_given_perception_is_used(model_file, fitted, tour, bag):
+    options = {"laser_height": tour.laser_height}
+    perception = PerceptionSignals(no_return="zero", add_moving=True)   # unfitted: fitted here
+    result = replay_log(model_file, bag, perception=perception, bag_options=options,
+                        **BAG_ARGS)
+    signals = PerceptionSignals(no_return="zero", class_models="default", add_moving=True)
+    X = pd.DataFrame(signals.fit_transform(tour), columns=COLUMNS)
+    with warnings.catch_warnings():     # other free space than in training: unseen symbols
+        warnings.simplefilter("ignore")
+        expected = fitted.predict_proba(X)
+    np.testing.assert_allclose(_belief(result), expected, atol=1e-9)
+    assert not hasattr(perception, "class_models_")       # the caller's object is left alone
+    with pytest.raises(ValueError, match=r"does not give the model's columns \['moving'\]"):
+        replay_log(model_file, bag, perception=PerceptionSignals(), bag_options=options,
+                   **BAG_ARGS)
+
+
 def test_a_csv_of_signals_replays_as_the_batch_observer(fitted, model_file, table, tmp_path):
     part = table[table.tour.isin([0, 1])].groupby("tour").head(150)
     path = tmp_path / "signals.csv"
