@@ -74,7 +74,7 @@ def check_1d(name, values, n=None, against=None, *, dtype=None, min_samples=0):
         raise ValueError(f"{name} must have one entry per row of {against}: expected shape "
                          f"({n},), got shape {array.shape}")
     if array.shape[0] < min_samples:
-        raise ValueError(f"{name} must have at least {min_samples} entries, got "
+        raise ValueError(f"{name} must have at least {min_samples} row(s), got "
                          f"{array.shape[0]}")
     return array
 
@@ -86,10 +86,10 @@ def check_sequence_ids(sequence_ids, n, against="X"):
     --------
     >>> check_sequence_ids([0, 0, 1], 3).tolist()
     [0, 0, 1]
-    >>> check_sequence_ids([0, 0], 3, against="y_true")
+    >>> check_sequence_ids([0, 0], 3, against="y")
     Traceback (most recent call last):
     ...
-    ValueError: sequence_ids must have one entry per row of y_true: expected shape (3,), got shape (2,)
+    ValueError: sequence_ids must have one entry per row of y: expected shape (3,), got shape (2,)
     """
     if sequence_ids is None:
         return None
