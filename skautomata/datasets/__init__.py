@@ -4,10 +4,13 @@
   touring a simulated orchard (the paper's Fig. 2), with true zones.
 * :func:`make_orchard_world`, :class:`OrchardWorld`, :func:`simulate_laser_scan`,
   :func:`simulate_stereo_cloud` -- the simulator's parts, for custom worlds.
-* :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format.
-* :func:`load_occupancy` -- the UCI Occupancy Detection sequences.
-* :func:`load_wall_following` -- the UCI Wall-Following Robot Navigation recording.
-* :func:`fetch_file` -- the real data files, downloaded with checksums when missing.
+* :func:`load_carmen_log` -- real 2-D laser logs in CARMEN format (not shipped: from the
+  data folder, see :func:`get_data_home`, or a mirror).
+* :func:`load_occupancy` -- the UCI Occupancy Detection sequences (shipped, CC BY 4.0).
+* :func:`load_wall_following` -- the UCI Wall-Following Robot Navigation recording (shipped,
+  CC BY 4.0).
+* :func:`fetch_file` -- a real data file from the data folder, else downloaded with a
+  deadline, a size cap and its checksum.
 * :func:`load_orchard_signals` -- the perception signals of simulated tours, precomputed.
 * :func:`make_quantisation_demo` -- the synthetic data of the paper's Fig. 9.
 * :func:`plot_orchard_tour` -- the map with the tour coloured by zone (Fig. 2).
