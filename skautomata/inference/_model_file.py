@@ -23,6 +23,12 @@ Arrays: ``transition`` (M, N, N, as identified), ``initial`` (N,), ``mask``
 (M, N, N, int8 0/1: the feasible transitions), ``cuts_<k>``, and the
 output model's own arrays, each named ``output.<name>`` (see each output
 model's ``to_arrays``).
+
+An estimator output model (``"estimator"``) keeps no pickle either: a
+HistGradientBoosting classifier is its trees' node arrays (read back into a
+compiled evaluator after checking that they form trees), a logistic linear
+classifier its coefficients, and any other estimator skops' format, read
+only if every type it names is on an explicit list of trusted types.
 """
 
 from __future__ import annotations
@@ -88,12 +94,18 @@ def save_model(model, path) -> Path:
     ----------
     model : StochasticAutomatonClassifier or Pipeline
         Fitted, with an output model that can be written as arrays (the
-        quantised ``"joint"`` and ``"independent"`` models, or your own
-        :class:`~skautomata.automaton.OutputModel` with ``to_arrays``); a
-        pipeline's transformers must be one ``OptimisedQuantiser`` or one
-        ``ColumnTransformer`` of quantisers and passthrough columns. An
-        estimator output model cannot be written without pickle: use
-        pickle/joblib for those, from sources you trust.
+        quantised ``"joint"`` and ``"independent"`` models, an estimator
+        output model, or your own :class:`~skautomata.automaton.OutputModel`
+        with ``to_arrays``); a pipeline's transformers must be one
+        ``OptimisedQuantiser`` or one ``ColumnTransformer`` of quantisers and
+        passthrough columns. A ``HistGradientBoostingClassifier`` (without
+        categorical features) is written as its trees' arrays, a
+        ``LogisticRegression``, ``LogisticRegressionCV`` or
+        ``SGDClassifier(loss="log_loss")`` as its coefficients; any other
+        estimator in skops' safe format (the ``skops`` extra), provided
+        every type it holds is on the list of trusted types
+        (``skautomata.automaton.output_models._skops.TRUSTED_TYPES``), else
+        a ValueError: use pickle/joblib for those, from sources you trust.
     path : str or Path
         The file to write (``.npz`` is customary).
 

@@ -12,6 +12,8 @@ inputs.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
@@ -26,8 +28,23 @@ class RecursiveObserver:
 
     Gives exactly the rows of the model's ``predict_proba`` on the same
     sequence, recovery rows included. A pandas row (Series) of a model
-    fitted on a DataFrame is read by column name, in any order. An observer
-    holds one belief: give each thread (each robot) its own.
+    fitted on a DataFrame is read by column name, in any order. A bad value
+    (NaN or infinite where the column cannot take it, an input outside its
+    range, a row or ``inputs`` of the wrong length) is a ValueError naming
+    the column.
+
+    A frame classifier that is a ``HistGradientBoostingClassifier`` or a
+    logistic linear model is evaluated in a compiled kernel from its arrays
+    (the same posteriors as its ``predict_proba``, to rounding), other
+    estimators through their ``predict_proba`` on the row.
+
+    **Threads.** An observer holds one belief and its own work buffers, and
+    :meth:`update` changes them: use one observer per thread (per robot,
+    per stream), never one observer from two threads at once. Observers of
+    the same fitted model may run in different threads: what they share —
+    the fitted model, its tables and compiled kernels — is only read by
+    :meth:`update`, as long as nobody refits or re-weights the model
+    meanwhile (a refit makes every observer of it refuse to update).
 
     Parameters
     ----------
@@ -153,8 +170,7 @@ class RecursiveObserver:
     # --------------------------------------------------------------- update
     def _in_fitted_order(self, x):
         """A pandas row (Series) in the column order the model was fitted with."""
-        if self._feature_names is None or not hasattr(x, "index") or \
-                isinstance(x, np.ndarray):
+        if self._feature_names is None or not hasattr(x, "iloc"):
             return x
         index = [str(n) for n in x.index]
         if index == self._feature_names:
@@ -172,9 +188,18 @@ class RecursiveObserver:
             if self._transformers is not None:
                 raise ValueError("with a pipeline, pass the whole raw row as the model takes "
                                  "it (inputs included) and leave inputs=None")
+            outputs = np.asarray(x, dtype=float).ravel()
+            inputs = np.asarray(inputs, dtype=float).ravel()
+            for what, values, columns in (("x", outputs, automaton.output_columns_),
+                                          ("inputs", inputs, automaton.input_columns_)):
+                if values.shape[0] != columns.size:
+                    names = [self._column_name(int(c)) for c in columns]
+                    raise ValueError(f"{what} has {values.shape[0]} values, expected "
+                                     f"{columns.size}: the {'output' if what == 'x' else 'input'}"
+                                     f" columns {names}")
             row = np.empty(automaton.n_features_in_)
-            row[automaton.output_columns_] = np.asarray(x, dtype=float).ravel()
-            row[automaton.input_columns_] = np.asarray(inputs, dtype=float).ravel()
+            row[automaton.output_columns_] = outputs
+            row[automaton.input_columns_] = inputs
             return row
         raw = np.asarray(x, dtype=float).ravel()
         if self._transformers is None:
@@ -183,14 +208,25 @@ class RecursiveObserver:
             if raw.shape[0] != self._n_raw:
                 raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
             return [rule(raw) for rule in self.rules]
+        if self._n_raw is not None and raw.shape[0] != self._n_raw:
+            raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
         names = getattr(self._transformers, "feature_names_in_", None)
         if names is not None:  # fitted on a DataFrame: columns may be selected by name
             import pandas as pd
 
-            raw = pd.DataFrame(raw[None], columns=names)
+            frame = pd.DataFrame(raw[None], columns=names)
         else:
-            raw = raw[None]
-        return np.asarray(self._transformers.transform(raw), dtype=float)[0]
+            frame = raw[None]
+        try:
+            return np.asarray(self._transformers.transform(frame), dtype=float)[0]
+        except ValueError as exc:
+            bad = np.flatnonzero(~np.isfinite(raw))
+            if bad.size == 0:
+                raise
+            j = int(bad[0])
+            name = repr(str(names[j])) if names is not None else str(j)
+            raise ValueError(f"raw column {name} is {'NaN' if np.isnan(raw[j]) else 'infinite'}"
+                             f", which the pipeline's transformers refuse ({exc})") from exc
 
     def update(self, x, inputs=None) -> np.ndarray:
         """Take one observation and return P(z_k | everything seen up to k).
@@ -211,11 +247,84 @@ class RecursiveObserver:
         proba : ndarray of shape (n_states,)
         """
         self._check_model()
-        outputs, v = self.automaton._online_row(self._automaton_row(x, inputs))
-        W, O, log_scale = self._encoder.encode(outputs, v)
+        row = self._automaton_row(x, inputs)
+        try:
+            outputs, v = self.automaton._online_row(row)
+            W, O, log_scale = self._encoder.encode(outputs, v)
+        except (ValueError, OverflowError, TypeError) as exc:
+            raise self._explain(row, exc) from exc
         self._V[0] = v
         self.belief, self.prediction, loglik, self.last_mode = self._step.step(
             W, self._V, O, self.prediction)
         self.log_likelihood = loglik + log_scale
         self.n_steps += 1
         return self.belief
+
+    # ---------------------------------------------------------- bad values
+    def _column_name(self, k: int) -> str:
+        """The automaton column ``k`` as the user knows it: its raw feature's name."""
+        raw = k
+        if self.rules is not None:
+            raw = self.rules[k].raw_column
+        elif self._transformers:
+            try:
+                return repr(str(self._transformers.get_feature_names_out()[k]))
+            except (AttributeError, ValueError, IndexError, TypeError):
+                return str(k)
+        names = self._feature_names if self._transformers is not None else \
+            getattr(self.automaton, "feature_names_in_", None)
+        if names is not None and 0 <= raw < len(names):
+            return repr(str(names[raw]))
+        return str(raw)
+
+    def _explain(self, row, exc):
+        """A ValueError naming the column and what is wrong with it, else ``exc`` itself."""
+        automaton = self.automaton
+        try:
+            if len(row) != automaton.n_features_in_:
+                return exc
+        except TypeError:
+            return exc
+        for column, radix in zip(automaton._input_list, automaton._radix_list):
+            problem = _value_problem(row[column], integer=True)
+            if problem is None and not 0 <= float(row[column]) < radix:
+                problem = f"is {float(row[column]):g}, outside the range"
+            if problem is not None:
+                return ValueError(f"input column {self._column_name(column)} {problem}: an input "
+                                  f"is an integer in [0, {radix}) (the range known from training "
+                                  "and transition_mask)")
+        output_model = self._model.output_model
+        for column in automaton._output_list:
+            value = row[column]
+            problem = _value_problem(value, integer=output_model.takes_levels)
+            if problem is None:
+                continue
+            name = self._column_name(column)
+            if output_model.takes_levels:
+                return ValueError(f"output column {name} {problem}: the output model takes "
+                                  "integer levels (quantise first)")
+            if problem == "is NaN" and not output_model.allows_nan() or \
+                    problem == "is infinite" and "finit" in str(exc) or "number" in problem:
+                return ValueError(f"output column {name} {problem}, which the output model "
+                                  f"({_estimator_name(output_model)}) does not take")
+        return exc
+
+
+def _value_problem(value, integer: bool):
+    """What is wrong with one value of a row ("is NaN", ...), or None."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return f"is {value!r}, not a number"
+    if number != number:
+        return "is NaN"
+    if math.isinf(number):
+        return "is infinite"
+    if integer and number != int(number):
+        return f"is {number:g}, not an integer"
+    return None
+
+
+def _estimator_name(output_model) -> str:
+    estimator = getattr(output_model, "estimator", None)
+    return type(output_model).__name__ if estimator is None else type(estimator).__name__

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sklearn.linear_model import LogisticRegression
+from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.pipeline import make_pipeline
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
@@ -82,11 +82,23 @@ def test_orchard_pipeline_with_input_and_topology(tmp_path):
     assert obs.automaton.transition_matrix_[0][~still].max() == 0  # still: no zone change
 
 
+class _OwnClassifier(ClassifierMixin, BaseEstimator):
+    """A classifier of a type no model file trusts."""
+
+    def fit(self, X, y):
+        self.classes_ = np.unique(y)
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def predict_proba(self, X):
+        return np.full((len(X), len(self.classes_)), 1 / len(self.classes_))
+
+
 def test_what_cannot_be_written_without_pickle_is_refused(demo, tmp_path):
     X, y = demo
-    over_lr = StochasticAutomatonClassifier(output_model=LogisticRegression(), output_weight=1.0)
-    with pytest.raises(ValueError, match="pickle"):
-        save_model(over_lr.fit(X, y), tmp_path / "m.npz")
+    over_own = StochasticAutomatonClassifier(output_model=_OwnClassifier(), output_weight=1.0)
+    with pytest.raises(ValueError, match="not trusted.*pickle"):
+        save_model(over_own.fit(X, y), tmp_path / "m.npz")
     with pytest.raises(ValueError, match="fitted"):
         save_model(StochasticAutomatonClassifier(), tmp_path / "m.npz")
 

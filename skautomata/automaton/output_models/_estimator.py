@@ -280,6 +280,8 @@ class EstimatorOutputModel(OutputModel):
         elif isinstance(evaluator, LinearModel):
             meta.update(evaluator="linear", link=evaluator.link_name)
         else:
+            if type(self.estimator_).__name__ == "HistGradientBoostingClassifier":
+                TreeEnsemble.from_estimator(self.estimator_)  # its own refusal (categorical)
             meta["evaluator"] = "skops"
             arrays["estimator"] = _skops.dumps(self.estimator_)
             return meta, arrays

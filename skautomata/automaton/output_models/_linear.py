@@ -162,10 +162,14 @@ def _link_of(estimator):
         return None
     if coef.shape[0] == 1:
         candidates = ("sigmoid",) if classes.size == 2 else ()
-    else:
-        candidates = ("softmax", "ovr") if coef.shape[0] == classes.size else ()
+    elif coef.shape[0] != classes.size:
+        candidates = ()
+    else:  # what the estimator documents first; the other where scikit-learn differs
+        sgd = type(estimator).__name__ == "SGDClassifier"
+        candidates = ("ovr", "softmax") if sgd else ("softmax", "ovr")
+    # probe rows whose decision scores are of order one, where the links differ
     rng = np.random.default_rng(0)
-    scale = 1.0 / np.maximum(np.abs(coef).max(axis=0), 1e-12)
+    scale = 1.0 / np.maximum(np.abs(coef).sum(axis=0) * coef.shape[1], 1e-300)
     probe = rng.normal(size=(16, coef.shape[1])) * scale
     expected = estimator.predict_proba(probe)
     for link in candidates:

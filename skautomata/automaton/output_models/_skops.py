@@ -4,7 +4,10 @@ skops (``skops.io``) writes an estimator as a JSON schema and numpy arrays
 and rebuilds it without pickle. A model file accepts only the types named in
 :data:`TRUSTED_TYPES`: every type the schema names must be on it, checked
 before skops reads anything else, and skops is given the same list. The
-estimator's bytes are bounded like the model file's own members.
+estimator's bytes are bounded like the model file's own members. No function
+is on the list (skops would look it up by name), so an estimator holding
+one (a ``FunctionTransformer``, a HistGradientBoosting model with
+categorical features) is refused.
 """
 
 from __future__ import annotations
@@ -39,10 +42,6 @@ TRUSTED_TYPES = (
     "sklearn.ensemble._forest.RandomForestClassifier",
     "sklearn.ensemble._forest.ExtraTreesClassifier",
     "sklearn.ensemble._gb.GradientBoostingClassifier", "sklearn.dummy.DummyClassifier",
-    "sklearn.ensemble._hist_gradient_boosting.gradient_boosting."
-    "HistGradientBoostingClassifier",
-    "sklearn.ensemble._hist_gradient_boosting.binning._BinMapper",
-    "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
     "sklearn._loss.loss.HalfBinomialLoss", "sklearn._loss.loss.HalfMultinomialLoss",
     "sklearn._loss._loss.CyHalfBinomialLoss", "sklearn._loss._loss.CyHalfMultinomialLoss",
     "sklearn._loss.link.LogitLink", "sklearn._loss.link.MultinomialLogit",
