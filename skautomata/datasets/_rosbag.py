@@ -161,7 +161,8 @@ def _cloud(msg, k):
 def _odometry(msg, k):
     """(x, y, yaw, forward speed) of one Odometry message."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    # the yaw of the rotation; this form does not need a normalised quaternion
+    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
     return float(p.x), float(p.y), yaw, float(msg.twist.twist.linear.x)
 
 
@@ -317,7 +318,8 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         raise ValueError(f"unmatched must be 'keep' or 'drop', got {unmatched!r}")
     if stamps not in ("header", "receipt"):
         raise ValueError(f"stamps must be 'header' or 'receipt', got {stamps!r}")
-    if not (isinstance(tolerance, (int, float)) and tolerance >= 0):
+    if isinstance(tolerance, bool) or not (isinstance(tolerance, (int, float))
+                                           and tolerance >= 0):
         raise ValueError(f"tolerance must be a non-negative number of seconds, got {tolerance!r}")
     AnyReader, AnyReaderError, Stores, get_typestore = _import_rosbags()
     paths = _bag_paths(path)
@@ -347,6 +349,10 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
             raise
         raise ValueError(f"{source}: {exc}") from None
 
+    if stamps == "header" and not frame_ns.any():
+        warnings.warn(f"{source}: every scan's header stamp is zero (not set by the driver): "
+                      "the frames have no time; pass stamps='receipt' for the recording time",
+                      UserWarning, stacklevel=2)
     frame_id = scans[0][5]
     order = np.argsort(frame_ns, kind="stable")
     n_reversals = int(np.sum(np.diff(frame_ns) < 0))

@@ -21,7 +21,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._core import RecoveryMode
 from ..automaton import StochasticAutomatonClassifier
-from ..datasets import SensorRecording
+from ..datasets import SensorRecording, load_rosbag
 from ..perception import SIGNAL_NAMES, PerceptionSignals
 from ._model_file import load_model
 from .observer import RecursiveObserver
@@ -132,21 +132,23 @@ def _bag_frames(recording, names, n_raw, perception, source):
 
 
 def _load_log(log, names, n_raw, *, perception, time_column, sequence, bag_options):
-    """(number of frames, iterator of row blocks, time, sequence ids, source)."""
+    """(number of frames, iterator of blocks of the model's rows, time, sequence ids)."""
     if isinstance(log, pd.DataFrame):
         X, time, ids = _table_signals(log, names, n_raw, time_column, sequence, "the table")
         return len(X), iter([X]), time, ids
+    path = None if isinstance(log, SensorRecording) else Path(log)
+    if path is not None and not path.exists():
+        raise ValueError(f"log not found: {path}")
+    if path is not None and path.is_file() and (path.suffix == ".csv"
+                                                or path.name.endswith(".csv.gz")):
+        X, time, ids = _csv_signals(path, names, n_raw, time_column, sequence)
+        return len(X), iter([X]), time, ids
+    if sequence is not None or time_column is not None:
+        raise ValueError("sequence and time_column apply to a table of signals, not to a "
+                         "recording or a ROS bag (one sequence, timed by its scans)")
     if isinstance(log, SensorRecording):
         return len(log), _bag_frames(log, names, n_raw, perception, "the recording"), \
             np.asarray(log.time, dtype=float), None
-    path = Path(log)
-    if not path.exists():
-        raise ValueError(f"log not found: {path}")
-    if path.is_file() and (path.suffix == ".csv" or path.name.endswith(".csv.gz")):
-        X, time, ids = _csv_signals(path, names, n_raw, time_column, sequence)
-        return len(X), iter([X]), time, ids
-    from ..datasets import load_rosbag
-
     recording = load_rosbag(path, **(bag_options or {}))
     return len(recording), _bag_frames(recording, names, n_raw, perception, str(path)), \
         np.asarray(recording.time, dtype=float), None

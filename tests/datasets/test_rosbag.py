@@ -189,6 +189,20 @@ def test_scans_are_put_in_stamp_order(tmp_path):
     np.testing.assert_array_equal(load_rosbag(bag, stamps="receipt").scans[:, 0], [2.0, 1.0])
 
 
+def test_unset_header_stamps_are_warned_about(tmp_path):
+    zero = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0),
+                                    frame_id="laser")
+    messages = []
+    for t in (0.0, 0.5):
+        msg = scan(t, [1.0, 2.0])
+        msg.header = zero
+        messages.append(("/scan", t, msg))
+    bag = write_messages(tmp_path / "b", messages)
+    with pytest.warns(UserWarning, match="header stamp is zero.*stamps='receipt'"):
+        assert load_rosbag(bag).time.tolist() == [0.0, 0.0]
+    assert load_rosbag(bag, stamps="receipt").time.tolist() == [0.0, 0.5]
+
+
 def test_point_cloud_layouts(tmp_path):
     """float64 fields after another field, padding in each point and row, NaN points."""
     points = np.array([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0], [4.0, 5.0, 6.0],

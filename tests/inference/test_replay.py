@@ -147,6 +147,8 @@ def test_bad_input_is_a_clear_value_error(model_file, table, bag, tmp_path):
         replay_log(model_file, table.head(5), time_column="stamp")
     with pytest.raises(ValueError, match="'moving', but the recording has no motion input"):
         replay_log(model_file, bag)       # no odometry topic
+    with pytest.raises(ValueError, match="sequence and time_column apply to a table"):
+        replay_log(model_file, bag, sequence="tour", **BAG_ARGS)
     bad = table.head(5).assign(moving=[0, 1, 2, 1, 0])
     with pytest.raises(ValueError, match="frame 2: "):
         replay_log(model_file, bad)
