@@ -7,9 +7,9 @@ its fitted tables into a :class:`KernelModel`; the kernels do the rest.
 
 from .frame import Frame
 from .kernels import (KernelModel, forward_backward, forward_filter, state_values, step_matrix,
-                      viterbi)
+                      truth_log_loss, viterbi)
 from .recovery import RecoveryMode
 from .step import OneStepFilter
 
 __all__ = ["Frame", "KernelModel", "OneStepFilter", "RecoveryMode", "forward_backward",
-           "forward_filter", "state_values", "step_matrix", "viterbi"]
+           "forward_filter", "state_values", "step_matrix", "truth_log_loss", "viterbi"]

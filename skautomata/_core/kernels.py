@@ -678,3 +678,34 @@ def state_values(values, states):
     out = np.empty(states.shape[0], dtype=values.dtype)
     _gather(values, states, out)
     return out
+
+
+@njit(cache=True)
+def _truth_log_loss(filtered, truth, floor):
+    # one log per 16 steps: a product of 16 probabilities >= floor (1e-15) stays above 1e-240,
+    # and the log was most of the cost
+    total, product = 0.0, 1.0
+    for k in range(truth.shape[0]):
+        product *= max(filtered[k, truth[k]], floor)
+        if k % 16 == 15:
+            total -= np.log(product)
+            product = 1.0
+    return total - np.log(product)
+
+
+def truth_log_loss(filtered, truth, floor=1e-15):
+    """-sum_k log max(filtered[k, truth[k]], floor): a held-out fold's log-loss in one pass.
+
+    ``floor`` must be at least 1e-15 (a product of 16 such factors is a
+    normal float).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.array([[0.5, 0.5], [0.9, 0.1]])
+    >>> round(truth_log_loss(p, np.array([0, 1])), 6) == round(-np.log(0.5 * 0.1), 6)
+    True
+    """
+    if not floor >= 1e-15:
+        raise ValueError(f"floor must be at least 1e-15, got {floor!r}")
+    return float(_truth_log_loss(filtered, np.asarray(truth, dtype=np.int64), float(floor)))

@@ -167,14 +167,74 @@ def _warn_masked(counts, mask):
                       "training labels; those counts are ignored", UserWarning, stacklevel=5)
 
 
+@dataclass
+class StepCounts:
+    """Unweighted counts of labelled steps: the sufficient statistics of a counting automaton.
+
+    Counts of disjoint parts of the data add up (``a + b``; ``-a`` takes a
+    part away), so a fold's model is the sum of the other folds' counts and
+    ``partial_fit`` adds the counts of each new batch. Weights
+    (``class_weight``) are applied when the automaton is identified from them
+    (:func:`identify_counts`).
+
+    Attributes
+    ----------
+    trans : ndarray of shape (n_inputs, n_states, n_states)
+        Transitions k -> k + 1 inside a sequence, by the input at k.
+    state, start : ndarray of shape (n_states,)
+        Steps, and first steps of sequences, per state.
+    output : object
+        The output model's counts (:meth:`OutputModel.count`).
+    """
+
+    trans: np.ndarray
+    state: np.ndarray
+    start: np.ndarray
+    output: object
+
+    def __add__(self, other: "StepCounts") -> "StepCounts":
+        return StepCounts(self.trans + other.trans, self.state + other.state,
+                          self.start + other.start, self.output + other.output)
+
+    def __neg__(self) -> "StepCounts":
+        return StepCounts(-self.trans, -self.state, -self.start, -self.output)
+
+
+def count_steps(output_model, outputs, steps) -> Optional[StepCounts]:
+    """The counts of labelled steps, or None when the output model does not count."""
+    output = output_model.count(outputs, steps)
+    if output is None:
+        return None
+    no_codes = np.zeros((len(steps.Z), 0), dtype=np.int64)
+    trans, _, state, start = count_sequences(steps.Z, steps.V, no_codes, steps.starts,
+                                             np.ones(steps.n_states), steps.n_inputs,
+                                             steps.n_states, 1)
+    return StepCounts(trans, state, start, output)
+
+
+def _behaviour(output_model, trans, state, start, mask, transition_bias, initial_state,
+               output_weight):
+    _warn_masked(trans, mask)
+    model = BehaviouralModel(transition=_transition_matrix(trans, mask, transition_bias),
+                             initial=_initial(initial_state, state, start),
+                             output_model=output_model, mask=mask)
+    return model.set_output_weight(output_weight)
+
+
+def identify_counts(output_model, counts: StepCounts, weight, mask, *, transition_bias,
+                    initial_state, output_weight=1.0) -> BehaviouralModel:
+    """The automaton of summed counts, each state's steps weighted by ``weight``."""
+    output_model.fit_counts(counts.output, weight)
+    return _behaviour(output_model, counts.trans * weight[None, :, None], counts.state * weight,
+                      counts.start * weight, mask, transition_bias, initial_state,
+                      output_weight)
+
+
 def identify(output_model, outputs, steps, *, transition_bias, initial_state,
              output_weight=1.0) -> BehaviouralModel:
     """Count transitions and starts, fit the output model, at the given output weight."""
     no_codes = np.zeros((len(steps.Z), 0), dtype=np.int64)
     trans, _, state, start = count_sequences(steps.Z, steps.V, no_codes, steps.starts,
                                              steps.weight, steps.n_inputs, steps.n_states, 1)
-    _warn_masked(trans, steps.mask)
-    model = BehaviouralModel(transition=_transition_matrix(trans, steps.mask, transition_bias),
-                             initial=_initial(initial_state, state, start),
-                             output_model=output_model.fit(outputs, steps), mask=steps.mask)
-    return model.set_output_weight(output_weight)
+    return _behaviour(output_model.fit(outputs, steps), trans, state, start, steps.mask,
+                      transition_bias, initial_state, output_weight)

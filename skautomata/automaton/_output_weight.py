@@ -33,8 +33,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._core import forward_filter
+from sklearn.base import clone
+
+from .._core import forward_filter, truth_log_loss
 from .._sequences import sequence_folds
+from ._identification import count_steps, identify, identify_counts
 from ._steps import LabelledSteps
 
 # Temporal strengths s tried by temporal_strength="auto": 1 is the automaton, 0 the frame model
@@ -50,13 +53,82 @@ def _starts_of(piece: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], change, [len(piece)]]).astype(np.int64)
 
 
-def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
-                      grid=OUTPUT_WEIGHT_GRID, tuning_grid=None, temporal_grid=None,
-                      per_fold=False):
+class FoldModels:
+    """The automaton of each cross-validation fold, identified on the other folds.
+
+    The training steps are split by :func:`~skautomata._sequences.sequence_folds`
+    (whole sequences, or contiguous pieces of them when there are fewer than
+    folds). A counting output model (:meth:`OutputModel.count`) counts each
+    fold once; a fold's model is then the sum of the other folds' counts, and
+    the counts of all steps their total, with no refit. Any other output model
+    is refitted on each fold's training rows.
+
+    Parameters
+    ----------
+    spec : OutputModel
+        Unfitted; cloned for every model.
+    outputs : ndarray of shape (n_steps, n_outputs)
+    steps : LabelledSteps
+    n_folds : int
+    transition_bias, initial_state
+        As in :func:`identify`.
+    """
+
+    def __init__(self, spec, outputs, steps: LabelledSteps, n_folds: int, *, transition_bias,
+                 initial_state):
+        self.spec, self.outputs, self.steps = spec, outputs, steps
+        self.options = {"transition_bias": transition_bias, "initial_state": initial_state}
+        self.fold, self.piece = sequence_folds(steps.starts, n_folds)
+        self.n_folds = n_folds
+        counts = [self._count(np.flatnonzero(self.fold == f)) for f in range(n_folds)]
+        # None from a model that does not count (it returns at once)
+        self._counts = None if any(c is None for c in counts) else counts
+
+    def _part(self, rows) -> LabelledSteps:
+        s = self.steps
+        return LabelledSteps(Z=s.Z[rows], V=s.V[rows], starts=_starts_of(self.piece[rows]),
+                             weight=s.weight, mask=s.mask)
+
+    def _count(self, rows):
+        return count_steps(clone(self.spec), self.outputs[rows], self._part(rows))
+
+    def _from_counts(self, counts):
+        return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,
+                               **self.options)
+
+    def train_model(self, f: int):
+        """The model identified on every fold but ``f``."""
+        if self._counts is not None:
+            return self._from_counts(sum_counts(c for g, c in enumerate(self._counts) if g != f))
+        train = np.flatnonzero(self.fold != f)
+        return identify(clone(self.spec), self.outputs[train], self._part(train),
+                        **self.options)
+
+    def full_counts(self):
+        """The counts of all steps (their sequences whole), or None for a model that does
+        not count."""
+        if self._counts is None:
+            return None
+        if np.array_equal(_starts_of(self.piece), self.steps.starts):
+            return sum_counts(self._counts)
+        # sequences were cut into pieces: count the transitions across the cuts too
+        return count_steps(clone(self.spec), self.outputs, self.steps)
+
+
+def sum_counts(parts):
+    """The sum of an iterable of counts (:class:`StepCounts`)."""
+    total = None
+    for part in parts:
+        total = part if total is None else total + part
+    return total
+
+
+def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=None,
+                      temporal_grid=None, per_fold=False):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
-    ``fit_fold(outputs, steps)`` identifies a :class:`BehaviouralModel` from
-    the training part of a fold. Folds whose training part lacks a state are
+    ``folds`` gives the model of each fold, identified on the training part
+    of that fold (:class:`FoldModels`). Folds whose training part lacks a state are
     kept (that state then has no data there); a fold with fewer than two
     states in training is skipped. Returns NaN for every weight when no fold
     could be used.
@@ -70,24 +142,20 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
     returns also the mean log-loss of every scored fold (the same shape after
     a leading fold axis).
     """
-    fold, piece = sequence_folds(steps.starts, n_folds)
+    steps, outputs, fold, piece = folds.steps, folds.outputs, folds.fold, folds.piece
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
     strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
     total = np.zeros((len(candidates), len(strengths), len(grid)))
     n_scored = 0
-    folds = []
-    for f in range(n_folds):
+    losses = []
+    for f in range(folds.n_folds):
         train, test = np.flatnonzero(fold != f), np.flatnonzero(fold == f)
         if test.size == 0 or np.unique(steps.Z[train]).size < 2:
             continue
-        part = LabelledSteps(Z=steps.Z[train], V=steps.V[train],
-                             starts=_starts_of(piece[train]), weight=steps.weight,
-                             mask=steps.mask)
-        model = fit_fold(outputs[train], part)
+        model = folds.train_model(f)
         test_outputs, test_inputs = outputs[test], steps.V[test]
         test_starts = _starts_of(piece[test])
         z_test = steps.Z[test]
-        rows = np.arange(test.size)
         before = total.copy()
         model.set_output_weight(1.0)
         if tuning_grid is None:
@@ -104,20 +172,20 @@ def held_out_log_loss(fit_fold, outputs, steps: LabelledSteps, n_folds: int,
                     weighted = frame.weighted(g)
                     filtered = forward_filter(weighted.W, test_inputs, test_starts, weighted.O,
                                               model.kernel)[0]
-                    p = filtered[rows, z_test]
-                    total[r, t, i] -= np.log(np.maximum(p, _LOG_LOSS_FLOOR)).sum()
+                    total[r, t, i] += truth_log_loss(filtered, z_test, _LOG_LOSS_FLOOR)
             model.set_output_weight(1.0)
         n_scored += test.size
-        folds.append((total - before) / test.size)
+        losses.append((total - before) / test.size)
     if n_scored == 0:
         total[:] = np.nan
     else:
         total /= n_scored
-    folds = np.array(folds).reshape(len(folds), *total.shape)
+    losses = np.array(losses).reshape(len(losses), *total.shape)
     squeeze = tuple(axis for axis, given in ((0, tuning_grid), (1, temporal_grid))
                     if given is None)
-    total, folds = total.squeeze(axis=squeeze), folds.squeeze(axis=tuple(a + 1 for a in squeeze))
-    return (total, folds) if per_fold else total
+    total, losses = total.squeeze(axis=squeeze), losses.squeeze(
+        axis=tuple(a + 1 for a in squeeze))
+    return (total, losses) if per_fold else total
 
 
 def clearly_better(reference_folds: np.ndarray, candidate_folds: np.ndarray,

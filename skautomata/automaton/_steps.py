@@ -42,5 +42,6 @@ class LabelledSteps:
     def inside(self) -> np.ndarray:
         """Steps k with a successor k + 1 in the same sequence."""
         inside = np.ones(len(self.Z), dtype=bool)
-        inside[self.starts[1:] - 1] = False
+        ends = self.starts[1:]
+        inside[ends[ends > 0] - 1] = False  # an empty sequence (or no steps) ends nothing
         return np.flatnonzero(inside)

@@ -15,8 +15,9 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
 from .._core import forward_backward, forward_filter, state_values, step_matrix, viterbi
 from .._sequences import sequence_layout
-from ._identification import BehaviouralModel, identify
-from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, best_weight,
+from ._identification import (BehaviouralModel, count_steps, identify,
+                              identify_counts)
+from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, FoldModels, best_weight,
                              clearly_better, held_out_log_loss)
 from .output_models import LabelledSteps, OutputModel, make_output_model
 
@@ -182,10 +183,11 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         ``OUTPUT_WEIGHT_GRID`` by the held-out log-loss of the causal
         observer, in ``cv`` folds over whole training sequences (contiguous
         pieces when there are fewer sequences than folds); the models of
-        each fold, estimators included, are fitted on the other folds only.
-        The default because it is what makes the probabilities mean what
-        they say (on the orchard and two real data sets, the held-out
-        log-loss fell 3 to 6 times against g = 1, see the README); set
+        each fold are identified on the other folds only (the counting
+        models from the sum of the other folds' counts, with no refit;
+        estimators refitted there). The default because it is what makes
+        the probabilities mean what they say (on the orchard and two real
+        data sets, the held-out log-loss fell 3 to 6 times against g = 1); set
         ``output_weight=1`` for the paper's automaton. The joint model's
         back-off strength, the temporal strength and a classifier's emission
         floor are chosen with it (see ``joint_smoothing``,
@@ -512,12 +514,15 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                              f"feasible successor under input {v}")
         return np.ascontiguousarray(mask)
 
-    def _sample_weights(self, y_code: np.ndarray, n_states: int) -> np.ndarray:
-        counts = np.bincount(y_code, minlength=n_states).astype(float)
+    def _sample_weights(self, state_counts: np.ndarray) -> np.ndarray:
+        """The weight of each state's steps, from the steps per state."""
+        counts = np.asarray(state_counts, dtype=float)
+        n_states = len(counts)
         if self.class_weight is None:
             return np.ones(n_states)
-        if isinstance(self.class_weight, str):  # "balanced"
-            return counts.sum() / (n_states * counts)
+        if isinstance(self.class_weight, str):  # "balanced"; a state without steps: 1
+            return np.divide(counts.sum(), n_states * counts, out=np.ones(n_states),
+                             where=counts > 0)
         weights = np.ones(n_states)
         for label, w in self.class_weight.items():
             hit = np.flatnonzero(self.classes_ == label)
@@ -569,14 +574,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         """
         self._check_parameters()
         spec = self._output_spec()
-        levels = spec.takes_levels
-        try:
-            X, y = validate_data(self, X, y, dtype="numeric", ensure_all_finite=levels)
-        except ValueError as exc:
-            _raise_quantise_first(exc)
-        X = self._as_levels(X) if levels else np.asarray(X, dtype=np.float64)
-        layout = sequence_layout(sequence_ids, X.shape[0])
-        X, y = layout.gather(X), layout.gather(y)
+        X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
         try:
             check_classification_targets(y)
             self.classes_, y_code = np.unique(y, return_inverse=True)
@@ -586,42 +584,220 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         y_code = y_code.ravel().astype(np.int64)
         n_states = len(self.classes_)
         self.input_columns_, self.output_columns_ = self._resolve_columns()
-        self._set_input_ranges(X, n_states, levels)
-        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X, levels), starts=layout.starts,
-                              weight=self._sample_weights(y_code, n_states),
+        self._set_input_ranges(X, n_states, spec.takes_levels)
+        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X, spec.takes_levels),
+                              starts=layout.starts,
+                              weight=self._sample_weights(np.bincount(y_code,
+                                                                      minlength=n_states)),
                               mask=self._mask(self.n_inputs_, n_states))
         outputs = self._outputs(X)
-
-        def fit_fold(outputs_part, steps_part):
-            return identify(clone(spec), outputs_part, steps_part,
-                            transition_bias=self.transition_bias,
-                            initial_state=self.initial_state)
 
         self._forget_published()
         candidate, strength = None, self.temporal_strength
         if self.output_weight == "auto":
-            candidate, strength, weight = self._choose_by_held_out_loss(spec, fit_fold, outputs,
-                                                                        steps)
+            folds = FoldModels(spec, outputs, steps, self.cv,
+                               transition_bias=self.transition_bias,
+                               initial_state=self.initial_state)
+            candidate, strength, weight = self._choose_by_held_out_loss(spec, folds)
+            counts = folds.full_counts()
         else:
             weight = float(self.output_weight)
             strength = 1.0 if strength == "auto" else float(strength)
-        behaviour = fit_fold(outputs, steps)
-        if candidate is not None:
-            behaviour.output_model.set_tuning(candidate)
-        behaviour.set_temporal_strength(strength)
-        self.behaviour_ = behaviour.set_output_weight(weight)
-        self.output_weight_ = weight
-        self.temporal_strength_ = float(strength)
-        self._publish_model()
+            counts = count_steps(spec, outputs, steps)
+        self._counts, self._tuning = counts, candidate
+        self._tail = self._last_rows(X, y_code, layout)
+        self._identify(spec, counts, outputs, steps, weight, strength)
         return self
 
-    def _choose_by_held_out_loss(self, spec, fit_fold, outputs, steps):
+    def partial_fit(self, X, y, sequence_ids=None, classes=None):
+        """Add the counts of more labelled sequences to the automaton's.
+
+        The counting output models (``"joint"``, ``"independent"``) are
+        identified from counts, which add up: after ``partial_fit`` on
+        batches the model equals one :meth:`fit` on all of them at a fixed
+        ``output_weight`` (a robot's new tour, or logs that do not fit in
+        memory at once). A sequence id of the previous call (or of the
+        :meth:`fit` before) continues that sequence: the transition from its
+        last step to the first step of the new batch is counted and the
+        sequence does not start again. Without ``sequence_ids``, each batch
+        continues the one sequence of the previous call, as if the batches
+        were concatenated.
+
+        The choices of ``"auto"`` (output weight, temporal strength, the
+        joint back-off) need held-out sequences, which a batch does not
+        have: ``partial_fit`` keeps those the last :meth:`fit` chose, and a
+        model started by ``partial_fit`` uses the paper's automaton (output
+        weight 1, temporal strength 1, back-off strength 1) where the
+        parameter is ``"auto"``. Refit with :meth:`fit` on a sample to choose
+        them again.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Integer-coded outputs and inputs, as in :meth:`fit`.
+        y : array-like of shape (n_samples,)
+            State labels, all in ``classes``.
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Sequence of each row (see above for ids met before).
+        classes : array-like of shape (n_classes,), default=None
+            Every state label, required on the first call (the states of later
+            batches cannot be added); ignored, if equal, afterwards.
+
+        Returns
+        -------
+        self : StochasticAutomatonClassifier
+
+        Raises
+        ------
+        ValueError
+            Without ``classes`` on the first call, with a label not in it, with
+            an input value outside the first call's range, or for an output
+            model that is not identified from counts (an estimator).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skautomata import StochasticAutomatonClassifier
+        >>> X = np.array([[0], [0], [1], [1], [0], [1]])
+        >>> y = np.array([0, 0, 1, 1, 0, 1])
+        >>> model = StochasticAutomatonClassifier(output_weight=1.0)
+        >>> model = model.partial_fit(X[:3], y[:3], classes=[0, 1]).partial_fit(X[3:], y[3:])
+        >>> whole = StochasticAutomatonClassifier(output_weight=1.0).fit(X, y)
+        >>> bool(np.allclose(model.transition_matrix_, whole.transition_matrix_))
+        True
+        """
+        first = self.__dict__.get("_counts") is None
+        spec = self._output_spec()
+        if first:
+            self._check_parameters()
+            if classes is None:
+                raise ValueError("classes must be given on the first call to partial_fit "
+                                 "(every state label, as later batches cannot add states)")
+            X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
+            self.classes_ = self._classes_of(classes)
+            self.input_columns_, self.output_columns_ = self._resolve_columns()
+            self._set_input_ranges(X, len(self.classes_), spec.takes_levels)
+            self._forget_published()
+        else:
+            if classes is not None and not np.array_equal(self._classes_of(classes),
+                                                          self.classes_):
+                raise ValueError(f"classes {list(classes)!r} differ from those of the first "
+                                 f"call, {self.classes_.tolist()!r}")
+            X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=False)
+        n_states = len(self.classes_)
+        y_code = self._label_codes(y)
+        mask = self._mask(self.n_inputs_, n_states)
+        counts = self._continued_counts(spec, X, y_code, layout, mask)
+        if counts is None:
+            raise ValueError(f"partial_fit needs an output model identified from counts "
+                             f"('joint', 'independent'); {type(spec).__name__} is refitted "
+                             "on all rows: use fit")
+        total = counts if first else self._counts + counts
+        self._counts = total
+        self._tail = self._last_rows(X, y_code, layout)
+        weight = (self.output_weight_ if "output_weight_" in self.__dict__ else 1.0) \
+            if self.output_weight == "auto" else float(self.output_weight)
+        strength = self.temporal_strength
+        if strength == "auto":
+            strength = self.__dict__.get("temporal_strength_", 1.0)
+        steps = LabelledSteps(Z=y_code[:0], V=y_code[:0], starts=np.zeros(1, np.int64),
+                              weight=self._sample_weights(total.state), mask=mask)
+        self._identify(spec, total, None, steps, weight, float(strength))
+        return self
+
+    def _training_rows(self, X, y, sequence_ids, spec, *, reset):
+        """Validated X (levels or raw numbers) and y in sequence-major order, and the layout."""
+        try:
+            X, y = validate_data(self, X, y, reset=reset, dtype="numeric",
+                                 ensure_all_finite=spec.takes_levels)
+        except ValueError as exc:
+            _raise_quantise_first(exc)
+        X = self._as_levels(X) if spec.takes_levels else np.asarray(X, dtype=np.float64)
+        layout = sequence_layout(sequence_ids, X.shape[0])
+        return layout.gather(X), layout.gather(y), layout
+
+    @staticmethod
+    def _classes_of(classes):
+        classes = np.asarray(classes)
+        check_classification_targets(classes)
+        return np.unique(classes)
+
+    def _label_codes(self, y):
+        """Codes of labels y in ``classes_``; a label not among them is a ValueError."""
+        y = np.asarray(y)
+        code = np.searchsorted(self.classes_, y)
+        bad = (code >= len(self.classes_)) | (self.classes_[np.minimum(
+            code, len(self.classes_) - 1)] != y)
+        if bad.any():
+            label = y[np.argmax(bad)].tolist()
+            raise ValueError(f"y holds the label {label!r}, which is not among the classes "
+                             f"{self.classes_.tolist()!r}")
+        return code.astype(np.int64)
+
+    @staticmethod
+    def _last_rows(X, y_code, layout):
+        """The last row of each sequence, carried into the next partial_fit."""
+        ends = layout.starts[1:][layout.starts[1:] > layout.starts[:-1]] - 1
+        labels = layout.labels[layout.starts[1:] > layout.starts[:-1]]
+        return labels, X[ends], y_code[ends]
+
+    def _continued_counts(self, spec, X, y_code, layout, mask):
+        """Counts of a batch whose sequences may continue those of the previous call.
+
+        Each continued sequence gets its carried last row in front, so that the
+        transition into the batch is counted; the carried rows' own counts (their
+        state, output and start) are then taken away again.
+        """
+        tail = self.__dict__.get("_tail")
+        where = {} if tail is None else {label: i for i, label in enumerate(tail[0].tolist())}
+        carried = [where.get(label) for label in layout.labels.tolist()]
+        levels = spec.takes_levels
+        if all(c is None for c in carried):
+            return self._batch_counts(spec, X, y_code, layout.starts, mask, levels)
+        rows, codes, lengths, lone = [], [], [], []
+        for s, c in enumerate(carried):
+            part = slice(layout.starts[s], layout.starts[s + 1])
+            if c is not None:
+                rows.append(tail[1][c:c + 1])
+                codes.append(tail[2][c:c + 1])
+                lone.append(c)
+            rows.append(X[part])
+            codes.append(y_code[part])
+            lengths.append(layout.starts[s + 1] - layout.starts[s] + (c is not None))
+        starts = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        joined = self._batch_counts(spec, np.concatenate(rows), np.concatenate(codes), starts,
+                                    mask, levels)
+        lone = np.asarray(lone)
+        alone = self._batch_counts(spec, tail[1][lone], tail[2][lone],
+                                   np.arange(len(lone) + 1, dtype=np.int64), mask, levels)
+        return None if joined is None else joined + -alone
+
+    def _batch_counts(self, spec, X, y_code, starts, mask, levels):
+        steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X, levels), starts=starts,
+                              weight=np.ones(len(self.classes_)), mask=mask)
+        return count_steps(spec, self._outputs(X), steps)
+
+    def _identify(self, spec, counts, outputs, steps, weight, strength):
+        """Identify the automaton (from counts when the output model counts) and publish it."""
+        options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
+        if counts is not None:
+            behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options)
+        else:
+            behaviour = identify(clone(spec), outputs, steps, **options)
+        if self.__dict__.get("_tuning") is not None:
+            behaviour.output_model.set_tuning(self._tuning)
+        behaviour.set_temporal_strength(strength)
+        self.behaviour_ = behaviour.set_output_weight(weight)
+        self.output_weight_ = float(weight)
+        self.temporal_strength_ = float(strength)
+        self._publish_model()
+
+    def _choose_by_held_out_loss(self, spec, folds):
         """(output-model candidate or None, temporal strength, output weight) of least
         held-out log-loss, the paper's s = 1 kept unless another is clearly better."""
         grid = spec.tuning_grid()
         strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
-        scores, per_fold = held_out_log_loss(fit_fold, outputs, steps, self.cv,
-                                             tuning_grid=grid, temporal_grid=strengths,
+        scores, per_fold = held_out_log_loss(folds, tuning_grid=grid, temporal_grid=strengths,
                                              per_fold=True)
         if not np.isfinite(scores).any():
             warnings.warn(

@@ -5,7 +5,9 @@ and ``_emissions.py``, the single ``predict_proba`` of scikit-learn's
 ``_BaseNB``). The transitions T are counted elsewhere and are the same for
 every model; an output model owns the rest of L(z', w | z, v):
 
-* identification from labelled steps (:meth:`OutputModel.fit`);
+* identification from labelled steps (:meth:`OutputModel.fit`), for counting
+  models from additive counts (:meth:`OutputModel.count`,
+  :meth:`OutputModel.fit_counts`);
 * the kernel inputs of a batch call (:meth:`OutputModel.frame`) and the fixed
   kernel model (:meth:`OutputModel.kernel_model`);
 * the fitted attributes the classifier publishes
@@ -178,6 +180,35 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         -------
         self
         """
+
+    def count(self, outputs: np.ndarray, steps: LabelledSteps):
+        """Sufficient statistics of the labelled steps, or None (the default).
+
+        A counting model returns unweighted counts that add up over disjoint
+        parts of the data (``a + b``) and is identified from them by
+        :meth:`fit_counts`. Then cross-validation folds are sums of the other
+        folds' counts (no refit), and ``partial_fit`` adds new counts to the
+        old ones. A model that returns None is refitted on each fold's rows
+        and cannot learn in pieces.
+        """
+        return None
+
+    def fit_counts(self, counts, weight: np.ndarray) -> "OutputModel":
+        """Identify the model from :meth:`count`'s statistics (summed over parts).
+
+        Parameters
+        ----------
+        counts : object
+            What :meth:`count` returned, or a sum of such.
+        weight : ndarray of shape (n_states,)
+            The weight of each state's steps (``class_weight``).
+
+        Returns
+        -------
+        self
+        """
+        raise ValueError(f"{type(self).__name__} is not identified from counts (its count() "
+                         "returns None)")
 
     def set_weight(self, weight: float) -> None:
         """Raise the output likelihood to the power ``weight`` from now on."""

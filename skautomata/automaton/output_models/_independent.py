@@ -5,9 +5,50 @@ from __future__ import annotations
 import numpy as np
 
 from ..._core import Frame
-from .._identification import count_sequences
+from .._counts import merge_keyed
 from .._symbols import ColumnCodes
 from ._base import OnlineEncoder, OutputModel, floored
+
+
+class ColumnCounts:
+    """Per output column, the values seen and their unweighted counts per state.
+
+    Counts of disjoint parts of the data add up (``a + b``): the statistics of
+    :class:`IndependentOutputModel` (and of the joint model's back-off).
+
+    Attributes
+    ----------
+    values : list of ndarray
+        Per column, the sorted values met.
+    counts : list of ndarray of shape (len(values[j]), n_states)
+        How many steps of each state had each value.
+    state : ndarray of shape (n_states,)
+        Steps per state.
+    """
+
+    def __init__(self, values, counts, state):
+        self.values, self.counts, self.state = values, counts, state
+
+    @classmethod
+    def of(cls, outputs, Z, n_states) -> "ColumnCounts":
+        values, counts = [], []
+        for j in range(outputs.shape[1]):
+            v, inverse = np.unique(outputs[:, j], return_inverse=True)
+            c = np.bincount(inverse.ravel() * n_states + Z, minlength=len(v) * n_states)
+            values.append(v)
+            counts.append(c.reshape(len(v), n_states).astype(float))
+        return cls(values, counts, np.bincount(Z, minlength=n_states).astype(float))
+
+    def __add__(self, other: "ColumnCounts") -> "ColumnCounts":
+        values, counts = [], []
+        for va, ca, vb, cb in zip(self.values, self.counts, other.values, other.counts):
+            v, c, _, _ = merge_keyed(va, ca, vb, cb)
+            values.append(v)
+            counts.append(c)
+        return ColumnCounts(values, counts, self.state + other.state)
+
+    def __neg__(self) -> "ColumnCounts":
+        return ColumnCounts(self.values, [-c for c in self.counts], -self.state)
 
 
 class IndependentOutputModel(OutputModel):
@@ -47,22 +88,30 @@ class IndependentOutputModel(OutputModel):
         self.output_pseudocount = output_pseudocount
 
     def fit(self, outputs, steps):
-        self.codes = ColumnCodes(outputs)
-        codes = self.codes.encode(outputs)
+        return self.fit_counts(self.count(outputs, steps), steps.weight)
+
+    def count(self, outputs, steps):
+        return ColumnCounts.of(outputs, steps.Z, steps.n_states)
+
+    def fit_counts(self, counts, weight):
+        seen = [c.sum(axis=1) > 0 for c in counts.counts]
+        self.codes = ColumnCodes.from_values([v[s] for v, s in zip(counts.values, seen)])
         sizes = self.codes.sizes
+        n_states = len(counts.state)
         n_codes = int(sizes.max()) + 1 if sizes.size else 1
-        _, out, state, _ = count_sequences(steps.Z, steps.V, codes, steps.starts, steps.weight,
-                                           steps.n_inputs, steps.n_states, n_codes)
+        state = counts.state * weight
         pc = self.output_pseudocount
-        tables = np.zeros_like(out)
+        tables = np.zeros((len(sizes), n_codes, n_states))
         for j, size in enumerate(sizes):
             # size seen codes plus the unseen code, each with the pseudo-count
             denom = state + pc * (size + 1)
-            tables[j, :size + 1] = np.divide(out[j, :size + 1] + pc, denom,
-                                             out=np.zeros((size + 1, len(state))),
+            out = np.zeros((size + 1, n_states))
+            out[:size] = counts.counts[j][seen[j]] * weight
+            tables[j, :size + 1] = np.divide(out + pc, denom,
+                                             out=np.zeros((size + 1, n_states)),
                                              where=denom > 0)
         if tables.shape[0] == 0:
-            tables = np.ones((0, 1, steps.n_states))
+            tables = np.ones((0, 1, n_states))
         self._set_tables(floored(tables))
         return self
 

@@ -21,10 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..._core import Frame, KernelModel
+from .._counts import merge_keyed
 from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
-from .._symbols import _DENSE_SPAN, SymbolTable, encode_joint_pairs
+from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
-from ._independent import IndependentOutputModel
+from ._independent import ColumnCounts, IndependentOutputModel
 
 # The dense step matrices (pairs x states x states) stop here (512 MB).
 _MAX_BLOCK_CELLS = 2**26
@@ -81,6 +82,44 @@ def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING
     return float(smoothing_grid[r]), float(weights[r])
 
 
+class TupleCounts:
+    """The joint model's unweighted counts; counts of disjoint parts add up (``a + b``).
+
+    Attributes
+    ----------
+    columns : ColumnCounts
+        The per-column counts of the factorised back-off.
+    tuples : ndarray of shape (n_tuples, n_outputs)
+        The output tuples met.
+    state : ndarray of shape (n_tuples, n_states)
+        C(w, z): steps of each state with each tuple.
+    entry_ctx, entry_tuple, entry_count : ndarray of shape (n_entries,)
+        C(v, z, z', w) of the feasible transitions met: the context
+        ``(v * N + z) * N + z'``, the row of the tuple w in ``tuples``, and the count.
+    n_contexts : int
+        n_inputs * N * N.
+    """
+
+    def __init__(self, columns, tuples, state, entry_ctx, entry_tuple, entry_count, n_contexts):
+        self.columns, self.tuples, self.state = columns, tuples, state
+        self.entry_ctx, self.entry_tuple, self.entry_count = entry_ctx, entry_tuple, entry_count
+        self.n_contexts = n_contexts
+
+    def __add__(self, other: "TupleCounts") -> "TupleCounts":
+        tuples, state, where_a, where_b = merge_keyed(self.tuples, self.state, other.tuples,
+                                                      other.state)
+        n = np.int64(len(tuples))
+        keys_a = self.entry_ctx * n + where_a[self.entry_tuple]
+        keys_b = other.entry_ctx * n + where_b[other.entry_tuple]
+        keys, counts, _, _ = merge_keyed(keys_a, self.entry_count, keys_b, other.entry_count)
+        return TupleCounts(self.columns + other.columns, tuples, state, keys // n, keys % n,
+                           counts, self.n_contexts)
+
+    def __neg__(self) -> "TupleCounts":
+        return TupleCounts(-self.columns, self.tuples, -self.state, self.entry_ctx,
+                           self.entry_tuple, -self.entry_count, self.n_contexts)
+
+
 class JointOutputModel(OutputModel):
     """The joint symbol w (the tuple of all output columns) with a Witten-Bell back-off.
 
@@ -126,36 +165,61 @@ class JointOutputModel(OutputModel):
 
     # ---------------------------------------------------------- identification
     def fit(self, outputs, steps):
+        return self.fit_counts(self.count(outputs, steps), steps.weight)
+
+    def count(self, outputs, steps):
         N = steps.n_states
-        factorised = IndependentOutputModel(self.output_pseudocount).fit(outputs, steps)
-        codes = factorised.codes.encode(outputs)
-        symbols = SymbolTable(codes, factorised.codes.sizes + 1)
-        sym = symbols.encode(codes)
+        columns = ColumnCounts.of(outputs, steps.Z, N)
+        codes = ColumnCodes.from_values(columns.values)
+        symbols = SymbolTable(codes.encode(outputs), codes.sizes + 1)
+        sym = symbols.encode(codes.encode(outputs))
         R = symbols.n_symbols
         _, first = np.unique(sym, return_index=True)
-
         # state level counts C(z, w)
-        Z, wt = steps.Z, steps.weight[steps.Z]
-        C = np.zeros((R, N))
-        np.add.at(C, (sym, Z), wt)
-        n_state = C.sum(axis=0)
-        state_freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
-
-        # transition level: counts C(v, z, z', w) inside sequences, masked
+        Z = steps.Z
+        C = np.bincount(sym * N + Z, minlength=R * N).reshape(R, N).astype(float)
+        # transition level: counts C(v, z, z', w) inside sequences, feasible ones only
         k = steps.inside()
         v, z, zn, s = steps.V[k], Z[k], Z[k + 1], sym[k]
         keep = steps.mask[v, z, zn]
-        v, z, zn, s, w = v[keep], z[keep], zn[keep], s[keep], wt[k][keep]
-        n_contexts = steps.n_inputs * N * N
-        ctx = (v * N + z) * N + zn
-        key, inverse = np.unique(ctx * np.int64(R) + s, return_inverse=True)
-        counts = np.bincount(inverse.ravel(), weights=w, minlength=len(key))
+        ctx = (v[keep] * N + z[keep]) * N + zn[keep]
+        key, inverse = np.unique(ctx * np.int64(R) + s[keep], return_inverse=True)
+        entries = np.bincount(inverse.ravel(), minlength=len(key)).astype(float)
+        return TupleCounts(columns, outputs[first], C, key // R, key % R, entries,
+                           steps.n_inputs * N * N)
+
+    def fit_counts(self, counts, weight):
+        N = len(counts.columns.state)
+        factorised = IndependentOutputModel(self.output_pseudocount).fit_counts(
+            counts.columns, weight)
+        seen = counts.state.sum(axis=1) > 0
+        rows = counts.tuples[seen]
+        codes = factorised.codes.encode(rows)
+        symbols = SymbolTable(codes, factorised.codes.sizes + 1)
+        R = symbols.n_symbols
+        symbol_of = np.full(len(seen), -1, dtype=np.int64)
+        symbol_of[seen] = symbols.encode(codes)
+        symbol_rows = np.empty_like(rows)
+        symbol_rows[symbol_of[seen]] = rows
+        C = np.zeros((R, N))
+        C[symbol_of[seen]] = counts.state[seen] * weight
+        n_state = C.sum(axis=0)
+        state_freq = np.divide(C, n_state, out=np.zeros_like(C), where=n_state > 0)
+
+        present = counts.entry_count > 0
+        ctx = counts.entry_ctx[present]
+        key = ctx * np.int64(R) + symbol_of[counts.entry_tuple[present]]
+        order = np.argsort(key, kind="stable")
+        key, entries = key[order], counts.entry_count[present][order]
+        ctx = key // R
+        n_contexts = int(counts.n_contexts)
+        w = entries * weight[(ctx // N) % N]
         n_ctx_w = np.bincount(ctx, weights=w, minlength=n_contexts)
-        entry_ctx = key // R
-        self._set_counts(factorised, symbols, outputs[first], state_freq,
-                         np.bincount(Z, minlength=N), entry_ctx, key % R,
-                         counts / n_ctx_w[entry_ctx], np.bincount(ctx, minlength=n_contexts),
-                         (steps.n_inputs, N, N))
+        ctx_steps = np.bincount(ctx, weights=entries, minlength=n_contexts)
+        self._set_counts(factorised, symbols, symbol_rows, state_freq,
+                         counts.columns.state.astype(np.int64), ctx, key % R,
+                         w / n_ctx_w[ctx], np.rint(ctx_steps).astype(np.int64),
+                         (n_contexts // (N * N), N, N))
         return self
 
     def _set_counts(self, factorised, symbols, symbol_rows, state_freq, state_steps, ctx, sym,

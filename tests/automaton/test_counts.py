@@ -1,0 +1,193 @@
+"""Counts are sufficient statistics: folds by summing, learning in pieces by adding."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.base import clone
+from sklearn.linear_model import LogisticRegression
+
+from skautomata import StochasticAutomatonClassifier
+from skautomata._core import truth_log_loss
+from skautomata.automaton import IndependentOutputModel, JointOutputModel, LabelledSteps
+from skautomata.automaton._identification import count_steps, identify, identify_counts
+from skautomata.automaton._output_weight import FoldModels, _starts_of
+
+
+def _table(rng, n=900, n_states=3):
+    X = rng.integers(0, 4, (n, 4))
+    X[:, 3] = rng.integers(0, 2, n)  # the input column
+    y = np.repeat(rng.integers(0, n_states, n // 10 + 1), 10)[:n]
+    X[:, 0] = np.where(rng.random(n) < 0.6, y, X[:, 0])
+    return X, y
+
+
+def _same_model(a, b, Xt):
+    np.testing.assert_allclose(a.transition_matrix_, b.transition_matrix_, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.initial_distribution_, b.initial_distribution_, rtol=0,
+                               atol=1e-12)
+    np.testing.assert_allclose(a.predict_proba(Xt), b.predict_proba(Xt), rtol=0, atol=1e-12)
+
+
+def _steps(Z, V, starts, n_states=3, n_inputs=2):
+    return LabelledSteps(Z=Z, V=V, starts=starts, weight=np.array([1.0, 2.0, 0.5])[:n_states],
+                         mask=np.ones((n_inputs, n_states, n_states), dtype=bool))
+
+
+@pytest.mark.parametrize("spec", [JointOutputModel(), IndependentOutputModel(0.5)])
+@pytest.mark.parametrize("n_sequences", [1, 7])
+def test_fold_models_from_summed_counts_equal_refits(rng, spec, n_sequences):
+    """Each fold's model from the other folds' counts = the model refitted on those rows."""
+    X, y = _table(rng)
+    starts = np.linspace(0, len(y), n_sequences + 1).astype(np.int64)
+    steps = _steps(y, X[:, 3].astype(np.int64), starts)
+    outputs = X[:, :3]
+    folds = FoldModels(spec, outputs, steps, 3, transition_bias=1.0, initial_state="frequency")
+    assert folds._counts is not None  # a counting model: no refit
+    for f in range(3):
+        train = np.flatnonzero(folds.fold != f)
+        part = LabelledSteps(Z=y[train], V=steps.V[train],
+                             starts=_starts_of(folds.piece[train]), weight=steps.weight,
+                             mask=steps.mask)
+        refit = identify(clone(spec), outputs[train], part, transition_bias=1.0,
+                         initial_state="frequency")
+        summed = folds.train_model(f)
+        np.testing.assert_allclose(summed.transition, refit.transition, atol=1e-12)
+        np.testing.assert_allclose(summed.initial, refit.initial, atol=1e-12)
+        test = np.flatnonzero(folds.fold == f)
+        a = summed.output_model.frame(outputs[test], steps.V[test])
+        b = refit.output_model.frame(outputs[test], steps.V[test])
+        np.testing.assert_array_equal(a.W, b.W)
+        np.testing.assert_allclose(a.O, b.O, atol=1e-12)
+    whole = identify(clone(spec), outputs, steps, transition_bias=1.0,
+                     initial_state="frequency")
+    total = folds.full_counts()
+    from_total = identify_counts(clone(spec), total, steps.weight, steps.mask,
+                                 transition_bias=1.0, initial_state="frequency")
+    np.testing.assert_allclose(from_total.transition, whole.transition, atol=1e-12)
+
+
+def test_estimator_output_models_are_refitted_per_fold(rng):
+    X, y = _table(rng, n=300)
+    steps = _steps(y, np.zeros(len(y), dtype=np.int64), np.array([0, 300]), n_inputs=1)
+    from skautomata.automaton import EstimatorOutputModel
+
+    folds = FoldModels(EstimatorOutputModel(LogisticRegression()), X[:, :3].astype(float),
+                       steps, 3, transition_bias=1.0, initial_state="frequency")
+    assert folds._counts is None and folds.full_counts() is None
+    assert folds.train_model(0).output_model.weight == 1.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.data())
+def test_counts_of_two_parts_add_up_to_the_counts_of_both(data):
+    """count(a) + count(b) identifies the same model as count(a and b), tuples and values
+    met in one part only included."""
+    n_a = data.draw(st.integers(1, 40))
+    n_b = data.draw(st.integers(1, 40))
+    levels = st.integers(-3, 5)
+    rows = data.draw(st.lists(st.tuples(levels, levels), min_size=n_a + n_b,
+                              max_size=n_a + n_b))
+    Z = np.array(data.draw(st.lists(st.integers(0, 2), min_size=n_a + n_b,
+                                    max_size=n_a + n_b)))
+    outputs = np.array(rows, dtype=np.int64)
+    V = np.array(data.draw(st.lists(st.integers(0, 1), min_size=n_a + n_b,
+                                    max_size=n_a + n_b)))
+    weight = np.array([1.0, 2.0, 0.5])
+    for spec in (JointOutputModel(), IndependentOutputModel()):
+        a = count_steps(spec, outputs[:n_a], _steps(Z[:n_a], V[:n_a], np.array([0, n_a])))
+        b = count_steps(spec, outputs[n_a:], _steps(Z[n_a:], V[n_a:], np.array([0, n_b])))
+        both = _steps(Z, V, np.array([0, n_a, n_a + n_b]))
+        whole = clone(spec).fit(outputs, both)
+        summed = clone(spec).fit_counts((a + b).output, weight)
+        ref = clone(spec).fit(outputs, LabelledSteps(Z, V, both.starts, weight, both.mask))
+        for model in (whole, summed, ref):
+            model.set_weight(0.7)
+        f_sum, f_ref = summed.frame(outputs, V), ref.frame(outputs, V)
+        np.testing.assert_array_equal(f_sum.W, f_ref.W)
+        np.testing.assert_allclose(f_sum.O, f_ref.O, atol=1e-12)
+        # taking a part away again leaves the other part's model
+        only_b = clone(spec).fit_counts((a + b + -a).output, weight)
+        ref_b = clone(spec).fit(outputs[n_a:], LabelledSteps(Z[n_a:], V[n_a:],
+                                                              np.array([0, n_b]), weight,
+                                                              both.mask))
+        np.testing.assert_allclose(only_b.frame(outputs, V).O, ref_b.frame(outputs, V).O,
+                                   atol=1e-12)
+
+
+@pytest.mark.parametrize("output_model", ["joint", "independent"])
+@pytest.mark.parametrize("class_weight", [None, "balanced"])
+def test_partial_fit_in_pieces_equals_one_fit(rng, output_model, class_weight):
+    """Batches that cut sequences (ids met again continue them) give the fit of all rows."""
+    X, y = _table(rng)
+    ids = np.repeat([5, 9, 2], 300)
+    kw = dict(output_model=output_model, output_weight=0.4, input_features=[3],
+              class_weight=class_weight, temporal_strength=0.5)
+    whole = StochasticAutomatonClassifier(**kw).fit(X, y, sequence_ids=ids)
+    pieces = StochasticAutomatonClassifier(**kw)
+    for a, b in [(0, 150), (150, 420), (420, 700), (700, 900)]:
+        pieces.partial_fit(X[a:b], y[a:b], sequence_ids=ids[a:b], classes=[0, 1, 2])
+    Xt, _ = _table(rng, n=300)
+    _same_model(pieces, whole, Xt)
+
+
+def test_partial_fit_without_ids_continues_one_sequence(rng):
+    X, y = _table(rng)
+    whole = StochasticAutomatonClassifier(output_weight=1.0).fit(X, y)
+    pieces = StochasticAutomatonClassifier(output_weight=1.0)
+    pieces.partial_fit(X[:333], y[:333], classes=np.unique(y)).partial_fit(X[333:], y[333:])
+    _same_model(pieces, whole, X[:200])
+
+
+def test_partial_fit_after_fit_adds_a_tour_and_keeps_the_auto_choices(rng):
+    X, y = _table(rng)
+    ids = np.repeat(np.arange(6), 150)
+    first = StochasticAutomatonClassifier().fit(X[:600], y[:600], sequence_ids=ids[:600])
+    chosen = (first.output_weight_, first.temporal_strength_,
+              first.behaviour_.output_model.smoothing)
+    first.partial_fit(X[600:], y[600:], sequence_ids=ids[600:])
+    assert (first.output_weight_, first.temporal_strength_,
+            first.behaviour_.output_model.smoothing) == chosen
+    fixed = StochasticAutomatonClassifier(output_weight=chosen[0], temporal_strength=chosen[1],
+                                          joint_smoothing=chosen[2]).fit(X, y, sequence_ids=ids)
+    _same_model(first, fixed, X[:200])
+
+
+def test_partial_fit_refuses_what_it_cannot_learn(rng):
+    X, y = _table(rng, n=200)
+    model = StochasticAutomatonClassifier(output_weight=1.0, input_features=[3])
+    with pytest.raises(ValueError, match="classes must be given"):
+        model.partial_fit(X, y)
+    with pytest.raises(ValueError, match="label 7, which is not among the classes"):
+        model.partial_fit(X, np.where(y == 0, 7, y), classes=[0, 1, 2])
+    model.partial_fit(X, y, classes=[0, 1, 2])
+    with pytest.raises(ValueError, match="differ from those of the first call"):
+        model.partial_fit(X, y, classes=[0, 1])
+    bad = X.copy()
+    bad[0, 3] = 5
+    with pytest.raises(ValueError, match="outside the input range"):
+        model.partial_fit(bad, y)
+    over_lr = StochasticAutomatonClassifier(output_model=LogisticRegression(), output_weight=1.0)
+    with pytest.raises(ValueError, match="identified from counts"):
+        over_lr.partial_fit(X.astype(float), y, classes=[0, 1, 2])
+
+
+def test_partial_fit_with_a_class_not_yet_seen(rng):
+    X, y = _table(rng, n=400)
+    model = StochasticAutomatonClassifier(output_weight=1.0, class_weight="balanced")
+    model.partial_fit(X[y != 2], y[y != 2], classes=[0, 1, 2])
+    proba = model.predict_proba(X)
+    assert proba.shape == (400, 3) and np.all(np.isfinite(proba))
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    model.partial_fit(X[y == 2], y[y == 2], sequence_ids=np.full((y == 2).sum(), 1))
+    assert model.predict(X[y == 2]).tolist().count(2) > 0
+
+
+def test_truth_log_loss_equals_numpy(rng):
+    p = rng.dirichlet(np.ones(4), size=1000)
+    p[::7, 0] = 0.0  # floored
+    z = rng.integers(0, 4, 1000)
+    expected = -np.log(np.maximum(p[np.arange(1000), z], 1e-15)).sum()
+    assert truth_log_loss(p, z) == pytest.approx(expected, rel=1e-13)
+    with pytest.raises(ValueError, match="floor"):
+        truth_log_loss(p, z, floor=0.0)
