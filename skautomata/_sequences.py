@@ -120,6 +120,13 @@ def sequence_layout(sequence_ids, n_samples: int) -> SequenceLayout:
         return SequenceLayout(order=np.arange(0, dtype=np.int64),
                               starts=np.array([0], dtype=np.int64),
                               labels=ids[:0], is_identity=True)
+    change = np.flatnonzero(ids[1:] != ids[:-1]) + 1
+    run_labels = ids[np.concatenate([[0], change])]
+    if len(np.unique(run_labels)) == len(run_labels):
+        # each sequence one contiguous run (the usual case): no sort of the rows
+        return SequenceLayout(order=_identity_order(n_samples),
+                              starts=np.concatenate([[0], change, [n_samples]]).astype(np.int64),
+                              labels=run_labels, is_identity=True)
     uniques, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
     # number sequences by first appearance so results read in the caller's order
     rank = np.empty(len(uniques), dtype=np.int64)

@@ -8,8 +8,10 @@ its fitted tables into a :class:`KernelModel`; the kernels do the rest.
 from .frame import Frame
 from .kernels import (KernelModel, forward_backward, forward_filter, state_values, step_matrix,
                       truth_log_loss, viterbi)
+from .parallel import over_sequences
 from .recovery import RecoveryMode
 from .step import OneStepFilter
 
 __all__ = ["Frame", "KernelModel", "OneStepFilter", "RecoveryMode", "forward_backward",
-           "forward_filter", "state_values", "step_matrix", "truth_log_loss", "viterbi"]
+           "forward_filter", "over_sequences", "state_values", "step_matrix", "truth_log_loss",
+           "viterbi"]

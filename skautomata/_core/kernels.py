@@ -173,12 +173,14 @@ def _sizes(model, W, O):
 # can then no longer keep the belief in registers.
 # numba's disk cache keys closures by their cell contents, so every variant
 # compiles once per machine, on first use.
+# The batch kernels release the GIL, so that threads can run them on separate
+# sequences at once (:mod:`.parallel`).
 # The forward pass is written inside its factory, not inlined from a helper:
 # numba's inliner deep-copies a callee's IR, and for this body that copy was
 # half of the compile time of a first fit.
 @functools.lru_cache(maxsize=None)
 def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
-    @njit(cache=True, fastmath=_FAST)
+    @njit(cache=True, fastmath=_FAST, nogil=True)
     def kernel(W, V, starts, O, T, Td, P0, init, blocks, block_lik, filtered,
                predicted, step_loglik, mode, final):
         pred, base = state_vector(n_states), state_vector(n_states)
@@ -333,7 +335,7 @@ def step_matrix(k, W, V, O, model, md=0):
 
 @functools.lru_cache(maxsize=None)
 def _make_backward(has_sparse, n_states, n_tables):
-    @njit(cache=True, fastmath=_FAST)
+    @njit(cache=True, fastmath=_FAST, nogil=True)
     def kernel(W, V, starts, O, T, Td, blocks, block_lik, filtered, predicted, mode,
                smoothed):
         _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik, filtered,
@@ -541,7 +543,7 @@ def _max_plus_scalar(score, trans, nxt, back, k, n_states, arg):
 
 @functools.lru_cache(maxsize=None)
 def _make_viterbi_fast(has_sparse, n_states, n_tables):
-    @njit(cache=True, fastmath=_FAST)
+    @njit(cache=True, fastmath=_FAST, nogil=True)
     def kernel(W, V, starts, LO, LTd, LP0, Lblocks, Lblock_lik, path, back, log_prob, failed):
         n_failed = 0
         delta, score, arg = state_vector(n_states), state_vector(n_states), state_vector(n_states)
@@ -591,7 +593,7 @@ def _make_viterbi_fast(has_sparse, n_states, n_tables):
 # is compiled once for every model: sizes and flags are runtime values and the
 # vectors live on the heap. Specialised like the others, it took 8 s to
 # compile at 4 states and over 5 minutes at 32, where LLVM unrolled every loop.
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, nogil=True)
 def _viterbi_exact(W, V, starts, O, T, Td, P0, has_sparse, blocks, block_lik, n_states,
                    n_tables, path, back, mode, log_prob):
     # The modes are found on the path scores: a step is impossible on every

@@ -13,7 +13,8 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
-from .._core import forward_backward, forward_filter, state_values, step_matrix, viterbi
+from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
+                     viterbi)
 from .._sequences import sequence_layout
 from ._identification import (BehaviouralModel, count_steps, identify,
                               identify_counts)
@@ -228,6 +229,14 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     initial_state : {"frequency", "uniform", "start"} or array-like, default="frequency"
         P(z_0): weighted state frequencies, uniform, the (Laplace-smoothed)
         first states of the training sequences, or given probabilities.
+    n_jobs : int, default=None
+        Threads over the sequences of one batch call (:meth:`predict_proba`,
+        :meth:`filter`, :meth:`predict_proba_smoothed`,
+        :meth:`predict_viterbi` and what calls them): each thread runs the
+        compiled kernel on its own run of whole sequences, so the results
+        are those of one thread. ``None``: 1, ``-1``: all cores. One
+        sequence, or a batch of fewer than about 40,000 steps, runs in one
+        thread whatever ``n_jobs`` says.
 
     Attributes
     ----------
@@ -350,12 +359,13 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
+        "n_jobs": [Integral, None],
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
                  output_weight="auto", temporal_strength="auto", emission_floor="auto", cv=3,
-                 class_weight=None, initial_state="frequency"):
+                 class_weight=None, initial_state="frequency", n_jobs=None):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -368,6 +378,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
+        self.n_jobs = n_jobs
 
     # ------------------------------------------------------------ validation
     def _output_spec(self) -> OutputModel:
@@ -888,8 +899,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     def _run_filter(self, X, sequence_ids, want_loglik):
         frame, V, layout = self._prepare(X, sequence_ids)
-        filtered, _, step_loglik, mode, _ = forward_filter(
-            frame.W, V, layout.starts, frame.O, self.behaviour_.kernel, None, want_loglik)
+        filtered, _, step_loglik, mode, _ = over_sequences(
+            forward_filter, frame.W, V, layout.starts, frame.O, self.behaviour_.kernel,
+            self.n_jobs, want_loglik=want_loglik)
         if want_loglik and frame.log_scale is not None:
             step_loglik = step_loglik + frame.log_scale
         filtered, mode = layout.scatter(filtered), layout.scatter(mode)
@@ -960,8 +972,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         proba : ndarray of shape (n_samples, n_states)
         """
         frame, V, layout = self._prepare(X, sequence_ids)
-        smoothed, mode = forward_backward(frame.W, V, layout.starts, frame.O,
-                                          self.behaviour_.kernel)
+        smoothed, mode = over_sequences(forward_backward, frame.W, V, layout.starts, frame.O,
+                                        self.behaviour_.kernel, self.n_jobs)
         _warn_if_recovered(layout.scatter(mode))
         return layout.scatter(np.minimum(smoothed, 1.0, out=smoothed))
 
@@ -973,7 +985,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         states : ndarray of shape (n_samples,)
         """
         frame, V, layout = self._prepare(X, sequence_ids)
-        path, _, mode = viterbi(frame.W, V, layout.starts, frame.O, self.behaviour_.kernel)
+        path, _, mode = over_sequences(viterbi, frame.W, V, layout.starts, frame.O,
+                                       self.behaviour_.kernel, self.n_jobs)
         _warn_if_recovered(layout.scatter(mode))
         return state_values(self.classes_, layout.scatter(path))
 

@@ -3,6 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from skautomata import StochasticAutomatonClassifier
 from skautomata._sequences import sequence_layout
@@ -40,3 +42,18 @@ def test_valid_object_ids_still_work():
     assert lay.order.tolist() == [0, 3, 1, 2]
     lay = sequence_layout(np.array(["b", "a", "b"], dtype=object), 3)
     assert lay.labels.tolist() == ["b", "a"]
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(0, 4), min_size=1, max_size=40))
+def test_layout_of_any_ids_is_first_appearance_order_in_row_order(ids):
+    """Contiguous runs (no sort) and interleaved ids (sorted) give the same kind of layout:
+    sequences numbered by first appearance, each sequence's rows in row order."""
+    ids = np.array(ids)
+    layout = sequence_layout(ids, len(ids))
+    labels = list(dict.fromkeys(ids.tolist()))  # first appearance
+    assert layout.labels.tolist() == labels
+    for s, label in enumerate(labels):
+        rows = layout.order[layout.starts[s]:layout.starts[s + 1]]
+        np.testing.assert_array_equal(rows, np.flatnonzero(ids == label))
+    assert layout.is_identity == bool(np.all(np.diff(layout.order) > 0))

@@ -1,0 +1,62 @@
+"""Threads over sequences give exactly the results of one thread."""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skautomata import StochasticAutomatonClassifier
+from skautomata._core.parallel import sequence_chunks
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 50), min_size=1, max_size=30), st.integers(1, 8))
+def test_chunks_are_runs_of_whole_sequences_covering_all(lengths, n_chunks):
+    starts = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    chunks = sequence_chunks(starts, n_chunks)
+    assert chunks[0][0] == 0 and chunks[-1][1] == len(lengths)
+    assert all(a < b for a, b in chunks) and len(chunks) <= n_chunks
+    assert all(b == c for (_, b), (c, _) in zip(chunks[:-1], chunks[1:]))
+
+
+@pytest.fixture(scope="module")
+def many_sequences():
+    rng = np.random.default_rng(3)
+    lengths = rng.integers(1, 4000, 60)
+    n = int(lengths.sum())
+    y = np.repeat(rng.integers(0, 4, n // 40 + 1), 40)[:n]
+    X = np.where(rng.random((n, 3)) < 0.7, y[:, None], rng.integers(0, 4, (n, 3)))
+    X[20000::997, 0] = 9  # values never seen in training (the first 20,000 rows)
+    ids = np.repeat(rng.permutation(60), lengths)
+    return X, y, ids
+
+
+@pytest.mark.parametrize("output_model", ["joint", "independent"])
+def test_n_jobs_gives_the_results_of_one_thread(many_sequences, output_model):
+    X, y, ids = many_sequences
+    mask = np.ones((4, 4), dtype=bool)
+    mask[0, 3] = mask[3, 0] = False  # impossible observations: restarts in some sequences
+    model = StochasticAutomatonClassifier(output_model=output_model, output_weight=0.5,
+                                          transition_mask=mask, transition_bias=0.0,
+                                          output_pseudocount=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the mask forbids transitions of the labels
+        model.fit(X[:20000], y[:20000])
+    results = {}
+    for n_jobs in (1, 2, 3, -1):
+        model.set_params(n_jobs=n_jobs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # unseen symbols, recoveries: the same in each
+            results[n_jobs] = (model.filter(X, sequence_ids=ids),
+                               model.predict_proba_smoothed(X, sequence_ids=ids),
+                               model.predict_viterbi(X, sequence_ids=ids))
+    assert results[1][0].recovered.any()
+    for n_jobs in (2, 3, -1):
+        (f1, s1, v1), (f, s, v) = results[1], results[n_jobs]
+        np.testing.assert_array_equal(f.proba, f1.proba)
+        np.testing.assert_array_equal(f.log_likelihood, f1.log_likelihood)
+        np.testing.assert_array_equal(f.mode, f1.mode)
+        np.testing.assert_array_equal(s, s1)
+        np.testing.assert_array_equal(v, v1)
