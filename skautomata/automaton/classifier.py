@@ -698,20 +698,26 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         n_states = len(self.classes_)
         y_code = self._label_codes(y)
         mask = self._mask(self.n_inputs_, n_states)
-        counts = self._continued_counts(spec, X, y_code, layout, mask)
+        counts = self._continued_counts(spec, X, y_code, layout, mask,
+                                        self.__dict__.get("_tail"))
         if counts is None:
             raise ValueError(f"partial_fit needs an output model identified from counts "
                              f"('joint', 'independent'); {type(spec).__name__} is refitted "
                              "on all rows: use fit")
-        total = counts if first else self._counts + counts
-        self._counts = total
         self._tail = self._last_rows(X, y_code, layout)
+        return self._use_counts(spec, counts if first else self._counts + counts, mask)
+
+    def _use_counts(self, spec, total, mask):
+        """Identify the automaton of these total counts, at the output weight, temporal
+        strength and back-off of the last fit (the paper's where none chose them)."""
+        self._counts = total
         weight = (self.output_weight_ if "output_weight_" in self.__dict__ else 1.0) \
             if self.output_weight == "auto" else float(self.output_weight)
         strength = self.temporal_strength
         if strength == "auto":
             strength = self.__dict__.get("temporal_strength_", 1.0)
-        steps = LabelledSteps(Z=y_code[:0], V=y_code[:0], starts=np.zeros(1, np.int64),
+        no_rows = np.zeros(0, dtype=np.int64)
+        steps = LabelledSteps(Z=no_rows, V=no_rows, starts=np.zeros(1, np.int64),
                               weight=self._sample_weights(total.state), mask=mask)
         self._identify(spec, total, None, steps, weight, float(strength))
         return self
@@ -752,14 +758,21 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         labels = layout.labels[layout.starts[1:] > layout.starts[:-1]]
         return labels, X[ends], y_code[ends]
 
-    def _continued_counts(self, spec, X, y_code, layout, mask):
-        """Counts of a batch whose sequences may continue those of the previous call.
+    @staticmethod
+    def _first_rows(X, y_code, layout):
+        """The first row of each sequence: what a batch before it may continue."""
+        firsts = layout.starts[:-1][layout.starts[1:] > layout.starts[:-1]]
+        labels = layout.labels[layout.starts[1:] > layout.starts[:-1]]
+        return labels, X[firsts], y_code[firsts]
+
+    def _continued_counts(self, spec, X, y_code, layout, mask, tail):
+        """Counts of a batch whose sequences may continue those of ``tail`` (the last rows
+        of the batch before, :meth:`_last_rows`; None: none continues).
 
         Each continued sequence gets its carried last row in front, so that the
         transition into the batch is counted; the carried rows' own counts (their
         state, output and start) are then taken away again.
         """
-        tail = self.__dict__.get("_tail")
         where = {} if tail is None else {label: i for i, label in enumerate(tail[0].tolist())}
         carried = [where.get(label) for label in layout.labels.tolist()]
         levels = spec.takes_levels
