@@ -1,0 +1,95 @@
+"""The results page renders a benchmark report's own numbers, and the quick run is made once."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("sphinx")  # the docs extra
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+sys.path.insert(0, str(DOCS / "_ext"))
+
+from benchmark_results import quick_report, report_files, report_lines  # noqa: E402
+from docutils import nodes  # noqa: E402
+from docutils.core import publish_doctree  # noqa: E402
+from docutils.utils import Reporter  # noqa: E402
+
+from skautomata._format import duration, mean_std  # noqa: E402
+from skautomata.benchmark import run_benchmark, write_report  # noqa: E402
+from skautomata.datasets import make_quantisation_demo  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    X, y = make_quantisation_demo(200, random_state=0)
+    res = run_benchmark(X, y, methods=["adaboost", "automaton", "automaton_smoother"],
+                        protocol="paper", n_repeats=1, verbose=False, data_name="demo")
+    out = tmp_path_factory.mktemp("report")
+    write_report(res, out)
+    return res, out / "results.json"
+
+
+def test_the_tables_hold_the_report_numbers(report):
+    res, path = report
+    doc = json.loads(path.read_text())
+    text = "\n".join(report_lines(doc))
+    summ = res.summary()
+    for (protocol, method), r in summ.iterrows():
+        row = (f"   * - ``{method}``\n     - {mean_std(r['accuracy_mean'], r['accuracy_std'])}\n"
+               f"     - {mean_std(r['log_loss_mean'], r['log_loss_std'])}\n")
+        assert row in text
+        assert duration(r["fit_time_mean"]) in text and duration(r["predict_time_mean"]) in text
+    # the offline smoother in a table of its own, after the causal methods
+    causal = text.index("causal methods")
+    offline = text.index("offline methods")
+    assert causal < offline < text.index("``automaton_smoother``")
+    assert text.index("``adaboost``") < offline
+    assert res.meta["date_utc"] in text and res.meta["machine"] in text
+    assert f"{res.meta['cpu_count']} CPUs" in text
+
+
+def test_the_page_is_valid_restructuredtext(report):
+    _, path = report
+    lines = report_lines(json.loads(path.read_text()), figure="accuracy.png")
+    tree = publish_doctree("\n".join(lines), settings_overrides={
+        "report_level": Reporter.INFO_LEVEL + 1, "halt_level": Reporter.WARNING_LEVEL})
+    assert len(list(tree.findall(nodes.table))) == 3  # causal, offline, significance
+    assert [n["uri"] for n in tree.findall(nodes.image)] == ["accuracy.png"]
+
+
+def test_a_report_that_is_not_one_is_refused(tmp_path):
+    from sphinx.errors import ExtensionError
+
+    with pytest.raises(ExtensionError, match="without 'summary'"):
+        report_lines({"meta": {}, "methods": {}})
+    with pytest.raises(ExtensionError, match="no such file or folder"):
+        report_files(tmp_path / "absent")
+
+
+def test_a_report_folder_gives_every_data_set_in_the_run_order(tmp_path):
+    for name in ("zzz_mine", "occupancy", "orchard"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "results.json").write_text("{}")
+    assert [p.parent.name for p in report_files(tmp_path)] == ["orchard", "occupancy", "zzz_mine"]
+    assert report_files(tmp_path / "orchard" / "results.json") == [
+        tmp_path / "orchard" / "results.json"]
+
+
+def test_the_quick_run_is_reused_for_the_same_version(tmp_path, report):
+    _, path = report
+    runs = []
+
+    def run(out):
+        runs.append(out)
+        (out / "orchard").mkdir(exist_ok=True)
+        (out / "orchard" / "results.json").write_text(path.read_text())
+
+    first = quick_report(tmp_path, "1.0", run=run)
+    assert quick_report(tmp_path, "1.0", run=run) == first and len(runs) == 1
+    quick_report(tmp_path, "1.1", run=run)  # another version: run again
+    assert len(runs) == 2
+    (tmp_path / "orchard" / "results.json").unlink()  # a report gone: run again
+    quick_report(tmp_path, "1.1", run=run)
+    assert len(runs) == 3 and first == [tmp_path / "orchard" / "results.json"]
