@@ -123,9 +123,9 @@ fig.colorbar(points, ax=ax, label="confidence (largest zone probability)")
 ax.set_title("confidence of the zone estimate along the tour")
 
 # %%
-# A causal observer follows a change of zone with a delay: it needs a few
-# frames of evidence before the new zone outweighs the old one. The delay
-# from each true change to the first frame where the estimate is right again:
+# A causal observer follows a change of zone with a delay: it needs evidence
+# from the new zone before that zone outweighs the old one. The delay from
+# each true change to the first frame where the estimate is right again:
 for k in changes:
     caught = np.flatnonzero(right[k:])
     delay = "never" if caught.size == 0 else f"{tour.time[k + caught[0]] - tour.time[k]:.1f} s"

@@ -92,9 +92,9 @@ print("merged levels per signal:", quantiser.n_levels_.tolist())
 print(quantiser.binning_table("signal_1").round(3).to_string())
 
 # %%
-# Merging costs nothing to a reader of the dominant class: on held-out data,
-# the level's dominant class is as accurate with the merged levels as with
-# the initial ones, with far fewer symbols for the automaton to count.
+# What merging costs a reader of the dominant class: the held-out accuracy of
+# each level's dominant class, with the initial and with the merged levels
+# (far fewer symbols for the automaton to count).
 unmerged = OptimisedQuantiser(merge=False).fit(X_train, y_train)
 for name, q in [("initial", unmerged), ("merged", quantiser)]:
     levels = q.transform(X_test)

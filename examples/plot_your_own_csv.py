@@ -105,7 +105,10 @@ print(f"{blocks.max() + 1} blocks of {block_size} rows; "
 # the automaton over a gradient-boosting and over a logistic frame classifier.
 # The documentation build leaves out the one over gradient boosting, by far the
 # slowest to fit (its output weight and temporal strength are chosen on inner
-# folds, each fitting the classifier again).
+# folds, each fitting the classifier again). On a machine whose cores are busy
+# with other work, gradient boosting's OpenMP threads wait on each other and
+# can slow it down many times over; ``OMP_NUM_THREADS=1`` in the environment
+# avoids that.
 candidates = default_candidates()
 if QUICK:
     del candidates["over_gradient_boosting"]
