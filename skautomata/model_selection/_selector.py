@@ -7,6 +7,7 @@ import warnings
 from numbers import Integral
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
@@ -36,6 +37,29 @@ def _columns(X, spec):
                              f"DataFrame or an integer index in [0, {n})")
         index.append(int(c))
     return index, [j for j in range(n) if j not in index]
+
+
+def _score_fold(candidate, X, y, pieces, train, test, offline):
+    """(mean log-likelihood, accuracy, error or None, seconds) of a candidate on one fold."""
+    take = (lambda rows: X.iloc[rows]) if hasattr(X, "iloc") else (lambda rows: X[rows])
+    start = time.perf_counter()
+    model = clone(candidate)
+    try:
+        fit_with_sequences(model, take(train), y[train], pieces[train])
+        last = model[-1] if hasattr(model, "steps") else model
+        smoothed = offline and hasattr(last, "predict_proba_smoothed")
+        proba = predict_with_sequences(model, "predict_proba_smoothed" if smoothed
+                                       else "predict_proba", take(test), pieces[test])
+    except ValueError as exc:  # a candidate that cannot fit this fold
+        return np.nan, np.nan, f"{type(exc).__name__}: {exc}", time.perf_counter() - start
+    classes = np.asarray(model.classes_)
+    # a held-out state the fold's model never saw has probability 0
+    column = np.clip(np.searchsorted(classes, y[test]), 0, len(classes) - 1)
+    seen = classes[column] == y[test]
+    p = np.where(seen, proba[np.arange(len(test)), column], 0.0)
+    score = float(np.mean(np.log(np.maximum(p, _EPS))))
+    accuracy = accuracy_score(y[test], classes[np.argmax(proba, axis=1)])
+    return score, accuracy, None, time.perf_counter() - start
 
 
 class SequenceModelSelector(ClassifierMixin, BaseEstimator):
@@ -71,6 +95,9 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         sequence seen, ``predict_proba_smoothed``) where a candidate has
         them, for labelling recordings after the fact; frame classifiers are
         scored by ``predict_proba`` either way.
+    n_jobs : int, default=None
+        joblib workers over the (candidate, fold) fits, as in scikit-learn
+        (``None``: 1, ``-1``: all cores); the choice does not depend on it.
 
     Attributes
     ----------
@@ -115,15 +142,17 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         "transition_mask": ["array-like", None],
         "cv": [Interval(Integral, 2, None, closed="left")],
         "offline": ["boolean"],
+        "n_jobs": [Integral, None],
     }
 
     def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
-                 offline=False):
+                 offline=False, n_jobs=None):
         self.candidates = candidates
         self.input_features = input_features
         self.transition_mask = transition_mask
         self.cv = cv
         self.offline = offline
+        self.n_jobs = n_jobs
 
     def _candidates(self, X):
         if self.candidates is not None:
@@ -134,12 +163,6 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         params = {} if self.transition_mask is None else \
             {"transition_mask": self.transition_mask}
         return default_candidates(inputs, outputs, **params)
-
-    def _held_out_proba(self, model, X, ids):
-        last = model[-1] if hasattr(model, "steps") else model
-        smoothed = self.offline and hasattr(last, "predict_proba_smoothed")
-        method = "predict_proba_smoothed" if smoothed else "predict_proba"
-        return predict_with_sequences(model, method, X, ids)
 
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.
@@ -166,31 +189,24 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         if not folds:
             raise ValueError("no fold with both training and held-out rows: give more "
                              "sequences or rows")
-        take = (lambda rows: X.iloc[rows]) if hasattr(X, "iloc") else (lambda rows: X[rows])
         names = list(self.candidates_)
+        tasks = [(c, f) for c in range(len(names)) for f in range(len(folds))]
+        outcomes = Parallel(n_jobs=self.n_jobs)(
+            delayed(_score_fold)(self.candidates_[names[c]], X, y, pieces, *folds[f],
+                                 self.offline)
+            for c, f in tasks)
         scores = np.full((len(names), len(folds)), np.nan)
         accuracy = np.full((len(names), len(folds)), np.nan)
         fit_time = np.zeros(len(names))
         errors = {}
-        for c, name in enumerate(names):
-            start = time.perf_counter()
-            for f, (train, test) in enumerate(folds):
-                model = clone(self.candidates_[name])
-                try:
-                    fit_with_sequences(model, take(train), y[train], pieces[train])
-                    proba = self._held_out_proba(model, take(test), pieces[test])
-                except ValueError as exc:  # a candidate that cannot fit this fold
-                    errors.setdefault(name, f"{type(exc).__name__}: {exc}")
-                    break
-                classes = np.asarray(model.classes_)
-                # a held-out state the fold's model never saw has probability 0
-                column = np.clip(np.searchsorted(classes, y[test]), 0, len(classes) - 1)
-                seen = classes[column] == y[test]
-                p = np.where(seen, proba[np.arange(len(test)), column], 0.0)
-                scores[c, f] = np.mean(np.log(np.maximum(p, _EPS)))
-                predicted = classes[np.argmax(proba, axis=1)]
-                accuracy[c, f] = accuracy_score(y[test], predicted)
-            fit_time[c] = (time.perf_counter() - start) / len(folds)
+        for (c, f), (score, acc, error, elapsed) in zip(tasks, outcomes):
+            fit_time[c] += elapsed / len(folds)
+            if error is not None:
+                errors.setdefault(names[c], error)
+            elif names[c] not in errors:
+                scores[c, f], accuracy[c, f] = score, acc
+        for name in errors:  # a candidate that failed on a fold is left out whole
+            scores[names.index(name)] = np.nan
         if np.isnan(scores).all(axis=1).all():
             raise ValueError(f"no candidate could be fitted: {errors}")
         for name, error in errors.items():

@@ -126,3 +126,15 @@ def test_a_candidate_that_fails_is_left_out_with_a_warning(noisy):
         selector.fit(X, y, sequence_ids=ids)
     assert selector.best_name_ == "logistic" and "broken" in selector.errors_
     assert np.isnan(selector.cv_results_["mean_test_score"][0])
+
+
+def test_n_jobs_changes_nothing_but_the_time(noisy):
+    X, y, ids = noisy
+    one = SequenceModelSelector(_quick(), cv=3).fit(X, y, sequence_ids=ids)
+    two = SequenceModelSelector(_quick(), cv=3, n_jobs=2).fit(X, y, sequence_ids=ids)
+    assert one.best_name_ == two.best_name_
+    for key in ("mean_test_score", "std_test_score", "mean_test_accuracy", "rank_test_score",
+                "split0_test_score", "split2_test_score"):
+        np.testing.assert_array_equal(one.cv_results_[key], two.cv_results_[key])
+    np.testing.assert_array_equal(one.predict_proba(X, sequence_ids=ids),
+                                  two.predict_proba(X, sequence_ids=ids))
