@@ -12,8 +12,8 @@ link formulas. No ``fastmath``: reassociation would change the sums.
 Tree arrays (all trees concatenated; tree ``t`` holds the nodes
 ``starts[t]:starts[t + 1]``, children are indices within their tree):
 ``feature``, ``threshold``, ``left``, ``right``, ``is_leaf``, ``value``,
-``nan_left`` (NaN goes to the left child). Tree ``t`` adds to raw score
-``t % n_per_iteration``.
+``nan_left`` (NaN goes to the left child), packed for the walk by
+:func:`pack_trees`. Tree ``t`` adds to raw score ``t % n_per_iteration``.
 """
 
 from __future__ import annotations
@@ -28,41 +28,76 @@ SIGMOID, SOFTMAX, OVR = 0, 1, 2
 LINKS = {"sigmoid": SIGMOID, "softmax": SOFTMAX, "ovr": OVR}
 
 
+def pack_trees(starts, feature, threshold, left, right, is_leaf, value, nan_left):
+    """The node arrays packed for the walk: (roots, ints, floats).
+
+    ``ints[i] = (feature or -1 on a leaf, left, right, the child NaN goes to)``
+    with children as absolute node indices, ``floats[i] = (threshold, value)``:
+    one node's fields side by side in memory.
+    """
+    n = feature.shape[0]
+    offset = np.repeat(starts[:-1], np.diff(starts))
+    ints = np.empty((n, 4), dtype=np.int64)
+    leaf = is_leaf.astype(bool)
+    ints[:, 0] = np.where(leaf, -1, feature)
+    ints[:, 1] = np.where(leaf, -1, offset + left)
+    ints[:, 2] = np.where(leaf, -1, offset + right)
+    ints[:, 3] = np.where(nan_left.astype(bool), ints[:, 1], ints[:, 2])
+    floats = np.ascontiguousarray(np.column_stack([threshold, value]), dtype=np.float64)
+    return np.ascontiguousarray(starts[:-1], dtype=np.int64), ints, floats
+
+
 @njit(cache=True)
-def _leaf(x, start, feature, threshold, left, right, is_leaf, value, nan_left):
-    node = start
-    while not is_leaf[node]:
-        v = x[feature[node]]
-        if v != v:
-            child = left[node] if nan_left[node] else right[node]
-        elif v <= threshold[node]:
-            child = left[node]
+def _leaf(x, node, ints, floats):
+    while True:
+        f = ints[node, 0]
+        if f < 0:
+            return floats[node, 1]
+        v = x[f]
+        if v <= floats[node, 0]:
+            node = ints[node, 1]
+        elif v != v:
+            node = ints[node, 3]
         else:
-            child = right[node]
-        node = start + child
-    return value[node]
+            node = ints[node, 2]
 
 
 @njit(cache=True)
-def tree_raw_row(x, starts, feature, threshold, left, right, is_leaf, value, nan_left,
-                 baseline, raw):
-    """raw[k] = baseline[k] + the leaves of the trees of score k, in boosting order."""
+def tree_raw_row(x, roots, ints, floats, baseline, raw):
+    """raw[k] = baseline[k] + the leaves of the trees of score k, in boosting order
+    (tree ``t`` adds to score ``t % K``)."""
     K = baseline.shape[0]
     for k in range(K):
         raw[k] = baseline[k]
-    for t in range(starts.shape[0] - 1):
-        raw[t % K] += _leaf(x, starts[t], feature, threshold, left, right, is_leaf, value,
-                            nan_left)
+    for t in range(roots.shape[0]):
+        raw[t % K] += _leaf(x, roots[t], ints, floats)
 
 
 @njit(cache=True)
-def tree_raw(X, starts, feature, threshold, left, right, is_leaf, value, nan_left, baseline):
+def tree_raw(X, roots, ints, floats, baseline):
     """:func:`tree_raw_row` for every row of X: shape (n, n_per_iteration)."""
     out = np.empty((X.shape[0], baseline.shape[0]))
     for i in range(X.shape[0]):
-        tree_raw_row(X[i], starts, feature, threshold, left, right, is_leaf, value, nan_left,
-                     baseline, out[i])
+        tree_raw_row(X[i], roots, ints, floats, baseline, out[i])
     return out
+
+
+@njit(cache=True)
+def tree_emission_row(x, roots, ints, floats, baseline, link, classes, prior, floor, weight,
+                      raw, given, out):
+    """:func:`tree_raw_row`, :func:`link_row` and :func:`scaled_likelihood_row` in one call."""
+    tree_raw_row(x, roots, ints, floats, baseline, raw)
+    link_row(raw, link, given)
+    return scaled_likelihood_row(given, classes, prior, floor, weight, out)
+
+
+@njit(cache=True)
+def linear_emission_row(x, coef, intercept, link, classes, prior, floor, weight, raw, given,
+                        out):
+    """:func:`linear_raw_row`, :func:`link_row` and :func:`scaled_likelihood_row` in one call."""
+    linear_raw_row(x, coef, intercept, raw)
+    link_row(raw, link, given)
+    return scaled_likelihood_row(given, classes, prior, floor, weight, out)
 
 
 @njit(cache=True)

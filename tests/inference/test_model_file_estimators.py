@@ -340,3 +340,14 @@ def test_malformed_skops_bytes_are_model_file_errors(saved_skops, tmp_path, data
     arrays["output.estimator"] = _as_array(data)
     with pytest.raises(ModelFileError, match=match):
         load_model(_resigned(arrays, tmp_path / "bad.npz"))
+
+
+def test_a_loaded_classifier_cannot_be_refitted_but_clones(demo, tmp_path):
+    from sklearn.base import clone
+
+    X, y = demo
+    clf = StochasticAutomatonClassifier(output_model=LogisticRegression(), output_weight=1.0,
+                                        temporal_strength=1.0).fit(X[:500], y[:500])
+    automaton = load_model(save_model(clf, tmp_path / "m.npz")).automaton
+    with pytest.raises(ValueError, match="cannot be refitted"):
+        clone(automaton).fit(X[:500], y[:500])

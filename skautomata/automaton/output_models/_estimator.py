@@ -9,7 +9,6 @@ from sklearn.base import clone, is_classifier
 from sklearn.utils.class_weight import compute_class_weight
 
 from ..._core import Frame
-from ..._core.trees import scaled_likelihood_row
 from . import _skops
 from ._base import OnlineEncoder, OutputModel
 from ._linear import LinearModel
@@ -108,6 +107,10 @@ class EstimatorOutputModel(OutputModel):
     def check(self) -> None:
         """Raise ValueError unless the estimator can serve as an output model."""
         estimator = self.estimator
+        if isinstance(estimator, tuple(_EVALUATORS.values())):
+            raise ValueError("the classifier of an automaton read from a model file holds only "
+                             "its fitted arrays and cannot be refitted: fit a new automaton "
+                             "with a scikit-learn classifier")
         if not self.is_classifier and not hasattr(estimator, "score_samples"):
             raise ValueError(
                 f"output_model={estimator!r} is neither a classifier with predict_proba nor a "
@@ -358,7 +361,7 @@ def _check_n_features(arrays, estimators, n_outputs):
 
 
 class _CompiledClassifierEncoder(OnlineEncoder):
-    """One row's classifier emission in two compiled calls: the posteriors, the likelihood."""
+    """One row's classifier emission in one compiled call: posteriors, then the likelihood."""
 
     def __init__(self, output_model, evaluator):
         super().__init__(output_model)
@@ -382,8 +385,7 @@ class _CompiledClassifierEncoder(OnlineEncoder):
                     raise ValueError(f"output column {j} is "
                                      f"{'NaN' if value != value else 'infinite'}: the linear "
                                      "output model takes finite values only")
-        self.evaluator.proba_row(x, self.raw, self.given)
         model = self.output_model
-        log_scale = scaled_likelihood_row(self.given, self.classes, model.prior_, model.floor_,
-                                          model.weight, self.O[0, 0])
+        log_scale = self.evaluator.emission_row(x, self.classes, model.prior_, model.floor_,
+                                                model.weight, self.raw, self.given, self.O[0, 0])
         return self.W, self.O, log_scale

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._core.trees import LINKS, SIGMOID, link_row, link_rows, linear_raw_row
+from ..._core.trees import (LINKS, SIGMOID, link_row, link_rows, linear_emission_row,
+                            linear_raw_row)
 
 _LINK_NAMES = {v: k for k, v in LINKS.items()}
 # an exported model must give the estimator's predict_proba to this on probe rows
@@ -109,6 +110,12 @@ class LinearModel:
         """P(class | x) of one row into ``proba``, through the buffer ``raw``."""
         linear_raw_row(x, self.coef, self.intercept, raw)
         link_row(raw, self.link, proba)
+
+    def emission_row(self, x, classes, prior, floor, weight, raw, given, out):
+        """One row's scaled likelihood into ``out`` (see
+        :func:`~skautomata._core.trees.scaled_likelihood_row`); returns its log scale."""
+        return linear_emission_row(x, self.coef, self.intercept, self.link, classes, prior,
+                                   floor, weight, raw, given, out)
 
     def predict_proba(self, X) -> np.ndarray:
         """Class posteriors of every row, as the classifier's ``predict_proba``."""

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._core.trees import LINKS, SIGMOID, link_row, link_rows, tree_raw, tree_raw_row
+from ..._core.trees import (LINKS, SIGMOID, link_row, link_rows, pack_trees, tree_emission_row,
+                            tree_raw, tree_raw_row)
 
 # the fields of the node arrays: name -> dtype
 _NODE_FIELDS = {"feature": np.int64, "threshold": np.float64, "left": np.int64,
@@ -71,7 +72,8 @@ class TreeEnsemble:
         self.classes_ = np.asarray(classes, dtype=np.int64)
         self.n_features_in_ = int(n_features)
         self.link = SIGMOID if self.baseline.size == 1 else LINKS["softmax"]
-        self._args = (self.starts, *(self.nodes[k] for k in _NODE_FIELDS), self.baseline)
+        self._args = (*pack_trees(self.starts, *(self.nodes[k] for k in _NODE_FIELDS)),
+                      self.baseline)
 
     # ------------------------------------------------------------- export
     @staticmethod
@@ -131,6 +133,12 @@ class TreeEnsemble:
         """P(class | x) of one row into ``proba``, through the buffer ``raw``."""
         tree_raw_row(x, *self._args, raw)
         link_row(raw, self.link, proba)
+
+    def emission_row(self, x, classes, prior, floor, weight, raw, given, out):
+        """One row's scaled likelihood into ``out`` (see
+        :func:`~skautomata._core.trees.scaled_likelihood_row`); returns its log scale."""
+        return tree_emission_row(x, *self._args, self.link, classes, prior, floor, weight, raw,
+                                 given, out)
 
     def predict_proba(self, X) -> np.ndarray:
         """Class posteriors of every row, as the classifier's ``predict_proba``."""
