@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
@@ -68,6 +69,20 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         ``"onehot"``: one 0/1 column per level, NaN level included.
         ``"posterior"``: P(z | level) of each class per feature, so the
         quantiser can feed any scikit-learn classifier.
+    subsample : int or None, default=None
+        Largest number of rows the densities are fitted on (as in
+        scikit-learn's ``KBinsDiscretizer``): above it, a random subsample
+        in which every class keeps its share of the rows, and at least
+        ``min(its rows, 2000)``; the class priors still come from all rows.
+        ``None`` (the default): every row. A subsample is a different
+        estimate, not an approximation of the same one: the rule-of-thumb
+        bandwidths shrink with the number of rows. On the orchard table
+        tiled to 1.37 M rows, 200,000 rows fitted 3x faster, but moved cut
+        points by up to 0.7 of a neighbouring level's width and, in two of
+        three draws, merged one level more in one signal (85 to 98 % of the
+        rows kept their level).
+    random_state : int, RandomState instance or None, default=None
+        The subsample's draw (only used above ``subsample`` rows).
 
     Attributes
     ----------
@@ -123,16 +138,21 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         "merge": ["boolean"],
         "min_confidence": [Interval(Real, 0, 1, closed="both"), None],
         "encode": [StrOptions({"ordinal", "onehot", "posterior"})],
+        "subsample": [Interval(Integral, 1, None, closed="left"), None],
+        "random_state": ["random_state"],
     }
 
     def __init__(self, probabilities=None, *, bandwidth="scott", class_prior=None,
-                 merge=True, min_confidence=None, encode="ordinal"):
+                 merge=True, min_confidence=None, encode="ordinal", subsample=None,
+                 random_state=None):
         self.probabilities = probabilities
         self.bandwidth = bandwidth
         self.class_prior = class_prior
         self.merge = merge
         self.min_confidence = min_confidence
         self.encode = encode
+        self.subsample = subsample
+        self.random_state = random_state
 
     # ------------------------------------------------------------------ fit
     def _probability_grid(self) -> np.ndarray:
@@ -205,6 +225,10 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         class_counts = np.bincount(y_code, minlength=n_classes).astype(float)
         self.class_prior_ = self._resolve_prior(class_counts)
         prior = self.class_prior_
+        rows = self._subsample_rows(y_code, class_counts)
+        if rows is not None:
+            X, y_code = X[rows], y_code[rows]
+            class_counts = np.bincount(y_code, minlength=n_classes).astype(float)
 
         n_features = X.shape[1]
         self.bandwidths_ = np.full((n_features, n_classes), np.nan)
@@ -255,6 +279,18 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self.level_classes_ = level_classes
         self.level_centres_ = centres
         return self
+
+    def _subsample_rows(self, y_code, class_counts):
+        """Sorted rows of a class-stratified subsample, or None to use every row."""
+        n = len(y_code)
+        if self.subsample is None or n <= self.subsample:
+            return None
+        rng = check_random_state(self.random_state)
+        keep = np.minimum(class_counts, np.maximum(np.ceil(self.subsample * class_counts / n),
+                                                   2000)).astype(np.int64)
+        rows = [rng.choice(np.flatnonzero(y_code == z), keep[z], replace=False)
+                for z in range(len(class_counts)) if keep[z] > 0]
+        return np.sort(np.concatenate(rows))
 
     @staticmethod
     def _level_centres(values: np.ndarray, cuts: np.ndarray) -> np.ndarray:

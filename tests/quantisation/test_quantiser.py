@@ -231,3 +231,28 @@ def test_more_informative_than_unsupervised_bins_at_equal_level_count(demo):
         test_bins = kb.transform(X_test[:, [j]]).astype(int).ravel()
         theirs = np.mean(majority[test_bins] == y_test)
         assert ours >= theirs - 0.01
+
+
+def test_subsample_keeps_each_class_share_and_the_priors_of_all_rows():
+    X, y = make_quantisation_demo(6000, random_state=0)
+    y = np.where(np.arange(6000) < 60, 9, y)  # a rare class of 60 rows
+    q = OptimisedQuantiser(subsample=1000, random_state=0)
+    code = np.unique(y, return_inverse=True)[1].ravel()
+    rows = q._subsample_rows(code, np.bincount(code).astype(float))
+    kept = np.bincount(code[rows])
+    assert kept[-1] == 60  # the rare class whole (fewer rows than the minimum per class)
+    assert len(np.unique(rows)) == len(rows) and np.all(np.diff(rows) > 0)
+    q.fit(X, y)
+    full = OptimisedQuantiser().fit(X, y)
+    np.testing.assert_allclose(q.class_prior_, full.class_prior_)  # from all rows
+    again = OptimisedQuantiser(subsample=1000, random_state=0).fit(X, y)
+    for a, b in zip(q.bin_edges_, again.bin_edges_):
+        np.testing.assert_array_equal(a, b)  # the draw is seeded
+
+
+def test_subsample_above_the_rows_changes_nothing():
+    X, y = make_quantisation_demo(3000, random_state=1)
+    a = OptimisedQuantiser(subsample=3000).fit(X, y)
+    b = OptimisedQuantiser().fit(X, y)
+    for ea, eb in zip(a.bin_edges_, b.bin_edges_):
+        np.testing.assert_array_equal(ea, eb)

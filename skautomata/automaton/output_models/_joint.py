@@ -243,6 +243,7 @@ class JointOutputModel(OutputModel):
         self.pairs, pair_of_entry = np.unique(pair_key[self._order], return_inverse=True)
         self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
         self.__dict__.pop("_pair_lookup", None)
+        self.__dict__.pop("_entry_arrays", None)
         self.weight = 1.0
         a = self.joint_smoothing
         self.set_smoothing(1.0 if isinstance(a, str) else a)
@@ -287,7 +288,7 @@ class JointOutputModel(OutputModel):
 
     # ------------------------------------------------------------- inference
     def kernel_model(self, T, P0):
-        N, g, R = T.shape[1], self.weight, self.n_symbols
+        N, g = T.shape[1], self.weight
         n_pairs = len(self.pairs)
         if n_pairs * N * N > _MAX_BLOCK_CELLS:
             raise ValueError(
@@ -295,23 +296,34 @@ class JointOutputModel(OutputModel):
                 f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
                 f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
                 "or levels, or an estimator output model")
-        order = self._order
-        ctx = self._ctx[order]
-        v, z, zn = ctx // (N * N), (ctx // N) % N, ctx % N
-        s = self._sym[order]
+        v, z, zn, s, pair_v, pair_s, pair_of_entry, freq = self._entries()
         lam = self.lam[v, z, zn]
         backoff = lam * self.state_probabilities[s, z]
-        q = backoff + (1 - lam) * self._freq[order]
+        q = backoff + (1 - lam) * freq
         correction = T[v, z, zn] * (q ** g - backoff ** g)
         Td = np.ascontiguousarray(T * self.lam ** g)
         # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
         # blocks Td[v] used (with their own E) by every other step
-        pair_v, pair_s = self.pairs // R, self.pairs % R
-        blocks = self.symbol_table[pair_s][:, :, None] * Td[pair_v]
-        pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
-        np.add.at(blocks, (pair_of_entry, z, zn), correction)
-        blocks = np.ascontiguousarray(np.concatenate([blocks, Td]))
+        blocks = np.empty((n_pairs + len(Td), N, N))
+        np.multiply(self.symbol_table[pair_s][:, :, None], Td[pair_v], out=blocks[:n_pairs])
+        blocks[n_pairs:] = Td
+        # each (pair, z, z') holds at most one entry: a plain indexed add, no np.add.at
+        blocks[pair_of_entry, z, zn] += correction
         return KernelModel(T, Td, P0, True, blocks, blocks.sum(axis=2))
+
+    def _entries(self):
+        """The index arrays of the stored entries in pair order (they depend on the counts
+        only, not on the weight or the back-off strength: made once)."""
+        entries = self.__dict__.get("_entry_arrays")
+        if entries is None:
+            N, R, n_pairs = self._ctx_shape[1], self.n_symbols, len(self.pairs)
+            ctx = self._ctx[self._order]
+            entries = self._entry_arrays = (
+                ctx // (N * N), (ctx // N) % N, ctx % N, self._sym[self._order],
+                self.pairs // R, self.pairs % R,
+                np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1])),
+                self._freq[self._order])
+        return entries
 
     def _direct_pair_table(self):
         """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
