@@ -175,13 +175,15 @@ class SymbolTable:
         keys = [_keys(codes, g, self.radices) for g in self.groups]
         self.dense = None
         if len(self.groups) == 1:
-            self.uniques = np.unique(keys[0])
             self.child = None
             self.group_uniques = None
             span = int(np.prod(np.maximum(self.radices, 1).astype(float)))
             if span <= _DENSE_SPAN:  # few possible tuples: a direct table beats a search
+                self.uniques = np.flatnonzero(np.bincount(keys[0], minlength=span))
                 self.dense = np.full(span, len(self.uniques), dtype=np.int64)
                 self.dense[self.uniques] = np.arange(len(self.uniques))
+            else:
+                self.uniques = np.unique(keys[0])
         else:  # compress each group to dense ids and combine those, recursively
             self.group_uniques = [np.unique(k) for k in keys]
             sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])

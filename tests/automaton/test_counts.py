@@ -85,7 +85,7 @@ def test_counts_of_two_parts_add_up_to_the_counts_of_both(data):
     met in one part only included."""
     n_a = data.draw(st.integers(1, 40))
     n_b = data.draw(st.integers(1, 40))
-    levels = st.integers(-3, 5)
+    levels = st.integers(-3, 5) | st.sampled_from([10**9, -10**9, 2**40])  # sparse too
     rows = data.draw(st.lists(st.tuples(levels, levels), min_size=n_a + n_b,
                               max_size=n_a + n_b))
     Z = np.array(data.draw(st.lists(st.integers(0, 2), min_size=n_a + n_b,

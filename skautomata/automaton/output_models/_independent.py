@@ -33,10 +33,20 @@ class ColumnCounts:
     def of(cls, outputs, Z, n_states) -> "ColumnCounts":
         values, counts = [], []
         for j in range(outputs.shape[1]):
-            v, inverse = np.unique(outputs[:, j], return_inverse=True)
-            c = np.bincount(inverse.ravel() * n_states + Z, minlength=len(v) * n_states)
+            column = outputs[:, j]
+            low = int(column.min()) if column.size else 0
+            span = int(column.max()) - low + 1 if column.size else 0
+            if span <= 4 * column.size + 1024:  # levels: a short run of integers, no sort
+                c = np.bincount((column - low) * n_states + Z,
+                                minlength=span * n_states).reshape(span, n_states)
+                seen = np.flatnonzero(c.sum(axis=1))
+                v, c = (seen + low).astype(column.dtype), c[seen]
+            else:
+                v, inverse = np.unique(column, return_inverse=True)
+                c = np.bincount(inverse.ravel() * n_states + Z,
+                                minlength=len(v) * n_states).reshape(len(v), n_states)
             values.append(v)
-            counts.append(c.reshape(len(v), n_states).astype(float))
+            counts.append(c.astype(float))
         return cls(values, counts, np.bincount(Z, minlength=n_states).astype(float))
 
     def __add__(self, other: "ColumnCounts") -> "ColumnCounts":

@@ -170,11 +170,13 @@ class JointOutputModel(OutputModel):
     def count(self, outputs, steps):
         N = steps.n_states
         columns = ColumnCounts.of(outputs, steps.Z, N)
-        codes = ColumnCodes.from_values(columns.values)
-        symbols = SymbolTable(codes.encode(outputs), codes.sizes + 1)
-        sym = symbols.encode(codes.encode(outputs))
+        column_codes = ColumnCodes.from_values(columns.values)
+        codes = column_codes.encode(outputs)
+        symbols = SymbolTable(codes, column_codes.sizes + 1)
+        sym = symbols.encode(codes)
         R = symbols.n_symbols
-        _, first = np.unique(sym, return_index=True)
+        first = np.zeros(R, dtype=np.int64)
+        first[sym] = np.arange(len(sym))  # a row of each symbol (its rows are equal)
         # state level counts C(z, w)
         Z = steps.Z
         C = np.bincount(sym * N + Z, minlength=R * N).reshape(R, N).astype(float)
@@ -183,8 +185,15 @@ class JointOutputModel(OutputModel):
         v, z, zn, s = steps.V[k], Z[k], Z[k + 1], sym[k]
         keep = steps.mask[v, z, zn]
         ctx = (v[keep] * N + z[keep]) * N + zn[keep]
-        key, inverse = np.unique(ctx * np.int64(R) + s[keep], return_inverse=True)
-        entries = np.bincount(inverse.ravel(), minlength=len(key)).astype(float)
+        keys = ctx * np.int64(R) + s[keep]
+        span = steps.n_inputs * N * N * R
+        if span <= 4 * len(keys) + _DENSE_SPAN:  # no sort: count every possible key
+            entries = np.bincount(keys, minlength=span)
+            key = np.flatnonzero(entries)
+            entries = entries[key].astype(float)
+        else:
+            key, inverse = np.unique(keys, return_inverse=True)
+            entries = np.bincount(inverse.ravel(), minlength=len(key)).astype(float)
         return TupleCounts(columns, outputs[first], C, key // R, key % R, entries,
                            steps.n_inputs * N * N)
 
