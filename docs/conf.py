@@ -45,6 +45,7 @@ root_doc = "index"
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "_ext", "Thumbs.db", ".DS_Store"]
 add_module_names = False
+toc_object_entries_show_parents = "hide"  # "fit", not "StochasticAutomatonClassifier.fit"
 default_role = "obj"
 
 # -- API reference -----------------------------------------------------------------------
@@ -84,8 +85,11 @@ benchmark_quick_dir = str(HERE / "_build" / "benchmark-report")
 # -- HTML ----------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"skautomata {release}"
-html_static_path = []
+html_static_path = ["_static"]
+html_css_files = ["benchmark.css"]
 html_show_sourcelink = False
+# pages without sub-pages: no empty section navigation, the width to the tables
+html_sidebars = {"index": [], "results": [], "changelog": [], "getting_started": []}
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,

@@ -26,6 +26,11 @@ logger = logging.getLogger(__name__)
 #: What the quick run's folder holds besides the report: the package version it was run with.
 STAMP_NAME = "docs-build.json"
 
+#: Section titles of the data-set folders of a report (the others: the data's description).
+_DATA_TITLES = {"orchard": "Orchard (the built-in signal table)",
+                "wall_following": "Wall-following robot (UCI)",
+                "occupancy": "Room occupancy (UCI)"}
+
 #: Columns of the comparison tables: (header, summary field, kind).
 COLUMNS = (("accuracy", "accuracy", "score"), ("log-loss", "log_loss", "score"),
            ("ECE", "ece", "score"), ("Brier", "brier", "score"),
@@ -104,7 +109,7 @@ def _num(v):
 
 def _list_table(title, header, rows):
     """reStructuredText lines of a ``list-table``."""
-    lines = [f".. list-table:: {title}", "   :header-rows: 1", ""]
+    lines = [f".. list-table:: {title}", "   :header-rows: 1", "   :class: benchmark-table", ""]
     for row in [header] + rows:
         lines.append(f"   * - {row[0]}")
         lines += [f"     - {cell}" for cell in row[1:]]
@@ -119,7 +124,7 @@ def _cell(record, field, kind):
     return mean_std(_num(record.get(f"{field}_mean")), _num(record.get(f"{field}_std")))
 
 
-def report_lines(doc, figure=None):
+def report_lines(doc, figure=None, name=None):
     """reStructuredText of one data set's report: what was run, where, and the tables.
 
     Parameters
@@ -128,6 +133,9 @@ def report_lines(doc, figure=None):
         The parsed ``results.json``.
     figure : str, default=None
         URI of the report's ``accuracy.png``, shown under the tables.
+    name : str, default=None
+        The section's title (e.g. the report's data-set folder); ``None``: the data's
+        description.
 
     Returns
     -------
@@ -140,8 +148,9 @@ def report_lines(doc, figure=None):
             raise ExtensionError(f"results.json without {key!r}: not written by write_report")
     meta, methods = doc["meta"], doc["methods"]
     offline = {m for m, info in methods.items() if info.get("offline")}
-    title = str(meta.get("data", "data"))
-    lines = [title, "-" * len(title), ""]
+    data = str(meta.get("data", "data"))
+    title = name or data
+    lines = [title, "-" * len(title), ""] + ([f"Data: {data}.", ""] if name else [])
     run = (f"{meta.get('n_samples')} rows, {meta.get('n_signals')} signals, "
            f"{meta.get('n_sequences')} sequence(s), classes {', '.join(meta.get('classes', []))}; "
            f"{meta.get('n_repeats')} repetitions x 2 folds"
@@ -169,7 +178,7 @@ def report_lines(doc, figure=None):
             if rows:
                 what = ("causal methods" if kind == "causal" else
                         "offline methods (each test row from its whole sequence)")
-                lines += _list_table(f"{title}: ``{p}`` protocol, {what}", header, rows)
+                lines += _list_table(f"``{p}`` protocol, {what}", header, rows)
     lines += ["Mean ± standard deviation over the folds; log-loss, ECE (top-label, 10 bins) "
               "and Brier from each method's test probabilities (n/a: none); times per fold.",
               ""]
@@ -178,9 +187,9 @@ def report_lines(doc, figure=None):
         ref = sig[0].get("reference")
         rows = [[f"``{r['protocol']}``", f"``{r['method']}``", f"{_num(r['mean_diff']):+.4f}",
                  f"{_num(r['p_t']):.3g}", f"{_num(r['p_F']):.3g}"] for r in sig]
-        lines += _list_table(f"{title}: ``{ref}`` against each method (5x2cv paired tests of "
-                             "accuracy)", ["protocol", "method", f"mean diff ({ref} minus)",
-                                           "p (t)", "p (F)"], rows)
+        lines += _list_table(f"``{ref}`` against each method (5x2cv paired tests of accuracy)",
+                             ["protocol", "method", f"mean diff ({ref} minus)", "p (t)", "p (F)"],
+                             rows)
     if figure:
         lines += [f".. figure:: {figure}", f"   :alt: accuracy per method, {title}", "",
                   "   Accuracy per method and protocol (the report's figure).", ""]
@@ -206,7 +215,8 @@ class BenchmarkResults(SphinxDirective):
                 raise self.error(f"cannot read benchmark report {path}: {exc}") from None
             png = Path(path).parent / "accuracy.png"
             figure = os.path.relpath(png, here) if png.is_file() else None
-            lines += report_lines(doc, figure)
+            folder = Path(path).parent.name
+            lines += report_lines(doc, figure, name=_DATA_TITLES.get(folder))
         container = nodes.section()
         container.document = self.state.document
         nested_parse_with_titles(self.state, StringList(lines, source=str(paths[0])), container)
