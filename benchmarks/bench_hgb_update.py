@@ -8,7 +8,7 @@ memory (both evaluate the trees in the compiled kernel), against the same
 observer evaluating the classifier through scikit-learn's own single-row
 ``predict_proba`` (the path before the compiled trees), scikit-learn's
 single-row ``predict_proba`` alone (the peer: with its default threads,
-and limited to one thread around the call), and the paper's quantised
+and limited to one thread), and the paper's quantised
 joint model. The output weight and temporal strength are fixed (1) to keep
 the fit short; they do not change the cost of an update. Usage::
 
@@ -75,10 +75,6 @@ def main():
     def sklearn_row(row):
         return classifier.predict_proba(row[None, :5])
 
-    def sklearn_row_one_thread(row):
-        with threadpool_limits(1):
-            return classifier.predict_proba(row[None, :5])
-
     results = {
         "HGB automaton, loaded from the model file (compiled trees)":
             per_update_us(loaded.update, rows),
@@ -88,9 +84,10 @@ def main():
         "quantised joint automaton (the paper's)": per_update_us(joint.update, rows),
         "peer: scikit-learn HistGradientBoosting predict_proba, one row":
             per_update_us(sklearn_row, slow_rows),
-        "peer, one thread (threadpool_limits(1) around the call)":
-            per_update_us(sklearn_row_one_thread, slow_rows),
     }
+    with threadpool_limits(1):
+        results["peer, limited to one thread (threadpool_limits(1))"] = \
+            per_update_us(sklearn_row, slow_rows)
     expected = hgb.predict_proba(X[~train][:len(rows)])
     loaded.reset()
     online = np.array([loaded.update(row).copy() for row in rows])
@@ -102,7 +99,7 @@ def main():
         print(f"  {name:64s} {us:8.1f} us   {us / FRAME_BUDGET_US:.4f} of the frame budget")
     ours = results["HGB automaton, loaded from the model file (compiled trees)"]
     for name in ("peer: scikit-learn HistGradientBoosting predict_proba, one row",
-                 "peer, one thread (threadpool_limits(1) around the call)"):
+                 "peer, limited to one thread (threadpool_limits(1))"):
         print(f"  a whole update with the compiled trees is {results[name] / ours:.0f}x faster "
               f"than the {name.split(':')[0]} ({results[name]:.0f} us)")
     print(f"  loaded observer against the batch predict_proba: max difference "
