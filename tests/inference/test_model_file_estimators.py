@@ -6,6 +6,8 @@ import zipfile
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
 from sklearn.linear_model import LogisticRegression, SGDClassifier
 from sklearn.mixture import GaussianMixture
@@ -351,3 +353,25 @@ def test_a_loaded_classifier_cannot_be_refitted_but_clones(demo, tmp_path):
     automaton = load_model(save_model(clf, tmp_path / "m.npz")).automaton
     with pytest.raises(ValueError, match="cannot be refitted"):
         clone(automaton).fit(X[:500], y[:500])
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_any_change_to_a_tree_array_is_refused_or_still_walks(saved_trees, tmp_path_factory,
+                                                             data):
+    """A re-signed file with one changed node entry either fails validation or is a
+    working model whose walks end (children after parents): never a hang or a crash."""
+    name = data.draw(st.sampled_from(["output.feature", "output.left", "output.right",
+                                      "output.is_leaf", "output.nan_left", "output.nan_split",
+                                      "output.starts"]))
+    arrays = {k: np.array(v) for k, v in saved_trees.items()}
+    a = arrays[name].astype(np.int64)
+    a[data.draw(st.integers(0, a.size - 1))] = data.draw(st.integers(-3, 2 * a.max() + 3))
+    arrays[name] = a
+    path = _resigned(arrays, tmp_path_factory.mktemp("bad") / "bad.npz")
+    try:
+        obs = load_model(path)
+    except ModelFileError:
+        return
+    for row in ([np.nan, np.nan], [0.0, 0.0], [np.inf, -np.inf], [5.0, -5.0]):
+        assert np.all(np.isfinite(obs.update(row)))
