@@ -705,7 +705,7 @@ def truth_log_loss(filtered, truth, floor=1e-15):
     --------
     >>> import numpy as np
     >>> p = np.array([[0.5, 0.5], [0.9, 0.1]])
-    >>> round(truth_log_loss(p, np.array([0, 1])), 6) == round(-np.log(0.5 * 0.1), 6)
+    >>> bool(np.isclose(truth_log_loss(p, np.array([0, 1])), -np.log(0.5 * 0.1)))
     True
     """
     if not floor >= 1e-15:
