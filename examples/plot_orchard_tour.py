@@ -23,14 +23,20 @@ trees (4) -- from a laser scanner and a stereo camera. This example
 # ----------------
 # The route of Fig. 2: garage, road, headland, a lane of the dense apple
 # block, along the back fence, a lane of the sparse pear block, headland and
-# the back road home, at 1-2 m/s with stops and people about. ``random_state=7``
-# is not one of the tours the model is trained on.
+# the back road home, at 1-2 m/s with stops and people about, in 2,281 frames
+# like the paper's data set. ``random_state=0`` gives tour 0 of the built-in
+# signal table (:func:`~skautomata.datasets.load_orchard_signals`), which the
+# model below is not trained on.
 #
-# This example has no smaller quick size for the documentation build: the
-# automaton's transition probabilities are per frame, so a tour must be
-# recorded at the frame rate of the training tours (2,281 frames for the
-# route). The same route in fewer frames means zone changes that are more
-# frequent per frame than the model learnt, and a less accurate observer.
+# The documentation build (``SKAUTOMATA_DOCS_QUICK=1``) simulates the tour
+# with almost empty stereo clouds, for the map and the poses only, and takes
+# the tour's perception signals from the table (where they were computed from
+# the full simulation of the same tour); a plain run computes them here from
+# the raw laser scans and stereo clouds. The number of frames stays the same:
+# the automaton's transition probabilities are per frame, so a tour must be
+# recorded at the frame rate of the training tours.
+import os
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -40,9 +46,13 @@ from skautomata.orchard import make_orchard_pipeline
 from skautomata.perception import PerceptionSignals
 from skautomata.plotting import BeliefDisplay
 
-tour = simulate_orchard_tour(random_state=7)      # 2,281 frames, like the paper's data set
-print(f"{len(tour)} frames over {tour.time[-1]:.0f} s; laser scans {tour.scans.shape}, "
-      f"median stereo cloud {int(np.median([len(c) for c in tour.clouds]))} points")
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
+
+data = load_orchard_signals(as_frame=True)
+tours = np.asarray(data.sequence_id)
+tour = simulate_orchard_tour(random_state=0, n_cloud_points=50 if QUICK else 5000)
+print(f"{len(tour)} frames over {tour.time[-1]:.0f} s; laser scans {tour.scans.shape}; "
+      f"same zones as tour 0 of the table: {bool((tour.zone == data.target[tours == 0]).all())}")
 ax = plot_orchard_tour(tour)
 ax.set_title("the simulated tour, coloured by the true zone")
 
@@ -52,8 +62,19 @@ ax.set_title("the simulated tour, coloured by the true zone")
 # Visible ground ``y_gp`` and obstacles ``y_o`` from the stereo cloud (and the
 # laser), linear structures ``y_ls`` such as fences, laser free space ``y_fs``
 # and vegetation permeability ``y_vp`` (NaN where the laser sees nothing to
-# judge). The median of each signal per zone:
-signals = PerceptionSignals().set_output(transform="pandas").fit_transform(tour)
+# judge), by :class:`~skautomata.perception.PerceptionSignals`.
+shipped = data.data[tours == 0].reset_index(drop=True)
+if QUICK:
+    signals = shipped
+else:
+    print(f"median stereo cloud: {int(np.median([len(c) for c in tour.clouds]))} points")
+    signals = PerceptionSignals().set_output(transform="pandas").fit_transform(tour)
+    same = np.isclose(signals.to_numpy(), shipped.to_numpy(), equal_nan=True)
+    print(f"signals computed from the raw sensors equal the table's in {same.mean():.1%} "
+          f"of the values")
+
+# %%
+# The median of each signal per zone:
 print(signals.groupby(tour.zone).median().round(1).to_string())
 
 # %%
@@ -63,16 +84,16 @@ print(signals.groupby(tour.zone).median().round(1).to_string())
 # with :class:`~skautomata.OptimisedQuantiser` and passes the motion input
 # ``moving`` (1 moving, 0 standing still) to the automaton, where standing
 # still forbids a change of zone and moving allows only the changes the map's
-# borders allow. It is trained on the built-in signal table: six simulated
-# tours (summer, spring, autumn, winter, and a crowded one with a degraded
-# camera), each tour one sequence (``sequence_ids``), so no transition is
-# counted across two tours.
-data = load_orchard_signals(as_frame=True)
+# borders allow. It is trained on the other five tours of the table (summer,
+# spring, autumn, winter, and a crowded summer tour with a degraded camera),
+# each tour one sequence (``sequence_ids``), so no transition is counted
+# across two tours.
+train = tours != 0
 model = make_orchard_pipeline()
-model.fit(data.data.assign(moving=data.moving), data.target,
-          stochasticautomatonclassifier__sequence_ids=data.sequence_id)
+model.fit(data.data[train].assign(moving=data.moving[train]), data.target[train],
+          stochasticautomatonclassifier__sequence_ids=tours[train])
 automaton = model[-1]
-print(f"trained on {len(data.target)} frames of {len(np.unique(data.sequence_id))} tours; "
+print(f"trained on {int(train.sum())} frames of tours {sorted(set(tours[train].tolist()))}; "
       f"chosen output weight {automaton.output_weight_:g}")
 
 # %%
