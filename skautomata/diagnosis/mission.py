@@ -71,6 +71,9 @@ class MissionMonitor:
       as long as the belief stays confidently in zones off the plan (the
       plan does not move).
 
+    The parameters are checked when the monitor runs: a bad one is a
+    ``ValueError`` (out of range) or a ``TypeError`` (wrong type) naming it.
+
     Parameters
     ----------
     plan : sequence of states
@@ -84,9 +87,6 @@ class MissionMonitor:
     max_skip : int >= 0, default=0
         Planned zones that may pass unconfirmed (an integer). ``0``: only the
         current and the next planned zone are expected.
-
-    The parameters are checked when the monitor runs: a bad one is a
-    ``ValueError`` (out of range) or a ``TypeError`` (wrong type) naming it.
 
     Examples
     --------
@@ -163,10 +163,7 @@ class MissionMonitor:
         plan, threshold, persistence, max_skip = self._check()
         classes = check_classes(classes)
         proba = check_proba(proba, n_classes=classes.size)
-        try:
-            check_labels("plan", plan, classes)
-        except ValueError as exc:
-            raise ValueError(f"{exc} (planned zones are not states of the model)") from None
+        check_labels("plan", plan, classes, classes_name="the model's states (classes)")
         n = len(proba)
         sequence_ids = check_sequence_ids(sequence_ids, n, "proba")
         # the plan is followed along each sequence, its rows taken in order

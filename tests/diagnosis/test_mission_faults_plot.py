@@ -57,7 +57,7 @@ def test_mission_restarts_per_sequence_and_checks_zones():
     proba = _belief([1, 1, 2, 2, 1, 1, 2, 2], classes)
     r = MissionMonitor([1, 2], persistence=2).run(proba, classes, sequence_ids=[0] * 4 + [1] * 4)
     assert r.progress.tolist() == [0, 0, 0, 1, 0, 0, 0, 1] and r.completed.tolist() == [True] * 2
-    with pytest.raises(ValueError, match="not states"):
+    with pytest.raises(ValueError, match=r"plan has labels not in the model's states.*\[5\]"):
         MissionMonitor([1, 5]).run(proba, classes)
 
 

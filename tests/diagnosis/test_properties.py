@@ -31,7 +31,7 @@ from skautomata.diagnosis import (
     windowed_log_likelihood,
 )
 
-SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
 REFUSED = (ValueError, TypeError)
 

@@ -183,7 +183,7 @@ ATTACKS = [
     ("decide classes repeated", lambda: decide(PROBA, [0, 0], 0.5),
      ValueError, r"classes must not repeat"),
     ("MissionMonitor plan zone not a class", lambda: MissionMonitor([0, 7]).run(PROBA, [0, 1]),
-     ValueError, r"plan has labels not in classes.*\[7\]"),
+     ValueError, r"plan has labels not in the model's states.*\[7\]"),
     ("MissionMonitor 2-D plan", lambda: MissionMonitor([[0, 1]]).run(PROBA, [0, 1]),
      ValueError, r"plan must be 1-D"),
     # windows, onsets, counts: non-integers were truncated, negatives crashed
