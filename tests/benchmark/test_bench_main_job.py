@@ -11,7 +11,6 @@ from skautomata.benchmark import make_methods, run_benchmark, run_scaling
 from skautomata.benchmark.cli import (CHECKPOINT_NAME, MANIFEST_NAME, build_parser, clear_report,
                                       main)
 from skautomata.datasets import make_quantisation_demo
-from skautomata.datasets._paths import shared_data_dir
 
 
 @pytest.fixture(scope="module")
@@ -212,8 +211,6 @@ def test_scaling_budget_is_enforced_before_a_measurement_starts():
 
 
 def test_default_run_reports_every_data_set_in_its_own_folder(tmp_path, capsys):
-    if not (shared_data_dir() / "occupancy").is_dir():
-        pytest.skip("offline copy of the real data not available")
     out = tmp_path / "r"
     assert main(["benchmark", "--quick", "--repeats", "1", "--methods", "adaboost,hgb",
                  "--no-scaling", "--n-jobs", "1", "--quiet", "--out", str(out)]) == 0
@@ -228,14 +225,21 @@ def test_default_run_reports_every_data_set_in_its_own_folder(tmp_path, capsys):
     assert "data" in capsys.readouterr().out.splitlines()[0]
 
 
-def test_real_data_absent_is_a_note_not_an_error(tmp_path, monkeypatch, capsys):
+def test_real_data_that_cannot_be_read_is_a_note_not_an_error(tmp_path, monkeypatch):
+    """The tables ship with the package; a damaged copy (its checksum fails) is a note."""
+    import skautomata.datasets as datasets
     from skautomata.benchmark import cli
 
-    monkeypatch.setenv("SKAUTOMATA_DATA", str(tmp_path / "empty"))
-    monkeypatch.setenv("SKAUTOMATA_DATA_URL", "http://127.0.0.1:9")  # nothing listens there
+    def damaged(**kwargs):
+        raise ValueError("the packaged copy of datatest.txt is damaged: reinstall skautomata")
+
+    monkeypatch.setattr(datasets, "load_occupancy", damaged)
     args = build_parser().parse_args(["benchmark", "--quick"])
     data, why = cli._real_data("occupancy", args)
     assert data is None and why.startswith("occupancy skipped: not available in")
+    assert "damaged" in why
+    data, why = cli._real_data("wall_following", args)  # the other one still reads
+    assert data is not None and why == ""
 
 
 def test_default_run_leaves_methods_out_of_the_real_sequences_only():
