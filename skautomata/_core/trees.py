@@ -32,18 +32,21 @@ def pack_trees(starts, feature, threshold, left, right, is_leaf, value, nan_left
     """The node arrays packed for the walk: (roots, ints, floats).
 
     ``ints[i] = (feature or -1 on a leaf, left, right, the child NaN goes to)``
-    with children as absolute node indices, ``floats[i] = (threshold, value)``:
-    one node's fields side by side in memory.
+    (int32, children as absolute node indices) and ``floats[i]`` the
+    threshold of an inner node or the value of a leaf: one node's fields side
+    by side, 24 bytes a node, so a large ensemble stays in cache.
     """
     n = feature.shape[0]
+    if n >= 2**31:  # pragma: no cover - far beyond any model file's bound
+        raise ValueError("too many tree nodes")
     offset = np.repeat(starts[:-1], np.diff(starts))
-    ints = np.empty((n, 4), dtype=np.int64)
+    ints = np.empty((n, 4), dtype=np.int32)
     leaf = is_leaf.astype(bool)
     ints[:, 0] = np.where(leaf, -1, feature)
     ints[:, 1] = np.where(leaf, -1, offset + left)
     ints[:, 2] = np.where(leaf, -1, offset + right)
     ints[:, 3] = np.where(nan_left.astype(bool), ints[:, 1], ints[:, 2])
-    floats = np.ascontiguousarray(np.column_stack([threshold, value]), dtype=np.float64)
+    floats = np.ascontiguousarray(np.where(leaf, value, threshold), dtype=np.float64)
     return np.ascontiguousarray(starts[:-1], dtype=np.int64), ints, floats
 
 
@@ -52,9 +55,9 @@ def _leaf(x, node, ints, floats):
     while True:
         f = ints[node, 0]
         if f < 0:
-            return floats[node, 1]
+            return floats[node]
         v = x[f]
-        if v <= floats[node, 0]:
+        if v <= floats[node]:
             node = ints[node, 1]
         elif v != v:
             node = ints[node, 3]
