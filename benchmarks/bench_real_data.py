@@ -63,7 +63,8 @@ def load_dataset(name, data_dir=None, max_rows=None):
     name : {"wall_following", "occupancy"}
         Data set.
     data_dir : str or Path, optional
-        The shared data folder (default: :func:`skautomata.datasets.get_data_home`).
+        A folder holding ``wall_following/`` and ``occupancy/``; default: the
+        copies that ship with the package.
     max_rows : int, optional
         Keep only the first ``max_rows`` rows (a smoke run).
 
@@ -76,19 +77,16 @@ def load_dataset(name, data_dir=None, max_rows=None):
 
     Examples
     --------
-    >>> if (get_data_home() / "wall_following").is_dir():
-    ...     X, y, rec = load_dataset("wall_following", max_rows=10)
-    ...     print(X.shape, rec)
-    ... else:
-    ...     print((10, 24), None)
+    >>> X, y, rec = load_dataset("wall_following", max_rows=10)
+    >>> print(X.shape, rec)
     (10, 24) None
     """
-    folder = get_data_home(data_dir)
+    folder = None if data_dir is None else get_data_home(data_dir)
     if name == "wall_following":
-        b = load_wall_following(folder / "wall_following")
+        b = load_wall_following(None if folder is None else folder / "wall_following")
         X, y, rec = np.asarray(b.data), np.asarray(b.target), None
     elif name == "occupancy":
-        b = load_occupancy(folder / "occupancy", subset="all")
+        b = load_occupancy(None if folder is None else folder / "occupancy", subset="all")
         X, y, rec = np.asarray(b.data), np.asarray(b.target), np.asarray(b.sequence_ids)
     else:
         raise ValueError(f"unknown data set {name!r}: use one of {', '.join(BLOCK_SIZES)}")
