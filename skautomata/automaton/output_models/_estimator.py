@@ -59,6 +59,15 @@ class EstimatorOutputModel(OutputModel):
     gives p(x | z). What ``output_model=<estimator>`` of
     :class:`StochasticAutomatonClassifier` builds.
 
+    On the robot: a ``HistGradientBoostingClassifier`` (without categorical
+    features) and a ``LogisticRegression``, ``LogisticRegressionCV`` or
+    ``SGDClassifier(loss="log_loss")`` are evaluated by the online observer
+    in a compiled kernel from their arrays (the posteriors of their
+    ``predict_proba``, to rounding), and written to a model file as those
+    arrays; any other estimator goes through its ``predict_proba`` and into
+    a model file in skops' format, if every type it holds is on
+    ``output_models._skops.TRUSTED_TYPES``.
+
     Parameters
     ----------
     estimator : estimator
