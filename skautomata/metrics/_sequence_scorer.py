@@ -13,6 +13,7 @@ import numpy as np
 from sklearn.metrics import get_scorer, make_scorer
 from sklearn.utils.metadata_routing import MetadataRequest
 
+from .._sequences import predict_with_sequences
 from .._sklearn_compat import is_scorer
 
 _PREDICTIONS = ("predict", "predict_proba", "predict_log_proba", "decision_function")
@@ -29,7 +30,10 @@ class _WithSequenceIds:
         attribute = getattr(self._estimator, name)
         if name in _PREDICTIONS:
             def predict(X, **kwargs):
-                return attribute(X, sequence_ids=self._sequence_ids, **kwargs)
+                if kwargs:
+                    return attribute(X, sequence_ids=self._sequence_ids, **kwargs)
+                # a frame classifier (no sequence_ids in its predictions) is called without
+                return predict_with_sequences(self._estimator, name, X, self._sequence_ids)
             predict.__name__ = name  # scikit-learn's scorers call the method by this name
             return predict
         return attribute
@@ -87,10 +91,12 @@ def sequence_scorer(metric="neg_log_loss", *, response_method="predict",
     (``sklearn.set_config(enable_metadata_routing=True)``) and the sequence
     ids passed as metadata: the scorer requests ``sequence_ids``, receives the
     test fold's rows of it and passes them to ``predict_proba`` / ``predict``
-    (through a Pipeline too). The estimator must accept ``sequence_ids`` in
-    its prediction methods (:class:`~skautomata.StochasticAutomatonClassifier`
-    requests it by default). A scorer called without ids raises an error
-    instead of scoring a fold as one sequence.
+    (through a Pipeline too), where they take it
+    (:class:`~skautomata.StochasticAutomatonClassifier` requests it by
+    default). A frame classifier, whose predictions take no
+    ``sequence_ids``, is scored without them, so one scorer compares both
+    kinds of model in one search. A scorer called without ids raises an
+    error instead of scoring a fold as one sequence.
 
     Parameters
     ----------

@@ -116,3 +116,20 @@ def test_a_scorer_without_ids_is_an_error_not_one_long_sequence(interleaved):
         sequence_scorer("accuracy")(model, X, y, sequence_ids=ids[:10])
     with pytest.raises(TypeError, match="scorer name"):
         sequence_scorer(3)
+
+
+def test_one_scorer_scores_a_frame_classifier_and_an_automaton_in_one_search(interleaved,
+                                                                            routing):
+    """A frame classifier takes no sequence_ids: it is scored without them, as by plain
+    scikit-learn; the automaton in the same search gets each fold's ids."""
+    X, y, ids = interleaved
+    frame = make_pipeline(OptimisedQuantiser(encode="onehot"), LogisticRegression())
+    scorer = sequence_scorer("neg_log_loss")
+    ours = cross_val_score(frame, X, y, cv=GroupKFold(3), scoring=scorer,
+                           params={"sequence_ids": ids, "groups": ids})
+    plain = cross_val_score(frame, X, y, cv=GroupKFold(3), scoring="neg_log_loss",
+                            params={"groups": ids})
+    np.testing.assert_allclose(ours, plain, rtol=0, atol=1e-12)
+    search = GridSearchCV(frame, {"logisticregression__C": [0.1, 1.0]}, cv=GroupKFold(3),
+                          scoring=scorer).fit(X, y, sequence_ids=ids, groups=ids)
+    assert np.isfinite(search.cv_results_["mean_test_score"]).all()
