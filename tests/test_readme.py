@@ -1,15 +1,23 @@
-"""Every Python example of the README runs on its own, in a fresh namespace, as pasted."""
+"""The README is a landing page: its example runs as pasted and says what is true, its two
+commands are those of the docs and of CI, and every file it points at exists."""
 
 import re
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pytest
 
 matplotlib.use("Agg")
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+BLOCKS = re.findall(r"```python\n(.*?)```", README, flags=re.S)
+COMMANDS = [
+    "pip install -e . && skautomata benchmark",
+    'pip install -e ".[test,docs]" && ruff check && pytest && '
+    "python -m sphinx -W -b html docs docs/_build/html",
+]
 
 
 def run_block(i):
@@ -18,41 +26,39 @@ def run_block(i):
     return namespace
 
 
-def block_with(text):
-    hits = [i for i, block in enumerate(BLOCKS) if text in block]
-    assert len(hits) == 1, f"expected one README block with {text!r}, found {len(hits)}"
-    return run_block(hits[0])
+def test_a_landing_page():
+    assert len(README.splitlines()) <= 150
+    assert len(BLOCKS) == 1
+    assert "../shared" not in README
 
 
-def test_there_are_examples():
-    assert len(BLOCKS) >= 5
+def test_the_two_commands_come_first():
+    bash = re.findall(r"```bash\n(.*?)```", README, flags=re.S)[0]
+    assert README.index("```bash") < README.index("```python")
+    lines = [line.split("  #")[0].strip() for line in bash.splitlines()]
+    assert lines == COMMANDS
+    # the getting-started page gives the same two commands
+    assert all(c in (ROOT / "docs" / "getting_started.rst").read_text() for c in COMMANDS)
+
+
+def test_every_path_it_names_exists():
+    paths = set(re.findall(r"`((?:docs|examples|notebooks|skautomata)/[^`\s]*|LICENSE|"
+                           r"CHANGELOG\.md)`", README))
+    assert any(p.startswith("docs/user_guide/") for p in paths)
+    missing = sorted(p for p in paths if "_build" not in p and not (ROOT / p).exists())
+    assert not missing, f"README points at files that do not exist: {missing}"
 
 
 @pytest.mark.parametrize("i", range(len(BLOCKS)), ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_block_runs_alone(i):
+def test_block_runs_alone_and_its_claims_hold(i):
     import matplotlib.pyplot as plt
 
-    run_block(i)
+    ns = run_block(i)
     plt.close("all")
-
-
-def test_claims_next_to_the_examples():
-    import matplotlib.pyplot as plt
-
-    ns = block_with("print(model[0].binning_table(0))")
-    assert ns["proba"].shape == (1000, 3)
-    ns = block_with("model[-1].filter(")
-    held_out = ns["data"].target[~ns["train"]]
-    assert (ns["result"].state == held_out).mean() > 0.85
-    ns = block_with("cross_val_score(")
-    # negative held-out log-loss per fold, scored per sequence
-    assert ns["scores"].shape == (3,) and -0.6 < ns["scores"].mean() < 0
-    assert ns["search"].best_params_["stochasticautomatonclassifier__output_model"] in (
-        "joint", "independent")
-    ns = block_with("SequenceModelSelector(input_features")
-    selector = ns["selector"]
-    assert selector.best_name_ in selector.cv_results_["candidate"]
-    assert selector.score(ns["X"][~ns["train"]], ns["data"].target[~ns["train"]]) > 0.85
-    ns = block_with("ReliabilityDisplay.from_estimator(")
-    assert ns["reliability"].counts.sum() == 1000
-    plt.close("all")
+    if "model[0].n_levels_" in BLOCKS[i]:
+        X, y, model = ns["X"], ns["y"], ns["model"]
+        assert ns["proba"].shape == (1000, 3)
+        np.testing.assert_allclose(ns["proba"].sum(axis=1), 1)
+        assert round(model.score(X[2000:], y[2000:]), 2) == 0.97        # "about 0.97"
+        assert [len(e) - 1 for e in model[0].initial_bin_edges_] == [28, 28]
+        assert model[0].n_levels_.tolist() == [3, 3]
