@@ -154,14 +154,21 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         self.offline = offline
         self.n_jobs = n_jobs
 
-    def _candidates(self, X):
+    def _candidates(self, X, present=None):
+        """The candidates; for a fold whose training rows lack some states (``present``:
+        the states it has, as a boolean mask over ``classes_``), the default candidates'
+        transition mask restricted to those states, as their automata then know no others."""
         if self.candidates is not None:
             if not self.candidates:
                 raise ValueError("candidates is empty: give at least one estimator")
             return dict(self.candidates)
         inputs, outputs = _columns(X, self.input_features)
-        params = {} if self.transition_mask is None else \
-            {"transition_mask": self.transition_mask}
+        params = {}
+        if self.transition_mask is not None:
+            mask = np.asarray(self.transition_mask)
+            if present is not None and mask.shape[-1] == len(present) and not present.all():
+                mask = mask[..., present, :][..., present]
+            params["transition_mask"] = mask
         return default_candidates(inputs, outputs, **params)
 
     def fit(self, X, y, sequence_ids=None):
@@ -191,9 +198,12 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
                              "sequences or rows")
         names = list(self.candidates_)
         tasks = [(c, f) for c in range(len(names)) for f in range(len(folds))]
+        per_fold = []
+        for train, _ in folds:
+            present = np.isin(self.classes_, y[train])
+            per_fold.append(self.candidates_ if present.all() else self._candidates(X, present))
         outcomes = Parallel(n_jobs=self.n_jobs)(
-            delayed(_score_fold)(self.candidates_[names[c]], X, y, pieces, *folds[f],
-                                 self.offline)
+            delayed(_score_fold)(per_fold[f][names[c]], X, y, pieces, *folds[f], self.offline)
             for c, f in tasks)
         scores = np.full((len(names), len(folds)), np.nan)
         accuracy = np.full((len(names), len(folds)), np.nan)

@@ -138,3 +138,20 @@ def test_n_jobs_changes_nothing_but_the_time(noisy):
         np.testing.assert_array_equal(one.cv_results_[key], two.cv_results_[key])
     np.testing.assert_array_equal(one.predict_proba(X, sequence_ids=ids),
                                   two.predict_proba(X, sequence_ids=ids))
+
+
+def test_a_fold_without_some_state_gets_the_mask_of_the_states_it_has():
+    """Default candidates with a transition mask over all states: a training fold that
+    lacks a state fits on the mask restricted to the states it has."""
+    rng = np.random.default_rng(2)
+    y = np.concatenate([np.repeat([0, 1, 0, 1], 60), np.repeat([2, 1, 2, 1], 60)])
+    X = rng.normal(y, 0.5)[:, None]
+    ids = np.repeat([0, 1], 240)  # the first sequence has no state 2
+    mask = np.ones((3, 3), dtype=bool)
+    mask[0, 2] = mask[2, 0] = False
+    selector = SequenceModelSelector(transition_mask=mask, cv=2)
+    selector.fit(X, y, sequence_ids=ids)
+    assert not selector.errors_ or all("transition_mask" not in e
+                                       for e in selector.errors_.values())
+    assert np.isfinite(selector.cv_results_["mean_test_score"]).any()
+    np.testing.assert_allclose(selector.predict_proba(X, sequence_ids=ids).sum(axis=1), 1.0)
