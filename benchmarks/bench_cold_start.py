@@ -4,7 +4,7 @@ Run: python benchmarks/bench_cold_start.py [--repeats 3]
 
 Each run starts a new Python process whose numba cache folder
 (``NUMBA_CACHE_DIR``) is a new empty directory, imports skautomata, and fits
-and predicts the README's quick example (quantiser + automaton with the
+and predicts the README's first model (quantiser + automaton with the
 defaults, ``output_weight="auto"``) on 2,000 rows. It prints the import
 time, the fit and predict times, the compiled functions, and the same fit +
 predict in a second process that finds the cache filled by the first (warm).

@@ -1,7 +1,7 @@
 """Diagnosis and alarms on the orchard: decisions, fault detection, false alarms.
 
 Leave one tour out over the six tours of the built-in signal table: the
-README's pipeline (quantiser on the five signals, motion input, stand-still
+user guide's pipeline (quantiser on the five signals, motion input, stand-still
 mask) is fitted on five tours and diagnoses the sixth. Every threshold is set
 on the five training tours only, out of fold (each training tour scored by a
 model fitted on the other four), never on the tour it is tested on.
@@ -48,7 +48,7 @@ THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
 
 
 def orchard_pipeline(output_weight="auto"):
-    """The README's orchard pipeline: every zone change allowed while moving."""
+    """The user guide's orchard pipeline: every zone change allowed while moving."""
     return make_orchard_pipeline(adjacency=None, output_weight=output_weight)
 
 

@@ -1,6 +1,6 @@
 """The automaton against frame classifiers on real sequential data, through the harness.
 
-Data (from the shared data folder, see ``../shared/data/README.md``):
+Data (the copies that ship with the package; ``--data-dir`` reads another folder):
 
 ``wall_following``
     UCI Wall-Following Robot Navigation: 24 ultrasonic ranges, 4 actions,

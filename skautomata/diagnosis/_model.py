@@ -2,7 +2,7 @@
 
 A *model* is a fitted :class:`~skautomata.StochasticAutomatonClassifier` or a
 fitted :class:`~sklearn.pipeline.Pipeline` whose last step is one (e.g. the
-README's quantiser + automaton). The helpers below run its ``filter()`` on raw
+user guide's quantiser + automaton). The helpers below run its ``filter()`` on raw
 rows, fit clones of it on whole sequences, and collect out-of-fold results.
 
 A sequence is the set of rows sharing one ``sequence_ids`` value, in row order,

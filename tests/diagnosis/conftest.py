@@ -8,13 +8,13 @@ from skautomata.orchard import make_orchard_pipeline
 
 
 def orchard_pipeline(output_weight=1.0):
-    """The README's diagnosis pipeline: every zone change allowed while moving."""
+    """The user guide's diagnosis pipeline: every zone change allowed while moving."""
     return make_orchard_pipeline(adjacency=None, output_weight=output_weight)
 
 
 @pytest.fixture(scope="session")
 def orchard():
-    """The built-in table and the README pipeline fitted on tours 1-5 (output weight 1 and auto)."""
+    """The built-in table and the user guide's pipeline fitted on tours 1-5 (output weight 1 and auto)."""
     data = load_orchard_signals(as_frame=True)
     X = data.data.assign(moving=data.moving)
     y, ids = data.target.to_numpy(), data.sequence_id
