@@ -40,9 +40,11 @@ from .._sequences import sequence_folds
 from ._identification import count_steps, identify, identify_counts
 from ._steps import LabelledSteps
 
-# Temporal strengths s tried by temporal_strength="auto": 1 is the automaton, 0 the frame model
-# (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
+#: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
+#: model (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
 TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
+#: Output weights g tried by ``output_weight="auto"`` (1 is the paper's automaton; ties go to
+#: the weight nearest 1).
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
 _LOG_LOSS_FLOOR = 1e-15
