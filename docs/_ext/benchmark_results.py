@@ -159,7 +159,8 @@ def report_lines(doc, figure=None, name=None):
     where = (f"Cross-validation finished {meta.get('date_utc', 'at an unrecorded time')} UTC on "
              f"{meta.get('machine') or 'an unrecorded machine'}, {meta.get('cpu_count')} CPUs "
              f"(n_jobs={meta.get('n_jobs')}), Python {meta.get('python')}, scikit-learn "
-             f"{meta.get('sklearn')}.")
+             f"{meta.get('sklearn')}"
+             + (f", skautomata {meta['skautomata']}" if meta.get("skautomata") else "") + ".")
     lines += [run, "", where, ""]
     if (meta.get("n_jobs") or 1) != 1 or meta.get("scheduler"):
         lines += ["Fold times were measured with tasks running concurrently.", ""]

@@ -285,8 +285,23 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
             "random_state": random_state, "quick": bool(quick), "full": bool(full),
             "n_jobs": n_jobs, "scheduler": None if scheduler is None else str(scheduler),
             "python": platform.python_version(), "sklearn": sklearn.__version__,
-            "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+            "machine": _machine(), "skautomata": skautomata.__version__,
             "cpu_count": joblib.cpu_count(),
             "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
     return BenchmarkResult(folds=folds, labels=_plain(labels),
                            methods={m.name: m.info() for m in method_list}, meta=meta)
+
+
+def _machine() -> str:
+    """The architecture and the CPU model (from /proc/cpuinfo on Linux, where
+    ``platform.processor()`` is empty)."""
+    model = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if line.lower().startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{platform.machine()} {model}".strip()
