@@ -14,7 +14,7 @@ def orchard_pipeline(output_weight=1.0):
 
 @pytest.fixture(scope="session")
 def orchard():
-    """The built-in table and the user guide's pipeline fitted on tours 1-5 (output weight 1 and auto)."""
+    """The built-in table and the user guide's pipeline fitted on tours 1-5 (weight 1 and auto)."""
     data = load_orchard_signals(as_frame=True)
     X = data.data.assign(moving=data.moving)
     y, ids = data.target.to_numpy(), data.sequence_id
