@@ -270,19 +270,21 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
 
 
 def forward_filter(W, V, starts, O, model, init=None, want_loglik=False,
-                   store_predicted=False):
+                   store_predicted=False, out=None):
     """Causal observer over all sequences: P(z_k | v_0..k, w_0..k).
 
     Returns filtered (n, N), predicted (n, N) or (0, N) (unnormalised rows),
     per-step log-likelihood (n,) or (0,) unless ``want_loglik``, mode (n,)
     and the normalised prediction after each sequence's last step
     (n_sequences, N); each sequence starts from ``init`` (default ``P0``).
+    ``out``: those arrays to write into (:func:`allocate_outputs`).
     """
     n_states, n_tables = _sizes(model, W, O)
     kernel = _make_forward(bool(model.has_sparse), bool(want_loglik), bool(store_predicted),
                            n_states, n_tables)
-    out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
-                           store_predicted)
+    if out is None:
+        out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
+                               store_predicted)
     init = model.P0 if init is None else init
     kernel(W, V, starts, O, model.T, model.Td, model.P0, init, *model.sparse, *out)
     return out
@@ -383,12 +385,15 @@ def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
                     smoothed[k, z] = filtered[k, z]
 
 
-def forward_backward(W, V, starts, O, model):
-    """Smoothed P(z_k | whole sequence) and the mode of each step."""
+def forward_backward(W, V, starts, O, model, out=None):
+    """Smoothed P(z_k | whole sequence) and the mode of each step (``out``: the two arrays
+    to write into)."""
     n_states, n_tables = _sizes(model, W, O)
-    filtered, predicted, _, mode, _ = forward_filter(W, V, starts, O, model,
-                                                     store_predicted=True)
-    smoothed = np.empty((W.shape[0], n_states))
+    smoothed, mode = allocate_outputs(forward_backward, W.shape[0], starts.shape[0] - 1,
+                                      n_states) if out is None else out
+    forward = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, False, True)
+    filtered, predicted, _, _, _ = forward_filter(W, V, starts, O, model, store_predicted=True,
+                                                  out=forward[:3] + (mode,) + forward[4:])
     _make_backward(bool(model.has_sparse), n_states, n_tables)(
         W, V, starts, O, model.T, model.Td, *model.sparse, filtered, predicted, mode, smoothed)
     return smoothed, mode
@@ -634,18 +639,21 @@ def _state_dtype(n_states):
     return np.uint8 if n_states <= 256 else np.int32
 
 
-def viterbi(W, V, starts, O, model):
+def viterbi(W, V, starts, O, model, out=None):
     """Most probable state path, its log-probability per sequence, and the modes.
 
     Returns ``path`` (n,) of state indices (uint8 up to 256 states, else int32;
     :func:`state_values` maps them to labels), ``log_prob`` (n_sequences,) and
     ``mode`` (n,) as :func:`forward_filter` defines it: the path is cut and
-    restarted from P0 at mode-1 steps, mode-2 steps carry no output.
+    restarted from P0 at mode-1 steps, mode-2 steps carry no output. ``out``:
+    those arrays to write into.
     """
     n_states, n_tables = _sizes(model, W, O)
     n, dtype = W.shape[0], _state_dtype(n_states)
-    path, back = np.empty(n, dtype), np.empty((n, n_states), dtype)
-    mode, log_prob = np.zeros(n, np.int8), np.empty(starts.shape[0] - 1)
+    path, log_prob, mode = allocate_outputs(viterbi, n, starts.shape[0] - 1, n_states) \
+        if out is None else out
+    mode[:] = 0
+    back = np.empty((n, n_states), dtype)
     has_sparse = bool(model.has_sparse)
     with np.errstate(divide="ignore"):
         logs = [np.log(a) for a in (O, model.Td, model.P0, *model.sparse)]
@@ -711,3 +719,17 @@ def truth_log_loss(filtered, truth, floor=1e-15):
     if not floor >= 1e-15:
         raise ValueError(f"floor must be at least 1e-15, got {floor!r}")
     return float(_truth_log_loss(filtered, np.asarray(truth, dtype=np.int64), float(floor)))
+
+
+def allocate_outputs(kernel, n_steps, n_sequences, n_states, want_loglik=False,
+                     store_predicted=False):
+    """The arrays :func:`forward_filter`, :func:`forward_backward` or :func:`viterbi` returns,
+    allocated for ``n_steps`` steps, to be filled in parts through their ``out``."""
+    if kernel is forward_filter:
+        return _forward_outputs(n_steps, n_states, n_sequences, want_loglik, store_predicted)
+    if kernel is forward_backward:
+        return np.empty((n_steps, n_states)), np.empty(n_steps, dtype=np.int8)
+    if kernel is viterbi:
+        return (np.empty(n_steps, _state_dtype(n_states)), np.empty(n_sequences),
+                np.zeros(n_steps, dtype=np.int8))
+    raise ValueError(f"no outputs known for {kernel!r}")

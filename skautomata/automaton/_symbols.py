@@ -4,7 +4,8 @@ The joint output w of the paper is the tuple of all output columns. Its
 value set is held as a table of the tuples actually observed, never as a
 dense array over the product space, so 15 columns of 5 levels (3e10
 possible tuples) cost as much as the rows seen. Everything is vectorised:
-no Python loop over rows.
+no Python loop over rows. The compiled encoders release the GIL, so that threads encode
+their own steps at once (``n_jobs``).
 """
 
 from __future__ import annotations
@@ -95,7 +96,7 @@ class ColumnCodes:
         return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _encode_dense(X, j, first, table, unseen, out):
     # whole 2-d arrays and a column index: one compiled signature for any number of
     # columns (a column view of a wider array would be a second one)
@@ -208,7 +209,7 @@ class SymbolTable:
         return symbols
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def encode_joint_pairs(outputs, first, offset, span, sizes, table, dense_symbols, R, V,
                        pair_table, n_pairs, W):
     """Rows of output values to joint symbols and (input, symbol) pairs, in one pass.

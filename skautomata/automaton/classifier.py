@@ -893,30 +893,40 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     # ------------------------------------------------------------ inference
-    def _prepare(self, X, sequence_ids, warn_unseen=True):
+    def _prepare(self, X, sequence_ids):
         """Validated X in sequence-major order, as kernel inputs: (frame, V, layout)."""
+        X, V, layout = self._steps(X, sequence_ids)
+        return self.behaviour_.output_model.frame(self._outputs(X), V), V, layout
+
+    def _steps(self, X, sequence_ids):
+        """Validated X in sequence-major order, its input codes and the layout."""
         check_is_fitted(self)
         X = self._validate_X(X, reset=False)
         layout = sequence_layout(sequence_ids, X.shape[0])
         X = layout.gather(X)
-        V = self._encode_inputs(X)
-        frame = self.behaviour_.output_model.frame(self._outputs(X), V)
-        if warn_unseen and frame.unseen > _UNSEEN_WARNING_SHARE \
-                and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
+        return X, self._encode_inputs(X), layout
+
+    def _over_sequences(self, kernel, X, sequence_ids, **options):
+        """``kernel`` over the sequences of X (on ``n_jobs`` threads, each encoding its own
+        steps): its outputs, the frames' log scale and the layout."""
+        X, V, layout = self._steps(X, sequence_ids)
+        outputs, output_model = self._outputs(X), self.behaviour_.output_model
+        out, log_scale, unseen = over_sequences(
+            kernel, lambda lo, hi: output_model.frame(outputs[lo:hi], V[lo:hi]), V,
+            layout.starts, self.behaviour_.kernel, self.n_jobs, **options)
+        if unseen > _UNSEEN_WARNING_SHARE and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
             warnings.warn(
-                f"{frame.unseen:.0%} of the output tuples were never seen in training: the "
+                f"{unseen:.0%} of the output tuples were never seen in training: the "
                 "joint model rests on its factorised back-off for them. With many output "
                 "columns consider output_model='independent', fewer columns, or an "
                 "estimator output model", UnseenSymbolWarning, stacklevel=3)
-        return frame, V, layout
+        return out, log_scale, layout
 
     def _run_filter(self, X, sequence_ids, want_loglik):
-        frame, V, layout = self._prepare(X, sequence_ids)
-        filtered, _, step_loglik, mode, _ = over_sequences(
-            forward_filter, frame.W, V, layout.starts, frame.O, self.behaviour_.kernel,
-            self.n_jobs, want_loglik=want_loglik)
-        if want_loglik and frame.log_scale is not None:
-            step_loglik = step_loglik + frame.log_scale
+        (filtered, _, step_loglik, mode, _), log_scale, layout = self._over_sequences(
+            forward_filter, X, sequence_ids, want_loglik=want_loglik)
+        if want_loglik and log_scale is not None:
+            step_loglik = step_loglik + log_scale
         filtered, mode = layout.scatter(filtered), layout.scatter(mode)
         if want_loglik:
             step_loglik = layout.scatter(step_loglik)
@@ -984,9 +994,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         proba : ndarray of shape (n_samples, n_states)
         """
-        frame, V, layout = self._prepare(X, sequence_ids)
-        smoothed, mode = over_sequences(forward_backward, frame.W, V, layout.starts, frame.O,
-                                        self.behaviour_.kernel, self.n_jobs)
+        (smoothed, mode), _, layout = self._over_sequences(forward_backward, X, sequence_ids)
         _warn_if_recovered(layout.scatter(mode))
         return layout.scatter(np.minimum(smoothed, 1.0, out=smoothed))
 
@@ -997,9 +1005,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         -------
         states : ndarray of shape (n_samples,)
         """
-        frame, V, layout = self._prepare(X, sequence_ids)
-        path, _, mode = over_sequences(viterbi, frame.W, V, layout.starts, frame.O,
-                                       self.behaviour_.kernel, self.n_jobs)
+        (path, _, mode), _, layout = self._over_sequences(viterbi, X, sequence_ids)
         _warn_if_recovered(layout.scatter(mode))
         return state_values(self.classes_, layout.scatter(path))
 

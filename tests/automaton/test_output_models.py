@@ -175,11 +175,11 @@ def test_compiled_joint_encoding_equals_the_general_path(seed, monkeypatch):
     clf = StochasticAutomatonClassifier(input_features=[0], output_weight=1.0).fit(X, y)
     test = np.column_stack([rng.integers(0, 2, 400), rng.integers(-1, 6, (400, 3))])
     emission = clf.behaviour_.output_model
-    fast = clf._prepare(test, None, warn_unseen=False)[0]
+    fast = clf._prepare(test, None)[0]
     assert 0 < fast.unseen < 1  # seen and unseen tuples both present
     # without direct tables the general numpy path runs
     monkeypatch.setattr(type(emission.factorised.codes), "flat_tables", lambda self: None)
-    slow = clf._prepare(test, None, warn_unseen=False)[0]
+    slow = clf._prepare(test, None)[0]
     np.testing.assert_array_equal(fast.W, slow.W)
     np.testing.assert_array_equal(fast.O, slow.O)
     np.testing.assert_array_equal(fast.log_scale, slow.log_scale)

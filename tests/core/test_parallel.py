@@ -60,3 +60,25 @@ def test_n_jobs_gives_the_results_of_one_thread(many_sequences, output_model):
         np.testing.assert_array_equal(f.mode, f1.mode)
         np.testing.assert_array_equal(s, s1)
         np.testing.assert_array_equal(v, v1)
+
+
+def test_n_jobs_over_a_classifier_and_the_unseen_warning(many_sequences):
+    """Frames built per thread: a classifier's per-step log scale joins up, and the share
+    of unseen tuples is that of all steps."""
+    from sklearn.linear_model import LogisticRegression
+
+    from skautomata.automaton import UnseenSymbolWarning
+
+    X, y, ids = many_sequences
+    Xf = X.astype(float) + np.random.default_rng(0).normal(0, 0.3, X.shape)
+    model = StochasticAutomatonClassifier(output_model=LogisticRegression(), output_weight=0.7)
+    model.fit(Xf[:20000], y[:20000])
+    one = model.set_params(n_jobs=1).filter(Xf, sequence_ids=ids)
+    two = model.set_params(n_jobs=2).filter(Xf, sequence_ids=ids)
+    np.testing.assert_array_equal(one.proba, two.proba)
+    np.testing.assert_array_equal(one.log_likelihood, two.log_likelihood)
+    joint = StochasticAutomatonClassifier(output_weight=1.0).fit(X[:20000] % 2, y[:20000])
+    wide = np.random.default_rng(1).integers(0, 50, X.shape)  # mostly unseen tuples
+    for n_jobs in (1, 2):
+        with pytest.warns(UnseenSymbolWarning, match="never seen in training"):
+            joint.set_params(n_jobs=n_jobs).predict_proba(wide, sequence_ids=ids)

@@ -128,7 +128,7 @@ def test_the_fast_kernel_returns_a_best_path_or_defers(n_states, output_model, s
         clf.fit(X, y)
     X_test = np.column_stack([rng.integers(0, 2, n_test), rng.integers(0, 4, n_test),
                               rng.integers(0, 3, n_test)])
-    frame, V, layout = clf._prepare(X_test, None, warn_unseen=False)
+    frame, V, layout = clf._prepare(X_test, None)
     model, n_tables = clf.behaviour_.kernel, frame.O.shape[0]
     path, back = np.empty(n_test, np.uint8), np.empty((n_test, n_states), np.uint8)
     log_prob, mode = np.empty(1), np.zeros(n_test, np.int8)
