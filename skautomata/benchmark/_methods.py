@@ -307,10 +307,16 @@ def _selector(ctx):
                                                                 still_level=ctx.still_level)
             note = ("the motion input driving the transitions as in automaton_topology "
                     "(standing still forbids state changes)")
-    selector = _with_requests(SequenceModelSelector(**params))
-    return Method("selector", selector, sequence=True, uses_input=ctx.frame_input,
-                  over_time=True, input_drives_transitions=ctx.frame_input,
-                  choice_attribute="best_name_", cost_rank=0,
+    def build(n_signals):
+        """The selector for ``n_signals`` signal columns, the input column after them."""
+        wide = dict(params, input_features=[n_signals]) if "input_features" in params \
+            else params
+        return _with_requests(SequenceModelSelector(**wide))
+
+    return Method("selector", build(ctx.n_signals), sequence=True,
+                  uses_input=ctx.frame_input, over_time=True,
+                  input_drives_transitions=ctx.frame_input, choice_attribute="best_name_",
+                  cost_rank=0, build=build if ctx.frame_input else None,
                   description=f"SequenceModelSelector: of its default candidates (the "
                               f"quantised automata with joint and independent outputs, the "
                               f"automaton over gradient boosting and over a logistic model) "

@@ -47,6 +47,11 @@ def test_selector_gets_the_input_column_and_the_mask_of_the_topology_automaton()
     mask = topology.estimator.named_steps["automaton"].transition_mask
     np.testing.assert_array_equal(selector.estimator.transition_mask, mask)
     assert not mask[0].all()  # standing still forbids changes
+    # the scaling study widens the signals: the input column moves after them
+    wide = selector.build(10)
+    assert wide.input_features == [10]
+    np.testing.assert_array_equal(wide.transition_mask, mask)
+    assert wide.cv == selector.estimator.cv
 
 
 def test_choice_per_fold_in_results_and_report(data, tmp_path):
