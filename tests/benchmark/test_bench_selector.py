@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+import sklearn
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 
@@ -48,7 +49,8 @@ def test_selector_gets_the_input_column_and_the_mask_of_the_topology_automaton()
     np.testing.assert_array_equal(selector.estimator.transition_mask, mask)
     assert not mask[0].all()  # standing still forbids changes
     # the scaling study widens the signals: the input column moves after them
-    wide = selector.build(10)
+    with sklearn.config_context(enable_metadata_routing=True):  # as the scaling study builds
+        wide = selector.build(10)
     assert wide.input_features == [10]
     np.testing.assert_array_equal(wide.transition_mask, mask)
     assert wide.cv == selector.estimator.cv
