@@ -295,10 +295,17 @@ def _over_time_method(base, ctx):
                               + tuning + (_INPUT_NOTE if ctx.frame_input else ""))
 
 
-def _selector(ctx):
-    """The model selector over the default candidates, with the data's input column."""
+def _selector_for(n_signals, **params):
+    """The selector for ``n_signals`` signal columns, the input column (if any) after them."""
     from skautomata.model_selection import SequenceModelSelector
 
+    if "input_features" in params:
+        params = dict(params, input_features=[n_signals])
+    return _with_requests(SequenceModelSelector(**params))
+
+
+def _selector(ctx):
+    """The model selector over the default candidates, with the data's input column."""
     params, note = {"cv": 2 if ctx.quick else 3}, "all transitions allowed"
     if ctx.frame_input and ctx.n_signals is not None:
         params["input_features"] = [ctx.n_signals]
@@ -307,12 +314,7 @@ def _selector(ctx):
                                                                 still_level=ctx.still_level)
             note = ("the motion input driving the transitions as in automaton_topology "
                     "(standing still forbids state changes)")
-    def build(n_signals):
-        """The selector for ``n_signals`` signal columns, the input column after them."""
-        wide = dict(params, input_features=[n_signals]) if "input_features" in params \
-            else params
-        return _with_requests(SequenceModelSelector(**wide))
-
+    build = partial(_selector_for, **params)
     return Method("selector", build(ctx.n_signals), sequence=True,
                   uses_input=ctx.frame_input, over_time=True,
                   input_drives_transitions=ctx.frame_input, choice_attribute="best_name_",

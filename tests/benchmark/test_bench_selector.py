@@ -56,6 +56,19 @@ def test_selector_gets_the_input_column_and_the_mask_of_the_topology_automaton()
     assert wide.cv == selector.estimator.cv
 
 
+def test_every_built_in_method_can_be_hashed_by_the_runners_memory():
+    """joblib.Memory keys every fold by its method: a method (its build included) must pickle."""
+    import joblib
+
+    from skautomata.benchmark import BUILTIN_METHODS
+
+    kw = {"classes": np.array([1, 2, 3, 4]), "n_signals": 5, "n_inputs": 2, "still_level": 0}
+    with sklearn.config_context(enable_metadata_routing=True):
+        methods = make_methods(list(BUILTIN_METHODS), **kw)
+    for method in methods:
+        assert joblib.hash(method), method.name
+
+
 def test_choice_per_fold_in_results_and_report(data, tmp_path):
     X, y, ids = data
     chooser = Method("my_choice", _small_selector(), sequence=True, over_time=True,
