@@ -151,14 +151,9 @@ def fit_partitioned(model, data, *, target, sequence=None, classes=None, sample_
     sample = pd.concat(buffered).iloc[:sample_size]
     _start(head, automaton, sample, target, sequence, classes)
     automaton.__dict__.pop("_tail", None)
-    total, before = None, None
-    for chunk in _chain(buffered, chunks):
-        counts, first, last = _summary(head, automaton, chunk, target, sequence)
-        total = _add(total, counts, _boundary(automaton, before, first) if before else None)
-        before = last
-        if progress is not None:
-            progress.update(1)
-    _finish(automaton, total, before)
+    # a generator: each chunk is read and counted only when the one before is done
+    _join(automaton, (_summary(head, automaton, chunk, target, sequence)
+                      for chunk in _chain(buffered, chunks)), progress)
     return model
 
 
@@ -185,11 +180,18 @@ def _start(head, automaton, sample, target, sequence, classes):
     automaton.partial_fit(X, y, sequence_ids=ids, classes=classes)
 
 
-def _finish(automaton, total, tail):
-    spec = automaton._output_spec()
-    automaton._tail = tail
-    automaton._use_counts(spec, total, automaton._mask(automaton.n_inputs_,
-                                                       len(automaton.classes_)))
+def _join(automaton, summaries, progress):
+    """Sum the partitions' counts in order, each cut joined to the partition before, and
+    identify the automaton of the total."""
+    total, before = None, None
+    for counts, first, last in summaries:
+        total = _add(total, counts, _boundary(automaton, before, first) if before else None)
+        before = last
+        if progress is not None:
+            progress.update(1)
+    automaton._tail = before
+    automaton._use_counts(automaton._output_spec(), total,
+                          automaton._mask(automaton.n_inputs_, len(automaton.classes_)))
 
 
 def _fit_dask(model, head, automaton, data, target, sequence, classes, sample_size,
@@ -202,12 +204,5 @@ def _fit_dask(model, head, automaton, data, target, sequence, classes, sample_si
            classes)
     summaries = [dask.delayed(_summary)(head, automaton, part, target, sequence)
                  for part in data.to_delayed()]
-    results = dask.compute(*summaries)
-    total, before = None, None
-    for counts, first, last in results:
-        total = _add(total, counts, _boundary(automaton, before, first) if before else None)
-        before = last
-        if progress is not None:
-            progress.update(1)
-    _finish(automaton, total, before)
+    _join(automaton, dask.compute(*summaries), progress)
     return model
