@@ -82,9 +82,10 @@ class FoldModels:
         self.options = {"transition_bias": transition_bias, "initial_state": initial_state}
         self.fold, self.piece = sequence_folds(steps.starts, n_folds)
         self.n_folds = n_folds
-        counts = [self._count(np.flatnonzero(self.fold == f)) for f in range(n_folds)]
-        # None from a model that does not count (it returns at once)
-        self._counts = None if any(c is None for c in counts) else counts
+        # a model that does not count says so on the first fold (None): it is refitted per fold
+        first = self._count(np.flatnonzero(self.fold == 0))
+        self._counts = None if first is None else [first] + [
+            self._count(np.flatnonzero(self.fold == f)) for f in range(1, n_folds)]
 
     def _part(self, rows) -> LabelledSteps:
         s = self.steps

@@ -617,7 +617,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             counts = count_steps(spec, outputs, steps)
         self._counts, self._tuning = counts, candidate
         self._tail = self._last_rows(X, y_code, layout)
-        self._identify(spec, counts, outputs, steps, weight, strength)
+        options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
+        if counts is not None:
+            behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options)
+        else:
+            behaviour = identify(clone(spec), outputs, steps, **options)
+        self._set_behaviour(behaviour, weight, strength)
         return self
 
     def partial_fit(self, X, y, sequence_ids=None, classes=None):
@@ -716,10 +721,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         strength = self.temporal_strength
         if strength == "auto":
             strength = self.__dict__.get("temporal_strength_", 1.0)
-        no_rows = np.zeros(0, dtype=np.int64)
-        steps = LabelledSteps(Z=no_rows, V=no_rows, starts=np.zeros(1, np.int64),
-                              weight=self._sample_weights(total.state), mask=mask)
-        self._identify(spec, total, None, steps, weight, float(strength))
+        behaviour = identify_counts(clone(spec), total, self._sample_weights(total.state), mask,
+                                    transition_bias=self.transition_bias,
+                                    initial_state=self.initial_state)
+        self._set_behaviour(behaviour, weight, float(strength))
         return self
 
     def _training_rows(self, X, y, sequence_ids, spec, *, reset):
@@ -801,13 +806,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
                               weight=np.ones(len(self.classes_)), mask=mask)
         return count_steps(spec, self._outputs(X), steps)
 
-    def _identify(self, spec, counts, outputs, steps, weight, strength):
-        """Identify the automaton (from counts when the output model counts) and publish it."""
-        options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
-        if counts is not None:
-            behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options)
-        else:
-            behaviour = identify(clone(spec), outputs, steps, **options)
+    def _set_behaviour(self, behaviour, weight, strength):
+        """Make an identified automaton this one's, at the chosen tuning, temporal strength
+        and output weight, and publish its attributes."""
         if self.__dict__.get("_tuning") is not None:
             behaviour.output_model.set_tuning(self._tuning)
         behaviour.set_temporal_strength(strength)

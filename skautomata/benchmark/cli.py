@@ -33,6 +33,7 @@ from ._data import (
     decimate,
     load_default_table,
     ordinal,
+    _split_list,
     read_csv_table,
 )
 from ._methods import DEFAULT_METHODS
@@ -112,13 +113,9 @@ def _int_list(text):
     return vals
 
 
-def _str_list(text):
-    return [v.strip() for v in text.split(",") if v.strip()]
-
-
 def _names(text):
     """A non-empty comma-separated list of names (``--methods``, ``--columns``)."""
-    names = _str_list(text)
+    names = _split_list(text)
     if not names:
         raise argparse.ArgumentTypeError(f"expected one name or more, got {text!r}")
     return names
@@ -168,7 +165,7 @@ def build_parser():
                    help="input value meaning 'standing still' (default: the smallest)")
     d.add_argument("--columns", type=_names, metavar="C1,C2",
                    help="signal columns (default: all others)")
-    d.add_argument("--drop", type=_str_list, default=[], metavar="C1,C2",
+    d.add_argument("--drop", type=_split_list, default=[], metavar="C1,C2",
                    help="columns to ignore (e.g. a timestamp)")
     r = b.add_argument_group("run")
     r.add_argument("--protocol", choices=("paper", "sequence", "both"), default="both",
