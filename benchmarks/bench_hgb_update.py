@@ -18,7 +18,6 @@ the fit short; they do not change the cost of an update. Usage::
 from __future__ import annotations
 
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -26,25 +25,13 @@ import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
 from threadpoolctl import threadpool_limits
 
+from _timing import FRAME_BUDGET_US, per_update_us
+
 from skautomata import StochasticAutomatonClassifier
 from skautomata.automaton import OnlineEncoder
 from skautomata.datasets import load_orchard_signals
 from skautomata.inference import RecursiveObserver, load_model, save_model
 from skautomata.orchard import make_orchard_pipeline
-
-FRAME_BUDGET_US = 1e6 / 70
-
-
-def per_update_us(update, rows, repeats=5):
-    """Median over ``repeats`` passes of the mean time of one update, in microseconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for row in rows:
-            update(row)
-        times.append((time.perf_counter() - start) / len(rows) * 1e6)
-    return float(np.median(times))
-
 
 def main():
     data = load_orchard_signals(as_frame=True)

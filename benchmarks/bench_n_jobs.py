@@ -15,21 +15,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
+from _timing import median_time
+
 from skautomata import StochasticAutomatonClassifier
-
-
-def _median_time(fn, repeats):
-    fn()  # warm-up: compiled kernels load from the disk cache
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def main(argv=None):
@@ -56,7 +47,7 @@ def main(argv=None):
             for n_jobs in (1, 2):
                 model.set_params(n_jobs=n_jobs)
                 call = getattr(model, method)
-                times[n_jobs] = _median_time(lambda: call(X, sequence_ids=ids), args.repeats)
+                times[n_jobs] = median_time(lambda: call(X, sequence_ids=ids), args.repeats)
                 results[n_jobs] = call(X, sequence_ids=ids)
             assert np.array_equal(results[1], results[2]), "n_jobs changed the results"
             label = f"{name} ({'one sequence' if ids is None else f'{args.sequences} seq.'})"

@@ -21,7 +21,6 @@ warm-up call (numba's compiled kernels load from the on-disk cache).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 from hmmlearn.hmm import CategoricalHMM
@@ -31,17 +30,9 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
+from _timing import median_time
+
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
-
-
-def median_time(fn, repeats):
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def _models(n_states, rng, n_train=20000):

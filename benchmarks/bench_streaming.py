@@ -12,30 +12,16 @@ prediction is passed as ``startprob_``). Usage::
 
 from __future__ import annotations
 
-import time
 import warnings
 
-import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 from sklearn.pipeline import make_pipeline
+
+from _timing import FRAME_BUDGET_US, per_update_us
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import make_quantisation_demo
 from skautomata.inference import RecursiveObserver
-
-FRAME_BUDGET_US = 1e6 / 70
-
-
-def per_update_us(update, rows, repeats=5):
-    """Median over ``repeats`` passes of the mean time of one update, in microseconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for row in rows:
-            update(row)
-        times.append((time.perf_counter() - start) / len(rows) * 1e6)
-    return float(np.median(times))
-
 
 def hmmlearn_update(pipe):
     """The same online step with hmmlearn: quantise, one-step forward from the belief."""

@@ -1,0 +1,34 @@
+"""Timing helpers shared by the benchmark scripts (run from this folder, which Python puts on
+the path of a script)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+#: One frame of a 70 Hz laser, in microseconds.
+FRAME_BUDGET_US = 1e6 / 70
+
+
+def median_time(fn, repeats):
+    """Median seconds of ``repeats`` calls of ``fn()``, after one warm-up call (compiled
+    kernels load from the disk cache)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def per_update_us(update, rows, repeats=5):
+    """Median over ``repeats`` passes of the mean time of one update, in microseconds."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for row in rows:
+            update(row)
+        times.append((time.perf_counter() - start) / len(rows) * 1e6)
+    return float(np.median(times))
