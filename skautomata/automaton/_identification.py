@@ -183,8 +183,10 @@ class StepCounts:
         Transitions k -> k + 1 inside a sequence, by the input at k.
     state, start : ndarray of shape (n_states,)
         Steps, and first steps of sequences, per state.
-    output : object
-        The output model's counts (:meth:`OutputModel.count`).
+    output : object or None
+        The output model's counts (:meth:`OutputModel.count`); None for a
+        model that does not count. Counts support ``+``, ``-`` and
+        ``scaled(factor)``.
     """
 
     trans: np.ndarray
@@ -193,11 +195,18 @@ class StepCounts:
     output: object
 
     def __add__(self, other: "StepCounts") -> "StepCounts":
+        output = None if self.output is None else self.output + other.output
         return StepCounts(self.trans + other.trans, self.state + other.state,
-                          self.start + other.start, self.output + other.output)
+                          self.start + other.start, output)
 
     def __neg__(self) -> "StepCounts":
-        return StepCounts(-self.trans, -self.state, -self.start, -self.output)
+        output = None if self.output is None else -self.output
+        return StepCounts(-self.trans, -self.state, -self.start, output)
+
+    def scaled(self, factor: float) -> "StepCounts":
+        """Every count times ``factor`` (expected counts enter EM at a weight)."""
+        output = None if self.output is None else self.output.scaled(factor)
+        return StepCounts(factor * self.trans, factor * self.state, factor * self.start, output)
 
 
 def count_steps(output_model, outputs, steps) -> Optional[StepCounts]:

@@ -13,6 +13,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
+from .._labels import unlabelled_labels
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)
 from .._sequences import sequence_layout
@@ -20,6 +21,8 @@ from ._identification import (BehaviouralModel, count_steps, identify,
                               identify_counts)
 from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, FoldModels, best_weight,
                              clearly_better, held_out_log_loss)
+from ._partial_labels import (UNLABELLED_WEIGHT_GRID, PartialLabelEM, PartialLabelFolds,
+                              PartialLabels)
 from .output_models import LabelledSteps, OutputModel, make_output_model
 
 # Beyond this many input values x states^2 the transition tables alone would
@@ -360,12 +363,16 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
         "n_jobs": [Integral, None],
+        "unlabelled_weight": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "tol": [Interval(Real, 0, None, closed="left")],
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
                  output_weight="auto", temporal_strength="auto", emission_floor="auto", cv=3,
-                 class_weight=None, initial_state="frequency", n_jobs=None):
+                 class_weight=None, initial_state="frequency", n_jobs=None,
+                 unlabelled_weight="auto", max_iter=50, tol=1e-5):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -378,6 +385,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
+        self.unlabelled_weight = unlabelled_weight
+        self.max_iter = max_iter
+        self.tol = tol
         self.n_jobs = n_jobs
 
     # ------------------------------------------------------------ validation
@@ -586,24 +596,32 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self._check_parameters()
         spec = self._output_spec()
         X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
+        unlabelled = unlabelled_labels(y)
+        if unlabelled.all():
+            raise ValueError("every step of y is unlabelled (-1, or None for string labels): "
+                             "nothing anchors the states; label at least part of one sequence")
         try:
-            check_classification_targets(y)
-            self.classes_, y_code = np.unique(y, return_inverse=True)
+            check_classification_targets(y[~unlabelled])
+            self.classes_, labels = np.unique(y[~unlabelled], return_inverse=True)
         except TypeError as exc:
             raise ValueError("y must hold labels of one comparable type (all numbers or "
                              f"all strings), not a mix: {exc}") from exc
-        y_code = y_code.ravel().astype(np.int64)
+        y_code = np.full(len(y), -1, dtype=np.int64)
+        y_code[~unlabelled] = labels.ravel()
         n_states = len(self.classes_)
         self.input_columns_, self.output_columns_ = self._resolve_columns()
         self._set_input_ranges(X, n_states, spec.takes_levels)
         steps = LabelledSteps(Z=y_code, V=self._encode_inputs(X, spec.takes_levels),
                               starts=layout.starts,
-                              weight=self._sample_weights(np.bincount(y_code,
+                              weight=self._sample_weights(np.bincount(y_code[~unlabelled],
                                                                       minlength=n_states)),
                               mask=self._mask(self.n_inputs_, n_states))
         outputs = self._outputs(X)
 
         self._forget_published()
+        if unlabelled.any():
+            return self._fit_partially_labelled(spec, outputs, steps, X, layout)
+        self.n_iter_, self.unlabelled_weight_ = 1, 0.0
         candidate, strength = None, self.temporal_strength
         if self.output_weight == "auto":
             folds = FoldModels(spec, outputs, steps, self.cv,
@@ -682,6 +700,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         >>> bool(np.allclose(model.transition_matrix_, whole.transition_matrix_))
         True
         """
+        if unlabelled_labels(np.asarray(y, dtype=object)).any() or (
+                classes is not None and unlabelled_labels(np.asarray(classes, object)).any()):
+            raise ValueError("partial_fit takes labelled steps only (y and classes without -1 "
+                             "or None): fit learns from unlabelled steps")
         first = self.__dict__.get("_counts") is None
         spec = self._output_spec()
         if first:
@@ -758,10 +780,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     @staticmethod
     def _last_rows(X, y_code, layout):
-        """The last row of each sequence, carried into the next partial_fit."""
+        """The last row of each sequence whose last step is labelled, carried into the next
+        partial_fit."""
         ends = layout.starts[1:][layout.starts[1:] > layout.starts[:-1]] - 1
         labels = layout.labels[layout.starts[1:] > layout.starts[:-1]]
-        return labels, X[ends], y_code[ends]
+        known = y_code[ends] >= 0
+        return labels[known], X[ends[known]], y_code[ends[known]]
 
     @staticmethod
     def _first_rows(X, y_code, layout):
@@ -817,13 +841,68 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.temporal_strength_ = float(strength)
         self._publish_model()
 
-    def _choose_by_held_out_loss(self, spec, folds):
+    def _fit_partially_labelled(self, spec, outputs, steps, X, layout):
+        """EM over the unlabelled steps, the weight of their evidence chosen on held-out
+        labelled steps (the labelled-only automaton unless another is clearly better)."""
+        data = PartialLabels(outputs, steps.Z, steps.V, steps.starts, steps.weight, steps.mask)
+        em = PartialLabelEM(spec, data, transition_bias=self.transition_bias,
+                            initial_state=self.initial_state, max_iter=self.max_iter,
+                            tol=self.tol)
+        auto_weight = self.output_weight == "auto"
+        alphas = UNLABELLED_WEIGHT_GRID if self.unlabelled_weight == "auto" else \
+            (float(self.unlabelled_weight),)
+        scored = []
+        if auto_weight or len(alphas) > 1:
+            for alpha in alphas:
+                folds = PartialLabelFolds(em, self.cv, alpha)
+                scored.append(self._held_out_scores(spec, folds, auto_weight))
+        best = 0
+        if len(alphas) > 1:
+            least = [np.nanmin(sc) if np.isfinite(sc).any() else np.inf for sc, _ in scored]
+            per_fold = [pf.reshape(len(pf), -1)[:, np.nanargmin(sc)] if np.isfinite(sc).any()
+                        else None for sc, pf in scored]
+            best = int(np.argmin(least))
+            if best != 0 and (per_fold[0] is None or not clearly_better(
+                    per_fold[0], per_fold[best], mean_gain=least[0] - least[best])):
+                best = 0
+            self.unlabelled_weight_grid_ = np.array(alphas)
+            self.unlabelled_weight_log_loss_ = np.where(np.isfinite(least), least, np.nan)
+        alpha = alphas[best]
+        candidate, strength = None, self.temporal_strength
+        if auto_weight:
+            candidate, strength, weight = self._choose_by_held_out_loss(spec, None,
+                                                                        scored[best])
+        else:
+            weight = float(self.output_weight)
+            strength = 1.0 if strength == "auto" else float(strength)
+        result = em.fit(alpha)
+        self.unlabelled_weight_ = float(alpha)
+        self.n_iter_ = result.n_iter + 1
+        self.em_log_likelihood_ = np.array(result.log_likelihood)
+        self.converged_ = bool(result.converged)
+        self._counts, self._tuning = result.counts, candidate
+        self._tail = self._last_rows(X, steps.Z, layout)
+        self._set_behaviour(result.behaviour, weight, strength)
+        return self
+
+    def _held_out_scores(self, spec, folds, auto_weight):
+        """(scores, per-fold scores) of held-out log-loss over the choices of ``"auto"``
+        (only the fixed output weight without it)."""
+        if not auto_weight:
+            return held_out_log_loss(folds, grid=(float(self.output_weight),), per_fold=True)
+        strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
+        return held_out_log_loss(folds, tuning_grid=spec.tuning_grid(), temporal_grid=strengths,
+                                 per_fold=True)
+
+    def _choose_by_held_out_loss(self, spec, folds, scored=None):
         """(output-model candidate or None, temporal strength, output weight) of least
-        held-out log-loss, the paper's s = 1 kept unless another is clearly better."""
+        held-out log-loss, the paper's s = 1 kept unless another is clearly better
+        (``scored``: the held-out scores of :meth:`_held_out_scores`, made from ``folds``
+        where not given)."""
         grid = spec.tuning_grid()
         strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
-        scores, per_fold = held_out_log_loss(folds, tuning_grid=grid, temporal_grid=strengths,
-                                             per_fold=True)
+        scores, per_fold = self._held_out_scores(spec, folds, True) if scored is None \
+            else scored
         if not np.isfinite(scores).any():
             warnings.warn(
                 "output_weight='auto' could not score any held-out fold (too few rows, "

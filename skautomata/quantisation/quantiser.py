@@ -11,6 +11,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._labels import unlabelled_labels
 from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
 from ._kde import (BANDWIDTH_RULES, fit_grid_density, likelihood_cv_bandwidth,
                    outlier_fences, robust_spread, rule_of_thumb_bandwidth)
@@ -211,13 +212,21 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         X : array-like of shape (n_samples, n_features)
             Continuous signals; NaN allowed (own level), +-inf allowed.
         y : array-like of shape (n_samples,)
-            Class (state) labels, integers or strings.
+            Class (state) labels, integers or strings. Rows labelled -1 (None
+            among strings), scikit-learn's mark of an unlabelled sample, are
+            left out: the levels are placed on the labelled rows only.
 
         Returns
         -------
         self : OptimisedQuantiser
         """
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
+        labelled = ~unlabelled_labels(y)
+        if not labelled.all():  # the levels are placed on labelled rows only
+            if not labelled.any():
+                raise ValueError("every row of y is unlabelled (-1, or None for string "
+                                 "labels): the levels need labelled rows")
+            X, y = X[labelled], y[labelled]
         check_classification_targets(y)
         probabilities = self._probability_grid()
         self.classes_, y_code = np.unique(y, return_inverse=True)

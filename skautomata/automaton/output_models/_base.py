@@ -37,6 +37,9 @@ from ._stored import StoredArrays
 # positive probability, so a product over many columns cannot underflow to an
 # "impossible" observation (the kernels rescale only between tables).
 TABLE_FLOOR = 1e-150
+#: Self-training (:meth:`OutputModel.fit_expected`): an unlabelled row joins its most likely
+#: state when that state holds at least this share of its posterior.
+SELF_TRAINING_CONFIDENCE = 0.9
 
 _REGISTRY: dict = {}
 
@@ -209,6 +212,53 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         """
         raise ValueError(f"{type(self).__name__} is not identified from counts (its count() "
                          "returns None)")
+
+    # ------------------------------------------------- unlabelled steps (EM)
+    def pair_groups(self, outputs: np.ndarray, V: np.ndarray, n_inputs: int):
+        """How the E-step sums the pair posteriors P(z_k, z_{k+1}) of unlabelled steps.
+
+        Returns ``(group, group_input)``: the group of each step k (its pair
+        (k, k + 1)) and the input of each group. The default groups by input,
+        which the transition counts need; a model whose counts depend on the
+        pair (the joint model's C(v, z, z', w)) groups by what it counts.
+        """
+        return np.asarray(V, dtype=np.int64), np.arange(n_inputs, dtype=np.int64)
+
+    def count_expected(self, outputs: np.ndarray, expected):
+        """Expected counts of an E-step, of the same type as :meth:`count`'s, or None.
+
+        ``expected`` (:class:`~skautomata.automaton._partial_labels.ExpectedSteps`)
+        holds each step's state posterior ``gamma`` (0 for labelled steps) and the
+        pair posteriors summed by :meth:`pair_groups`. Counting models implement
+        it; the default None makes EM refit the model with :meth:`fit_expected`.
+        """
+        return None
+
+    def fit_expected(self, outputs: np.ndarray, steps: LabelledSteps,
+                     extra_outputs: np.ndarray, extra_weight: np.ndarray) -> "OutputModel":
+        """Fit on labelled steps plus unlabelled rows weighted by their state posteriors.
+
+        The M-step of EM for a model that does not count. ``extra_weight``
+        (n_extra, n_states) is the weight of each extra row in each state
+        (its smoothed state times the weight of the unlabelled evidence). The
+        default is self-training: an extra row whose heaviest state holds at
+        least :data:`SELF_TRAINING_CONFIDENCE` of its weight joins that state
+        as a labelled row, and :meth:`fit` is called on all of them.
+        """
+        total = extra_weight.sum(axis=1)
+        best = extra_weight.argmax(axis=1) if len(extra_weight) else np.zeros(0, np.int64)
+        share = np.divide(extra_weight.max(axis=1, initial=0.0), total,
+                          out=np.zeros(len(total)), where=total > 0)
+        sure = share >= SELF_TRAINING_CONFIDENCE
+        if not sure.any():
+            return self.fit(outputs, steps)
+        n_extra = int(sure.sum())
+        starts = np.concatenate([steps.starts, steps.starts[-1] + 1 + np.arange(n_extra)])
+        joined = LabelledSteps(Z=np.concatenate([steps.Z, best[sure]]),
+                               V=np.concatenate([steps.V, np.zeros(n_extra, np.int64)]),
+                               starts=starts.astype(np.int64), weight=steps.weight,
+                               mask=steps.mask)
+        return self.fit(np.concatenate([outputs, extra_outputs[sure]]), joined)
 
     def set_weight(self, weight: float) -> None:
         """Raise the output likelihood to the power ``weight`` from now on."""

@@ -7,6 +7,7 @@ import math
 import numpy as np
 from sklearn.base import clone, is_classifier
 from sklearn.utils.class_weight import compute_class_weight
+from sklearn.utils.validation import has_fit_parameter
 
 from ..._core import Frame
 from . import _skops
@@ -21,6 +22,8 @@ _EVALUATORS = {"trees": TreeEnsemble, "linear": LinearModel}
 # so a classifier that says 0 never makes an observation impossible, and one that is sure and
 # wrong on a few frames cannot dominate the belief. This share unless chosen:
 POSTERIOR_FLOOR = 1e-6
+# An unlabelled row's copy for a state whose posterior is below this is left out of the fit.
+_LEAST_ROW_WEIGHT = 1e-3
 # Floors tried by emission_floor="auto" (with the output weight, on held-out sequences).
 EMISSION_FLOOR_GRID = (1e-6, 0.01, 0.05, 0.2)
 
@@ -136,13 +139,27 @@ class EstimatorOutputModel(OutputModel):
             return False
 
     def fit(self, outputs, steps):
+        return self._fit_rows(outputs, steps.Z, steps.n_states)
+
+    def fit_expected(self, outputs, steps, extra_outputs, extra_weight):
+        """Unlabelled rows enter as one weighted copy per state (their smoothed state
+        as ``sample_weight``) where the estimator's ``fit`` takes sample weights; by
+        self-training otherwise (:meth:`OutputModel.fit_expected`)."""
+        if not has_fit_parameter(self.estimator, "sample_weight"):
+            return super().fit_expected(outputs, steps, extra_outputs, extra_weight)
+        rows, states = np.nonzero(extra_weight > _LEAST_ROW_WEIGHT)
+        Z = np.concatenate([steps.Z, states])
+        weight = np.concatenate([np.ones(len(steps.Z)), extra_weight[rows, states]])
+        return self._fit_rows(np.concatenate([outputs, extra_outputs[rows]]), Z, steps.n_states,
+                              weight)
+
+    def _fit_rows(self, outputs, Z, N, sample_weight=None):
         self.check()
-        N = steps.n_states
-        Z = steps.Z
-        counts = np.bincount(Z, minlength=N)
+        counts = np.bincount(Z, weights=sample_weight, minlength=N)
         self.n_states_fit = N
+        fit_params = {} if sample_weight is None else {"sample_weight": sample_weight}
         if self.is_classifier:
-            self.estimator_ = clone(self.estimator).fit(outputs, Z)
+            self.estimator_ = clone(self.estimator).fit(outputs, Z, **fit_params)
             self._check_classes()
             # the prior the classifier was trained under: the state frequencies, re-weighted
             # by its own class_weight; a state without rows here (a cross-validation fold)
@@ -152,8 +169,10 @@ class EstimatorOutputModel(OutputModel):
             self.prior_ = trained / trained.sum()
             self.floor_ = POSTERIOR_FLOOR if isinstance(self.floor, str) else float(self.floor)
         else:
-            self.estimators_ = [self._fit_density(outputs[Z == z]) if counts[z] else None
-                                for z in range(N)]
+            self.estimators_ = [
+                self._fit_density(outputs[Z == z], None if sample_weight is None
+                                  else sample_weight[Z == z]) if counts[z] else None
+                for z in range(N)]
         self.n_states = N
         return self
 
@@ -194,12 +213,13 @@ class EstimatorOutputModel(OutputModel):
         total = proba.sum(axis=1, keepdims=True)
         return np.where(total > 0, proba / np.where(total > 0, total, 1.0), self.prior_)
 
-    def _fit_density(self, rows):
+    def _fit_density(self, rows, sample_weight=None):
         est = clone(self.estimator)
         n_components = est.get_params().get("n_components")
         if isinstance(n_components, (int, np.integer)) and n_components > len(rows):
             est.set_params(n_components=len(rows))
-        return est.fit(rows)
+        return est.fit(rows) if sample_weight is None else est.fit(rows,
+                                                                     sample_weight=sample_weight)
 
     def log_likelihood(self, outputs) -> np.ndarray:
         """log P'(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""

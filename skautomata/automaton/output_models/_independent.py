@@ -58,7 +58,23 @@ class ColumnCounts:
         return ColumnCounts(values, counts, self.state + other.state)
 
     def __neg__(self) -> "ColumnCounts":
-        return ColumnCounts(self.values, [-c for c in self.counts], -self.state)
+        return self.scaled(-1.0)
+
+    def scaled(self, factor: float) -> "ColumnCounts":
+        """Every count times ``factor``."""
+        return ColumnCounts(self.values, [factor * c for c in self.counts], factor * self.state)
+
+    @classmethod
+    def expected(cls, outputs, gamma) -> "ColumnCounts":
+        """Expected counts: row k adds ``gamma[k, z]`` to state z (an E-step's posteriors)."""
+        values, counts = [], []
+        for j in range(outputs.shape[1]):
+            v, inverse = np.unique(outputs[:, j], return_inverse=True)
+            c = np.zeros((len(v), gamma.shape[1]))
+            np.add.at(c, inverse.ravel(), gamma)
+            values.append(v)
+            counts.append(c)
+        return cls(values, counts, gamma.sum(axis=0))
 
 
 class IndependentOutputModel(OutputModel):
@@ -102,6 +118,9 @@ class IndependentOutputModel(OutputModel):
 
     def count(self, outputs, steps):
         return ColumnCounts.of(outputs, steps.Z, steps.n_states)
+
+    def count_expected(self, outputs, expected):
+        return ColumnCounts.expected(outputs, expected.gamma)
 
     def fit_counts(self, counts, weight):
         seen = [c.sum(axis=1) > 0 for c in counts.counts]

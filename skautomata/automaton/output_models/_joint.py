@@ -116,8 +116,34 @@ class TupleCounts:
                            counts, self.n_contexts)
 
     def __neg__(self) -> "TupleCounts":
-        return TupleCounts(-self.columns, self.tuples, -self.state, self.entry_ctx,
-                           self.entry_tuple, -self.entry_count, self.n_contexts)
+        return self.scaled(-1.0)
+
+    def scaled(self, factor: float) -> "TupleCounts":
+        """Every count times ``factor``."""
+        return TupleCounts(self.columns.scaled(factor), self.tuples, factor * self.state,
+                           self.entry_ctx, self.entry_tuple, factor * self.entry_count,
+                           self.n_contexts)
+
+
+def _tuple_symbols(outputs, values):
+    """Symbol of each row among the distinct tuples of ``outputs`` (columns' ``values``), the
+    number of symbols, and a row of each symbol."""
+    column_codes = ColumnCodes.from_values(values)
+    codes = column_codes.encode(outputs)
+    symbols = SymbolTable(codes, column_codes.sizes + 1)
+    sym = symbols.encode(codes)
+    first = np.zeros(symbols.n_symbols, dtype=np.int64)
+    first[sym] = np.arange(len(sym))  # a row of each symbol (its rows are equal)
+    return sym, symbols.n_symbols, first
+
+
+def _types(counts):
+    """Distinct types seen, from (possibly expected) counts: sum of min(1, count).
+
+    A type counted once or more adds 1, as in Witten and Bell; an expected count
+    below one (a posterior of an E-step) adds that much.
+    """
+    return np.minimum(np.maximum(counts, 0.0), 1.0)
 
 
 class JointOutputModel(OutputModel):
@@ -170,13 +196,7 @@ class JointOutputModel(OutputModel):
     def count(self, outputs, steps):
         N = steps.n_states
         columns = ColumnCounts.of(outputs, steps.Z, N)
-        column_codes = ColumnCodes.from_values(columns.values)
-        codes = column_codes.encode(outputs)
-        symbols = SymbolTable(codes, column_codes.sizes + 1)
-        sym = symbols.encode(codes)
-        R = symbols.n_symbols
-        first = np.zeros(R, dtype=np.int64)
-        first[sym] = np.arange(len(sym))  # a row of each symbol (its rows are equal)
+        sym, R, first = _tuple_symbols(outputs, columns.values)
         # state level counts C(z, w)
         Z = steps.Z
         C = np.bincount(sym * N + Z, minlength=R * N).reshape(R, N).astype(float)
@@ -196,6 +216,26 @@ class JointOutputModel(OutputModel):
             entries = np.bincount(inverse.ravel(), minlength=len(key)).astype(float)
         return TupleCounts(columns, outputs[first], C, key // R, key % R, entries,
                            steps.n_inputs * N * N)
+
+    def pair_groups(self, outputs, V, n_inputs):
+        # C(v, z, z', w_k) needs the pair posteriors per (input, tuple) of step k
+        values = [np.unique(outputs[:, j]) for j in range(outputs.shape[1])]
+        sym, R, _ = _tuple_symbols(outputs, values)
+        keys, group = np.unique(V * np.int64(R) + sym, return_inverse=True)
+        return group.ravel().astype(np.int64), keys // R
+
+    def count_expected(self, outputs, expected):
+        gamma, mask = expected.gamma, expected.mask
+        M, N = mask.shape[0], mask.shape[1]
+        columns = ColumnCounts.expected(outputs, gamma)
+        sym, R, first = _tuple_symbols(outputs, columns.values)
+        C = np.zeros((R, N))
+        np.add.at(C, sym, gamma)
+        keys = np.unique(expected.V * np.int64(R) + sym)  # the groups of pair_groups
+        g, z, zn = np.nonzero(expected.pairs * mask[keys // R])
+        ctx = ((keys[g] // R) * N + z) * N + zn
+        return TupleCounts(columns, outputs[first], C, ctx, keys[g] % R,
+                           expected.pairs[g, z, zn], M * N * N)
 
     def fit_counts(self, counts, weight):
         N = len(counts.columns.state)
@@ -226,25 +266,33 @@ class JointOutputModel(OutputModel):
         n_ctx_w = np.bincount(ctx, weights=w, minlength=n_contexts)
         ctx_steps = np.bincount(ctx, weights=entries, minlength=n_contexts)
         self._set_counts(factorised, symbols, symbol_rows, state_freq,
-                         counts.columns.state.astype(np.int64), ctx, key % R,
-                         w / n_ctx_w[ctx], np.rint(ctx_steps).astype(np.int64),
-                         (n_contexts // (N * N), N, N))
+                         counts.columns.state.astype(float), ctx, key % R,
+                         w / n_ctx_w[ctx], ctx_steps, (n_contexts // (N * N), N, N),
+                         state_types=_types(counts.state[seen]).sum(axis=0),
+                         ctx_types=np.bincount(ctx, weights=_types(entries),
+                                               minlength=n_contexts))
         return self
 
     def _set_counts(self, factorised, symbols, symbol_rows, state_freq, state_steps, ctx, sym,
-                    freq, ctx_steps, ctx_shape):
-        """Everything the model derives from its counts (the one path of fit and file)."""
+                    freq, ctx_steps, ctx_shape, state_types=None, ctx_types=None):
+        """Everything the model derives from its counts (the one path of fit and file).
+
+        ``state_types``, ``ctx_types``: the distinct tuples seen per state and per
+        transition context (default: the entries present, as for whole counts).
+        """
         N = ctx_shape[1]
         R = symbols.n_symbols
         self.factorised, self.symbols, self.n_symbols = factorised, symbols, R
         self.symbol_rows = symbol_rows
-        self._state_freq, self._state_steps = state_freq, state_steps
-        self._state_types = (state_freq > 0).sum(axis=0)
+        self._state_freq, self._state_steps = state_freq, np.asarray(state_steps, float)
+        self._state_types = (state_freq > 0).sum(axis=0) if state_types is None \
+            else np.asarray(state_types, float)
         with np.errstate(divide="ignore"):
             self._log_factorised = factorised.log_probability(factorised.codes.encode(symbol_rows))
         self._ctx, self._sym, self._freq = ctx, sym, freq
-        self._ctx_steps = ctx_steps
-        self._ctx_types = np.bincount(ctx, minlength=int(np.prod(ctx_shape)))
+        self._ctx_steps = np.asarray(ctx_steps, float)
+        self._ctx_types = np.bincount(ctx, minlength=int(np.prod(ctx_shape))) \
+            if ctx_types is None else np.asarray(ctx_types, float)
         self._ctx_shape = ctx_shape
         # pair index of each entry: the observed (input, symbol) pairs, sorted
         pair_key = (ctx // (N * N)) * np.int64(R) + sym
@@ -305,34 +353,83 @@ class JointOutputModel(OutputModel):
                 f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
                 f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
                 "or levels, or an estimator output model")
-        v, z, zn, s, pair_v, pair_s, pair_of_entry, freq = self._entries()
-        lam = self.lam[v, z, zn]
-        backoff = lam * self.state_probabilities[s, z]
-        q = backoff + (1 - lam) * freq
-        correction = T[v, z, zn] * (q ** g - backoff ** g)
+        cell, row, pair_v, by_input, E, difference, T_entry = self._entries(T)
+        correction = T_entry * difference
         Td = np.ascontiguousarray(T * self.lam ** g)
         # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
         # blocks Td[v] used (with their own E) by every other step
-        blocks = np.empty((n_pairs + len(Td), N, N))
-        np.multiply(self.symbol_table[pair_s][:, :, None], Td[pair_v], out=blocks[:n_pairs])
+        n_blocks = n_pairs + len(Td)
+        blocks = np.empty((n_blocks, N, N))
+        block_lik = np.empty((n_blocks, N))
+        Td_lik = Td.sum(axis=2)
+        if by_input is None:
+            np.multiply(E[:, :, None], Td[pair_v], out=blocks[:n_pairs])
+            np.multiply(E, Td_lik[pair_v], out=block_lik[:n_pairs])
+        else:  # the pairs of each input are contiguous: no gathered copy of Td
+            # E repeated along z' first: numpy's inner loop then runs over N * N cells
+            wide = np.repeat(E, N, axis=1) if N < 8 else E[:, :, None]
+            flat = blocks.reshape(n_blocks, -1) if N < 8 else blocks
+            for v, lo, hi in by_input:
+                np.multiply(wide[lo:hi], Td[v].reshape(-1) if N < 8 else Td[v], out=flat[lo:hi])
+                np.multiply(E[lo:hi], Td_lik[v], out=block_lik[lo:hi])
         blocks[n_pairs:] = Td
-        # each (pair, z, z') holds at most one entry: a plain indexed add, no np.add.at
-        blocks[pair_of_entry, z, zn] += correction
-        return KernelModel(T, Td, P0, True, blocks, blocks.sum(axis=2))
+        block_lik[n_pairs:] = Td_lik
+        # each (pair, z, z') holds at most one entry: a plain indexed add, no np.add.at;
+        # the row sums are E[z] sum_z' Td[v, z, z'] plus their row's corrections
+        blocks.reshape(-1)[cell] += correction
+        block_lik[:n_pairs] += np.bincount(row, weights=correction,
+                                           minlength=n_pairs * N).reshape(n_pairs, N)
+        return KernelModel(T, Td, P0, True, blocks, block_lik)
 
-    def _entries(self):
-        """The index arrays of the stored entries in pair order (they depend on the counts
-        only, not on the weight or the back-off strength: made once)."""
-        entries = self.__dict__.get("_entry_arrays")
-        if entries is None:
-            N, R, n_pairs = self._ctx_shape[1], self.n_symbols, len(self.pairs)
+    def _entries(self, T):
+        """What the step blocks take from the stored entries, in pair order: the flat index
+        of each entry's block cell and its row, the input of each pair and the inputs'
+        ranges of pairs; E = P(w | z)^g of each pair and Q^g - (lam P(w | z))^g of each
+        entry; and T[v, z, z'] at each entry.
+
+        The index arrays depend on the counts only (made once), E and Q^g - ... on the
+        output weight and the strength in use (kept for the last ones: the temporal
+        strengths share them), T[v, z, z'] on the transitions (the last few kept)."""
+        cache = self.__dict__.get("_entry_arrays")
+        N, R, n_pairs = self._ctx_shape[1], self.n_symbols, len(self.pairs)
+        if cache is None:
             ctx = self._ctx[self._order]
-            entries = self._entry_arrays = (
-                ctx // (N * N), (ctx // N) % N, ctx % N, self._sym[self._order],
-                self.pairs // R, self.pairs % R,
-                np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1])),
-                self._freq[self._order])
-        return entries
+            v, z, zn = ctx // (N * N), (ctx // N) % N, ctx % N
+            pair_of_entry = np.repeat(np.arange(n_pairs), np.diff(self.ptr[:n_pairs + 1]))
+            pair_v = self.pairs // R
+            inputs = np.unique(pair_v)
+            bounds = np.searchsorted(pair_v, np.append(inputs, inputs[-1] + 1)) \
+                if len(inputs) else np.zeros(1, np.int64)
+            by_input = None if len(inputs) > 16 else [
+                (int(u), int(bounds[i]), int(bounds[i + 1])) for i, u in enumerate(inputs)]
+            row = pair_of_entry * N + z
+            cache = self._entry_arrays = {
+                "index": (row * N + zn, row, pair_v, by_input),
+                "entry": (v, z, zn, self._sym[self._order], self._freq[self._order],
+                          self.pairs % R),
+                "strength": None, "weight": None, "transitions": {}}
+        v, z, zn, s, freq, pair_s = cache["entry"]
+        strength = cache["strength"]
+        if strength is None or strength[0] is not self.lam \
+                or strength[1] is not self.state_probabilities:
+            lam = self.lam[v, z, zn]
+            backoff = lam * self.state_probabilities[s, z]
+            strength = cache["strength"] = (self.lam, self.state_probabilities, backoff,
+                                            backoff + (1 - lam) * freq)
+        # the arrays are kept with their values, so that an id is not reused meanwhile
+        weight = cache["weight"]
+        if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
+                or weight[2] != self.weight:
+            g, backoff, q = self.weight, strength[2], strength[3]
+            weight = cache["weight"] = (self.symbol_table, strength, g,
+                                        self.symbol_table[pair_s], q ** g - backoff ** g)
+        transitions = cache["transitions"]
+        kept = transitions.get(id(T))
+        if kept is None or kept[0] is not T:
+            if len(transitions) >= 4:
+                transitions.clear()
+            kept = transitions[id(T)] = (T, T[v, z, zn])
+        return (*cache["index"], *weight[3:], kept[1])
 
     def _direct_pair_table(self):
         """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
@@ -421,9 +518,10 @@ class JointOutputModel(OutputModel):
         meta, arrays = self.factorised.to_arrays()
         arrays = {f"factorised.{k}": a for k, a in arrays.items()}
         arrays.update(symbol_rows=self.symbol_rows.astype(np.int64), state_freq=self._state_freq,
-                      state_steps=self._state_steps.astype(np.int64),
-                      ctx=self._ctx.astype(np.int64), sym=self._sym.astype(np.int64),
-                      freq=self._freq, ctx_steps=self._ctx_steps.astype(np.int64))
+                      state_steps=self._state_steps, ctx=self._ctx.astype(np.int64),
+                      sym=self._sym.astype(np.int64), freq=self._freq,
+                      ctx_steps=self._ctx_steps, state_types=self._state_types,
+                      ctx_types=self._ctx_types.astype(float))
         # the strength in use, never "auto"; "inf" as a string (JSON has no infinity)
         a = self.smoothing
         return {"factorised": meta, "smoothing": "inf" if np.isinf(a) else a}, arrays
@@ -452,16 +550,23 @@ class JointOutputModel(OutputModel):
         state_freq = arrays.array("state_freq", (R, N))
         seen_states = state_freq.sum(axis=0) > 0
         arrays.check_probabilities("state_freq", state_freq[:, seen_states], axis=0)
-        state_steps = arrays.array("state_steps", (N,), kind="i")
+        # (expected) step counts: numbers >= 0; whole numbers in a file of labelled counts
+        state_steps = arrays.array("state_steps", (N,))
         ctx = arrays.array("ctx", kind="i", ndim=1)
         n = ctx.shape[0]
         sym = arrays.array("sym", (n,), kind="i")
         freq = arrays.array("freq", (n,))
-        ctx_steps = arrays.array("ctx_steps", (M * N * N,), kind="i")
+        ctx_steps = arrays.array("ctx_steps", (M * N * N,))
         arrays.in_range("ctx", ctx, 0, M * N * N)
         arrays.in_range("sym", sym, 0, R)
-        arrays.in_range("state_steps", state_steps, 0, np.iinfo(np.int64).max)
-        arrays.in_range("ctx_steps", ctx_steps, 0, np.iinfo(np.int64).max)
+        arrays.in_range("state_steps", state_steps, 0, np.inf)
+        arrays.in_range("ctx_steps", ctx_steps, 0, np.inf)
+        state_types = ctx_types = None
+        if "state_types" in arrays or "ctx_types" in arrays:
+            state_types = arrays.array("state_types", (N,))
+            ctx_types = arrays.array("ctx_types", (M * N * N,))
+            arrays.in_range("state_types", state_types, 0, R + 1)
+            arrays.in_range("ctx_types", ctx_types, 0, R + 1)
         if np.any((freq <= 0) | (freq > 1)):
             arrays.fail("array 'freq' must hold frequencies in (0, 1]")
         keys = ctx * np.int64(R) + sym
@@ -475,7 +580,7 @@ class JointOutputModel(OutputModel):
             arrays.fail("the joint counts are inconsistent: frequencies in a context never seen")
         model = cls(factorised.output_pseudocount, float(a))
         model._set_counts(factorised, symbols, rows, state_freq, state_steps, ctx, sym, freq,
-                          ctx_steps, (M, N, N))
+                          ctx_steps, (M, N, N), state_types, ctx_types)
         return model
 
 

@@ -1,0 +1,293 @@
+"""Identification from partially labelled sequences by expectation-maximisation.
+
+The automaton is identified by counting, which is the M-step of EM: the
+expected counts of the steps nobody labelled are added to the counts of the
+labelled ones. Each iteration
+
+1. (E-step) runs the forward-backward recursion of the current automaton
+   over every sequence with an unlabelled step, the labelled steps clamped
+   to their state (:func:`skautomata._core.expectation.expected_pairs`): the
+   smoothed state of each unlabelled step and the posterior of each pair
+   (k, k + 1) with an unlabelled end;
+2. (M-step) identifies the automaton from the labelled counts plus
+   ``unlabelled_weight`` times the expected ones (:class:`StepCounts` add up,
+   so this is :func:`identify_counts` on a sum), with the same inputs,
+   transition mask, ``transition_bias``, class weights and initial state as
+   a labelled fit.
+
+The E-step uses the generative model (output weight 1, temporal strength 1);
+the observer's output weight and the other ``"auto"`` choices are made on
+labelled held-out steps afterwards. The counted quantity that EM climbs is
+log P(outputs, labelled states); with exact counting (no pseudo-counts, no
+bias, a given initial distribution) it never decreases, and the pseudo-counts
+and back-off of the default models change it by little.
+
+Output models that do not count (estimators) are refitted in each M-step on
+the labelled rows plus the unlabelled rows weighted by their smoothed states
+(:meth:`OutputModel.fit_expected`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from sklearn.base import clone
+from sklearn.exceptions import ConvergenceWarning
+
+from .._core.expectation import expected_pairs
+from .._sequences import sequence_folds
+from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
+from ._steps import LabelledSteps
+
+#: Weights of the unlabelled evidence tried by ``unlabelled_weight="auto"``: 0 ignores it (the
+#: labelled-only automaton), which is kept unless another is clearly better on held-out labels.
+UNLABELLED_WEIGHT_GRID = (0.0, 0.25, 1.0)
+
+
+def _runs(starts: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows kept, and the boundaries of their runs: a run ends where a sequence ends or a
+    dropped row interrupts it."""
+    rows = np.flatnonzero(keep)
+    seq = np.repeat(np.arange(len(starts) - 1), np.diff(starts))
+    if rows.size == 0:
+        return rows, np.zeros(1, dtype=np.int64)
+    new = np.ones(rows.size, dtype=bool)
+    new[1:] = (np.diff(rows) > 1) | (seq[rows[1:]] != seq[rows[:-1]])
+    return rows, np.concatenate([np.flatnonzero(new), [rows.size]]).astype(np.int64)
+
+
+@dataclass
+class PartialLabels:
+    """Training steps of which some are unlabelled (state -1), in sequence-major order.
+
+    Attributes
+    ----------
+    outputs : ndarray of shape (n_steps, n_outputs)
+    Z : ndarray of int64, shape (n_steps,)
+        State codes; -1 for an unlabelled step.
+    V, starts, weight, mask
+        As in :class:`LabelledSteps`.
+    """
+
+    outputs: np.ndarray
+    Z: np.ndarray
+    V: np.ndarray
+    starts: np.ndarray
+    weight: np.ndarray
+    mask: np.ndarray
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n_states(self) -> int:
+        return self.mask.shape[1]
+
+    @property
+    def labelled(self) -> np.ndarray:
+        return self.Z >= 0
+
+    def labelled_steps(self) -> tuple[np.ndarray, LabelledSteps]:
+        """The labelled rows and their runs as labelled sequences."""
+        rows, starts = _runs(self.starts, self.labelled)
+        return rows, LabelledSteps(Z=self.Z[rows], V=self.V[rows], starts=starts,
+                                   weight=self.weight, mask=self.mask)
+
+    def subset(self, keep: np.ndarray) -> "PartialLabels":
+        """The steps where ``keep``; a sequence is cut where dropped rows interrupt it."""
+        rows, starts = _runs(self.starts, keep)
+        return PartialLabels(self.outputs[rows], self.Z[rows], self.V[rows], starts,
+                             self.weight, self.mask)
+
+    def first_rows(self) -> np.ndarray:
+        return self.starts[:-1][self.starts[1:] > self.starts[:-1]]
+
+
+def labelled_counts(spec, data: PartialLabels) -> StepCounts:
+    """The counts of the labelled steps: transitions inside labelled runs, and the starts of
+    sequences whose first step is labelled. ``output`` is None for a model that does not
+    count."""
+    rows, steps = data.labelled_steps()
+    N, M = data.n_states, data.mask.shape[0]
+    no_codes = np.zeros((rows.size, 0), dtype=np.int64)
+    trans, _, state, _ = count_sequences(steps.Z, steps.V, no_codes, steps.starts, np.ones(N),
+                                         M, N, 1)
+    firsts = data.first_rows()
+    firsts = firsts[data.Z[firsts] >= 0]
+    start = np.bincount(data.Z[firsts], minlength=N).astype(float)
+    return StepCounts(trans, state, start, spec.count(data.outputs[rows], steps))
+
+
+@dataclass
+class EStep:
+    """What one E-step found: the expected counts and log P(outputs, labelled states)."""
+
+    counts: StepCounts
+    gamma: np.ndarray
+    rows: np.ndarray
+    log_likelihood: float
+
+
+def expectation(spec, behaviour, data: PartialLabels, active: np.ndarray,
+                counting: bool) -> EStep:
+    """The expected counts of the unlabelled steps of ``data`` under ``behaviour``.
+
+    ``active``: the rows of the sequences with an unlabelled step (their
+    boundaries in ``data.starts`` are whole sequences).
+    """
+    sub = data.subset(active)
+    N, M = data.n_states, data.mask.shape[0]
+    output_model = behaviour.output_model
+    frame = output_model.frame(sub.outputs, sub.V)
+    group, group_input = spec.pair_groups(sub.outputs, sub.V, M)
+    known = sub.Z
+    inside = np.ones(len(known), dtype=bool)
+    ends = sub.starts[1:]
+    inside[ends[ends > 0] - 1] = False
+    nxt = np.append(known[1:], -1)
+    both_known = (known >= 0) & (nxt >= 0) & inside
+    group = np.where(both_known, -1, group)
+    gamma, pairs, log_likelihood, _ = expected_pairs(frame, sub.V, sub.starts, behaviour.kernel,
+                                                     known, group, len(group_input))
+    gamma[known >= 0] = 0.0
+    trans = np.zeros((M, N, N))
+    np.add.at(trans, group_input, pairs)
+    firsts = sub.first_rows()
+    output = None
+    if counting:
+        output = spec.count_expected(sub.outputs, ExpectedSteps(gamma, sub.V, group, pairs,
+                                                               sub.mask))
+    counts = StepCounts(trans * data.mask, gamma.sum(axis=0), gamma[firsts].sum(axis=0),
+                        output)
+    return EStep(counts, gamma, np.flatnonzero(active), log_likelihood)
+
+
+@dataclass
+class ExpectedSteps:
+    """Posteriors of an E-step, as a counting output model's :meth:`count_expected` takes them.
+
+    Attributes
+    ----------
+    gamma : ndarray of shape (n_steps, n_states)
+        The weight of each step's output in each state: its smoothed state
+        where unlabelled, 0 where labelled (those are counted as labelled).
+    V : ndarray of int64, shape (n_steps,)
+    group : ndarray of int64, shape (n_steps,)
+        The pair group of step k (:meth:`OutputModel.pair_groups`), -1 where
+        the pair (k, k + 1) is labelled at both ends.
+    pairs : ndarray of shape (n_groups, n_states, n_states)
+        The summed posteriors P(z_k, z_{k+1}) of each group's pairs.
+    mask : ndarray of bool, shape (n_inputs, n_states, n_states)
+    """
+
+    gamma: np.ndarray
+    V: np.ndarray
+    group: np.ndarray
+    pairs: np.ndarray
+    mask: np.ndarray
+
+
+@dataclass
+class EMResult:
+    """The automaton EM identified, and how it got there."""
+
+    behaviour: object
+    log_likelihood: list
+    n_iter: int
+    converged: bool
+    counts: object
+
+
+class PartialLabelEM:
+    """Expectation-maximisation over partially labelled sequences for one output model.
+
+    Parameters
+    ----------
+    spec : OutputModel
+        Unfitted; cloned for every model.
+    data : PartialLabels
+    transition_bias, initial_state
+        As in :func:`identify`.
+    max_iter : int
+    tol : float
+        Stop when the log-likelihood per step gains less than this.
+    """
+
+    def __init__(self, spec, data: PartialLabels, *, transition_bias, initial_state, max_iter,
+                 tol):
+        self.spec, self.data = spec, data
+        self.options = {"transition_bias": transition_bias, "initial_state": initial_state}
+        self.max_iter, self.tol = int(max_iter), float(tol)
+        self.hard = labelled_counts(spec, data)
+        self.counting = self.hard.output is not None
+        seq = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
+        has_unlabelled = np.bincount(seq[~data.labelled], minlength=len(data.starts) - 1) > 0
+        self.active = has_unlabelled[seq]
+
+    def identify(self, weight: float, expected: EStep = None):
+        """The automaton of the labelled counts plus ``weight`` x the expected ones."""
+        d, w = self.data, self.data.weight
+        if expected is None or weight == 0:
+            total = self.hard
+        else:
+            total = self.hard + expected.counts.scaled(weight)
+        if self.counting:
+            return identify_counts(clone(self.spec), total, w, d.mask, **self.options), total
+        rows, steps = d.labelled_steps()
+        extra = (np.zeros((0,) + d.outputs.shape[1:], d.outputs.dtype), np.zeros((0, d.n_states))) \
+            if expected is None or weight == 0 else \
+            (d.outputs[expected.rows], weight * expected.gamma)
+        output_model = clone(self.spec).fit_expected(d.outputs[rows], steps, *extra)
+        behaviour = _behaviour(output_model, total.trans * w[None, :, None], total.state * w,
+                               total.start * w, d.mask, output_weight=1.0, **self.options)
+        return behaviour, None
+
+    def fit(self, weight: float) -> EMResult:
+        """EM from the labelled-only automaton, the unlabelled evidence at ``weight``."""
+        behaviour, counts = self.identify(0.0)
+        if weight == 0 or not self.active.any():
+            return EMResult(behaviour, [], 0, True, counts)
+        n_steps = max(int(self.active.sum()), 1)
+        history, converged = [], False
+        for _ in range(self.max_iter):
+            behaviour.set_output_weight(1.0)
+            expected = expectation(self.spec, behaviour, self.data, self.active, self.counting)
+            history.append(expected.log_likelihood)
+            behaviour, counts = self.identify(weight, expected)
+            if len(history) >= 2 and (history[-1] - history[-2]) / n_steps < self.tol:
+                converged = True
+                break
+        if not converged:
+            warnings.warn(f"EM over the unlabelled steps stopped at max_iter={self.max_iter} "
+                          f"before the log-likelihood per step gained less than tol="
+                          f"{self.tol:g}", ConvergenceWarning, stacklevel=4)
+        return EMResult(behaviour, history, len(history), converged, counts)
+
+
+class PartialLabelFolds:
+    """Fold models for the held-out choices: EM without one fold's labelled steps.
+
+    The folds split the labelled steps (:func:`sequence_folds` over their runs:
+    whole labelled runs, or contiguous pieces when there are fewer than
+    folds). A fold's model is EM on everything but that fold's labelled rows,
+    which are dropped entirely (not kept as unlabelled): they are the held-out
+    labels the choice is scored on. Duck-types :class:`FoldModels` for
+    :func:`held_out_log_loss`.
+    """
+
+    def __init__(self, em: PartialLabelEM, n_folds: int, weight: float):
+        self.em, self.weight = em, float(weight)
+        rows, steps = em.data.labelled_steps()
+        self.rows, self.steps, self.outputs = rows, steps, em.data.outputs[rows]
+        self.fold, self.piece = sequence_folds(steps.starts, n_folds)
+        self.n_folds = n_folds
+
+    def train_model(self, f: int):
+        keep = np.ones(len(self.em.data.Z), dtype=bool)
+        keep[self.rows[self.fold == f]] = False
+        em = self.em
+        inner = PartialLabelEM(em.spec, em.data.subset(keep), max_iter=em.max_iter, tol=em.tol,
+                               **em.options)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            return inner.fit(self.weight).behaviour
