@@ -1,24 +1,34 @@
-"""The mark of an unlabelled sample in y, as the semi-supervised estimators read it."""
+"""The mark of an unlabelled sample in y, shared by the quantiser and the automaton."""
 
 from __future__ import annotations
 
 import numpy as np
 
 
-def unlabelled_labels(y) -> np.ndarray:
-    """Which labels mark an unlabelled step: -1 among numbers (scikit-learn's convention for
-    semi-supervised learning), None (or NaN) among strings and other objects.
+def unlabelled_labels(y, marker) -> np.ndarray:
+    """Which entries of ``y`` equal ``marker``, the value that marks an unlabelled sample.
+
+    ``marker=None`` marks none: every value of y is a label (so that -1 stays an
+    ordinary class unless a user asks for scikit-learn's semi-supervised
+    convention with ``marker=-1``). A marker of another kind than the labels (a
+    number among strings) marks none either.
 
     Examples
     --------
-    >>> unlabelled_labels([0, -1, 2]).tolist(), unlabelled_labels(["a", None]).tolist()
-    ([False, True, False], [False, True])
+    >>> unlabelled_labels([0, -1, 2], -1).tolist(), unlabelled_labels([0, -1, 2], None).tolist()
+    ([False, True, False], [False, False, False])
+    >>> unlabelled_labels(["row", "?"], "?").tolist()
+    [False, True]
     """
     y = np.asarray(y)
-    if y.dtype.kind in "iuf":
-        return y == -1
+    if marker is None:
+        return np.zeros(y.shape, dtype=bool)
     if y.dtype.kind == "O":
-        return np.array([v is None or (isinstance(v, float) and np.isnan(v))
-                         or (isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-                             and v == -1) for v in y.ravel()], dtype=bool)
-    return np.zeros(y.shape, dtype=bool)
+        return np.array([type(v) is type(marker) and v == marker or
+                         (isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+                          and isinstance(marker, (int, float, np.number)) and v == marker)
+                         for v in y.ravel()], dtype=bool).reshape(y.shape)
+    numeric_marker = isinstance(marker, (int, float, np.number)) and not isinstance(marker, bool)
+    if (y.dtype.kind in "iuf") != numeric_marker:
+        return np.zeros(y.shape, dtype=bool)
+    return np.asarray(y == marker, dtype=bool)

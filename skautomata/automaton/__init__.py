@@ -2,6 +2,7 @@
 
 from .._core import Frame, RecoveryMode
 from ._output_weight import OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID
+from ._partial_labels import UNLABELLED_WEIGHT_GRID
 from ._partitions import fit_partitioned
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
@@ -11,4 +12,5 @@ from .output_models import (EstimatorOutputModel, IndependentOutputModel, JointO
 __all__ = ["EstimatorOutputModel", "Frame", "ImpossibleObservationWarning",
            "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
-           "TEMPORAL_STRENGTH_GRID", "UnseenSymbolWarning", "fit_partitioned"]
+           "TEMPORAL_STRENGTH_GRID", "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning",
+           "fit_partitioned"]

@@ -240,6 +240,36 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         are those of one thread. ``None``: 1, ``-1``: all cores. One
         sequence, or a batch of fewer than about 40,000 steps, runs in one
         thread whatever ``n_jobs`` says.
+    unlabelled : label or None, default=None
+        The value of y that marks a step nobody labelled: ``-1`` as in
+        :mod:`sklearn.semi_supervised`, or a string such as ``"?"`` among
+        string labels. Whole sequences and stretches inside labelled ones
+        may be unlabelled; the marker is never a class. ``None``: every value
+        of y is a class (-1 included, as in any scikit-learn classifier).
+        Give the same value to an :class:`~skautomata.OptimisedQuantiser`
+        before the automaton.
+    unlabelled_weight : float in [0, 1] or "auto", default="auto"
+        Only when ``y`` holds unlabelled steps: the weight of their evidence
+        in the counts. The automaton
+        is identified by EM: the expected counts of the unlabelled steps
+        (forward-backward over each sequence, labelled steps clamped to
+        their state) times this weight are added to the counts of the
+        labelled steps, and counted again until the log-likelihood settles.
+        ``0`` ignores the unlabelled steps (the automaton of the labelled
+        ones). ``"auto"``: chosen from ``UNLABELLED_WEIGHT_GRID`` (0, 0.25,
+        1) by the held-out log-loss of the observer on labelled steps (``cv``
+        folds of the labelled sequences, contiguous pieces of them when there
+        are fewer than folds; each fold's EM runs without that fold's rows),
+        where 0 gives way only to a weight whose log-loss is lower by more
+        than one standard error of the per-fold differences: the unlabelled
+        tours improve the model or are ignored. The choice is
+        ``unlabelled_weight_``.
+    max_iter : int >= 1, default=50
+        EM iterations at most (a :class:`~sklearn.exceptions.ConvergenceWarning`
+        when reached).
+    tol : float >= 0, default=1e-5
+        EM stops when log P(outputs, labelled states) per step gains less
+        than this in an iteration.
 
     Attributes
     ----------
@@ -290,6 +320,18 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         density per state (``None`` for a state without rows).
     behaviour_ : BehaviouralModel
         The identified L in the form the compiled kernels use.
+    unlabelled_weight_ : float
+        The weight of the unlabelled steps' evidence in use (0 for labelled data).
+    unlabelled_weight_grid_, unlabelled_weight_log_loss_ : ndarray
+        With unlabelled steps and ``unlabelled_weight="auto"``: the weights
+        tried and the least held-out log-loss at each.
+    n_iter_ : int
+        Identifications made: 1 for labelled data, one more per EM iteration.
+    em_log_likelihood_ : ndarray
+        With unlabelled steps: log P(outputs, labelled states) before each
+        M-step (like hmmlearn's ``monitor_.history``).
+    converged_ : bool
+        With unlabelled steps: whether EM met ``tol`` before ``max_iter``.
     n_features_in_ : int
     feature_names_in_ : ndarray of str
         Defined when X has string column names.
@@ -366,13 +408,14 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         "unlabelled_weight": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
+        "unlabelled": "no_validation",
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
                  output_weight="auto", temporal_strength="auto", emission_floor="auto", cv=3,
                  class_weight=None, initial_state="frequency", n_jobs=None,
-                 unlabelled_weight="auto", max_iter=50, tol=1e-5):
+                 unlabelled=None, unlabelled_weight="auto", max_iter=50, tol=1e-5):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -385,6 +428,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
+        self.unlabelled = unlabelled
         self.unlabelled_weight = unlabelled_weight
         self.max_iter = max_iter
         self.tol = tol
@@ -584,7 +628,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             Integer-coded outputs (and inputs, see ``input_features``); raw
             signals when ``output_model`` is an estimator.
         y : array-like of shape (n_samples,)
-            State labels.
+            State labels; a step equal to ``unlabelled`` (when set) is
+            unlabelled (see ``unlabelled_weight``).
         sequence_ids : array-like of shape (n_samples,), default=None
             Sequence of each row; rows of one sequence are taken in row order.
             ``None``: X is one sequence.
@@ -592,14 +637,19 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : StochasticAutomatonClassifier
+
+        Raises
+        ------
+        ValueError
+            When every step is unlabelled: nothing anchors the states.
         """
         self._check_parameters()
         spec = self._output_spec()
         X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
-        unlabelled = unlabelled_labels(y)
+        unlabelled = unlabelled_labels(y, self.unlabelled)
         if unlabelled.all():
-            raise ValueError("every step of y is unlabelled (-1, or None for string labels): "
-                             "nothing anchors the states; label at least part of one sequence")
+            raise ValueError(f"every step of y is unlabelled ({self.unlabelled!r}): nothing "
+                             "anchors the states; label at least part of one sequence")
         try:
             check_classification_targets(y[~unlabelled])
             self.classes_, labels = np.unique(y[~unlabelled], return_inverse=True)
@@ -685,6 +735,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         ------
         ValueError
             Without ``classes`` on the first call, with a label not in it, with
+            an unlabelled step (``fit`` learns from those), with
             an input value outside the first call's range, or for an output
             model that is not identified from counts (an estimator).
 
@@ -700,10 +751,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         >>> bool(np.allclose(model.transition_matrix_, whole.transition_matrix_))
         True
         """
-        if unlabelled_labels(np.asarray(y, dtype=object)).any() or (
-                classes is not None and unlabelled_labels(np.asarray(classes, object)).any()):
-            raise ValueError("partial_fit takes labelled steps only (y and classes without -1 "
-                             "or None): fit learns from unlabelled steps")
+        if unlabelled_labels(y, self.unlabelled).any() or (
+                classes is not None and unlabelled_labels(classes, self.unlabelled).any()):
+            raise ValueError(f"partial_fit takes labelled steps only (y and classes without "
+                             f"{self.unlabelled!r}): fit learns from unlabelled steps")
         first = self.__dict__.get("_counts") is None
         spec = self._output_spec()
         if first:

@@ -97,7 +97,7 @@ def orchard_transition_mask(classes=tuple(ZONE_NAMES), n_inputs=2, *, still_leve
 
 def make_orchard_pipeline(*, signals=ORCHARD_SIGNALS, input_feature="moving",
                           adjacency=ZONE_ADJACENCY, classes=tuple(ZONE_NAMES),
-                          output_weight="auto", **params):
+                          output_weight="auto", unlabelled=None, **params):
     """The orchard's semantic-mapping model: quantiser, then automaton driven by the motion.
 
     The five perception signals are quantised by one
@@ -123,6 +123,9 @@ def make_orchard_pipeline(*, signals=ORCHARD_SIGNALS, input_feature="moving",
         automaton's ``classes_``).
     output_weight : float or "auto", default="auto"
         The automaton's output weight; ``1.0`` is the paper's automaton.
+    unlabelled : label or None, default=None
+        The value of y marking a frame nobody labelled (e.g. ``-1``), given
+        to the quantiser and the automaton (partially labelled tours).
     **params
         Other parameters of :class:`~skautomata.StochasticAutomatonClassifier`
         (e.g. ``output_model``, ``transition_bias``).
@@ -159,9 +162,10 @@ def make_orchard_pipeline(*, signals=ORCHARD_SIGNALS, input_feature="moving",
                         "use adjacency and input_feature")
     signals = list(signals)
     quantise = ColumnTransformer(
-        [("levels", OptimisedQuantiser(), signals), ("input", "passthrough", [input_feature])],
+        [("levels", OptimisedQuantiser(unlabelled=unlabelled), signals),
+         ("input", "passthrough", [input_feature])],
         remainder="drop", verbose_feature_names_out=False).set_output(transform="pandas")
     automaton = StochasticAutomatonClassifier(
-        input_features=[input_feature], output_weight=output_weight,
+        input_features=[input_feature], output_weight=output_weight, unlabelled=unlabelled,
         transition_mask=orchard_transition_mask(sorted(classes), adjacency=adjacency), **params)
     return make_pipeline(quantise, automaton)

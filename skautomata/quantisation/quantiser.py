@@ -84,6 +84,11 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         rows kept their level).
     random_state : int, RandomState instance or None, default=None
         The subsample's draw (only used above ``subsample`` rows).
+    unlabelled : label or None, default=None
+        The value of y that marks an unlabelled row (``-1``, as in
+        :mod:`sklearn.semi_supervised`, or a string such as ``"?"``): those
+        rows are left out of the densities, so the levels are placed on
+        the labelled rows only. ``None``: every value of y is a class.
 
     Attributes
     ----------
@@ -141,11 +146,12 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         "encode": [StrOptions({"ordinal", "onehot", "posterior"})],
         "subsample": [Interval(Integral, 1, None, closed="left"), None],
         "random_state": ["random_state"],
+        "unlabelled": "no_validation",
     }
 
     def __init__(self, probabilities=None, *, bandwidth="scott", class_prior=None,
                  merge=True, min_confidence=None, encode="ordinal", subsample=None,
-                 random_state=None):
+                 random_state=None, unlabelled=None):
         self.probabilities = probabilities
         self.bandwidth = bandwidth
         self.class_prior = class_prior
@@ -154,6 +160,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self.encode = encode
         self.subsample = subsample
         self.random_state = random_state
+        self.unlabelled = unlabelled
 
     # ------------------------------------------------------------------ fit
     def _probability_grid(self) -> np.ndarray:
@@ -212,20 +219,19 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         X : array-like of shape (n_samples, n_features)
             Continuous signals; NaN allowed (own level), +-inf allowed.
         y : array-like of shape (n_samples,)
-            Class (state) labels, integers or strings. Rows labelled -1 (None
-            among strings), scikit-learn's mark of an unlabelled sample, are
-            left out: the levels are placed on the labelled rows only.
+            Class (state) labels, integers or strings; rows equal to
+            ``unlabelled`` are left out.
 
         Returns
         -------
         self : OptimisedQuantiser
         """
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
-        labelled = ~unlabelled_labels(y)
+        labelled = ~unlabelled_labels(y, self.unlabelled)
         if not labelled.all():  # the levels are placed on labelled rows only
             if not labelled.any():
-                raise ValueError("every row of y is unlabelled (-1, or None for string "
-                                 "labels): the levels need labelled rows")
+                raise ValueError(f"every row of y is unlabelled ({self.unlabelled!r}): the "
+                                 "levels need labelled rows")
             X, y = X[labelled], y[labelled]
         check_classification_targets(y)
         probabilities = self._probability_grid()

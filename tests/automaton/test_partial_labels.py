@@ -128,7 +128,7 @@ def _known_automaton(rng, n_sequences, length):
 def _em(**params):
     return StochasticAutomatonClassifier(
         output_model="independent", output_weight=1.0, temporal_strength=1.0,
-        unlabelled_weight=1.0, transition_bias=1e-3, output_pseudocount=0.0,
+        unlabelled=-1, unlabelled_weight=1.0, transition_bias=1e-3, output_pseudocount=0.0,
         initial_state=np.full(3, 1 / 3), max_iter=2000, tol=1e-7, **params)
 
 
@@ -180,7 +180,8 @@ def test_unlabelled_sequences_improve_the_fit_and_auto_says_so(rng):
     test_W, test_Z, test_ids, _, _ = _known_automaton(rng, 10, 250)
     labelled_only = StochasticAutomatonClassifier(output_model="independent").fit(
         W[ids < 2], Z[ids < 2], ids[ids < 2])
-    partial = StochasticAutomatonClassifier(output_model="independent").fit(W, y, ids)
+    partial = StochasticAutomatonClassifier(output_model="independent", unlabelled=-1).fit(
+        W, y, ids)
     assert partial.unlabelled_weight_ > 0
     assert partial.unlabelled_weight_grid_.tolist() == [0.0, 0.25, 1.0]
     assert np.all(np.isfinite(partial.unlabelled_weight_log_loss_))
@@ -191,24 +192,32 @@ def test_unlabelled_sequences_improve_the_fit_and_auto_says_so(rng):
 
 def test_every_step_unlabelled_is_an_error():
     with pytest.raises(ValueError, match="every step of y is unlabelled"):
-        StochasticAutomatonClassifier().fit(np.zeros((5, 1), dtype=int), np.full(5, -1))
+        StochasticAutomatonClassifier(unlabelled=-1).fit(np.zeros((5, 1), dtype=int),
+                                                         np.full(5, -1))
     with pytest.raises(ValueError, match="every row of y is unlabelled"):
-        OptimisedQuantiser().fit(np.zeros((5, 1)), np.full(5, -1))
+        OptimisedQuantiser(unlabelled=-1).fit(np.zeros((5, 1)), np.full(5, -1))
 
 
-def test_string_labels_take_none_as_unlabelled(rng):
+def test_without_a_marker_minus_one_is_a_class(rng):
+    X = rng.integers(0, 2, (40, 1))
+    y = np.repeat([-1, 1], 20)
+    assert StochasticAutomatonClassifier().fit(X, y).classes_.tolist() == [-1, 1]
+    assert OptimisedQuantiser().fit(rng.normal(size=(40, 1)), y).classes_.tolist() == [-1, 1]
+
+
+def test_string_labels_take_a_string_marker(rng):
     W, Z, ids, _, _ = _known_automaton(rng, 6, 100)
-    names = np.array(["row", "gap", "field"], dtype=object)[Z]
-    names[ids >= 2] = None
-    model = _em().fit(W, names, ids)
+    names = np.array(["row", "gap", "field"])[Z]
+    names[ids >= 2] = "?"
+    model = _em().set_params(unlabelled="?").fit(W, names, ids)
     assert sorted(model.classes_.tolist()) == ["field", "gap", "row"]
     assert model.n_iter_ > 1
 
 
 def test_partial_fit_refuses_unlabelled_steps():
     with pytest.raises(ValueError, match="partial_fit takes labelled steps"):
-        StochasticAutomatonClassifier().partial_fit(np.zeros((3, 1), int), [0, -1, 1],
-                                                    classes=[0, 1])
+        StochasticAutomatonClassifier(unlabelled=-1).partial_fit(
+            np.zeros((3, 1), int), [0, -1, 1], classes=[0, 1])
 
 
 def test_max_iter_reached_warns(rng):
@@ -228,7 +237,8 @@ def test_estimator_output_models_learn_from_unlabelled_rows(rng, estimator):
     ids = np.repeat(np.arange(10), 120)
     y = np.where(ids < 2, z, -1)
     model = StochasticAutomatonClassifier(output_model=estimator, output_weight=1.0,
-                                          temporal_strength=1.0, unlabelled_weight=1.0)
+                                          temporal_strength=1.0, unlabelled=-1,
+                                          unlabelled_weight=1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         model.fit(X, y, ids)
@@ -241,7 +251,7 @@ def test_quantiser_places_levels_on_labelled_rows_only(rng):
     y = (X[:, 0] > 0).astype(int)
     y_partial = np.where(rng.random(600) < 0.3, y, -1)
     keep = y_partial >= 0
-    a = OptimisedQuantiser().fit(X, y_partial)
+    a = OptimisedQuantiser(unlabelled=-1).fit(X, y_partial)
     b = OptimisedQuantiser().fit(X[keep], y[keep])
     assert a.classes_.tolist() == [0, 1]
     for ea, eb in zip(a.bin_edges_, b.bin_edges_):
@@ -254,7 +264,7 @@ def test_em_model_round_trips_through_the_model_file(rng, tmp_path, output_model
     X = np.column_stack([W, rng.integers(0, 3, len(W))])
     y = np.where(ids < 2, Z, -1)
     model = StochasticAutomatonClassifier(output_model=output_model, output_weight=1.0,
-                                          unlabelled_weight=1.0).fit(X, y, ids)
+                                          unlabelled=-1, unlabelled_weight=1.0).fit(X, y, ids)
     observer = load_model(save_model(model, tmp_path / "em.npz"))
     online = np.array([observer.update(row) for row in X[:200]])
     np.testing.assert_allclose(online, model.predict_proba(X[:200]), atol=1e-12)
