@@ -27,6 +27,21 @@ counts). The fold models are counted once; each a only re-weights the
 stored counts. Intermediate strengths and a plain arg-min were tried on the
 orchard and the shared real data: they moved the choice from fold to fold
 on noise, and cost accuracy there.
+
+Scoring is bounded: each fold is scored on at most :data:`MAX_SCORED_STEPS`
+(20,000) of its held-out steps (:func:`scored_steps`): every step of a
+smaller fold; in a larger one, whole held-out sequences (contiguous pieces
+of 2,500 steps of longer ones) spread evenly over the fold, the same ones
+for every candidate and on every fit (no randomness). The per-fold
+log-losses are then means over those steps, and the pooled mean weighs the
+folds by the steps scored. Without the bound the candidate filter passes
+(up to 84 per fold) over every held-out row cost four times the fit itself
+at a million rows. The bound leaves every choice as it was on the orchard,
+the shared real data (at most 7,000 held-out steps per fold) and the tests;
+on the orchard table tiled to 1.37 M rows (the 5 signals) the choice is
+the same, its held-out log-loss 0.256 against 0.246 over all rows, and on
+a synthetic 1.37 M-row table 0.0856 against 0.0864. Each (back-off,
+temporal strength, weight) builds the kernel of the fold's model once.
 """
 
 from __future__ import annotations
@@ -37,7 +52,7 @@ from sklearn.base import clone
 
 from .._core import forward_filter, truth_log_loss
 from .._sequences import sequence_folds
-from ._identification import count_steps, identify, identify_counts
+from ._identification import count_steps, identify, identify_counts, mix_with_initial
 from ._steps import LabelledSteps
 
 #: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
@@ -48,6 +63,8 @@ TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
                       1.4)
 _LOG_LOSS_FLOOR = 1e-15
+#: Held-out steps of each fold that ``output_weight="auto"`` scores (:func:`scored_steps`).
+MAX_SCORED_STEPS = 20_000
 
 
 def _starts_of(piece: np.ndarray) -> np.ndarray:
@@ -102,7 +119,9 @@ class FoldModels:
     def train_model(self, f: int):
         """The model identified on every fold but ``f``."""
         if self._counts is not None:
-            return self._from_counts(sum_counts(c for g, c in enumerate(self._counts) if g != f))
+            counts = sum_counts(c for g, c in enumerate(self._counts) if g != f)
+            self._last_train = (f, counts)  # full_counts then needs one sum, not n_folds - 1
+            return self._from_counts(counts)
         train = np.flatnonzero(self.fold != f)
         return identify(clone(self.spec), self.outputs[train], self._part(train),
                         **self.options)
@@ -113,9 +132,63 @@ class FoldModels:
         if self._counts is None:
             return None
         if np.array_equal(_starts_of(self.piece), self.steps.starts):
+            last = self.__dict__.get("_last_train")
+            if last is not None:
+                return last[1] + self._counts[last[0]]
             return sum_counts(self._counts)
         # sequences were cut into pieces: count the transitions across the cuts too
         return count_steps(clone(self.spec), self.outputs, self.steps)
+
+
+def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
+    """The held-out steps a fold is scored on: all of them, or at most ``max_steps``.
+
+    ``starts``: the boundaries of the fold's held-out sequences (pieces).
+    Up to ``max_steps`` steps every step is scored. Beyond, sequences longer
+    than ``max_steps // 8`` are cut into contiguous pieces of that length,
+    every k-th piece is kept (k the ratio of the fold's steps to
+    ``max_steps``, rounded up), and they are taken in order up to
+    ``max_steps`` steps (the last one shortened to fit): whole sequences, or
+    long contiguous pieces, spread over the whole fold, and the same ones on
+    every call. Each kept piece is filtered from the initial distribution.
+
+    Returns ``(rows, starts)``: the kept rows (indices into the fold's held-out
+    steps, increasing) and their piece boundaries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rows, starts = scored_steps(np.array([0, 5, 9]), max_steps=100)
+    >>> rows.tolist(), starts.tolist()
+    ([0, 1, 2, 3, 4, 5, 6, 7, 8], [0, 5, 9])
+    >>> rows, starts = scored_steps(np.array([0, 40, 80]), max_steps=16)
+    >>> starts.tolist()   # pieces of 2 steps, every 5th
+    [0, 2, 4, 6, 8, 10, 12, 14, 16]
+    >>> rows.tolist()
+    [0, 1, 10, 11, 20, 21, 30, 31, 40, 41, 50, 51, 60, 61, 70, 71]
+    """
+    starts = np.asarray(starts, dtype=np.int64)
+    n = int(starts[-1])
+    if n <= max_steps:
+        return np.arange(n), starts
+    size = max(max_steps // 8, 1)
+    lengths = np.diff(starts)
+    n_cut = -(-lengths // size)  # pieces of each sequence (none for an empty one)
+    first = np.repeat(starts[:-1], n_cut)
+    offset = np.arange(n_cut.sum()) - np.repeat(np.cumsum(n_cut) - n_cut, n_cut)
+    lo = first + offset * size
+    hi = np.minimum(lo + size, np.repeat(starts[1:], n_cut))
+    keep = slice(None, None, -(-n // max_steps))
+    lo, hi = lo[keep], hi[keep]
+    # in order, up to max_steps steps
+    end = np.cumsum(hi - lo)
+    m = min(int(np.searchsorted(end, max_steps)) + 1, len(end))
+    lo, hi = lo[:m], hi[:m]
+    hi[-1] -= max(int(end[m - 1]) - max_steps, 0)
+    length = hi - lo
+    out = np.concatenate([[0], np.cumsum(length)]).astype(np.int64)
+    rows = np.repeat(lo - out[:-1], length) + np.arange(out[-1])
+    return rows, out
 
 
 def sum_counts(parts):
@@ -127,7 +200,7 @@ def sum_counts(parts):
 
 
 def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=None,
-                      temporal_grid=None, per_fold=False):
+                      temporal_grid=None, per_fold=False, max_steps=MAX_SCORED_STEPS):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``folds`` gives the model of each fold, identified on the training part
@@ -143,7 +216,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     The result has an axis for each grid given, in the order (tuning,
     temporal, weight): shape ``(len(grid),)`` with neither. ``per_fold=True``
     returns also the mean log-loss of every scored fold (the same shape after
-    a leading fold axis).
+    a leading fold axis). Each fold is scored on :func:`scored_steps` of its
+    held-out steps, at most ``max_steps`` of them.
     """
     steps, outputs, fold, piece = folds.steps, folds.outputs, folds.fold, folds.piece
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
@@ -151,32 +225,43 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     total = np.zeros((len(candidates), len(strengths), len(grid)))
     n_scored = 0
     losses = []
+    n_states = steps.n_states
+    # the states met in each fold (a bincount: np.unique would sort all the rows)
+    per_fold_states = np.bincount(fold * n_states + steps.Z,
+                                  minlength=folds.n_folds * n_states).reshape(-1, n_states)
     for f in range(folds.n_folds):
-        train, test = np.flatnonzero(fold != f), np.flatnonzero(fold == f)
-        if test.size == 0 or np.unique(steps.Z[train]).size < 2:
+        test = np.flatnonzero(fold == f)
+        in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
+        if test.size == 0 or np.count_nonzero(in_training) < 2:
             continue
         model = folds.train_model(f)
-        test_outputs, test_inputs = outputs[test], steps.V[test]
-        test_starts = _starts_of(piece[test])
-        z_test = steps.Z[test]
+        rows, test_starts = scored_steps(_starts_of(piece[test]), max_steps)
+        test = test[rows]
+        test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
         before = total.copy()
-        model.set_output_weight(1.0)
+        # the kernels are made here from the output model and each strength's transitions,
+        # as BehaviouralModel.set_temporal_strength and set_output_weight would make them, but
+        # only once per (candidate, strength, weight)
+        output_model, P0 = model.output_model, model.initial
+        transitions = [model.transition if s is None else
+                       mix_with_initial(model.identified_transition(), P0, model.mask, s)
+                       for s in strengths]
+        output_model.set_weight(1.0)
         if tuning_grid is None:
-            frames = [(None, model.output_model.frame(test_outputs, test_inputs))]
+            frames = [(None, output_model.frame(test_outputs, test_inputs))]
         else:
-            frames = model.output_model.tuned_frames(test_outputs, test_inputs, candidates)
+            frames = output_model.tuned_frames(test_outputs, test_inputs, candidates)
         # each frame is made at output weight 1 (the candidate set), then weighted
         for r, (_, frame) in enumerate(frames):
-            for t, strength in enumerate(strengths):
-                if strength is not None:
-                    model.set_temporal_strength(strength)
-                for i, g in enumerate(grid):
-                    model.set_output_weight(g)
-                    weighted = frame.weighted(g)
+            for i, g in enumerate(grid):
+                output_model.set_weight(g)
+                weighted = frame.weighted(g)
+                for t, T in enumerate(transitions):
+                    kernel = output_model.kernel_model(T, P0)
                     filtered = forward_filter(weighted.W, test_inputs, test_starts, weighted.O,
-                                              model.kernel)[0]
+                                              kernel)[0]
                     total[r, t, i] += truth_log_loss(filtered, z_test, _LOG_LOSS_FLOOR)
-            model.set_output_weight(1.0)
+            output_model.set_weight(1.0)
         n_scored += test.size
         losses.append((total - before) / test.size)
     if n_scored == 0:
