@@ -45,13 +45,21 @@ def robust_spread(x: np.ndarray) -> float:
     """
     if x.shape[0] == 0:
         return 0.0
-    q01, q25, q75, q99 = np.percentile(x, [1, 25, 75, 99])
+    return _spread(x, np.percentile(x, [1, 25, 75, 99]))
+
+
+def _spread(x: np.ndarray, quantiles) -> float:
+    """:func:`robust_spread` from the 1st, 25th, 75th and 99th percentiles of ``x``."""
+    q01, q25, q75, q99 = quantiles
     with np.errstate(over="ignore"):
-        candidates = (q75 - q25, q99 - q01, np.max(x) - np.min(x))
-    for spread in candidates[:2]:
+        iqr, inner = q75 - q25, q99 - q01
+    for spread in (iqr, inner):
         if spread > 0 and np.isfinite(spread):
             return float(spread)
-    return float(candidates[0]) if np.isinf(candidates[0]) else float(candidates[2])
+    if np.isinf(iqr):
+        return float(iqr)
+    with np.errstate(over="ignore"):
+        return float(np.max(x) - np.min(x))
 
 
 def outlier_fences(x: np.ndarray) -> tuple[float, float]:
@@ -63,8 +71,9 @@ def outlier_fences(x: np.ndarray) -> tuple[float, float]:
     shaping the outer levels. The bounds returned are the extreme values
     inside those fences.
     """
-    q25, q75 = np.percentile(x, [25, 75])
-    reach = OUTLIER_FENCE * robust_spread(x)
+    quantiles = np.percentile(x, [1, 25, 75, 99])  # one call for the quartiles and the spread
+    q25, q75 = quantiles[1], quantiles[2]
+    reach = OUTLIER_FENCE * _spread(x, quantiles)
     inside = x[(x >= q25 - reach) & (x <= q75 + reach)]
     return float(inside.min()), float(inside.max())
 

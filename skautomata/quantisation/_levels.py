@@ -53,27 +53,33 @@ def merge_dominated(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray)
 
     The merged level's posterior is re-evaluated (from the summed masses)
     before the comparison with the level after it. Returns the remaining cut
-    points and masses.
+    points and masses. ``mass`` and ``prior`` are finite and non-negative.
     """
     post = posteriors(mass, prior)
-    joint = mass * prior
+    # a few dozen levels of a few classes: Python floats cost less than numpy calls on rows
+    threshold = (post.max(axis=1) - _TIE_TOLERANCE).tolist()
+    post_rows, joint_rows = post.tolist(), (mass * prior).tolist()
+    prior_dominant = int(np.argmax(prior))
     keep = np.ones(mass.shape[0], dtype=bool)  # keep[i]: level i starts a new level
-    run = joint[0].copy()
-    dominant = _dominant(run, prior)
+    run = joint_rows[0]
+    dominant = _dominant(run, prior_dominant)
     for i in range(1, mass.shape[0]):
-        if post[i, dominant] >= post[i].max() - _TIE_TOLERANCE:
+        if post_rows[i][dominant] >= threshold[i]:
             keep[i] = False
-            run += joint[i]
+            run = [a + b for a, b in zip(run, joint_rows[i])]
         else:
-            run = joint[i].copy()
-        dominant = _dominant(run, prior)
+            run = joint_rows[i]
+        dominant = _dominant(run, prior_dominant)
     starts = np.flatnonzero(keep)
     return cut_points[starts[1:] - 1], np.add.reduceat(mass, starts, axis=0)
 
 
-def _dominant(joint_row: np.ndarray, prior: np.ndarray) -> int:
-    """Arg-max of the posterior of a level given its prior-weighted masses."""
-    return int(np.argmax(joint_row if joint_row.sum() > 0 else prior))
+def _dominant(joint_row: list, prior_dominant: int) -> int:
+    """Arg-max (the first) of the posterior of a level given its prior-weighted masses; the
+    prior's when the level has no mass."""
+    if not sum(joint_row) > 0:
+        return prior_dominant
+    return max(range(len(joint_row)), key=joint_row.__getitem__)
 
 
 def merge_uninformative(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray,
