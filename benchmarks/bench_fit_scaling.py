@@ -13,6 +13,13 @@ table (CSV in ``--out``), the log-log slope of each time against the rows
 (``--peer``, default on up to 10^6 rows) is fitted on the same rows.
 Targets: the default fit at most 1.3x the fixed-weight fit at 1.37 M rows,
 and 10^7 rows x 5 signals fitted in at most 30 s within 2 GB.
+
+Before the table, the paper's fold size (``--paper-fold``, on by default):
+the orchard pipeline (quantiser and automaton, :func:`make_orchard_pipeline`)
+fitted on 1,141 rows x 5 signals of one tour, with its defaults and at a
+fixed output weight, next to AdaBoost with 10 stumps on the same rows
+(median of ``--repeats`` fits in one process). Target: the default fit
+faster than AdaBoost's.
 """
 
 from __future__ import annotations
@@ -58,6 +65,36 @@ print(json.dumps(out))
 """
 
 
+def paper_fold(repeats):
+    """Default and fixed-weight fit of the orchard pipeline on 1,141 rows x 5 signals, and
+    AdaBoost's on the same rows; prints the times and the ratios against AdaBoost."""
+    from _timing import median_time
+    from sklearn.ensemble import AdaBoostClassifier
+    from sklearn.tree import DecisionTreeClassifier
+
+    from skautomata.datasets import ORCHARD_SIGNALS, load_orchard_signals
+    from skautomata.orchard import make_orchard_pipeline
+
+    frame = load_orchard_signals(as_frame=True).frame
+    tour = frame[frame["tour_id"] == 2].iloc[:1141]  # a part of a tour that has every zone
+    X, y = tour[list(ORCHARD_SIGNALS) + ["moving"]], tour["zone"].to_numpy()
+    signals = np.nan_to_num(tour[list(ORCHARD_SIGNALS)].to_numpy(), nan=-1.0)
+    times = {
+        "default ('auto')": median_time(lambda: make_orchard_pipeline().fit(X, y), repeats),
+        "fixed weight (1.0)": median_time(
+            lambda: make_orchard_pipeline(output_weight=1.0).fit(X, y), repeats),
+        "AdaBoost, 10 stumps": median_time(
+            lambda: AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
+                                       random_state=0).fit(signals, y), repeats),
+    }
+    peer = times["AdaBoost, 10 stumps"]
+    print(f"paper's fold size, {len(y):,} orchard rows x {len(ORCHARD_SIGNALS)} signals "
+          f"(median of {repeats} fits):")
+    for name, t in times.items():
+        print(f"  {name:22s} {t * 1e3:7.1f} ms   / AdaBoost {t / peer:5.2f}x")
+    print("  target: the default fit below AdaBoost's (ratio < 1)\n")
+
+
 def _measure(rows, signals, states, what):
     proc = subprocess.run([sys.executable, "-c", _CHILD, str(rows), str(signals), str(states),
                            what], capture_output=True, text=True, check=True)
@@ -75,9 +112,13 @@ def main(argv=None):
     parser.add_argument("--states", type=_ints, default=[4, 32])
     parser.add_argument("--peer-up-to", type=int, default=1_370_000)
     parser.add_argument("--out", type=Path, default=Path("scaling-fit"))
+    parser.add_argument("--paper-fold", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    if args.paper_fold:
+        paper_fold(args.repeats)
     header = f"{'rows':>10} {'signals':>7} {'states':>6} {'method':>9} {'fit s':>8} " \
              f"{'predict s':>9} {'peak MB':>8} {'data MB':>8}"
     print(header)
@@ -107,6 +148,9 @@ def main(argv=None):
     if {"auto", "fixed"} <= set(ratio.columns):
         print("\ndefault ('auto') fit / fixed-weight fit:")
         print((ratio["auto"] / ratio["fixed"]).round(2).to_string())
+    if {"auto", "adaboost"} <= set(ratio.columns):
+        print("\ndefault ('auto') fit / AdaBoost (10 stumps) fit:")
+        print((ratio["auto"] / ratio["adaboost"]).dropna().round(2).to_string())
     _plot(table, args.out / "scaling.png")
     print(f"\nwritten: {args.out / 'scaling.csv'}, {args.out / 'scaling.png'}")
 

@@ -10,8 +10,11 @@ of a tour is its own sequence, and tours run on across chunk boundaries.
 (quantiser on the first 100,000 rows, the automaton's counts chunk by
 chunk) at a fixed output weight. It prints the fit time and the peak
 resident memory of this process, and, for scale, the time of one chunk's
-in-memory fit with the same pipeline (the cost grows linearly in the rows).
-Targets: 10^7 rows x 5 signals in at most 30 s and 2 GB.
+in-memory fit with the same pipeline (the cost grows linearly in the rows)
+and with the pipeline's defaults (``output_weight="auto"``: weight, temporal
+strength and back-off chosen on held-out folds), as a ratio to the fixed one.
+Targets: 10^7 rows x 5 signals in at most 30 s and 2 GB; the default
+in-memory fit at most 1.3x the fixed one.
 """
 
 from __future__ import annotations
@@ -62,12 +65,20 @@ def main(argv=None):
     print(f"fit_partitioned: {fit_time:.1f} s, peak resident memory {peak:.0f} MB "
           f"({before:.0f} MB before the fit)")
     one = next(_chunks(base, args.chunk, args.chunk))
-    t0 = time.perf_counter()
-    clone(pipeline).fit(one.drop(columns=["zone", "tour_id"]), one["zone"],
-                        stochasticautomatonclassifier__sequence_ids=one["tour_id"])
-    chunk_time = time.perf_counter() - t0
-    print(f"for scale, one in-memory fit of {args.chunk:,} rows: {chunk_time:.1f} s "
+
+    def in_memory(model):
+        t0 = time.perf_counter()
+        model.fit(one.drop(columns=["zone", "tour_id"]), one["zone"],
+                  stochasticautomatonclassifier__sequence_ids=one["tour_id"])
+        return time.perf_counter() - t0
+
+    # alternated, the least of two each: the first large fit of a process pays for its memory
+    times = [in_memory(clone(model)) for model in (pipeline, make_orchard_pipeline()) * 2]
+    chunk_time, default_time = min(times[0::2]), min(times[1::2])
+    print(f"for scale, one in-memory fit of {args.chunk:,} rows: {chunk_time:.2f} s "
           f"(x {args.rows / args.chunk:.0f} chunks = {chunk_time * args.rows / args.chunk:.1f} s)")
+    print(f"the same rows with the defaults (output_weight='auto'): {default_time:.2f} s, "
+          f"{default_time / chunk_time:.2f}x the fixed-weight fit (target <= 1.3x)")
     steps = model[-1].transition_matrix_.shape
     print(f"fitted: {steps[1]} states, {steps[0]} input values")
 

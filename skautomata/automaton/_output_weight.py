@@ -51,6 +51,7 @@ import numpy as np
 from sklearn.base import clone
 
 from .._core import forward_filter, truth_log_loss
+from .._core.kernels import allocate_outputs
 from .._sequences import sequence_folds
 from ._identification import count_steps, identify, identify_counts, mix_with_initial
 from ._steps import LabelledSteps
@@ -251,6 +252,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
             frames = [(None, output_model.frame(test_outputs, test_inputs))]
         else:
             frames = output_model.tuned_frames(test_outputs, test_inputs, candidates)
+        # one set of output arrays for every pass over the fold
+        out = allocate_outputs(forward_filter, test.size, len(test_starts) - 1, n_states)
         # each frame is made at output weight 1 (the candidate set), then weighted
         for r, (_, frame) in enumerate(frames):
             for i, g in enumerate(grid):
@@ -259,7 +262,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
                 for t, T in enumerate(transitions):
                     kernel = output_model.kernel_model(T, P0)
                     filtered = forward_filter(weighted.W, test_inputs, test_starts, weighted.O,
-                                              kernel)[0]
+                                              kernel, out=out)[0]
                     total[r, t, i] += truth_log_loss(filtered, z_test, _LOG_LOSS_FLOOR)
             output_model.set_weight(1.0)
         n_scored += test.size
