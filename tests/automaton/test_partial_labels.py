@@ -268,3 +268,36 @@ def test_em_model_round_trips_through_the_model_file(rng, tmp_path, output_model
     observer = load_model(save_model(model, tmp_path / "em.npz"))
     online = np.array([observer.update(row) for row in X[:200]])
     np.testing.assert_allclose(online, model.predict_proba(X[:200]), atol=1e-12)
+
+
+@pytest.mark.parametrize("output_model", ["joint", "independent"])
+def test_em_keeps_the_topology_inputs_and_class_weights(rng, output_model):
+    """A forbidden transition stays impossible, standing still keeps the state, and the
+    weight 0 model equals the labelled-only one under the same class weights."""
+    W, Z, ids, _, _ = _known_automaton(rng, 12, 200)
+    moving = (rng.random(len(Z)) < 0.8).astype(int)
+    Z = Z.copy()
+    for k in range(1, len(Z)):  # standing still (input 0) keeps the state
+        if ids[k] == ids[k - 1] and moving[k - 1] == 0:
+            Z[k] = Z[k - 1]
+    mask = np.ones((2, 3, 3), dtype=bool)
+    mask[0] = np.eye(3, dtype=bool)
+    mask[1, 0, 2] = mask[1, 2, 0] = False
+    Z[1:][(ids[1:] == ids[:-1]) & (Z[:-1] == 0) & (Z[1:] == 2)] = 0  # never 0 -> 2 or 2 -> 0
+    for k in range(1, len(Z)):
+        if ids[k] == ids[k - 1] and Z[k - 1] != Z[k] and not mask[moving[k - 1], Z[k - 1], Z[k]]:
+            Z[k] = Z[k - 1]
+    X = np.column_stack([W, moving])
+    y = np.where(ids < 3, Z, -1)
+    params = dict(output_model=output_model, input_features=[1], transition_mask=mask,
+                  class_weight="balanced", unlabelled=-1, output_weight=1.0)
+    model = StochasticAutomatonClassifier(unlabelled_weight=1.0, **params).fit(X, y, ids)
+    assert np.all(model.transition_matrix_[~mask] == 0)
+    assert np.all(np.isfinite(model.em_log_likelihood_))
+    proba = model.predict_proba(X, ids)
+    assert np.all(np.isfinite(proba))
+    zero = StochasticAutomatonClassifier(unlabelled_weight=0.0, **params).fit(X, y, ids)
+    labelled = StochasticAutomatonClassifier(**{**params, "unlabelled": None}).fit(
+        X[ids < 3], Z[ids < 3], ids[ids < 3])
+    np.testing.assert_allclose(zero.predict_proba(X, ids), labelled.predict_proba(X, ids),
+                               atol=1e-12)
