@@ -6,10 +6,10 @@ from ._partial_labels import UNLABELLED_WEIGHT_GRID
 from ._partitions import fit_partitioned
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
-from .output_models import (EstimatorOutputModel, IndependentOutputModel, JointOutputModel,
-                            LabelledSteps, OnlineEncoder, OutputModel)
+from .output_models import (EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
+                            JointOutputModel, LabelledSteps, OnlineEncoder, OutputModel)
 
-__all__ = ["EstimatorOutputModel", "Frame", "ImpossibleObservationWarning",
+__all__ = ["EstimatorOutputModel", "ExpectedCounter", "Frame", "ImpossibleObservationWarning",
            "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
            "TEMPORAL_STRENGTH_GRID", "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning",

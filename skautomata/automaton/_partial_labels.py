@@ -128,63 +128,39 @@ class EStep:
     log_likelihood: float
 
 
-def expectation(spec, behaviour, data: PartialLabels, active: np.ndarray,
-                counting: bool) -> EStep:
-    """The expected counts of the unlabelled steps of ``data`` under ``behaviour``.
+class Expectation:
+    """The E-step over the sequences of ``data`` with an unlabelled step.
 
-    ``active``: the rows of the sequences with an unlabelled step (their
-    boundaries in ``data.starts`` are whole sequences).
-    """
-    sub = data.subset(active)
-    N, M = data.n_states, data.mask.shape[0]
-    output_model = behaviour.output_model
-    frame = output_model.frame(sub.outputs, sub.V)
-    group, group_input = spec.pair_groups(sub.outputs, sub.V, M)
-    known = sub.Z
-    inside = np.ones(len(known), dtype=bool)
-    ends = sub.starts[1:]
-    inside[ends[ends > 0] - 1] = False
-    nxt = np.append(known[1:], -1)
-    both_known = (known >= 0) & (nxt >= 0) & inside
-    group = np.where(both_known, -1, group)
-    gamma, pairs, log_likelihood, _ = expected_pairs(frame, sub.V, sub.starts, behaviour.kernel,
-                                                     known, group, len(group_input))
-    gamma[known >= 0] = 0.0
-    trans = np.zeros((M, N, N))
-    np.add.at(trans, group_input, pairs)
-    firsts = sub.first_rows()
-    output = None
-    if counting:
-        output = spec.count_expected(sub.outputs, ExpectedSteps(gamma, sub.V, group, pairs,
-                                                               sub.mask))
-    counts = StepCounts(trans * data.mask, gamma.sum(axis=0), gamma[firsts].sum(axis=0),
-                        output)
-    return EStep(counts, gamma, np.flatnonzero(active), log_likelihood)
-
-
-@dataclass
-class ExpectedSteps:
-    """Posteriors of an E-step, as a counting output model's :meth:`count_expected` takes them.
-
-    Attributes
-    ----------
-    gamma : ndarray of shape (n_steps, n_states)
-        The weight of each step's output in each state: its smoothed state
-        where unlabelled, 0 where labelled (those are counted as labelled).
-    V : ndarray of int64, shape (n_steps,)
-    group : ndarray of int64, shape (n_steps,)
-        The pair group of step k (:meth:`OutputModel.pair_groups`), -1 where
-        the pair (k, k + 1) is labelled at both ends.
-    pairs : ndarray of shape (n_groups, n_states, n_states)
-        The summed posteriors P(z_k, z_{k+1}) of each group's pairs.
-    mask : ndarray of bool, shape (n_inputs, n_states, n_states)
+    What depends on those rows only -- the output model's
+    :class:`ExpectedCounter` (their symbols, the pair groups) -- is made once;
+    each call then costs a frame, one forward-backward pass and a few sums.
     """
 
-    gamma: np.ndarray
-    V: np.ndarray
-    group: np.ndarray
-    pairs: np.ndarray
-    mask: np.ndarray
+    def __init__(self, spec, data: PartialLabels, active: np.ndarray):
+        self.rows = np.flatnonzero(active)
+        self.sub = sub = data.subset(active)
+        self.counter = spec.expected_counter(sub.outputs, sub.V, sub.mask)
+        known = sub.Z
+        inside = np.ones(len(known), dtype=bool)
+        ends = sub.starts[1:]
+        inside[ends[ends > 0] - 1] = False
+        nxt = np.append(known[1:], -1)
+        # a pair labelled at both ends is counted with the labelled steps
+        self.group = np.where((known >= 0) & (nxt >= 0) & inside, -1, self.counter.group)
+
+    def __call__(self, behaviour) -> EStep:
+        sub, counter = self.sub, self.counter
+        N, M = sub.n_states, sub.mask.shape[0]
+        frame = behaviour.output_model.frame(sub.outputs, sub.V)
+        gamma, pairs, log_likelihood, _ = expected_pairs(
+            frame, sub.V, sub.starts, behaviour.kernel, sub.Z, self.group,
+            len(counter.group_input))
+        gamma[sub.Z >= 0] = 0.0
+        trans = np.zeros((M, N, N))
+        np.add.at(trans, counter.group_input, pairs)
+        counts = StepCounts(trans, gamma.sum(axis=0), gamma[sub.first_rows()].sum(axis=0),
+                            counter.count(gamma, pairs))
+        return EStep(counts, gamma, self.rows, log_likelihood)
 
 
 @dataclass
@@ -223,6 +199,12 @@ class PartialLabelEM:
         seq = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
         has_unlabelled = np.bincount(seq[~data.labelled], minlength=len(data.starts) - 1) > 0
         self.active = has_unlabelled[seq]
+        self._expectation = None
+
+    def expectation(self) -> Expectation:
+        if self._expectation is None:
+            self._expectation = Expectation(self.spec, self.data, self.active)
+        return self._expectation
 
     def identify(self, weight: float, expected: EStep = None):
         """The automaton of the labelled counts plus ``weight`` x the expected ones."""
@@ -251,7 +233,7 @@ class PartialLabelEM:
         history, converged = [], False
         for _ in range(self.max_iter):
             behaviour.set_output_weight(1.0)
-            expected = expectation(self.spec, behaviour, self.data, self.active, self.counting)
+            expected = self.expectation()(behaviour)
             history.append(expected.log_likelihood)
             behaviour, counts = self.identify(weight, expected)
             if len(history) >= 2 and (history[-1] - history[-2]) / n_steps < self.tol:

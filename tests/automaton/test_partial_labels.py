@@ -16,7 +16,6 @@ from skautomata._core import Frame, KernelModel, step_matrix
 from skautomata._core.expectation import expected_pairs
 from skautomata.automaton import JointOutputModel, LabelledSteps
 from skautomata.automaton._identification import count_steps
-from skautomata.automaton._partial_labels import ExpectedSteps
 from skautomata.inference import load_model, save_model
 
 
@@ -97,11 +96,10 @@ def test_expected_counts_of_certain_posteriors_are_the_labelled_counts(rng, spec
     outputs = rng.integers(0, 3, (n, 2))
     steps = LabelledSteps(Z=Z, V=V, starts=np.array([0, n]), weight=np.ones(N),
                           mask=np.ones((M, N, N), dtype=bool))
-    group, group_input = spec.pair_groups(outputs, V, M)
-    pairs = np.zeros((len(group_input), N, N))
-    np.add.at(pairs, (group[:-1], Z[:-1], Z[1:]), 1.0)
-    expected = spec.count_expected(outputs, ExpectedSteps(np.eye(N)[Z], V, group, pairs,
-                                                          steps.mask))
+    counter = spec.expected_counter(outputs, V, steps.mask)
+    pairs = np.zeros((len(counter.group_input), N, N))
+    np.add.at(pairs, (counter.group[:-1], Z[:-1], Z[1:]), 1.0)
+    expected = counter.count(np.eye(N)[Z], pairs)
     hard = count_steps(spec, outputs, steps).output
     a = JointOutputModel(joint_smoothing=spec.joint_smoothing).fit_counts(expected, np.ones(N))
     b = JointOutputModel(joint_smoothing=spec.joint_smoothing).fit_counts(hard, np.ones(N))

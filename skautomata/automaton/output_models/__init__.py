@@ -13,7 +13,7 @@ from __future__ import annotations
 from sklearn.base import clone
 
 from .._steps import LabelledSteps
-from ._base import OnlineEncoder, OutputModel, output_model_class
+from ._base import ExpectedCounter, OnlineEncoder, OutputModel, output_model_class
 from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
 from ._independent import IndependentOutputModel
 from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel, best_smoothing_and_weight
@@ -38,7 +38,8 @@ def make_output_model(output_model, *, output_pseudocount, joint_smoothing,
     return EstimatorOutputModel(output_model, emission_floor)
 
 
-__all__ = ["EMISSION_FLOOR_GRID", "EstimatorOutputModel", "IndependentOutputModel",
+__all__ = ["EMISSION_FLOOR_GRID", "EstimatorOutputModel", "ExpectedCounter",
+           "IndependentOutputModel",
            "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "ModelFileError",
            "OnlineEncoder", "OutputModel", "StoredArrays", "best_smoothing_and_weight",
            "make_output_model", "output_model_class"]

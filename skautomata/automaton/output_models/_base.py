@@ -89,6 +89,39 @@ class OnlineEncoder:
         return frame.W, frame.O, log_scale
 
 
+class ExpectedCounter:
+    """The expected counts of unlabelled rows, for the E-steps of one EM run.
+
+    Made by :meth:`OutputModel.expected_counter` for fixed rows, so that what
+    depends on the rows only (their symbols) is computed once.
+
+    Parameters
+    ----------
+    group : ndarray of int64, shape (n_steps,)
+        The group into which the E-step sums the posterior of the pair
+        (k, k + 1).
+    group_input : ndarray of int64, shape (n_groups,)
+        The input of each group's pairs.
+    """
+
+    def __init__(self, group: np.ndarray, group_input: np.ndarray):
+        self.group, self.group_input = group, group_input
+
+    def count(self, gamma: np.ndarray, pairs: np.ndarray):
+        """The output model's expected counts, or None for a model that does not count.
+
+        Parameters
+        ----------
+        gamma : ndarray of shape (n_steps, n_states)
+            The weight of each row in each state (its smoothed state; 0 for
+            labelled rows, which are counted as labelled).
+        pairs : ndarray of shape (n_groups, n_states, n_states)
+            The summed posteriors P(z_k, z_{k+1}) of each group's pairs (pairs
+            labelled at both ends left out).
+        """
+        return None
+
+
 class _OutputModelMeta(ABCMeta):
     """Registers every concrete output model that has a ``name``, for the model file."""
 
@@ -214,25 +247,19 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
                          "returns None)")
 
     # ------------------------------------------------- unlabelled steps (EM)
-    def pair_groups(self, outputs: np.ndarray, V: np.ndarray, n_inputs: int):
-        """How the E-step sums the pair posteriors P(z_k, z_{k+1}) of unlabelled steps.
+    def expected_counter(self, outputs: np.ndarray, V: np.ndarray,
+                         mask: np.ndarray) -> "ExpectedCounter":
+        """What EM counts the unlabelled rows with, made once for the rows of an EM run.
 
-        Returns ``(group, group_input)``: the group of each step k (its pair
-        (k, k + 1)) and the input of each group. The default groups by input,
-        which the transition counts need; a model whose counts depend on the
-        pair (the joint model's C(v, z, z', w)) groups by what it counts.
+        Returns an :class:`ExpectedCounter`: how the E-step sums the pair
+        posteriors, and the expected counts of each E-step. The default groups
+        the pairs by input (what the transition counts need) and counts no
+        outputs, so EM refits the model with :meth:`fit_expected`; a counting
+        model returns a counter whose ``count`` gives counts of the type of
+        :meth:`count`.
         """
-        return np.asarray(V, dtype=np.int64), np.arange(n_inputs, dtype=np.int64)
-
-    def count_expected(self, outputs: np.ndarray, expected):
-        """Expected counts of an E-step, of the same type as :meth:`count`'s, or None.
-
-        ``expected`` (:class:`~skautomata.automaton._partial_labels.ExpectedSteps`)
-        holds each step's state posterior ``gamma`` (0 for labelled steps) and the
-        pair posteriors summed by :meth:`pair_groups`. Counting models implement
-        it; the default None makes EM refit the model with :meth:`fit_expected`.
-        """
-        return None
+        return ExpectedCounter(np.asarray(V, dtype=np.int64),
+                               np.arange(mask.shape[0], dtype=np.int64))
 
     def fit_expected(self, outputs: np.ndarray, steps: LabelledSteps,
                      extra_outputs: np.ndarray, extra_weight: np.ndarray) -> "OutputModel":

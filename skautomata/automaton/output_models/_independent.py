@@ -7,7 +7,7 @@ import numpy as np
 from ..._core import Frame
 from .._counts import merge_keyed
 from .._symbols import ColumnCodes
-from ._base import OnlineEncoder, OutputModel, floored
+from ._base import ExpectedCounter, OnlineEncoder, OutputModel, floored
 
 
 class ColumnCounts:
@@ -64,17 +64,28 @@ class ColumnCounts:
         """Every count times ``factor``."""
         return ColumnCounts(self.values, [factor * c for c in self.counts], factor * self.state)
 
-    @classmethod
-    def expected(cls, outputs, gamma) -> "ColumnCounts":
-        """Expected counts: row k adds ``gamma[k, z]`` to state z (an E-step's posteriors)."""
-        values, counts = [], []
+
+
+def weighted_counts(index: np.ndarray, size: int, gamma: np.ndarray) -> np.ndarray:
+    """c[i, z] = sum of gamma[k, z] over the rows k with index[k] == i, shape (size, N)."""
+    return np.column_stack([np.bincount(index, weights=gamma[:, z], minlength=size)
+                            for z in range(gamma.shape[1])]).reshape(size, gamma.shape[1])
+
+
+class ColumnCounter(ExpectedCounter):
+    """Expected per-column counts of fixed rows: each row adds its posterior to its value."""
+
+    def __init__(self, outputs, V, mask):
+        super().__init__(np.asarray(V, dtype=np.int64), np.arange(mask.shape[0], dtype=np.int64))
+        self.values, self.inverse = [], []
         for j in range(outputs.shape[1]):
             v, inverse = np.unique(outputs[:, j], return_inverse=True)
-            c = np.zeros((len(v), gamma.shape[1]))
-            np.add.at(c, inverse.ravel(), gamma)
-            values.append(v)
-            counts.append(c)
-        return cls(values, counts, gamma.sum(axis=0))
+            self.values.append(v)
+            self.inverse.append(inverse.ravel())
+
+    def count(self, gamma, pairs=None):
+        counts = [weighted_counts(i, len(v), gamma) for v, i in zip(self.values, self.inverse)]
+        return ColumnCounts(self.values, counts, gamma.sum(axis=0))
 
 
 class IndependentOutputModel(OutputModel):
@@ -119,8 +130,8 @@ class IndependentOutputModel(OutputModel):
     def count(self, outputs, steps):
         return ColumnCounts.of(outputs, steps.Z, steps.n_states)
 
-    def count_expected(self, outputs, expected):
-        return ColumnCounts.expected(outputs, expected.gamma)
+    def expected_counter(self, outputs, V, mask):
+        return ColumnCounter(outputs, V, mask)
 
     def fit_counts(self, counts, weight):
         seen = [c.sum(axis=1) > 0 for c in counts.counts]
