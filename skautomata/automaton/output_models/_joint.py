@@ -25,7 +25,7 @@ from .._counts import merge_keyed
 from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
 from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
-from ._independent import ColumnCounts, IndependentOutputModel
+from ._independent import ColumnCounter, ColumnCounts, IndependentOutputModel, weighted_counts
 
 # The dense step matrices (pairs x states x states) stop here (512 MB).
 _MAX_BLOCK_CELLS = 2**26
@@ -146,6 +146,28 @@ def _types(counts):
     return np.minimum(np.maximum(counts, 0.0), 1.0)
 
 
+class _TupleCounter(ColumnCounter):
+    """Expected joint counts of fixed rows. The pair posteriors are summed per (input, tuple)
+    of step k: C(v, z, z', w_k) needs nothing finer."""
+
+    def __init__(self, outputs, V, mask):
+        super().__init__(outputs, V, mask)
+        self.mask = mask
+        self.sym, R, first = _tuple_symbols(outputs, self.values)
+        self.R, self.tuples = R, outputs[first]
+        keys, group = np.unique(np.asarray(V, dtype=np.int64) * np.int64(R) + self.sym,
+                                return_inverse=True)
+        self.keys, self.group, self.group_input = keys, group.ravel().astype(np.int64), keys // R
+
+    def count(self, gamma, pairs):
+        N, R, keys = gamma.shape[1], self.R, self.keys
+        C = weighted_counts(self.sym, R, gamma)
+        g, z, zn = np.nonzero(pairs * self.mask[self.group_input])
+        ctx = (self.group_input[g] * N + z) * N + zn
+        return TupleCounts(super().count(gamma), self.tuples, C, ctx, keys[g] % R,
+                           pairs[g, z, zn], self.mask.shape[0] * N * N)
+
+
 class JointOutputModel(OutputModel):
     """The joint symbol w (the tuple of all output columns) with a Witten-Bell back-off.
 
@@ -217,25 +239,8 @@ class JointOutputModel(OutputModel):
         return TupleCounts(columns, outputs[first], C, key // R, key % R, entries,
                            steps.n_inputs * N * N)
 
-    def pair_groups(self, outputs, V, n_inputs):
-        # C(v, z, z', w_k) needs the pair posteriors per (input, tuple) of step k
-        values = [np.unique(outputs[:, j]) for j in range(outputs.shape[1])]
-        sym, R, _ = _tuple_symbols(outputs, values)
-        keys, group = np.unique(V * np.int64(R) + sym, return_inverse=True)
-        return group.ravel().astype(np.int64), keys // R
-
-    def count_expected(self, outputs, expected):
-        gamma, mask = expected.gamma, expected.mask
-        M, N = mask.shape[0], mask.shape[1]
-        columns = ColumnCounts.expected(outputs, gamma)
-        sym, R, first = _tuple_symbols(outputs, columns.values)
-        C = np.zeros((R, N))
-        np.add.at(C, sym, gamma)
-        keys = np.unique(expected.V * np.int64(R) + sym)  # the groups of pair_groups
-        g, z, zn = np.nonzero(expected.pairs * mask[keys // R])
-        ctx = ((keys[g] // R) * N + z) * N + zn
-        return TupleCounts(columns, outputs[first], C, ctx, keys[g] % R,
-                           expected.pairs[g, z, zn], M * N * N)
+    def expected_counter(self, outputs, V, mask):
+        return _TupleCounter(outputs, V, mask)
 
     def fit_counts(self, counts, weight):
         N = len(counts.columns.state)
@@ -345,7 +350,7 @@ class JointOutputModel(OutputModel):
 
     # ------------------------------------------------------------- inference
     def kernel_model(self, T, P0):
-        N, g = T.shape[1], self.weight
+        N = T.shape[1]
         n_pairs = len(self.pairs)
         if n_pairs * N * N > _MAX_BLOCK_CELLS:
             raise ValueError(
@@ -353,22 +358,21 @@ class JointOutputModel(OutputModel):
                 f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
                 f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
                 "or levels, or an estimator output model")
-        cell, row, pair_v, by_input, E, difference, T_entry = self._entries(T)
-        correction = T_entry * difference
-        Td = np.ascontiguousarray(T * self.lam ** g)
+        cell, row, pair_v, by_input, lam_g, E, wide, difference, T_entry = self._entries(T)
+        Td = np.ascontiguousarray(T * lam_g)
         # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
         # blocks Td[v] used (with their own E) by every other step
         n_blocks = n_pairs + len(Td)
         blocks = np.empty((n_blocks, N, N))
         block_lik = np.empty((n_blocks, N))
         Td_lik = Td.sum(axis=2)
-        if by_input is None:
+        if by_input is None or n_pairs * N * N < 2**12:
             np.multiply(E[:, :, None], Td[pair_v], out=blocks[:n_pairs])
             np.multiply(E, Td_lik[pair_v], out=block_lik[:n_pairs])
         else:  # the pairs of each input are contiguous: no gathered copy of Td
-            # E repeated along z' first: numpy's inner loop then runs over N * N cells
-            wide = np.repeat(E, N, axis=1) if N < 8 else E[:, :, None]
-            flat = blocks.reshape(n_blocks, -1) if N < 8 else blocks
+            # few states: E repeated along z', so that numpy's inner loop runs over N * N cells
+            wide = E[:, :, None] if wide is None else wide
+            flat = blocks if N >= 8 else blocks.reshape(n_blocks, -1)
             for v, lo, hi in by_input:
                 np.multiply(wide[lo:hi], Td[v].reshape(-1) if N < 8 else Td[v], out=flat[lo:hi])
                 np.multiply(E[lo:hi], Td_lik[v], out=block_lik[lo:hi])
@@ -376,18 +380,21 @@ class JointOutputModel(OutputModel):
         block_lik[n_pairs:] = Td_lik
         # each (pair, z, z') holds at most one entry: a plain indexed add, no np.add.at;
         # the row sums are E[z] sum_z' Td[v, z, z'] plus their row's corrections
-        blocks.reshape(-1)[cell] += correction
-        block_lik[:n_pairs] += np.bincount(row, weights=correction,
-                                           minlength=n_pairs * N).reshape(n_pairs, N)
+        if self.smoothing != np.inf:  # a = inf: Q is the back-off, no corrections
+            correction = T_entry * difference
+            blocks.reshape(-1)[cell] += correction
+            block_lik[:n_pairs] += np.bincount(row, weights=correction,
+                                               minlength=n_pairs * N).reshape(n_pairs, N)
         return KernelModel(T, Td, P0, True, blocks, block_lik)
 
     def _entries(self, T):
         """What the step blocks take from the stored entries, in pair order: the flat index
         of each entry's block cell and its row, the input of each pair and the inputs'
-        ranges of pairs; E = P(w | z)^g of each pair and Q^g - (lam P(w | z))^g of each
-        entry; and T[v, z, z'] at each entry.
+        ranges of pairs; lam^g, E = P(w | z)^g of each pair (with fewer than 8 states also
+        repeated along z') and Q^g - (lam P(w | z))^g of each entry; and T[v, z, z'] at each
+        entry.
 
-        The index arrays depend on the counts only (made once), E and Q^g - ... on the
+        The index arrays depend on the counts only (made once), lam^g, E and Q^g - ... on the
         output weight and the strength in use (kept for the last ones: the temporal
         strengths share them), T[v, z, z'] on the transitions (the last few kept)."""
         cache = self.__dict__.get("_entry_arrays")
@@ -416,13 +423,15 @@ class JointOutputModel(OutputModel):
             backoff = lam * self.state_probabilities[s, z]
             strength = cache["strength"] = (self.lam, self.state_probabilities, backoff,
                                             backoff + (1 - lam) * freq)
-        # the arrays are kept with their values, so that an id is not reused meanwhile
         weight = cache["weight"]
         if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
                 or weight[2] != self.weight:
             g, backoff, q = self.weight, strength[2], strength[3]
-            weight = cache["weight"] = (self.symbol_table, strength, g,
-                                        self.symbol_table[pair_s], q ** g - backoff ** g)
+            E = self.symbol_table[pair_s]
+            weight = cache["weight"] = (self.symbol_table, strength, g, self.lam ** g, E,
+                                        np.repeat(E, N, axis=1) if N < 8 else None,
+                                        q ** g - backoff ** g)
+        # each T is kept with its values, so that its id is not reused meanwhile
         transitions = cache["transitions"]
         kept = transitions.get(id(T))
         if kept is None or kept[0] is not T:
