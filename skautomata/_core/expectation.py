@@ -134,7 +134,9 @@ def expected_pairs(frame: Frame, V, starts, model, known, group, n_groups):
     pairs : ndarray of shape (n_groups, n_states, n_states)
         The pair posteriors summed per group.
     log_likelihood : float
-        log P(outputs, known states) (-inf where a step was impossible).
+        log P(outputs, known states), over the steps the filter did not have to
+        recover (``mode`` 0; the others, impossible given the known states,
+        restart or skip as in the observer).
     mode : ndarray of int8, shape (n_steps,)
         The filter's recovery mode of each step (:class:`RecoveryMode`).
 
@@ -166,5 +168,9 @@ def expected_pairs(frame: Frame, V, starts, model, known, group, n_groups):
     # a sequence the smoother could not normalise keeps the filter's beliefs
     lost = ~(smoothed.sum(axis=1) > 0)
     smoothed[lost] = filtered[lost]
-    log_scale = 0.0 if full.log_scale is None else float(np.sum(full.log_scale))
-    return smoothed, pairs, float(np.sum(step_loglik)) + log_scale, mode
+    # a step no state can produce given the known ones (a labelled pair across a forbidden
+    # transition) is recovered by the filter's restart rule and left out of the sum, so
+    # that the likelihood of the rest still guides EM
+    possible = np.isfinite(step_loglik)
+    log_scale = 0.0 if full.log_scale is None else float(np.sum(full.log_scale[possible]))
+    return smoothed, pairs, float(np.sum(step_loglik[possible])) + log_scale, mode

@@ -299,3 +299,20 @@ def test_em_keeps_the_topology_inputs_and_class_weights(rng, output_model):
         X[ids < 3], Z[ids < 3], ids[ids < 3])
     np.testing.assert_allclose(zero.predict_proba(X, ids), labelled.predict_proba(X, ids),
                                atol=1e-12)
+
+
+def test_labels_across_a_forbidden_transition_leave_em_finite(rng):
+    """A labelled pair the mask forbids is impossible in the E-step; the observer's recovery
+    skips it, and EM still converges on the likelihood of the other steps."""
+    W, Z, ids, _, _ = _known_automaton(rng, 6, 200)
+    mask = np.ones((3, 3), dtype=bool)
+    mask[0, 2] = False
+    Z = Z.copy()
+    Z[50:52] = [0, 2]  # one labelled 0 -> 2 against the mask
+    y = np.where(ids == 0, Z, -1)
+    with pytest.warns(UserWarning, match="forbids transitions seen"):
+        model = StochasticAutomatonClassifier(output_model="independent", output_weight=1.0,
+                                              unlabelled=-1, unlabelled_weight=1.0,
+                                              transition_mask=mask).fit(W, y, ids)
+    assert np.all(np.isfinite(model.em_log_likelihood_)) and model.converged_
+    assert model.transition_matrix_[0, 0, 2] == 0
