@@ -189,7 +189,12 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         pieces when there are fewer sequences than folds); the models of
         each fold are identified on the other folds only (the counting
         models from the sum of the other folds' counts, with no refit;
-        estimators refitted there). The default because it is what makes
+        estimators refitted there). Each fold is scored on at most 20,000
+        of its held-out steps: all of them in a smaller fold, else whole
+        sequences (or contiguous pieces of 2,500 steps of longer ones)
+        spread evenly over the fold, the same on every fit (no
+        randomness): the scoring of the candidates stops growing with the
+        rows there. The default because it is what makes
         the probabilities mean what they say (on the orchard and two real
         data sets, the held-out log-loss fell 3 to 6 times against g = 1); set
         ``output_weight=1`` for the paper's automaton. The joint model's
