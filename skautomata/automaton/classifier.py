@@ -756,10 +756,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         >>> bool(np.allclose(model.transition_matrix_, whole.transition_matrix_))
         True
         """
-        if unlabelled_labels(y, self.unlabelled).any() or (
-                classes is not None and unlabelled_labels(classes, self.unlabelled).any()):
-            raise ValueError(f"partial_fit takes labelled steps only (y and classes without "
-                             f"{self.unlabelled!r}): fit learns from unlabelled steps")
+        if classes is not None and unlabelled_labels(classes, self.unlabelled).any():
+            raise ValueError(f"classes hold {self.unlabelled!r}, the mark of an unlabelled "
+                             "step (the unlabelled parameter), which is never a class")
         first = self.__dict__.get("_counts") is None
         spec = self._output_spec()
         if first:
@@ -825,6 +824,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     def _label_codes(self, y):
         """Codes of labels y in ``classes_``; a label not among them is a ValueError."""
         y = np.asarray(y)
+        if unlabelled_labels(y, self.unlabelled).any():
+            raise ValueError(f"y marks unlabelled steps ({self.unlabelled!r}): partial_fit and "
+                             "fit_partitioned take labelled steps only; fit learns from "
+                             "unlabelled ones")
         code = np.searchsorted(self.classes_, y)
         bad = (code >= len(self.classes_)) | (self.classes_[np.minimum(
             code, len(self.classes_) - 1)] != y)

@@ -4,6 +4,7 @@ import itertools
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -14,7 +15,7 @@ from sklearn.mixture import GaussianMixture
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata._core import Frame, KernelModel, step_matrix
 from skautomata._core.expectation import expected_pairs
-from skautomata.automaton import JointOutputModel, LabelledSteps
+from skautomata.automaton import JointOutputModel, LabelledSteps, fit_partitioned
 from skautomata.automaton._identification import count_steps
 from skautomata.inference import load_model, save_model
 
@@ -212,10 +213,15 @@ def test_string_labels_take_a_string_marker(rng):
     assert model.n_iter_ > 1
 
 
-def test_partial_fit_refuses_unlabelled_steps():
-    with pytest.raises(ValueError, match="partial_fit takes labelled steps"):
-        StochasticAutomatonClassifier(unlabelled=-1).partial_fit(
-            np.zeros((3, 1), int), [0, -1, 1], classes=[0, 1])
+def test_partial_fit_and_fit_partitioned_refuse_unlabelled_steps():
+    model = StochasticAutomatonClassifier(unlabelled=-1)
+    with pytest.raises(ValueError, match="partial_fit and fit_partitioned take labelled"):
+        model.partial_fit(np.zeros((3, 1), int), [0, -1, 1], classes=[0, 1])
+    with pytest.raises(ValueError, match="never a class"):
+        model.partial_fit(np.zeros((3, 1), int), [0, 1, 1], classes=[-1, 0, 1])
+    frame = pd.DataFrame({"w": [0, 1, 1, 0], "y": [0, -1, 1, 1]})
+    with pytest.raises(ValueError, match="partial_fit and fit_partitioned take labelled"):
+        fit_partitioned(model, [frame], target="y", classes=[0, 1])
 
 
 def test_max_iter_reached_warns(rng):
