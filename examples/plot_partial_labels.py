@@ -1,0 +1,95 @@
+"""
+=====================================================
+One labelled tour: learning from the unlabelled ones
+=====================================================
+
+An operator labels one tour of the orchard; the robot recorded five. Marking
+the frames nobody labelled with ``-1`` (``unlabelled=-1``) lets the automaton
+learn from them by EM: the expected counts of the unlabelled frames are added
+to the counts of the labelled ones. The weight of that evidence is chosen on
+held-out labelled frames, and the labelled-only automaton is kept unless the
+unlabelled tours clearly help.
+
+Each rotation holds one tour out for testing, labels the next one and gives
+the other four unlabelled; it compares the automaton of the labelled tour
+alone, the partially labelled fit and, as the ceiling, a fit with every
+training tour labelled.
+"""
+
+# %%
+# Three fits per rotation
+# -----------------------
+# The paper's pipeline (:func:`~skautomata.orchard.make_orchard_pipeline`)
+# with ``unlabelled=-1``, which the quantiser (levels placed on the labelled
+# rows) and the automaton both take. The documentation build
+# (``SKAUTOMATA_DOCS_QUICK=1``) runs two of the six rotations.
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from skautomata.datasets import load_orchard_signals
+from skautomata.orchard import make_orchard_pipeline
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
+rotations = [0, 4] if QUICK else [0, 1, 2, 3, 4, 5]
+
+data = load_orchard_signals(as_frame=True)
+X = data.data.assign(moving=data.moving)
+tours = np.asarray(data.sequence_id)
+zones = np.asarray(data.target)
+
+rows, histories = [], {}
+for r in rotations:
+    test, labelled = r, (r + 1) % 6
+    train = tours != test
+    partial_y = np.where(tours[train] == labelled, zones[train], -1)
+    only = tours[train] == labelled
+    fits = {
+        "labelled tour only": (X[train][only], zones[train][only], tours[train][only]),
+        "+ 4 unlabelled tours": (X[train], partial_y, tours[train]),
+        "all 5 tours labelled": (X[train], zones[train], tours[train]),
+    }
+    for name, (X_fit, y_fit, ids) in fits.items():
+        model = make_orchard_pipeline(unlabelled=-1)
+        model.fit(X_fit, y_fit, stochasticautomatonclassifier__sequence_ids=ids)
+        automaton = model[-1]
+        rows.append({"test tour": test, "fit": name,
+                     "accuracy": model.score(X[~train], zones[~train]),
+                     "unlabelled weight": automaton.unlabelled_weight_})
+        if name.startswith("+"):
+            histories[r] = automaton.em_log_likelihood_
+
+table = pd.DataFrame(rows)
+print(table.pivot(index="test tour", columns="fit", values="accuracy").round(3))
+
+# %%
+# Accuracy on the test tour
+# -------------------------
+# The unlabelled tours close part of the gap between one labelled tour and
+# five; where the held-out labelled frames do not show a clear gain, the
+# chosen weight is 0 and the fit is the labelled-only one. Where the test
+# tour resembles the labelled tour more than the others, even full labels
+# do worse than the one tour, and so does EM.
+pivot = table.pivot(index="test tour", columns="fit", values="accuracy")
+ax = pivot[list(fits)].plot.bar(figsize=(7, 3.5), rot=0, width=0.8)
+ax.set_ylim(0.5, 1.0)
+ax.set_ylabel("accuracy on the test tour")
+ax.legend(loc="lower right", fontsize=8)
+plt.tight_layout()
+
+# %%
+# EM's climb
+# ----------
+# ``em_log_likelihood_`` holds log P(outputs, labelled states) before each
+# M-step of the final fit (empty when the chosen weight is 0: no EM ran).
+fig, ax = plt.subplots(figsize=(6, 3))
+for r, history in histories.items():
+    if history.size:
+        ax.plot(np.arange(1, history.size + 1), history, marker=".", label=f"test tour {r}")
+ax.set_xlabel("EM iteration")
+ax.set_ylabel("log-likelihood")
+ax.legend(fontsize=8)
+plt.tight_layout()
+plt.show()
