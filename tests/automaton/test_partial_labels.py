@@ -322,3 +322,31 @@ def test_labels_across_a_forbidden_transition_leave_em_finite(rng):
                                               transition_mask=mask).fit(W, y, ids)
     assert np.all(np.isfinite(model.em_log_likelihood_)) and model.converged_
     assert model.transition_matrix_[0, 0, 2] == 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["joint", "independent"]),
+       st.floats(0.05, 0.95))
+def test_any_pattern_of_unlabelled_steps_gives_a_finite_model(seed, output_model, share):
+    """Random lengths, random unlabelled stretches and sequences: a model with finite
+    beliefs, the mark never a class, or a clear error when nothing is labelled."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 120))
+    X = rng.integers(0, 3, (n, 2))
+    ids = np.sort(rng.integers(0, 4, n))
+    y = rng.integers(0, 3, n)
+    y[rng.random(n) < share] = -1
+    model = StochasticAutomatonClassifier(output_model=output_model, unlabelled=-1, cv=2,
+                                          max_iter=5)
+    if np.all(y == -1):
+        with pytest.raises(ValueError, match="unlabelled"):
+            model.fit(X, y, ids)
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(X, y, ids)
+        proba = model.predict_proba(X, ids)
+    assert -1 not in model.classes_.tolist()
+    assert np.all(np.isfinite(proba)) and np.allclose(proba.sum(axis=1), 1.0)
+    if np.any(y == -1):
+        assert np.all(np.isfinite(model.em_log_likelihood_))
