@@ -30,7 +30,7 @@ the labelled rows plus the unlabelled rows weighted by their smoothed states
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from sklearn.base import clone
@@ -77,7 +77,6 @@ class PartialLabels:
     starts: np.ndarray
     weight: np.ndarray
     mask: np.ndarray
-    _cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def n_states(self) -> int:
