@@ -222,21 +222,28 @@ def count_steps(output_model, outputs, steps) -> Optional[StepCounts]:
 
 
 def _behaviour(output_model, trans, state, start, mask, transition_bias, initial_state,
-               output_weight):
+               output_weight, kernel=True):
     _warn_masked(trans, mask)
     model = BehaviouralModel(transition=_transition_matrix(trans, mask, transition_bias),
                              initial=_initial(initial_state, state, start),
                              output_model=output_model, mask=mask)
+    if not kernel:
+        output_model.set_weight(output_weight)
+        return model
     return model.set_output_weight(output_weight)
 
 
 def identify_counts(output_model, counts: StepCounts, weight, mask, *, transition_bias,
-                    initial_state, output_weight=1.0) -> BehaviouralModel:
-    """The automaton of summed counts, each state's steps weighted by ``weight``."""
+                    initial_state, output_weight=1.0, kernel=True) -> BehaviouralModel:
+    """The automaton of summed counts, each state's steps weighted by ``weight``.
+
+    ``kernel=False`` leaves :attr:`BehaviouralModel.kernel` unset (None): for a model whose
+    kernels are made elsewhere (the held-out scoring of :mod:`._output_weight`).
+    """
     output_model.fit_counts(counts.output, weight)
     return _behaviour(output_model, counts.trans * weight[None, :, None], counts.state * weight,
                       counts.start * weight, mask, transition_bias, initial_state,
-                      output_weight)
+                      output_weight, kernel)
 
 
 def identify(output_model, outputs, steps, *, transition_bias, initial_state,

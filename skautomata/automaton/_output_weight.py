@@ -40,18 +40,22 @@ at a million rows. The bound leaves every choice as it was on the orchard,
 the shared real data (at most 7,000 held-out steps per fold) and the tests;
 on the orchard table tiled to 1.37 M rows (the 5 signals) the choice is
 the same, its held-out log-loss 0.256 against 0.246 over all rows, and on
-a synthetic 1.37 M-row table 0.0856 against 0.0864. Each (back-off,
-temporal strength, weight) builds the kernel of the fold's model once.
+a synthetic 1.37 M-row table 0.0856 against 0.0864. All the candidates of
+a fold (back-off, temporal strength, weight) are filtered in one compiled
+call (:func:`~skautomata._core.scoring.held_out_losses`), the joint model's
+step blocks given as their factors (no block written), only those of the
+pairs its scored steps use.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
 from sklearn.base import clone
 
-from .._core import forward_filter, truth_log_loss
-from .._core.kernels import allocate_outputs
+from .._core.scoring import FactoredBlocks, held_out_losses
 from .._sequences import sequence_folds
 from ._identification import count_steps, identify, identify_counts, mix_with_initial
 from ._steps import LabelledSteps
@@ -113,16 +117,21 @@ class FoldModels:
     def _count(self, rows):
         return count_steps(clone(self.spec), self.outputs[rows], self._part(rows))
 
-    def _from_counts(self, counts):
+    def _from_counts(self, counts, kernel=True):
         return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,
-                               **self.options)
+                               **self.options, kernel=kernel)
 
-    def train_model(self, f: int):
-        """The model identified on every fold but ``f``."""
+    def train_model(self, f: int, kernel: bool = True):
+        """The model identified on every fold but ``f``.
+
+        ``kernel=False``: a counting model's comes without its
+        :attr:`~BehaviouralModel.kernel` (None), for a caller that makes its own
+        (:func:`held_out_log_loss`).
+        """
         if self._counts is not None:
             counts = sum_counts(c for g, c in enumerate(self._counts) if g != f)
             self._last_train = (f, counts)  # full_counts then needs one sum, not n_folds - 1
-            return self._from_counts(counts)
+            return self._from_counts(counts, kernel)
         train = np.flatnonzero(self.fold != f)
         return identify(clone(self.spec), self.outputs[train], self._part(train),
                         **self.options)
@@ -192,6 +201,27 @@ def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
     return rows, out
 
 
+def _stacked_kernels(output_model, transitions, P0, grid, W):
+    """The kernels of every (strength, weight) for one frame's indices ``W``, stacked
+    strengths major: ``(T, W, Td, blocks)`` as
+    :func:`~skautomata._core.scoring.held_out_losses` takes them."""
+    stacked = getattr(output_model, "_weighted_kernels", None)
+    T = np.stack(transitions)
+    if stacked is not None:  # the joint model: its step blocks factored, none written
+        Td, E, *parts, W = stacked(transitions, grid, W)
+        return T, W, Td, FactoredBlocks(parts[0], E, *parts[1:])
+    kernels = []
+    for g in grid:
+        output_model.set_weight(float(g))
+        kernels.append([output_model.kernel_model(t, P0) for t in transitions])
+    if any(k.has_sparse for row in kernels for k in row):
+        raise TypeError(f"{type(output_model).__name__} makes step blocks but has no "
+                        "_weighted_kernels for held-out scoring")
+    Td = np.stack([kernels[i][t].Td for t in range(len(transitions)) for i in range(len(grid))])
+    T = np.stack([kernels[i][t].T for t in range(len(transitions)) for i in range(len(grid))])
+    return T, W, Td, None
+
+
 def sum_counts(parts):
     """The sum of an iterable of counts (:class:`StepCounts`)."""
     total = None
@@ -223,6 +253,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     steps, outputs, fold, piece = folds.steps, folds.outputs, folds.fold, folds.piece
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
     strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
+    grid = np.asarray(grid, dtype=float)
     total = np.zeros((len(candidates), len(strengths), len(grid)))
     n_scored = 0
     losses = []
@@ -230,19 +261,22 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     # the states met in each fold (a bincount: np.unique would sort all the rows)
     per_fold_states = np.bincount(fold * n_states + steps.Z,
                                   minlength=folds.n_folds * n_states).reshape(-1, n_states)
+    # the kernels are made below: a fold model's own is not needed
+    train_model = functools.partial(folds.train_model, kernel=False) \
+        if isinstance(folds, FoldModels) else folds.train_model
     for f in range(folds.n_folds):
         test = np.flatnonzero(fold == f)
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
         if test.size == 0 or np.count_nonzero(in_training) < 2:
             continue
-        model = folds.train_model(f)
+        model = train_model(f)
         rows, test_starts = scored_steps(_starts_of(piece[test]), max_steps)
         test = test[rows]
         test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
         before = total.copy()
         # the kernels are made here from the output model and each strength's transitions,
         # as BehaviouralModel.set_temporal_strength and set_output_weight would make them, but
-        # only once per (candidate, strength, weight)
+        # only once per (candidate, strength, weight), with the blocks of the steps scored
         output_model, P0 = model.output_model, model.initial
         transitions = [model.transition if s is None else
                        mix_with_initial(model.identified_transition(), P0, model.mask, s)
@@ -252,18 +286,16 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
             frames = [(None, output_model.frame(test_outputs, test_inputs))]
         else:
             frames = output_model.tuned_frames(test_outputs, test_inputs, candidates)
-        # one set of output arrays for every pass over the fold
-        out = allocate_outputs(forward_filter, test.size, len(test_starts) - 1, n_states)
-        # each frame is made at output weight 1 (the candidate set), then weighted
+        # each frame is made at output weight 1 (the candidate set), then weighted; every
+        # (strength, weight) of a frame is filtered in one compiled call
         for r, (_, frame) in enumerate(frames):
-            for i, g in enumerate(grid):
-                output_model.set_weight(g)
-                weighted = frame.weighted(g)
-                for t, T in enumerate(transitions):
-                    kernel = output_model.kernel_model(T, P0)
-                    filtered = forward_filter(weighted.W, test_inputs, test_starts, weighted.O,
-                                              kernel, out=out)[0]
-                    total[r, t, i] += truth_log_loss(filtered, z_test, _LOG_LOSS_FLOOR)
+            T, W, Td, blocks = _stacked_kernels(output_model, transitions, P0, grid, frame.W)
+            O = np.stack([frame.O ** float(g) for g in grid])  # as Frame.weighted
+            which = np.arange(len(Td))
+            which_T = which // len(grid) if len(T) == len(transitions) else which
+            scored = held_out_losses(W, test_inputs, test_starts, z_test, O, which % len(grid),
+                                     T, which_T, Td, P0, blocks, _LOG_LOSS_FLOOR)
+            total[r] += scored.reshape(len(transitions), len(grid))
             output_model.set_weight(1.0)
         n_scored += test.size
         losses.append((total - before) / test.size)

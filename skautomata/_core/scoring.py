@@ -1,0 +1,211 @@
+"""Held-out log-loss of the causal observer under many kernels in one compiled call.
+
+Choosing the output weight filters each held-out fold once per candidate
+(output weight, temporal strength, back-off strength): at the paper's fold
+size (a few hundred steps, a few states) a filter pass costs less than the
+Python calls around it, and with many states building each candidate's step
+blocks costs more than filtering with them. :func:`held_out_losses` takes the
+candidates' kernels stacked and returns the log-loss of each; the joint
+model's step blocks come factored, ``E[p, z] Td[v, z, z'] + C[p, z, z']``
+with C sparse (its few entries), so that no block is ever written. Its filter
+is the one of :func:`~skautomata._core.forward_filter` (the same recovery from
+an impossible step, the same rescaling), and the per-step loss the one of
+:func:`~skautomata._core.truth_log_loss`: each candidate's loss is what those
+two give on the candidate's kernel model, up to rounding.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .buffers import state_vector
+from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
+
+
+@functools.lru_cache(maxsize=None)
+def _make_losses(has_sparse, n_states, n_tables):
+    @njit(cache=True, fastmath=_FAST, nogil=True)
+    def kernel(W, V, starts, truth, O, which_O, T, which_T, Td, Td_lik, P0, pair_v, E,
+               row_correction, ptr, entry_z, entry_zn, correction, floor, losses):
+        pred, base = state_vector(n_states), state_vector(n_states)
+        lik, nxt = state_vector(n_states), state_vector(n_states)
+        n_pairs = pair_v.shape[0]
+        for c in range(losses.shape[0]):
+            Oc, Tc, Tdc, Td_likc = O[which_O[c]], T[which_T[c]], Td[c], Td_lik[c]
+            total, product = 0.0, 1.0
+            for q in range(starts.shape[0] - 1):
+                lo, hi = starts[q], starts[q + 1]
+                for z in range(n_states):
+                    pred[z] = P0[z]
+                for k in range(lo, hi):
+                    _emission(k, W, Oc, base, n_states, n_tables)
+                    v = V[k]
+                    p = n_pairs
+                    if has_sparse:
+                        p = W[k, n_tables]
+                        if p < n_pairs:  # the pair's block: E Td[v] + C
+                            v = pair_v[p]
+                            Ep, Cp = E[which_O[c], p], row_correction[c, p]
+                            for z in range(n_states):
+                                lik[z] = base[z] * (Ep[z] * Td_likc[v, z] + Cp[z])
+                        else:  # the block Td[v]
+                            v = p - n_pairs
+                            for z in range(n_states):
+                                lik[z] = base[z] * Td_likc[v, z]
+                    else:
+                        for z in range(n_states):
+                            lik[z] = base[z]
+                    s = 0.0
+                    for z in range(n_states):
+                        s += pred[z] * lik[z]
+                    if s < _TINY:
+                        _rescale_tiny(base, lik, n_states)
+                        s = 0.0
+                        for z in range(n_states):
+                            s += pred[z] * lik[z]
+                    ignored = False
+                    if not s > _IMPOSSIBLE:
+                        s0 = 0.0
+                        for z in range(n_states):
+                            s0 += P0[z] * lik[z]
+                        if s0 > _IMPOSSIBLE:
+                            for z in range(n_states):
+                                pred[z] = P0[z]
+                            s = s0
+                        else:
+                            ignored = True
+                    for zn in range(n_states):
+                        nxt[zn] = 0.0
+                    t = truth[k]
+                    if ignored:
+                        vk = V[k]
+                        mass = 0.0
+                        for z in range(n_states):
+                            mass += pred[z]
+                        inv = 1.0 / mass
+                        p_true = min(pred[t] * inv, 1.0)
+                        for z in range(n_states):
+                            b = pred[z] * inv
+                            for zn in range(n_states):
+                                nxt[zn] += b * Tc[vk, z, zn]
+                    else:
+                        inv = 1.0 / s
+                        p_true = min(pred[t] * lik[t] * inv, 1.0)
+                        if has_sparse and p < n_pairs:
+                            Ep = E[which_O[c], p]
+                            for z in range(n_states):
+                                b = pred[z] * base[z] * Ep[z]
+                                for zn in range(n_states):
+                                    nxt[zn] += b * Tdc[v, z, zn]
+                            for e in range(ptr[p], ptr[p + 1]):
+                                z = entry_z[e]
+                                nxt[entry_zn[e]] += pred[z] * base[z] * correction[c, e]
+                        else:
+                            for z in range(n_states):
+                                b = pred[z] * base[z]
+                                for zn in range(n_states):
+                                    nxt[zn] += b * Tdc[v, z, zn]
+                        if s < 1e-30 or s > 1e30:
+                            for zn in range(n_states):
+                                nxt[zn] *= inv
+                    for zn in range(n_states):
+                        pred[zn] = nxt[zn]
+                    # as truth_log_loss: one log per 16 steps of the whole fold
+                    product *= max(p_true, floor)
+                    if k % 16 == 15:
+                        total -= np.log(product)
+                        product = 1.0
+            losses[c] = total - np.log(product)
+    return kernel
+
+
+class FactoredBlocks(NamedTuple):
+    """The joint model's step blocks of the observed (input, symbol) pairs, factored.
+
+    Block ``p`` (W's last column; ``p >= n_pairs``: the block ``Td[p - n_pairs]``)
+    of candidate ``c`` is ``E[which_O[c], p, z] Td[c, pair_v[p], z, z']`` plus
+    ``correction[c, e]`` at ``(entry_z[e], entry_zn[e])`` for the entries
+    ``ptr[p] <= e < ptr[p + 1]``; ``row_correction[c, p, z]`` sums each row's
+    corrections.
+    """
+
+    pair_v: np.ndarray
+    E: np.ndarray
+    row_correction: np.ndarray
+    ptr: np.ndarray
+    entry_z: np.ndarray
+    entry_zn: np.ndarray
+    correction: np.ndarray
+
+    @classmethod
+    def none(cls, n_candidates, n_states):
+        """No pairs (a model without step blocks)."""
+        ints = np.zeros(0, np.int64)
+        return cls(ints, np.zeros((1, 0, n_states)), np.zeros((n_candidates, 0, n_states)),
+                   np.zeros(1, np.int64), ints, ints, np.zeros((n_candidates, 0)))
+
+
+def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=None,
+                    floor=1e-15):
+    """-sum_k log max(P(z_k = truth_k | v_0..k, w_0..k), floor) under each of several kernels.
+
+    Candidate ``c`` filters the steps with the emission tables
+    ``O[which_O[c]]``, the transitions ``T[which_T[c]]`` (of steps whose
+    output is impossible everywhere), the dense factor ``Td[c]`` and, with
+    ``blocks`` (the joint model), its factored step blocks (block indices in
+    W's last column): a :class:`~skautomata._core.KernelModel` each. Each
+    sequence starts from ``P0``.
+
+    Parameters
+    ----------
+    W, V, starts
+        As in :func:`~skautomata._core.forward_filter`.
+    truth : ndarray of int64, shape (n_steps,)
+        The true state of each step.
+    O : ndarray of shape (n_O, n_tables, n_rows, n_states)
+    which_O, which_T : ndarray of int64, shape (n_candidates,)
+    T : ndarray of shape (n_T, n_inputs, n_states, n_states)
+    Td : ndarray of shape (n_candidates, n_inputs, n_states, n_states)
+    P0 : ndarray of shape (n_states,)
+    blocks : FactoredBlocks, optional
+    floor : float >= 1e-15
+
+    Returns
+    -------
+    losses : ndarray of shape (n_candidates,)
+        The summed log-loss of each candidate (what
+        :func:`~skautomata._core.truth_log_loss` gives on its filtered rows).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata._core import KernelModel, forward_filter, truth_log_loss
+    >>> T = np.array([[[0.9, 0.1], [0.2, 0.8]]])
+    >>> O = np.array([[[0.8, 0.3], [0.2, 0.7]]])       # one table, two output rows
+    >>> W, V = np.array([[0], [1], [1]]), np.zeros(3, np.int64)
+    >>> starts, truth, P0 = np.array([0, 3]), np.array([0, 1, 1]), np.array([0.5, 0.5])
+    >>> stacked = np.stack([O, O ** 0.5])                # two candidates: weights 1 and 0.5
+    >>> losses = held_out_losses(W, V, starts, truth, stacked, np.array([0, 1]), T[None],
+    ...                          np.array([0, 0]), np.stack([T, T]), P0)
+    >>> filtered = forward_filter(W, V, starts, O ** 0.5, KernelModel.dense(T, P0))[0]
+    >>> bool(np.isclose(losses[1], truth_log_loss(filtered, truth)))
+    True
+    """
+    if not floor >= 1e-15:
+        raise ValueError(f"floor must be at least 1e-15, got {floor!r}")
+    n_states, n_tables = int(P0.shape[0]), int(O.shape[1])
+    has_sparse = blocks is not None
+    if W.shape[1] != n_tables + int(has_sparse):
+        raise ValueError(f"{W.shape[1]} symbol columns for {n_tables} emission tables")
+    if blocks is None:
+        blocks = FactoredBlocks.none(len(Td), n_states)
+    losses = np.empty(len(Td))
+    _make_losses(has_sparse, n_states, n_tables)(
+        W, V, starts, np.asarray(truth, dtype=np.int64), O, np.asarray(which_O, np.int64), T,
+        np.asarray(which_T, np.int64), Td, np.ascontiguousarray(Td.sum(axis=3)), P0, *blocks,
+        float(floor), losses)
+    return losses
