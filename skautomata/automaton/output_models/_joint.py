@@ -415,14 +415,8 @@ class JointOutputModel(OutputModel):
                 "entry": (v, z, zn, self._sym[self._order], self._freq[self._order],
                           self.pairs % R),
                 "strength": None, "weight": None, "transitions": {}}
-        v, z, zn, s, freq, pair_s = cache["entry"]
-        strength = cache["strength"]
-        if strength is None or strength[0] is not self.lam \
-                or strength[1] is not self.state_probabilities:
-            lam = self.lam[v, z, zn]
-            backoff = lam * self.state_probabilities[s, z]
-            strength = cache["strength"] = (self.lam, self.state_probabilities, backoff,
-                                            backoff + (1 - lam) * freq)
+        pair_s = cache["entry"][5]
+        strength = self._strength_entries(cache)
         weight = cache["weight"]
         if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
                 or weight[2] != self.weight:
@@ -431,14 +425,86 @@ class JointOutputModel(OutputModel):
             weight = cache["weight"] = (self.symbol_table, strength, g, self.lam ** g, E,
                                         np.repeat(E, N, axis=1) if N < 8 else None,
                                         q ** g - backoff ** g)
-        # each T is kept with its values, so that its id is not reused meanwhile
+        return (*cache["index"], *weight[3:], self._transition_entries(cache, T))
+
+    def _strength_entries(self, cache):
+        """lam P(w | z) and Q of each entry for the strength in use (kept for the last one)."""
+        v, z, zn, s, freq, _ = cache["entry"]
+        strength = cache["strength"]
+        if strength is None or strength[0] is not self.lam \
+                or strength[1] is not self.state_probabilities:
+            lam = self.lam[v, z, zn]
+            backoff = lam * self.state_probabilities[s, z]
+            strength = cache["strength"] = (self.lam, self.state_probabilities, backoff,
+                                            backoff + (1 - lam) * freq)
+        return strength
+
+    @staticmethod
+    def _transition_entries(cache, T):
+        """T[v, z, z'] at each entry; each T is kept with its values (the last few), so that
+        its id is not reused meanwhile."""
+        v, z, zn = cache["entry"][:3]
         transitions = cache["transitions"]
         kept = transitions.get(id(T))
         if kept is None or kept[0] is not T:
             if len(transitions) >= 4:
                 transitions.clear()
             kept = transitions[id(T)] = (T, T[v, z, zn])
-        return (*cache["index"], *weight[3:], kept[1])
+        return kept[1]
+
+    def _weighted_kernels(self, transitions, weights, W):
+        """The kernels of every (transitions, weight) at once, their step blocks factored,
+        for held-out scoring (:func:`~skautomata._core.scoring.held_out_losses`).
+
+        Block p of a candidate is what :meth:`kernel_model` makes at that weight
+        (``set_weight``), ``E[p, z] Td[v, z, z'] + C[p, z, z']``, given as its factors:
+        only the pairs that the steps of ``W`` (a frame's indices) use, renumbered.
+        Returns ``(Td, E, pair_v, row_correction, ptr, entry_z, entry_zn, correction,
+        W)``: Td, row_correction and correction stacked along a first axis of
+        ``len(transitions) * len(weights)`` candidates (transitions major), E of the
+        weights; the pairs' inputs, their ranges ``ptr`` of entries, the entries' cells
+        and W with its block column renumbered.
+        """
+        T0 = transitions[0]
+        N, M = T0.shape[1], len(T0)
+        n_pairs = len(self.pairs)
+        self._entries(T0)  # the index arrays (made once) and the strength's entries
+        cache = self._entry_arrays
+        _, _, pair_v, _ = cache["index"]
+        _, z, zn, _, _, pair_s = cache["entry"]
+        _, backoff, q = self._strength_entries(cache)[1:]
+        block = W[:, -1]
+        seen = np.zeros(n_pairs + M, dtype=bool)
+        seen[block] = True
+        used = np.flatnonzero(seen[:n_pairs])
+        renumber = np.empty(len(seen), dtype=np.int64)
+        renumber[used] = np.arange(len(used))
+        renumber[n_pairs:] = len(used) + np.arange(M)
+        W = W.copy()
+        W[:, -1] = renumber[block]
+        # the entries of the used pairs
+        counts = self.ptr[used + 1] - self.ptr[used]
+        ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
+        G, S = len(weights), len(transitions)
+        # each power as set_weight takes it (a scalar exponent: numpy's sqrt for 0.5)
+        lam_g = np.stack([self.lam ** float(g) for g in weights])
+        base = self.state_probabilities[pair_s[used]]
+        E = np.stack([base ** float(g) for g in weights])
+        Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
+        backoff, q = backoff[entry], q[entry]
+        if self.smoothing == np.inf:  # no corrections
+            correction = np.zeros((S * G, len(entry)))
+        else:
+            difference = np.stack([q ** float(g) - backoff ** float(g) for g in weights])
+            T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
+            correction = (T_entry[:, None] * difference[None]).reshape(S * G, -1)
+        pair_of_entry = np.repeat(np.arange(len(used)), counts)
+        entry_z = z[entry]
+        row = (np.arange(S * G)[:, None] * len(used) + pair_of_entry) * N + entry_z
+        row_correction = np.bincount(row.ravel(), weights=correction.ravel(),
+                                     minlength=S * G * len(used) * N).reshape(S * G, -1, N)
+        return (Td, E, pair_v[used], row_correction, ptr, entry_z, zn[entry], correction, W)
 
     def _direct_pair_table(self):
         """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
