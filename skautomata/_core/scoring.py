@@ -7,7 +7,9 @@ Python calls around it, and with many states building each candidate's step
 blocks costs more than filtering with them. :func:`held_out_losses` takes the
 candidates' kernels stacked and returns the log-loss of each; the joint
 model's step blocks come factored, ``E[p, z] Td[v, z, z'] + C[p, z, z']``
-with C sparse (its few entries), so that no block is ever written. Its filter
+with C sparse (its few entries): written once per candidate into one buffer
+when they are few against the steps, used as factors at every step when
+they are many (32 states: a thousand cells a block). Its filter
 is the one of :func:`~skautomata._core.forward_filter` (the same recovery from
 an impossible step, the same rescaling), and the per-step loss the one of
 :func:`~skautomata._core.truth_log_loss`: each candidate's loss is what those
@@ -26,16 +28,39 @@ from .buffers import state_vector
 from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
 
 
+#: Block cells written once per candidate at any number of steps (beyond: up to the steps).
+_MATERIALISE_CELLS = 4096
+
+
 @functools.lru_cache(maxsize=None)
-def _make_losses(has_sparse, n_states, n_tables):
+def _make_losses(has_sparse, materialise, n_states, n_tables):
     @njit(cache=True, fastmath=_FAST, nogil=True)
     def kernel(W, V, starts, truth, O, which_O, T, which_T, Td, Td_lik, P0, pair_v, E,
                row_correction, ptr, entry_z, entry_zn, correction, floor, losses):
         pred, base = state_vector(n_states), state_vector(n_states)
         lik, nxt = state_vector(n_states), state_vector(n_states)
         n_pairs = pair_v.shape[0]
+        n_blocks = n_pairs + Td.shape[1] if materialise else 0
+        blocks = np.empty((n_blocks, n_states, n_states))
+        block_lik = np.empty((n_blocks, n_states))
         for c in range(losses.shape[0]):
-            Oc, Tc, Tdc, Td_likc = O[which_O[c]], T[which_T[c]], Td[c], Td_lik[c]
+            w = which_O[c]
+            Oc, Tc, Tdc, Td_likc = O[w], T[which_T[c]], Td[c], Td_lik[c]
+            if materialise:  # the kernel model's blocks, as it writes them
+                for p in range(n_pairs):
+                    v = pair_v[p]
+                    for z in range(n_states):
+                        e = E[w, p, z]
+                        block_lik[p, z] = e * Td_likc[v, z] + row_correction[c, p, z]
+                        for zn in range(n_states):
+                            blocks[p, z, zn] = e * Tdc[v, z, zn]
+                    for j in range(ptr[p], ptr[p + 1]):
+                        blocks[p, entry_z[j], entry_zn[j]] += correction[c, j]
+                for v in range(Td.shape[1]):
+                    for z in range(n_states):
+                        block_lik[n_pairs + v, z] = Td_likc[v, z]
+                        for zn in range(n_states):
+                            blocks[n_pairs + v, z, zn] = Tdc[v, z, zn]
             total, product = 0.0, 1.0
             for q in range(starts.shape[0] - 1):
                 lo, hi = starts[q], starts[q + 1]
@@ -45,13 +70,17 @@ def _make_losses(has_sparse, n_states, n_tables):
                     _emission(k, W, Oc, base, n_states, n_tables)
                     v = V[k]
                     p = n_pairs
-                    if has_sparse:
+                    if has_sparse and materialise:
+                        p = W[k, n_tables]
+                        for z in range(n_states):
+                            lik[z] = base[z] * block_lik[p, z]
+                    elif has_sparse:
                         p = W[k, n_tables]
                         if p < n_pairs:  # the pair's block: E Td[v] + C
                             v = pair_v[p]
-                            Ep, Cp = E[which_O[c], p], row_correction[c, p]
                             for z in range(n_states):
-                                lik[z] = base[z] * (Ep[z] * Td_likc[v, z] + Cp[z])
+                                lik[z] = base[z] * (E[w, p, z] * Td_likc[v, z]
+                                                    + row_correction[c, p, z])
                         else:  # the block Td[v]
                             v = p - n_pairs
                             for z in range(n_states):
@@ -95,10 +124,14 @@ def _make_losses(has_sparse, n_states, n_tables):
                     else:
                         inv = 1.0 / s
                         p_true = min(pred[t] * lik[t] * inv, 1.0)
-                        if has_sparse and p < n_pairs:
-                            Ep = E[which_O[c], p]
+                        if has_sparse and materialise:
                             for z in range(n_states):
-                                b = pred[z] * base[z] * Ep[z]
+                                b = pred[z] * base[z]
+                                for zn in range(n_states):
+                                    nxt[zn] += b * blocks[p, z, zn]
+                        elif has_sparse and p < n_pairs:
+                            for z in range(n_states):
+                                b = pred[z] * base[z] * E[w, p, z]
                                 for zn in range(n_states):
                                     nxt[zn] += b * Tdc[v, z, zn]
                             for e in range(ptr[p], ptr[p + 1]):
@@ -203,8 +236,12 @@ def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=
         raise ValueError(f"{W.shape[1]} symbol columns for {n_tables} emission tables")
     if blocks is None:
         blocks = FactoredBlocks.none(len(Td), n_states)
+    # blocks written once per candidate when that costs less than the factors at every
+    # step (whose scattered corrections keep the belief out of registers)
+    n_cells = (len(blocks.pair_v) + Td.shape[1]) * n_states * n_states
+    materialise = has_sparse and n_cells <= max(W.shape[0], _MATERIALISE_CELLS)
     losses = np.empty(len(Td))
-    _make_losses(has_sparse, n_states, n_tables)(
+    _make_losses(has_sparse, bool(materialise), n_states, n_tables)(
         W, V, starts, np.asarray(truth, dtype=np.int64), O, np.asarray(which_O, np.int64), T,
         np.asarray(which_T, np.int64), Td, np.ascontiguousarray(Td.sum(axis=3)), P0, *blocks,
         float(floor), losses)

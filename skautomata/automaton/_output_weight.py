@@ -43,8 +43,8 @@ the same, its held-out log-loss 0.256 against 0.246 over all rows, and on
 a synthetic 1.37 M-row table 0.0856 against 0.0864. All the candidates of
 a fold (back-off, temporal strength, weight) are filtered in one compiled
 call (:func:`~skautomata._core.scoring.held_out_losses`), the joint model's
-step blocks given as their factors (no block written), only those of the
-pairs its scored steps use.
+step blocks given as their factors, only those of the pairs its scored
+steps use.
 """
 
 from __future__ import annotations
@@ -207,7 +207,7 @@ def _stacked_kernels(output_model, transitions, P0, grid, W):
     :func:`~skautomata._core.scoring.held_out_losses` takes them."""
     stacked = getattr(output_model, "_weighted_kernels", None)
     T = np.stack(transitions)
-    if stacked is not None:  # the joint model: its step blocks factored, none written
+    if stacked is not None:  # the joint model: its step blocks factored
         Td, E, *parts, W = stacked(transitions, grid, W)
         return T, W, Td, FactoredBlocks(parts[0], E, *parts[1:])
     kernels = []

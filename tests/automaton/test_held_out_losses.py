@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from skautomata._core import KernelModel, forward_filter, truth_log_loss
+from skautomata._core import scoring
 from skautomata._core.scoring import FactoredBlocks, held_out_losses
 from skautomata.automaton._identification import identify
 from skautomata.automaton._steps import LabelledSteps
@@ -71,7 +72,10 @@ def _joint(rng, n_states=4, n_inputs=3, n_rows=800):
 
 
 @pytest.mark.parametrize("smoothing", [1.0, 0.3, np.inf])
-def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing):
+@pytest.mark.parametrize("written", [True, False])
+def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, monkeypatch):
+    # the blocks written once per candidate, or used as factors at every step
+    monkeypatch.setattr(scoring, "_MATERIALISE_CELLS", 10**9 if written else 0)
     rng = np.random.default_rng(11)
     model, X, V, y = _joint(rng)
     om = model.output_model
