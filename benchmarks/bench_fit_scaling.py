@@ -18,8 +18,9 @@ Before the table, the paper's fold size (``--paper-fold``, on by default):
 the orchard pipeline (quantiser and automaton, :func:`make_orchard_pipeline`)
 fitted on 1,141 rows x 5 signals of one tour, with its defaults and at a
 fixed output weight, next to AdaBoost with 10 stumps on the same rows
-(median of ``--repeats`` fits in one process). Target: the default fit
-faster than AdaBoost's.
+(median of ``--repeats`` fits in one process), and the automaton's part of
+the two pipeline fits (the automaton alone on the quantised table).
+Target: the default fit faster than AdaBoost's.
 """
 
 from __future__ import annotations
@@ -69,6 +70,7 @@ def paper_fold(repeats):
     """Default and fixed-weight fit of the orchard pipeline on 1,141 rows x 5 signals, and
     AdaBoost's on the same rows; prints the times and the ratios against AdaBoost."""
     from _timing import median_time
+    from sklearn.base import clone
     from sklearn.ensemble import AdaBoostClassifier
     from sklearn.tree import DecisionTreeClassifier
 
@@ -87,11 +89,18 @@ def paper_fold(repeats):
             lambda: AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
                                        random_state=0).fit(signals, y), repeats),
     }
+    # the automaton alone, on the quantised table the pipeline hands it
+    fitted = make_orchard_pipeline().fit(X, y)
+    quantised, automaton = fitted[:-1].transform(X), fitted[-1]
+    alone = {weight: median_time(lambda w=weight: clone(automaton).set_params(
+        output_weight=w).fit(quantised, y), repeats) for weight in ("auto", 1.0)}
     peer = times["AdaBoost, 10 stumps"]
     print(f"paper's fold size, {len(y):,} orchard rows x {len(ORCHARD_SIGNALS)} signals "
           f"(median of {repeats} fits):")
     for name, t in times.items():
         print(f"  {name:22s} {t * 1e3:7.1f} ms   / AdaBoost {t / peer:5.2f}x")
+    print(f"  of which the automaton: default {alone['auto'] * 1e3:.1f} ms, fixed weight "
+          f"{alone[1.0] * 1e3:.1f} ms (default / fixed {alone['auto'] / alone[1.0]:.2f}x)")
     print("  target: the default fit below AdaBoost's (ratio < 1)\n")
 
 
