@@ -34,19 +34,22 @@ _MATERIALISE_CELLS = 4096
 
 @functools.lru_cache(maxsize=None)
 def _make_losses(has_sparse, materialise, n_states, n_tables):
+    # one plain flag per path, so that numba prunes the paths not taken before compiling
+    written, factored = has_sparse and materialise, has_sparse and not materialise
+
     @njit(cache=True, fastmath=_FAST, nogil=True)
     def kernel(W, V, starts, truth, O, which_O, T, which_T, Td, Td_lik, P0, pair_v, E,
                row_correction, ptr, entry_z, entry_zn, correction, floor, losses):
         pred, base = state_vector(n_states), state_vector(n_states)
         lik, nxt = state_vector(n_states), state_vector(n_states)
         n_pairs = pair_v.shape[0]
-        n_blocks = n_pairs + Td.shape[1] if materialise else 0
+        n_blocks = n_pairs + Td.shape[1] if written else 0
         blocks = np.empty((n_blocks, n_states, n_states))
         block_lik = np.empty((n_blocks, n_states))
         for c in range(losses.shape[0]):
             w = which_O[c]
             Oc, Tc, Tdc, Td_likc = O[w], T[which_T[c]], Td[c], Td_lik[c]
-            if materialise:  # the kernel model's blocks, as it writes them
+            if written:  # the kernel model's blocks, as it writes them
                 for p in range(n_pairs):
                     v = pair_v[p]
                     for z in range(n_states):
@@ -70,11 +73,11 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                     _emission(k, W, Oc, base, n_states, n_tables)
                     v = V[k]
                     p = n_pairs
-                    if has_sparse and materialise:
+                    if written:
                         p = W[k, n_tables]
                         for z in range(n_states):
                             lik[z] = base[z] * block_lik[p, z]
-                    elif has_sparse:
+                    elif factored:
                         p = W[k, n_tables]
                         if p < n_pairs:  # the pair's block: E Td[v] + C
                             v = pair_v[p]
@@ -124,12 +127,12 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                     else:
                         inv = 1.0 / s
                         p_true = min(pred[t] * lik[t] * inv, 1.0)
-                        if has_sparse and materialise:
+                        if written:
                             for z in range(n_states):
                                 b = pred[z] * base[z]
                                 for zn in range(n_states):
                                     nxt[zn] += b * blocks[p, z, zn]
-                        elif has_sparse and p < n_pairs:
+                        elif factored and p < n_pairs:
                             for z in range(n_states):
                                 b = pred[z] * base[z] * E[w, p, z]
                                 for zn in range(n_states):
