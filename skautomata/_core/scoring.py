@@ -167,6 +167,12 @@ class FactoredBlocks(NamedTuple):
     ``correction[c, e]`` at ``(entry_z[e], entry_zn[e])`` for the entries
     ``ptr[p] <= e < ptr[p + 1]``; ``row_correction[c, p, z]`` sums each row's
     corrections.
+
+    Examples
+    --------
+    >>> empty = FactoredBlocks.none(n_candidates=3, n_states=2)
+    >>> empty.row_correction.shape, empty.ptr.tolist()
+    ((3, 0, 2), [0])
     """
 
     pair_v: np.ndarray
