@@ -55,7 +55,7 @@ import numpy as np
 
 from sklearn.base import clone
 
-from .._core.scoring import FactoredBlocks, held_out_losses
+from .._core.scoring import held_out_losses
 from .._sequences import sequence_folds
 from ._identification import count_steps, identify, identify_counts, mix_with_initial
 from ._steps import LabelledSteps
@@ -201,27 +201,6 @@ def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
     return rows, out
 
 
-def _stacked_kernels(output_model, transitions, P0, grid, W):
-    """The kernels of every (strength, weight) for one frame's indices ``W``, stacked
-    strengths major: ``(T, W, Td, blocks)`` as
-    :func:`~skautomata._core.scoring.held_out_losses` takes them."""
-    stacked = getattr(output_model, "_weighted_kernels", None)
-    T = np.stack(transitions)
-    if stacked is not None:  # the joint model: its step blocks factored
-        Td, E, *parts, W = stacked(transitions, grid, W)
-        return T, W, Td, FactoredBlocks(parts[0], E, *parts[1:])
-    kernels = []
-    for g in grid:
-        output_model.set_weight(float(g))
-        kernels.append([output_model.kernel_model(t, P0) for t in transitions])
-    if any(k.has_sparse for row in kernels for k in row):
-        raise TypeError(f"{type(output_model).__name__} makes step blocks but has no "
-                        "_weighted_kernels for held-out scoring")
-    Td = np.stack([kernels[i][t].Td for t in range(len(transitions)) for i in range(len(grid))])
-    T = np.stack([kernels[i][t].T for t in range(len(transitions)) for i in range(len(grid))])
-    return T, W, Td, None
-
-
 def sum_counts(parts):
     """The sum of an iterable of counts (:class:`StepCounts`)."""
     total = None
@@ -289,7 +268,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         # each frame is made at output weight 1 (the candidate set), then weighted; every
         # (strength, weight) of a frame is filtered in one compiled call
         for r, (_, frame) in enumerate(frames):
-            T, W, Td, blocks = _stacked_kernels(output_model, transitions, P0, grid, frame.W)
+            T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
             O = np.stack([frame.O ** float(g) for g in grid])  # as Frame.weighted
             which = np.arange(len(Td))
             which_T = which // len(grid) if len(T) == len(transitions) else which

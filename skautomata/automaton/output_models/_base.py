@@ -333,6 +333,27 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         """The fixed kernel model for transitions T and initial distribution P0."""
         return KernelModel.dense(T, P0)
 
+    def stacked_kernels(self, transitions, P0: np.ndarray, weights, W: np.ndarray):
+        """The kernels of every (transitions, weight) for one frame's indices ``W``, for the
+        held-out scoring of ``output_weight="auto"``, transitions major.
+
+        Returns ``(T, W, Td, blocks)`` as
+        :func:`~skautomata._core.scoring.held_out_losses` takes them. The default
+        stacks :meth:`kernel_model` at each weight (dense models); a model with
+        step blocks returns them factored (``blocks``) and ``W`` renumbered.
+        Leaves the output weight at the last of ``weights``.
+        """
+        kernels = []
+        for g in weights:
+            self.set_weight(float(g))
+            kernels.append([self.kernel_model(t, P0) for t in transitions])
+        if any(k.has_sparse for row in kernels for k in row):
+            raise TypeError(f"{type(self).__name__} makes step blocks: it must override "
+                            "stacked_kernels to give them factored for held-out scoring")
+        order = [(i, t) for t in range(len(transitions)) for i in range(len(weights))]
+        return (np.stack([kernels[i][t].T for i, t in order]), W,
+                np.stack([kernels[i][t].Td for i, t in order]), None)
+
     @abstractmethod
     def frame(self, outputs: np.ndarray, V: np.ndarray) -> Frame:
         """The kernel inputs (W, O, log scale) for output rows and their input codes V.

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._core import Frame, KernelModel
+from ..._core.scoring import FactoredBlocks
 from .._counts import merge_keyed
 from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
 from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
@@ -451,6 +452,10 @@ class JointOutputModel(OutputModel):
                 transitions.clear()
             kept = transitions[id(T)] = (T, T[v, z, zn])
         return kept[1]
+
+    def stacked_kernels(self, transitions, P0, weights, W):
+        Td, E, pair_v, *parts, W = self._weighted_kernels(transitions, weights, W)
+        return np.stack(transitions), W, Td, FactoredBlocks(pair_v, E, *parts)
 
     def _weighted_kernels(self, transitions, weights, W):
         """The kernels of every (transitions, weight) at once, their step blocks factored,
