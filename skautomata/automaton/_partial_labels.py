@@ -59,28 +59,19 @@ def _runs(starts: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 @dataclass
-class PartialLabels:
-    """Training steps of which some are unlabelled (state -1), in sequence-major order.
+class PartialLabels(LabelledSteps):
+    """Training steps of which some are unlabelled (state -1), with their outputs.
 
     Attributes
     ----------
-    outputs : ndarray of shape (n_steps, n_outputs)
     Z : ndarray of int64, shape (n_steps,)
         State codes; -1 for an unlabelled step.
     V, starts, weight, mask
         As in :class:`LabelledSteps`.
+    outputs : ndarray of shape (n_steps, n_outputs)
     """
 
-    outputs: np.ndarray
-    Z: np.ndarray
-    V: np.ndarray
-    starts: np.ndarray
-    weight: np.ndarray
-    mask: np.ndarray
-
-    @property
-    def n_states(self) -> int:
-        return self.mask.shape[1]
+    outputs: np.ndarray = None
 
     @property
     def labelled(self) -> np.ndarray:
@@ -95,8 +86,8 @@ class PartialLabels:
     def subset(self, keep: np.ndarray) -> "PartialLabels":
         """The steps where ``keep``; a sequence is cut where dropped rows interrupt it."""
         rows, starts = _runs(self.starts, keep)
-        return PartialLabels(self.outputs[rows], self.Z[rows], self.V[rows], starts,
-                             self.weight, self.mask)
+        return PartialLabels(Z=self.Z[rows], V=self.V[rows], starts=starts,
+                             weight=self.weight, mask=self.mask, outputs=self.outputs[rows])
 
     def first_rows(self) -> np.ndarray:
         return self.starts[:-1][self.starts[1:] > self.starts[:-1]]
@@ -139,13 +130,11 @@ class Expectation:
         self.rows = np.flatnonzero(active)
         self.sub = sub = data.subset(active)
         self.counter = spec.expected_counter(sub.outputs, sub.V, sub.mask)
-        known = sub.Z
-        inside = np.ones(len(known), dtype=bool)
-        ends = sub.starts[1:]
-        inside[ends[ends > 0] - 1] = False
-        nxt = np.append(known[1:], -1)
         # a pair labelled at both ends is counted with the labelled steps
-        self.group = np.where((known >= 0) & (nxt >= 0) & inside, -1, self.counter.group)
+        k = sub.inside()
+        known = np.zeros(len(sub.Z), dtype=bool)
+        known[k] = (sub.Z[k] >= 0) & (sub.Z[k + 1] >= 0)
+        self.group = np.where(known, -1, self.counter.group)
 
     def __call__(self, behaviour) -> EStep:
         sub, counter = self.sub, self.counter

@@ -903,7 +903,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     def _fit_partially_labelled(self, spec, outputs, steps, X, layout):
         """EM over the unlabelled steps, the weight of their evidence chosen on held-out
         labelled steps (the labelled-only automaton unless another is clearly better)."""
-        data = PartialLabels(outputs, steps.Z, steps.V, steps.starts, steps.weight, steps.mask)
+        data = PartialLabels(Z=steps.Z, V=steps.V, starts=steps.starts, weight=steps.weight,
+                             mask=steps.mask, outputs=outputs)
         em = PartialLabelEM(spec, data, transition_bias=self.transition_bias,
                             initial_state=self.initial_state, max_iter=self.max_iter,
                             tol=self.tol)
