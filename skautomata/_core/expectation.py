@@ -23,7 +23,8 @@ from numba import njit
 
 from .buffers import state_vector
 from .frame import Frame
-from .kernels import _FAST, RESTARTED, _forward_outputs, _sizes, _step_matrix, forward_filter
+from .kernels import (_FAST, RESTARTED, _forward_outputs, _sizes, _smoothed_row, _step_matrix,
+                      forward_filter)
 
 
 def clamped(frame: Frame, known: np.ndarray, n_states: int) -> Frame:
@@ -94,19 +95,8 @@ def _make_expected_pairs(has_sparse, n_states, n_tables):
                                 p = predicted[k, z] * inv
                                 for zn in range(n_states):
                                     pairs[g, z, zn] += p * M[z, zn] * beta[zn]
-                total = 0.0
-                for z in range(n_states):
-                    total += new_beta[z]
-                inv = 1.0 / total if total > 0.0 else 1.0
-                for z in range(n_states):
-                    beta[z] = new_beta[z] * inv
-                norm = 0.0
-                for z in range(n_states):
-                    smoothed[k, z] = predicted[k, z] * beta[z]
-                    norm += smoothed[k, z]
-                if norm > 0.0:
-                    for z in range(n_states):
-                        smoothed[k, z] /= norm
+                # a row left at zero is given the filter's belief afterwards
+                _smoothed_row(k, new_beta, beta, predicted, smoothed, n_states)
     return kernel
 
 

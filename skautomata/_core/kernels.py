@@ -346,6 +346,27 @@ def _make_backward(has_sparse, n_states, n_tables):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
+def _smoothed_row(k, new_beta, beta, predicted, smoothed, n_states):
+    """beta = new_beta normalised; smoothed[k] = predicted[k] * beta normalised. Returns
+    False (the row left unnormalised) where that product is zero everywhere."""
+    total = 0.0
+    for z in range(n_states):
+        total += new_beta[z]
+    inv = 1.0 / total if total > 0.0 else 1.0
+    for z in range(n_states):
+        beta[z] = new_beta[z] * inv
+    norm = 0.0
+    for z in range(n_states):
+        smoothed[k, z] = predicted[k, z] * beta[z]
+        norm += smoothed[k, z]
+    if norm > 0.0:
+        for z in range(n_states):
+            smoothed[k, z] /= norm
+        return True
+    return False
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
               filtered, predicted, mode, n_states, n_tables, smoothed):
     beta, new_beta = state_vector(n_states), state_vector(n_states)
@@ -367,20 +388,7 @@ def _backward(W, V, starts, O, T, Td, has_sparse, blocks, block_lik,
                     for zn in range(n_states):
                         acc += M[z, zn] * beta[zn]
                     new_beta[z] = acc
-            total = 0.0
-            for z in range(n_states):
-                total += new_beta[z]
-            inv = 1.0 / total if total > 0.0 else 1.0
-            for z in range(n_states):
-                beta[z] = new_beta[z] * inv
-            norm = 0.0
-            for z in range(n_states):
-                smoothed[k, z] = predicted[k, z] * beta[z]
-                norm += smoothed[k, z]
-            if norm > 0.0:
-                for z in range(n_states):
-                    smoothed[k, z] /= norm
-            else:
+            if not _smoothed_row(k, new_beta, beta, predicted, smoothed, n_states):
                 for z in range(n_states):
                     smoothed[k, z] = filtered[k, z]
 
