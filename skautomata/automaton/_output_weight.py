@@ -49,8 +49,6 @@ steps use.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from sklearn.base import clone
@@ -240,15 +238,12 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     # the states met in each fold (a bincount: np.unique would sort all the rows)
     per_fold_states = np.bincount(fold * n_states + steps.Z,
                                   minlength=folds.n_folds * n_states).reshape(-1, n_states)
-    # the kernels are made below: a fold model's own is not needed
-    train_model = functools.partial(folds.train_model, kernel=False) \
-        if isinstance(folds, FoldModels) else folds.train_model
     for f in range(folds.n_folds):
         test = np.flatnonzero(fold == f)
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
         if test.size == 0 or np.count_nonzero(in_training) < 2:
             continue
-        model = train_model(f)
+        model = folds.train_model(f, kernel=False)  # the kernels are made below
         rows, test_starts = scored_steps(_starts_of(piece[test]), max_steps)
         test = test[rows]
         test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
@@ -271,9 +266,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
             T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
             O = np.stack([frame.O ** float(g) for g in grid])  # as Frame.weighted
             which = np.arange(len(Td))
-            which_T = which // len(grid) if len(T) == len(transitions) else which
             scored = held_out_losses(W, test_inputs, test_starts, z_test, O, which % len(grid),
-                                     T, which_T, Td, P0, blocks, _LOG_LOSS_FLOOR)
+                                     T, which // len(grid), Td, P0, blocks, _LOG_LOSS_FLOOR)
             total[r] += scored.reshape(len(transitions), len(grid))
             output_model.set_weight(1.0)
         n_scored += test.size

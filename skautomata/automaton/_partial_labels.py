@@ -252,7 +252,9 @@ class PartialLabelFolds:
         self.fold, self.piece = sequence_folds(steps.starts, n_folds)
         self.n_folds = n_folds
 
-    def train_model(self, f: int):
+    def train_model(self, f: int, kernel: bool = True):
+        """EM without fold ``f``'s labelled rows (its automaton keeps the kernel EM used,
+        whatever ``kernel`` asks)."""
         keep = np.ones(len(self.em.data.Z), dtype=bool)
         keep[self.rows[self.fold == f]] = False
         em = self.em

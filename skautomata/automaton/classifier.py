@@ -1000,7 +1000,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             names += [f"{previous.output_model.tuning_name}_{suffix}"
                       for suffix in ("grid_", "log_loss_")]
         names += ["temporal_strength_grid_", "temporal_strength_log_loss_",
-                  "output_weight_grid_", "output_weight_log_loss_"]
+                  "output_weight_grid_", "output_weight_log_loss_", "unlabelled_weight_grid_",
+                  "unlabelled_weight_log_loss_", "em_log_likelihood_", "converged_"]
         for name in names:
             self.__dict__.pop(name, None)
 

@@ -350,3 +350,12 @@ def test_any_pattern_of_unlabelled_steps_gives_a_finite_model(seed, output_model
     assert np.all(np.isfinite(proba)) and np.allclose(proba.sum(axis=1), 1.0)
     if np.any(y == -1):
         assert np.all(np.isfinite(model.em_log_likelihood_))
+
+
+def test_a_labelled_refit_drops_what_em_published(rng):
+    W, Z, ids, _, _ = _known_automaton(rng, 4, 100)
+    model = _em().fit(W, np.where(ids == 0, Z, -1), ids)
+    assert hasattr(model, "em_log_likelihood_")
+    model.fit(W, Z, ids)
+    assert not hasattr(model, "em_log_likelihood_") and not hasattr(model, "converged_")
+    assert model.n_iter_ == 1 and model.unlabelled_weight_ == 0.0

@@ -273,7 +273,7 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         as a labelled row, and :meth:`fit` is called on all of them.
         """
         total = extra_weight.sum(axis=1)
-        best = extra_weight.argmax(axis=1) if len(extra_weight) else np.zeros(0, np.int64)
+        best = extra_weight.argmax(axis=1)
         share = np.divide(extra_weight.max(axis=1, initial=0.0), total,
                           out=np.zeros(len(total)), where=total > 0)
         sure = share >= SELF_TRAINING_CONFIDENCE
@@ -338,7 +338,9 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         held-out scoring of ``output_weight="auto"``, transitions major.
 
         Returns ``(T, W, Td, blocks)`` as
-        :func:`~skautomata._core.scoring.held_out_losses` takes them. The default
+        :func:`~skautomata._core.scoring.held_out_losses` takes them, ``T`` one
+        transition matrix per entry of ``transitions``, ``Td`` one per
+        (transitions, weight). The default
         stacks :meth:`kernel_model` at each weight (dense models); a model with
         step blocks returns them factored (``blocks``) and ``W`` renumbered.
         Leaves the output weight at the last of ``weights``.
@@ -350,9 +352,9 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         if any(k.has_sparse for row in kernels for k in row):
             raise TypeError(f"{type(self).__name__} makes step blocks: it must override "
                             "stacked_kernels to give them factored for held-out scoring")
-        order = [(i, t) for t in range(len(transitions)) for i in range(len(weights))]
-        return (np.stack([kernels[i][t].T for i, t in order]), W,
-                np.stack([kernels[i][t].Td for i, t in order]), None)
+        return (np.stack([k.T for k in kernels[0]]), W,
+                np.stack([kernels[i][t].Td for t in range(len(transitions))
+                          for i in range(len(weights))]), None)
 
     @abstractmethod
     def frame(self, outputs: np.ndarray, V: np.ndarray) -> Frame:
