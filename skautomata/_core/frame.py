@@ -8,6 +8,10 @@ from typing import Optional
 import numpy as np
 
 
+#: Exponents that numpy's scalar power computes otherwise than its power ufunc.
+_SCALAR_POWERS = (-1.0, 0.0, 0.5, 1.0, 2.0)
+
+
 @dataclass
 class Frame:
     """The per-call kernel inputs an output model makes from output rows.
@@ -40,3 +44,25 @@ class Frame:
         """
         log_scale = None if self.log_scale is None else weight * self.log_scale
         return Frame(W=self.W, O=self.O ** weight, log_scale=log_scale, unseen=self.unseen)
+
+
+def powers(values: np.ndarray, exponents) -> np.ndarray:
+    """``values ** g`` for every exponent g, stacked along a new first axis.
+
+    Equal to ``np.stack([values ** float(g) for g in exponents])``, the
+    output weights of :meth:`Frame.weighted`, in a few calls: one power of
+    all exponents, and numpy's own scalar path for the exponents it treats
+    apart (0.5 is a square root, 1 a copy, ...).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> powers(np.array([4.0, 9.0]), (0.5, 1.0, 3.0)).tolist()
+    [[2.0, 3.0], [4.0, 9.0], [64.0, 729.0]]
+    """
+    values = np.asarray(values, dtype=float)
+    exponents = np.asarray(exponents, dtype=float)
+    out = np.power(values[None], exponents.reshape((-1,) + (1,) * values.ndim))
+    for i in np.flatnonzero(np.isin(exponents, _SCALAR_POWERS)):
+        out[i] = values ** float(exponents[i])
+    return out

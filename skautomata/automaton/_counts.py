@@ -33,12 +33,47 @@ def merge_keyed(keys_a: np.ndarray, counts_a: np.ndarray, keys_b: np.ndarray,
     >>> keys.tolist(), counts.tolist(), wa.tolist(), wb.tolist()
     ([3, 4, 5], [1.0, 20.0, 12.0], [0, 2], [2, 1])
     """
+    if keys_a.ndim == 1 and keys_a.shape == keys_b.shape and np.array_equal(keys_a, keys_b) \
+            and np.all(keys_a[1:] > keys_a[:-1]):
+        # the same sorted keys (e.g. a column's levels in every fold): the counts add
+        same = np.arange(len(keys_a), dtype=np.int64)
+        return keys_a, counts_a + counts_b, same, same
     both = np.concatenate([keys_a, keys_b])
     if both.ndim == 2:
-        keys, inverse = np.unique(both, axis=0, return_inverse=True)
-    else:
-        keys, inverse = np.unique(both, return_inverse=True)
-    inverse = inverse.ravel().astype(np.int64)
+        flat = _row_codes(both)
+        if flat is None:
+            keys, inverse = np.unique(both, axis=0, return_inverse=True)
+        else:  # integer rows as one int64 each, in lexicographic order: a 1-D unique
+            _, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
+            keys = both[first]
+        inverse = inverse.ravel().astype(np.int64)
+        where_a, where_b = inverse[:len(keys_a)], inverse[len(keys_a):]
+    else:  # fewer calls than np.unique with its inverse
+        both.sort()
+        keys = both[np.concatenate([[True], both[1:] != both[:-1]])]
+        where_a = np.searchsorted(keys, keys_a).astype(np.int64, copy=False)
+        where_b = np.searchsorted(keys, keys_b).astype(np.int64, copy=False)
+    # the keys of each table are distinct: two indexed adds, no unbuffered np.add.at
     counts = np.zeros((len(keys),) + counts_a.shape[1:])
-    np.add.at(counts, inverse, np.concatenate([counts_a, counts_b]))
-    return keys, counts, inverse[:len(keys_a)], inverse[len(keys_a):]
+    counts[where_a] = counts_a
+    counts[where_b] += counts_b
+    return keys, counts, where_a, where_b
+
+
+def _row_codes(rows: np.ndarray):
+    """One int64 per row of integers, ordered as the rows are lexicographically; None for
+    other rows, or when their ranges do not fit in 63 bits."""
+    if rows.dtype.kind not in "iu" or rows.shape[0] == 0:
+        return None
+    low, high = rows.min(axis=0), rows.max(axis=0)
+    spans = [int(h) - int(lo) + 1 for lo, h in zip(low.tolist(), high.tolist())]
+    radix = 1
+    for span in spans:
+        radix *= span
+    if radix >= 2**62:
+        return None
+    codes = np.zeros(rows.shape[0], dtype=np.int64)
+    for j, span in enumerate(spans):
+        codes *= span
+        codes += rows[:, j] - low[j]
+    return codes

@@ -96,15 +96,16 @@ class BehaviouralModel:
         """The transitions as counted, before the temporal strength mixes them."""
         return self.transition if self.counted is None else self.counted
 
-    def set_temporal_strength(self, strength: float) -> "BehaviouralModel":
+    def set_temporal_strength(self, strength: float, output_weight=None) -> "BehaviouralModel":
         """Mix the counted transitions with the initial distribution: s = 1 is the automaton,
         s = 0 a frame model whose every step starts from P(z_0) (within the feasible
-        successors). Keeps the output weight."""
+        successors). Keeps the output weight, or sets ``output_weight`` (one kernel made)."""
         if self.counted is None:
             self.counted = self.transition
         self.temporal_strength = float(strength)
         self.transition = mix_with_initial(self.counted, self.initial, self.mask, strength)
-        return self.set_output_weight(self.output_model.weight)
+        return self.set_output_weight(self.output_model.weight if output_weight is None
+                                      else output_weight)
 
 
 def mix_with_initial(T, P0, mask, strength):

@@ -53,6 +53,7 @@ import numpy as np
 
 from sklearn.base import clone
 
+from .._core import powers
 from .._core.scoring import held_out_losses
 from .._sequences import sequence_folds
 from ._identification import count_steps, identify, identify_counts, mix_with_initial
@@ -113,7 +114,7 @@ class FoldModels:
                              weight=s.weight, mask=s.mask)
 
     def _count(self, rows):
-        return count_steps(clone(self.spec), self.outputs[rows], self._part(rows))
+        return count_steps(self.spec, self.outputs[rows], self._part(rows))
 
     def _from_counts(self, counts, kernel=True):
         return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,
@@ -145,7 +146,7 @@ class FoldModels:
                 return last[1] + self._counts[last[0]]
             return sum_counts(self._counts)
         # sequences were cut into pieces: count the transitions across the cuts too
-        return count_steps(clone(self.spec), self.outputs, self.steps)
+        return count_steps(self.spec, self.outputs, self.steps)
 
 
 def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
@@ -264,7 +265,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         # (strength, weight) of a frame is filtered in one compiled call
         for r, (_, frame) in enumerate(frames):
             T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
-            O = np.stack([frame.O ** float(g) for g in grid])  # as Frame.weighted
+            O = powers(frame.O, grid)  # as Frame.weighted
             which = np.arange(len(Td))
             scored = held_out_losses(W, test_inputs, test_starts, z_test, O, which % len(grid),
                                      T, which // len(grid), Td, P0, blocks, _LOG_LOSS_FLOOR)

@@ -691,8 +691,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self._counts, self._tuning = counts, candidate
         self._tail = self._last_rows(X, y_code, layout)
         options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
-        if counts is not None:
-            behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options)
+        if counts is not None:  # the kernel is made once, at the chosen weight
+            behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options,
+                                        kernel=False)
         else:
             behaviour = identify(clone(spec), outputs, steps, **options)
         self._set_behaviour(behaviour, weight, strength)
@@ -800,7 +801,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             strength = self.__dict__.get("temporal_strength_", 1.0)
         behaviour = identify_counts(clone(spec), total, self._sample_weights(total.state), mask,
                                     transition_bias=self.transition_bias,
-                                    initial_state=self.initial_state)
+                                    initial_state=self.initial_state, kernel=False)
         self._set_behaviour(behaviour, weight, float(strength))
         return self
 
@@ -894,8 +895,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         and output weight, and publish its attributes."""
         if self.__dict__.get("_tuning") is not None:
             behaviour.output_model.set_tuning(self._tuning)
-        behaviour.set_temporal_strength(strength)
-        self.behaviour_ = behaviour.set_output_weight(weight)
+        self.behaviour_ = behaviour.set_temporal_strength(strength, output_weight=weight)
         self.output_weight_ = float(weight)
         self.temporal_strength_ = float(strength)
         self._publish_model()

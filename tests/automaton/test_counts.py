@@ -191,3 +191,49 @@ def test_truth_log_loss_equals_numpy(rng):
     assert truth_log_loss(p, z) == pytest.approx(expected, rel=1e-13)
     with pytest.raises(ValueError, match="floor"):
         truth_log_loss(p, z, floor=0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), width=st.integers(0, 4), same=st.booleans(),
+       low=st.sampled_from([-3, 0, 2**40]))
+def test_merge_keyed_adds_the_counts_of_equal_keys(seed, width, same, low):
+    """The union of two keyed tables, against a dictionary: 1-D or row keys, shared or not."""
+    from skautomata.automaton._counts import merge_keyed
+
+    rng = np.random.default_rng(seed)
+
+    def table(n):
+        keys = low + rng.integers(0, 5, (n, width) if width else n)
+        keys = np.unique(keys, axis=0) if width else np.unique(keys)
+        return keys[rng.permutation(len(keys))], rng.random((len(keys), 2))
+
+    keys_a, counts_a = table(int(rng.integers(0, 12)))
+    keys_b, counts_b = table(int(rng.integers(1, 12)))
+    if same:  # the same keys in both tables (sorted: the case added without a union)
+        keys_a = keys_b = np.unique(keys_b, axis=0) if width else np.unique(keys_b)
+        counts_b = rng.random((len(keys_b), 2))
+        counts_a = rng.random((len(keys_a), 2))
+    keys, counts, where_a, where_b = merge_keyed(keys_a, counts_a, keys_b, counts_b)
+    expected = {}
+    for k, c in [*zip(keys_a.tolist(), counts_a), *zip(keys_b.tolist(), counts_b)]:
+        expected[str(k)] = expected.get(str(k), 0) + c
+    assert len(keys) == len(expected)
+    for k, c in zip(keys, counts):
+        np.testing.assert_allclose(c, expected[str(k.tolist())], rtol=1e-15)
+    order = np.lexsort(keys.T[::-1]) if width else np.argsort(keys)
+    np.testing.assert_array_equal(order, np.arange(len(keys)))  # sorted union
+    np.testing.assert_array_equal(keys[where_a], keys_a)
+    np.testing.assert_array_equal(keys[where_b], keys_b)
+
+
+def test_powers_equal_each_scalar_power(rng):
+    """Every output weight's table at once, bit for bit the scalar powers (sqrt for 0.5)."""
+    from skautomata._core import powers
+    from skautomata.automaton import OUTPUT_WEIGHT_GRID
+
+    values = rng.random((30, 4)) * rng.choice([1e-300, 1e-9, 1.0, 1e6], (30, 4))
+    values[0, 0] = 0.0
+    exponents = (*OUTPUT_WEIGHT_GRID, 2.0, 0.0, -1.0, 3.0)
+    with np.errstate(divide="ignore"):
+        expected = np.stack([values ** float(g) for g in exponents])
+        np.testing.assert_array_equal(powers(values, exponents), expected)

@@ -42,6 +42,7 @@ TABLE_FLOOR = 1e-150
 SELF_TRAINING_CONFIDENCE = 0.9
 
 _REGISTRY: dict = {}
+_PARAM_NAMES: dict = {}
 
 
 def floored(table: np.ndarray) -> np.ndarray:
@@ -200,6 +201,15 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
     tuning_name: ClassVar[Optional[str]] = None
     weight = 1.0
 
+    @classmethod
+    def _get_param_names(cls):
+        # scikit-learn reads the signature of __init__ on every get_params, twice per
+        # clone; the held-out folds clone the model several times per fit
+        names = _PARAM_NAMES.get(cls)
+        if names is None:
+            names = _PARAM_NAMES[cls] = tuple(super()._get_param_names())
+        return list(names)
+
     # ---------------------------------------------------------- identification
     @abstractmethod
     def fit(self, outputs: np.ndarray, steps: LabelledSteps) -> "OutputModel":
@@ -225,7 +235,8 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         :meth:`fit_counts`. Then cross-validation folds are sums of the other
         folds' counts (no refit), and ``partial_fit`` adds new counts to the
         old ones. A model that returns None is refitted on each fold's rows
-        and cannot learn in pieces.
+        and cannot learn in pieces. Counting leaves the model as it is: it is
+        called on the unfitted model, once per fold.
         """
         return None
 

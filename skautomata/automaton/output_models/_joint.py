@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._core import Frame, KernelModel
+from ..._core import Frame, KernelModel, powers
 from ..._core.scoring import FactoredBlocks
 from .._counts import merge_keyed
 from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
@@ -307,6 +307,7 @@ class JointOutputModel(OutputModel):
         self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
         self.__dict__.pop("_pair_lookup", None)
         self.__dict__.pop("_entry_arrays", None)
+        self.__dict__.pop("_smoothing_made", None)
         self.weight = 1.0
         a = self.joint_smoothing
         self.set_smoothing(1.0 if isinstance(a, str) else a)
@@ -319,6 +320,8 @@ class JointOutputModel(OutputModel):
         model alone. Keeps the output weight.
         """
         a = float(joint_smoothing)
+        if self.__dict__.get("_smoothing_made") == a:  # made from these counts already
+            return
         self.smoothing = a
         mu = _witten_bell(self._state_steps, self._state_types, a)
         with np.errstate(divide="ignore"):
@@ -329,6 +332,7 @@ class JointOutputModel(OutputModel):
         self.state_probabilities = np.where(positive, np.maximum(p_z, TABLE_FLOOR), 0.0)
         self.mu = mu
         self.lam = _witten_bell(self._ctx_steps, self._ctx_types, a).reshape(self._ctx_shape)
+        self._smoothing_made = a
         self.set_weight(self.weight)
 
     def set_weight(self, weight):
@@ -492,16 +496,15 @@ class JointOutputModel(OutputModel):
         ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
         G, S = len(weights), len(transitions)
-        # each power as set_weight takes it (a scalar exponent: numpy's sqrt for 0.5)
-        lam_g = np.stack([self.lam ** float(g) for g in weights])
-        base = self.state_probabilities[pair_s[used]]
-        E = np.stack([base ** float(g) for g in weights])
+        # every power at once (set_weight takes them one by one: equal to rounding)
+        lam_g = powers(self.lam, weights)
+        E = powers(self.state_probabilities[pair_s[used]], weights)
         Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
         backoff, q = backoff[entry], q[entry]
         if self.smoothing == np.inf:  # no corrections
             correction = np.zeros((S * G, len(entry)))
         else:
-            difference = np.stack([q ** float(g) - backoff ** float(g) for g in weights])
+            difference = powers(q, weights) - powers(backoff, weights)
             T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
             correction = (T_entry[:, None] * difference[None]).reshape(S * G, -1)
         pair_of_entry = np.repeat(np.arange(len(used)), counts)
@@ -570,7 +573,18 @@ class JointOutputModel(OutputModel):
     def frame(self, outputs, V):
         """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
         step whose tuple was never seen; W = (row of O, block)."""
-        W, unseen, unseen_codes = self._indices(outputs, V)
+        return self._frame(*self._indices(outputs, V))
+
+    def tuned_frames(self, outputs, V, candidates):
+        # the strengths share the rows' indices; only the probabilities differ
+        indices = self._indices(outputs, V)
+        for candidate in candidates:
+            self.set_tuning(candidate)
+            W, unseen, unseen_codes = indices
+            yield candidate, self._frame(W.copy(), unseen, unseen_codes)
+
+    def _frame(self, W, unseen, unseen_codes):
+        """The frame of the rows' indices (:meth:`_indices`); W's unseen rows are set here."""
         R, n = self.n_symbols, len(W)
         log_scale = None
         O = np.vstack([self.symbol_table, np.ones((1, self.symbol_table.shape[1]))])
