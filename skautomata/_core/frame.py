@@ -61,8 +61,9 @@ def powers(values: np.ndarray, exponents) -> np.ndarray:
     [[2.0, 3.0], [4.0, 9.0], [64.0, 729.0]]
     """
     values = np.asarray(values, dtype=float)
-    exponents = np.asarray(exponents, dtype=float)
-    out = np.power(values[None], exponents.reshape((-1,) + (1,) * values.ndim))
-    for i in np.flatnonzero(np.isin(exponents, _SCALAR_POWERS)):
-        out[i] = values ** float(exponents[i])
+    exponents = [float(g) for g in exponents]
+    out = np.power(values[None], np.reshape(exponents, (-1,) + (1,) * values.ndim))
+    for i, g in enumerate(exponents):
+        if g in _SCALAR_POWERS:
+            out[i] = values ** g
     return out
