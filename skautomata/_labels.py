@@ -1,8 +1,32 @@
-"""The mark of an unlabelled sample in y, shared by the quantiser and the automaton."""
+"""Class labels in y, shared by the quantiser and the automaton: their check, and the mark
+of an unlabelled sample."""
 
 from __future__ import annotations
 
 import numpy as np
+from sklearn.utils.multiclass import check_classification_targets
+
+
+def check_class_labels(y) -> None:
+    """scikit-learn's ``check_classification_targets``, without its cost for plain labels.
+
+    A 1-D array of integers, booleans or strings always holds class labels
+    (binary or multiclass); only other targets (floats, which may be
+    continuous, objects, several columns) go through scikit-learn's check,
+    which costs a fifth of a millisecond at any size.
+
+    Examples
+    --------
+    >>> check_class_labels([0, 2, 1])
+    >>> check_class_labels([0.5, 1.7])
+    Traceback (most recent call last):
+    ...
+    ValueError: Unknown label type: continuous. ...
+    """
+    labels = np.asarray(y) if not hasattr(y, "dtype") else y
+    if getattr(labels, "ndim", None) == 1 and labels.dtype.kind in "iubUS":
+        return
+    check_classification_targets(y)
 
 
 def unlabelled_labels(y, marker) -> np.ndarray:

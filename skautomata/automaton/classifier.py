@@ -9,11 +9,10 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils import Bunch
-from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
-from .._labels import unlabelled_labels
+from .._labels import check_class_labels, unlabelled_labels
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)
 from .._sequences import sequence_layout
@@ -656,7 +655,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError(f"every step of y is unlabelled ({self.unlabelled!r}): nothing "
                              "anchors the states; label at least part of one sequence")
         try:
-            check_classification_targets(y[~unlabelled])
+            check_class_labels(y[~unlabelled])
             self.classes_, labels = np.unique(y[~unlabelled], return_inverse=True)
         except TypeError as exc:
             raise ValueError("y must hold labels of one comparable type (all numbers or "
@@ -819,7 +818,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     @staticmethod
     def _classes_of(classes):
         classes = np.asarray(classes)
-        check_classification_targets(classes)
+        check_class_labels(classes)
         return np.unique(classes)
 
     def _label_codes(self, y):
