@@ -12,31 +12,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._kde import DensityStack
+
 # Posterior comparisons (Eq. 13) tolerate this much rounding.
 _TIE_TOLERANCE = 1e-12
 
 
-def initial_cut_points(densities, probabilities) -> np.ndarray:
+def initial_cut_points(stack: DensityStack | None, probabilities) -> np.ndarray:
     """Sorted distinct x with F_z(x) = p_j for every class z and grid probability p_j.
 
-    ``densities`` holds one fitted density per class, or ``None`` for a class
-    without finite samples (it contributes no cut point).
+    ``stack`` holds the fitted density of every class with finite samples
+    (``None`` when no class has one: no cut point).
     """
-    points = [d.quantile(probabilities) for d in densities if d is not None]
-    if not points:
+    if stack is None:
         return np.empty(0)
-    return np.unique(np.concatenate(points))
+    points = np.sort(stack.quantile(probabilities), axis=None)
+    return points[np.concatenate([[True], points[1:] != points[:-1]])]  # np.unique, unwrapped
 
 
-def interval_masses(densities, finite_share, cut_points) -> np.ndarray:
-    """``mass[i, z]`` for the intervals (-inf, c_0], (c_0, c_1], ..., (c_last, inf)."""
+def interval_masses(stack: DensityStack | None, finite_share, cut_points) -> np.ndarray:
+    """``mass[i, z]`` for the intervals (-inf, c_0], (c_0, c_1], ..., (c_last, inf).
+
+    ``finite_share[z]``: the share of finite values in class z; classes
+    outside ``stack.members`` get no mass.
+    """
     edges = np.concatenate([[-np.inf], cut_points, [np.inf]])
-    mass = np.zeros((len(edges) - 1, len(densities)))
-    for z, density in enumerate(densities):
-        if density is None:
-            continue
-        cdf = density.cdf_at(edges)
-        mass[:, z] = np.diff(cdf) * finite_share[z]
+    mass = np.zeros((len(edges) - 1, len(finite_share)))
+    if stack is not None:
+        members = stack.members
+        share = np.asarray(finite_share, dtype=float)[members, None]
+        cdf = stack.cdf(edges)
+        mass[:, members] = ((cdf[:, 1:] - cdf[:, :-1]) * share).T
     return np.maximum(mass, 0.0)
 
 
@@ -56,30 +62,29 @@ def merge_dominated(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray)
     points and masses. ``mass`` and ``prior`` are finite and non-negative.
     """
     post = posteriors(mass, prior)
+    joint = mass * prior
     # a few dozen levels of a few classes: Python floats cost less than numpy calls on rows
     threshold = (post.max(axis=1) - _TIE_TOLERANCE).tolist()
-    post_rows, joint_rows = post.tolist(), (mass * prior).tolist()
+    post_rows, joint_rows = post.tolist(), joint.tolist()
     prior_dominant = int(np.argmax(prior))
-    keep = np.ones(mass.shape[0], dtype=bool)  # keep[i]: level i starts a new level
-    run = joint_rows[0]
-    dominant = _dominant(run, prior_dominant)
+    # the dominant class of each level alone (joint >= 0: a positive sum is a positive entry)
+    alone = np.where((joint > 0).any(axis=1), np.argmax(joint, axis=1), prior_dominant).tolist()
+    starts = [0]  # the levels that start a new level
+    run = None  # the prior-weighted masses of a merged level, None while it is one level
+    dominant = alone[0]
     for i in range(1, mass.shape[0]):
         if post_rows[i][dominant] >= threshold[i]:
-            keep[i] = False
-            run = [a + b for a, b in zip(run, joint_rows[i])]
+            base = joint_rows[starts[-1]] if run is None else run
+            run = [a + b for a, b in zip(base, joint_rows[i])]
+            # the first arg-max of the merged level's posterior; the prior's without mass
+            dominant = run.index(max(run)) if sum(run) > 0 else prior_dominant
         else:
-            run = joint_rows[i]
-        dominant = _dominant(run, prior_dominant)
-    starts = np.flatnonzero(keep)
+            starts.append(i)
+            run, dominant = None, alone[i]
+    if len(starts) == mass.shape[0]:
+        return cut_points, mass
+    starts = np.array(starts)
     return cut_points[starts[1:] - 1], np.add.reduceat(mass, starts, axis=0)
-
-
-def _dominant(joint_row: list, prior_dominant: int) -> int:
-    """Arg-max (the first) of the posterior of a level given its prior-weighted masses; the
-    prior's when the level has no mass."""
-    if not sum(joint_row) > 0:
-        return prior_dominant
-    return max(range(len(joint_row)), key=joint_row.__getitem__)
 
 
 def merge_uninformative(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from numbers import Integral, Real
 
 import numpy as np
@@ -13,8 +14,9 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._labels import unlabelled_labels
 from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
-from ._kde import (BANDWIDTH_RULES, fit_grid_density, likelihood_cv_bandwidth,
-                   outlier_fences, robust_spread, rule_of_thumb_bandwidth)
+from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
+                   likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
+                   rule_of_thumb_bandwidth)
 from ._levels import (initial_cut_points, interval_masses, merge_dominated,
                       merge_uninformative, posteriors)
 
@@ -185,28 +187,34 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
                              f"not all zero (one per class in classes_), got {self.class_prior!r}")
         return prior / prior.sum()
 
-    def _class_bandwidth(self, x: np.ndarray, feature_scale: float) -> float:
+    def _class_bandwidth(self, x: np.ndarray, feature_scale: float,
+                         stats: SampleStatistics | None = None) -> float:
         """Bandwidth of one class from its inlier values ``x``.
 
         ``feature_scale`` is the robust spread of the whole feature: a rule
         giving (nearly) zero is raised to 1e-3 of it, so that a class with one
         distinct value gets a narrow kernel rather than a zero-width one. An
-        explicit bandwidth is used as given.
+        explicit bandwidth is used as given. ``stats``: the order statistics
+        of ``x``, when already computed.
         """
         if not isinstance(self.bandwidth, str):
             return float(self.bandwidth)
         h = (likelihood_cv_bandwidth(x) if self.bandwidth == "cv"
-             else rule_of_thumb_bandwidth(x, self.bandwidth))
+             else rule_of_thumb_bandwidth(x, self.bandwidth, stats))
         floor = 1e-3 * feature_scale if feature_scale > 0 else 1e-3 * max(1.0, abs(float(x[0])))
         return max(h, floor)
 
     def _class_density(self, x: np.ndarray, feature_scale: float, feature: int):
         """Bandwidth and KDE of one class's finite values, robust to outliers."""
-        lo, hi = outlier_fences(x)
-        inlier = x[(x >= lo) & (x <= hi)]
-        h = self._class_bandwidth(inlier, feature_scale)
+        stats = SampleStatistics(x)
+        lo, hi = outlier_fences(x, stats)
+        if lo == stats.minimum and hi == stats.maximum:  # no outlier: nothing to clip
+            h = self._class_bandwidth(x, feature_scale, stats)
+        else:
+            h = self._class_bandwidth(x[(x >= lo) & (x <= hi)], feature_scale)
+            x = np.minimum(np.maximum(x, lo), hi)
         try:
-            return h, fit_grid_density(np.clip(x, lo, hi), h)
+            return h, fit_grid_density(x, h, bounds=(lo, hi))
         except ValueError as exc:
             raise ValueError(f"feature {feature}: {exc}") from None
 
@@ -226,14 +234,45 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         -------
         self : OptimisedQuantiser
         """
+        self._fit(X, y)
+        return self
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit_transform(self, X, y=None, **fit_params):
+        """Fit to ``X`` and ``y``, then transform ``X``: ``fit(X, y).transform(X)``.
+
+        ``X`` is validated once instead of twice.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+            Class (state) labels, as in :meth:`fit`.
+        **fit_params : dict
+            Not accepted (:meth:`fit` takes none); given for the signature
+            of ``TransformerMixin.fit_transform``.
+
+        Returns
+        -------
+        Xt : ndarray
+            As :meth:`transform`.
+        """
+        if fit_params:
+            return super().fit_transform(X, y, **fit_params)
+        return self._encode(self._fit(X, y))
+
+    def _fit(self, X, y) -> np.ndarray:
+        """:meth:`fit`; returns ``X`` validated (every row, for :meth:`fit_transform`)."""
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
+        X_validated = X
         labelled = ~unlabelled_labels(y, self.unlabelled)
         if not labelled.all():  # the levels are placed on labelled rows only
             if not labelled.any():
                 raise ValueError(f"every row of y is unlabelled ({self.unlabelled!r}): the "
                                  "levels need labelled rows")
             X, y = X[labelled], y[labelled]
-        check_classification_targets(y)
+        if y.dtype.kind not in "iub":  # integer labels are always classes; spare the scan
+            check_classification_targets(y)
         probabilities = self._probability_grid()
         self.classes_, y_code = np.unique(y, return_inverse=True)
         n_classes = len(self.classes_)
@@ -250,21 +289,32 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self.densities_ = []
         initial_edges, edges, initial_post, level_post = [], [], [], []
         level_classes, centres = [], []
+        # rows grouped by class, in their order within a class
+        by_class = np.argsort(y_code, kind="stable")
+        class_ends = np.cumsum(class_counts.astype(np.int64)).tolist()
+        class_starts = [0] + class_ends[:-1]  # strictly increasing: every class has rows
         for j in range(n_features):
-            column = X[:, j]
+            column = X[by_class, j]
             finite = np.isfinite(column)
-            is_nan = np.isnan(column)
-            scale = robust_spread(column[finite])
-            if not np.isfinite(scale):
+            n_finite = np.add.reduceat(finite, class_starts, dtype=np.int64).tolist()
+            n_nan = np.add.reduceat(np.isnan(column), class_starts, dtype=np.int64).tolist()
+            all_finite = sum(n_finite) == column.shape[0]
+            values = column if all_finite else column[finite]
+            stats = SampleStatistics(values) if values.shape[0] else None
+            scale = robust_spread(values, stats)
+            if not math.isfinite(scale):
                 raise ValueError(f"feature {j}: the quartiles of its finite values lie further "
                                  "apart than the floating-point range; rescale the feature")
-            densities, finite_share, nan_share = [], np.zeros(n_classes), np.zeros(n_classes)
+            densities = []
+            finite_share, nan_share = np.zeros(n_classes), np.zeros(n_classes)
             for z in range(n_classes):
-                in_class = y_code == z
-                x_z = column[in_class & finite]
-                finite_share[z] = x_z.shape[0] / class_counts[z]
-                nan_share[z] = np.count_nonzero(is_nan & in_class) / class_counts[z]
-                if x_z.shape[0] == 0:
+                start, end = class_starts[z], class_ends[z]
+                x_z = column[start:end]
+                if n_finite[z] < end - start:
+                    x_z = x_z[finite[start:end]]
+                finite_share[z] = n_finite[z] / class_counts[z]
+                nan_share[z] = n_nan[z] / class_counts[z]
+                if n_finite[z] == 0:
                     densities.append(None)
                     continue
                 h, density = self._class_density(x_z, scale, j)
@@ -272,8 +322,9 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
                 densities.append(density)
             self.densities_.append(densities)
 
-            cuts = initial_cut_points(densities, probabilities)
-            mass = interval_masses(densities, finite_share, cuts)
+            stack = DensityStack(densities) if any(d is not None for d in densities) else None
+            cuts = initial_cut_points(stack, probabilities)
+            mass = interval_masses(stack, finite_share, cuts)
             initial_edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
             initial_post.append(posteriors(mass, prior))
             if self.min_confidence is not None:
@@ -284,7 +335,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
             level_post.append(post)
             level_classes.append(self.classes_[np.argmax(post, axis=1)])
-            centres.append(self._level_centres(column[finite], cuts))
+            centres.append(_level_centres(values, cuts, None if stats is None else stats.ordered))
 
         self.initial_bin_edges_ = _object_array(initial_edges)
         self.bin_edges_ = _object_array(edges)
@@ -293,7 +344,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self.level_posteriors_ = level_post
         self.level_classes_ = level_classes
         self.level_centres_ = centres
-        return self
+        return X_validated
 
     def _subsample_rows(self, y_code, class_counts):
         """Sorted rows of a class-stratified subsample, or None to use every row."""
@@ -306,22 +357,6 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         rows = [rng.choice(np.flatnonzero(y_code == z), keep[z], replace=False)
                 for z in range(len(class_counts)) if keep[z] > 0]
         return np.sort(np.concatenate(rows))
-
-    @staticmethod
-    def _level_centres(values: np.ndarray, cuts: np.ndarray) -> np.ndarray:
-        n_levels = len(cuts) + 1
-        finite_values = values[np.isfinite(values)]
-        level = np.searchsorted(cuts, finite_values, side="left")
-        out = np.empty(n_levels)
-        for lev in range(n_levels):
-            inside = finite_values[level == lev]
-            if inside.size:
-                out[lev] = np.median(inside)
-            else:  # no training value here: the middle, or the one finite edge
-                lo = cuts[lev - 1] if lev > 0 else np.nan
-                hi = cuts[lev] if lev < len(cuts) else np.nan
-                out[lev] = np.nanmean([lo, hi]) if np.isfinite([lo, hi]).any() else 0.0
-        return out
 
     # ------------------------------------------------------------ transform
     def _levels(self, X: np.ndarray) -> np.ndarray:
@@ -348,6 +383,10 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite=False)
+        return self._encode(X)
+
+    def _encode(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`transform` of the validated ``X``."""
         levels = self._levels(X)
         if self.encode == "ordinal":
             return levels
@@ -461,6 +500,44 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         tags.input_tags.allow_nan = True
         tags.transformer_tags.preserves_dtype = []
         return tags
+
+
+def _level_centres(values: np.ndarray, cuts: np.ndarray, ordered=None) -> np.ndarray:
+    """Median of the finite ``values`` in each level ``(cuts[l - 1], cuts[l]]``.
+
+    The levels are intervals, so level l holds the order statistics between
+    the counts of values at or below ``cuts[l - 1]`` and ``cuts[l]``: its
+    median is read off ``ordered`` (``values`` sorted) or off one partition
+    of ``values``. A level without values gets the middle of its finite
+    edges (0.0 when it has none).
+    """
+    n = values.shape[0]
+    if ordered is not None:
+        inner = np.searchsorted(ordered, cuts, side="right")
+    else:  # the counts from the level of each value
+        level = np.searchsorted(cuts, values, side="left")
+        inner = np.cumsum(np.bincount(level, minlength=len(cuts) + 1))[:-1]
+    bounds = [0] + inner.tolist() + [n]
+    ranks = []
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        if hi > lo:
+            ranks += [lo + (hi - lo - 1) // 2, lo + (hi - lo) // 2]
+    if ordered is not None:
+        middle = ordered[ranks].tolist()
+    elif ranks:
+        middle = order_values(values, ranks)[0]
+    cut_list = cuts.tolist()
+    out, k = [], 0
+    for lev, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+        if hi > lo:  # np.median: the mean of the middle two when the count is even
+            a, b = middle[k], middle[k + 1]
+            out.append(a if (hi - lo) % 2 else (a + b) / 2)
+            k += 2
+            continue
+        # no training value here: the middle, or the one finite edge (np.nanmean)
+        edges = [c for c in cut_list[max(lev - 1, 0):lev + 1] if math.isfinite(c)]
+        out.append(0.0 if not edges else edges[0] if len(edges) == 1 else sum(edges) / 2)
+    return np.array(out, dtype=float)
 
 
 def _object_array(arrays) -> np.ndarray:
