@@ -8,11 +8,10 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._labels import unlabelled_labels
+from .._labels import check_class_labels, unlabelled_labels
 from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
@@ -271,8 +270,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
                 raise ValueError(f"every row of y is unlabelled ({self.unlabelled!r}): the "
                                  "levels need labelled rows")
             X, y = X[labelled], y[labelled]
-        if y.dtype.kind not in "iub":  # integer labels are always classes; spare the scan
-            check_classification_targets(y)
+        check_class_labels(y)
         probabilities = self._probability_grid()
         self.classes_, y_code = np.unique(y, return_inverse=True)
         n_classes = len(self.classes_)
