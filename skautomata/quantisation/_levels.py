@@ -54,17 +54,19 @@ def posteriors(mass: np.ndarray, prior: np.ndarray) -> np.ndarray:
     return np.where(total > 0, joint / safe, prior)
 
 
-def merge_dominated(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray):
+def merge_dominated(cut_points: np.ndarray, mass: np.ndarray, prior: np.ndarray, post=None):
     """Eq. 13, left to right: absorb the next level while the current level's class dominates it.
 
     The merged level's posterior is re-evaluated (from the summed masses)
     before the comparison with the level after it. Returns the remaining cut
-    points and masses. ``mass`` and ``prior`` are finite and non-negative.
+    points and masses. ``mass`` and ``prior`` are finite and non-negative;
+    ``post``: ``posteriors(mass, prior)``, when already computed.
     """
-    post = posteriors(mass, prior)
+    if post is None:
+        post = posteriors(mass, prior)
     joint = mass * prior
     # a few dozen levels of a few classes: Python floats cost less than numpy calls on rows
-    threshold = (post.max(axis=1) - _TIE_TOLERANCE).tolist()
+    threshold = (np.maximum.reduce(post, axis=1) - _TIE_TOLERANCE).tolist()
     post_rows, joint_rows = post.tolist(), joint.tolist()
     prior_dominant = int(np.argmax(prior))
     # the dominant class of each level alone (joint >= 0: a positive sum is a positive entry)

@@ -328,7 +328,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             if self.min_confidence is not None:
                 cuts, mass = merge_uninformative(cuts, mass, prior, self.min_confidence)
             elif self.merge:
-                cuts, mass = merge_dominated(cuts, mass, prior)
+                cuts, mass = merge_dominated(cuts, mass, prior, initial_post[-1])
             post = np.vstack([posteriors(mass, prior), posteriors(nan_share[None, :], prior)])
             edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
             level_post.append(post)
