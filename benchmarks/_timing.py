@@ -23,6 +23,21 @@ def median_time(fn, repeats):
     return float(np.median(times))
 
 
+def interleaved_medians(fns: dict, repeats):
+    """Median seconds of each ``fns[name]()`` over ``repeats`` rounds that call every one in
+    turn (after one warm-up call each), so that a slow spell of a shared machine falls on all
+    of them alike."""
+    for fn in fns.values():
+        fn()
+    times = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
 def per_update_us(update, rows, repeats=5):
     """Median over ``repeats`` passes of the mean time of one update, in microseconds."""
     times = []

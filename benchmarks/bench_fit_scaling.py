@@ -15,11 +15,15 @@ Targets: the default fit at most 1.3x the fixed-weight fit at 1.37 M rows,
 and 10^7 rows x 5 signals fitted in at most 30 s within 2 GB.
 
 Before the table, the paper's fold size (``--paper-fold``, on by default):
-the orchard pipeline (quantiser and automaton, :func:`make_orchard_pipeline`)
-fitted on 1,141 rows x 5 signals of one tour, with its defaults and at a
-fixed output weight, next to AdaBoost with 10 stumps on the same rows
-(median of ``--repeats`` fits in one process), and the automaton's part of
-the two pipeline fits (the automaton alone on the quantised table).
+1,141 rows x 5 signals of one orchard tour, every fit next to AdaBoost with
+10 stumps given the same information, interleaved (median of ``--repeats``
+rounds in one process): the paper's comparison as ``skautomata benchmark``
+fits it (quantiser and automaton on the five signals; AdaBoost behind the
+median imputation and missing indicators it needs for NaN), the same with
+the motion input driving the orchard topology (AdaBoost reads the motion as
+a feature), and :func:`make_orchard_pipeline` on the DataFrame (its
+ColumnTransformer with pandas output), with AdaBoost alone on the signals
+with NaN replaced beforehand (untimed) for scale.
 Target: the default fit faster than AdaBoost's.
 """
 
@@ -55,7 +59,9 @@ else:
     weight = "auto" if what == "auto" else 0.5
     output_model = "independent" if signals > 8 else "joint"
     model = StochasticAutomatonClassifier(output_weight=weight, output_model=output_model)
-    model.fit(X[:2000], y[:2000], sequence_ids=ids[:2000])  # compiled kernels loaded
+    warm = min(rows, 20_000)  # the compiled kernels loaded, the variants of these sizes too
+    model.fit(X[:warm], y[:warm], sequence_ids=ids[:warm])
+    model.predict_proba(X[:warm], sequence_ids=ids[:warm])
     t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
     out["fit"] = time.perf_counter() - t0
     t0 = time.perf_counter(); model.predict_proba(X, sequence_ids=ids)
@@ -67,40 +73,67 @@ print(json.dumps(out))
 
 
 def paper_fold(repeats):
-    """Default and fixed-weight fit of the orchard pipeline on 1,141 rows x 5 signals, and
-    AdaBoost's on the same rows; prints the times and the ratios against AdaBoost."""
-    from _timing import median_time
+    """The fits at the paper's fold size (1,141 orchard rows x 5 signals of one tour), each
+    next to AdaBoost's with the same information; prints the times and the ratios."""
+    import sklearn
+    from _timing import interleaved_medians
     from sklearn.base import clone
     from sklearn.ensemble import AdaBoostClassifier
     from sklearn.tree import DecisionTreeClassifier
 
-    from skautomata.datasets import ORCHARD_SIGNALS, load_orchard_signals
+    from skautomata.benchmark import make_methods
+    from skautomata.datasets import ORCHARD_SIGNALS, ZONE_NAMES, load_orchard_signals
     from skautomata.orchard import make_orchard_pipeline
 
     frame = load_orchard_signals(as_frame=True).frame
     tour = frame[frame["tour_id"] == 2].iloc[:1141]  # a part of a tour that has every zone
     X, y = tour[list(ORCHARD_SIGNALS) + ["moving"]], tour["zone"].to_numpy()
-    signals = np.nan_to_num(tour[list(ORCHARD_SIGNALS)].to_numpy(), nan=-1.0)
-    times = {
-        "default ('auto')": median_time(lambda: make_orchard_pipeline().fit(X, y), repeats),
-        "fixed weight (1.0)": median_time(
-            lambda: make_orchard_pipeline(output_weight=1.0).fit(X, y), repeats),
-        "AdaBoost, 10 stumps": median_time(
-            lambda: AdaBoostClassifier(DecisionTreeClassifier(max_depth=1), n_estimators=10,
-                                       random_state=0).fit(signals, y), repeats),
-    }
-    # the automaton alone, on the quantised table the pipeline hands it
-    fitted = make_orchard_pipeline().fit(X, y)
-    quantised, automaton = fitted[:-1].transform(X), fitted[-1]
-    alone = {weight: median_time(lambda w=weight: clone(automaton).set_params(
-        output_weight=w).fit(quantised, y), repeats) for weight in ("auto", 1.0)}
-    peer = times["AdaBoost, 10 stumps"]
+    signals, with_input = X.to_numpy()[:, :-1], X.to_numpy()
+    with sklearn.config_context(enable_metadata_routing=True):
+        # as `skautomata benchmark` fits them: AdaBoost behind median imputation with a
+        # missing indicator (it cannot read NaN); with the input, it reads the motion too
+        paper = {m.name: m.estimator for m in make_methods(["automaton", "adaboost"],
+                                                           has_nan=True)}
+        topology = {m.name: m.estimator for m in make_methods(
+            ["automaton_topology", "adaboost"], has_nan=True, n_signals=len(ORCHARD_SIGNALS),
+            n_inputs=2, classes=sorted(ZONE_NAMES))}
+        fits = {
+            "paper": lambda: clone(paper["automaton"]).fit(signals, y),
+            "paper, weight 1": lambda: clone(paper["automaton"]).set_params(
+                automaton__output_weight=1.0).fit(signals, y),
+            "paper AdaBoost": lambda: clone(paper["adaboost"]).fit(signals, y),
+            "topology": lambda: clone(topology["automaton_topology"]).fit(with_input, y),
+            "topology AdaBoost": lambda: clone(topology["adaboost"]).fit(with_input, y),
+            "frame": lambda: make_orchard_pipeline().fit(X, y),
+            "frame, weight 1": lambda: make_orchard_pipeline(output_weight=1.0).fit(X, y),
+            "frame AdaBoost": lambda: clone(topology["adaboost"]).fit(X, y),
+            "bare AdaBoost": lambda: AdaBoostClassifier(
+                DecisionTreeClassifier(max_depth=1), n_estimators=10,
+                random_state=0).fit(np.nan_to_num(signals, nan=-1.0), y),
+        }
+        t = interleaved_medians(fits, repeats)
     print(f"paper's fold size, {len(y):,} orchard rows x {len(ORCHARD_SIGNALS)} signals "
-          f"(median of {repeats} fits):")
-    for name, t in times.items():
-        print(f"  {name:22s} {t * 1e3:7.1f} ms   / AdaBoost {t / peer:5.2f}x")
-    print(f"  of which the automaton: default {alone['auto'] * 1e3:.1f} ms, fixed weight "
-          f"{alone[1.0] * 1e3:.1f} ms (default / fixed {alone['auto'] / alone[1.0]:.2f}x)")
+          f"(median of {repeats} interleaved fits):")
+    rows = [
+        ("the paper's comparison (the five signals; as `skautomata benchmark` fits them)",
+         [("automaton, defaults ('auto')", "paper"),
+          ("automaton, output weight 1", "paper, weight 1"),
+          ("AdaBoost, 10 stumps + imputer", "paper AdaBoost")], "paper AdaBoost"),
+        ("with the motion input (orchard topology; AdaBoost reads the motion as a feature)",
+         [("automaton_topology, defaults", "topology"),
+          ("AdaBoost, 10 stumps + imputer", "topology AdaBoost")], "topology AdaBoost"),
+        ("make_orchard_pipeline on the DataFrame (ColumnTransformer, pandas output)",
+         [("defaults ('auto')", "frame"), ("output weight 1", "frame, weight 1"),
+          ("AdaBoost + imputer, same DataFrame", "frame AdaBoost")], "frame AdaBoost"),
+        ("AdaBoost alone on the signals, NaN replaced by -1 beforehand (untimed)",
+         [("the paper's automaton, defaults", "paper"),
+          ("make_orchard_pipeline, defaults", "frame"),
+          ("AdaBoost, 10 stumps", "bare AdaBoost")], "bare AdaBoost"),
+    ]
+    for title, entries, peer in rows:
+        print(f"  {title}:")
+        for label, key in entries:
+            print(f"    {label:36s} {t[key] * 1e3:6.1f} ms   / AdaBoost {t[key] / t[peer]:5.2f}x")
     print("  target: the default fit below AdaBoost's (ratio < 1)\n")
 
 
