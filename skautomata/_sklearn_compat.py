@@ -1,15 +1,22 @@
 """The scikit-learn internals the estimators use, imported in one place.
 
 Parameter validation (``_fit_context``, the constraint classes), safe
-indexing and the feature-name check are private in scikit-learn; every
-estimator of scikit-learn and of its ecosystem uses them. Importing them
-here, once, gives a clear error naming the supported versions if a future
-release moves them, instead of an ImportError deep inside a subpackage.
+indexing and the feature-name and width checks are private in scikit-learn;
+every estimator of scikit-learn and of its ecosystem uses them. Importing
+them here, once, gives a clear error naming the supported versions if a
+future release moves them, instead of an ImportError deep inside a
+subpackage. :func:`validate_data` is scikit-learn's, with a cheaper path for
+the common DataFrame of one numeric dtype.
 """
 
 from __future__ import annotations
 
+import sys
+
+import numpy as np
 import sklearn
+from sklearn.utils.validation import check_array, check_X_y
+from sklearn.utils.validation import validate_data as _validate_data
 
 _SUPPORTED = "scikit-learn 1.6 to 1.9"
 
@@ -19,10 +26,49 @@ try:
     from sklearn.utils import _safe_indexing
     from sklearn.utils._param_validation import (HasMethods, Interval, InvalidParameterError,
                                                  StrOptions)
-    from sklearn.utils.validation import _check_feature_names_in
+    from sklearn.utils.validation import _check_feature_names_in, _check_n_features
 except ImportError as exc:  # pragma: no cover - only on an unsupported scikit-learn
     raise ImportError(f"skautomata supports {_SUPPORTED}; scikit-learn {sklearn.__version__} "
                       f"moved an internal it relies on ({exc})") from exc
+
+
+def validate_data(estimator, X="no_validation", y="no_validation", **check_params):
+    """scikit-learn's ``validate_data``, cheaper for a DataFrame of numeric columns.
+
+    Such a frame converts to the array ``check_array`` would make of it, so
+    its feature names and width are checked by scikit-learn on the frame
+    (``skip_check_array=True``) and the rest on the array: the same result
+    and the same errors, without the per-column checks that made a
+    DataFrame cost a few tenths of a millisecond more than its array in
+    every fit and transform. Any other input goes to scikit-learn as it is.
+    """
+    dtype = _plain_numeric_frame(X)
+    if dtype is None or set(check_params) & {"skip_check_array", "validate_separately"}:
+        return _validate_data(estimator, X, y, **check_params)
+    reset = check_params.pop("reset", True)
+    # in scikit-learn's order: the names (and whether y is required), the arrays, the width
+    _validate_data(estimator, X, y, reset=reset, skip_check_array=True, ensure_2d=False)
+    check_params.setdefault("estimator", estimator)
+    if isinstance(y, str) and y == "no_validation" or y is None:
+        out = check_array(X.to_numpy(dtype=dtype), input_name="X", **check_params)
+    else:
+        out = check_X_y(X.to_numpy(dtype=dtype), y, **check_params)
+    if check_params.get("ensure_2d", True):
+        _check_n_features(estimator, X, reset=reset)
+    return out
+
+
+def _plain_numeric_frame(X):
+    """The dtype of the array of a pandas DataFrame whose columns all have numpy integer or
+    float dtypes (their common type, as numpy and pandas both take it), else None
+    (booleans, extension and object columns go through scikit-learn's conversion)."""
+    frame_type = getattr(sys.modules.get("pandas"), "DataFrame", None)
+    if frame_type is None or type(X) is not frame_type or X.shape[1] == 0:
+        return None
+    dtypes = set(X.dtypes)
+    if not all(isinstance(dtype, np.dtype) and dtype.kind in "iuf" for dtype in dtypes):
+        return None
+    return np.result_type(*dtypes)
 
 
 def is_scorer(obj) -> bool:
@@ -31,4 +77,5 @@ def is_scorer(obj) -> bool:
 
 
 __all__ = ["HasMethods", "Interval", "InvalidParameterError", "StrOptions",
-           "_check_feature_names_in", "_fit_context", "_safe_indexing", "is_scorer"]
+           "_check_feature_names_in", "_fit_context", "_safe_indexing", "is_scorer",
+           "validate_data"]

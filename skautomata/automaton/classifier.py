@@ -9,9 +9,9 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils import Bunch
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
-from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
+from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context, validate_data
 from .._labels import check_class_labels, unlabelled_labels
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)

@@ -9,10 +9,11 @@ import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
 from .._labels import check_class_labels, unlabelled_labels
-from .._sklearn_compat import Interval, StrOptions, _check_feature_names_in, _fit_context
+from .._sklearn_compat import (Interval, StrOptions, _check_feature_names_in, _fit_context,
+                              validate_data)
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
                    rule_of_thumb_bandwidth)
