@@ -28,8 +28,11 @@ from .buffers import state_vector
 from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
 
 
-#: Block cells written once per candidate at any number of steps (beyond: up to the steps).
+#: Block cells written once per candidate at any number of steps (beyond: up to
+#: ``_WRITE_PER_STEP`` per scored step: a written cell costs a fraction of what the factors'
+#: scattered corrections cost at every step).
 _MATERIALISE_CELLS = 4096
+_WRITE_PER_STEP = 8
 
 
 @functools.lru_cache(maxsize=None)
@@ -248,7 +251,7 @@ def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=
     # blocks written once per candidate when that costs less than the factors at every
     # step (whose scattered corrections keep the belief out of registers)
     n_cells = (len(blocks.pair_v) + Td.shape[1]) * n_states * n_states
-    materialise = has_sparse and n_cells <= max(W.shape[0], _MATERIALISE_CELLS)
+    materialise = has_sparse and n_cells <= max(_WRITE_PER_STEP * W.shape[0], _MATERIALISE_CELLS)
     losses = np.empty(len(Td))
     _make_losses(has_sparse, bool(materialise), n_states, n_tables)(
         W, V, starts, np.asarray(truth, dtype=np.int64), O, np.asarray(which_O, np.int64), T,

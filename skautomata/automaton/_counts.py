@@ -19,7 +19,8 @@ def merge_keyed(keys_a: np.ndarray, counts_a: np.ndarray, keys_b: np.ndarray,
     Returns
     -------
     keys : ndarray
-        The sorted union (rows sorted lexicographically).
+        The sorted union (rows sorted lexicographically); ``keys_a`` itself when both
+        tables are one array of keys.
     counts : ndarray
         The summed counts per key.
     where_a, where_b : ndarray of int64
@@ -33,9 +34,11 @@ def merge_keyed(keys_a: np.ndarray, counts_a: np.ndarray, keys_b: np.ndarray,
     >>> keys.tolist(), counts.tolist(), wa.tolist(), wb.tolist()
     ([3, 4, 5], [1.0, 20.0, 12.0], [0, 2], [2, 1])
     """
-    if keys_a.ndim == 1 and keys_a.shape == keys_b.shape and np.array_equal(keys_a, keys_b) \
-            and np.all(keys_a[1:] > keys_a[:-1]):
-        # the same sorted keys (e.g. a column's levels in every fold): the counts add
+    if keys_a is keys_b or (keys_a.ndim == 1 and keys_a.shape == keys_b.shape
+                            and np.array_equal(keys_a, keys_b)
+                            and np.all(keys_a[1:] > keys_a[:-1])):
+        # one table of keys (the parts counted in one pass), or the same sorted keys (a
+        # column's levels in every fold): the counts add
         same = np.arange(len(keys_a), dtype=np.int64)
         return keys_a, counts_a + counts_b, same, same
     both = np.concatenate([keys_a, keys_b])

@@ -215,11 +215,32 @@ def count_steps(output_model, outputs, steps) -> Optional[StepCounts]:
     output = output_model.count(outputs, steps)
     if output is None:
         return None
-    no_codes = np.zeros((len(steps.Z), 0), dtype=np.int64)
-    trans, _, state, start = count_sequences(steps.Z, steps.V, no_codes, steps.starts,
-                                             np.ones(steps.n_states), steps.n_inputs,
-                                             steps.n_states, 1)
-    return StepCounts(trans, state, start, output)
+    return _step_counts(steps, np.zeros(len(steps.Z), dtype=np.int64), [output])[0]
+
+
+def count_step_parts(output_model, outputs, steps, part, n_parts):
+    """:func:`count_steps` of every part of the steps (``part[k]``: the part of step k, the
+    same along each sequence), in one pass: a list of ``n_parts`` counts, or None when the
+    output model does not count."""
+    outputs_of = output_model.count_parts(outputs, steps, part, n_parts)
+    if outputs_of is None:
+        return None
+    return _step_counts(steps, np.asarray(part, dtype=np.int64), outputs_of)
+
+
+def _step_counts(steps, part, outputs_of):
+    """StepCounts of each part: its transitions inside sequences, states and starts, with
+    the output model's counts ``outputs_of``."""
+    N, M, P = steps.n_states, steps.n_inputs, len(outputs_of)
+    Z = steps.Z
+    state = np.bincount(part * N + Z, minlength=P * N).reshape(P, N)
+    firsts = steps.starts[:-1][steps.starts[1:] > steps.starts[:-1]]
+    start = np.bincount(part[firsts] * N + Z[firsts], minlength=P * N).reshape(P, N)
+    k = steps.inside()
+    cell = ((part[k] * M + steps.V[k]) * N + Z[k]) * N + Z[k + 1]
+    trans = np.bincount(cell, minlength=P * M * N * N).reshape(P, M, N, N)
+    return [StepCounts(trans[p].astype(float), state[p].astype(float), start[p].astype(float),
+                       outputs_of[p]) for p in range(P)]
 
 
 def _behaviour(output_model, trans, state, start, mask, transition_bias, initial_state,

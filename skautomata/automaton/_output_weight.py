@@ -56,7 +56,8 @@ from sklearn.base import clone
 from .._core import powers
 from .._core.scoring import held_out_losses
 from .._sequences import sequence_folds
-from ._identification import count_steps, identify, identify_counts, mix_with_initial
+from ._identification import (count_step_parts, count_steps, identify, identify_counts,
+                              mix_with_initial)
 from ._steps import LabelledSteps
 
 #: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
@@ -103,18 +104,14 @@ class FoldModels:
         self.options = {"transition_bias": transition_bias, "initial_state": initial_state}
         self.fold, self.piece = sequence_folds(steps.starts, n_folds)
         self.n_folds = n_folds
-        # a model that does not count says so on the first fold (None): it is refitted per fold
-        first = self._count(np.flatnonzero(self.fold == 0))
-        self._counts = None if first is None else [first] + [
-            self._count(np.flatnonzero(self.fold == f)) for f in range(1, n_folds)]
+        # every fold counted in one pass, its pieces as sequences; None for a model that
+        # does not count: it is refitted per fold
+        pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=_starts_of(self.piece),
+                               weight=steps.weight, mask=steps.mask)
+        self._counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
 
     def _part(self, rows) -> LabelledSteps:
-        s = self.steps
-        return LabelledSteps(Z=s.Z[rows], V=s.V[rows], starts=_starts_of(self.piece[rows]),
-                             weight=s.weight, mask=s.mask)
-
-    def _count(self, rows):
-        return count_steps(self.spec, self.outputs[rows], self._part(rows))
+        return self.steps.of_rows(rows, self.piece)
 
     def _from_counts(self, counts, kernel=True):
         return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,

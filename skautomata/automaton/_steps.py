@@ -39,6 +39,15 @@ class LabelledSteps:
     def n_inputs(self) -> int:
         return self.mask.shape[0]
 
+    def of_rows(self, rows: np.ndarray, sequence: np.ndarray) -> "LabelledSteps":
+        """The steps at ``rows`` (increasing), a sequence wherever ``sequence[rows]`` (the
+        sequence or piece of every step) stays the same."""
+        piece = sequence[rows]
+        change = np.flatnonzero(piece[1:] != piece[:-1]) + 1
+        starts = np.concatenate([[0], change, [len(piece)]]).astype(np.int64)
+        return LabelledSteps(Z=self.Z[rows], V=self.V[rows], starts=starts, weight=self.weight,
+                             mask=self.mask)
+
     def inside(self) -> np.ndarray:
         """Steps k with a successor k + 1 in the same sequence."""
         inside = np.ones(len(self.Z), dtype=bool)

@@ -11,7 +11,7 @@ from skautomata import StochasticAutomatonClassifier
 from skautomata._core import truth_log_loss
 from skautomata.automaton import IndependentOutputModel, JointOutputModel, LabelledSteps
 from skautomata.automaton._identification import count_steps, identify, identify_counts
-from skautomata.automaton._output_weight import FoldModels, _starts_of
+from skautomata.automaton._output_weight import FoldModels, _starts_of, sum_counts
 
 
 def _table(rng, n=900, n_states=3):
@@ -237,3 +237,42 @@ def test_powers_equal_each_scalar_power(rng):
     with np.errstate(divide="ignore"):
         expected = np.stack([values ** float(g) for g in exponents])
         np.testing.assert_array_equal(powers(values, exponents), expected)
+
+
+@pytest.mark.parametrize("spec", [JointOutputModel(), IndependentOutputModel(0.5)])
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_parts=st.integers(1, 4))
+def test_counting_parts_in_one_pass_equals_counting_each(spec, seed, n_parts):
+    """count_parts gives each part what count gives on that part's rows (its sequences
+    whole): the same identified model, and the parts' sum is the whole table's counts."""
+    from skautomata.automaton._identification import count_step_parts
+
+    rng = np.random.default_rng(seed)
+    X, y = _table(rng, n=int(rng.integers(40, 300)))
+    n = len(y)
+    starts = np.unique(np.concatenate([[0, n], rng.integers(1, n, 6)])).astype(np.int64)
+    steps = _steps(y, X[:, 3].astype(np.int64), starts)
+    sequence = np.repeat(np.arange(len(starts) - 1), np.diff(starts))
+    part = rng.integers(0, n_parts, len(starts) - 1)[sequence]  # whole sequences per part
+    outputs = X[:, :3]
+    parts = count_step_parts(spec, outputs, steps, part, n_parts)
+    whole = count_steps(spec, outputs, steps)
+    options = dict(transition_bias=1.0, initial_state="frequency")
+    for p in range(n_parts):
+        rows = np.flatnonzero(part == p)
+        if rows.size == 0:
+            continue
+        alone = count_steps(spec, outputs[rows], steps.of_rows(rows, sequence))
+        np.testing.assert_array_equal(parts[p].trans, alone.trans)
+        np.testing.assert_array_equal(parts[p].start, alone.start)
+        a = identify_counts(clone(spec), parts[p], steps.weight, steps.mask, **options)
+        b = identify_counts(clone(spec), alone, steps.weight, steps.mask, **options)
+        np.testing.assert_allclose(a.transition, b.transition, atol=1e-12)
+        fa, fb = a.output_model.frame(outputs, steps.V), b.output_model.frame(outputs, steps.V)
+        np.testing.assert_array_equal(fa.W, fb.W)
+        np.testing.assert_allclose(fa.O, fb.O, atol=1e-12)
+    total = identify_counts(clone(spec), sum_counts(parts), steps.weight, steps.mask, **options)
+    reference = identify_counts(clone(spec), whole, steps.weight, steps.mask, **options)
+    np.testing.assert_allclose(total.transition, reference.transition, atol=1e-12)
+    np.testing.assert_allclose(total.output_model.frame(outputs, steps.V).O,
+                               reference.output_model.frame(outputs, steps.V).O, atol=1e-12)

@@ -240,6 +240,25 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         """
         return None
 
+    def count_parts(self, outputs: np.ndarray, steps: LabelledSteps, part: np.ndarray,
+                    n_parts: int):
+        """:meth:`count` of every part of the steps: a list of ``n_parts`` counts, or None.
+
+        ``part[k]`` (in ``0..n_parts - 1``) is the part of step k, the same along
+        each sequence of ``steps``: a part is a set of whole sequences (the
+        cross-validation folds). The default counts each part's rows apart; a
+        counting model may count them all in one pass.
+        """
+        counts = []
+        sequence = np.repeat(np.arange(len(steps.starts) - 1), np.diff(steps.starts))
+        for p in range(n_parts):
+            rows = np.flatnonzero(part == p)
+            counted = self.count(outputs[rows], steps.of_rows(rows, sequence))
+            if counted is None:
+                return None
+            counts.append(counted)
+        return counts
+
     def fit_counts(self, counts, weight: np.ndarray) -> "OutputModel":
         """Identify the model from :meth:`count`'s statistics (summed over parts).
 

@@ -31,23 +31,32 @@ class ColumnCounts:
 
     @classmethod
     def of(cls, outputs, Z, n_states) -> "ColumnCounts":
+        return cls.of_parts(outputs, Z, n_states, np.zeros(len(Z), dtype=np.int64), 1)[0]
+
+    @classmethod
+    def of_parts(cls, outputs, Z, n_states, part, n_parts) -> list:
+        """The counts of the rows of each part (``part[k]`` in ``0..n_parts - 1``), in one
+        pass: every part lists the values met in any part (a zero count where it has none),
+        so that the parts' counts add without a merge."""
+        N, P = n_states, n_parts
         values, counts = [], []
         for j in range(outputs.shape[1]):
             column = outputs[:, j]
             low = int(column.min()) if column.size else 0
             span = int(column.max()) - low + 1 if column.size else 0
             if span <= 4 * column.size + 1024:  # levels: a short run of integers, no sort
-                c = np.bincount((column - low) * n_states + Z,
-                                minlength=span * n_states).reshape(span, n_states)
-                seen = np.flatnonzero(c.sum(axis=1))
-                v, c = (seen + low).astype(column.dtype), c[seen]
+                c = np.bincount((part * span + (column - low)) * N + Z,
+                                minlength=P * span * N).reshape(P, span, N)
+                seen = np.flatnonzero(c.sum(axis=(0, 2)))
+                v, c = (seen + low).astype(column.dtype), c[:, seen]
             else:
                 v, inverse = np.unique(column, return_inverse=True)
-                c = np.bincount(inverse.ravel() * n_states + Z,
-                                minlength=len(v) * n_states).reshape(len(v), n_states)
+                c = np.bincount((part * len(v) + inverse.ravel()) * N + Z,
+                                minlength=P * len(v) * N).reshape(P, len(v), N)
             values.append(v)
             counts.append(c.astype(float))
-        return cls(values, counts, np.bincount(Z, minlength=n_states).astype(float))
+        state = np.bincount(part * N + Z, minlength=P * N).reshape(P, N).astype(float)
+        return [cls(values, [c[p] for c in counts], state[p]) for p in range(P)]
 
     def __add__(self, other: "ColumnCounts") -> "ColumnCounts":
         values, counts = [], []
@@ -129,6 +138,10 @@ class IndependentOutputModel(OutputModel):
 
     def count(self, outputs, steps):
         return ColumnCounts.of(outputs, steps.Z, steps.n_states)
+
+    def count_parts(self, outputs, steps, part, n_parts):
+        return ColumnCounts.of_parts(outputs, steps.Z, steps.n_states,
+                                     np.asarray(part, dtype=np.int64), n_parts)
 
     def expected_counter(self, outputs, V, mask):
         return ColumnCounter(outputs, V, mask)

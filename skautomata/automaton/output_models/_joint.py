@@ -217,19 +217,26 @@ class JointOutputModel(OutputModel):
         return self.fit_counts(self.count(outputs, steps), steps.weight)
 
     def count(self, outputs, steps):
-        N = steps.n_states
-        columns = ColumnCounts.of(outputs, steps.Z, N)
-        sym, R, first = _tuple_symbols(outputs, columns.values)
+        return self.count_parts(outputs, steps, np.zeros(len(steps.Z), dtype=np.int64), 1)[0]
+
+    def count_parts(self, outputs, steps, part, n_parts):
+        # one pass for every part; the parts share the table of tuples met in any of them
+        N, P = steps.n_states, n_parts
+        part = np.asarray(part, dtype=np.int64)
+        columns = ColumnCounts.of_parts(outputs, steps.Z, N, part, P)
+        sym, R, first = _tuple_symbols(outputs, columns[0].values)
         # state level counts C(z, w)
         Z = steps.Z
-        C = np.bincount(sym * N + Z, minlength=R * N).reshape(R, N).astype(float)
+        C = np.bincount((part * R + sym) * N + Z, minlength=P * R * N).reshape(P, R, N)
+        C = C.astype(float)
         # transition level: counts C(v, z, z', w) inside sequences, feasible ones only
         k = steps.inside()
         v, z, zn, s = steps.V[k], Z[k], Z[k + 1], sym[k]
         keep = steps.mask[v, z, zn]
-        ctx = (v[keep] * N + z[keep]) * N + zn[keep]
+        n_contexts = steps.n_inputs * N * N
+        ctx = (part[k][keep] * n_contexts + (v[keep] * N + z[keep]) * N + zn[keep])
         keys = ctx * np.int64(R) + s[keep]
-        span = steps.n_inputs * N * N * R
+        span = P * n_contexts * R
         if span <= 4 * len(keys) + _DENSE_SPAN:  # no sort: count every possible key
             entries = np.bincount(keys, minlength=span)
             key = np.flatnonzero(entries)
@@ -237,8 +244,12 @@ class JointOutputModel(OutputModel):
         else:
             key, inverse = np.unique(keys, return_inverse=True)
             entries = np.bincount(inverse.ravel(), minlength=len(key)).astype(float)
-        return TupleCounts(columns, outputs[first], C, key // R, key % R, entries,
-                           steps.n_inputs * N * N)
+        ctx, tuple_of = key // R, key % R
+        bounds = np.searchsorted(ctx // n_contexts, np.arange(P + 1))
+        tuples = outputs[first]
+        return [TupleCounts(columns[p], tuples, C[p], ctx[lo:hi] % n_contexts,
+                            tuple_of[lo:hi], entries[lo:hi], n_contexts)
+                for p, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:]))]
 
     def expected_counter(self, outputs, V, mask):
         return _TupleCounter(outputs, V, mask)
