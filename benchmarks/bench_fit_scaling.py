@@ -7,7 +7,10 @@ Every measurement runs in a fresh process (so that its peak resident memory
 is its own): quantised signals of 5 levels with sticky states (runs of 50
 steps, 100 sequences), the automaton with its defaults (``"auto"``: output
 weight, temporal strength and back-off chosen on held-out folds) and at a
-fixed output weight, then ``predict_proba`` on the same rows. It prints a
+fixed output weight, then ``predict_proba`` on the same rows, and up to 2 M
+rows the same fit again in that process (``refit``: the memory already
+mapped, as in repeated fits, without the one-time cost of a first large fit,
+which narrows the ratio of the first fits). It prints a
 table (CSV in ``--out``), the log-log slope of each time against the rows
 (1 = linear), and draws ``scaling.png``. For scale, AdaBoost with 10 stumps
 (``--peer``, default on up to 10^6 rows) is fitted on the same rows.
@@ -66,6 +69,9 @@ else:
     out["fit"] = time.perf_counter() - t0
     t0 = time.perf_counter(); model.predict_proba(X, sequence_ids=ids)
     out["predict"] = time.perf_counter() - t0
+    if rows <= 2_000_000:  # the same fit again: the memory mapped, as in repeated fits
+        t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
+        out["refit"] = time.perf_counter() - t0
 out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 out["data_mb"] = (X.nbytes + y.nbytes + ids.nbytes) / 2**20
 print(json.dumps(out))
@@ -162,7 +168,7 @@ def main(argv=None):
     if args.paper_fold:
         paper_fold(args.repeats)
     header = f"{'rows':>10} {'signals':>7} {'states':>6} {'method':>9} {'fit s':>8} " \
-             f"{'predict s':>9} {'peak MB':>8} {'data MB':>8}"
+             f"{'refit s':>8} {'predict s':>9} {'peak MB':>8} {'data MB':>8}"
     print(header)
     records = []
     for signals in args.signals:
@@ -174,6 +180,7 @@ def main(argv=None):
                     r.update(rows=rows, signals=signals, states=states, method=what)
                     records.append(r)
                     print(f"{rows:>10} {signals:>7} {states:>6} {what:>9} {r['fit']:>8.2f} "
+                          f"{r.get('refit', float('nan')):>8.2f} "
                           f"{r.get('predict', float('nan')):>9.2f} {r['peak_mb']:>8.0f} "
                           f"{r['data_mb']:>8.0f}", flush=True)
     import pandas as pd
@@ -188,8 +195,13 @@ def main(argv=None):
     ratio = table.pivot_table(index=["rows", "signals", "states"], columns="method",
                               values="fit")
     if {"auto", "fixed"} <= set(ratio.columns):
-        print("\ndefault ('auto') fit / fixed-weight fit:")
-        print((ratio["auto"] / ratio["fixed"]).round(2).to_string())
+        print("\ndefault ('auto') fit / fixed-weight fit (first fit; refit in the same process):")
+        refit = table.pivot_table(index=["rows", "signals", "states"], columns="method",
+                                  values="refit") if "refit" in table else None
+        both = pd.DataFrame({"first": ratio["auto"] / ratio["fixed"]})
+        if refit is not None and {"auto", "fixed"} <= set(refit.columns):
+            both["refit"] = refit["auto"] / refit["fixed"]
+        print(both.round(2).to_string())
     if {"auto", "adaboost"} <= set(ratio.columns):
         print("\ndefault ('auto') fit / AdaBoost (10 stumps) fit:")
         print((ratio["auto"] / ratio["adaboost"]).dropna().round(2).to_string())

@@ -518,11 +518,15 @@ class JointOutputModel(OutputModel):
             difference = powers(q, weights) - powers(backoff, weights)
             T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
             correction = (T_entry[:, None] * difference[None]).reshape(S * G, -1)
-        pair_of_entry = np.repeat(np.arange(len(used)), counts)
         entry_z = z[entry]
-        row = (np.arange(S * G)[:, None] * len(used) + pair_of_entry) * N + entry_z
-        row_correction = np.bincount(row.ravel(), weights=correction.ravel(),
-                                     minlength=S * G * len(used) * N).reshape(S * G, -1, N)
+        # each row's corrections summed for every candidate at once: a pair's entries are
+        # sorted by their context, so by their row z (one reduceat, no index per candidate)
+        group = np.repeat(np.arange(len(used)), counts) * N + entry_z
+        row_correction = np.zeros((S * G, len(used) * N))
+        if len(entry) and self.smoothing != np.inf:
+            first = np.flatnonzero(np.concatenate([[True], group[1:] != group[:-1]]))
+            row_correction[:, group[first]] = np.add.reduceat(correction, first, axis=1)
+        row_correction = row_correction.reshape(S * G, -1, N)
         return (Td, E, pair_v[used], row_correction, ptr, entry_z, zn[entry], correction, W)
 
     def _direct_pair_table(self):
