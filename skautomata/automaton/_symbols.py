@@ -171,6 +171,17 @@ class SymbolTable:
     """
 
     def __init__(self, codes: np.ndarray, radices: np.ndarray):
+        self._build(codes, radices)
+
+    @classmethod
+    def of_rows(cls, codes: np.ndarray, radices: np.ndarray):
+        """The table of the rows ``codes`` and the symbol of each row (:meth:`encode` of
+        the same rows, without computing their keys twice)."""
+        table = cls.__new__(cls)
+        return table, table._build(codes, radices)
+
+    def _build(self, codes, radices):
+        """Make the table; returns the symbol of each row of ``codes``."""
         self.radices = np.asarray(radices, dtype=np.int64)
         self.groups = _groups(self.radices)
         keys = [_keys(codes, g, self.radices) for g in self.groups]
@@ -183,14 +194,19 @@ class SymbolTable:
                 self.uniques = np.flatnonzero(np.bincount(keys[0], minlength=span))
                 self.dense = np.full(span, len(self.uniques), dtype=np.int64)
                 self.dense[self.uniques] = np.arange(len(self.uniques))
+                symbols = self.dense[keys[0]]
             else:
-                self.uniques = np.unique(keys[0])
-        else:  # compress each group to dense ids and combine those, recursively
-            self.group_uniques = [np.unique(k) for k in keys]
-            sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])
-            self.child = SymbolTable(sub, np.array([len(u) + 1 for u in self.group_uniques]))
-            self.uniques = None
-        self.n_symbols = self.child.n_symbols if self.child is not None else len(self.uniques)
+                self.uniques, symbols = np.unique(keys[0], return_inverse=True)
+            self.n_symbols = len(self.uniques)
+            return symbols.ravel().astype(np.int64, copy=False)
+        # compress each group to dense ids and combine those, recursively
+        self.group_uniques = [np.unique(k) for k in keys]
+        sub = np.column_stack([_lookup(u, k) for u, k in zip(self.group_uniques, keys)])
+        self.child, symbols = SymbolTable.of_rows(sub, np.array([len(u) + 1
+                                                                 for u in self.group_uniques]))
+        self.uniques = None
+        self.n_symbols = self.child.n_symbols
+        return symbols
 
     def encode(self, codes: np.ndarray) -> np.ndarray:
         codes = np.asarray(codes, dtype=np.int64)

@@ -229,3 +229,14 @@ def test_count_sequences_equals_a_loop_over_steps(seed):
                 ref_trans[V[k], Z[k], Z[k + 1]] += weight[Z[k]]
     for ours, ref in ((trans, ref_trans), (out, ref_out), (state, ref_state), (start, ref_start)):
         np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("radices", [[3, 4, 2], [2000, 3000, 1000], [2**30, 2**30, 2**30, 5]])
+def test_symbol_table_of_rows_gives_the_symbols_encode_gives(rng, radices):
+    """The direct table, the sorted keys and the groups of columns alike."""
+    codes = np.column_stack([rng.integers(0, r, 400) for r in radices])
+    codes[200:] = codes[:200]  # repeated rows share a symbol
+    table, symbols = SymbolTable.of_rows(codes, np.array(radices))
+    np.testing.assert_array_equal(symbols, table.encode(codes))
+    assert table.n_symbols == len(np.unique(codes, axis=0))
+    np.testing.assert_array_equal(symbols[200:], symbols[:200])

@@ -131,8 +131,7 @@ def _tuple_symbols(outputs, values):
     number of symbols, and a row of each symbol."""
     column_codes = ColumnCodes.from_values(values)
     codes = column_codes.encode(outputs)
-    symbols = SymbolTable(codes, column_codes.sizes + 1)
-    sym = symbols.encode(codes)
+    symbols, sym = SymbolTable.of_rows(codes, column_codes.sizes + 1)
     first = np.zeros(symbols.n_symbols, dtype=np.int64)
     first[sym] = np.arange(len(sym))  # a row of each symbol (its rows are equal)
     return sym, symbols.n_symbols, first
