@@ -58,7 +58,7 @@ from .._core.scoring import held_out_losses
 from .._sequences import sequence_folds
 from ._identification import (count_step_parts, count_steps, identify, identify_counts,
                               mix_with_initial)
-from ._steps import LabelledSteps
+from ._steps import LabelledSteps, run_starts
 
 #: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
 #: model (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
@@ -72,9 +72,6 @@ _LOG_LOSS_FLOOR = 1e-15
 MAX_SCORED_STEPS = 20_000
 
 
-def _starts_of(piece: np.ndarray) -> np.ndarray:
-    change = np.flatnonzero(piece[1:] != piece[:-1]) + 1
-    return np.concatenate([[0], change, [len(piece)]]).astype(np.int64)
 
 
 class FoldModels:
@@ -106,7 +103,7 @@ class FoldModels:
         self.n_folds = n_folds
         # every fold counted in one pass, its pieces as sequences; None for a model that
         # does not count: it is refitted per fold
-        pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=_starts_of(self.piece),
+        pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=run_starts(self.piece),
                                weight=steps.weight, mask=steps.mask)
         self._counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
 
@@ -137,7 +134,7 @@ class FoldModels:
         not count."""
         if self._counts is None:
             return None
-        if np.array_equal(_starts_of(self.piece), self.steps.starts):
+        if np.array_equal(run_starts(self.piece), self.steps.starts):
             last = self.__dict__.get("_last_train")
             if last is not None:
                 return last[1] + self._counts[last[0]]
@@ -242,7 +239,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         if test.size == 0 or np.count_nonzero(in_training) < 2:
             continue
         model = folds.train_model(f, kernel=False)  # the kernels are made below
-        rows, test_starts = scored_steps(_starts_of(piece[test]), max_steps)
+        rows, test_starts = scored_steps(run_starts(piece[test]), max_steps)
         test = test[rows]
         test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
         before = total.copy()

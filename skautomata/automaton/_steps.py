@@ -42,11 +42,8 @@ class LabelledSteps:
     def of_rows(self, rows: np.ndarray, sequence: np.ndarray) -> "LabelledSteps":
         """The steps at ``rows`` (increasing), a sequence wherever ``sequence[rows]`` (the
         sequence or piece of every step) stays the same."""
-        piece = sequence[rows]
-        change = np.flatnonzero(piece[1:] != piece[:-1]) + 1
-        starts = np.concatenate([[0], change, [len(piece)]]).astype(np.int64)
-        return LabelledSteps(Z=self.Z[rows], V=self.V[rows], starts=starts, weight=self.weight,
-                             mask=self.mask)
+        return LabelledSteps(Z=self.Z[rows], V=self.V[rows], starts=run_starts(sequence[rows]),
+                             weight=self.weight, mask=self.mask)
 
     def inside(self) -> np.ndarray:
         """Steps k with a successor k + 1 in the same sequence."""
@@ -54,3 +51,15 @@ class LabelledSteps:
         ends = self.starts[1:]
         inside[ends[ends > 0] - 1] = False  # an empty sequence (or no steps) ends nothing
         return np.flatnonzero(inside)
+
+
+def run_starts(labels: np.ndarray) -> np.ndarray:
+    """Boundaries of the runs of equal consecutive values of ``labels``, as ``starts``.
+
+    Examples
+    --------
+    >>> run_starts(np.array([4, 4, 7, 7, 7, 4])).tolist()
+    [0, 2, 5, 6]
+    """
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    return np.concatenate([[0], change, [len(labels)]]).astype(np.int64)

@@ -11,7 +11,8 @@ from skautomata import StochasticAutomatonClassifier
 from skautomata._core import truth_log_loss
 from skautomata.automaton import IndependentOutputModel, JointOutputModel, LabelledSteps
 from skautomata.automaton._identification import count_steps, identify, identify_counts
-from skautomata.automaton._output_weight import FoldModels, _starts_of, sum_counts
+from skautomata.automaton._output_weight import FoldModels, sum_counts
+from skautomata.automaton._steps import run_starts
 
 
 def _table(rng, n=900, n_states=3):
@@ -47,7 +48,7 @@ def test_fold_models_from_summed_counts_equal_refits(rng, spec, n_sequences):
     for f in range(3):
         train = np.flatnonzero(folds.fold != f)
         part = LabelledSteps(Z=y[train], V=steps.V[train],
-                             starts=_starts_of(folds.piece[train]), weight=steps.weight,
+                             starts=run_starts(folds.piece[train]), weight=steps.weight,
                              mask=steps.mask)
         refit = identify(clone(spec), outputs[train], part, transition_bias=1.0,
                          initial_state="frequency")

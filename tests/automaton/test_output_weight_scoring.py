@@ -8,9 +8,9 @@ from sklearn.base import clone
 from skautomata._core import forward_filter, truth_log_loss
 from skautomata.automaton import TEMPORAL_STRENGTH_GRID
 from skautomata.automaton._identification import identify
-from skautomata.automaton._output_weight import (OUTPUT_WEIGHT_GRID, FoldModels, _starts_of,
+from skautomata.automaton._output_weight import (OUTPUT_WEIGHT_GRID, FoldModels,
                                                   held_out_log_loss, scored_steps)
-from skautomata.automaton._steps import LabelledSteps
+from skautomata.automaton._steps import LabelledSteps, run_starts
 from skautomata.automaton.output_models import IndependentOutputModel, JointOutputModel
 
 
@@ -38,7 +38,7 @@ def _by_the_observer(folds, tuning_grid, temporal_grid, max_steps):
     n_scored = 0
     for f in range(folds.n_folds):
         test = np.flatnonzero(folds.fold == f)
-        rows, starts = scored_steps(_starts_of(folds.piece[test]), max_steps)
+        rows, starts = scored_steps(run_starts(folds.piece[test]), max_steps)
         test = test[rows]
         model = folds.train_model(f)
         for r, candidate in enumerate(candidates):

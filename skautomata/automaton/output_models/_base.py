@@ -236,7 +236,7 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         folds' counts (no refit), and ``partial_fit`` adds new counts to the
         old ones. A model that returns None is refitted on each fold's rows
         and cannot learn in pieces. Counting leaves the model as it is: it is
-        called on the unfitted model, once per fold.
+        called on the unfitted model.
         """
         return None
 
