@@ -23,8 +23,8 @@ def check_class_labels(y) -> None:
     ...
     ValueError: Unknown label type: continuous. ...
     """
-    labels = np.asarray(y) if not hasattr(y, "dtype") else y
-    if getattr(labels, "ndim", None) == 1 and labels.dtype.kind in "iubUS":
+    labels = np.asarray(y)
+    if labels.ndim == 1 and labels.dtype.kind in "iubUS":
         return
     check_classification_targets(y)
 

@@ -42,14 +42,14 @@ def validate_data(estimator, X="no_validation", y="no_validation", **check_param
     DataFrame cost a few tenths of a millisecond more than its array in
     every fit and transform. Any other input goes to scikit-learn as it is.
     """
-    dtype = _plain_numeric_frame(X)
+    dtype = _numeric_frame_dtype(X)
     if dtype is None or set(check_params) & {"skip_check_array", "validate_separately"}:
         return _validate_data(estimator, X, y, **check_params)
     reset = check_params.pop("reset", True)
     # in scikit-learn's order: the names (and whether y is required), the arrays, the width
     _validate_data(estimator, X, y, reset=reset, skip_check_array=True, ensure_2d=False)
     check_params.setdefault("estimator", estimator)
-    if isinstance(y, str) and y == "no_validation" or y is None:
+    if y is None or (isinstance(y, str) and y == "no_validation"):
         out = check_array(X.to_numpy(dtype=dtype), input_name="X", **check_params)
     else:
         out = check_X_y(X.to_numpy(dtype=dtype), y, **check_params)
@@ -58,7 +58,7 @@ def validate_data(estimator, X="no_validation", y="no_validation", **check_param
     return out
 
 
-def _plain_numeric_frame(X):
+def _numeric_frame_dtype(X):
     """The dtype of the array of a pandas DataFrame whose columns all have numpy integer or
     float dtypes (their common type, as numpy and pandas both take it), else None
     (booleans, extension and object columns go through scikit-learn's conversion)."""
