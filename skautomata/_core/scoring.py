@@ -41,32 +41,45 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
     written, factored = has_sparse and materialise, has_sparse and not materialise
 
     @njit(cache=True, fastmath=_FAST, nogil=True)
-    def kernel(W, V, starts, truth, O, which_O, T, which_T, Td, Td_lik, P0, pair_v, E,
-               row_correction, ptr, entry_z, entry_zn, correction, floor, losses):
+    def kernel(W, V, starts, truth, O, T, Td, Td_lik, P0, pair_v, E, ptr, entry_z, entry_zn,
+               T_entry, difference, floor, losses):
         pred, base = state_vector(n_states), state_vector(n_states)
         lik, nxt = state_vector(n_states), state_vector(n_states)
         n_pairs = pair_v.shape[0]
         n_blocks = n_pairs + Td.shape[1] if written else 0
         blocks = np.empty((n_blocks, n_states, n_states))
         block_lik = np.empty((n_blocks, n_states))
+        # the rows' corrections of the factored blocks
+        row_correction = np.empty((n_pairs if factored else 0, n_states))
+        correction = np.empty(ptr[n_pairs])
+        n_weights = O.shape[0]
         for c in range(losses.shape[0]):
-            w = which_O[c]
-            Oc, Tc, Tdc, Td_likc = O[w], T[which_T[c]], Td[c], Td_lik[c]
+            w, t = c % n_weights, c // n_weights
+            Oc, Tc, Tdc, Td_likc = O[w], T[t], Td[c], Td_lik[c]
+            for j in range(ptr[n_pairs]):
+                correction[j] = T_entry[t, j] * difference[w, j]
             if written:  # the kernel model's blocks, as it writes them
                 for p in range(n_pairs):
                     v = pair_v[p]
                     for z in range(n_states):
                         e = E[w, p, z]
-                        block_lik[p, z] = e * Td_likc[v, z] + row_correction[c, p, z]
+                        block_lik[p, z] = e * Td_likc[v, z]
                         for zn in range(n_states):
                             blocks[p, z, zn] = e * Tdc[v, z, zn]
                     for j in range(ptr[p], ptr[p + 1]):
-                        blocks[p, entry_z[j], entry_zn[j]] += correction[c, j]
+                        blocks[p, entry_z[j], entry_zn[j]] += correction[j]
+                        block_lik[p, entry_z[j]] += correction[j]
                 for v in range(Td.shape[1]):
                     for z in range(n_states):
                         block_lik[n_pairs + v, z] = Td_likc[v, z]
                         for zn in range(n_states):
                             blocks[n_pairs + v, z, zn] = Tdc[v, z, zn]
+            if factored:
+                for p in range(n_pairs):
+                    for z in range(n_states):
+                        row_correction[p, z] = 0.0
+                    for j in range(ptr[p], ptr[p + 1]):
+                        row_correction[p, entry_z[j]] += correction[j]
             total, product = 0.0, 1.0
             for q in range(starts.shape[0] - 1):
                 lo, hi = starts[q], starts[q + 1]
@@ -86,7 +99,7 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                             v = pair_v[p]
                             for z in range(n_states):
                                 lik[z] = base[z] * (E[w, p, z] * Td_likc[v, z]
-                                                    + row_correction[c, p, z])
+                                                    + row_correction[p, z])
                         else:  # the block Td[v]
                             v = p - n_pairs
                             for z in range(n_states):
@@ -115,21 +128,21 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                             ignored = True
                     for zn in range(n_states):
                         nxt[zn] = 0.0
-                    t = truth[k]
+                    tk = truth[k]
                     if ignored:
                         vk = V[k]
                         mass = 0.0
                         for z in range(n_states):
                             mass += pred[z]
                         inv = 1.0 / mass
-                        p_true = min(pred[t] * inv, 1.0)
+                        p_true = min(pred[tk] * inv, 1.0)
                         for z in range(n_states):
                             b = pred[z] * inv
                             for zn in range(n_states):
                                 nxt[zn] += b * Tc[vk, z, zn]
                     else:
                         inv = 1.0 / s
-                        p_true = min(pred[t] * lik[t] * inv, 1.0)
+                        p_true = min(pred[tk] * lik[tk] * inv, 1.0)
                         if written:
                             for z in range(n_states):
                                 b = pred[z] * base[z]
@@ -142,7 +155,7 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                                     nxt[zn] += b * Tdc[v, z, zn]
                             for e in range(ptr[p], ptr[p + 1]):
                                 z = entry_z[e]
-                                nxt[entry_zn[e]] += pred[z] * base[z] * correction[c, e]
+                                nxt[entry_zn[e]] += pred[z] * base[z] * correction[e]
                         else:
                             for z in range(n_states):
                                 b = pred[z] * base[z]
@@ -166,44 +179,45 @@ class FactoredBlocks(NamedTuple):
     """The joint model's step blocks of the observed (input, symbol) pairs, factored.
 
     Block ``p`` (W's last column; ``p >= n_pairs``: the block ``Td[p - n_pairs]``)
-    of candidate ``c`` is ``E[which_O[c], p, z] Td[c, pair_v[p], z, z']`` plus
-    ``correction[c, e]`` at ``(entry_z[e], entry_zn[e])`` for the entries
-    ``ptr[p] <= e < ptr[p + 1]``; ``row_correction[c, p, z]`` sums each row's
-    corrections.
+    of the candidate of transitions ``t`` and output weight ``g`` is
+    ``E[g, p, z] Td[t, g, pair_v[p], z, z']`` plus the correction
+    ``T_entry[t, e] difference[g, e]`` at ``(entry_z[e], entry_zn[e])`` for the
+    entries ``ptr[p] <= e < ptr[p + 1]`` (sorted by ``entry_z`` within a pair).
 
     Examples
     --------
-    >>> empty = FactoredBlocks.none(n_candidates=3, n_states=2)
-    >>> empty.row_correction.shape, empty.ptr.tolist()
+    >>> empty = FactoredBlocks.none(n_states=2, n_weights=3)
+    >>> empty.E.shape, empty.ptr.tolist()
     ((3, 0, 2), [0])
     """
 
     pair_v: np.ndarray
     E: np.ndarray
-    row_correction: np.ndarray
     ptr: np.ndarray
     entry_z: np.ndarray
     entry_zn: np.ndarray
-    correction: np.ndarray
+    T_entry: np.ndarray
+    difference: np.ndarray
 
     @classmethod
-    def none(cls, n_candidates, n_states):
+    def none(cls, n_states, n_weights=1, n_transitions=1):
         """No pairs (a model without step blocks)."""
         ints = np.zeros(0, np.int64)
-        return cls(ints, np.zeros((1, 0, n_states)), np.zeros((n_candidates, 0, n_states)),
-                   np.zeros(1, np.int64), ints, ints, np.zeros((n_candidates, 0)))
+        return cls(ints, np.zeros((n_weights, 0, n_states)), np.zeros(1, np.int64), ints, ints,
+                   np.zeros((n_transitions, 0)), np.zeros((n_weights, 0)))
 
 
-def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=None,
-                    floor=1e-15):
+def held_out_losses(W, V, starts, truth, O, T, Td, P0, blocks=None, floor=1e-15):
     """-sum_k log max(P(z_k = truth_k | v_0..k, w_0..k), floor) under each of several kernels.
 
-    Candidate ``c`` filters the steps with the emission tables
-    ``O[which_O[c]]``, the transitions ``T[which_T[c]]`` (of steps whose
-    output is impossible everywhere), the dense factor ``Td[c]`` and, with
-    ``blocks`` (the joint model), its factored step blocks (block indices in
-    W's last column): a :class:`~skautomata._core.KernelModel` each. Each
-    sequence starts from ``P0``.
+    The candidates are every pair (transitions ``T[t]``, output weight ``g``),
+    transitions major: candidate ``t * len(O) + g`` filters the steps with the
+    emission tables ``O[g]``, the transitions ``T[t]`` (of steps whose output
+    is impossible everywhere), the dense factor ``Td[t * len(O) + g]`` and,
+    with ``blocks`` (the joint model), its factored step blocks (block indices
+    in W's last column): a :class:`~skautomata._core.KernelModel` each. Each
+    sequence starts from ``P0``. The candidates are filtered side by side,
+    a lane each, so that every step is read once for all of them.
 
     Parameters
     ----------
@@ -211,17 +225,16 @@ def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=
         As in :func:`~skautomata._core.forward_filter`.
     truth : ndarray of int64, shape (n_steps,)
         The true state of each step.
-    O : ndarray of shape (n_O, n_tables, n_rows, n_states)
-    which_O, which_T : ndarray of int64, shape (n_candidates,)
-    T : ndarray of shape (n_T, n_inputs, n_states, n_states)
-    Td : ndarray of shape (n_candidates, n_inputs, n_states, n_states)
+    O : ndarray of shape (n_weights, n_tables, n_rows, n_states)
+    T : ndarray of shape (n_transitions, n_inputs, n_states, n_states)
+    Td : ndarray of shape (n_transitions * n_weights, n_inputs, n_states, n_states)
     P0 : ndarray of shape (n_states,)
     blocks : FactoredBlocks, optional
     floor : float >= 1e-15
 
     Returns
     -------
-    losses : ndarray of shape (n_candidates,)
+    losses : ndarray of shape (n_transitions * n_weights,)
         The summed log-loss of each candidate (what
         :func:`~skautomata._core.truth_log_loss` gives on its filtered rows).
 
@@ -234,8 +247,7 @@ def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=
     >>> W, V = np.array([[0], [1], [1]]), np.zeros(3, np.int64)
     >>> starts, truth, P0 = np.array([0, 3]), np.array([0, 1, 1]), np.array([0.5, 0.5])
     >>> stacked = np.stack([O, O ** 0.5])                # two candidates: weights 1 and 0.5
-    >>> losses = held_out_losses(W, V, starts, truth, stacked, np.array([0, 1]), T[None],
-    ...                          np.array([0, 0]), np.stack([T, T]), P0)
+    >>> losses = held_out_losses(W, V, starts, truth, stacked, T[None], np.stack([T, T]), P0)
     >>> filtered = forward_filter(W, V, starts, O ** 0.5, KernelModel.dense(T, P0))[0]
     >>> bool(np.isclose(losses[1], truth_log_loss(filtered, truth)))
     True
@@ -243,18 +255,21 @@ def held_out_losses(W, V, starts, truth, O, which_O, T, which_T, Td, P0, blocks=
     if not floor >= 1e-15:
         raise ValueError(f"floor must be at least 1e-15, got {floor!r}")
     n_states, n_tables = int(P0.shape[0]), int(O.shape[1])
+    n_weights, n_transitions = len(O), len(T)
     has_sparse = blocks is not None
     if W.shape[1] != n_tables + int(has_sparse):
         raise ValueError(f"{W.shape[1]} symbol columns for {n_tables} emission tables")
+    if len(Td) != n_transitions * n_weights:
+        raise ValueError(f"{len(Td)} dense factors for {n_transitions} transitions x "
+                         f"{n_weights} output weights")
     if blocks is None:
-        blocks = FactoredBlocks.none(len(Td), n_states)
+        blocks = FactoredBlocks.none(n_states, n_weights, n_transitions)
     # blocks written once per candidate when that costs less than the factors at every
     # step (whose scattered corrections keep the belief out of registers)
     n_cells = (len(blocks.pair_v) + Td.shape[1]) * n_states * n_states
     materialise = has_sparse and n_cells <= max(_WRITE_PER_STEP * W.shape[0], _MATERIALISE_CELLS)
     losses = np.empty(len(Td))
     _make_losses(has_sparse, bool(materialise), n_states, n_tables)(
-        W, V, starts, np.asarray(truth, dtype=np.int64), O, np.asarray(which_O, np.int64), T,
-        np.asarray(which_T, np.int64), Td, np.ascontiguousarray(Td.sum(axis=3)), P0, *blocks,
-        float(floor), losses)
+        W, V, starts, np.asarray(truth, dtype=np.int64), O, T, Td,
+        np.ascontiguousarray(Td.sum(axis=3)), P0, *blocks, float(floor), losses)
     return losses

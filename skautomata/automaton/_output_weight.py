@@ -260,9 +260,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         for r, (_, frame) in enumerate(frames):
             T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
             O = powers(frame.O, grid)  # as Frame.weighted
-            which = np.arange(len(Td))
-            scored = held_out_losses(W, test_inputs, test_starts, z_test, O, which % len(grid),
-                                     T, which // len(grid), Td, P0, blocks, _LOG_LOSS_FLOOR)
+            scored = held_out_losses(W, test_inputs, test_starts, z_test, O, T, Td, P0, blocks,
+                                     _LOG_LOSS_FLOOR)
             total[r] += scored.reshape(len(transitions), len(grid))
             output_model.set_weight(1.0)
         n_scored += test.size

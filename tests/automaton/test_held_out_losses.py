@@ -47,8 +47,7 @@ def test_each_candidate_is_its_own_filter_with_restarts_and_ignored_steps(n_stat
     which_O = np.tile(np.arange(len(weights)), len(transitions))
     which_T = np.repeat(np.arange(len(transitions)), len(weights))
     Td = np.stack([transitions[t] for t in which_T])
-    losses = held_out_losses(W, V, starts, truth, O_stack, which_O, np.stack(transitions),
-                             which_T, Td, P0)
+    losses = held_out_losses(W, V, starts, truth, O_stack, np.stack(transitions), Td, P0)
     expected = []
     for t, i in zip(which_T, which_O):
         filtered, _, _, mode, _ = forward_filter(W, V, starts, O_stack[i],
@@ -85,12 +84,14 @@ def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, 
     test_V = V[:150]
     om.set_weight(1.0)
     frame = om.frame(test_X, test_V)
-    transitions = [model.transition, 0.5 * model.transition + 0.5 / 4]
-    weights = np.array([0.02, 0.5, 1.0, 1.4])
-    Td, E, pair_v, row_correction, ptr, ez, ezn, correction, W = om._weighted_kernels(
+    transitions = [model.transition, 0.5 * model.transition + 0.5 / 4,
+                   0.2 * model.transition + 0.8 / 4]
+    weights = np.array([0.02, 0.5, 1.0, 1.4, 0.7])
+    Td, pair_v, E, ptr, ez, ezn, T_entry, difference, W = om._weighted_kernels(
         transitions, weights, frame.W)
     n_used = len(pair_v)
     assert n_used < len(om.pairs)  # the frame does not use every pair
+    assert (ptr[-1] == 0) == (smoothing == np.inf)
     for t, T in enumerate(transitions):
         for i, g in enumerate(weights):
             c = t * len(weights) + i
@@ -102,23 +103,17 @@ def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, 
             rebuilt[:n_used] = E[i][:, :, None] * Td[c][pair_v]
             for p in range(n_used):
                 for e in range(ptr[p], ptr[p + 1]):
-                    rebuilt[p, ez[e], ezn[e]] += correction[c, e]
+                    rebuilt[p, ez[e], ezn[e]] += T_entry[t, e] * difference[i, e]
             rebuilt[n_used:] = Td[c]
             np.testing.assert_allclose(rebuilt[W[:, -1]], kernel.blocks[frame.W[:, -1]],
                                        rtol=1e-13, atol=1e-300)
-            np.testing.assert_allclose(
-                E[i] * Td[c].sum(axis=2)[pair_v] + row_correction[c],
-                kernel.block_lik[np.unique(frame.W[:, -1][frame.W[:, -1] < len(om.pairs)])],
-                rtol=1e-13)
     # and the compiled losses are the observer's at each candidate
     starts = np.array([0, 60, 150])
     O = np.stack([frame.O ** g for g in weights])
-    which = np.arange(len(Td))
-    losses = held_out_losses(W, test_V, starts, y[:150], O, which % len(weights),
-                             np.stack(transitions), which // len(weights), Td, model.initial,
-                             FactoredBlocks(pair_v, E, row_correction, ptr, ez, ezn,
-                                            correction))
-    for c in which:
+    losses = held_out_losses(W, test_V, starts, y[:150], O, np.stack(transitions), Td,
+                             model.initial, FactoredBlocks(pair_v, E, ptr, ez, ezn, T_entry,
+                                                           difference))
+    for c in range(len(Td)):
         om.set_weight(weights[c % len(weights)])
         kernel = om.kernel_model(transitions[c // len(weights)], model.initial)
         filtered = forward_filter(frame.W, test_V, starts, O[c % len(weights)], kernel)[0]
@@ -129,9 +124,10 @@ def test_bad_input_is_named():
     T = np.full((1, 2, 2), 0.5)
     O = np.ones((1, 1, 1, 2))
     W, V, starts = np.zeros((3, 1), np.int64), np.zeros(3, np.int64), np.array([0, 3])
-    args = (V, starts, np.zeros(3, np.int64), O, np.zeros(1, np.int64), T[None],
-            np.zeros(1, np.int64), T[None], np.full(2, 0.5))
+    args = (V, starts, np.zeros(3, np.int64), O, T[None], T[None], np.full(2, 0.5))
     with pytest.raises(ValueError, match="floor must be at least 1e-15"):
         held_out_losses(W, *args, floor=1e-20)
     with pytest.raises(ValueError, match="2 symbol columns for 1 emission tables"):
         held_out_losses(np.zeros((3, 2), np.int64), *args)
+    with pytest.raises(ValueError, match="2 dense factors for 1 transitions x 1 output"):
+        held_out_losses(W, *args[:5], np.stack([T, T]), args[6])

@@ -468,8 +468,8 @@ class JointOutputModel(OutputModel):
         return kept[1]
 
     def stacked_kernels(self, transitions, P0, weights, W):
-        Td, E, pair_v, *parts, W = self._weighted_kernels(transitions, weights, W)
-        return np.stack(transitions), W, Td, FactoredBlocks(pair_v, E, *parts)
+        Td, *blocks, W = self._weighted_kernels(transitions, weights, W)
+        return np.stack(transitions), W, Td, FactoredBlocks(*blocks)
 
     def _weighted_kernels(self, transitions, weights, W):
         """The kernels of every (transitions, weight) at once, their step blocks factored,
@@ -478,11 +478,13 @@ class JointOutputModel(OutputModel):
         Block p of a candidate is what :meth:`kernel_model` makes at that weight
         (``set_weight``), ``E[p, z] Td[v, z, z'] + C[p, z, z']``, given as its factors:
         only the pairs that the steps of ``W`` (a frame's indices) use, renumbered.
-        Returns ``(Td, E, pair_v, row_correction, ptr, entry_z, entry_zn, correction,
-        W)``: Td, row_correction and correction stacked along a first axis of
-        ``len(transitions) * len(weights)`` candidates (transitions major), E of the
-        weights; the pairs' inputs, their ranges ``ptr`` of entries, the entries' cells
-        and W with its block column renumbered.
+        Returns ``(Td, pair_v, E, ptr, entry_z, entry_zn, T_entry, difference, W)``:
+        Td stacked along a first axis of ``len(transitions) * len(weights)`` candidates
+        (transitions major); the pairs' inputs, E of each weight, the pairs' ranges
+        ``ptr`` of entries and the entries' cells; C's entries as their factors, T at
+        each entry for each transitions and ``Q^g - (lam P(w | z))^g`` for each weight
+        (none for the factorised strength, a = inf); and W with its block column
+        renumbered.
         """
         T0 = transitions[0]
         N, M = T0.shape[1], len(T0)
@@ -501,8 +503,10 @@ class JointOutputModel(OutputModel):
         renumber[n_pairs:] = len(used) + np.arange(M)
         W = W.copy()
         W[:, -1] = renumber[block]
-        # the entries of the used pairs
+        # the entries of the used pairs (none for a = inf: Q is the back-off)
         counts = self.ptr[used + 1] - self.ptr[used]
+        if self.smoothing == np.inf:
+            counts = np.zeros_like(counts)
         ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
         G, S = len(weights), len(transitions)
@@ -510,23 +514,9 @@ class JointOutputModel(OutputModel):
         lam_g = powers(self.lam, weights)
         E = powers(self.state_probabilities[pair_s[used]], weights)
         Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
-        backoff, q = backoff[entry], q[entry]
-        if self.smoothing == np.inf:  # no corrections
-            correction = np.zeros((S * G, len(entry)))
-        else:
-            difference = powers(q, weights) - powers(backoff, weights)
-            T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
-            correction = (T_entry[:, None] * difference[None]).reshape(S * G, -1)
-        entry_z = z[entry]
-        # each row's corrections summed for every candidate at once: a pair's entries are
-        # sorted by their context, so by their row z (one reduceat, no index per candidate)
-        group = np.repeat(np.arange(len(used)), counts) * N + entry_z
-        row_correction = np.zeros((S * G, len(used) * N))
-        if len(entry) and self.smoothing != np.inf:
-            first = np.flatnonzero(np.concatenate([[True], group[1:] != group[:-1]]))
-            row_correction[:, group[first]] = np.add.reduceat(correction, first, axis=1)
-        row_correction = row_correction.reshape(S * G, -1, N)
-        return (Td, E, pair_v[used], row_correction, ptr, entry_z, zn[entry], correction, W)
+        difference = powers(q[entry], weights) - powers(backoff[entry], weights)
+        T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
+        return (Td, pair_v[used], E, ptr, z[entry], zn[entry], T_entry, difference, W)
 
     def _direct_pair_table(self):
         """Direct table of the observed (input, symbol) pairs (``len(pairs)`` where absent),
