@@ -93,6 +93,15 @@ class FoldModels:
     n_folds : int
     transition_bias, initial_state
         As in :func:`identify`.
+
+    Attributes
+    ----------
+    fold, piece : ndarray of shape (n_steps,)
+        The fold and the piece (contiguous run of one fold) of every step.
+    piece_starts : ndarray
+        The pieces' boundaries.
+    fold_counts : list of StepCounts or None
+        The counts of each fold; None for a model that does not count.
     """
 
     def __init__(self, spec, outputs, steps: LabelledSteps, n_folds: int, *, transition_bias,
@@ -100,12 +109,13 @@ class FoldModels:
         self.spec, self.outputs, self.steps = spec, outputs, steps
         self.options = {"transition_bias": transition_bias, "initial_state": initial_state}
         self.fold, self.piece = sequence_folds(steps.starts, n_folds)
+        self.piece_starts = run_starts(self.piece)
         self.n_folds = n_folds
         # every fold counted in one pass, its pieces as sequences; None for a model that
         # does not count: it is refitted per fold
-        pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=run_starts(self.piece),
+        pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=self.piece_starts,
                                weight=steps.weight, mask=steps.mask)
-        self._counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
+        self.fold_counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
 
     def _part(self, rows) -> LabelledSteps:
         return self.steps.of_rows(rows, self.piece)
@@ -121,8 +131,8 @@ class FoldModels:
         :attr:`~BehaviouralModel.kernel` (None), for a caller that makes its own
         (:func:`held_out_log_loss`).
         """
-        if self._counts is not None:
-            counts = sum_counts(c for g, c in enumerate(self._counts) if g != f)
+        if self.fold_counts is not None:
+            counts = sum_counts(c for g, c in enumerate(self.fold_counts) if g != f)
             self._last_train = (f, counts)  # full_counts then needs one sum, not n_folds - 1
             return self._from_counts(counts, kernel)
         train = np.flatnonzero(self.fold != f)
@@ -132,13 +142,13 @@ class FoldModels:
     def full_counts(self):
         """The counts of all steps (their sequences whole), or None for a model that does
         not count."""
-        if self._counts is None:
+        if self.fold_counts is None:
             return None
-        if np.array_equal(run_starts(self.piece), self.steps.starts):
+        if np.array_equal(self.piece_starts, self.steps.starts):
             last = self.__dict__.get("_last_train")
             if last is not None:
-                return last[1] + self._counts[last[0]]
-            return sum_counts(self._counts)
+                return last[1] + self.fold_counts[last[0]]
+            return sum_counts(self.fold_counts)
         # sequences were cut into pieces: count the transitions across the cuts too
         return count_steps(self.spec, self.outputs, self.steps)
 
@@ -222,7 +232,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     a leading fold axis). Each fold is scored on :func:`scored_steps` of its
     held-out steps, at most ``max_steps`` of them.
     """
-    steps, outputs, fold, piece = folds.steps, folds.outputs, folds.fold, folds.piece
+    steps, outputs, fold = folds.steps, folds.outputs, folds.fold
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
     strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
     grid = np.asarray(grid, dtype=float)
@@ -231,16 +241,25 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     losses = []
     n_states = steps.n_states
     # the states met in each fold (a bincount: np.unique would sort all the rows)
-    per_fold_states = np.bincount(fold * n_states + steps.Z,
-                                  minlength=folds.n_folds * n_states).reshape(-1, n_states)
+    if folds.fold_counts is not None:
+        per_fold_states = np.array([c.state for c in folds.fold_counts])
+    else:
+        per_fold_states = np.bincount(fold * n_states + steps.Z,
+                                      minlength=folds.n_folds * n_states).reshape(-1, n_states)
+    # a fold's rows from its pieces (contiguous runs), without a pass over all rows
+    piece_starts = folds.piece_starts
+    piece_fold = fold[piece_starts[:-1]]
     for f in range(folds.n_folds):
-        test = np.flatnonzero(fold == f)
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
-        if test.size == 0 or np.count_nonzero(in_training) < 2:
+        lo = piece_starts[:-1][piece_fold == f]
+        lengths = piece_starts[1:][piece_fold == f] - lo
+        if lengths.sum() == 0 or np.count_nonzero(in_training) < 2:
             continue
         model = folds.train_model(f, kernel=False)  # the kernels are made below
-        rows, test_starts = scored_steps(run_starts(piece[test]), max_steps)
-        test = test[rows]
+        held_out_starts = np.concatenate([[0], np.cumsum(lengths)])
+        rows, test_starts = scored_steps(held_out_starts, max_steps)
+        at = np.searchsorted(held_out_starts, rows, side="right") - 1
+        test = lo[at] + (rows - held_out_starts[at])
         test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
         before = total.copy()
         # the kernels are made here from the output model and each strength's transitions,

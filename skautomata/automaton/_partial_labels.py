@@ -39,7 +39,7 @@ from sklearn.exceptions import ConvergenceWarning
 from .._core.expectation import expected_pairs
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
-from ._steps import LabelledSteps
+from ._steps import LabelledSteps, run_starts
 
 #: Weights of the unlabelled evidence tried by ``unlabelled_weight="auto"``: 0 ignores it (the
 #: labelled-only automaton), which is kept unless another is clearly better on held-out labels.
@@ -250,7 +250,9 @@ class PartialLabelFolds:
         rows, steps = em.data.labelled_steps()
         self.rows, self.steps, self.outputs = rows, steps, em.data.outputs[rows]
         self.fold, self.piece = sequence_folds(steps.starts, n_folds)
+        self.piece_starts = run_starts(self.piece)
         self.n_folds = n_folds
+        self.fold_counts = None  # EM does not count: each fold is refitted
 
     def train_model(self, f: int, kernel: bool = True):
         """EM without fold ``f``'s labelled rows (its automaton keeps the kernel EM used,

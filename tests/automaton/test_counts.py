@@ -44,7 +44,7 @@ def test_fold_models_from_summed_counts_equal_refits(rng, spec, n_sequences):
     steps = _steps(y, X[:, 3].astype(np.int64), starts)
     outputs = X[:, :3]
     folds = FoldModels(spec, outputs, steps, 3, transition_bias=1.0, initial_state="frequency")
-    assert folds._counts is not None  # a counting model: no refit
+    assert folds.fold_counts is not None  # a counting model: no refit
     for f in range(3):
         train = np.flatnonzero(folds.fold != f)
         part = LabelledSteps(Z=y[train], V=steps.V[train],
@@ -75,7 +75,7 @@ def test_estimator_output_models_are_refitted_per_fold(rng):
 
     folds = FoldModels(EstimatorOutputModel(LogisticRegression()), X[:, :3].astype(float),
                        steps, 3, transition_bias=1.0, initial_state="frequency")
-    assert folds._counts is None and folds.full_counts() is None
+    assert folds.fold_counts is None and folds.full_counts() is None
     assert folds.train_model(0).output_model.weight == 1.0
 
 

@@ -412,6 +412,23 @@ class JointOutputModel(OutputModel):
         The index arrays depend on the counts only (made once), lam^g, E and Q^g - ... on the
         output weight and the strength in use (kept for the last ones: the temporal
         strengths share them), T[v, z, z'] on the transitions (the last few kept)."""
+        cache = self._entry_cache()
+        N = self._ctx_shape[1]
+        pair_s = cache["entry"][5]
+        strength = self._strength_entries(cache)
+        weight = cache["weight"]
+        if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
+                or weight[2] != self.weight:
+            g, backoff, q = self.weight, strength[2], strength[3]
+            E = self.symbol_table[pair_s]
+            weight = cache["weight"] = (self.symbol_table, strength, g, self.lam ** g, E,
+                                        np.repeat(E, N, axis=1) if N < 8 else None,
+                                        q ** g - backoff ** g)
+        return (*cache["index"], *weight[3:], self._transition_entries(cache, T))
+
+    def _entry_cache(self):
+        """The stored entries' index arrays (made once per counts), with room for the
+        strength's, the weight's and the transitions' entries."""
         cache = self.__dict__.get("_entry_arrays")
         N, R, n_pairs = self._ctx_shape[1], self.n_symbols, len(self.pairs)
         if cache is None:
@@ -430,17 +447,7 @@ class JointOutputModel(OutputModel):
                 "entry": (v, z, zn, self._sym[self._order], self._freq[self._order],
                           self.pairs % R),
                 "strength": None, "weight": None, "transitions": {}}
-        pair_s = cache["entry"][5]
-        strength = self._strength_entries(cache)
-        weight = cache["weight"]
-        if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
-                or weight[2] != self.weight:
-            g, backoff, q = self.weight, strength[2], strength[3]
-            E = self.symbol_table[pair_s]
-            weight = cache["weight"] = (self.symbol_table, strength, g, self.lam ** g, E,
-                                        np.repeat(E, N, axis=1) if N < 8 else None,
-                                        q ** g - backoff ** g)
-        return (*cache["index"], *weight[3:], self._transition_entries(cache, T))
+        return cache
 
     def _strength_entries(self, cache):
         """lam P(w | z) and Q of each entry for the strength in use (kept for the last one)."""
@@ -489,11 +496,9 @@ class JointOutputModel(OutputModel):
         T0 = transitions[0]
         N, M = T0.shape[1], len(T0)
         n_pairs = len(self.pairs)
-        self._entries(T0)  # the index arrays (made once) and the strength's entries
-        cache = self._entry_arrays
+        cache = self._entry_cache()
         _, _, pair_v, _ = cache["index"]
         _, z, zn, _, _, pair_s = cache["entry"]
-        _, backoff, q = self._strength_entries(cache)[1:]
         block = W[:, -1]
         seen = np.zeros(n_pairs + M, dtype=bool)
         seen[block] = True
@@ -514,8 +519,12 @@ class JointOutputModel(OutputModel):
         lam_g = powers(self.lam, weights)
         E = powers(self.state_probabilities[pair_s[used]], weights)
         Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
-        difference = powers(q[entry], weights) - powers(backoff[entry], weights)
-        T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
+        if len(entry):
+            _, backoff, q = self._strength_entries(cache)[1:]
+            difference = powers(q[entry], weights) - powers(backoff[entry], weights)
+            T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
+        else:
+            difference, T_entry = np.zeros((G, 0)), np.zeros((S, 0))
         return (Td, pair_v[used], E, ptr, z[entry], zn[entry], T_entry, difference, W)
 
     def _direct_pair_table(self):
