@@ -1,19 +1,21 @@
 """How fit and predict grow with rows, signals and states: time, peak memory, log-log slopes.
 
 Run: python benchmarks/bench_fit_scaling.py [--rows 1e4,1e5,1e6,1e7] [--signals 5,24]
-     [--states 4,32] [--out scaling-fit]
+     [--states 4,32] [--refits 5] [--out scaling-fit]
 
 Every measurement runs in a fresh process (so that its peak resident memory
 is its own): quantised signals of 5 levels with sticky states (runs of 50
 steps, 100 sequences), the automaton with its defaults (``"auto"``: output
 weight, temporal strength and back-off chosen on held-out folds) and at a
-fixed output weight, then ``predict_proba`` on the same rows, and up to 2 M
-rows the same fit again in that process (``refit``: the memory already
-mapped, as in repeated fits, without the one-time cost of a first large fit,
-which narrows the ratio of the first fits). It prints a
+fixed output weight, then ``predict_proba`` on the same rows; and up to 2 M
+rows (``--refit-up-to``) both fits again in one more process, alternated
+``--refits`` times after a first fit of each (``refit``: their medians, the
+memory already mapped, as in repeated fits, without the one-time cost of a
+first large fit, which narrows the ratio of the first fits, and paired
+against the machine's load). It prints a
 table (CSV in ``--out``), the log-log slope of each time against the rows
 (1 = linear), and draws ``scaling.png``. For scale, AdaBoost with 10 stumps
-(``--peer``, default on up to 10^6 rows) is fitted on the same rows.
+(up to ``--peer-up-to`` rows, default 1.37 M) is fitted on the same rows.
 Targets: the default fit at most 1.3x the fixed-weight fit at 1.37 M rows,
 and 10^7 rows x 5 signals fitted in at most 30 s within 2 GB.
 
@@ -59,19 +61,30 @@ if what == "adaboost":
     t0 = time.perf_counter(); model.fit(X, y); out["fit"] = time.perf_counter() - t0
 else:
     from skautomata import StochasticAutomatonClassifier
-    weight = "auto" if what == "auto" else 0.5
     output_model = "independent" if signals > 8 else "joint"
-    model = StochasticAutomatonClassifier(output_weight=weight, output_model=output_model)
+    weights = {"auto": "auto", "fixed": 0.5}
+    models = {name: StochasticAutomatonClassifier(output_weight=weights[name],
+                                                  output_model=output_model)
+              for name in (weights if what == "paired" else [what])}
     warm = min(rows, 20_000)  # the compiled kernels loaded, the variants of these sizes too
-    model.fit(X[:warm], y[:warm], sequence_ids=ids[:warm])
-    model.predict_proba(X[:warm], sequence_ids=ids[:warm])
+    for model in models.values():
+        model.fit(X[:warm], y[:warm], sequence_ids=ids[:warm])
+        model.predict_proba(X[:warm], sequence_ids=ids[:warm])
+    if what == "paired":  # refits of both, alternated: the memory mapped, as in repeated fits
+        times = {name: [] for name in models}
+        for model in models.values():
+            model.fit(X, y, sequence_ids=ids)
+        for _ in range(int(sys.argv[5])):
+            for name, model in models.items():
+                t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
+                times[name].append(time.perf_counter() - t0)
+        out = {name: float(np.median(t)) for name, t in times.items()}
+        print(json.dumps(out)); sys.exit()
+    model = models[what]
     t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
     out["fit"] = time.perf_counter() - t0
     t0 = time.perf_counter(); model.predict_proba(X, sequence_ids=ids)
     out["predict"] = time.perf_counter() - t0
-    if rows <= 2_000_000:  # the same fit again: the memory mapped, as in repeated fits
-        t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
-        out["refit"] = time.perf_counter() - t0
 out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 out["data_mb"] = (X.nbytes + y.nbytes + ids.nbytes) / 2**20
 print(json.dumps(out))
@@ -143,9 +156,9 @@ def paper_fold(repeats):
     print("  target: the default fit below AdaBoost's (ratio < 1)\n")
 
 
-def _measure(rows, signals, states, what):
+def _measure(rows, signals, states, what, refits=0):
     proc = subprocess.run([sys.executable, "-c", _CHILD, str(rows), str(signals), str(states),
-                           what], capture_output=True, text=True, check=True)
+                           what, str(refits)], capture_output=True, text=True, check=True)
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
@@ -162,6 +175,8 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, default=Path("scaling-fit"))
     parser.add_argument("--paper-fold", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--refits", type=int, default=5)
+    parser.add_argument("--refit-up-to", type=int, default=2_000_000)
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
@@ -175,9 +190,13 @@ def main(argv=None):
         for states in args.states:
             for rows in args.rows:
                 methods = ["auto", "fixed"] + (["adaboost"] if rows <= args.peer_up_to else [])
+                paired = _measure(rows, signals, states, "paired", args.refits) \
+                    if rows <= args.refit_up_to else {}
                 for what in methods:
                     r = _measure(rows, signals, states, what)
                     r.update(rows=rows, signals=signals, states=states, method=what)
+                    if what in paired:
+                        r["refit"] = paired[what]
                     records.append(r)
                     print(f"{rows:>10} {signals:>7} {states:>6} {what:>9} {r['fit']:>8.2f} "
                           f"{r.get('refit', float('nan')):>8.2f} "
@@ -195,7 +214,8 @@ def main(argv=None):
     ratio = table.pivot_table(index=["rows", "signals", "states"], columns="method",
                               values="fit")
     if {"auto", "fixed"} <= set(ratio.columns):
-        print("\ndefault ('auto') fit / fixed-weight fit (first fit; refit in the same process):")
+        print("\ndefault ('auto') fit / fixed-weight fit (first fit; median of the refits, "
+              "alternated in one process):")
         refit = table.pivot_table(index=["rows", "signals", "states"], columns="method",
                                   values="refit") if "refit" in table else None
         both = pd.DataFrame({"first": ratio["auto"] / ratio["fixed"]})
