@@ -216,8 +216,7 @@ def held_out_losses(W, V, starts, truth, O, T, Td, P0, blocks=None, floor=1e-15)
     is impossible everywhere), the dense factor ``Td[t * len(O) + g]`` and,
     with ``blocks`` (the joint model), its factored step blocks (block indices
     in W's last column): a :class:`~skautomata._core.KernelModel` each. Each
-    sequence starts from ``P0``. The candidates are filtered side by side,
-    a lane each, so that every step is read once for all of them.
+    sequence starts from ``P0``.
 
     Parameters
     ----------

@@ -72,8 +72,6 @@ _LOG_LOSS_FLOOR = 1e-15
 MAX_SCORED_STEPS = 20_000
 
 
-
-
 class FoldModels:
     """The automaton of each cross-validation fold, identified on the other folds.
 
@@ -240,7 +238,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     n_scored = 0
     losses = []
     n_states = steps.n_states
-    # the states met in each fold (a bincount: np.unique would sort all the rows)
+    # the states met in each fold: from its counts, else a bincount (np.unique would sort
+    # all the rows)
     if folds.fold_counts is not None:
         per_fold_states = np.array([c.state for c in folds.fold_counts])
     else:
@@ -251,8 +250,9 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     piece_fold = fold[piece_starts[:-1]]
     for f in range(folds.n_folds):
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
-        lo = piece_starts[:-1][piece_fold == f]
-        lengths = piece_starts[1:][piece_fold == f] - lo
+        mine = piece_fold == f
+        lo = piece_starts[:-1][mine]
+        lengths = piece_starts[1:][mine] - lo
         if lengths.sum() == 0 or np.count_nonzero(in_training) < 2:
             continue
         model = folds.train_model(f, kernel=False)  # the kernels are made below

@@ -515,7 +515,7 @@ class JointOutputModel(OutputModel):
         ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
         G, S = len(weights), len(transitions)
-        # every power at once (set_weight takes them one by one: equal to rounding)
+        # every power at once (bit for bit the scalar powers set_weight takes one by one)
         lam_g = powers(self.lam, weights)
         E = powers(self.state_probabilities[pair_s[used]], weights)
         Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
