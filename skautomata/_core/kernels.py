@@ -34,6 +34,12 @@ per-step log-likelihood of -inf. The smoother cuts the sequence at the
 filter's mode-1 steps and treats mode-2 steps as output-free; Viterbi finds
 the modes on its own path scores, which have the filter's support, so all
 three agree on the segments (short of path scores 1e-280 below the best).
+
+Indices loaded on a step's path (the step, its symbols, its input and block) are
+cast to unsigned (``np.uint64``) before they index: numba then skips the
+wraparound of negative indices, three instructions a load, a tenth of a 4-state
+step. Every such index is non-negative by construction (the output models'
+encoders give W and the automaton V).
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ from numba import njit
 from .buffers import state_vector
 from .max_plus import VECTOR_STATES, max_plus_step
 from .recovery import RecoveryMode
+from .sum_product import row_sum_step
 
 # the recovery modes as plain integers: compile-time constants inside the kernels
 NORMAL, RESTARTED, IGNORED = (int(m) for m in RecoveryMode)
@@ -69,7 +76,7 @@ def _emission(k, W, O, base, n_states, n_tables):
         for z in range(n_states):
             base[z] = 1.0
         return log_scale
-    w = W[k, 0]
+    w = np.uint64(W[k, 0])
     for z in range(n_states):
         base[z] = O[0, w, z]
     for j in range(1, m):
@@ -84,7 +91,7 @@ def _emission(k, W, O, base, n_states, n_tables):
             for z in range(n_states):
                 base[z] /= peak
             log_scale += np.log(peak)
-        w = W[k, j]
+        w = np.uint64(W[k, j])
         for z in range(n_states):
             base[z] *= O[j, w, z]
     return log_scale
@@ -101,7 +108,7 @@ def _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik, n_states,
         for z in range(n_states):
             lik[z] = base[z]
     else:
-        p = W[k, n_tables]
+        p = np.uint64(W[k, n_tables])
         for z in range(n_states):
             lik[z] = base[z] * block_lik[p, z]
     return log_scale
@@ -185,6 +192,7 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                predicted, step_loglik, mode, final):
         pred, base = state_vector(n_states), state_vector(n_states)
         lik, nxt = state_vector(n_states), state_vector(n_states)
+        weights = state_vector(n_states)
         for q in range(starts.shape[0] - 1):
             lo, hi = starts[q], starts[q + 1]
             # The prediction is carried unnormalised and rescaled only when its mass
@@ -192,7 +200,8 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
             # double the latency of a step. Every output row is still normalised.
             for z in range(n_states):
                 pred[z] = init[z]
-            for k in range(lo, hi):
+            for i in range(lo, hi):
+                k = np.uint64(i)
                 log_scale = _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base,
                                         lik, n_states, n_tables)
                 s = 0.0
@@ -227,7 +236,7 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                         step_loglik[k] = np.log(s) - np.log(mass) + log_scale
                     else:
                         step_loglik[k] = -np.inf
-                v = V[k]
+                v = np.uint64(V[k])
                 for zn in range(n_states):
                     nxt[zn] = 0.0
                 if md == IGNORED:
@@ -245,8 +254,16 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                     for z in range(n_states):
                         # the largest entry can round to 1 + eps
                         filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
-                    if has_sparse:
-                        p = W[k, n_tables]
+                    if n_states <= VECTOR_STATES:
+                        for z in range(n_states):
+                            weights[z] = pred[z] * base[z]
+                        if has_sparse:
+                            row_sum_step(weights, blocks[np.uint64(W[k, n_tables])], nxt,
+                                         n_states)
+                        else:
+                            row_sum_step(weights, Td[v], nxt, n_states)
+                    elif has_sparse:
+                        p = np.uint64(W[k, n_tables])
                         for z in range(n_states):
                             b = pred[z] * base[z]
                             for zn in range(n_states):
@@ -286,7 +303,10 @@ def forward_filter(W, V, starts, O, model, init=None, want_loglik=False,
         out = _forward_outputs(W.shape[0], n_states, starts.shape[0] - 1, want_loglik,
                                store_predicted)
     init = model.P0 if init is None else init
-    kernel(W, V, starts, O, model.T, model.Td, model.P0, init, *model.sparse, *out)
+    blocks, block_lik = model.sparse
+    # the vector step reads whole rows: C order (no copy when they are, as the models make them)
+    kernel(W, V, starts, O, model.T, np.ascontiguousarray(model.Td), model.P0, init,
+           np.ascontiguousarray(blocks), block_lik, *out)
     return out
 
 

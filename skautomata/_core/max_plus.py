@@ -24,10 +24,12 @@ from numba.extending import intrinsic
 VECTOR_STATES = 32
 
 
-def _check_array(name, array, ndim, dtype):
+def check_array(function, name, array, ndim, dtype):
+    """A typing error unless ``array`` is a C-contiguous array of ``ndim`` dimensions and
+    ``dtype`` (the vector steps read it as whole rows)."""
     if not (isinstance(array, types.Array) and array.ndim == ndim and array.dtype == dtype
             and array.layout == "C"):
-        raise errors.TypingError(f"max_plus_step: {name} must be a C-contiguous {ndim}-d "
+        raise errors.TypingError(f"{function}: {name} must be a C-contiguous {ndim}-d "
                                  f"{dtype} array, got {array}")
 
 
@@ -60,10 +62,10 @@ def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
     n = int(n_states.literal_value)
     if not 1 <= n <= VECTOR_STATES:
         raise errors.TypingError(f"max_plus_step takes 1 to {VECTOR_STATES} states, got {n}")
-    _check_array("score", score, 1, types.float64)
-    _check_array("trans", trans, 2, types.float64)
-    _check_array("nxt", nxt, 1, types.float64)
-    _check_array("back", back, 2, types.uint8)
+    check_array("max_plus_step", "score", score, 1, types.float64)
+    check_array("max_plus_step", "trans", trans, 2, types.float64)
+    check_array("max_plus_step", "nxt", nxt, 1, types.float64)
+    check_array("max_plus_step", "back", back, 2, types.uint8)
     if not isinstance(k, types.Integer):
         raise errors.TypingError(f"max_plus_step: k must be an integer, got {k}")
 

@@ -25,6 +25,8 @@ import numpy as np
 from numba import njit
 
 from .buffers import state_vector
+from .max_plus import VECTOR_STATES
+from .sum_product import row_sum_step, scale_rows
 from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
 
 
@@ -45,7 +47,9 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                T_entry, difference, floor, losses):
         pred, base = state_vector(n_states), state_vector(n_states)
         lik, nxt = state_vector(n_states), state_vector(n_states)
+        weights = state_vector(n_states)
         n_pairs = pair_v.shape[0]
+        pairs_end = np.uint64(n_pairs)
         n_blocks = n_pairs + Td.shape[1] if written else 0
         blocks = np.empty((n_blocks, n_states, n_states))
         block_lik = np.empty((n_blocks, n_states))
@@ -62,10 +66,13 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                 for p in range(n_pairs):
                     v = pair_v[p]
                     for z in range(n_states):
-                        e = E[w, p, z]
-                        block_lik[p, z] = e * Td_likc[v, z]
-                        for zn in range(n_states):
-                            blocks[p, z, zn] = e * Tdc[v, z, zn]
+                        block_lik[p, z] = E[w, p, z] * Td_likc[v, z]
+                    if n_states <= VECTOR_STATES:
+                        scale_rows(E[w, p], Tdc[v], blocks[p], n_states)
+                    else:
+                        for z in range(n_states):
+                            for zn in range(n_states):
+                                blocks[p, z, zn] = E[w, p, z] * Tdc[v, z, zn]
                     for j in range(ptr[p], ptr[p + 1]):
                         blocks[p, entry_z[j], entry_zn[j]] += correction[j]
                         block_lik[p, entry_z[j]] += correction[j]
@@ -85,23 +92,24 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                 lo, hi = starts[q], starts[q + 1]
                 for z in range(n_states):
                     pred[z] = P0[z]
-                for k in range(lo, hi):
+                for i in range(lo, hi):
+                    k = np.uint64(i)  # unsigned indices, as in the filter's kernel
                     _emission(k, W, Oc, base, n_states, n_tables)
-                    v = V[k]
-                    p = n_pairs
+                    v = np.uint64(V[k])
+                    p = pairs_end
                     if written:
-                        p = W[k, n_tables]
+                        p = np.uint64(W[k, n_tables])
                         for z in range(n_states):
                             lik[z] = base[z] * block_lik[p, z]
                     elif factored:
-                        p = W[k, n_tables]
-                        if p < n_pairs:  # the pair's block: E Td[v] + C
-                            v = pair_v[p]
+                        p = np.uint64(W[k, n_tables])
+                        if p < pairs_end:  # the pair's block: E Td[v] + C
+                            v = np.uint64(pair_v[p])
                             for z in range(n_states):
                                 lik[z] = base[z] * (E[w, p, z] * Td_likc[v, z]
                                                     + row_correction[p, z])
                         else:  # the block Td[v]
-                            v = p - n_pairs
+                            v = p - pairs_end
                             for z in range(n_states):
                                 lik[z] = base[z] * Td_likc[v, z]
                     else:
@@ -128,9 +136,9 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                             ignored = True
                     for zn in range(n_states):
                         nxt[zn] = 0.0
-                    tk = truth[k]
+                    tk = np.uint64(truth[k])
                     if ignored:
-                        vk = V[k]
+                        vk = np.uint64(V[k])
                         mass = 0.0
                         for z in range(n_states):
                             mass += pred[z]
@@ -143,19 +151,27 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                     else:
                         inv = 1.0 / s
                         p_true = min(pred[tk] * lik[tk] * inv, 1.0)
-                        if written:
+                        if written and n_states <= VECTOR_STATES:
+                            for z in range(n_states):
+                                weights[z] = pred[z] * base[z]
+                            row_sum_step(weights, blocks[p], nxt, n_states)
+                        elif written:
                             for z in range(n_states):
                                 b = pred[z] * base[z]
                                 for zn in range(n_states):
                                     nxt[zn] += b * blocks[p, z, zn]
-                        elif factored and p < n_pairs:
+                        elif factored and p < pairs_end:
                             for z in range(n_states):
                                 b = pred[z] * base[z] * E[w, p, z]
                                 for zn in range(n_states):
                                     nxt[zn] += b * Tdc[v, z, zn]
-                            for e in range(ptr[p], ptr[p + 1]):
+                            for e in range(ptr[p], ptr[p + np.uint64(1)]):
                                 z = entry_z[e]
                                 nxt[entry_zn[e]] += pred[z] * base[z] * correction[e]
+                        elif n_states <= VECTOR_STATES:
+                            for z in range(n_states):
+                                weights[z] = pred[z] * base[z]
+                            row_sum_step(weights, Tdc[v], nxt, n_states)
                         else:
                             for z in range(n_states):
                                 b = pred[z] * base[z]
@@ -166,9 +182,11 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                                 nxt[zn] *= inv
                     for zn in range(n_states):
                         pred[zn] = nxt[zn]
-                    # as truth_log_loss: one log per 16 steps of the whole fold
+                    # a log only when the running product nears underflow (one step takes
+                    # at most a factor floor >= 1e-15): the sum of truth_log_loss, up to
+                    # rounding, with a log every few thousand steps in place of every 16
                     product *= max(p_true, floor)
-                    if k % 16 == 15:
+                    if product < 1e-200:
                         total -= np.log(product)
                         product = 1.0
             losses[c] = total - np.log(product)
@@ -263,12 +281,13 @@ def held_out_losses(W, V, starts, truth, O, T, Td, P0, blocks=None, floor=1e-15)
                          f"{n_weights} output weights")
     if blocks is None:
         blocks = FactoredBlocks.none(n_states, n_weights, n_transitions)
+    blocks = blocks._replace(E=np.ascontiguousarray(blocks.E))  # read in rows by the vector steps
     # blocks written once per candidate when that costs less than the factors at every
     # step (whose scattered corrections keep the belief out of registers)
     n_cells = (len(blocks.pair_v) + Td.shape[1]) * n_states * n_states
     materialise = has_sparse and n_cells <= max(_WRITE_PER_STEP * W.shape[0], _MATERIALISE_CELLS)
     losses = np.empty(len(Td))
     _make_losses(has_sparse, bool(materialise), n_states, n_tables)(
-        W, V, starts, np.asarray(truth, dtype=np.int64), O, T, Td,
+        W, V, starts, np.asarray(truth, dtype=np.int64), O, T, np.ascontiguousarray(Td),
         np.ascontiguousarray(Td.sum(axis=3)), P0, *blocks, float(floor), losses)
     return losses
