@@ -277,6 +277,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         # each frame is made at output weight 1 (the candidate set), then weighted; every
         # (strength, weight) of a frame is filtered in one compiled call
         for r, (_, frame) in enumerate(frames):
+            frame = frame.compacted()  # only the rows the scored steps use are weighted
             T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
             O = powers(frame.O, grid)  # as Frame.weighted
             scored = held_out_losses(W, test_inputs, test_starts, z_test, O, T, Td, P0, blocks,

@@ -240,6 +240,25 @@ def test_powers_equal_each_scalar_power(rng):
         np.testing.assert_array_equal(powers(values, exponents), expected)
 
 
+def test_powers_by_exp_and_log_agree_with_the_powers(rng):
+    """exact=False: exp(g log x), within (1 + |g log x|) units in the last place; 0 stays 0,
+    and so does a power that underflows."""
+    from skautomata._core import powers
+    from skautomata.automaton import OUTPUT_WEIGHT_GRID
+
+    values = rng.random((300, 4)) * rng.choice([1e-300, 1e-9, 1.0], (300, 4))
+    values[0, 0] = 0.0
+    fast = powers(values, OUTPUT_WEIGHT_GRID, exact=False)
+    exact = powers(values, OUTPUT_WEIGHT_GRID)
+    g = np.reshape(OUTPUT_WEIGHT_GRID, (-1, 1, 1))
+    with np.errstate(divide="ignore"):
+        ulps = 1 + np.abs(g * np.log(values))
+    zero = exact == 0
+    assert (fast[zero] == 0).all() and zero[:, 0, 0].all()
+    error = np.abs(fast - exact)[~zero] / exact[~zero]
+    assert (error <= ulps[~zero] * np.finfo(float).eps).all()
+
+
 @pytest.mark.parametrize("spec", [JointOutputModel(), IndependentOutputModel(0.5)])
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n_parts=st.integers(1, 4))

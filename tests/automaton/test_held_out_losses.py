@@ -131,3 +131,26 @@ def test_bad_input_is_named():
         held_out_losses(np.zeros((3, 2), np.int64), *args)
     with pytest.raises(ValueError, match="2 dense factors for 1 transitions x 1 output"):
         held_out_losses(W, *args[:5], np.stack([T, T]), args[6])
+
+
+def test_a_compacted_frame_scores_as_the_whole_table():
+    """Frame.compacted keeps the rows W uses (renumbered), so every kernel reads the same
+    values: the same losses bit for bit, from a smaller table."""
+    from skautomata._core import Frame
+
+    rng = np.random.default_rng(3)
+    n, n_states = 300, 3
+    O = rng.random((2, 50, n_states))
+    W = np.column_stack([rng.choice([4, 17, 30], n), rng.integers(0, 50, n)])
+    W[:, 1] = np.where(W[:, 1] > 40, 49, W[:, 1] % 7)  # the second table: 8 rows of 50
+    V, truth = np.zeros(n, np.int64), rng.integers(0, n_states, n)
+    starts, P0 = np.array([0, 120, n]), np.full(n_states, 1 / n_states)
+    T = _random_model(rng, 1, n_states)
+    frame = Frame(W=W, O=O)
+    small = frame.compacted()
+    assert small.O.shape == (2, 8, n_states)
+    np.testing.assert_array_equal(small.O[np.arange(2), small.W], O[np.arange(2), W])
+    scores = [held_out_losses(f.W, V, starts, truth, f.O[None], T[None], T[None], P0)
+              for f in (frame, small)]
+    np.testing.assert_array_equal(*scores)
+    assert small.compacted() is small  # its widest table is all used: nothing to drop

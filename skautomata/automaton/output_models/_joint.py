@@ -515,13 +515,15 @@ class JointOutputModel(OutputModel):
         ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
         G, S = len(weights), len(transitions)
-        # every power at once (bit for bit the scalar powers set_weight takes one by one)
+        # every power at once: lam^g bit for bit the scalar powers set_weight takes one by
+        # one (Td is the kernel model's), the many others within rounding
         lam_g = powers(self.lam, weights)
-        E = powers(self.state_probabilities[pair_s[used]], weights)
+        E = powers(self.state_probabilities[pair_s[used]], weights, exact=False)
         Td = (np.stack(transitions)[:, None] * lam_g[None]).reshape(S * G, M, N, N)
         if len(entry):
             _, backoff, q = self._strength_entries(cache)[1:]
-            difference = powers(q[entry], weights) - powers(backoff[entry], weights)
+            difference = powers(q[entry], weights, exact=False) \
+                - powers(backoff[entry], weights, exact=False)
             T_entry = np.stack([self._transition_entries(cache, T)[entry] for T in transitions])
         else:
             difference, T_entry = np.zeros((G, 0)), np.zeros((S, 0))
