@@ -165,7 +165,7 @@ def sequence_folds(starts: np.ndarray, n_folds: int) -> tuple[np.ndarray, np.nda
             f = int(np.argmin(load))
             fold_of_seq[s] = f
             load[f] += lengths[s]
-        return fold_of_seq[seq], seq
+        return np.repeat(fold_of_seq, lengths), seq
     position = np.arange(n) - starts[seq]
     fold = (position * n_folds) // np.maximum(lengths[seq], 1)
     return fold.astype(np.int64), seq * n_folds + fold

@@ -51,11 +51,18 @@ def merge_keyed(keys_a: np.ndarray, counts_a: np.ndarray, keys_b: np.ndarray,
             keys = both[first]
         inverse = inverse.ravel().astype(np.int64)
         where_a, where_b = inverse[:len(keys_a)], inverse[len(keys_a):]
-    else:  # fewer calls than np.unique with its inverse
-        both.sort()
-        keys = both[np.concatenate([[True], both[1:] != both[:-1]])]
-        where_a = np.searchsorted(keys, keys_a).astype(np.int64, copy=False)
-        where_b = np.searchsorted(keys, keys_b).astype(np.int64, copy=False)
+    else:
+        # a stable sort merges two sorted runs (the tables' keys, as counted) in one pass;
+        # each key's place in the union is then the running count of new keys
+        order = np.argsort(both, kind="stable")
+        ordered = both[order]
+        new = np.empty(len(both), dtype=bool)
+        new[:1] = True
+        np.not_equal(ordered[1:], ordered[:-1], out=new[1:])
+        keys = ordered[new]
+        where = np.empty(len(both), dtype=np.int64)
+        where[order] = np.cumsum(new) - 1
+        where_a, where_b = where[:len(keys_a)], where[len(keys_a):]
     # the keys of each table are distinct: two indexed adds, no unbuffered np.add.at
     counts = np.zeros((len(keys),) + counts_a.shape[1:])
     counts[where_a] = counts_a

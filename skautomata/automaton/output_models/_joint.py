@@ -313,7 +313,10 @@ class JointOutputModel(OutputModel):
         # pair index of each entry: the observed (input, symbol) pairs, sorted
         pair_key = (ctx // (N * N)) * np.int64(R) + sym
         self._order = np.argsort(pair_key, kind="stable")
-        self.pairs, pair_of_entry = np.unique(pair_key[self._order], return_inverse=True)
+        ordered = pair_key[self._order]
+        new = np.concatenate([[True], ordered[1:] != ordered[:-1]]) if len(ordered) else \
+            np.zeros(0, dtype=bool)
+        self.pairs, pair_of_entry = ordered[new], np.cumsum(new) - 1  # np.unique, not re-sorted
         self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
         self.__dict__.pop("_pair_lookup", None)
         self.__dict__.pop("_entry_arrays", None)
