@@ -9,7 +9,8 @@ steps, 100 sequences), the automaton with its defaults (``"auto"``: output
 weight, temporal strength and back-off chosen on held-out folds) and at a
 fixed output weight, then ``predict_proba`` on the same rows; and up to 2 M
 rows (``--refit-up-to``) both fits again in one more process, alternated
-``--refits`` times after a first fit of each (``refit``: their medians, the
+``--refits`` times after a first fit of each, each in turn first and second
+(``refit``: their medians, the
 memory already mapped, as in repeated fits, without the one-time cost of a
 first large fit, which narrows the ratio of the first fits, and paired
 against the machine's load). It prints a
@@ -74,9 +75,10 @@ else:
         times = {name: [] for name in models}
         for model in models.values():
             model.fit(X, y, sequence_ids=ids)
-        for _ in range(int(sys.argv[5])):
-            for name, model in models.items():
-                t0 = time.perf_counter(); model.fit(X, y, sequence_ids=ids)
+        for i in range(int(sys.argv[5])):
+            # in turn first and second (ABBA): neither fit always follows the other
+            for name in (list(models) if i % 2 == 0 else list(models)[::-1]):
+                t0 = time.perf_counter(); models[name].fit(X, y, sequence_ids=ids)
                 times[name].append(time.perf_counter() - t0)
         out = {name: float(np.median(t)) for name, t in times.items()}
         print(json.dumps(out)); sys.exit()
