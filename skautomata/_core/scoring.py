@@ -55,13 +55,14 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
         block_lik = np.empty((n_blocks, n_states))
         # the rows' corrections of the factored blocks
         row_correction = np.empty((n_pairs if factored else 0, n_states))
-        correction = np.empty(ptr[n_pairs])
+        correction = np.empty(ptr[n_pairs] if factored else 0)  # written: added as made
         n_weights = O.shape[0]
         for c in range(losses.shape[0]):
             w, t = c % n_weights, c // n_weights
             Oc, Tc, Tdc, Td_likc = O[w], T[t], Td[c], Td_lik[c]
-            for j in range(ptr[n_pairs]):
-                correction[j] = T_entry[t, j] * difference[w, j]
+            if factored:
+                for j in range(ptr[n_pairs]):
+                    correction[j] = T_entry[t, j] * difference[w, j]
             if written:  # the kernel model's blocks, as it writes them
                 for p in range(n_pairs):
                     v = pair_v[p]
@@ -74,8 +75,10 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                             for zn in range(n_states):
                                 blocks[p, z, zn] = E[w, p, z] * Tdc[v, z, zn]
                     for j in range(ptr[p], ptr[p + 1]):
-                        blocks[p, entry_z[j], entry_zn[j]] += correction[j]
-                        block_lik[p, entry_z[j]] += correction[j]
+                        correction_j = T_entry[t, j] * difference[w, j]
+                        row = np.uint64(entry_z[j])
+                        blocks[p, row, np.uint64(entry_zn[j])] += correction_j
+                        block_lik[p, row] += correction_j
                 for v in range(Td.shape[1]):
                     for z in range(n_states):
                         block_lik[n_pairs + v, z] = Td_likc[v, z]
