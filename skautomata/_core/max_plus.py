@@ -24,6 +24,18 @@ from numba.extending import intrinsic
 VECTOR_STATES = 32
 
 
+def literal_states(function, n_states):
+    """The compile-time constant number of states of a vector step, 1 to
+    :data:`VECTOR_STATES` (a typing error otherwise)."""
+    if not isinstance(n_states, types.IntegerLiteral):
+        raise errors.TypingError(f"{function} needs a compile-time constant number of states, "
+                                 f"got {n_states}")
+    n = int(n_states.literal_value)
+    if not 1 <= n <= VECTOR_STATES:
+        raise errors.TypingError(f"{function} takes 1 to {VECTOR_STATES} states, got {n}")
+    return n
+
+
 def check_array(function, name, array, ndim, dtype):
     """A typing error unless ``array`` is a C-contiguous array of ``ndim`` dimensions and
     ``dtype`` (the vector steps read it as whole rows)."""
@@ -56,12 +68,7 @@ def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
     >>> np.exp(nxt).round(3).tolist(), back.tolist(), round(float(np.exp(peak)), 3)
     ([0.45, 0.4], [[0, 1]], 0.45)
     """
-    if not isinstance(n_states, types.IntegerLiteral):
-        raise errors.TypingError(f"max_plus_step needs a compile-time constant number of "
-                                 f"states, got {n_states}")
-    n = int(n_states.literal_value)
-    if not 1 <= n <= VECTOR_STATES:
-        raise errors.TypingError(f"max_plus_step takes 1 to {VECTOR_STATES} states, got {n}")
+    n = literal_states("max_plus_step", n_states)
     check_array("max_plus_step", "score", score, 1, types.float64)
     check_array("max_plus_step", "trans", trans, 2, types.float64)
     check_array("max_plus_step", "nxt", nxt, 1, types.float64)

@@ -21,19 +21,18 @@ from __future__ import annotations
 
 from llvmlite import ir
 from numba import types
-from numba.core import cgutils, errors
+from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .max_plus import VECTOR_STATES, check_array
+from .max_plus import check_array, literal_states
 
 
-def _literal_states(function, n_states):
-    if not isinstance(n_states, types.IntegerLiteral):
-        raise errors.TypingError(f"{function} needs a compile-time constant number of states, "
-                                 f"got {n_states}")
-    n = int(n_states.literal_value)
-    if not 1 <= n <= VECTOR_STATES:
-        raise errors.TypingError(f"{function} takes 1 to {VECTOR_STATES} states, got {n}")
+def _checked(function, n_states, *arrays):
+    """The number of states, once ``n_states`` and the float64 ``arrays`` ((name, type,
+    ndim) each) are what a vector step takes."""
+    n = literal_states(function, n_states)
+    for name, array, ndim in arrays:
+        check_array(function, name, array, ndim, types.float64)
     return n
 
 
@@ -52,6 +51,17 @@ def _splat(builder, value, lanes, n):
 def _row(builder, array, z, n, lanes):
     """Pointer to row z of a C-contiguous (n, n) array, as a vector of n lanes."""
     return builder.bitcast(builder.gep(array.data, [_i64(z * n)]), lanes.as_pointer())
+
+
+def _weighted_rows(context, builder, signature, args, n):
+    """The vector type, each ``(w[z] in every lane, row z of M)`` of the step's first two
+    arguments (w, M), and its third (the output)."""
+    w_a, M_a, out_a = [context.make_array(t)(context, builder, v)
+                       for t, v in zip(signature.args[:3], args[:3])]
+    lanes = ir.VectorType(ir.DoubleType(), n)
+    rows = [(_splat(builder, builder.load(builder.gep(w_a.data, [_i64(z)])), lanes, n),
+             builder.load(_row(builder, M_a, z, n, lanes), align=8)) for z in range(n)]
+    return lanes, rows, out_a
 
 
 @intrinsic
@@ -75,22 +85,16 @@ def row_sum_step(typingctx, b, M, nxt, n_states):
     >>> nxt.tolist()
     [0.5, 0.25]
     """
-    n = _literal_states("row_sum_step", n_states)
-    check_array("row_sum_step", "b", b, 1, types.float64)
-    check_array("row_sum_step", "M", M, 2, types.float64)
-    check_array("row_sum_step", "nxt", nxt, 1, types.float64)
+    n = _checked("row_sum_step", n_states, ("b", b, 1), ("M", M, 2), ("nxt", nxt, 1))
 
     def codegen(context, builder, signature, args):
-        b_a, M_a, nxt_a = [context.make_array(t)(context, builder, v)
-                           for t, v in zip(signature.args[:3], args[:3])]
-        lanes = ir.VectorType(ir.DoubleType(), n)
+        lanes, rows, nxt_a = _weighted_rows(context, builder, signature, args, n)
         fma = cgutils.get_or_insert_function(builder.module, ir.FunctionType(lanes, [lanes] * 3),
                                              f"llvm.fma.v{n}f64")
-        total = None
-        for z in range(n):  # unrolled: one vector of next states per previous state
-            w = _splat(builder, builder.load(builder.gep(b_a.data, [_i64(z)])), lanes, n)
-            row = builder.load(_row(builder, M_a, z, n, lanes), align=8)
-            total = builder.fmul(w, row) if total is None else builder.call(fma, [w, row, total])
+        # unrolled: one vector of next states per previous state, added in order
+        total = builder.fmul(*rows[0])
+        for w, row in rows[1:]:
+            total = builder.call(fma, [w, row, total])
         builder.store(total, builder.bitcast(nxt_a.data, lanes.as_pointer()), align=8)
         return context.get_dummy_value()
 
@@ -116,18 +120,11 @@ def scale_rows(typingctx, e, M, out, n_states):
     >>> out.tolist()
     [[1.8, 0.2], [0.1, 0.4]]
     """
-    n = _literal_states("scale_rows", n_states)
-    check_array("scale_rows", "e", e, 1, types.float64)
-    check_array("scale_rows", "M", M, 2, types.float64)
-    check_array("scale_rows", "out", out, 2, types.float64)
+    n = _checked("scale_rows", n_states, ("e", e, 1), ("M", M, 2), ("out", out, 2))
 
     def codegen(context, builder, signature, args):
-        e_a, M_a, out_a = [context.make_array(t)(context, builder, v)
-                           for t, v in zip(signature.args[:3], args[:3])]
-        lanes = ir.VectorType(ir.DoubleType(), n)
-        for z in range(n):
-            w = _splat(builder, builder.load(builder.gep(e_a.data, [_i64(z)])), lanes, n)
-            row = builder.load(_row(builder, M_a, z, n, lanes), align=8)
+        lanes, rows, out_a = _weighted_rows(context, builder, signature, args, n)
+        for z, (w, row) in enumerate(rows):
             builder.store(builder.fmul(w, row), _row(builder, out_a, z, n, lanes), align=8)
         return context.get_dummy_value()
 
