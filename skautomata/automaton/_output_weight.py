@@ -49,8 +49,10 @@ steps use.
 
 from __future__ import annotations
 
-import numpy as np
+from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+from joblib import effective_n_jobs
 from sklearn.base import clone
 
 from .._core import powers
@@ -211,7 +213,8 @@ def sum_counts(parts):
 
 
 def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=None,
-                      temporal_grid=None, per_fold=False, max_steps=MAX_SCORED_STEPS):
+                      temporal_grid=None, per_fold=False, max_steps=MAX_SCORED_STEPS,
+                      n_jobs=None):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``folds`` gives the model of each fold, identified on the training part
@@ -228,15 +231,18 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     temporal, weight): shape ``(len(grid),)`` with neither. ``per_fold=True``
     returns also the mean log-loss of every scored fold (the same shape after
     a leading fold axis). Each fold is scored on :func:`scored_steps` of its
-    held-out steps, at most ``max_steps`` of them.
+    held-out steps, at most ``max_steps`` of them. ``n_jobs`` (as in joblib;
+    None: 1): threads over the folds of a counting output model, each
+    identifying and scoring its own (the compiled scoring releases the GIL);
+    the result is the one of a single thread, bit for bit. Folds that refit
+    a model (estimator output models, EM) stay in one thread: a refit may
+    run threads of its own, and EM silences its convergence warnings, which
+    Python's warning filters do not do per thread.
     """
     steps, outputs, fold = folds.steps, folds.outputs, folds.fold
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
     strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
     grid = np.asarray(grid, dtype=float)
-    total = np.zeros((len(candidates), len(strengths), len(grid)))
-    n_scored = 0
-    losses = []
     n_states = steps.n_states
     # the states met in each fold: from its counts, else a bincount (np.unique would sort
     # all the rows)
@@ -248,20 +254,21 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     # a fold's rows from its pieces (contiguous runs), without a pass over all rows
     piece_starts = folds.piece_starts
     piece_fold = fold[piece_starts[:-1]]
-    for f in range(folds.n_folds):
+
+    def score(f):
+        """(summed log-loss of every candidate on fold f, steps scored), or None."""
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
         mine = piece_fold == f
         lo = piece_starts[:-1][mine]
         lengths = piece_starts[1:][mine] - lo
         if lengths.sum() == 0 or np.count_nonzero(in_training) < 2:
-            continue
+            return None
         model = folds.train_model(f, kernel=False)  # the kernels are made below
         held_out_starts = np.concatenate([[0], np.cumsum(lengths)])
         rows, test_starts = scored_steps(held_out_starts, max_steps)
         at = np.searchsorted(held_out_starts, rows, side="right") - 1
         test = lo[at] + (rows - held_out_starts[at])
         test_outputs, test_inputs, z_test = outputs[test], steps.V[test], steps.Z[test]
-        before = total.copy()
         # the kernels are made here from the output model and each strength's transitions,
         # as BehaviouralModel.set_temporal_strength and set_output_weight would make them, but
         # only once per (candidate, strength, weight), with the blocks of the steps scored
@@ -276,21 +283,36 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
             frames = output_model.tuned_frames(test_outputs, test_inputs, candidates)
         # each frame is made at output weight 1 (the candidate set), then weighted; every
         # (strength, weight) of a frame is filtered in one compiled call
+        summed = np.zeros((len(candidates), len(strengths), len(grid)))
         for r, (_, frame) in enumerate(frames):
             frame = frame.compacted()  # only the rows the scored steps use are weighted
             T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
             O = powers(frame.O, grid)  # as Frame.weighted
             scored = held_out_losses(W, test_inputs, test_starts, z_test, O, T, Td, P0, blocks,
                                      _LOG_LOSS_FLOOR)
-            total[r] += scored.reshape(len(transitions), len(grid))
+            summed[r] = scored.reshape(len(transitions), len(grid))
             output_model.set_weight(1.0)
-        n_scored += test.size
-        losses.append((total - before) / test.size)
+        return summed, test.size
+
+    n_threads = min(effective_n_jobs(n_jobs), folds.n_folds) \
+        if folds.fold_counts is not None else 1
+    if n_threads > 1:
+        with ThreadPoolExecutor(n_threads) as pool:
+            scored_folds = list(pool.map(score, range(folds.n_folds)))
+    else:
+        scored_folds = [score(f) for f in range(folds.n_folds)]
+    scored_folds = [result for result in scored_folds if result is not None]
+    # added in fold order whichever thread scored them
+    total = np.zeros((len(candidates), len(strengths), len(grid)))
+    for summed, _ in scored_folds:
+        total += summed
+    n_scored = sum(size for _, size in scored_folds)
     if n_scored == 0:
         total[:] = np.nan
     else:
         total /= n_scored
-    losses = np.array(losses).reshape(len(losses), *total.shape)
+    losses = np.array([summed / size for summed, size in scored_folds]).reshape(
+        len(scored_folds), *total.shape)
     squeeze = tuple(axis for axis, given in ((0, tuning_grid), (1, temporal_grid))
                     if given is None)
     total, losses = total.squeeze(axis=squeeze), losses.squeeze(

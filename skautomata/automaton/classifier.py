@@ -243,7 +243,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         compiled kernel on its own run of whole sequences, so the results
         are those of one thread. ``None``: 1, ``-1``: all cores. One
         sequence, or a batch of fewer than about 40,000 steps, runs in one
-        thread whatever ``n_jobs`` says.
+        thread whatever ``n_jobs`` says. In :meth:`fit`, the held-out folds
+        of the ``"auto"`` choices of a counting output model (``"joint"``,
+        ``"independent"``) are identified and scored on as many threads, with
+        the same choices.
     unlabelled : label or None, default=None
         The value of y that marks a step nobody labelled: ``-1`` as in
         :mod:`sklearn.semi_supervised`, or a string such as ``"?"`` among
@@ -948,10 +951,11 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         """(scores, per-fold scores) of held-out log-loss over the choices of ``"auto"``
         (only the fixed output weight without it)."""
         if not auto_weight:
-            return held_out_log_loss(folds, grid=(float(self.output_weight),), per_fold=True)
+            return held_out_log_loss(folds, grid=(float(self.output_weight),), per_fold=True,
+                                     n_jobs=self.n_jobs)
         strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
         return held_out_log_loss(folds, tuning_grid=spec.tuning_grid(), temporal_grid=strengths,
-                                 per_fold=True)
+                                 per_fold=True, n_jobs=self.n_jobs)
 
     def _choose_by_held_out_loss(self, spec, folds, scored=None):
         """(output-model candidate or None, temporal strength, output weight) of least

@@ -82,3 +82,20 @@ def test_n_jobs_over_a_classifier_and_the_unseen_warning(many_sequences):
     for n_jobs in (1, 2):
         with pytest.warns(UnseenSymbolWarning, match="never seen in training"):
             joint.set_params(n_jobs=n_jobs).predict_proba(wide, sequence_ids=ids)
+
+
+@pytest.mark.parametrize("output_model", ["joint", "independent"])
+def test_n_jobs_scores_the_held_out_folds_of_auto_as_one_thread(many_sequences, output_model):
+    """fit(n_jobs=2): the folds of the "auto" choices identified and scored on threads, every
+    held-out log-loss and choice as with one thread."""
+    X, y, ids = many_sequences
+    fitted = [StochasticAutomatonClassifier(output_model=output_model, n_jobs=n_jobs, cv=4)
+              .fit(X, y, sequence_ids=ids) for n_jobs in (1, 2)]
+    names = ["output_weight_", "temporal_strength_", "output_weight_log_loss_",
+             "temporal_strength_log_loss_"]
+    if output_model == "joint":
+        names += ["joint_smoothing_", "joint_smoothing_log_loss_"]
+    for name in names:
+        np.testing.assert_array_equal(getattr(fitted[1], name), getattr(fitted[0], name))
+    np.testing.assert_array_equal(fitted[1].predict_proba(X, sequence_ids=ids),
+                                  fitted[0].predict_proba(X, sequence_ids=ids))
