@@ -25,9 +25,9 @@ import numpy as np
 from numba import njit
 
 from .buffers import state_vector
+from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
 from .max_plus import VECTOR_STATES
 from .sum_product import row_sum_step, scale_rows
-from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
 
 
 #: Block cells written once per candidate at any number of steps (beyond: up to
