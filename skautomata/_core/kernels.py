@@ -51,9 +51,10 @@ import numpy as np
 from numba import njit
 
 from .buffers import state_vector
-from .max_plus import VECTOR_STATES, max_plus_step
+from .max_plus import max_plus_step
 from .recovery import RecoveryMode
 from .sum_product import row_sum_step
+from .vector_ir import VECTOR_STATES
 
 # the recovery modes as plain integers: compile-time constants inside the kernels
 NORMAL, RESTARTED, IGNORED = (int(m) for m in RecoveryMode)
@@ -112,6 +113,24 @@ def _likelihood(k, W, V, O, has_sparse, blocks, block_lik, base, lik, n_states,
         for z in range(n_states):
             lik[z] = base[z] * block_lik[p, z]
     return log_scale
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _predict(pred, base, M, weights, nxt, n_states):
+    """nxt[z'] = sum_z pred[z] base[z] M[z, z'], the step's unnormalised prediction: in
+    vector instructions up to VECTOR_STATES states (:func:`row_sum_step`), ``weights`` a
+    working vector."""
+    if n_states <= VECTOR_STATES:
+        for z in range(n_states):
+            weights[z] = pred[z] * base[z]
+        row_sum_step(weights, M, nxt, n_states)
+    else:
+        for zn in range(n_states):
+            nxt[zn] = 0.0
+        for z in range(n_states):
+            b = pred[z] * base[z]
+            for zn in range(n_states):
+                nxt[zn] += b * M[z, zn]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -254,25 +273,11 @@ def _make_forward(has_sparse, want_loglik, store_predicted, n_states, n_tables):
                     for z in range(n_states):
                         # the largest entry can round to 1 + eps
                         filtered[k, z] = min(pred[z] * lik[z] * inv, 1.0)
-                    if n_states <= VECTOR_STATES:
-                        for z in range(n_states):
-                            weights[z] = pred[z] * base[z]
-                        if has_sparse:
-                            row_sum_step(weights, blocks[np.uint64(W[k, n_tables])], nxt,
-                                         n_states)
-                        else:
-                            row_sum_step(weights, Td[v], nxt, n_states)
-                    elif has_sparse:
-                        p = np.uint64(W[k, n_tables])
-                        for z in range(n_states):
-                            b = pred[z] * base[z]
-                            for zn in range(n_states):
-                                nxt[zn] += b * blocks[p, z, zn]
+                    if has_sparse:
+                        _predict(pred, base, blocks[np.uint64(W[k, n_tables])], weights, nxt,
+                                 n_states)
                     else:
-                        for z in range(n_states):
-                            b = pred[z] * base[z]
-                            for zn in range(n_states):
-                                nxt[zn] += b * Td[v, z, zn]
+                        _predict(pred, base, Td[v], weights, nxt, n_states)
                     if s < 1e-30 or s > 1e30:
                         for zn in range(n_states):
                             nxt[zn] *= inv

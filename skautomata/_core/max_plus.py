@@ -1,7 +1,7 @@
 """One Viterbi step in vector instructions: the max-plus product of path scores and a factor.
 
-numba compiles the kernels' loops over states to scalar code (its SLP
-vectoriser is off by default, for a miscompilation in LLVM). The Viterbi
+numba compiles the kernels' loops over states to scalar code
+(:mod:`~skautomata._core.vector_ir`). The Viterbi
 step is where that costs most: for each next state it takes a maximum and
 its arg-max over all previous states. :func:`max_plus_step` writes that step
 in LLVM vector operations over the next states, one vector of N lanes per
@@ -10,8 +10,8 @@ previous state, which makes the whole Viterbi kernel about 1.4x faster at
 greater score replaces the best so far, so ties go to the first state, and
 NaN never wins.
 
-Above :data:`VECTOR_STATES` states the kernels use their scalar loop instead
-(the unrolled vector code would grow with N squared).
+Above :data:`~skautomata._core.vector_ir.VECTOR_STATES` states the kernels use their
+scalar loop instead (the unrolled vector code would grow with N squared).
 """
 
 from __future__ import annotations
@@ -21,28 +21,7 @@ from numba import types
 from numba.core import errors
 from numba.extending import intrinsic
 
-VECTOR_STATES = 32
-
-
-def literal_states(function, n_states):
-    """The compile-time constant number of states of a vector step, 1 to
-    :data:`VECTOR_STATES` (a typing error otherwise)."""
-    if not isinstance(n_states, types.IntegerLiteral):
-        raise errors.TypingError(f"{function} needs a compile-time constant number of states, "
-                                 f"got {n_states}")
-    n = int(n_states.literal_value)
-    if not 1 <= n <= VECTOR_STATES:
-        raise errors.TypingError(f"{function} takes 1 to {VECTOR_STATES} states, got {n}")
-    return n
-
-
-def check_array(function, name, array, ndim, dtype):
-    """A typing error unless ``array`` is a C-contiguous array of ``ndim`` dimensions and
-    ``dtype`` (the vector steps read it as whole rows)."""
-    if not (isinstance(array, types.Array) and array.ndim == ndim and array.dtype == dtype
-            and array.layout == "C"):
-        raise errors.TypingError(f"{function}: {name} must be a C-contiguous {ndim}-d "
-                                 f"{dtype} array, got {array}")
+from .vector_ir import check_array, literal_states, row_pointer, splat
 
 
 @intrinsic
@@ -51,9 +30,10 @@ def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
     ``max(nxt)``.
 
     ``n_states`` must be a compile-time constant of at most
-    :data:`VECTOR_STATES`; ``score`` and ``nxt`` hold (at least) that many
-    float64 values, ``trans`` is a C-contiguous (n_states, n_states) float64
-    array and ``back`` a C-contiguous 2-d uint8 array with n_states columns.
+    :data:`~skautomata._core.vector_ir.VECTOR_STATES`; ``score`` and ``nxt``
+    hold (at least) that many float64 values, ``trans`` is a C-contiguous
+    (n_states, n_states) float64 array and ``back`` a C-contiguous 2-d uint8
+    array with n_states columns.
     No bounds are checked.
 
     Examples
@@ -84,15 +64,11 @@ def max_plus_step(typingctx, score, trans, nxt, back, k, n_states):
         i32, i64 = ir.IntType(32), ir.IntType(64)
         lanes = ir.VectorType(ir.DoubleType(), n)
         codes = ir.VectorType(ir.IntType(8), n)
-        splat_mask = ir.Constant(ir.VectorType(i32, n), [0] * n)
         best = arg = None
         for z in range(n):  # unrolled: one vector of next states per previous state
-            s = builder.load(builder.gep(score_a.data, [ir.Constant(i64, z)]))
-            s = builder.insert_element(ir.Constant(lanes, ir.Undefined), s, ir.Constant(i32, 0))
-            s = builder.shuffle_vector(s, ir.Constant(lanes, ir.Undefined), splat_mask)
-            row = builder.bitcast(builder.gep(trans_a.data, [ir.Constant(i64, z * n)]),
-                                  lanes.as_pointer())
-            val = builder.fadd(s, builder.load(row, align=8))
+            s = splat(builder, builder.load(builder.gep(score_a.data, [ir.Constant(i64, z)])),
+                      lanes)
+            val = builder.fadd(s, builder.load(row_pointer(builder, trans_a, z, lanes), align=8))
             if z == 0:
                 best, arg = val, ir.Constant(codes, [0] * n)
                 continue

@@ -25,9 +25,9 @@ import numpy as np
 from numba import njit
 
 from .buffers import state_vector
-from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _rescale_tiny
-from .max_plus import VECTOR_STATES
-from .sum_product import row_sum_step, scale_rows
+from .kernels import _FAST, _IMPOSSIBLE, _TINY, _emission, _predict, _rescale_tiny
+from .sum_product import scale_rows
+from .vector_ir import VECTOR_STATES
 
 
 #: Block cells written once per candidate at any number of steps (beyond: up to
@@ -154,15 +154,8 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                     else:
                         inv = 1.0 / s
                         p_true = min(pred[tk] * lik[tk] * inv, 1.0)
-                        if written and n_states <= VECTOR_STATES:
-                            for z in range(n_states):
-                                weights[z] = pred[z] * base[z]
-                            row_sum_step(weights, blocks[p], nxt, n_states)
-                        elif written:
-                            for z in range(n_states):
-                                b = pred[z] * base[z]
-                                for zn in range(n_states):
-                                    nxt[zn] += b * blocks[p, z, zn]
+                        if written:
+                            _predict(pred, base, blocks[p], weights, nxt, n_states)
                         elif factored and p < pairs_end:
                             for z in range(n_states):
                                 b = pred[z] * base[z] * E[w, p, z]
@@ -171,15 +164,8 @@ def _make_losses(has_sparse, materialise, n_states, n_tables):
                             for e in range(ptr[p], ptr[p + np.uint64(1)]):
                                 z = entry_z[e]
                                 nxt[entry_zn[e]] += pred[z] * base[z] * correction[e]
-                        elif n_states <= VECTOR_STATES:
-                            for z in range(n_states):
-                                weights[z] = pred[z] * base[z]
-                            row_sum_step(weights, Tdc[v], nxt, n_states)
                         else:
-                            for z in range(n_states):
-                                b = pred[z] * base[z]
-                                for zn in range(n_states):
-                                    nxt[zn] += b * Tdc[v, z, zn]
+                            _predict(pred, base, Tdc[v], weights, nxt, n_states)
                         if s < 1e-30 or s > 1e30:
                             for zn in range(n_states):
                                 nxt[zn] *= inv

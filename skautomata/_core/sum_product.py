@@ -2,19 +2,17 @@
 
 The observer's prediction is ``next[z'] = sum_z b[z] M[z, z']`` (b the belief
 times the step's likelihood, M its step matrix). numba compiles the loops over
-states to scalar code (its SLP vectoriser is off by default, for a
-miscompilation in LLVM), so at 4 states that is 16 scalar multiply-adds and 16
-loads a step, a third of a filter step's instructions. :func:`row_sum_step`
-writes it in LLVM vector operations over the next states: each ``b[z]``
-broadcast, times row z loaded as one vector, added up in a vector of N lanes,
-stored once: about 1.1x faster filtering and held-out scoring at 4 states on
-this machine. The sum runs over z in order, one rounding per multiply-add; the
-scalar loop it replaces agrees to rounding (LLVM may reorder that one under the
-kernels' fast-math flags). :func:`scale_rows` writes a step block from its
-factors the same way.
-
-Above :data:`~skautomata._core.max_plus.VECTOR_STATES` states the kernels use
-their scalar loop instead (the unrolled vector code would grow with N squared).
+states to scalar code (:mod:`~skautomata._core.vector_ir`), so at 4 states that
+is 16 scalar multiply-adds and 16 loads a step, a third of a filter step's
+instructions. :func:`row_sum_step` writes it in LLVM vector operations over the
+next states: each ``b[z]`` broadcast, times row z loaded as one vector, added up
+in a vector of N lanes, stored once: about 1.1x faster filtering and held-out
+scoring at 4 states on this machine. The sum runs over z in order, one rounding
+per multiply-add; the scalar loop it replaces agrees to rounding (LLVM may
+reorder that one under the kernels' fast-math flags). :func:`scale_rows` writes
+a step block from its factors the same way. Above
+:data:`~skautomata._core.vector_ir.VECTOR_STATES` states the kernels use their
+scalar loop instead.
 """
 
 from __future__ import annotations
@@ -24,7 +22,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .max_plus import check_array, literal_states
+from .vector_ir import check_array, i64, literal_states, row_pointer, splat
 
 
 def _checked(function, n_states, *arrays):
@@ -36,31 +34,14 @@ def _checked(function, n_states, *arrays):
     return n
 
 
-def _i64(value):
-    return ir.Constant(ir.IntType(64), value)
-
-
-def _splat(builder, value, lanes, n):
-    """A vector of n lanes, each ``value``."""
-    i32 = ir.IntType(32)
-    one = builder.insert_element(ir.Constant(lanes, ir.Undefined), value, ir.Constant(i32, 0))
-    return builder.shuffle_vector(one, ir.Constant(lanes, ir.Undefined),
-                                  ir.Constant(ir.VectorType(i32, n), [0] * n))
-
-
-def _row(builder, array, z, n, lanes):
-    """Pointer to row z of a C-contiguous (n, n) array, as a vector of n lanes."""
-    return builder.bitcast(builder.gep(array.data, [_i64(z * n)]), lanes.as_pointer())
-
-
 def _weighted_rows(context, builder, signature, args, n):
     """The vector type, each ``(w[z] in every lane, row z of M)`` of the step's first two
     arguments (w, M), and its third (the output)."""
     w_a, M_a, out_a = [context.make_array(t)(context, builder, v)
                        for t, v in zip(signature.args[:3], args[:3])]
     lanes = ir.VectorType(ir.DoubleType(), n)
-    rows = [(_splat(builder, builder.load(builder.gep(w_a.data, [_i64(z)])), lanes, n),
-             builder.load(_row(builder, M_a, z, n, lanes), align=8)) for z in range(n)]
+    rows = [(splat(builder, builder.load(builder.gep(w_a.data, [i64(z)])), lanes),
+             builder.load(row_pointer(builder, M_a, z, lanes), align=8)) for z in range(n)]
     return lanes, rows, out_a
 
 
@@ -69,7 +50,7 @@ def row_sum_step(typingctx, b, M, nxt, n_states):
     """``nxt[z'] = sum_z b[z] M[z, z']``.
 
     ``n_states`` must be a compile-time constant of at most
-    :data:`~skautomata._core.max_plus.VECTOR_STATES`; ``b`` and ``nxt`` hold
+    :data:`~skautomata._core.vector_ir.VECTOR_STATES`; ``b`` and ``nxt`` hold
     (at least) that many float64 values and ``M`` is a C-contiguous
     (n_states, n_states) float64 array. No bounds are checked.
 
@@ -125,7 +106,7 @@ def scale_rows(typingctx, e, M, out, n_states):
     def codegen(context, builder, signature, args):
         lanes, rows, out_a = _weighted_rows(context, builder, signature, args, n)
         for z, (w, row) in enumerate(rows):
-            builder.store(builder.fmul(w, row), _row(builder, out_a, z, n, lanes), align=8)
+            builder.store(builder.fmul(w, row), row_pointer(builder, out_a, z, lanes), align=8)
         return context.get_dummy_value()
 
     return types.none(e, M, out, n_states), codegen

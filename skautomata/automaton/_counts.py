@@ -55,19 +55,32 @@ def merge_keyed(keys_a: np.ndarray, counts_a: np.ndarray, keys_b: np.ndarray,
         # a stable sort merges two sorted runs (the tables' keys, as counted) in one pass;
         # each key's place in the union is then the running count of new keys
         order = np.argsort(both, kind="stable")
-        ordered = both[order]
-        new = np.empty(len(both), dtype=bool)
-        new[:1] = True
-        np.not_equal(ordered[1:], ordered[:-1], out=new[1:])
-        keys = ordered[new]
+        keys, rank = sorted_unique(both[order])
         where = np.empty(len(both), dtype=np.int64)
-        where[order] = np.cumsum(new) - 1
+        where[order] = rank
         where_a, where_b = where[:len(keys_a)], where[len(keys_a):]
     # the keys of each table are distinct: two indexed adds, no unbuffered np.add.at
     counts = np.zeros((len(keys),) + counts_a.shape[1:])
     counts[where_a] = counts_a
     counts[where_b] += counts_b
     return keys, counts, where_a, where_b
+
+
+def sorted_unique(ordered: np.ndarray):
+    """``np.unique(ordered, return_inverse=True)`` of an array already sorted, without
+    sorting it again: its distinct values and the place of each value among them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> keys, inverse = sorted_unique(np.array([2, 2, 5, 9, 9]))
+    >>> keys.tolist(), inverse.tolist()
+    ([2, 5, 9], [0, 0, 1, 2, 2])
+    """
+    new = np.empty(len(ordered), dtype=bool)
+    new[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=new[1:])
+    return ordered[new], np.cumsum(new) - 1
 
 
 def _row_codes(rows: np.ndarray):

@@ -5,7 +5,7 @@ import pytest
 from numba import njit
 from numba.core.errors import TypingError
 
-from skautomata._core.max_plus import VECTOR_STATES
+from skautomata._core.vector_ir import VECTOR_STATES
 from skautomata._core.sum_product import row_sum_step, scale_rows
 
 

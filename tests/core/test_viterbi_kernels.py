@@ -14,7 +14,8 @@ from numba.core.errors import TypingError
 from skautomata import StochasticAutomatonClassifier
 from skautomata._core.kernels import (KernelModel, _make_viterbi_fast, _viterbi_exact,
                                            forward_filter, state_values, viterbi)
-from skautomata._core.max_plus import VECTOR_STATES, max_plus_step
+from skautomata._core.max_plus import max_plus_step
+from skautomata._core.vector_ir import VECTOR_STATES
 
 
 def _stepper(n_states):

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..._core import Frame, KernelModel, powers
 from ..._core.scoring import FactoredBlocks
-from .._counts import merge_keyed
+from .._counts import merge_keyed, sorted_unique
 from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
 from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
@@ -313,10 +313,7 @@ class JointOutputModel(OutputModel):
         # pair index of each entry: the observed (input, symbol) pairs, sorted
         pair_key = (ctx // (N * N)) * np.int64(R) + sym
         self._order = np.argsort(pair_key, kind="stable")
-        ordered = pair_key[self._order]
-        new = np.concatenate([[True], ordered[1:] != ordered[:-1]]) if len(ordered) else \
-            np.zeros(0, dtype=bool)
-        self.pairs, pair_of_entry = ordered[new], np.cumsum(new) - 1  # np.unique, not re-sorted
+        self.pairs, pair_of_entry = sorted_unique(pair_key[self._order])
         self.ptr = np.searchsorted(pair_of_entry, np.arange(len(self.pairs) + 2)).astype(np.int64)
         self.__dict__.pop("_pair_lookup", None)
         self.__dict__.pop("_entry_arrays", None)
