@@ -18,6 +18,7 @@ from skautomata.benchmark import expected_calibration_error  # noqa: E402
 from skautomata.datasets import (load_orchard_signals, make_quantisation_demo,  # noqa: E402
                                  simulate_orchard_tour)
 from skautomata.inference import plot_belief  # noqa: E402
+from skautomata.automaton import JointOutputModel  # noqa: E402
 from skautomata.plotting import (AutomatonGraphDisplay, BeliefDisplay,  # noqa: E402
                                  QuantisationDisplay, ReliabilityDisplay,
                                  SignalDensityDisplay)
@@ -102,8 +103,8 @@ def _strict_model(demo):
     X, y, q = demo
     levels = q.transform(X)
     strict = StochasticAutomatonClassifier(
-        transition_mask=np.eye(3, dtype=bool), transition_bias=0.0, output_pseudocount=0.0,
-        joint_smoothing=0.0)
+        transition_mask=np.eye(3, dtype=bool), transition_bias=0.0,
+        output_model=JointOutputModel(pseudocount=0.0, smoothing=0.0))
     with pytest.warns(UserWarning):
         strict.fit(levels, y)
     return make_pipeline(q, strict)

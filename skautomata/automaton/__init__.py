@@ -1,16 +1,20 @@
 """The stochastic automaton (Sec. 3.1, 3.2, 3.4): identification, output models, the classifier."""
 
 from .._core import Frame, RecoveryMode
-from ._output_weight import OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID
-from ._partial_labels import UNLABELLED_WEIGHT_GRID
 from ._partitions import fit_partitioned
+from ._tuning import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, UNLABELLED_WEIGHT_GRID,
+                      keep_reference_unless_clearly_better)
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
-from .output_models import (EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
-                            JointOutputModel, LabelledSteps, OnlineEncoder, OutputModel)
+from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, CountingOutputModel,
+                            EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
+                            JointOutputModel, LabelledSteps, OnlineEncoder, OutputModel,
+                            StorableOutputModel, TunableOutputModel)
 
-__all__ = ["EstimatorOutputModel", "ExpectedCounter", "Frame", "ImpossibleObservationWarning",
-           "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
+__all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
+           "ExpectedCounter", "Frame", "ImpossibleObservationWarning", "IndependentOutputModel",
+           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
-           "TEMPORAL_STRENGTH_GRID", "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning",
-           "fit_partitioned"]
+           "StorableOutputModel", "TEMPORAL_STRENGTH_GRID", "TunableOutputModel",
+           "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning", "fit_partitioned",
+           "keep_reference_unless_clearly_better"]

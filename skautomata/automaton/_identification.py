@@ -17,6 +17,8 @@ from typing import Optional
 
 import numpy as np
 
+from .output_models import is_counting
+
 
 def count_sequences(Z, V, W, starts, weight, n_inputs, n_states, n_codes):
     """Weighted counts of transitions, outputs, states and sequence starts.
@@ -70,13 +72,17 @@ class BehaviouralModel:
     output_model : OutputModel
         The output side of L (see :mod:`skautomata.automaton.output_models`).
     kernel : KernelModel
-        What the compiled kernels take, for the current output weight.
+        What the compiled kernels take, at ``output_weight``.
     counted : ndarray or None
         The transitions as identified, before any mixing (None: ``transition``).
     mask : ndarray of bool or None
         The feasible transitions, which the mixing keeps.
     temporal_strength : float
         s in T_s = s T + (1 - s) P0 (restricted to the feasible successors).
+    output_weight : float
+        The exponent g on the output likelihood in use: the one place that holds
+        it (the output model serves every weight; :meth:`frame` and
+        :attr:`kernel` are made at this one).
     """
 
     transition: np.ndarray
@@ -86,11 +92,22 @@ class BehaviouralModel:
     counted: Optional[np.ndarray] = None
     mask: Optional[np.ndarray] = None
     temporal_strength: float = 1.0
+    output_weight: float = 1.0
 
     def set_output_weight(self, weight: float) -> "BehaviouralModel":
-        self.output_model.set_weight(weight)
-        self.kernel = self.output_model.kernel_model(self.transition, self.initial)
+        """Use the output weight ``weight`` from now on (its kernel made once)."""
+        self.output_weight = float(weight)
+        self.kernel = self.output_model.kernel_model(self.transition, self.initial,
+                                                     self.output_weight)
         return self
+
+    def frame(self, outputs: np.ndarray, V: np.ndarray):
+        """The kernel inputs of output rows and their input codes, at the output weight."""
+        return self.output_model.frame(outputs, V, self.output_weight)
+
+    def online_encoder(self):
+        """The output model's per-row encoder at the output weight."""
+        return self.output_model.online_encoder(self.output_weight)
 
     def identified_transition(self) -> np.ndarray:
         """The transitions as counted, before the temporal strength mixes them."""
@@ -104,7 +121,7 @@ class BehaviouralModel:
             self.counted = self.transition
         self.temporal_strength = float(strength)
         self.transition = mix_with_initial(self.counted, self.initial, self.mask, strength)
-        return self.set_output_weight(self.output_model.weight if output_weight is None
+        return self.set_output_weight(self.output_weight if output_weight is None
                                       else output_weight)
 
 
@@ -212,9 +229,9 @@ class StepCounts:
 
 def count_steps(output_model, outputs, steps) -> Optional[StepCounts]:
     """The counts of labelled steps, or None when the output model does not count."""
-    output = output_model.count(outputs, steps)
-    if output is None:
+    if not is_counting(output_model):
         return None
+    output = output_model.count(outputs, steps)
     return _step_counts(steps, np.zeros(len(steps.Z), dtype=np.int64), [output])[0]
 
 
@@ -222,9 +239,9 @@ def count_step_parts(output_model, outputs, steps, part, n_parts):
     """:func:`count_steps` of every part of the steps (``part[k]``: the part of step k, the
     same along each sequence), in one pass: a list of ``n_parts`` counts, or None when the
     output model does not count."""
-    outputs_of = output_model.count_parts(outputs, steps, part, n_parts)
-    if outputs_of is None:
+    if not is_counting(output_model):
         return None
+    outputs_of = output_model.count_parts(outputs, steps, part, n_parts)
     return _step_counts(steps, np.asarray(part, dtype=np.int64), outputs_of)
 
 
@@ -250,7 +267,7 @@ def _behaviour(output_model, trans, state, start, mask, transition_bias, initial
                              initial=_initial(initial_state, state, start),
                              output_model=output_model, mask=mask)
     if not kernel:
-        output_model.set_weight(output_weight)
+        model.output_weight = float(output_weight)
         return model
     return model.set_output_weight(output_weight)
 
@@ -260,7 +277,7 @@ def identify_counts(output_model, counts: StepCounts, weight, mask, *, transitio
     """The automaton of summed counts, each state's steps weighted by ``weight``.
 
     ``kernel=False`` leaves :attr:`BehaviouralModel.kernel` unset (None): for a model whose
-    kernels are made elsewhere (the held-out scoring of :mod:`._output_weight`).
+    kernels are made elsewhere (the held-out scoring of :mod:`._tuning`).
     """
     output_model.fit_counts(counts.output, weight)
     return _behaviour(output_model, counts.trans * weight[None, :, None], counts.state * weight,

@@ -40,10 +40,7 @@ from .._core.expectation import expected_pairs
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
 from ._steps import LabelledSteps, run_starts
-
-#: Weights of the unlabelled evidence tried by ``unlabelled_weight="auto"``: 0 ignores it (the
-#: labelled-only automaton), which is kept unless another is clearly better on held-out labels.
-UNLABELLED_WEIGHT_GRID = (0.0, 0.25, 1.0)
+from .output_models import ExpectedCounter, is_counting
 
 
 def _runs(starts: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -105,7 +102,8 @@ def labelled_counts(spec, data: PartialLabels) -> StepCounts:
     firsts = data.first_rows()
     firsts = firsts[data.Z[firsts] >= 0]
     start = np.bincount(data.Z[firsts], minlength=N).astype(float)
-    return StepCounts(trans, state, start, spec.count(data.outputs[rows], steps))
+    output = spec.count(data.outputs[rows], steps) if is_counting(spec) else None
+    return StepCounts(trans, state, start, output)
 
 
 @dataclass
@@ -129,7 +127,9 @@ class Expectation:
     def __init__(self, spec, data: PartialLabels, active: np.ndarray):
         self.rows = np.flatnonzero(active)
         self.sub = sub = data.subset(active)
-        self.counter = spec.expected_counter(sub.outputs, sub.V, sub.mask)
+        # a model that does not count gets the pairs grouped by input (the transitions)
+        self.counter = spec.expected_counter(sub.outputs, sub.V, sub.mask) if is_counting(spec) \
+            else ExpectedCounter(sub.V, np.arange(sub.mask.shape[0], dtype=np.int64))
         # a pair labelled at both ends is counted with the labelled steps
         k = sub.inside()
         known = np.zeros(len(sub.Z), dtype=bool)
@@ -139,7 +139,7 @@ class Expectation:
     def __call__(self, behaviour) -> EStep:
         sub, counter = self.sub, self.counter
         N, M = sub.n_states, sub.mask.shape[0]
-        frame = behaviour.output_model.frame(sub.outputs, sub.V)
+        frame = behaviour.frame(sub.outputs, sub.V)
         gamma, pairs, log_likelihood, _ = expected_pairs(
             frame, sub.V, sub.starts, behaviour.kernel, sub.Z, self.group,
             len(counter.group_input))

@@ -18,11 +18,11 @@ from .._core import (forward_backward, forward_filter, over_sequences, state_val
 from .._sequences import sequence_layout
 from ._identification import (BehaviouralModel, count_steps, identify,
                               identify_counts)
-from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, FoldModels, best_weight,
-                             clearly_better, held_out_log_loss)
-from ._partial_labels import (UNLABELLED_WEIGHT_GRID, PartialLabelEM, PartialLabelFolds,
-                              PartialLabels)
-from .output_models import LabelledSteps, OutputModel, make_output_model
+from ._partial_labels import PartialLabelEM, PartialLabelFolds, PartialLabels
+from ._tuning import (UNLABELLED_WEIGHT_GRID, Choice, FoldModels, choose,
+                      choose_unlabelled_weight, score_choices)
+from .output_models import (LabelledSteps, OutputModel, TunableOutputModel, make_output_model,
+                            output_model_class, registered_names, tuning_grid)
 
 # Beyond this many input values x states^2 the transition tables alone would
 # take gigabytes: the input columns are then not discrete commands.
@@ -59,28 +59,6 @@ def _raise_quantise_first(exc: ValueError):
     raise exc
 
 
-def _clearly_best_strength(scores, per_fold, strengths) -> int:
-    """Index of the temporal strength to use: the automaton's s = 1 unless the strength of
-    least held-out log-loss (each at its best candidate and weight) is clearly better.
-
-    ``scores``: (candidates, strengths, weights); ``per_fold``: the same after a fold axis.
-    """
-    best, folds = [], []
-    for t in range(len(strengths)):
-        table = np.where(np.isfinite(scores[:, t]), scores[:, t], np.inf)
-        r, i = np.unravel_index(np.argmin(table), table.shape)
-        best.append(table[r, i])
-        folds.append(per_fold[:, r, t, i])
-    reference = list(strengths).index(1.0)
-    t = int(np.argmin(best))
-    if t == reference or not np.isfinite(best[t]):
-        return reference
-    if not np.isfinite(best[reference]):
-        return t
-    better = clearly_better(folds[reference], folds[t], mean_gain=best[reference] - best[t])
-    return t if better else reference
-
-
 def _warn_if_recovered(mode: np.ndarray) -> None:
     if mode.any():
         rows = np.flatnonzero(mode)
@@ -112,34 +90,36 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         input value. With one input column, input value ``v`` is row ``v`` of
         a 3-D ``transition_mask``; several input columns combine in row-major
         order of their ranges (``input_radices_``).
-    output_model : {"joint", "independent"}, OutputModel or estimator, default="joint"
-        How the outputs w (all columns that are not inputs) enter L:
+    output_model : str, OutputModel or estimator, default="joint"
+        How the outputs w (all columns that are not inputs) enter L. Each
+        output model keeps its own settings as its parameters (reachable as
+        ``output_model__<name>`` in a grid search); a string is a model's
+        name, made with its defaults:
 
-        * ``"joint"`` (the paper's): w is the tuple of all output columns,
-          L = T(z' | z, v) Q(w | z, v, z') with Q the joint frequency counts,
-          backed off hierarchically (per transition, then per state) to the
-          factorised model prod_j P(w_j | z) with Witten-Bell weights. Where
-          tuples repeat, the counts rule; a tuple never seen in training
-          (with many columns, nearly every tuple) gets the factorised
-          probability, so the joint model is never blind.
-        * ``"independent"``: L = T(z' | z, v) prod_j P(w_j | z).
-        * a scikit-learn **classifier** (with ``predict_proba``): fitted on
-          the raw output columns, it gives scaled likelihoods P(z | x) / P(z)
-          (P(z): its training class frequencies; posteriors are mixed with
-          1e-6 of the uniform distribution so that none is exactly zero).
+        * ``"joint"`` (the paper's), :class:`~skautomata.automaton.JointOutputModel`:
+          w is the tuple of all output columns, L = T(z' | z, v) Q(w | z, v, z')
+          with Q the joint frequency counts, backed off hierarchically (per
+          transition, then per state) to the factorised model prod_j P(w_j | z)
+          with Witten-Bell weights, its strength chosen on held-out sequences
+          (``smoothing="auto"``). A tuple never seen in training gets the
+          factorised probability, so the joint model is never blind.
+        * ``"independent"``, :class:`~skautomata.automaton.IndependentOutputModel`:
+          L = T(z' | z, v) prod_j P(w_j | z).
+        * a scikit-learn **classifier** (with ``predict_proba``), fitted on
+          the raw output columns: scaled likelihoods P'(z | x) / P(z), its
+          posteriors mixed with a floor of the uniform distribution chosen on
+          held-out sequences (wrap it in
+          :class:`~skautomata.automaton.EstimatorOutputModel` to set the
+          floor).
         * a **density model** (with ``score_samples``, e.g.
           ``GaussianMixture``): one clone per state, fitted on that state's
           rows, gives p(x | z).
+        * your own :class:`~skautomata.automaton.OutputModel`, cloned and
+          fitted like the built-in ones.
 
         With an estimator, X holds raw continuous signals (NaN only where the
         estimator accepts it) besides the integer input columns; no quantiser
         is needed.
-
-        * an :class:`~skautomata.automaton.OutputModel` instance: your own
-          output model (cloned and fitted like the built-in ones, which are
-          :class:`~skautomata.automaton.JointOutputModel`,
-          :class:`~skautomata.automaton.IndependentOutputModel` and
-          :class:`~skautomata.automaton.EstimatorOutputModel`).
     transition_mask : array-like of bool of shape (N, N) or (n_inputs, N, N), default=None
         Feasible transitions z -> z' (the topology) between the N states,
         ordered as ``classes_``; per input if 3-D (e.g. standing still forbids state
@@ -151,33 +131,6 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         never seen in training (seen ones keep their counts), before each
         (state, input) row is normalised. It acts the same way in every
         output model: ``transition_matrix_`` is the marginal of L over w.
-    output_pseudocount : float >= 0, default=1.0
-        Pseudo-count added to every value of every output column, and to one
-        "unseen" value that stands for any value not met in training, so an
-        unseen value never zeroes the belief. ``0`` gives pure frequencies.
-    joint_smoothing : float >= 0, inf or "auto", default="auto"
-        Joint model only: strength of the back-off. A context (a transition,
-        or a state) seen n times with u distinct tuples gives its counts the
-        weight n / (n + a u) and the back-off the rest, ``a`` being this
-        parameter (1: Witten-Bell). ``0`` is the paper's pure frequency
-        count (a tuple never seen is then impossible); ``inf`` drops the
-        joint counts (the factorised model: ``"independent"``).
-        ``"auto"``: with ``output_weight="auto"``, a is chosen together with
-        g, on the same held-out log-loss over whole training sequences,
-        between 1 (the joint counts, Witten-Bell) and inf (the factorised
-        model) (``joint_smoothing_grid_``); with a fixed output weight,
-        a = 1. Why: g tempers all evidence alike, but the tuple counts can
-        be sharp about an interaction between columns that holds in the
-        training period only (a shift between recordings), and the observer
-        then goes wrong with confidence. Sequences the counts never saw tell
-        whether they carry over; where they clearly do not -- the factorised
-        model's held-out log-loss lower by more than one standard error of
-        the per-fold differences -- the joint model gives way to the
-        factorised one, so that on a test period like the held-out ones the
-        default does no worse than ``"independent"``; a gain within the noise
-        of the folds keeps the paper's counts. The fold models are counted
-        once; each a only re-weights the counts. The choice is
-        ``joint_smoothing_``.
     output_weight : float > 0 or "auto", default="auto"
         Exponent g on the output likelihood: L = T Q^g (joint), T prod_j
         P(w_j | z)^g (independent), T (P(z | x) / P(z))^g (classifier).
@@ -196,17 +149,19 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         rows there. The default because it is what makes
         the probabilities mean what they say (on the orchard and two real
         data sets, the held-out log-loss fell 3 to 6 times against g = 1); set
-        ``output_weight=1`` for the paper's automaton. The joint model's
-        back-off strength, the temporal strength and a classifier's emission
-        floor are chosen with it (see ``joint_smoothing``,
-        ``temporal_strength`` and ``emission_floor``).
+        ``output_weight=1`` for the paper's automaton. The temporal strength
+        and a tunable output model's parameter left at ``"auto"`` (the joint
+        model's back-off ``smoothing``, a classifier's emission ``floor``) are
+        chosen with it, each keeping its reference value unless another is
+        better by more than one standard error of the per-fold differences.
     temporal_strength : float in [0, 1] or "auto", default="auto"
         How much the transition model counts: the transitions in use are
         T_s = s T + (1 - s) P(z_0), P(z_0) restricted to the feasible
         successors of each row (``transition_mask`` still holds). ``1`` is the
         automaton; ``0`` predicts every step from P(z_0), a frame model: over a
-        classifier with ``output_weight=1`` and ``emission_floor=0`` it equals
-        the classifier's own ``predict_proba``. ``"auto"``: with
+        classifier with ``output_weight=1`` and floor 0
+        (``EstimatorOutputModel(clf, floor=0)``) it equals the classifier's
+        own ``predict_proba``. ``"auto"``: with
         ``output_weight="auto"``, chosen from ``TEMPORAL_STRENGTH_GRID``
         (0, 0.5, 1) on the same held-out log-loss, where s = 1 gives way only
         to a strength whose log-loss is lower by more than one standard error
@@ -214,14 +169,6 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         held-out sequences, the automaton falls back towards its frame model
         instead of doing worse than it; with a fixed output weight, s = 1.
         The choice is ``temporal_strength_``.
-    emission_floor : float in [0, 1) or "auto", default="auto"
-        Classifier output models only: the share f of the uniform
-        distribution mixed into the classifier's posteriors, P' = (1 - f) P +
-        f / N, so that a few frames where the classifier is sure and wrong
-        cannot dominate the belief (an exponent alone cannot calibrate them).
-        ``"auto"``: with ``output_weight="auto"``, chosen with it from
-        ``EMISSION_FLOOR_GRID`` (1e-6 to 0.2) by the held-out log-loss;
-        otherwise 1e-6. The choice is ``emission_floor_``.
     cv : int >= 2, default=3
         Folds for ``output_weight="auto"``.
     class_weight : "balanced", dict or None, default=None
@@ -299,6 +246,10 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         log-loss at each.
     emission_floor_ : float
         Classifier output models: the emission floor in use.
+    emission_floor_grid_, emission_floor_log_loss_ : ndarray
+        Classifier output models with ``floor="auto"`` and
+        ``output_weight="auto"``: the floors tried and the mean held-out
+        log-loss of every (floor, weight).
     initial_distribution_ : ndarray of shape (n_states,)
         P(z_0) (a copy: changing it does not change the model).
     output_weight_ : float
@@ -398,16 +349,13 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
 
     _parameter_constraints: dict = {
         "input_features": ["array-like", None],
-        "output_model": [StrOptions({"joint", "independent"}), OutputModel,
-                         HasMethods(["fit", "predict_proba"]),
+        # a string is an output model's registered name (checked when it is made)
+        "output_model": [str, OutputModel, HasMethods(["fit", "predict_proba"]),
                          HasMethods(["fit", "score_samples"])],
         "transition_mask": ["array-like", None],
         "transition_bias": [Interval(Real, 0, None, closed="left")],
-        "output_pseudocount": [Interval(Real, 0, None, closed="left")],
-        "joint_smoothing": [Interval(Real, 0, None, closed="both"), StrOptions({"auto"})],
         "output_weight": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
         "temporal_strength": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
-        "emission_floor": [Interval(Real, 0, 1, closed="left"), StrOptions({"auto"})],
         "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
@@ -419,19 +367,15 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
-                 transition_bias=1.0, output_pseudocount=1.0, joint_smoothing="auto",
-                 output_weight="auto", temporal_strength="auto", emission_floor="auto", cv=3,
+                 transition_bias=1.0, output_weight="auto", temporal_strength="auto", cv=3,
                  class_weight=None, initial_state="frequency", n_jobs=None,
                  unlabelled=None, unlabelled_weight="auto", max_iter=50, tol=1e-5):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
         self.transition_bias = transition_bias
-        self.output_pseudocount = output_pseudocount
-        self.joint_smoothing = joint_smoothing
         self.output_weight = output_weight
         self.temporal_strength = temporal_strength
-        self.emission_floor = emission_floor
         self.cv = cv
         self.class_weight = class_weight
         self.initial_state = initial_state
@@ -444,9 +388,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     # ------------------------------------------------------------ validation
     def _output_spec(self) -> OutputModel:
         """A new, unfitted output model from the parameters."""
-        return make_output_model(self.output_model, output_pseudocount=self.output_pseudocount,
-                                 joint_smoothing=self.joint_smoothing,
-                                 emission_floor=self.emission_floor)
+        return make_output_model(self.output_model)
 
     def _takes_levels(self) -> bool:
         fitted = self.__dict__.get("behaviour_")
@@ -454,12 +396,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         return spec.takes_levels
 
     def _check_parameters(self):
-        for name in ("transition_bias", "output_pseudocount"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
-        if not isinstance(self.joint_smoothing, str) and np.isnan(self.joint_smoothing):
-            raise ValueError(f"joint_smoothing must be a number or 'auto', got "
-                             f"{self.joint_smoothing!r}")
+        if not np.isfinite(self.transition_bias):
+            raise ValueError(f"transition_bias must be finite, got {self.transition_bias!r}")
         if not isinstance(self.output_weight, str) and not np.isfinite(self.output_weight):
             raise ValueError(f"output_weight must be finite or 'auto', got {self.output_weight!r}")
 
@@ -679,18 +617,19 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         if unlabelled.any():
             return self._fit_partially_labelled(spec, outputs, steps, X, layout)
         self.n_iter_, self.unlabelled_weight_ = 1, 0.0
-        candidate, strength = None, self.temporal_strength
         if self.output_weight == "auto":
             folds = FoldModels(spec, outputs, steps, self.cv,
                                transition_bias=self.transition_bias,
                                initial_state=self.initial_state)
-            candidate, strength, weight = self._choose_by_held_out_loss(spec, folds)
+            choice = self._choose(spec, score_choices(
+                folds, candidates=tuning_grid(spec), output_weight="auto",
+                temporal_strength=self.temporal_strength, n_jobs=self.n_jobs))
             counts = folds.full_counts()
         else:
-            weight = float(self.output_weight)
-            strength = 1.0 if strength == "auto" else float(strength)
+            choice = self._fixed_choice()
             counts = count_steps(spec, outputs, steps)
-        self._counts, self._tuning = counts, candidate
+        self._counts, self._tuning = counts, choice.candidate
+        weight, strength = choice.weight, choice.strength
         self._tail = self._last_rows(X, y_code, layout)
         options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
         if counts is not None:  # the kernel is made once, at the chosen weight
@@ -916,97 +855,62 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         scored = []
         if auto_weight or len(alphas) > 1:
             for alpha in alphas:
-                folds = PartialLabelFolds(em, self.cv, alpha)
-                scored.append(self._held_out_scores(spec, folds, auto_weight))
+                scored.append(score_choices(
+                    PartialLabelFolds(em, self.cv, alpha), candidates=tuning_grid(spec),
+                    output_weight=self.output_weight, temporal_strength=self.temporal_strength,
+                    n_jobs=self.n_jobs))
         best = 0
         if len(alphas) > 1:
-            least = [np.nanmin(sc) if np.isfinite(sc).any() else np.inf for sc, _ in scored]
-            per_fold = [pf.reshape(len(pf), -1)[:, np.nanargmin(sc)] if np.isfinite(sc).any()
-                        else None for sc, pf in scored]
-            best = int(np.argmin(least))
-            if best != 0 and (per_fold[0] is None or not clearly_better(
-                    per_fold[0], per_fold[best], mean_gain=least[0] - least[best])):
-                best = 0
-            self.unlabelled_weight_grid_ = np.array(alphas)
-            self.unlabelled_weight_log_loss_ = np.where(np.isfinite(least), least, np.nan)
+            best, published = choose_unlabelled_weight(scored, alphas)
+            self.__dict__.update(published)
         alpha = alphas[best]
-        candidate, strength = None, self.temporal_strength
-        if auto_weight:
-            candidate, strength, weight = self._choose_by_held_out_loss(spec, None,
-                                                                        scored[best])
-        else:
-            weight = float(self.output_weight)
-            strength = 1.0 if strength == "auto" else float(strength)
+        choice = self._choose(spec, scored[best]) if auto_weight else self._fixed_choice()
         result = em.fit(alpha)
         self.unlabelled_weight_ = float(alpha)
         self.n_iter_ = result.n_iter + 1
         self.em_log_likelihood_ = np.array(result.log_likelihood)
         self.converged_ = bool(result.converged)
-        self._counts, self._tuning = result.counts, candidate
+        self._counts, self._tuning = result.counts, choice.candidate
         self._tail = self._last_rows(X, steps.Z, layout)
-        self._set_behaviour(result.behaviour, weight, strength)
+        self._set_behaviour(result.behaviour, choice.weight, choice.strength)
         return self
 
-    def _held_out_scores(self, spec, folds, auto_weight):
-        """(scores, per-fold scores) of held-out log-loss over the choices of ``"auto"``
-        (only the fixed output weight without it)."""
-        if not auto_weight:
-            return held_out_log_loss(folds, grid=(float(self.output_weight),), per_fold=True,
-                                     n_jobs=self.n_jobs)
-        strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
-        return held_out_log_loss(folds, tuning_grid=spec.tuning_grid(), temporal_grid=strengths,
-                                 per_fold=True, n_jobs=self.n_jobs)
+    def _choose(self, spec, scored):
+        """The held-out choices of ``"auto"`` from their scores, their tables published."""
+        tunable = isinstance(spec, TunableOutputModel)
+        choice = choose(scored, candidates=tuning_grid(spec),
+                        reference=spec.tuning_reference if tunable else None,
+                        tuning_name=spec.tuning_name if tunable else None,
+                        temporal_strength=self.temporal_strength)
+        self.__dict__.update(choice.published)
+        return choice
 
-    def _choose_by_held_out_loss(self, spec, folds, scored=None):
-        """(output-model candidate or None, temporal strength, output weight) of least
-        held-out log-loss, the paper's s = 1 kept unless another is clearly better
-        (``scored``: the held-out scores of :meth:`_held_out_scores`, made from ``folds``
-        where not given)."""
-        grid = spec.tuning_grid()
-        strengths = TEMPORAL_STRENGTH_GRID if self.temporal_strength == "auto" else None
-        scores, per_fold = self._held_out_scores(spec, folds, True) if scored is None \
-            else scored
-        if not np.isfinite(scores).any():
-            warnings.warn(
-                "output_weight='auto' could not score any held-out fold (too few rows, "
-                "sequences or states in the training folds): the paper's automaton is used "
-                "(output weight 1, temporal strength 1, default back-off and floor)",
-                UserWarning, stacklevel=3)
-        # as (candidate, strength, weight), with a fold axis in front for per_fold
-        if grid is None:
-            scores, per_fold = scores[None], per_fold[:, None]
-        if strengths is None:
-            scores, per_fold = scores[:, None], per_fold[:, :, None]
-        t = 0
-        if strengths is not None:
-            self.temporal_strength_grid_ = np.array(strengths)
-            least = np.where(np.isfinite(scores), scores, np.inf).min(axis=(0, 2))
-            self.temporal_strength_log_loss_ = np.where(np.isfinite(least), least, np.nan)
-            t = _clearly_best_strength(scores, per_fold, strengths)
-        strength = strengths[t] if strengths is not None else float(self.temporal_strength)
-        scores, per_fold = scores[:, t], per_fold[:, :, t]
-        self.output_weight_grid_ = np.array(OUTPUT_WEIGHT_GRID)
-        if grid is None:
-            self.output_weight_log_loss_ = scores[0]
-            return None, strength, best_weight(scores[0])
-        candidate, weight = spec.select_tuning(scores, per_fold, grid, OUTPUT_WEIGHT_GRID)
-        setattr(self, f"{spec.tuning_name}_grid_", np.array(grid))
-        setattr(self, f"{spec.tuning_name}_log_loss_", scores)
-        self.output_weight_log_loss_ = scores[list(grid).index(candidate)]
-        return candidate, strength, weight
+    def _fixed_choice(self):
+        """The choice with a fixed output weight: that weight, s = 1 for ``"auto"``."""
+        strength = self.temporal_strength
+        return Choice(float(self.output_weight), 1.0 if strength == "auto" else float(strength))
 
     def _forget_published(self):
         """Drop the attributes a previous fit published."""
         previous = self.__dict__.get("behaviour_")
         names = [] if previous is None else list(previous.output_model.fitted_attributes())
-        if previous is not None and previous.output_model.tuning_name:
-            names += [f"{previous.output_model.tuning_name}_{suffix}"
-                      for suffix in ("grid_", "log_loss_")]
+        names += [f"{name}_{suffix}" for name in self._tuning_names()
+                  for suffix in ("grid_", "log_loss_")]
         names += ["temporal_strength_grid_", "temporal_strength_log_loss_",
                   "output_weight_grid_", "output_weight_log_loss_", "unlabelled_weight_grid_",
                   "unlabelled_weight_log_loss_", "em_log_likelihood_", "converged_"]
         for name in names:
             self.__dict__.pop(name, None)
+
+    @staticmethod
+    def _tuning_names():
+        """The published names of every tunable output model's choice."""
+        names = set()
+        for name in registered_names():
+            cls = output_model_class(name)
+            if issubclass(cls, TunableOutputModel):
+                names.add(cls.tuning_name)
+        return sorted(names)
 
     def _publish_model(self):
         model = self.behaviour_
@@ -1028,9 +932,8 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self.n_features_in_ = len(self.input_columns_) + len(self.output_columns_)
         self.input_radices_ = np.asarray(input_radices, dtype=np.int64)
         self.n_inputs_ = int(np.prod(self.input_radices_)) if self.input_radices_.size else 1
-        output_model.set_weight(output_weight)
         self.behaviour_ = BehaviouralModel(transition, initial, output_model, mask=mask)
-        self.behaviour_.set_temporal_strength(temporal_strength)
+        self.behaviour_.set_temporal_strength(temporal_strength, output_weight=output_weight)
         self.output_weight_ = float(output_weight)
         self.temporal_strength_ = float(temporal_strength)
         self._publish_model()
@@ -1040,7 +943,7 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
     def _prepare(self, X, sequence_ids):
         """Validated X in sequence-major order, as kernel inputs: (frame, V, layout)."""
         X, V, layout = self._steps(X, sequence_ids)
-        return self.behaviour_.output_model.frame(self._outputs(X), V), V, layout
+        return self.behaviour_.frame(self._outputs(X), V), V, layout
 
     def _steps(self, X, sequence_ids):
         """Validated X in sequence-major order, its input codes and the layout."""
@@ -1054,9 +957,9 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         """``kernel`` over the sequences of X (on ``n_jobs`` threads, each encoding its own
         steps): its outputs, the frames' log scale and the layout."""
         X, V, layout = self._steps(X, sequence_ids)
-        outputs, output_model = self._outputs(X), self.behaviour_.output_model
+        outputs, behaviour = self._outputs(X), self.behaviour_
         out, log_scale, unseen = over_sequences(
-            kernel, lambda lo, hi: output_model.frame(outputs[lo:hi], V[lo:hi]), V,
+            kernel, lambda lo, hi: behaviour.frame(outputs[lo:hi], V[lo:hi]), V,
             layout.starts, self.behaviour_.kernel, self.n_jobs, **options)
         if unseen > _UNSEEN_WARNING_SHARE and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
             warnings.warn(

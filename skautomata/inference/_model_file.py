@@ -54,8 +54,7 @@ FORMAT = "skautomata-model"
 VERSION = 2
 _OUTPUT_PREFIX = "output."
 # the automaton parameters a file records (scalars; a mask or an estimator is not one)
-_PARAMS = ("output_model", "transition_bias", "output_pseudocount", "joint_smoothing",
-           "output_weight", "cv", "initial_state")
+_PARAMS = ("output_model", "transition_bias", "output_weight", "cv", "initial_state")
 # above this many transition cells the tables could not be built (as in the classifier)
 _MAX_CELLS = 2**25
 # a model file's arrays deflate at most this much (numbers compress a few times; zeros by
@@ -302,8 +301,6 @@ def _automaton_params(path, header, output_model, inputs):
     params = header.get("params")
     params = {k: v for k, v in params.items() if k in _PARAMS} if isinstance(params, dict) \
         else {}
-    if params.get("joint_smoothing") == "inf":
-        params["joint_smoothing"] = math.inf
     if params.get("output_model") is None or not isinstance(params.get("output_model"), str):
         params["output_model"] = clone(output_model)
     automaton = StochasticAutomatonClassifier(**params, input_features=inputs or None)

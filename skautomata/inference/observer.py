@@ -117,7 +117,7 @@ class RecursiveObserver:
         names = getattr(model, "feature_names_in_", None)
         self._feature_names = None if names is None else [str(n) for n in names]
         self.n_states = len(automaton.classes_)
-        self._encoder = self._model.output_model.online_encoder()
+        self._encoder = self._model.online_encoder()
         self._step = OneStepFilter(self._model.kernel)
         self._V = np.zeros(1, dtype=np.int64)
         self.reset()

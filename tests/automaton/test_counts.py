@@ -11,7 +11,7 @@ from skautomata import StochasticAutomatonClassifier
 from skautomata._core import truth_log_loss
 from skautomata.automaton import IndependentOutputModel, JointOutputModel, LabelledSteps
 from skautomata.automaton._identification import count_steps, identify, identify_counts
-from skautomata.automaton._output_weight import FoldModels, sum_counts
+from skautomata.automaton._tuning import FoldModels, sum_counts
 from skautomata.automaton._steps import run_starts
 
 
@@ -76,7 +76,7 @@ def test_estimator_output_models_are_refitted_per_fold(rng):
     folds = FoldModels(EstimatorOutputModel(LogisticRegression()), X[:, :3].astype(float),
                        steps, 3, transition_bias=1.0, initial_state="frequency")
     assert folds.fold_counts is None and folds.full_counts() is None
-    assert folds.train_model(0).output_model.weight == 1.0
+    assert folds.train_model(0).output_weight == 1.0
 
 
 @settings(max_examples=30, deadline=None)
@@ -102,9 +102,7 @@ def test_counts_of_two_parts_add_up_to_the_counts_of_both(data):
         whole = clone(spec).fit(outputs, both)
         summed = clone(spec).fit_counts((a + b).output, weight)
         ref = clone(spec).fit(outputs, LabelledSteps(Z, V, both.starts, weight, both.mask))
-        for model in (whole, summed, ref):
-            model.set_weight(0.7)
-        f_sum, f_ref = summed.frame(outputs, V), ref.frame(outputs, V)
+        f_sum, f_ref = summed.frame(outputs, V, 0.7), ref.frame(outputs, V, 0.7)
         np.testing.assert_array_equal(f_sum.W, f_ref.W)
         np.testing.assert_allclose(f_sum.O, f_ref.O, atol=1e-12)
         # taking a part away again leaves the other part's model
@@ -112,8 +110,8 @@ def test_counts_of_two_parts_add_up_to_the_counts_of_both(data):
         ref_b = clone(spec).fit(outputs[n_a:], LabelledSteps(Z[n_a:], V[n_a:],
                                                               np.array([0, n_b]), weight,
                                                               both.mask))
-        np.testing.assert_allclose(only_b.frame(outputs, V).O, ref_b.frame(outputs, V).O,
-                                   atol=1e-12)
+        np.testing.assert_allclose(only_b.frame(outputs, V, 0.7).O,
+                                   ref_b.frame(outputs, V, 0.7).O, atol=1e-12)
 
 
 @pytest.mark.parametrize("output_model", ["joint", "independent"])
@@ -145,12 +143,13 @@ def test_partial_fit_after_fit_adds_a_tour_and_keeps_the_auto_choices(rng):
     ids = np.repeat(np.arange(6), 150)
     first = StochasticAutomatonClassifier().fit(X[:600], y[:600], sequence_ids=ids[:600])
     chosen = (first.output_weight_, first.temporal_strength_,
-              first.behaviour_.output_model.smoothing)
+              first.behaviour_.output_model.smoothing_)
     first.partial_fit(X[600:], y[600:], sequence_ids=ids[600:])
     assert (first.output_weight_, first.temporal_strength_,
-            first.behaviour_.output_model.smoothing) == chosen
+            first.behaviour_.output_model.smoothing_) == chosen
     fixed = StochasticAutomatonClassifier(output_weight=chosen[0], temporal_strength=chosen[1],
-                                          joint_smoothing=chosen[2]).fit(X, y, sequence_ids=ids)
+                                          output_model=JointOutputModel(smoothing=chosen[2])
+                                          ).fit(X, y, sequence_ids=ids)
     _same_model(first, fixed, X[:200])
 
 

@@ -14,11 +14,11 @@ from scipy.special import gammaln
 from scipy.stats import poisson
 
 from skautomata import StochasticAutomatonClassifier
-from skautomata.automaton import Frame, OutputModel
+from skautomata.automaton import OutputModel, StorableOutputModel
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
 
 
-class PoissonOutputs(OutputModel):
+class PoissonOutputs(StorableOutputModel, OutputModel):
     """Independent Poisson counts per output column, a rate per state."""
 
     name = "test-poisson"
@@ -34,13 +34,9 @@ class PoissonOutputs(OutputModel):
         self.rates_ = (totals + self.prior_rate) / (counts + 1.0)
         return self
 
-    def frame(self, outputs, V):
-        logp = (outputs @ np.log(self.rates_).T - self.rates_.sum(axis=1)
+    def log_likelihood(self, outputs, V):
+        return (outputs @ np.log(self.rates_).T - self.rates_.sum(axis=1)
                 - gammaln(outputs + 1).sum(axis=1, keepdims=True))
-        logp = self.weight * logp
-        peak = logp.max(axis=1)
-        return Frame(W=np.arange(len(logp))[:, None], O=np.exp(logp - peak[:, None])[None],
-                     log_scale=peak)
 
     def fitted_attributes(self):
         return {"rates_": self.rates_}

@@ -82,8 +82,7 @@ def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, 
     # held-out rows: new tuples and pairs too; only some pairs are used
     test_X = np.where(rng.random((150, 3)) < 0.2, rng.integers(0, 4, (150, 3)), X[:150])
     test_V = V[:150]
-    om.set_weight(1.0)
-    frame = om.frame(test_X, test_V)
+    frame = om.frame(test_X, test_V, 1.0)
     transitions = [model.transition, 0.5 * model.transition + 0.5 / 4,
                    0.2 * model.transition + 0.8 / 4]
     weights = np.array([0.02, 0.5, 1.0, 1.4, 0.7])
@@ -95,8 +94,7 @@ def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, 
     for t, T in enumerate(transitions):
         for i, g in enumerate(weights):
             c = t * len(weights) + i
-            om.set_weight(g)
-            kernel = om.kernel_model(T, model.initial)
+            kernel = om.kernel_model(T, model.initial, g)
             np.testing.assert_array_equal(Td[c], kernel.Td)
             # every step's block, rebuilt from the factors, is the one the kernel model uses
             rebuilt = np.empty((n_used + len(T), 4, 4))
@@ -114,8 +112,8 @@ def test_factored_joint_blocks_are_the_kernel_models_blocks(smoothing, written, 
                              model.initial, FactoredBlocks(pair_v, E, ptr, ez, ezn, T_entry,
                                                            difference))
     for c in range(len(Td)):
-        om.set_weight(weights[c % len(weights)])
-        kernel = om.kernel_model(transitions[c // len(weights)], model.initial)
+        kernel = om.kernel_model(transitions[c // len(weights)], model.initial,
+                                 weights[c % len(weights)])
         filtered = forward_filter(frame.W, test_V, starts, O[c % len(weights)], kernel)[0]
         assert losses[c] == pytest.approx(truth_log_loss(filtered, y[:150]), rel=1e-12)
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import IndependentOutputModel, JointOutputModel
 from skautomata.automaton._symbols import ColumnCodes, SymbolTable
 
 from sequence_data import random_sequences
@@ -43,7 +44,7 @@ def test_joint_L_equals_backed_off_frequency_counts(rng, class_weight):
     bias, gamma, a = 0.5, 0.3, 2.0
     clf = StochasticAutomatonClassifier(
         input_features=[0], transition_mask=mask, transition_bias=bias,
-        output_pseudocount=gamma, joint_smoothing=a, class_weight=class_weight,
+        output_model=JointOutputModel(pseudocount=gamma, smoothing=a), class_weight=class_weight,
         output_weight=1.0)
     with pytest.warns(UserWarning, match="transition_mask forbids"):
         clf.fit(X, y, sequence_ids=ids)
@@ -98,7 +99,8 @@ def test_joint_L_equals_backed_off_frequency_counts(rng, class_weight):
 
 def test_joint_with_vanishing_smoothing_is_the_pure_counts(rng):
     X, y = random_sequences(rng, 3000, n_outputs=2, n_levels=3)
-    clf = StochasticAutomatonClassifier(joint_smoothing=1e-14, transition_bias=0.0,
+    clf = StochasticAutomatonClassifier(output_model=JointOutputModel(smoothing=1e-14),
+                                        transition_bias=0.0,
                                         output_weight=1.0).fit(X, y)
     trans, joint, out, state = _reference_counts(X, np.zeros(len(y), int), y, [0] * len(y),
                                                  3, 1, np.ones(3))
@@ -111,8 +113,8 @@ def test_joint_with_vanishing_smoothing_is_the_pure_counts(rng):
 
 def test_independent_L_factorises_into_counts(rng):
     X, y = random_sequences(rng, 400, n_outputs=3)
-    clf = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.0,
-                                        output_pseudocount=1.0, output_weight=1.0).fit(X, y)
+    clf = StochasticAutomatonClassifier(output_model=IndependentOutputModel(pseudocount=1.0),
+                                        transition_bias=0.0, output_weight=1.0).fit(X, y)
     trans = np.zeros((3, 3))
     np.add.at(trans, (y[:-1], y[1:]), 1)
     T = trans / trans.sum(axis=1, keepdims=True)

@@ -1,4 +1,4 @@
-"""joint_smoothing="auto": the joint back-off strength chosen with the output weight.
+"""smoothing="auto": the joint back-off strength chosen with the output weight.
 
 The data come from a known model: a sticky two-state chain, one column that
 reads the state with noise, and two binary columns whose exclusive-or is the
@@ -9,7 +9,7 @@ the sign is the same in every sequence the interaction is real and the counts
 should rule; when it changes between sequences (a shift between recordings)
 the counts are misleading, and joint-auto must not do worse than
 ``"independent"``, while the Witten-Bell default of the previous release
-(``joint_smoothing=1``) trusted them.
+(``smoothing=1``) trusted them.
 """
 
 import numpy as np
@@ -17,8 +17,9 @@ import pytest
 from sklearn.metrics import log_loss
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import JointOutputModel
 from skautomata.automaton import OUTPUT_WEIGHT_GRID
-from skautomata.automaton.output_models import JOINT_SMOOTHING_GRID, best_smoothing_and_weight
+from skautomata.automaton._tuning import JOINT_SMOOTHING_GRID, choose
 
 
 def _interaction_model(rng, signs, length=400, dwell=0.97, noise=0.3):
@@ -53,7 +54,7 @@ def test_joint_auto_is_no_worse_than_independent_when_tuple_counts_mislead(seed)
     X_test, y_test, ids_test = _interaction_model(rng, [-1, -1, -1])
     results = {}
     for name, params in [("independent", dict(output_model="independent")),
-                         ("joint, a = 1", dict(joint_smoothing=1.0)),
+                         ("joint, a = 1", dict(output_model=JointOutputModel(smoothing=1.0))),
                          ("joint default", {})]:
         clf = StochasticAutomatonClassifier(**params).fit(X, y, sequence_ids=ids)
         results[name] = _scores(clf, X_test, y_test, ids_test)
@@ -105,13 +106,15 @@ def test_the_choice_is_the_least_held_out_log_loss_and_inf_is_the_independent_mo
 def test_set_smoothing_equals_a_refit_and_auto_with_a_fixed_weight_is_witten_bell():
     rng = np.random.default_rng(4)
     X, y, ids = _interaction_model(rng, [1, -1, 1], length=300)
-    base = StochasticAutomatonClassifier(joint_smoothing=1.0, output_weight=0.7)
+    base = StochasticAutomatonClassifier(output_model=JointOutputModel(smoothing=1.0),
+                                         output_weight=0.7)
     base.fit(X, y, sequence_ids=ids)
     auto = StochasticAutomatonClassifier(output_weight=0.7).fit(X, y, sequence_ids=ids)
     assert auto.joint_smoothing_ == 1.0 and not hasattr(auto, "joint_smoothing_log_loss_")
     np.testing.assert_array_equal(auto.predict_proba(X, ids), base.predict_proba(X, ids))
     for a in (0.0, 10.0, np.inf):
-        refit = StochasticAutomatonClassifier(joint_smoothing=a, output_weight=0.7)
+        refit = StochasticAutomatonClassifier(output_model=JointOutputModel(smoothing=a),
+                                              output_weight=0.7)
         refit.fit(X, y, sequence_ids=ids)
         base.behaviour_.output_model.set_smoothing(a)
         base.behaviour_.set_output_weight(0.7)
@@ -124,13 +127,21 @@ def test_set_smoothing_equals_a_refit_and_auto_with_a_fixed_weight_is_witten_bel
                                rtol=0, atol=1e-12)
 
 
-def test_best_smoothing_and_weight_breaks_ties_towards_one_then_the_first_strength():
+def _smoothing_and_weight(scores, strengths, grid, folds=None):
+    """The (a, g) the one rule chooses from a (strength, weight) table of held-out losses."""
+    folds = np.asarray(scores)[None] if folds is None else folds
+    choice = choose((np.asarray(scores), folds), candidates=strengths, reference=strengths[0],
+                    tuning_name="joint_smoothing", temporal_strength=1.0, weights=grid)
+    return choice.candidate, choice.weight
+
+
+def test_the_choice_breaks_ties_towards_one_then_the_first_strength():
     grid, strengths = (0.5, 1.0), (1.0, 10.0)
-    assert best_smoothing_and_weight(np.array([[0.3, 0.3], [0.3, 0.3]]), strengths,
-                                     grid) == (1.0, 1.0)
-    assert best_smoothing_and_weight(np.array([[0.4, 0.35], [0.3, 0.35]]), strengths,
-                                     grid) == (10.0, 0.5)
-    assert best_smoothing_and_weight(np.full((2, 2), np.nan), strengths, grid) == (1.0, 1.0)
+    assert _smoothing_and_weight(np.array([[0.3, 0.3], [0.3, 0.3]]), strengths,
+                                 grid) == (1.0, 1.0)
+    assert _smoothing_and_weight(np.array([[0.4, 0.35], [0.3, 0.35]]), strengths,
+                                 grid) == (10.0, 0.5)
+    assert _smoothing_and_weight(np.full((2, 2), np.nan), strengths, grid) == (1.0, 1.0)
 
 
 def test_a_gain_within_the_noise_of_the_folds_keeps_the_joint_counts():
@@ -138,6 +149,6 @@ def test_a_gain_within_the_noise_of_the_folds_keeps_the_joint_counts():
     scores = np.array([[0.30, 0.32], [0.29, 0.31]])  # inf better on average by 0.01 ...
     noisy = np.array([[[0.30, 0.3], [0.20, 0.3]], [[0.30, 0.3], [0.38, 0.3]]])  # ... one fold
     steady = np.array([[[0.30, 0.3], [0.29, 0.3]], [[0.30, 0.3], [0.289, 0.3]]])
-    assert best_smoothing_and_weight(scores, strengths, grid, noisy) == (1.0, 0.5)
-    assert best_smoothing_and_weight(scores, strengths, grid, steady) == (np.inf, 0.5)
-    assert best_smoothing_and_weight(scores, strengths, grid) == (np.inf, 0.5)
+    assert _smoothing_and_weight(scores, strengths, grid, noisy) == (1.0, 0.5)
+    assert _smoothing_and_weight(scores, strengths, grid, steady) == (np.inf, 0.5)
+    assert _smoothing_and_weight(scores, strengths, grid) == (np.inf, 0.5)

@@ -13,6 +13,7 @@ from sklearn.utils._param_validation import InvalidParameterError
 
 from skautomata import StochasticAutomatonClassifier
 from skautomata.automaton import UnseenSymbolWarning
+from skautomata.automaton import JointOutputModel
 from skautomata.benchmark import GaussianMixtureHMMClassifier
 from skautomata.datasets import make_quantisation_demo
 
@@ -55,8 +56,8 @@ def test_joint_and_independent_share_the_transitions_and_the_bias():
     y[y == 2] = 1  # state 2 appears only after ... nothing: 0 <-> 1 only, plus one visit
     y[300:310] = 2
     for smoothing in (1.0, 0.0):
-        joint = StochasticAutomatonClassifier(joint_smoothing=smoothing, transition_bias=0.5,
-                                              output_weight=1.0).fit(X, y)
+        joint = StochasticAutomatonClassifier(output_model=JointOutputModel(smoothing=smoothing),
+                                              transition_bias=0.5, output_weight=1.0).fit(X, y)
         indep = StochasticAutomatonClassifier(output_model="independent", transition_bias=0.5,
                                               output_weight=1.0).fit(X, y)
         np.testing.assert_allclose(joint.transition_matrix_, indep.transition_matrix_)

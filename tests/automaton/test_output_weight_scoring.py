@@ -8,7 +8,7 @@ from sklearn.base import clone
 from skautomata._core import forward_filter, truth_log_loss
 from skautomata.automaton import TEMPORAL_STRENGTH_GRID
 from skautomata.automaton._identification import identify
-from skautomata.automaton._output_weight import (OUTPUT_WEIGHT_GRID, FoldModels,
+from skautomata.automaton._tuning import (OUTPUT_WEIGHT_GRID, FoldModels,
                                                   held_out_log_loss, scored_steps)
 from skautomata.automaton._steps import LabelledSteps, run_starts
 from skautomata.automaton.output_models import IndependentOutputModel, JointOutputModel
@@ -48,7 +48,7 @@ def _by_the_observer(folds, tuning_grid, temporal_grid, max_steps):
                 model.set_temporal_strength(strength)
                 for i, g in enumerate(OUTPUT_WEIGHT_GRID):
                     model.set_output_weight(g)
-                    frame = model.output_model.frame(folds.outputs[test], folds.steps.V[test])
+                    frame = model.frame(folds.outputs[test], folds.steps.V[test])
                     filtered = forward_filter(frame.W, folds.steps.V[test], starts, frame.O,
                                               model.kernel)[0]
                     total[r, t, i] += truth_log_loss(filtered, folds.steps.Z[test], 1e-15)
@@ -96,7 +96,7 @@ def test_scored_steps_keep_whole_short_sequences():
     np.testing.assert_array_equal(rows[kept[:-1]], np.arange(0, 10_000, 130))
 
 
-@pytest.mark.parametrize("spec, tuning", [(JointOutputModel(joint_smoothing="auto"), (1.0, np.inf)),
+@pytest.mark.parametrize("spec, tuning", [(JointOutputModel(smoothing="auto"), (1.0, np.inf)),
                                           (IndependentOutputModel(), None)])
 @pytest.mark.parametrize("max_steps", [10**9, 120])
 def test_held_out_log_loss_is_the_observers_on_the_scored_steps(spec, tuning, max_steps):
@@ -110,7 +110,7 @@ def test_held_out_log_loss_is_the_observers_on_the_scored_steps(spec, tuning, ma
                                rtol=1e-12, atol=0)
 
 
-def _dense_step_matrices(model, T):
+def _dense_step_matrices(model, T, g):
     """L[v, s, z, z'] = T[v, z, z'] Q(w_s | z, v, z')^g from the model's stored parts:
     Q = lam P(w | z) + (1 - lam) C(v, z, z', w) / N(v, z, z')."""
     M, N, _ = model._ctx_shape
@@ -120,7 +120,7 @@ def _dense_step_matrices(model, T):
     freq = freq.reshape(M, N, N, R)
     lam = model.lam[..., None]
     Q = lam * model.state_probabilities.T[None, :, None, :] + (1 - lam) * freq
-    return np.moveaxis(T[..., None] * Q ** model.weight, 3, 1)  # (M, R, N, N)
+    return np.moveaxis(T[..., None] * Q ** g, 3, 1)  # (M, R, N, N)
 
 
 def test_joint_step_blocks_are_the_equations_whatever_was_built_before():
@@ -135,9 +135,8 @@ def test_joint_step_blocks_are_the_equations_whatever_was_built_before():
     for a, g, T in [(1.0, 1.0, mixed[0]), (1.0, 0.3, mixed[1]), (np.inf, 0.3, mixed[0]),
                     (0.2, 1.4, mixed[1]), (1.0, 0.3, mixed[1]), (1.0, 1.0, mixed[0])]:
         om.set_smoothing(a)
-        om.set_weight(g)
-        kernel = om.kernel_model(T, model.initial)
-        L = _dense_step_matrices(om, T)
+        kernel = om.kernel_model(T, model.initial, g)
+        L = _dense_step_matrices(om, T, g)
         pairs = om.pairs
         # an observed (input, symbol) pair: its block is the whole step matrix
         np.testing.assert_allclose(kernel.blocks[:len(pairs)], L[pairs // R, pairs % R],
@@ -145,14 +144,13 @@ def test_joint_step_blocks_are_the_equations_whatever_was_built_before():
         np.testing.assert_allclose(kernel.block_lik, kernel.blocks.sum(axis=2), rtol=1e-12)
         # any other step: E[z] = P(w | z)^g times the block Td[v]
         for v in range(T.shape[0]):
-            E = om.symbol_table[:, :, None]
+            E = om.symbol_table(g)[:, :, None]
             seen = np.isin(np.arange(R), pairs[pairs // R == v] % R)
             np.testing.assert_allclose((E * kernel.blocks[len(pairs) + v])[~seen],
                                        L[v][~seen], rtol=1e-12, atol=1e-300)
         # and the same as a model that never built anything before
         fresh = clone(om).fit(X, steps)
         fresh.set_smoothing(a)
-        fresh.set_weight(g)
-        again = fresh.kernel_model(T, model.initial)
+        again = fresh.kernel_model(T, model.initial, g)
         np.testing.assert_array_equal(again.blocks, kernel.blocks)
         np.testing.assert_array_equal(again.block_lik, kernel.block_lik)

@@ -16,6 +16,7 @@ from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata._core import Frame, KernelModel, step_matrix
 from skautomata._core.expectation import expected_pairs
 from skautomata.automaton import JointOutputModel, LabelledSteps, fit_partitioned
+from skautomata.automaton import IndependentOutputModel
 from skautomata.automaton._identification import count_steps
 from skautomata.inference import load_model, save_model
 
@@ -88,7 +89,7 @@ def test_e_step_of_the_joint_model_equals_enumeration(rng):
     np.testing.assert_allclose(log_likelihood, truth[2] + scale, rtol=1e-10)
 
 
-@pytest.mark.parametrize("spec", [JointOutputModel(), JointOutputModel(joint_smoothing=np.inf)])
+@pytest.mark.parametrize("spec", [JointOutputModel(smoothing=1.0), JointOutputModel(smoothing=np.inf)])
 def test_expected_counts_of_certain_posteriors_are_the_labelled_counts(rng, spec):
     """With one-hot posteriors the E-step's counts are the labelled counts."""
     n, N, M = 400, 3, 2
@@ -102,8 +103,8 @@ def test_expected_counts_of_certain_posteriors_are_the_labelled_counts(rng, spec
     np.add.at(pairs, (counter.group[:-1], Z[:-1], Z[1:]), 1.0)
     expected = counter.count(np.eye(N)[Z], pairs)
     hard = count_steps(spec, outputs, steps).output
-    a = JointOutputModel(joint_smoothing=spec.joint_smoothing).fit_counts(expected, np.ones(N))
-    b = JointOutputModel(joint_smoothing=spec.joint_smoothing).fit_counts(hard, np.ones(N))
+    a = JointOutputModel(smoothing=spec.smoothing).fit_counts(expected, np.ones(N))
+    b = JointOutputModel(smoothing=spec.smoothing).fit_counts(hard, np.ones(N))
     T = np.full((M, N, N), 1.0 / N)
     np.testing.assert_allclose(a.kernel_model(T, np.ones(N) / N).blocks,
                                b.kernel_model(T, np.ones(N) / N).blocks, atol=1e-12)
@@ -126,8 +127,8 @@ def _known_automaton(rng, n_sequences, length):
 
 def _em(**params):
     return StochasticAutomatonClassifier(
-        output_model="independent", output_weight=1.0, temporal_strength=1.0,
-        unlabelled=-1, unlabelled_weight=1.0, transition_bias=1e-3, output_pseudocount=0.0,
+        output_model=IndependentOutputModel(pseudocount=0.0), output_weight=1.0,
+        temporal_strength=1.0, unlabelled=-1, unlabelled_weight=1.0, transition_bias=1e-3,
         initial_state=np.full(3, 1 / 3), max_iter=2000, tol=1e-7, **params)
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from skautomata.inference import RecursiveObserver
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import JointOutputModel
 
 from sequence_data import random_sequences
 
@@ -21,7 +22,7 @@ def data(rng):
     (dict(initial_state=[0, 0, 0]), "initial_state"),
     (dict(class_weight={0: np.inf}), "class_weight"),
     (dict(transition_bias=np.inf), "transition_bias"),
-    (dict(output_pseudocount=np.inf), "output_pseudocount"),
+    (dict(output_model=JointOutputModel(pseudocount=np.inf)), "pseudocount"),
     (dict(input_features=[True]), "input_features"),
 ])
 def test_bad_parameters_are_named(data, params, match):
@@ -32,8 +33,9 @@ def test_bad_parameters_are_named(data, params, match):
 
 def test_tiny_pseudocounts_give_finite_beliefs_and_no_false_alarm(data):
     X, y = data
-    clf = StochasticAutomatonClassifier(output_pseudocount=1e-300, joint_smoothing=1e-300,
-                                        output_weight=1.0).fit(X, y)
+    clf = StochasticAutomatonClassifier(
+        output_model=JointOutputModel(pseudocount=1e-300, smoothing=1e-300),
+        output_weight=1.0).fit(X, y)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         proba = clf.predict_proba(X[:50])

@@ -14,8 +14,9 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import EstimatorOutputModel
 from skautomata.automaton._identification import mix_with_initial
-from skautomata.automaton.classifier import _clearly_best_strength
+from skautomata.automaton._tuning import choose
 from skautomata.datasets import make_quantisation_demo
 from skautomata.inference import RecursiveObserver
 
@@ -30,8 +31,8 @@ def demo():
 def test_at_strength_zero_the_automaton_is_its_classifier(demo, classifier):
     X, y = demo
     alone = classifier.fit(X[:1000], y[:1000])
-    over = StochasticAutomatonClassifier(output_model=classifier, output_weight=1.0,
-                                         temporal_strength=0.0, emission_floor=0.0)
+    over = StochasticAutomatonClassifier(output_model=EstimatorOutputModel(classifier, floor=0.0),
+                                         output_weight=1.0, temporal_strength=0.0)
     over.fit(X[:1000], y[:1000])
     np.testing.assert_allclose(over.predict_proba(X[1000:]), alone.predict_proba(X[1000:]),
                                rtol=0, atol=1e-12)
@@ -82,6 +83,13 @@ def test_auto_keeps_the_automaton_where_time_helps(demo):
     assert losses[1.0] < losses[0.0]
 
 
+def _clearly_best_strength(scores, folds, strengths):
+    """The index of the strength the one rule keeps (one candidate, two weights)."""
+    choice = choose((scores, folds), candidates=(1.0,), reference=1.0, tuning_name="x",
+                    temporal_strength="auto", weights=(0.5, 1.0))
+    return list(strengths).index(choice.strength)
+
+
 def test_the_choice_gives_way_only_to_a_clearly_better_strength():
     strengths = (0.0, 0.5, 1.0)
     # (candidates=1, strengths, weights=2); s = 0 lowest on every fold by 0.1: chosen
@@ -109,13 +117,14 @@ def test_a_fixed_weight_keeps_the_automaton_unless_told(demo):
 
 
 def test_a_sure_and_often_wrong_classifier_gets_a_floor():
-    """1-nearest-neighbour posteriors are 0 or 1; with 20 % label noise they are sure and
-    wrong on a fifth of the held-out frames, which only a floor can soften."""
+    """1-nearest-neighbour posteriors are 0 or 1; with 20 % label noise and overlapping
+    states they are sure and wrong on many held-out frames, which only a floor can soften:
+    a floor beats the least one by more than the spread of the folds, so the rule takes it."""
     from sklearn.neighbors import KNeighborsClassifier
 
     rng = np.random.default_rng(1)
     y = np.repeat(rng.integers(0, 3, 60), 20)
-    X = rng.normal(y, 0.3)[:, None]
+    X = rng.normal(y, 0.6)[:, None]
     noisy = np.where(rng.random(len(y)) < 0.2, rng.integers(0, 3, len(y)), y)
     auto = StochasticAutomatonClassifier(output_model=KNeighborsClassifier(1))
     auto.fit(X, noisy, sequence_ids=np.repeat(np.arange(12), 100))

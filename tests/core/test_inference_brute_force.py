@@ -10,6 +10,7 @@ from sklearn.mixture import GaussianMixture
 
 from skautomata.inference import RecursiveObserver
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
+from skautomata.automaton import JointOutputModel
 
 from sequence_data import random_sequences
 
@@ -59,10 +60,10 @@ MODELS = {
     "joint, inputs and stand-still mask": dict(
         input_features=[0], transition_mask=np.stack([np.eye(3, dtype=bool),
                                                       np.ones((3, 3), bool)]),
-        joint_smoothing=0.5),
+        output_model=JointOutputModel(smoothing=0.5)),
     "joint, pure counts with topology": dict(
         transition_mask=np.array([[1, 1, 0], [1, 1, 1], [0, 1, 1]], bool),
-        joint_smoothing=0.0, transition_bias=0.1),
+        output_model=JointOutputModel(smoothing=0.0), transition_bias=0.1),
     "independent with inputs": dict(input_features=[0], output_model="independent"),
     "joint, tempered outputs": dict(output_weight=0.4),
     "classifier outputs with inputs and mask": dict(
@@ -109,8 +110,8 @@ def _deterministic_automaton():
     y = np.array([0] * 5 + [1] * 5)
     ids = np.repeat([0, 1], 5)
     return StochasticAutomatonClassifier(
-        transition_mask=np.eye(2, dtype=bool), transition_bias=0.0, output_pseudocount=0.0,
-        joint_smoothing=0.0).fit(X, y, sequence_ids=ids)
+        transition_mask=np.eye(2, dtype=bool), transition_bias=0.0,
+        output_model=JointOutputModel(pseudocount=0.0, smoothing=0.0)).fit(X, y, sequence_ids=ids)
 
 
 def test_impossible_observation_restarts_and_is_reported():

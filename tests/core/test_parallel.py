@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import IndependentOutputModel, JointOutputModel
 from skautomata._core.parallel import sequence_chunks
 
 
@@ -38,9 +39,9 @@ def test_n_jobs_gives_the_results_of_one_thread(many_sequences, output_model):
     X, y, ids = many_sequences
     mask = np.ones((4, 4), dtype=bool)
     mask[0, 3] = mask[3, 0] = False  # impossible observations: restarts in some sequences
-    model = StochasticAutomatonClassifier(output_model=output_model, output_weight=0.5,
-                                          transition_mask=mask, transition_bias=0.0,
-                                          output_pseudocount=0.0)
+    pure = {"joint": JointOutputModel, "independent": IndependentOutputModel}[output_model]
+    model = StochasticAutomatonClassifier(output_model=pure(pseudocount=0.0), output_weight=0.5,
+                                          transition_mask=mask, transition_bias=0.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the mask forbids transitions of the labels
         model.fit(X[:20000], y[:20000])

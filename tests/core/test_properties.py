@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from skautomata import ImpossibleObservationWarning, StochasticAutomatonClassifier
+from skautomata.automaton import IndependentOutputModel, JointOutputModel
 from skautomata._core.kernels import forward_filter, viterbi
 
 
@@ -38,11 +39,13 @@ def problems(draw):
         shape = (n_states, n_states) if not n_inputs or draw(st.booleans()) else \
             (n_inputs, n_states, n_states)
         mask = rng.random(shape) < draw(st.sampled_from([0.3, 0.7, 1.0]))
+    pseudocount = draw(st.sampled_from([0.0, 1e-300, 1.0]))
+    smoothing = draw(st.sampled_from([0.0, 1e-300, 1.0, 10.0]))
+    output_model = draw(st.sampled_from([JointOutputModel(pseudocount, smoothing),
+                                         IndependentOutputModel(pseudocount)]))
     params = dict(
-        output_model=draw(st.sampled_from(["joint", "independent"])),
+        output_model=output_model,
         transition_bias=draw(st.sampled_from([0.0, 1e-300, 1e-3, 1.0])),
-        output_pseudocount=draw(st.sampled_from([0.0, 1e-300, 1.0])),
-        joint_smoothing=draw(st.sampled_from([0.0, 1e-300, 1.0, 10.0])),
         output_weight=draw(st.sampled_from([0.05, 1.0, 1.4, "auto"])),
         initial_state=draw(st.sampled_from(["frequency", "uniform", "start"])),
         class_weight=draw(st.sampled_from([None, "balanced"])),
@@ -98,8 +101,8 @@ def test_viterbi_finds_the_filters_recovery_steps(problem):
     """Viterbi detects impossible steps on its own path scores: the same steps as the filter."""
     X, y, ids, params, X_test, test_ids = problem
     # strengths of 1e-300 put path scores at the edge of underflow, where the two may differ
-    assume(1e-300 not in (params["transition_bias"], params["output_pseudocount"],
-                          params["joint_smoothing"]))
+    assume(1e-300 not in (params["transition_bias"],
+                          *params["output_model"].get_params().values()))
     clf = StochasticAutomatonClassifier(**params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -12,6 +12,7 @@ from numba import njit
 from numba.core.errors import TypingError
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata.automaton import IndependentOutputModel, JointOutputModel
 from skautomata._core.kernels import (KernelModel, _make_viterbi_fast, _viterbi_exact,
                                            forward_filter, state_values, viterbi)
 from skautomata._core.max_plus import max_plus_step
@@ -121,9 +122,10 @@ def test_the_fast_kernel_returns_a_best_path_or_defers(n_states, output_model, s
     y[:n_states] = np.arange(n_states)
     X = np.column_stack([rng.integers(0, 2, n), (y + rng.integers(0, 3, n)) % 4,
                          rng.integers(0, 3, n)])
-    clf = StochasticAutomatonClassifier(output_model=output_model, input_features=[0],
-                                        output_weight=1.0, transition_bias=bias,
-                                        output_pseudocount=pseudocount)
+    kind = {"joint": JointOutputModel, "independent": IndependentOutputModel}[output_model]
+    clf = StochasticAutomatonClassifier(output_model=kind(pseudocount=pseudocount),
+                                        input_features=[0], output_weight=1.0,
+                                        transition_bias=bias)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         clf.fit(X, y)

@@ -13,6 +13,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.pipeline import make_pipeline
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.automaton import JointOutputModel
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
 from skautomata.inference._model_file import checksum
@@ -57,7 +58,8 @@ def test_the_joint_back_off_in_use_is_recorded(demo, tmp_path, strength):
     loaded observer is that model."""
     X, y = demo
     levels = OptimisedQuantiser().fit(X[:800], y[:800]).transform(X)
-    clf = StochasticAutomatonClassifier(output_weight=0.5, joint_smoothing=strength)
+    clf = StochasticAutomatonClassifier(output_weight=0.5,
+                                        output_model=JointOutputModel(smoothing=strength))
     clf.fit(levels[:800], y[:800])
     obs = load_model(save_model(clf, tmp_path / "model.npz"))
     assert obs.automaton.joint_smoothing_ == strength == clf.joint_smoothing_
@@ -235,8 +237,8 @@ def test_a_loaded_joint_model_takes_another_back_off_strength(demo, tmp_path, st
     for model in (loaded, fitted):
         model.output_model.set_smoothing(strength)
         model.set_output_weight(0.7)
-    frame_loaded = loaded.output_model.frame(levels, np.zeros(len(levels), dtype=np.int64))
-    frame_fitted = fitted.output_model.frame(levels, np.zeros(len(levels), dtype=np.int64))
+    frame_loaded = loaded.frame(levels, np.zeros(len(levels), dtype=np.int64))
+    frame_fitted = fitted.frame(levels, np.zeros(len(levels), dtype=np.int64))
     np.testing.assert_array_equal(frame_loaded.W, frame_fitted.W)
     np.testing.assert_allclose(frame_loaded.O, frame_fitted.O, rtol=1e-12)
     np.testing.assert_allclose(loaded.kernel.blocks, fitted.kernel.blocks, rtol=1e-12)

@@ -10,6 +10,7 @@ import pytest
 from rosbag_writer import write_bag
 
 from skautomata.benchmark.cli import main
+from skautomata.automaton import JointOutputModel
 from skautomata.datasets import load_orchard_signals, simulate_orchard_tour
 from skautomata.inference import load_model, plot_replay, replay_log, save_model
 from skautomata.orchard import make_orchard_pipeline
@@ -118,7 +119,7 @@ def test_impossible_frames_are_the_observers_recoveries(table, tmp_path):
     """Pure counts (no smoothing): some steps of an unseen tour are impossible."""
     train, test = table[table.tour != 0], table[table.tour == 0].head(600)
     model = make_orchard_pipeline(adjacency=None, output_weight=1.0, transition_bias=0.0,
-                                  output_pseudocount=0.0, joint_smoothing=0.0)
+                                  output_model=JointOutputModel(pseudocount=0.0, smoothing=0.0))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model.fit(train[COLUMNS], train.zone,

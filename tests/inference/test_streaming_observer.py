@@ -10,6 +10,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.automaton import JointOutputModel
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.inference import RecursiveObserver
 
@@ -54,7 +55,8 @@ def test_orchard_column_transformer_with_motion_input_and_recovery():
     still = np.eye(4, dtype=bool)
     automaton = StochasticAutomatonClassifier(
         input_features=[5], transition_mask=np.stack([still, np.ones((4, 4), bool)]),
-        transition_bias=0.0, output_pseudocount=0.0, joint_smoothing=0.0, output_weight=1.0)
+        transition_bias=0.0, output_model=JointOutputModel(pseudocount=0.0, smoothing=0.0),
+        output_weight=1.0)
     pipe = make_pipeline(quantise, automaton)
     train = np.asarray(data.sequence_id) != 0
     with warnings.catch_warnings():

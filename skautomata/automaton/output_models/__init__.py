@@ -1,11 +1,16 @@
 """Output models of the automaton: each one class owning everything specific to its outputs.
 
-* :class:`OutputModel` -- the interface (identification, kernel inputs,
-  published attributes, online encoding, model file).
+* :class:`OutputModel` -- the core interface (:meth:`~OutputModel.fit` and
+  :meth:`~OutputModel.log_likelihood` or :meth:`~OutputModel.frame`), with the
+  capabilities :class:`CountingOutputModel`, :class:`TunableOutputModel` and
+  :class:`StorableOutputModel` as mixins.
 * :class:`JointOutputModel` -- the paper's joint symbol with a Witten-Bell back-off.
 * :class:`IndependentOutputModel` -- one frequency table per output column.
 * :class:`EstimatorOutputModel` -- a scikit-learn classifier or density model
   on the raw outputs.
+
+Each model's settings are its own parameters; the classifier's string
+aliases (``"joint"``, ``"independent"``) are the models' registered names.
 """
 
 from __future__ import annotations
@@ -13,33 +18,58 @@ from __future__ import annotations
 from sklearn.base import clone
 
 from .._steps import LabelledSteps
-from ._base import ExpectedCounter, OnlineEncoder, OutputModel, output_model_class
+from ._base import OnlineEncoder, OutputModel, output_model_class, registered_names
+from ._capabilities import (CountingOutputModel, ExpectedCounter, StorableOutputModel,
+                            TunableOutputModel)
 from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
 from ._independent import IndependentOutputModel
-from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel, best_smoothing_and_weight
+from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel
 from ._stored import ModelFileError, StoredArrays
 
 
-def make_output_model(output_model, *, output_pseudocount, joint_smoothing,
-                      emission_floor="auto") -> OutputModel:
+def make_output_model(output_model) -> OutputModel:
     """The unfitted output model named by the classifier's ``output_model`` parameter.
 
-    ``"joint"`` and ``"independent"`` take the classifier's pseudo-count and
-    back-off strength; an :class:`OutputModel` is cloned; any other
-    estimator is wrapped in an :class:`EstimatorOutputModel` with the
-    classifier's emission floor.
+    A string is the registered name of an output model (``"joint"``,
+    ``"independent"``, or the ``name`` of your own), made with its default
+    settings; an :class:`OutputModel` is cloned; any other estimator is
+    wrapped in an :class:`EstimatorOutputModel`.
+
+    Examples
+    --------
+    >>> make_output_model("joint")
+    JointOutputModel()
+    >>> make_output_model("joints")
+    Traceback (most recent call last):
+    ...
+    ValueError: output_model='joints' is not the name of an output model (known: ...)
     """
     if isinstance(output_model, str):
-        if output_model == "joint":
-            return JointOutputModel(output_pseudocount, joint_smoothing)
-        return IndependentOutputModel(output_pseudocount)
+        cls = output_model_class(output_model)
+        if cls is None or output_model == EstimatorOutputModel.name:
+            known = [n for n in registered_names() if n != EstimatorOutputModel.name]
+            raise ValueError(f"output_model={output_model!r} is not the name of an output "
+                             f"model (known: {known}); pass an OutputModel or a scikit-learn "
+                             "estimator otherwise")
+        return cls()
     if isinstance(output_model, OutputModel):
         return clone(output_model)
-    return EstimatorOutputModel(output_model, emission_floor)
+    return EstimatorOutputModel(output_model)
 
 
-__all__ = ["EMISSION_FLOOR_GRID", "EstimatorOutputModel", "ExpectedCounter",
-           "IndependentOutputModel",
-           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "ModelFileError",
-           "OnlineEncoder", "OutputModel", "StoredArrays", "best_smoothing_and_weight",
-           "make_output_model", "output_model_class"]
+def tuning_grid(output_model: OutputModel):
+    """The candidates of the model's parameter to choose on held-out sequences, or None."""
+    return output_model.tuning_grid() if isinstance(output_model, TunableOutputModel) else None
+
+
+def is_counting(output_model: OutputModel) -> bool:
+    """Whether the model is identified from additive counts (:class:`CountingOutputModel`)."""
+    return isinstance(output_model, CountingOutputModel)
+
+
+__all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
+           "ExpectedCounter", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
+           "JointOutputModel", "LabelledSteps", "ModelFileError", "OnlineEncoder", "OutputModel",
+           "StoredArrays",
+           "StorableOutputModel", "TunableOutputModel", "is_counting", "make_output_model",
+           "output_model_class", "registered_names", "tuning_grid"]

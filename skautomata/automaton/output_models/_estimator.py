@@ -9,22 +9,19 @@ from sklearn.base import clone, is_classifier
 from sklearn.utils.class_weight import compute_class_weight
 from sklearn.utils.validation import has_fit_parameter
 
-from ..._core import Frame
 from . import _skops
-from ._base import OnlineEncoder, OutputModel
+from ._base import OnlineEncoder, OutputModel, log_likelihood_frame
+from ._capabilities import StorableOutputModel, TunableOutputModel
 from ._linear import LinearModel
 from ._trees import TreeEnsemble
 
 # the evaluators a classifier is written as, in a model file, by name (else skops)
 _EVALUATORS = {"trees": TreeEnsemble, "linear": LinearModel}
 
-# A classifier's posteriors are mixed with a share of the uniform distribution (the floor),
-# so a classifier that says 0 never makes an observation impossible, and one that is sure and
-# wrong on a few frames cannot dominate the belief. This share unless chosen:
-POSTERIOR_FLOOR = 1e-6
 # An unlabelled row's copy for a state whose posterior is below this is left out of the fit.
 _LEAST_ROW_WEIGHT = 1e-3
-# Floors tried by emission_floor="auto" (with the output weight, on held-out sequences).
+#: Floors tried by ``floor="auto"`` (with the output weight, on held-out sequences); the first
+#: is the floor used unless another is clearly better.
 EMISSION_FLOOR_GRID = (1e-6, 0.01, 0.05, 0.2)
 
 
@@ -51,7 +48,7 @@ def _class_weights(estimator, Z, n_states):
     return weights
 
 
-class EstimatorOutputModel(OutputModel):
+class EstimatorOutputModel(TunableOutputModel, StorableOutputModel, OutputModel):
     """A scikit-learn estimator on the raw output columns.
 
     A **classifier** (``predict_proba``) gives scaled likelihoods
@@ -75,10 +72,17 @@ class EstimatorOutputModel(OutputModel):
     ----------
     estimator : estimator
         Unfitted; cloned for every fit.
-    floor : float in [0, 1) or "auto", default=1e-6
-        Classifier only: the uniform share f mixed into its posteriors.
-        ``"auto"``: chosen from ``EMISSION_FLOOR_GRID`` with the output weight
-        (:meth:`tuning_grid`); 1e-6 otherwise.
+    floor : float in [0, 1) or "auto", default="auto"
+        Classifier only: the share f of the uniform distribution mixed into
+        its posteriors, P' = (1 - f) P + f / N, so that a few frames where
+        the classifier is sure and wrong cannot dominate the belief (an
+        exponent alone cannot calibrate them), and a posterior of 0 never
+        makes an observation impossible. ``"auto"``: with the classifier's
+        ``output_weight="auto"``, chosen with the output weight on held-out
+        sequences from ``EMISSION_FLOOR_GRID``, where the least floor (1e-6)
+        gives way only to a clearly better one (one standard error of the
+        per-fold differences); otherwise 1e-6. The choice is the
+        classifier's ``emission_floor_``.
 
     Attributes
     ----------
@@ -104,9 +108,12 @@ class EstimatorOutputModel(OutputModel):
 
     name = "estimator"
     takes_levels = False
+    tuned_parameter = "floor"
     tuning_name = "emission_floor"
+    tuning_reference = EMISSION_FLOOR_GRID[0]
+    candidates = EMISSION_FLOOR_GRID
 
-    def __init__(self, estimator, floor=POSTERIOR_FLOOR):
+    def __init__(self, estimator, floor="auto"):
         self.estimator = estimator
         self.floor = floor
 
@@ -167,7 +174,7 @@ class EstimatorOutputModel(OutputModel):
             # scaled likelihood
             trained = np.maximum(counts, 1) * _class_weights(self.estimator, Z, N)
             self.prior_ = trained / trained.sum()
-            self.floor_ = POSTERIOR_FLOOR if isinstance(self.floor, str) else float(self.floor)
+            self.floor_ = self.tuned_value()
         else:
             self.estimators_ = [
                 self._fit_density(outputs[Z == z], None if sample_weight is None
@@ -177,7 +184,7 @@ class EstimatorOutputModel(OutputModel):
         return self
 
     def tuning_grid(self):
-        return EMISSION_FLOOR_GRID if self.is_classifier and self.floor == "auto" else None
+        return super().tuning_grid() if self.is_classifier else None
 
     def set_tuning(self, value):
         self.floor_ = float(value)
@@ -187,7 +194,7 @@ class EstimatorOutputModel(OutputModel):
         posteriors = self._posteriors(outputs)
         for floor in candidates:
             self.floor_ = float(floor)
-            yield floor, self._frame(self._log_likelihood(outputs, posteriors))
+            yield floor, log_likelihood_frame(self._log_likelihood(outputs, posteriors), 1.0)
 
     def _check_classes(self):
         classes = np.asarray(getattr(self.estimator_, "classes_", []))
@@ -221,7 +228,7 @@ class EstimatorOutputModel(OutputModel):
         return est.fit(rows) if sample_weight is None else est.fit(rows,
                                                                      sample_weight=sample_weight)
 
-    def log_likelihood(self, outputs) -> np.ndarray:
+    def log_likelihood(self, outputs, V=None) -> np.ndarray:
         """log P'(z | x) - log P(z) (classifier) or log p(x | z) (density), weight 1."""
         return self._log_likelihood(outputs)
 
@@ -248,17 +255,6 @@ class EstimatorOutputModel(OutputModel):
                              f"at row {i[0]} (state {i[1]})")
         return out
 
-    def frame(self, outputs, V):
-        return self._frame(self.log_likelihood(outputs))
-
-    def _frame(self, log_likelihood):
-        logp = self.weight * log_likelihood
-        peak = logp.max(axis=1, keepdims=True) if len(logp) else np.zeros((0, 1))
-        peak[~np.isfinite(peak)] = 0.0
-        O = np.exp(logp - peak)[None]
-        W = np.arange(len(logp), dtype=np.int64)[:, None]
-        return Frame(W=W, O=O, log_scale=peak[:, 0])
-
     def fitted_attributes(self):
         if self.is_classifier:
             return {"output_estimator_": self.estimator_, "emission_floor_": self.floor_}
@@ -284,11 +280,11 @@ class EstimatorOutputModel(OutputModel):
                 return kind.from_estimator(estimator)
         return None
 
-    def online_encoder(self):
+    def online_encoder(self, weight=1.0):
         evaluator = self.evaluator()
         if evaluator is None:
-            return OnlineEncoder(self)
-        return _CompiledClassifierEncoder(self, evaluator)
+            return OnlineEncoder(self, weight)
+        return _CompiledClassifierEncoder(self, evaluator, weight)
 
     # ------------------------------------------------------------ model file
     def to_arrays(self):
@@ -392,8 +388,8 @@ def _check_n_features(arrays, estimators, n_outputs):
 class _CompiledClassifierEncoder(OnlineEncoder):
     """One row's classifier emission in one compiled call: posteriors, then the likelihood."""
 
-    def __init__(self, output_model, evaluator):
-        super().__init__(output_model)
+    def __init__(self, output_model, evaluator, weight=1.0):
+        super().__init__(output_model, weight)
         self.evaluator = evaluator
         self.classes = np.ascontiguousarray(evaluator.classes_, dtype=np.int64)
         self.x = np.empty(evaluator.n_features_in_)
@@ -416,5 +412,5 @@ class _CompiledClassifierEncoder(OnlineEncoder):
                                      "output model takes finite values only")
         model = self.output_model
         log_scale = self.evaluator.emission_row(x, self.classes, model.prior_, model.floor_,
-                                                model.weight, self.raw, self.given, self.O[0, 0])
+                                                self.weight, self.raw, self.given, self.O[0, 0])
         return self.W, self.O, log_scale

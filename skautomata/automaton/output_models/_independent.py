@@ -7,7 +7,16 @@ import numpy as np
 from ..._core import Frame
 from .._counts import merge_keyed
 from .._symbols import ColumnCodes
-from ._base import ExpectedCounter, OnlineEncoder, OutputModel, floored
+from ._base import OnlineEncoder, OutputModel, floored
+from ._capabilities import CountingOutputModel, ExpectedCounter, StorableOutputModel
+
+
+def check_pseudocount(value) -> float:
+    """The pseudo-count as a float; ValueError unless it is a finite number >= 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not 0 <= value < np.inf:
+        raise ValueError(f"pseudocount must be a finite number >= 0, got {value!r}")
+    return float(value)
 
 
 class ColumnCounts:
@@ -97,16 +106,17 @@ class ColumnCounter(ExpectedCounter):
         return ColumnCounts(self.values, counts, gamma.sum(axis=0))
 
 
-class IndependentOutputModel(OutputModel):
+class IndependentOutputModel(CountingOutputModel, StorableOutputModel, OutputModel):
     """L = T[v, z, z'] prod_j P(w_j | z)^g: a frequency table per output column.
 
     ``output_model="independent"`` of :class:`StochasticAutomatonClassifier`.
 
     Parameters
     ----------
-    output_pseudocount : float >= 0, default=1.0
+    pseudocount : float >= 0, default=1.0
         Added to every value of every column and to one "unseen" value that
-        stands for any value not met in training.
+        stands for any value not met in training, so an unseen value never
+        zeroes the belief. ``0`` gives pure frequencies.
 
     Attributes
     ----------
@@ -130,11 +140,8 @@ class IndependentOutputModel(OutputModel):
 
     name = "independent"
 
-    def __init__(self, output_pseudocount: float = 1.0):
-        self.output_pseudocount = output_pseudocount
-
-    def fit(self, outputs, steps):
-        return self.fit_counts(self.count(outputs, steps), steps.weight)
+    def __init__(self, pseudocount: float = 1.0):
+        self.pseudocount = pseudocount
 
     def count(self, outputs, steps):
         return ColumnCounts.of(outputs, steps.Z, steps.n_states)
@@ -153,7 +160,7 @@ class IndependentOutputModel(OutputModel):
         n_states = len(counts.state)
         n_codes = int(sizes.max()) + 1 if sizes.size else 1
         state = counts.state * weight
-        pc = self.output_pseudocount
+        pc = check_pseudocount(self.pseudocount)
         tables = np.zeros((len(sizes), n_codes, n_states))
         for j, size in enumerate(sizes):
             # size seen codes plus the unseen code, each with the pseudo-count
@@ -170,12 +177,17 @@ class IndependentOutputModel(OutputModel):
 
     def _set_tables(self, probabilities):
         self.probabilities = probabilities
-        self.tables = probabilities
-        self.weight = 1.0
+        self.__dict__.pop("_weighted", None)
 
-    def set_weight(self, weight):
-        super().set_weight(weight)
-        self.tables = self.probabilities if weight == 1.0 else self.probabilities ** weight
+    def tables(self, weight: float = 1.0) -> np.ndarray:
+        """The tables P(w_j | z)^g at output weight ``weight`` (the last weight's kept)."""
+        weight = float(weight)
+        if weight == 1.0:
+            return self.probabilities
+        kept = self.__dict__.get("_weighted")
+        if kept is None or kept[0] != weight:
+            kept = self._weighted = (weight, self.probabilities ** weight)
+        return kept[1]
 
     def log_probability(self, codes: np.ndarray) -> np.ndarray:
         """log prod_j P(w_j | z) for rows of codes, shape (n, N), weight 1."""
@@ -185,11 +197,14 @@ class IndependentOutputModel(OutputModel):
                 out += np.log(self.probabilities[j, codes[:, j]])
         return out
 
-    def frame(self, outputs, V):
-        return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables)
+    def log_likelihood(self, outputs, V):
+        return self.log_probability(self.codes.encode(outputs))
 
-    def online_encoder(self):
-        return _IndependentEncoder(self)
+    def frame(self, outputs, V, weight=1.0):
+        return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables(weight))
+
+    def online_encoder(self, weight=1.0):
+        return _IndependentEncoder(self, weight)
 
     def fitted_attributes(self):
         return {"output_values_": self.codes.values,
@@ -201,7 +216,7 @@ class IndependentOutputModel(OutputModel):
         arrays = {"probabilities": self.probabilities}
         for j, values in enumerate(self.codes.values):
             arrays[f"values_{j}"] = np.asarray(values, dtype=np.int64)
-        return {"output_pseudocount": float(self.output_pseudocount)}, arrays
+        return {"output_pseudocount": float(self.pseudocount)}, arrays
 
     @classmethod
     def from_arrays(cls, meta, arrays, *, n_states, n_inputs, n_outputs):
@@ -227,10 +242,11 @@ class IndependentOutputModel(OutputModel):
 class _IndependentEncoder(OnlineEncoder):
     """A row costs a few dictionary lookups."""
 
-    def __init__(self, output_model):
-        super().__init__(output_model)
+    def __init__(self, output_model, weight=1.0):
+        super().__init__(output_model, weight)
         self.W = np.zeros((1, len(output_model.codes.values)), dtype=np.int64)
+        self.O = output_model.tables(weight)
 
     def encode(self, outputs, v):
         self.W[0, :] = self.output_model.codes.encode_row(outputs)
-        return self.W, self.output_model.tables, 0.0
+        return self.W, self.O, 0.0

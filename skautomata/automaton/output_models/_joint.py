@@ -23,15 +23,15 @@ import numpy as np
 from ..._core import Frame, KernelModel, powers
 from ..._core.scoring import FactoredBlocks
 from .._counts import merge_keyed, sorted_unique
-from .._output_weight import OUTPUT_WEIGHT_GRID, best_weight, clearly_better
 from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
+from ._capabilities import CountingOutputModel, StorableOutputModel, TunableOutputModel
 from ._independent import ColumnCounter, ColumnCounts, IndependentOutputModel, weighted_counts
 
 # The dense step matrices (pairs x states x states) stop here (512 MB).
 _MAX_BLOCK_CELLS = 2**26
-# Back-off strengths a tried by joint_smoothing="auto": 1 is Witten-Bell, inf drops the joint
-# tuple counts (the factorised model, the same as output_model="independent").
+#: Back-off strengths a tried by ``smoothing="auto"``: 1 is Witten-Bell, inf drops the joint
+#: tuple counts (the factorised model, the same as output_model="independent").
 JOINT_SMOOTHING_GRID = (1.0, float("inf"))
 
 
@@ -42,45 +42,6 @@ def _witten_bell(n_steps, n_types, strength):
     prior = strength * n_types
     total = n_steps + prior
     return np.divide(prior, total, out=np.ones_like(total, dtype=float), where=total > 0)
-
-
-def best_smoothing_and_weight(scores: np.ndarray, smoothing_grid=JOINT_SMOOTHING_GRID,
-                              grid=OUTPUT_WEIGHT_GRID, fold_scores=None) -> tuple[float, float]:
-    """(a, g) from a ``(len(smoothing_grid), len(grid))`` table of held-out log-loss.
-
-    Each strength gets its best weight (:func:`best_weight`). The first
-    strength (Witten-Bell, the paper's counts) is the reference; another one
-    replaces it only when its mean held-out log-loss is lower by more than
-    one standard error of the per-fold differences (``fold_scores``: the
-    per-fold tables, shape ``(n_folds, *scores.shape)``) -- the
-    one-standard-error rule, so that a gain that rests on the noise of a
-    few folds does not move the model away from its counts. Without
-    ``fold_scores`` (or with fewer than two folds) the least mean log-loss
-    decides. No finite score gives ``(smoothing_grid[0], 1)``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> scores = np.array([[0.5, 0.4], [0.45, 0.3]])
-    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0))
-    (inf, 1.0)
-    >>> folds = np.array([[[0.5, 0.2], [0.45, 0.4]], [[0.5, 0.6], [0.45, 0.2]]])
-    >>> best_smoothing_and_weight(scores, (1.0, float("inf")), (0.5, 1.0), folds)
-    (1.0, 1.0)
-    """
-    scores = np.asarray(scores, dtype=float)
-    if not np.isfinite(scores).any():
-        return float(smoothing_grid[0]), 1.0
-    weights = [best_weight(row, grid) for row in scores]
-    cols = [list(grid).index(g) for g in weights]
-    best = [scores[r, i] if np.isfinite(scores[r, i]) else np.inf for r, i in enumerate(cols)]
-    r = int(np.argmin(best))
-    if r != 0 and np.isfinite(best[0]) and fold_scores is not None and len(fold_scores) >= 2:
-        fold_scores = np.asarray(fold_scores, dtype=float)
-        if not clearly_better(fold_scores[:, 0, cols[0]], fold_scores[:, r, cols[r]],
-                              mean_gain=best[0] - best[r]):
-            r = 0
-    return float(smoothing_grid[r]), float(weights[r])
 
 
 class TupleCounts:
@@ -168,7 +129,8 @@ class _TupleCounter(ColumnCounter):
                            pairs[g, z, zn], self.mask.shape[0] * N * N)
 
 
-class JointOutputModel(OutputModel):
+class JointOutputModel(CountingOutputModel, TunableOutputModel, StorableOutputModel,
+                       OutputModel):
     """The joint symbol w (the tuple of all output columns) with a Witten-Bell back-off.
 
     ``output_model="joint"`` of :class:`StochasticAutomatonClassifier` (the
@@ -176,11 +138,23 @@ class JointOutputModel(OutputModel):
 
     Parameters
     ----------
-    output_pseudocount : float >= 0, default=1.0
-        Pseudo-count of the factorised back-off's per-column tables.
-    joint_smoothing : float >= 0, inf or "auto", default=1.0
-        Back-off strength a. ``"auto"``: chosen on held-out sequences with the
-        output weight, between 1 and inf (:meth:`tuning_grid`); 1 otherwise.
+    pseudocount : float >= 0, default=1.0
+        Pseudo-count of the factorised back-off's per-column tables (as in
+        :class:`IndependentOutputModel`).
+    smoothing : float >= 0, inf or "auto", default="auto"
+        Strength a of the back-off. A context (a transition, or a state)
+        seen n times with u distinct tuples gives its counts the weight
+        n / (n + a u) and the back-off the rest (1: Witten-Bell). ``0`` is
+        the paper's pure frequency count (a tuple never seen is then
+        impossible); ``inf`` drops the joint counts (the factorised model,
+        the same as :class:`IndependentOutputModel`). ``"auto"``: with the
+        classifier's ``output_weight="auto"``, chosen with the output weight
+        on held-out sequences between 1 and inf, where 1 gives way only to a
+        clearly better inf (one standard error of the per-fold differences):
+        the tuple counts can be sharp about an interaction between columns
+        that holds in the training period only, and sequences they never saw
+        tell whether they carry over. With a fixed output weight, 1. The
+        choice is the classifier's ``joint_smoothing_``.
 
     Attributes
     ----------
@@ -190,7 +164,7 @@ class JointOutputModel(OutputModel):
         The output tuples seen in training.
     state_probabilities : ndarray of shape (n_symbols, n_states)
         The backed-off P(w | z) of each seen tuple, at output weight 1.
-    smoothing : float
+    smoothing_ : float
         The back-off strength in use.
 
     Examples
@@ -205,16 +179,16 @@ class JointOutputModel(OutputModel):
     """
 
     name = "joint"
+    tuned_parameter = "smoothing"
     tuning_name = "joint_smoothing"
+    tuning_reference = 1.0
+    candidates = JOINT_SMOOTHING_GRID
 
-    def __init__(self, output_pseudocount: float = 1.0, joint_smoothing=1.0):
-        self.output_pseudocount = output_pseudocount
-        self.joint_smoothing = joint_smoothing
+    def __init__(self, pseudocount: float = 1.0, smoothing="auto"):
+        self.pseudocount = pseudocount
+        self.smoothing = smoothing
 
     # ---------------------------------------------------------- identification
-    def fit(self, outputs, steps):
-        return self.fit_counts(self.count(outputs, steps), steps.weight)
-
     def count(self, outputs, steps):
         return self.count_parts(outputs, steps, np.zeros(len(steps.Z), dtype=np.int64), 1)[0]
 
@@ -255,7 +229,7 @@ class JointOutputModel(OutputModel):
 
     def fit_counts(self, counts, weight):
         N = len(counts.columns.state)
-        factorised = IndependentOutputModel(self.output_pseudocount).fit_counts(
+        factorised = IndependentOutputModel(self.pseudocount).fit_counts(
             counts.columns, weight)
         seen = counts.state.sum(axis=1) > 0
         rows = counts.tuples[seen]
@@ -318,21 +292,21 @@ class JointOutputModel(OutputModel):
         self.__dict__.pop("_pair_lookup", None)
         self.__dict__.pop("_entry_arrays", None)
         self.__dict__.pop("_smoothing_made", None)
-        self.weight = 1.0
-        a = self.joint_smoothing
-        self.set_smoothing(1.0 if isinstance(a, str) else a)
+        self.set_smoothing(self.tuned_value())
 
-    def set_smoothing(self, joint_smoothing: float) -> None:
-        """Back-off weights for strength ``joint_smoothing`` from the stored counts.
+    def set_smoothing(self, smoothing: float) -> None:
+        """Back-off weights for strength ``smoothing`` from the stored counts.
 
         P(w | z) = mu(z) P_ind(w | z) + (1 - mu) C(z, w) / N(z) and the
         per-transition weights lam; ``inf`` gives mu = lam = 1, the factorised
-        model alone. Keeps the output weight.
+        model alone.
         """
-        a = float(joint_smoothing)
+        a = float(smoothing)
+        if not a >= 0:
+            raise ValueError(f"smoothing must be a number >= 0, inf or 'auto', got {smoothing!r}")
         if self.__dict__.get("_smoothing_made") == a:  # made from these counts already
             return
-        self.smoothing = a
+        self.smoothing_ = a
         mu = _witten_bell(self._state_steps, self._state_types, a)
         with np.errstate(divide="ignore"):
             log_backoff = np.log(mu) + self._log_factorised
@@ -343,28 +317,24 @@ class JointOutputModel(OutputModel):
         self.mu = mu
         self.lam = _witten_bell(self._ctx_steps, self._ctx_types, a).reshape(self._ctx_shape)
         self._smoothing_made = a
-        self.set_weight(self.weight)
+        self.__dict__.pop("_weighted_table", None)
 
-    def set_weight(self, weight):
-        super().set_weight(weight)
-        g = self.weight
-        self.symbol_table = self.state_probabilities ** g
-        self.factorised.set_weight(g)
+    def symbol_table(self, weight: float = 1.0) -> np.ndarray:
+        """P(w | z)^g of each seen tuple at output weight ``weight`` (the last one's kept)."""
+        weight = float(weight)
+        kept = self.__dict__.get("_weighted_table")
+        if kept is None or kept[0] != weight:
+            kept = self._weighted_table = (weight, self.state_probabilities ** weight)
+        return kept[1]
 
     # ---------------------------------------------------------------- tuning
-    def tuning_grid(self):
-        return JOINT_SMOOTHING_GRID if self.joint_smoothing == "auto" else None
-
     def set_tuning(self, value):
         # inf too stays a joint model (equal to the factorised one): the same compiled
         # kernel as the other strengths, not a second one to compile
         self.set_smoothing(value)
 
-    def select_tuning(self, scores, fold_scores, grid, weights):
-        return best_smoothing_and_weight(scores, grid, weights, fold_scores)
-
     # ------------------------------------------------------------- inference
-    def kernel_model(self, T, P0):
+    def kernel_model(self, T, P0, weight=1.0):
         N = T.shape[1]
         n_pairs = len(self.pairs)
         if n_pairs * N * N > _MAX_BLOCK_CELLS:
@@ -373,7 +343,8 @@ class JointOutputModel(OutputModel):
                 f"{n_pairs * N * N:,} step-matrix cells exceed the limit of "
                 f"{_MAX_BLOCK_CELLS:,}. Use output_model='independent', fewer output columns "
                 "or levels, or an estimator output model")
-        cell, row, pair_v, by_input, lam_g, E, wide, difference, T_entry = self._entries(T)
+        cell, row, pair_v, by_input, lam_g, E, wide, difference, T_entry = self._entries(T,
+                                                                                        weight)
         Td = np.ascontiguousarray(T * lam_g)
         # one dense step matrix per observed pair, E[z] Td[v, z, z'] + C[z, z'], then the
         # blocks Td[v] used (with their own E) by every other step
@@ -395,14 +366,14 @@ class JointOutputModel(OutputModel):
         block_lik[n_pairs:] = Td_lik
         # each (pair, z, z') holds at most one entry: a plain indexed add, no np.add.at;
         # the row sums are E[z] sum_z' Td[v, z, z'] plus their row's corrections
-        if self.smoothing != np.inf:  # a = inf: Q is the back-off, no corrections
+        if self.smoothing_ != np.inf:  # a = inf: Q is the back-off, no corrections
             correction = T_entry * difference
             blocks.reshape(-1)[cell] += correction
             block_lik[:n_pairs] += np.bincount(row, weights=correction,
                                                minlength=n_pairs * N).reshape(n_pairs, N)
         return KernelModel(T, Td, P0, True, blocks, block_lik)
 
-    def _entries(self, T):
+    def _entries(self, T, weight):
         """What the step blocks take from the stored entries, in pair order: the flat index
         of each entry's block cell and its row, the input of each pair and the inputs'
         ranges of pairs; lam^g, E = P(w | z)^g of each pair (with fewer than 8 states also
@@ -416,15 +387,17 @@ class JointOutputModel(OutputModel):
         N = self._ctx_shape[1]
         pair_s = cache["entry"][5]
         strength = self._strength_entries(cache)
-        weight = cache["weight"]
-        if weight is None or weight[0] is not self.symbol_table or weight[1] is not strength \
-                or weight[2] != self.weight:
-            g, backoff, q = self.weight, strength[2], strength[3]
-            E = self.symbol_table[pair_s]
-            weight = cache["weight"] = (self.symbol_table, strength, g, self.lam ** g, E,
-                                        np.repeat(E, N, axis=1) if N < 8 else None,
-                                        q ** g - backoff ** g)
-        return (*cache["index"], *weight[3:], self._transition_entries(cache, T))
+        g = float(weight)
+        table = self.symbol_table(g)
+        weighted = cache["weight"]
+        if weighted is None or weighted[0] is not table or weighted[1] is not strength \
+                or weighted[2] != g:
+            backoff, q = strength[2], strength[3]
+            E = table[pair_s]
+            weighted = cache["weight"] = (table, strength, g, self.lam ** g, E,
+                                          np.repeat(E, N, axis=1) if N < 8 else None,
+                                          q ** g - backoff ** g)
+        return (*cache["index"], *weighted[3:], self._transition_entries(cache, T))
 
     def _entry_cache(self):
         """The stored entries' index arrays (made once per counts), with room for the
@@ -474,7 +447,7 @@ class JointOutputModel(OutputModel):
             kept = transitions[id(T)] = (T, T[v, z, zn])
         return kept[1]
 
-    def stacked_kernels(self, transitions, P0, weights, W):
+    def scoring_kernels(self, transitions, P0, weights, W):
         Td, *blocks, W = self._weighted_kernels(transitions, weights, W)
         return np.stack(transitions), W, Td, FactoredBlocks(*blocks)
 
@@ -482,8 +455,8 @@ class JointOutputModel(OutputModel):
         """The kernels of every (transitions, weight) at once, their step blocks factored,
         for held-out scoring (:func:`~skautomata._core.scoring.held_out_losses`).
 
-        Block p of a candidate is what :meth:`kernel_model` makes at that weight
-        (``set_weight``), ``E[p, z] Td[v, z, z'] + C[p, z, z']``, given as its factors:
+        Block p of a candidate is what :meth:`kernel_model` makes at that weight,
+        ``E[p, z] Td[v, z, z'] + C[p, z, z']``, given as its factors:
         only the pairs that the steps of ``W`` (a frame's indices) use, renumbered.
         Returns ``(Td, pair_v, E, ptr, entry_z, entry_zn, T_entry, difference, W)``:
         Td stacked along a first axis of ``len(transitions) * len(weights)`` candidates
@@ -510,12 +483,12 @@ class JointOutputModel(OutputModel):
         W[:, -1] = renumber[block]
         # the entries of the used pairs (none for a = inf: Q is the back-off)
         counts = self.ptr[used + 1] - self.ptr[used]
-        if self.smoothing == np.inf:
+        if self.smoothing_ == np.inf:
             counts = np.zeros_like(counts)
         ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         entry = np.repeat(self.ptr[used] - ptr[:-1], counts) + np.arange(ptr[-1])
         G, S = len(weights), len(transitions)
-        # every power at once: lam^g bit for bit the scalar powers set_weight takes one by
+        # every power at once: lam^g bit for bit the scalar powers kernel_model takes one by
         # one (Td is the kernel model's), the many others within rounding
         lam_g = powers(self.lam, weights)
         E = powers(self.state_probabilities[pair_s[used]], weights, exact=False)
@@ -580,15 +553,15 @@ class JointOutputModel(OutputModel):
         unseen = np.flatnonzero(~seen)
         return W, unseen, all_codes[unseen]
 
-    def backoff_log_probability(self, codes: np.ndarray) -> np.ndarray:
+    def backoff_log_probability(self, codes: np.ndarray, weight: float = 1.0) -> np.ndarray:
         """log (mu prod_j P(w_j | z))^g for rows of codes of tuples never seen, shape (n, N)."""
         with np.errstate(divide="ignore"):
-            return self.weight * (self.factorised.log_probability(codes) + np.log(self.mu))
+            return weight * (self.factorised.log_probability(codes) + np.log(self.mu))
 
-    def frame(self, outputs, V):
+    def frame(self, outputs, V, weight=1.0):
         """Rows of O: the seen symbols' P(w | z)^g, a row of ones, then one back-off row per
         step whose tuple was never seen; W = (row of O, block)."""
-        return self._frame(*self._indices(outputs, V))
+        return self._frame(*self._indices(outputs, V), weight)
 
     def tuned_frames(self, outputs, V, candidates):
         # the strengths share the rows' indices; only the probabilities differ
@@ -598,13 +571,14 @@ class JointOutputModel(OutputModel):
             W, unseen, unseen_codes = indices
             yield candidate, self._frame(W.copy(), unseen, unseen_codes)
 
-    def _frame(self, W, unseen, unseen_codes):
+    def _frame(self, W, unseen, unseen_codes, weight=1.0):
         """The frame of the rows' indices (:meth:`_indices`); W's unseen rows are set here."""
         R, n = self.n_symbols, len(W)
         log_scale = None
-        O = np.vstack([self.symbol_table, np.ones((1, self.symbol_table.shape[1]))])
+        table = self.symbol_table(weight)
+        O = np.vstack([table, np.ones((1, table.shape[1]))])
         if unseen.size:
-            logp = self.backoff_log_probability(unseen_codes)
+            logp = self.backoff_log_probability(unseen_codes, weight)
             peak = logp.max(axis=1, keepdims=True)
             peak[~np.isfinite(peak)] = 0.0
             O = np.vstack([O, np.exp(logp - peak)])
@@ -613,14 +587,14 @@ class JointOutputModel(OutputModel):
             log_scale[unseen] = peak[:, 0]
         return Frame(W=W, O=O[None], log_scale=log_scale, unseen=unseen.size / max(n, 1))
 
-    def online_encoder(self):
-        return _JointEncoder(self)
+    def online_encoder(self, weight=1.0):
+        return _JointEncoder(self, weight)
 
     def fitted_attributes(self):
         return {**self.factorised.fitted_attributes(),
                 "output_symbols_": self.symbol_rows,
                 "symbol_probabilities_": self.state_probabilities,
-                "joint_smoothing_": self.smoothing}
+                "joint_smoothing_": self.smoothing_}
 
     # ------------------------------------------------------------ model file
     def to_arrays(self):
@@ -632,7 +606,7 @@ class JointOutputModel(OutputModel):
                       ctx_steps=self._ctx_steps, state_types=self._state_types,
                       ctx_types=self._ctx_types.astype(float))
         # the strength in use, never "auto"; "inf" as a string (JSON has no infinity)
-        a = self.smoothing
+        a = self.smoothing_
         return {"factorised": meta, "smoothing": "inf" if np.isinf(a) else a}, arrays
 
     @classmethod
@@ -687,7 +661,7 @@ class JointOutputModel(OutputModel):
             arrays.fail("array 'freq' does not sum to one within each transition context")
         if np.any(ctx_steps[ctx] == 0) or np.any((state_steps == 0) & seen_states):
             arrays.fail("the joint counts are inconsistent: frequencies in a context never seen")
-        model = cls(factorised.output_pseudocount, float(a))
+        model = cls(factorised.pseudocount, float(a))
         model._set_counts(factorised, symbols, rows, state_freq, state_steps, ctx, sym, freq,
                           ctx_steps, (M, N, N), state_types, ctx_types)
         return model
@@ -697,8 +671,8 @@ class _JointEncoder(OnlineEncoder):
     """Dictionaries replace the vectorised encoders: a row costs a few lookups, and an
     unseen tuple one small numpy product."""
 
-    def __init__(self, output_model):
-        super().__init__(output_model)
+    def __init__(self, output_model, weight=1.0):
+        super().__init__(output_model, weight)
         m = output_model
         R = m.n_symbols
         self.R = R
@@ -707,8 +681,9 @@ class _JointEncoder(OnlineEncoder):
         self.pair_of = {(int(k) // R, int(k) % R): p for p, k in enumerate(m.pairs)}
         self.no_pair = len(m.pairs)
         self.W = np.zeros((1, 2), dtype=np.int64)
-        n_states = m.symbol_table.shape[1]
-        self.O = np.vstack([m.symbol_table, np.ones((1, n_states)), np.zeros((1, n_states))])[None]
+        table = m.symbol_table(weight)
+        n_states = table.shape[1]
+        self.O = np.vstack([table, np.ones((1, n_states)), np.zeros((1, n_states))])[None]
 
     def encode(self, outputs, v):
         m = self.output_model
@@ -722,7 +697,7 @@ class _JointEncoder(OnlineEncoder):
                 self.W[0, 0], self.W[0, 1] = self.R, pair
             return self.W, self.O, 0.0
         # a tuple never seen: the factorised back-off, (mu prod_j P(w_j | z))^g
-        logp = m.backoff_log_probability(np.asarray([codes], dtype=np.int64))[0]
+        logp = m.backoff_log_probability(np.asarray([codes], dtype=np.int64), self.weight)[0]
         peak = logp.max()
         peak = peak if np.isfinite(peak) else 0.0
         self.O[0, self.R + 1] = np.exp(logp - peak)

@@ -1,32 +1,29 @@
-"""Choosing the output weight (and the joint back-off) by cross-validation over whole sequences.
+"""Every ``"auto"`` choice of the automaton, made in one place by one rule.
 
-The output weight g is an exponent on the output likelihood (1 = the paper).
-A product of many per-column likelihoods, joint counts read as certain, or a
-classifier's in-sample posteriors make the observer over-confident; g < 1
-tempers them. ``output_weight="auto"`` picks g from :data:`OUTPUT_WEIGHT_GRID`
-by the held-out log-loss of the causal observer: the training sequences are
-split into folds (whole sequences, or contiguous pieces of them when there
-are too few), every fold's model is identified on the other folds only —
-an estimator output model is refitted there too, so its posteriors are
-out-of-fold — and each candidate g filters the held-out fold.
+The choices: the output weight g (an exponent on the output likelihood; 1 is
+the paper), the temporal strength s (how much the transition model counts),
+a tunable output model's parameter (the joint model's back-off strength, a
+classifier's emission floor) and, with unlabelled steps, the weight of their
+evidence. All are scored on the same held-out log-loss of the causal
+observer: the training sequences are split into folds (whole sequences, or
+contiguous pieces of them when there are too few), every fold's model is
+identified on the other folds only -- a counting model from the sum of the
+other folds' counts, any other model refitted there, so its posteriors are
+out-of-fold -- and each candidate filters the held-out fold
+(:func:`held_out_log_loss`). The output weight is an argument of that
+scoring: no output model holds it.
 
-For the joint model with ``joint_smoothing="auto"`` the same held-out
-log-loss chooses g together with the back-off strength a from
-:data:`JOINT_SMOOTHING_GRID`: a = 1 (the joint tuple counts with
-Witten-Bell back-off) or a = inf (no joint counts: the factorised model).
-A tempered g shrinks every likelihood ratio alike; it cannot tell tuple
-counts that carry over to new sequences from counts of a coincidence of the
-training period (an interaction between columns that a shift between
-recordings breaks), which the joint model then trusts as much as the
-per-column evidence, so that the belief goes wrong with confidence.
-Sequences the counts never saw decide whether the joint model earns its
-extra parameters: the factorised model replaces it when its held-out
-log-loss is lower by more than one standard error of the per-fold
-differences (a gain within the noise of the folds keeps the paper's
-counts). The fold models are counted once; each a only re-weights the
-stored counts. Intermediate strengths and a plain arg-min were tried on the
-orchard and the shared real data: they moved the choice from fold to fold
-on noise, and cost accuracy there.
+The rule (:func:`keep_reference_unless_clearly_better`): each choice has a
+reference -- the automaton (s = 1), the joint counts (a = 1), the least
+floor, the labelled steps alone (weight 0) -- which gives way only to a
+candidate whose held-out log-loss is lower by more than one standard error
+of the per-fold differences, so that a gain resting on the noise of a few
+folds does not move the model. Each candidate is compared at its own best
+output weight (the weight of least held-out log-loss, ties to the one
+nearest 1: :func:`best_weight`); the output weight itself has no neutral
+reference inside its grid and is that least-loss weight. The choices are
+made in the order strength, output-model parameter, weight
+(:func:`choose`), the unlabelled weight before them.
 
 Scoring is bounded: each fold is scored on at most :data:`MAX_SCORED_STEPS`
 (20,000) of its held-out steps (:func:`scored_steps`): every step of a
@@ -34,22 +31,18 @@ smaller fold; in a larger one, whole held-out sequences (contiguous pieces
 of 2,500 steps of longer ones) spread evenly over the fold, the same ones
 for every candidate and on every fit (no randomness). The per-fold
 log-losses are then means over those steps, and the pooled mean weighs the
-folds by the steps scored. Without the bound the candidate filter passes
-(up to 84 per fold) over every held-out row cost four times the fit itself
-at a million rows. The bound leaves every choice as it was on the orchard,
-the shared real data (at most 7,000 held-out steps per fold) and the tests;
-on the orchard table tiled to 1.37 M rows (the 5 signals) the choice is
-the same, its held-out log-loss 0.256 against 0.246 over all rows, and on
-a synthetic 1.37 M-row table 0.0856 against 0.0864. All the candidates of
-a fold (back-off, temporal strength, weight) are filtered in one compiled
-call (:func:`~skautomata._core.scoring.held_out_losses`), the joint model's
-step blocks given as their factors, only those of the pairs its scored
-steps use.
+folds by the steps scored. All the candidates of a fold (back-off, temporal
+strength, weight) are filtered in one compiled call
+(:func:`~skautomata._core.scoring.held_out_losses`), the joint model's step
+blocks given as their factors, only those of the pairs its scored steps use.
 """
 
 from __future__ import annotations
 
+import warnings
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 from joblib import effective_n_jobs
@@ -61,10 +54,21 @@ from .._sequences import sequence_folds
 from ._identification import (count_step_parts, count_steps, identify, identify_counts,
                               mix_with_initial)
 from ._steps import LabelledSteps, run_starts
+# the output models' own grids, beside the automaton's: every grid of an "auto" choice here
+from .output_models import EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID
+
+__all__ = ["Choice", "EMISSION_FLOOR_GRID", "FoldModels", "JOINT_SMOOTHING_GRID",
+           "MAX_SCORED_STEPS", "OUTPUT_WEIGHT_GRID", "TEMPORAL_STRENGTH_GRID",
+           "UNLABELLED_WEIGHT_GRID", "best_weight", "choose", "choose_unlabelled_weight",
+           "clearly_better", "held_out_log_loss", "keep_reference_unless_clearly_better",
+           "score_choices", "scored_steps", "sum_counts"]
 
 #: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
 #: model (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
 TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
+#: Weights of the unlabelled evidence tried by ``unlabelled_weight="auto"``: 0 ignores it (the
+#: labelled-only automaton), which is kept unless another is clearly better on held-out labels.
+UNLABELLED_WEIGHT_GRID = (0.0, 0.25, 1.0)
 #: Output weights g tried by ``output_weight="auto"`` (1 is the paper's automaton; ties go to
 #: the weight nearest 1).
 OUTPUT_WEIGHT_GRID = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0,
@@ -276,9 +280,8 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         transitions = [model.transition if s is None else
                        mix_with_initial(model.identified_transition(), P0, model.mask, s)
                        for s in strengths]
-        output_model.set_weight(1.0)
         if tuning_grid is None:
-            frames = [(None, output_model.frame(test_outputs, test_inputs))]
+            frames = [(None, output_model.frame(test_outputs, test_inputs, 1.0))]
         else:
             frames = output_model.tuned_frames(test_outputs, test_inputs, candidates)
         # each frame is made at output weight 1 (the candidate set), then weighted; every
@@ -286,12 +289,11 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         summed = np.zeros((len(candidates), len(strengths), len(grid)))
         for r, (_, frame) in enumerate(frames):
             frame = frame.compacted()  # only the rows the scored steps use are weighted
-            T, W, Td, blocks = output_model.stacked_kernels(transitions, P0, grid, frame.W)
+            T, W, Td, blocks = output_model.scoring_kernels(transitions, P0, grid, frame.W)
             O = powers(frame.O, grid)  # as Frame.weighted
             scored = held_out_losses(W, test_inputs, test_starts, z_test, O, T, Td, P0, blocks,
                                      _LOG_LOSS_FLOOR)
             summed[r] = scored.reshape(len(transitions), len(grid))
-            output_model.set_weight(1.0)
         return summed, test.size
 
     n_threads = min(effective_n_jobs(n_jobs), folds.n_folds) \
@@ -352,3 +354,156 @@ def best_weight(scores: np.ndarray, grid=OUTPUT_WEIGHT_GRID) -> float:
     best = np.nanmin(scores)
     candidates = [g for g, s in zip(grid, scores) if s <= best + 1e-9]
     return float(min(candidates, key=lambda g: abs(np.log(g))))
+
+
+def keep_reference_unless_clearly_better(means, per_fold, reference: int = 0) -> int:
+    """The index of the candidate to use: ``reference`` unless the candidate of least mean
+    held-out log-loss is lower by more than one standard error of the per-fold differences
+    (:func:`clearly_better`). The rule of every ``"auto"`` choice.
+
+    ``means``: the mean held-out log-loss of each candidate (NaN or inf: not scored);
+    ``per_fold``: shape ``(n_folds, n_candidates)``. A reference that could not be scored
+    gives way to the best scored candidate; nothing scored keeps the reference.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> folds = np.array([[0.50, 0.40], [0.60, 0.50], [0.55, 0.45]])
+    >>> keep_reference_unless_clearly_better(folds.mean(axis=0), folds)
+    1
+    >>> noisy = np.array([[0.50, 0.30], [0.60, 0.70], [0.55, 0.60]])
+    >>> keep_reference_unless_clearly_better(noisy.mean(axis=0), noisy)
+    0
+    """
+    means = np.asarray(means, dtype=float)
+    means = np.where(np.isfinite(means), means, np.inf)
+    best = int(np.argmin(means))
+    if best == reference or not np.isfinite(means[best]):
+        return reference
+    if not np.isfinite(means[reference]):
+        return best
+    per_fold = np.asarray(per_fold, dtype=float)
+    better = clearly_better(per_fold[:, reference], per_fold[:, best],
+                            mean_gain=means[reference] - means[best])
+    return best if better else reference
+
+
+@dataclass
+class Choice:
+    """What the held-out choices chose, and the tables that show why.
+
+    Attributes
+    ----------
+    weight, strength : float
+        The output weight and the temporal strength.
+    candidate : float or None
+        The output model's tuned parameter (None: nothing tuned).
+    published : dict
+        Fitted attributes of the choice (name -> value): the grids and their
+        held-out log-loss.
+    """
+
+    weight: float
+    strength: float
+    candidate: Optional[float] = None
+    published: dict = field(default_factory=dict)
+
+
+def score_choices(folds, *, candidates, output_weight, temporal_strength, n_jobs=None):
+    """(scores, per-fold scores) of the held-out log-loss of every ``"auto"`` choice.
+
+    ``candidates``: the output model's tuning grid (None: nothing to tune);
+    with a fixed ``output_weight`` only that weight is scored (the unlabelled
+    weight's choice needs the scores still).
+    """
+    if output_weight != "auto":
+        return held_out_log_loss(folds, grid=(float(output_weight),), per_fold=True,
+                                 n_jobs=n_jobs)
+    strengths = TEMPORAL_STRENGTH_GRID if temporal_strength == "auto" else None
+    return held_out_log_loss(folds, tuning_grid=candidates, temporal_grid=strengths,
+                             per_fold=True, n_jobs=n_jobs)
+
+
+def choose(scored, *, candidates, reference, tuning_name, temporal_strength,
+           weights=OUTPUT_WEIGHT_GRID) -> Choice:
+    """The temporal strength, the output model's parameter and the output weight, in this
+    order, from :func:`score_choices` made with ``output_weight="auto"``.
+
+    Each of the first two keeps its reference (s = 1; ``reference``, the model's
+    ``tuning_reference``) unless another is clearly better, every candidate at its
+    own best weight and best of the other choice; the weight is the best one at the
+    chosen pair. ``weights``: the output weights the scores were made at.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scores = np.array([[0.30, 0.32], [0.29, 0.31]])  # a = inf lower by 0.01 on average,
+    >>> noisy = np.array([[[0.30, 0.3], [0.20, 0.3]], [[0.30, 0.3], [0.38, 0.3]]])  # one fold
+    >>> choice = choose((scores, noisy), candidates=(1.0, np.inf), reference=1.0,
+    ...                 tuning_name="joint_smoothing", temporal_strength=1.0, weights=(0.5, 1.0))
+    >>> choice.candidate, choice.weight
+    (1.0, 0.5)
+    """
+    scores, per_fold = scored
+    if not np.isfinite(scores).any():
+        warnings.warn(
+            "output_weight='auto' could not score any held-out fold (too few rows, "
+            "sequences or states in the training folds): the paper's automaton is used "
+            "(output weight 1, temporal strength 1, default back-off and floor)",
+            UserWarning, stacklevel=4)
+    strengths = TEMPORAL_STRENGTH_GRID if temporal_strength == "auto" else None
+    # as (candidate, strength, weight), with a fold axis in front for per_fold
+    if candidates is None:
+        scores, per_fold = scores[None], per_fold[:, None]
+    if strengths is None:
+        scores, per_fold = scores[:, None], per_fold[:, :, None]
+    finite = np.where(np.isfinite(scores), scores, np.inf)
+    published = {"output_weight_grid_": np.array(weights)}
+    t = 0
+    if strengths is not None:
+        # each strength at its best (candidate, weight)
+        flat = finite.transpose(1, 0, 2).reshape(len(strengths), -1)
+        at = flat.argmin(axis=1)
+        least = flat[np.arange(len(strengths)), at]
+        folds = per_fold.transpose(0, 2, 1, 3).reshape(len(per_fold), len(strengths),
+                                                       flat.shape[1])
+        t = keep_reference_unless_clearly_better(
+            least, folds[:, np.arange(len(strengths)), at], list(strengths).index(1.0))
+        published["temporal_strength_grid_"] = np.array(strengths)
+        published["temporal_strength_log_loss_"] = np.where(np.isfinite(least), least, np.nan)
+    strength = strengths[t] if strengths is not None else float(temporal_strength)
+    scores, per_fold = scores[:, t], per_fold[:, :, t]
+    if candidates is None:
+        published["output_weight_log_loss_"] = scores[0]
+        return Choice(best_weight(scores[0], weights), strength, None, published)
+    # each candidate at its best weight
+    cols = [list(weights).index(best_weight(row, weights)) for row in scores]
+    rows = np.arange(len(candidates))
+    r = keep_reference_unless_clearly_better(scores[rows, cols], per_fold[:, rows, cols],
+                                             list(candidates).index(reference))
+    if not np.isfinite(scores).any():
+        r = list(candidates).index(reference)
+    published[f"{tuning_name}_grid_"] = np.array(candidates)
+    published[f"{tuning_name}_log_loss_"] = scores
+    published["output_weight_log_loss_"] = scores[r]
+    weight = float(weights[cols[r]]) if np.isfinite(scores[r]).any() else 1.0
+    return Choice(weight, strength, float(candidates[r]), published)
+
+
+def choose_unlabelled_weight(scored: list, weights) -> tuple[int, dict]:
+    """The index of the unlabelled weight to use (the labelled steps alone, weight 0,
+    unless another is clearly better) from each weight's :func:`score_choices`, and the
+    fitted attributes of the choice. Each weight is compared at its best other choices."""
+    least, folds = [], []
+    for scores, per_fold in scored:
+        if np.isfinite(scores).any():
+            at = int(np.nanargmin(scores))
+            least.append(np.ravel(scores)[at])
+            folds.append(per_fold.reshape(len(per_fold), -1)[:, at])
+        else:
+            least.append(np.inf)
+            folds.append(np.full(len(per_fold), np.nan))
+    least = np.asarray(least)
+    best = keep_reference_unless_clearly_better(least, np.column_stack(folds), 0)
+    return best, {"unlabelled_weight_grid_": np.array(weights),
+                  "unlabelled_weight_log_loss_": np.where(np.isfinite(least), least, np.nan)}
