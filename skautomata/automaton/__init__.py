@@ -4,6 +4,7 @@ from .._core import Frame, RecoveryMode
 from ._output_weight import OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID
 from ._partial_labels import UNLABELLED_WEIGHT_GRID
 from ._partitions import fit_partitioned
+from ._restore import restore_automaton
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
                          UnseenSymbolWarning)
 from .output_models import (EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
@@ -13,4 +14,4 @@ __all__ = ["EstimatorOutputModel", "ExpectedCounter", "Frame", "ImpossibleObserv
            "IndependentOutputModel", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
            "TEMPORAL_STRENGTH_GRID", "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning",
-           "fit_partitioned"]
+           "fit_partitioned", "restore_automaton"]

@@ -16,7 +16,7 @@ from .._labels import check_class_labels, unlabelled_labels
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)
 from .._sequences import sequence_layout
-from ._identification import (BehaviouralModel, count_steps, identify,
+from ._identification import (count_steps, identify,
                               identify_counts)
 from ._output_weight import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, FoldModels, best_weight,
                              clearly_better, held_out_log_loss)
@@ -548,9 +548,40 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
             f"input range [0, {self.input_radices_[j]}) known from training and "
             "transition_mask")
 
-    def _online_row(self, row):
-        """(output values, input code) of one row of ``n_features_in_`` numbers, without
-        numpy: the online observer's lean path (the same checks as the batch one)."""
+    def encode_row(self, row):
+        """The output values and the input code of one row, without numpy.
+
+        The online observer's lean per-row path, with the same checks as the
+        batch methods: the row's length, and every input an integer within
+        its range.
+
+        Parameters
+        ----------
+        row : sequence of numbers
+            One row of ``n_features_in_`` values, as the batch methods take them.
+
+        Returns
+        -------
+        outputs : list
+            The row's values of ``output_columns_``, in that order.
+        input_code : int
+            The row's input value v: its values of ``input_columns_`` read as the
+            digits of a number in the radices ``input_radices_`` (0 without inputs).
+
+        Raises
+        ------
+        ValueError
+            A row of another length, or an input outside its range.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skautomata import StochasticAutomatonClassifier
+        >>> X = np.array([[0, 1], [1, 0], [2, 1], [0, 0], [1, 1], [2, 0]])
+        >>> clf = StochasticAutomatonClassifier(input_features=[0]).fit(X, [0, 1, 1, 0, 1, 1])
+        >>> clf.encode_row([2, 1])
+        ([1], 2)
+        """
         if len(row) != self.n_features_in_:
             raise ValueError(f"X has {len(row)} features, but {type(self).__name__} is "
                              f"expecting {self.n_features_in_} features as input")
@@ -1018,23 +1049,6 @@ class StochasticAutomatonClassifier(ClassifierMixin, BaseEstimator):
         self._input_list = [int(j) for j in self.input_columns_]
         self._output_list = [int(j) for j in self.output_columns_]
         self._radix_list = [int(r) for r in self.input_radices_]
-
-    def _restore(self, *, classes, input_columns, output_columns, input_radices, transition,
-                 initial, output_model, output_weight, temporal_strength=1.0, mask=None):
-        """Make this unfitted automaton the fitted one of these parts (a model file's)."""
-        self.classes_ = np.asarray(classes)
-        self.input_columns_ = np.asarray(input_columns, dtype=np.int64)
-        self.output_columns_ = np.asarray(output_columns, dtype=np.int64)
-        self.n_features_in_ = len(self.input_columns_) + len(self.output_columns_)
-        self.input_radices_ = np.asarray(input_radices, dtype=np.int64)
-        self.n_inputs_ = int(np.prod(self.input_radices_)) if self.input_radices_.size else 1
-        output_model.set_weight(output_weight)
-        self.behaviour_ = BehaviouralModel(transition, initial, output_model, mask=mask)
-        self.behaviour_.set_temporal_strength(temporal_strength)
-        self.output_weight_ = float(output_weight)
-        self.temporal_strength_ = float(temporal_strength)
-        self._publish_model()
-        return self
 
     # ------------------------------------------------------------ inference
     def _prepare(self, X, sequence_ids):

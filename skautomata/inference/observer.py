@@ -249,7 +249,7 @@ class RecursiveObserver:
         self._check_model()
         row = self._automaton_row(x, inputs)
         try:
-            outputs, v = self.automaton._online_row(row)
+            outputs, v = self.automaton.encode_row(row)
             W, O, log_scale = self._encoder.encode(outputs, v)
         except (ValueError, OverflowError, TypeError) as exc:
             raise self._explain(row, exc) from exc
@@ -285,7 +285,8 @@ class RecursiveObserver:
                 return exc
         except TypeError:
             return exc
-        for column, radix in zip(automaton._input_list, automaton._radix_list):
+        for column, radix in zip(automaton.input_columns_.tolist(),
+                                 automaton.input_radices_.tolist()):
             problem = _value_problem(row[column], integer=True)
             if problem is None and not 0 <= float(row[column]) < radix:
                 problem = f"is {float(row[column]):g}, outside the range"
@@ -294,7 +295,7 @@ class RecursiveObserver:
                                   f"is an integer in [0, {radix}) (the range known from training "
                                   "and transition_mask)")
         output_model = self._model.output_model
-        for column in automaton._output_list:
+        for column in automaton.output_columns_.tolist():
             value = row[column]
             problem = _value_problem(value, integer=output_model.takes_levels)
             if problem is None:

@@ -23,7 +23,7 @@ from .._core import RecoveryMode
 from ..automaton import StochasticAutomatonClassifier
 from ..datasets import SensorRecording, load_rosbag
 from ..perception import SIGNAL_NAMES, PerceptionSignals
-from ._model_file import load_model
+from .model_file import load_model
 from .observer import RecursiveObserver
 
 #: Columns of the replay table besides one ``p_<state>`` per state.

@@ -176,7 +176,7 @@ def test_a_file_naming_an_unknown_output_model_is_refused(counts, tmp_path):
     path = save_model(clf, tmp_path / "m.npz")
     with np.load(path) as archive:
         arrays = {k: archive[k] for k in archive.files}
-    from skautomata.inference._model_file import checksum
+    from skautomata.inference.model_file import checksum
 
     header = json.loads(arrays.pop("__header__").tobytes())
     header["output_model"]["name"] = "os.system"

@@ -15,7 +15,7 @@ from sklearn.pipeline import make_pipeline
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
-from skautomata.inference._model_file import checksum
+from skautomata.inference.model_file import checksum
 from skautomata.orchard import make_orchard_pipeline
 
 

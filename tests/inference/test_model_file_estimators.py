@@ -18,7 +18,7 @@ from sklearn.preprocessing import StandardScaler
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import make_quantisation_demo
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
-from skautomata.inference._model_file import checksum
+from skautomata.inference.model_file import checksum
 
 pytest.importorskip("skops")
 

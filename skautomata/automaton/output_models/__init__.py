@@ -17,7 +17,6 @@ from ._base import ExpectedCounter, OnlineEncoder, OutputModel, output_model_cla
 from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
 from ._independent import IndependentOutputModel
 from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel, best_smoothing_and_weight
-from ._stored import ModelFileError, StoredArrays
 
 
 def make_output_model(output_model, *, output_pseudocount, joint_smoothing,
@@ -40,6 +39,6 @@ def make_output_model(output_model, *, output_pseudocount, joint_smoothing,
 
 __all__ = ["EMISSION_FLOOR_GRID", "EstimatorOutputModel", "ExpectedCounter",
            "IndependentOutputModel",
-           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "ModelFileError",
-           "OnlineEncoder", "OutputModel", "StoredArrays", "best_smoothing_and_weight",
+           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps",
+           "OnlineEncoder", "OutputModel", "best_smoothing_and_weight",
            "make_output_model", "output_model_class"]

@@ -31,7 +31,6 @@ from sklearn.base import BaseEstimator
 
 from ..._core import Frame, KernelModel
 from .._steps import LabelledSteps
-from ._stored import StoredArrays
 
 # Table entries are kept at or above this floor where the model gives a
 # positive probability, so a product over many columns cannot underflow to an
@@ -409,18 +408,23 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
 
     # ------------------------------------------------------------ model file
     def to_arrays(self) -> tuple[dict, dict]:
-        """The fitted model as (JSON-able metadata, named numeric arrays) for a model file."""
+        """The fitted model as (JSON-able metadata, named numeric arrays) for a model file.
+
+        A value that is not an array (an estimator) is written in skops' format,
+        read back with ``arrays.estimator(name)`` in :meth:`from_arrays`.
+        """
         raise ValueError(f"the output model {type(self).__name__} cannot be written to a "
                          "model file")
 
     @classmethod
-    def from_arrays(cls, meta: dict, arrays: StoredArrays, *, n_states: int,
+    def from_arrays(cls, meta: dict, arrays, *, n_states: int,
                     n_inputs: int, n_outputs: int) -> "OutputModel":
         """Rebuild a fitted model from :meth:`to_arrays`, validating every array.
 
-        ``arrays`` raises :class:`~skautomata.inference.ModelFileError` on a
-        missing or malformed array; raise it (``arrays.fail``) for anything
-        else that is inconsistent.
+        ``arrays`` (a :class:`~skautomata.inference.StoredArrays`) raises
+        :class:`~skautomata.inference.ModelFileError` on a missing or
+        malformed array; raise it (``arrays.fail``) for anything else that is
+        inconsistent.
         """
         raise ValueError(f"the output model {cls.__name__} cannot be read from a model file")
 

@@ -10,7 +10,6 @@ from sklearn.utils.class_weight import compute_class_weight
 from sklearn.utils.validation import has_fit_parameter
 
 from ..._core import Frame
-from . import _skops
 from ._base import OnlineEncoder, OutputModel
 from ._linear import LinearModel
 from ._trees import TreeEnsemble
@@ -69,7 +68,7 @@ class EstimatorOutputModel(OutputModel):
     ``predict_proba``, to rounding), and written to a model file as those
     arrays; any other estimator goes through its ``predict_proba`` and into
     a model file in skops' format, if every type it holds is on
-    ``output_models._skops.TRUSTED_TYPES``.
+    ``skautomata.inference.TRUSTED_TYPES``.
 
     Parameters
     ----------
@@ -296,14 +295,14 @@ class EstimatorOutputModel(OutputModel):
 
         A classifier is written as its plain arrays when it is a
         HistGradientBoostingClassifier (trees) or a supported linear
-        classifier, otherwise in skops' format, as is a density model's
-        list of per-state estimators; an estimator that needs a type off
-        :data:`~skautomata.automaton.output_models._skops.TRUSTED_TYPES` is
-        refused (ValueError).
+        classifier; otherwise the estimator itself (``"estimator"``), as is a
+        density model's list of per-state estimators, which the model file
+        writes in skops' format (refusing, with a ValueError, an estimator
+        that needs a type off :data:`~skautomata.inference.TRUSTED_TYPES`).
         """
         if not self.is_classifier:
             return ({"kind": "density", "evaluator": "skops"},
-                    {"estimator": _skops.dumps(list(self.estimators_))})
+                    {"estimator": list(self.estimators_)})
         meta = {"kind": "classifier", "floor": float(self.floor_)}
         arrays = {"prior": np.asarray(self.prior_, dtype=np.float64)}
         evaluator = self.evaluator()
@@ -315,7 +314,7 @@ class EstimatorOutputModel(OutputModel):
             if type(self.estimator_).__name__ == "HistGradientBoostingClassifier":
                 TreeEnsemble.from_estimator(self.estimator_)  # its own refusal (categorical)
             meta["evaluator"] = "skops"
-            arrays["estimator"] = _skops.dumps(self.estimator_)
+            arrays["estimator"] = self.estimator_
             return meta, arrays
         arrays.update(evaluator.to_arrays())
         return meta, arrays
@@ -328,7 +327,7 @@ class EstimatorOutputModel(OutputModel):
             arrays.fail(f"the estimator output model's 'kind' and 'evaluator' ({kind!r}, "
                         f"{how!r}) are not a known pair")
         if kind == "density":
-            estimators = _read_skops(arrays)
+            estimators = arrays.estimator("estimator")
             if not isinstance(estimators, list) or len(estimators) != n_states or \
                     not all(e is None or hasattr(e, "score_samples") for e in estimators) or \
                     all(e is None for e in estimators):
@@ -352,7 +351,7 @@ class EstimatorOutputModel(OutputModel):
                 estimator = LinearModel.from_arrays(arrays, meta.get("link"), n_states=n_states,
                                                     n_features=n_outputs)
             else:
-                estimator = _read_skops(arrays)
+                estimator = arrays.estimator("estimator")
                 if not hasattr(estimator, "predict_proba") or not is_classifier(estimator):
                     arrays.fail(f"the estimator {type(estimator).__name__} is not a classifier "
                                 "with predict_proba")
@@ -368,17 +367,6 @@ class EstimatorOutputModel(OutputModel):
             model.floor_ = float(floor)
         model.n_states = n_states
         return model
-
-
-def _read_skops(arrays):
-    data = arrays.array("estimator", kind="i", ndim=1)
-    arrays.in_range("estimator", data, 0, 256)
-    try:
-        return _skops.loads(data.astype(np.uint8))
-    except _skops.UntrustedContent as exc:
-        arrays.fail(str(exc))
-    except ImportError as exc:
-        arrays.fail(str(exc))
 
 
 def _check_n_features(arrays, estimators, n_outputs):

@@ -27,15 +27,25 @@ model's ``to_arrays``).
 An estimator output model (``"estimator"``) keeps no pickle either: a
 HistGradientBoosting classifier is its trees' node arrays (read back into a
 compiled evaluator after checking that they form trees), a logistic linear
-classifier its coefficients, and any other estimator skops' format, read
-only if every type it names is on an explicit list of trusted types.
+classifier its coefficients, and any other estimator skops' format: an
+output model's ``to_arrays`` may give any value that is not an array (an
+estimator, a list of them), written as the uint8 bytes of skops' format and
+read back with :meth:`StoredArrays.estimator`, only if every type it names
+is in :data:`TRUSTED_TYPES`.
+
+This module owns the whole file: the header, the automaton's and the front
+end's arrays, the validated reading of every array (:class:`StoredArrays`,
+what each output model's ``from_arrays`` reads its own arrays with), and
+skops' reading and writing.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
+import numbers
 import zipfile
 from pathlib import Path
 
@@ -44,9 +54,8 @@ from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 
 from .._json import to_jsonable
-from .._sklearn_compat import InvalidParameterError
-from ..automaton import StochasticAutomatonClassifier
-from ..automaton.output_models import ModelFileError, StoredArrays, output_model_class
+from ..automaton import StochasticAutomatonClassifier, restore_automaton
+from ..automaton.output_models import output_model_class
 from ._front_end import LevelColumn, PassColumn, quantisation_rules
 from .observer import RecursiveObserver
 
@@ -58,13 +67,261 @@ _PARAMS = ("output_model", "transition_bias", "output_pseudocount", "joint_smoot
            "output_weight", "cv", "initial_state")
 # above this many transition cells the tables could not be built (as in the classifier)
 _MAX_CELLS = 2**25
-# a model file's arrays deflate at most this much (numbers compress a few times; zeros by
-# a thousand): beyond, the file is refused before anything is decompressed
+# a model file's arrays (and an estimator's skops bytes) deflate at most this much (numbers
+# compress a few times; zeros by a thousand): beyond, they are refused before anything is
+# decompressed
 _MAX_EXPANSION = 64
 _SLACK_BYTES = 2**20
 _MAX_MEMBERS = 10_000
+_MAX_SKOPS_MEMBERS = 100_000
+_MAX_SKOPS_DEPTH = 200
+_TOL = 1e-9
+
+#: The only types the estimator of a model file may name (``module.qualified_name``), in
+#: skops' format: every type it names must be on this list, checked before skops reads
+#: anything else, and skops is given the same list. No function is on it (skops would look
+#: it up by name), so an estimator holding one (a ``FunctionTransformer``, a
+#: HistGradientBoosting model with categorical features) is refused.
+TRUSTED_TYPES = (
+    # containers, numbers and arrays
+    "builtins.dict", "builtins.list", "builtins.tuple", "builtins.str", "builtins.int",
+    "builtins.float", "builtins.bool", "builtins.NoneType", "numpy.ndarray", "numpy.dtype",
+    "numpy.float64", "numpy.float32", "numpy.int64", "numpy.int32", "numpy.uint64",
+    "numpy.uint32", "numpy.uint8", "numpy.int8", "numpy.bool_", "numpy.bool",
+    "numpy.random.mtrand.RandomState", "numpy.random._generator.Generator",
+    "numpy.random._pcg64.PCG64",
+    # classifiers
+    "sklearn.naive_bayes.GaussianNB", "sklearn.naive_bayes.BernoulliNB",
+    "sklearn.naive_bayes.MultinomialNB", "sklearn.naive_bayes.ComplementNB",
+    "sklearn.naive_bayes.CategoricalNB",
+    "sklearn.discriminant_analysis.LinearDiscriminantAnalysis",
+    "sklearn.discriminant_analysis.QuadraticDiscriminantAnalysis",
+    "sklearn.linear_model._logistic.LogisticRegression",
+    "sklearn.linear_model._logistic.LogisticRegressionCV",
+    "sklearn.linear_model._stochastic_gradient.SGDClassifier",
+    "sklearn.svm._classes.SVC", "sklearn.svm._classes.NuSVC",
+    "sklearn.tree._classes.DecisionTreeClassifier", "sklearn.tree._classes.ExtraTreeClassifier",
+    "sklearn.tree._classes.DecisionTreeRegressor", "sklearn.tree._tree.Tree",
+    "sklearn.ensemble._forest.RandomForestClassifier",
+    "sklearn.ensemble._forest.ExtraTreesClassifier",
+    "sklearn.ensemble._gb.GradientBoostingClassifier", "sklearn.dummy.DummyClassifier",
+    "sklearn._loss.loss.HalfBinomialLoss", "sklearn._loss.loss.HalfMultinomialLoss",
+    "sklearn._loss._loss.CyHalfBinomialLoss", "sklearn._loss._loss.CyHalfMultinomialLoss",
+    "sklearn._loss.link.LogitLink", "sklearn._loss.link.MultinomialLogit",
+    "sklearn._loss.link.Interval",
+    "sklearn.neighbors._classification.KNeighborsClassifier",
+    "sklearn.neighbors._kd_tree.KDTree", "sklearn.neighbors._ball_tree.BallTree",
+    "sklearn.metrics._dist_metrics.EuclideanDistance64",
+    "sklearn.neural_network._multilayer_perceptron.MLPClassifier",
+    "sklearn.neural_network._stochastic_optimizers.AdamOptimizer",
+    "sklearn.neural_network._stochastic_optimizers.SGDOptimizer",
+    "sklearn.preprocessing._label.LabelBinarizer", "sklearn.preprocessing._label.LabelEncoder",
+    # density models (one per state)
+    "sklearn.mixture._gaussian_mixture.GaussianMixture",
+    "sklearn.mixture._bayesian_mixture.BayesianGaussianMixture",
+    "sklearn.neighbors._kde.KernelDensity",
+    # preprocessing in front of either
+    "sklearn.pipeline.Pipeline", "sklearn.preprocessing._data.StandardScaler",
+    "sklearn.preprocessing._data.MinMaxScaler", "sklearn.preprocessing._data.RobustScaler",
+    "sklearn.preprocessing._data.MaxAbsScaler", "sklearn.impute._base.SimpleImputer",
+    "sklearn.decomposition._pca.PCA",
+)
 
 
+class ModelFileError(ValueError):
+    """A model file that is malformed, of another version, or inconsistent."""
+
+
+# ------------------------------------------------------------ skops' format
+class _Untrusted(ValueError):
+    """Estimator bytes that name a type off the list, or are not skops' format."""
+
+
+def _skops():
+    try:
+        import skops.io
+    except ImportError as exc:
+        raise ImportError("writing or reading this estimator in a model file needs skops: "
+                          "pip install 'skautomata[skops]'") from exc
+    return skops.io
+
+
+def _schema_types(schema) -> set:
+    """Every ``module.class`` a skops schema names (iteratively: no recursion limit)."""
+    found, stack = set(), [(schema, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > _MAX_SKOPS_DEPTH:
+            raise _Untrusted("the estimator's schema is nested too deeply")
+        if isinstance(node, dict):
+            if "__class__" in node:
+                module, name = node.get("__module__"), node.get("__class__")
+                if not isinstance(module, str) or not isinstance(name, str):
+                    raise _Untrusted("the estimator's schema names a malformed type")
+                found.add(f"{module}.{name}")
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, depth + 1) for v in node)
+    return found
+
+
+def _check_skops(data: bytes) -> None:
+    """Bounded sizes and only trusted types, before skops reads the content."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            members = archive.infolist()
+            if len(members) > _MAX_SKOPS_MEMBERS:
+                raise _Untrusted(f"{len(members)} members in the estimator's bytes")
+            total = sum(info.file_size for info in members)
+            if total > _MAX_EXPANSION * len(data) + _SLACK_BYTES:
+                raise _Untrusted(f"the estimator's bytes expand to {total:,} bytes from "
+                                 f"{len(data):,}: refused")
+            schema = json.loads(archive.read("schema.json").decode("utf-8"))
+    except (zipfile.BadZipFile, KeyError, ValueError, UnicodeDecodeError, RecursionError,
+            EOFError, OSError) as exc:
+        if isinstance(exc, _Untrusted):
+            raise
+        raise _Untrusted(f"the estimator's bytes are not skops' format "
+                         f"({type(exc).__name__})") from exc
+    untrusted = sorted(_schema_types(schema) - frozenset(TRUSTED_TYPES))
+    if untrusted:
+        raise _Untrusted(f"the estimator names types that are not trusted: {untrusted} "
+                         "(only skautomata.inference.TRUSTED_TYPES are read)")
+
+
+def _skops_dumps(estimator) -> np.ndarray:
+    """The estimator in skops' format as uint8 bytes; ValueError if a type is not trusted."""
+    data = _skops().dumps(estimator)
+    try:
+        _check_skops(data)
+    except _Untrusted as exc:
+        raise ValueError(f"{type(estimator).__name__} cannot be written to a model file: {exc}; "
+                         "use pickle or joblib, from sources you trust") from exc
+    return np.frombuffer(data, dtype=np.uint8).copy()
+
+
+def _skops_loads(array: np.ndarray):
+    """The estimator of :func:`_skops_dumps`; :class:`_Untrusted` on anything not trusted."""
+    data = np.ascontiguousarray(array, dtype=np.uint8).tobytes()
+    _check_skops(data)
+    skops_io = _skops()
+    try:
+        return skops_io.loads(data, trusted=list(TRUSTED_TYPES))
+    except Exception as exc:  # skops raises many kinds on malformed content
+        raise _Untrusted(f"skops could not read the estimator ({type(exc).__name__}: "
+                         f"{exc})") from exc
+
+
+def _is_array(value) -> bool:
+    """Whether an output model's value is written as a numeric array (else in skops' format)."""
+    if isinstance(value, (np.ndarray, np.generic, numbers.Number)):
+        return True
+    return isinstance(value, (list, tuple)) and all(_is_array(v) for v in value)
+
+
+# ------------------------------------------------------------ reading arrays
+class StoredArrays:
+    """The named arrays of one section of a model file, read with checks.
+
+    Every accessor raises :class:`ModelFileError` naming the file and the
+    array on anything unexpected: a missing array, another dtype or shape,
+    NaN or infinity, probabilities outside [0, 1] or not summing to one, an
+    estimator naming a type off :data:`TRUSTED_TYPES`. An output model's
+    ``from_arrays`` reads its arrays with these methods.
+
+    Parameters
+    ----------
+    arrays : dict of str to ndarray
+    source : str
+        The file, for messages.
+    prefix : str, default=""
+        Prefix of this section's array names in the file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata.inference import ModelFileError, StoredArrays
+    >>> stored = StoredArrays({"p": np.array([0.25, 0.75])}, "model.npz")
+    >>> stored.probabilities("p", shape=(2,)).tolist()
+    [0.25, 0.75]
+    >>> try:
+    ...     stored.array("q")
+    ... except ModelFileError as exc:
+    ...     print(exc)
+    model.npz: array 'q' is missing
+    """
+
+    def __init__(self, arrays: dict, source: str, prefix: str = ""):
+        self._arrays = arrays
+        self.source = str(source)
+        self.prefix = prefix
+
+    def fail(self, message: str):
+        """Raise :class:`ModelFileError` for this file."""
+        raise ModelFileError(f"{self.source}: {message}")
+
+    def __contains__(self, name: str) -> bool:
+        return self.prefix + name in self._arrays
+
+    def array(self, name: str, shape=None, kind: str = "f", ndim=None) -> np.ndarray:
+        """The array ``name``: float64 and finite (``kind="f"``) or integers (``kind="i"``)."""
+        key = self.prefix + name
+        if key not in self._arrays:
+            self.fail(f"array {name!r} is missing")
+        a = self._arrays[key]
+        if a.dtype.kind not in ("iu" if kind == "i" else "fiu"):
+            self.fail(f"array {name!r} has dtype {a.dtype}, expected "
+                      f"{'integers' if kind == 'i' else 'numbers'}")
+        if shape is not None and a.shape != tuple(shape):
+            self.fail(f"array {name!r} has shape {a.shape}, expected {tuple(shape)}")
+        if ndim is not None and a.ndim != ndim:
+            self.fail(f"array {name!r} has {a.ndim} dimensions, expected {ndim}")
+        if kind == "f":
+            a = a.astype(np.float64)
+            if not np.all(np.isfinite(a)):
+                self.fail(f"array {name!r} holds NaN or infinite values")
+        else:
+            if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
+                self.fail(f"array {name!r} holds integers beyond the int64 range")
+            a = a.astype(np.int64)
+        return a
+
+    def probabilities(self, name: str, shape=None, axis=0, ndim=None) -> np.ndarray:
+        """A float array of probabilities in [0, 1] summing to one along ``axis``."""
+        a = self.array(name, shape, ndim=ndim)
+        self.check_probabilities(name, a, axis)
+        return a
+
+    def check_probabilities(self, name: str, a: np.ndarray, axis=0) -> None:
+        """Fail unless ``a`` lies in [0, 1] and sums to one along ``axis``."""
+        if np.any(a < 0) or np.any(a > 1 + _TOL):
+            self.fail(f"array {name!r} holds values outside [0, 1]")
+        sums = a.sum(axis=axis)
+        if np.any(np.abs(sums - 1) > 1e-6):
+            self.fail(f"array {name!r} does not sum to one (sums from {np.min(sums):.6g} to "
+                      f"{np.max(sums):.6g})")
+
+    def in_range(self, name: str, a: np.ndarray, low, high) -> None:
+        """Fail unless every entry of ``a`` lies in [low, high)."""
+        if a.size and (a.min() < low or a.max() >= high):
+            self.fail(f"array {name!r} holds values outside [{low}, {high})")
+
+    def estimator(self, name: str):
+        """The estimator (or list of estimators) written under ``name`` in skops' format.
+
+        Read only if every type its bytes name is in :data:`TRUSTED_TYPES`
+        (checked before skops reads anything else) and its bytes are bounded;
+        anything else, and a missing skops, fails.
+        """
+        data = self.array(name, kind="i", ndim=1)
+        self.in_range(name, data, 0, 256)
+        try:
+            return _skops_loads(data.astype(np.uint8))
+        except (_Untrusted, ImportError) as exc:
+            self.fail(str(exc))
+
+
+# ------------------------------------------------------------------ writing
 def checksum(header: dict, arrays: dict) -> str:
     """SHA-256 over the header (without its ``checksum``) and every array's name, dtype,
     shape and bytes: any change to a written file, valid-looking or not, is detected."""
@@ -104,8 +361,8 @@ def save_model(model, path) -> Path:
         ``SGDClassifier(loss="log_loss")`` as its coefficients; any other
         estimator in skops' safe format (the ``skops`` extra), provided
         every type it holds is on the list of trusted types
-        (``skautomata.automaton.output_models._skops.TRUSTED_TYPES``), else
-        a ValueError: use pickle/joblib for those, from sources you trust.
+        (:data:`TRUSTED_TYPES`), else a ValueError: use pickle/joblib for
+        those, from sources you trust.
     path : str or Path
         The file to write (``.npz`` is customary).
 
@@ -135,7 +392,10 @@ def save_model(model, path) -> Path:
         output_model.to_arrays()  # the model's own refusal, if it has one
         raise ValueError(f"the output model {type(output_model).__name__} has no name: give "
                          "it a class attribute `name` to write it to a model file")
-    meta, own_arrays = output_model.to_arrays()
+    meta, own = output_model.to_arrays()
+    # an estimator, or anything else that is not an array, is written in skops' format
+    own = {name: value if _is_array(value) else _skops_dumps(value)
+           for name, value in own.items()}
     if isinstance(model, Pipeline) and len(model) > 1:
         n_raw = model.n_features_in_
         rules = quantisation_rules(list(model[:-1]), n_raw)
@@ -151,7 +411,7 @@ def save_model(model, path) -> Path:
         np.ones(behaviour.transition.shape, dtype=bool)
     arrays = {"transition": behaviour.identified_transition(), "initial": behaviour.initial,
               "mask": mask.astype(np.int8)}
-    arrays.update({_OUTPUT_PREFIX + name: a for name, a in own_arrays.items()})
+    arrays.update({_OUTPUT_PREFIX + name: a for name, a in own.items()})
     front = []
     for k, rule in enumerate(rules):
         if isinstance(rule, LevelColumn):
@@ -298,7 +558,8 @@ def _rules(path, header, arrays, n_features, n_raw):
     return rules
 
 
-def _automaton_params(path, header, output_model, inputs):
+def _automaton_params(header, output_model, inputs):
+    """The automaton's parameters as the header records them (checked when restored)."""
     params = header.get("params")
     params = {k: v for k, v in params.items() if k in _PARAMS} if isinstance(params, dict) \
         else {}
@@ -306,12 +567,7 @@ def _automaton_params(path, header, output_model, inputs):
         params["joint_smoothing"] = math.inf
     if params.get("output_model") is None or not isinstance(params.get("output_model"), str):
         params["output_model"] = clone(output_model)
-    automaton = StochasticAutomatonClassifier(**params, input_features=inputs or None)
-    try:
-        automaton._validate_params()
-    except InvalidParameterError as exc:
-        _fail(path, f"header entry 'params' is invalid ({exc})")
-    return automaton
+    return {**params, "input_features": inputs or None}
 
 
 def load_model(path):
@@ -378,11 +634,14 @@ def load_model(path):
     output_model = cls.from_arrays(section["meta"],
                                    StoredArrays(arrays, str(path), _OUTPUT_PREFIX),
                                    n_states=N, n_inputs=M, n_outputs=len(outputs))
-    automaton = _automaton_params(path, header, output_model, inputs)
-    automaton._restore(classes=np.asarray(classes), input_columns=inputs,
-                       output_columns=outputs, input_radices=radices, transition=T,
-                       initial=P0, output_model=output_model, output_weight=float(weight),
-                       temporal_strength=float(strength), mask=mask)
+    try:
+        automaton = restore_automaton(
+            _automaton_params(header, output_model, inputs), classes=np.asarray(classes),
+            input_columns=inputs, output_columns=outputs, input_radices=radices, transition=T,
+            initial=P0, output_model=output_model, output_weight=float(weight),
+            temporal_strength=float(strength), mask=mask)
+    except ValueError as exc:
+        _fail(path, f"the automaton cannot be rebuilt from it: {exc}")
     names = header.get("feature_names")
     if names is not None and (not isinstance(names, list) or len(names) != n_raw
                               or not all(isinstance(n, str) for n in names)):
