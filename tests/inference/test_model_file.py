@@ -192,6 +192,7 @@ def test_any_corrupted_array_is_a_model_file_error(saved, tmp_path_factory, data
     (lambda h: h.update(classes=[[1], [2], [3]]), "classes"),
     (lambda h: h.update(temporal_strength=2.0), "temporal_strength"),
     (lambda h: h.update(output_model={"name": "joint"}), "output_model"),
+    (lambda h: h["params"].update(cv=1), "invalid parameters.*'cv'"),
 ])
 def test_tampered_header_is_a_model_file_error(saved, tmp_path, change, match):
     _, arrays = saved

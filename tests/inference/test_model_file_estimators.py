@@ -2,6 +2,7 @@
 
 import io
 import json
+import re
 import zipfile
 
 import numpy as np
@@ -17,7 +18,9 @@ from sklearn.preprocessing import StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import make_quantisation_demo
-from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
+from skautomata.inference import (TRUSTED_TYPES, ModelFileError, RecursiveObserver, load_model,
+                                  save_model)
+from skautomata.inference import model_file
 from skautomata.inference.model_file import checksum
 
 pytest.importorskip("skops")
@@ -48,7 +51,26 @@ ESTIMATORS = {
     "random-forest (skops)": lambda: RandomForestClassifier(n_estimators=5, random_state=0),
     "scaled logistic (skops)": lambda: make_pipeline(StandardScaler(), LogisticRegression()),
     "gaussian-mixture density (skops)": lambda: GaussianMixture(2, random_state=0),
+    "scaled gaussian-mixture density (skops)": lambda: make_pipeline(
+        StandardScaler(), GaussianMixture(2, random_state=0)),
 }
+# how each is written: (kind, evaluator) of the file's output-model metadata
+WRITTEN_AS = {
+    "hgb-multiclass": ("classifier", "trees"),
+    "logistic": ("classifier", "linear"),
+    "sgd-log-loss": ("classifier", "linear"),
+    "gaussian-nb (skops)": ("classifier", "skops"),
+    "random-forest (skops)": ("classifier", "skops"),
+    "scaled logistic (skops)": ("classifier", "skops"),
+    "gaussian-mixture density (skops)": ("density", "skops"),
+    "scaled gaussian-mixture density (skops)": ("density", "skops"),
+}
+
+
+def test_the_round_trips_cover_every_way_an_estimator_is_written():
+    assert set(WRITTEN_AS) == set(ESTIMATORS)
+    assert set(WRITTEN_AS.values()) == {("classifier", "trees"), ("classifier", "linear"),
+                                        ("classifier", "skops"), ("density", "skops")}
 
 
 @pytest.mark.parametrize("name", sorted(ESTIMATORS))
@@ -60,7 +82,11 @@ def test_round_trip_gives_the_pipelines_predict_proba_row_by_row(demo, tmp_path,
     clf.fit(X[:1000], y[:1000])
     test = X[1000:1300]
     expected = clf.predict_proba(test)
-    obs = load_model(save_model(clf, tmp_path / "m.npz"))
+    path = save_model(clf, tmp_path / "m.npz")
+    with np.load(path, allow_pickle=False) as archive:
+        meta = json.loads(archive["__header__"].tobytes())["output_model"]["meta"]
+    assert (meta["kind"], meta["evaluator"]) == WRITTEN_AS[name]
+    obs = load_model(path)
     np.testing.assert_allclose(_online(obs, test), expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(_online(RecursiveObserver(clf), test), expected, rtol=0,
                                atol=1e-12)
@@ -316,6 +342,54 @@ def test_untrusted_skops_types_are_model_file_errors(saved_skops, tmp_path, chan
     arrays["output.estimator"] = _as_array(_rewrite_schema(data, change))
     with pytest.raises(ModelFileError, match="not trusted"):
         load_model(_resigned(arrays, tmp_path / "bad.npz"))
+
+
+def _types_named(schema):
+    """Every module.class a skops schema names, walked here independently of skautomata."""
+    if isinstance(schema, dict):
+        own = {f"{schema['__module__']}.{schema['__class__']}"} if "__class__" in schema else set()
+        return own.union(*(_types_named(v) for v in schema.values()))
+    if isinstance(schema, list):
+        return set().union(*(_types_named(v) for v in schema))
+    return set()
+
+
+def _schema(data: bytes):
+    return json.loads(zipfile.ZipFile(io.BytesIO(data)).read("schema.json"))
+
+
+def test_a_forged_type_off_the_trusted_types_is_refused_by_name(saved_skops, tmp_path):
+    """LinearSVC is a genuine scikit-learn classifier, but not on TRUSTED_TYPES: a file naming
+    it is refused, and the error names exactly the types off the list."""
+    forged = "sklearn.svm._classes.LinearSVC"
+    assert forged not in TRUSTED_TYPES
+
+    def rename(schema):
+        schema["__module__"], schema["__class__"] = forged.rsplit(".", 1)
+
+    data = _rewrite_schema(saved_skops["output.estimator"].tobytes(), rename)
+    off_the_list = sorted(_types_named(_schema(data)) - set(TRUSTED_TYPES))
+    assert off_the_list == [forged]
+    arrays = dict(saved_skops)
+    arrays["output.estimator"] = _as_array(data)
+    with pytest.raises(ModelFileError,
+                       match=re.escape(f"not trusted: {off_the_list}")):
+        load_model(_resigned(arrays, tmp_path / "bad.npz"))
+
+
+def test_the_list_a_file_is_checked_against_is_trusted_types(saved_skops, tmp_path,
+                                                             monkeypatch):
+    """Every type of the genuine file is on skautomata.inference.TRUSTED_TYPES and it loads;
+    with GaussianNB taken off that list, the same file is refused naming it."""
+    assert TRUSTED_TYPES is model_file.TRUSTED_TYPES
+    assert _types_named(_schema(saved_skops["output.estimator"].tobytes())) <= \
+        set(TRUSTED_TYPES)
+    path = _resigned(dict(saved_skops), tmp_path / "nb.npz")
+    load_model(path)
+    nb = "sklearn.naive_bayes.GaussianNB"
+    monkeypatch.setattr(model_file, "TRUSTED_TYPES", tuple(t for t in TRUSTED_TYPES if t != nb))
+    with pytest.raises(ModelFileError, match=re.escape(f"not trusted: {[nb]}")):
+        load_model(path)
 
 
 def test_a_trusted_looking_estimator_of_another_kind_is_refused(saved_skops, tmp_path):
