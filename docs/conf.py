@@ -37,6 +37,7 @@ extensions = [
     "api_docstrings",
     "benchmark_results",
     "site_check",
+    "trusted_types",
 ]
 
 # Markdown is read only where an .rst file includes it (the changelog).
