@@ -2,6 +2,7 @@
 
 from .._core import Frame, RecoveryMode
 from ._partitions import fit_partitioned
+from ._restore import restore_automaton
 from ._tuning import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, UNLABELLED_WEIGHT_GRID,
                       keep_reference_unless_clearly_better)
 from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
@@ -17,4 +18,4 @@ __all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
            "StorableOutputModel", "TEMPORAL_STRENGTH_GRID", "TunableOutputModel",
            "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning", "fit_partitioned",
-           "keep_reference_unless_clearly_better"]
+           "keep_reference_unless_clearly_better", "restore_automaton"]

@@ -99,7 +99,6 @@ def test_counts_of_two_parts_add_up_to_the_counts_of_both(data):
         a = count_steps(spec, outputs[:n_a], _steps(Z[:n_a], V[:n_a], np.array([0, n_a])))
         b = count_steps(spec, outputs[n_a:], _steps(Z[n_a:], V[n_a:], np.array([0, n_b])))
         both = _steps(Z, V, np.array([0, n_a, n_a + n_b]))
-        whole = clone(spec).fit(outputs, both)
         summed = clone(spec).fit_counts((a + b).output, weight)
         ref = clone(spec).fit(outputs, LabelledSteps(Z, V, both.starts, weight, both.mask))
         f_sum, f_ref = summed.frame(outputs, V, 0.7), ref.frame(outputs, V, 0.7)

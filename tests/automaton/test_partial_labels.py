@@ -89,7 +89,8 @@ def test_e_step_of_the_joint_model_equals_enumeration(rng):
     np.testing.assert_allclose(log_likelihood, truth[2] + scale, rtol=1e-10)
 
 
-@pytest.mark.parametrize("spec", [JointOutputModel(smoothing=1.0), JointOutputModel(smoothing=np.inf)])
+@pytest.mark.parametrize("spec", [JointOutputModel(smoothing=1.0),
+                                  JointOutputModel(smoothing=np.inf)])
 def test_expected_counts_of_certain_posteriors_are_the_labelled_counts(rng, spec):
     """With one-hot posteriors the E-step's counts are the labelled counts."""
     n, N, M = 400, 3, 2

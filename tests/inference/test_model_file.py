@@ -16,7 +16,7 @@ from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.automaton import JointOutputModel
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.inference import ModelFileError, RecursiveObserver, load_model, save_model
-from skautomata.inference._model_file import checksum
+from skautomata.inference.model_file import checksum
 from skautomata.orchard import make_orchard_pipeline
 
 
@@ -194,6 +194,7 @@ def test_any_corrupted_array_is_a_model_file_error(saved, tmp_path_factory, data
     (lambda h: h.update(classes=[[1], [2], [3]]), "classes"),
     (lambda h: h.update(temporal_strength=2.0), "temporal_strength"),
     (lambda h: h.update(output_model={"name": "joint"}), "output_model"),
+    (lambda h: h["params"].update(cv=1), "invalid parameters.*'cv'"),
 ])
 def test_tampered_header_is_a_model_file_error(saved, tmp_path, change, match):
     _, arrays = saved

@@ -24,7 +24,6 @@ from ._capabilities import (CountingOutputModel, ExpectedCounter, StorableOutput
 from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
 from ._independent import IndependentOutputModel
 from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel
-from ._stored import ModelFileError, StoredArrays
 
 
 def make_output_model(output_model) -> OutputModel:
@@ -69,7 +68,6 @@ def is_counting(output_model: OutputModel) -> bool:
 
 __all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
            "ExpectedCounter", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
-           "JointOutputModel", "LabelledSteps", "ModelFileError", "OnlineEncoder", "OutputModel",
-           "StoredArrays",
+           "JointOutputModel", "LabelledSteps", "OnlineEncoder", "OutputModel",
            "StorableOutputModel", "TunableOutputModel", "is_counting", "make_output_model",
            "output_model_class", "registered_names", "tuning_grid"]

@@ -209,9 +209,12 @@ class StorableOutputModel:
 
     @abstractmethod
     def to_arrays(self) -> tuple:
-        """The fitted model as (JSON-able metadata, named arrays) for a model file; a value
-        that is a scikit-learn estimator rather than an array is written in skops' format
-        (trusted types only)."""
+        """The fitted model as (JSON-able metadata, named arrays) for a model file.
+
+        A value that is not an array (an estimator) is written in skops' format
+        (trusted types only), read back with ``arrays.estimator(name)`` in
+        :meth:`from_arrays`.
+        """
 
     @classmethod
     @abstractmethod
@@ -219,7 +222,7 @@ class StorableOutputModel:
                     n_outputs: int):
         """Rebuild a fitted model from :meth:`to_arrays`, validating every array.
 
-        ``arrays`` (the model file's validated reader) raises
+        ``arrays`` (a :class:`~skautomata.inference.StoredArrays`) raises
         :class:`~skautomata.inference.ModelFileError` on a missing or malformed
         array; raise it (``arrays.fail``) for anything else that is
         inconsistent.
