@@ -5,8 +5,8 @@ from ._partitions import fit_partitioned
 from ._restore import restore_automaton
 from ._tuning import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, UNLABELLED_WEIGHT_GRID,
                       keep_reference_unless_clearly_better)
-from .classifier import (ImpossibleObservationWarning, StochasticAutomatonClassifier,
-                         UnseenSymbolWarning)
+from ._inference import ImpossibleObservationWarning, UnseenSymbolWarning
+from .classifier import StochasticAutomatonClassifier
 from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, CountingOutputModel,
                             EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
                             JointOutputModel, LabelledSteps, OnlineEncoder, OutputModel,

@@ -78,7 +78,8 @@ def restore_automaton(params: dict, *, classes, input_columns, output_columns, i
     automaton = StochasticAutomatonClassifier(**params)
     try:
         automaton._validate_params()
-    except InvalidParameterError as exc:
+        automaton._output_spec()  # a string must name an output model
+    except (InvalidParameterError, ValueError) as exc:
         raise ValueError(f"invalid parameters of StochasticAutomatonClassifier: {exc}") from exc
     automaton.classes_ = np.asarray(classes)
     automaton.input_columns_ = np.asarray(input_columns, dtype=np.int64)

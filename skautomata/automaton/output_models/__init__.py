@@ -38,18 +38,19 @@ def make_output_model(output_model) -> OutputModel:
     --------
     >>> make_output_model("joint")
     JointOutputModel()
-    >>> make_output_model("joints")
-    Traceback (most recent call last):
-    ...
-    ValueError: output_model='joints' is not the name of an output model (known: ...)
+    >>> try:
+    ...     make_output_model("joints")
+    ... except ValueError as exc:
+    ...     print(str(exc).split(" (")[0])
+    the 'output_model' parameter 'joints' is not the name of an output model
     """
     if isinstance(output_model, str):
         cls = output_model_class(output_model)
         if cls is None or output_model == EstimatorOutputModel.name:
             known = [n for n in registered_names() if n != EstimatorOutputModel.name]
-            raise ValueError(f"output_model={output_model!r} is not the name of an output "
-                             f"model (known: {known}); pass an OutputModel or a scikit-learn "
-                             "estimator otherwise")
+            raise ValueError(f"the 'output_model' parameter {output_model!r} is not the name "
+                             f"of an output model (known: {known}); pass an OutputModel or a "
+                             "scikit-learn estimator otherwise")
         return cls()
     if isinstance(output_model, OutputModel):
         return clone(output_model)
