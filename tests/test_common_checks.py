@@ -3,6 +3,7 @@
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata.preprocessing import WindowFeatures
 
 _SEQUENCE_MODEL = {
     "check_methods_subset_invariance": (
@@ -15,13 +16,23 @@ _SEQUENCE_MODEL = {
         "(quantise first) and rejects non-integer values with a clear error"),
 }
 
-EXPECTED_FAILED = {StochasticAutomatonClassifier: _SEQUENCE_MODEL}
+_WINDOW_FEATURES = {
+    "check_methods_subset_invariance": (
+        "causal windows: a row's features use the rows before it, so transforming a "
+        "subset of rows changes them"),
+    "check_methods_sample_order_invariance": (
+        "causal windows: reordering rows reorders time, which changes every window"),
+}
+
+EXPECTED_FAILED = {StochasticAutomatonClassifier: _SEQUENCE_MODEL,
+                   WindowFeatures: _WINDOW_FEATURES}
 
 
 @parametrize_with_checks(
     [OptimisedQuantiser(), OptimisedQuantiser(encode="posterior"),
      StochasticAutomatonClassifier(),
-     StochasticAutomatonClassifier(output_model="independent")],
+     StochasticAutomatonClassifier(output_model="independent"),
+     WindowFeatures(), WindowFeatures(windows=3, statistics=("min", "max", "ewm"))],
     expected_failed_checks=lambda est: EXPECTED_FAILED.get(type(est), {}))
 def test_sklearn_compatible(estimator, check):
     check(estimator)

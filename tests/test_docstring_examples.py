@@ -7,7 +7,7 @@ import pkgutil
 import pytest
 
 
-PACKAGES = ("_core", "automaton", "inference", "quantisation")
+PACKAGES = ("_core", "automaton", "inference", "preprocessing", "quantisation")
 MODULES = ["skautomata._sequences"] + sorted(
     info.name for package in PACKAGES
     for info in pkgutil.walk_packages(
