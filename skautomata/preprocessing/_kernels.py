@@ -1,32 +1,29 @@
 """Compiled kernels of the causal window features, in batch and one row at a time.
 
-The batch kernel runs along each sequence column by column, with the whole
-sequence at hand (x_{t-k} is a plain index); the stream step keeps the same
-state for one row at a time in ring buffers. Both update every statistic
-through the same small functions in the same order, so they give the same
-numbers, bit for bit.
+The statistics of a sliding window are combined from two parts, never
+updated by taking the leaving value out: a sequence is cut into blocks of k
+rows, and the window ending at row t = qk + r is the tail of block q - 1
+(rows from (q - 1)k + r + 1 on) joined to the head of block q (up to row t).
+Each block's tails are accumulated backwards once it is complete, its heads
+forwards as rows arrive: O(1) amortised per row and per window, whatever k
+(van Herk and Gil-Werman's scheme for min and max, Chan's pairwise update for
+the mean and spread). No value is ever subtracted, so a window's spread has
+the rounding of its own values: a jump to 1e6 that has left the window leaves
+no residue in it (a running sum keeps one of 1e-10 relative to 1e6, whose
+square root in the spread is 1e-5), and a constant window has exactly its
+value as mean and exactly zero spread.
 
-Per column and window:
+The batch kernel has the whole sequence at hand; the stream step keeps the
+last K + 1 raw values in a ring and the previous block's tails. Both
+accumulate through the same small functions in the same order, so they give
+the same numbers, bit for bit.
 
-* mean and std: the count of non-missing values in the window, their mean
-  and their sum of squared deviations, by Welford's update (one value in,
-  one out per step). Every k steps, when the window is a fresh block of k
-  rows, the three are recomputed from the block in two passes, so the
-  rounding of the updates never builds up over a long sequence (O(k) every k
-  steps: O(1) amortised).
-* a run: the last observed value and how many consecutive observations
-  equal it. When the run covers the window's observations the window is
-  constant: its mean is that value and its spread exactly zero (the updates
-  would leave a residue of 1e-17, whose square root is 3e-9), as pandas does.
-* min and max: a monotonic deque of row numbers.
-* ewm: pandas' ``ewm(span=k, adjust=False)`` recursion: the weighted mean,
-  the weight of the old mean and the count of observations.
-
-Stream state of one sequence (``p`` columns, ``m`` windows, ``K`` the largest window):
-``values`` (p, K + 1) the ring of the last K + 1 raw values, row t at
-``t % (K + 1)``; ``moments`` (p, m, 3); ``ewm`` (p, m, 3); ``runs`` (p, 2);
-``deques`` (p, m, 2, K + 3): for min (slot 0) and max (slot 1), head, size
-and the window's count of non-missing values, then a ring of row numbers.
+Stream state of one sequence (``p`` columns, ``m`` windows, ``K`` the largest
+window): ``values`` (p, K + 1), row t at ``t % (K + 1)``; ``heads`` (p, m, 5):
+count, mean, squared deviations, min and max of the current block's rows so
+far; ``tails`` (p, m, 5, K): the same of each tail of the previous block;
+``ewm`` (p, m, 3): pandas' ``ewm(span=k, adjust=False)`` recursion, the
+weighted mean, the weight of the old mean and the count of observations.
 """
 
 from __future__ import annotations
@@ -44,77 +41,67 @@ MEAN, STD, MIN, MAX, DIFF, EWM = range(len(STATISTICS))
 def new_state(n_columns: int, n_windows: int, largest: int):
     """Fresh stream state arrays of one sequence (the start of a sequence)."""
     values = np.full((n_columns, largest + 1), np.nan)
-    moments = np.zeros((n_columns, n_windows, 3))
+    heads = np.zeros((n_columns, n_windows, 5))
+    tails = np.zeros((n_columns, n_windows, 5, largest))
     ewm = np.zeros((n_columns, n_windows, 3))
-    runs = np.zeros((n_columns, 2))
-    deques = np.zeros((n_columns, n_windows, 2, largest + 3), dtype=np.int64)
-    return values, moments, ewm, runs, deques
+    return values, heads, tails, ewm
 
 
 # -- the updates both paths share ------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _add(n, mean, squares, v):
+def _lower(a, b):
+    """The smaller of two values, a missing one (NaN) giving way to the other."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return min(a, b)
+
+
+@njit(cache=True, inline="always")
+def _upper(a, b):
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return max(a, b)
+
+
+@njit(cache=True, inline="always")
+def _add(n, mean, squares, low, high, v):
+    """Welford's update of a part by one value; a missing value changes nothing."""
+    if v != v:
+        return n, mean, squares, low, high
     n += 1.0
     delta = v - mean
     mean += delta / n
     squares += delta * (v - mean)
-    return n, mean, squares
+    return n, mean, squares, _lower(low, v), _upper(high, v)
 
 
 @njit(cache=True, inline="always")
-def _remove(n, mean, squares, old):
-    n -= 1.0
-    if n > 0:
-        delta = old - mean
-        mean -= delta / n
-        squares -= delta * (old - mean)
-    else:
-        mean = 0.0
-        squares = 0.0
-    return n, mean, squares
-
-
-@njit(cache=True)
-def _block(x):
-    """Exact count, mean and squared deviations of the non-missing values of ``x``."""
-    n = 0
-    total = 0.0
-    for v in x:
-        if v == v:
-            n += 1
-            total += v
-    if n == 0:
-        return 0.0, 0.0, 0.0
-    mean = total / n
-    squares = 0.0
-    for v in x:
-        if v == v:
-            squares += (v - mean) * (v - mean)
-    return float(n), mean, squares
+def _join(na, ma, sa, nb, mb, sb):
+    """Count, mean and squared deviations of two disjoint parts (Chan et al.)."""
+    if na == 0:
+        return nb, mb, sb
+    if nb == 0:
+        return na, ma, sa
+    n = na + nb
+    delta = mb - ma
+    return n, ma + delta * (nb / n), sa + sb + delta * delta * (na * nb / n)
 
 
 @njit(cache=True, inline="always")
-def _run(run_value, run_count, v):
-    if v == v:
-        if run_count > 0 and v == run_value:
-            return run_value, run_count + 1.0
-        return v, 1.0
-    return run_value, run_count
+def _mean(n, mean, minp):
+    return mean if n >= minp and n > 0 else np.nan
 
 
 @njit(cache=True, inline="always")
-def _mean(n, mean, run_value, run_count, minp):
-    if n < minp or n <= 0:
-        return np.nan
-    return run_value if run_count >= n else mean
-
-
-@njit(cache=True, inline="always")
-def _std(n, squares, run_count, minp, ddof):
+def _std(n, squares, minp, ddof):
     if n < minp or n <= 0 or n <= ddof:
         return np.nan
-    return 0.0 if run_count >= n else math.sqrt(max(squares, 0.0) / (n - ddof))
+    return math.sqrt(max(squares, 0.0) / (n - ddof))
 
 
 @njit(cache=True, inline="always")
@@ -139,40 +126,36 @@ def _ewm(weighted, old_weight, count, v, t, alpha):
 # -- batch -------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _moment_features(x, run_value, run_count, k, minp, ddof, mean_out, std_out):
-    n, mean, squares = 0.0, 0.0, 0.0
-    for t in range(x.shape[0]):
-        if t >= k:
-            old = x[t - k]
-            if old == old:
-                n, mean, squares = _remove(n, mean, squares, old)
-        v = x[t]
-        if v == v:
-            n, mean, squares = _add(n, mean, squares, v)
-        if (t + 1) % k == 0:
-            n, mean, squares = _block(x[t - k + 1:t + 1])
-        mean_out[t] = _mean(n, mean, run_value[t], run_count[t], minp)
-        std_out[t] = _std(n, squares, run_count[t], minp, ddof)
-
-
-@njit(cache=True)
-def _extreme_features(x, k, minp, is_max, out, deque):
-    """Sliding min or max of the non-missing values (a monotonic deque of row numbers)."""
-    head, tail, n = 0, 0, 0
-    for t in range(x.shape[0]):
-        if t >= k and x[t - k] == x[t - k]:
-            n -= 1
-        while head < tail and deque[head] <= t - k:
-            head += 1
-        v = x[t]
-        if v == v:
-            n += 1
-            while head < tail and ((x[deque[tail - 1]] <= v) if is_max
-                                   else (x[deque[tail - 1]] >= v)):
-                tail -= 1
-            deque[tail] = t
-            tail += 1
-        out[t] = x[deque[head]] if n >= minp and n > 0 else np.nan
+def _window_features(x, k, minp, ddof, tails, mean_out, std_out, min_out, max_out):
+    """Mean, std, min and max of the windows of k rows of one sequence's column ``x``."""
+    length = x.shape[0]
+    for b in range(0, length, k):
+        n, mean, squares, low, high = 0.0, 0.0, 0.0, np.nan, np.nan
+        for i in range(min(b + k, length) - 1, b - 1, -1):
+            n, mean, squares, low, high = _add(n, mean, squares, low, high, x[i])
+            tails[0, i] = n
+            tails[1, i] = mean
+            tails[2, i] = squares
+            tails[3, i] = low
+            tails[4, i] = high
+    r = 0
+    n, mean, squares, low, high = 0.0, 0.0, 0.0, np.nan, np.nan
+    for t in range(length):
+        if r == 0:
+            n, mean, squares, low, high = 0.0, 0.0, 0.0, np.nan, np.nan
+        n, mean, squares, low, high = _add(n, mean, squares, low, high, x[t])
+        if t >= k and r < k - 1:
+            i = t - k + 1
+            wn, wmean, wsquares = _join(tails[0, i], tails[1, i], tails[2, i], n, mean, squares)
+            wlow, whigh = _lower(tails[3, i], low), _upper(tails[4, i], high)
+        else:
+            wn, wmean, wsquares, wlow, whigh = n, mean, squares, low, high
+        enough = wn >= minp and wn > 0
+        mean_out[t] = _mean(wn, wmean, minp)
+        std_out[t] = _std(wn, wsquares, minp, ddof)
+        min_out[t] = wlow if enough else np.nan
+        max_out[t] = whigh if enough else np.nan
+        r = 0 if r == k - 1 else r + 1
 
 
 @njit(cache=True)
@@ -190,44 +173,32 @@ def window_batch(X, order, starts, windows, alphas, min_periods, ddof, targets, 
     for s in range(starts.shape[0] - 1):
         longest = max(longest, starts[s + 1] - starts[s])
     x_all = np.empty(longest)
-    run_value_all = np.empty(longest)
-    run_count_all = np.empty(longest)
-    first_all = np.empty(longest)
-    second_all = np.empty(longest)
-    deque = np.empty(longest, dtype=np.int64)
+    tails_all = np.empty((5, longest))
+    parts_all = np.empty((4, longest))
     for s in range(starts.shape[0] - 1):
         a = starts[s]
         length = starts[s + 1] - a
         rows = order[a:a + length]
         x = x_all[:length]
-        run_value = run_value_all[:length]
-        run_count = run_count_all[:length]
-        first = first_all[:length]
-        second = second_all[:length]
+        tails = tails_all[:, :length]
+        parts = parts_all[:, :length]
         for j in range(n_columns):
-            value, count = 0.0, 0.0
             for t in range(length):
                 x[t] = X[rows[t], j]
-                value, count = _run(value, count, x[t])
-                run_value[t] = value
-                run_count[t] = count
             for w in range(windows.shape[0]):
                 k = windows[w]
                 minp = min_periods[w]
                 target = targets[j, w]
-                if target[MEAN] >= 0 or target[STD] >= 0:
-                    _moment_features(x, run_value, run_count, k, minp, ddof, first, second)
-                    for slot, feature in ((MEAN, first), (STD, second)):
+                if target[MEAN] >= 0 or target[STD] >= 0 or target[MIN] >= 0 \
+                        or target[MAX] >= 0:
+                    _window_features(x, k, minp, ddof, tails, parts[0], parts[1], parts[2],
+                                     parts[3])
+                    for slot in (MEAN, STD, MIN, MAX):
                         if target[slot] >= 0:
                             row_out = out_t[target[slot]]
+                            feature = parts[slot - MEAN]
                             for t in range(length):
                                 row_out[rows[t]] = feature[t]
-                for slot in (MIN, MAX):
-                    if target[slot] >= 0:
-                        _extreme_features(x, k, minp, slot == MAX, first, deque)
-                        row_out = out_t[target[slot]]
-                        for t in range(length):
-                            row_out[rows[t]] = first[t]
                 if target[DIFF] >= 0:
                     row_out = out_t[target[DIFF]]
                     for t in range(length):
@@ -244,40 +215,8 @@ def window_batch(X, order, starts, windows, alphas, min_periods, ddof, targets, 
 # -- stream ------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _slide_extreme(values, deque, t, k, v, is_max):
-    """Slide one column's monotonic deque to row t; the extreme's row, or -1 if too few values.
-
-    ``deque``: head, size, the window's count of non-missing values, then a
-    ring of k row numbers. ``values`` is the column's ring of raw values,
-    row t already in it.
-    """
-    size = values.shape[0]
-    capacity = deque.shape[0] - 3
-    head = deque[0]
-    count = deque[1]
-    if t >= k and values[(t - k) % size] == values[(t - k) % size]:
-        deque[2] -= 1
-    while count > 0 and deque[3 + head] <= t - k:
-        head = (head + 1) % capacity
-        count -= 1
-    if v == v:
-        deque[2] += 1
-        while count > 0:
-            old = values[deque[3 + (head + count - 1) % capacity] % size]
-            if (old <= v) if is_max else (old >= v):
-                count -= 1
-            else:
-                break
-        deque[3 + (head + count) % capacity] = t
-        count += 1
-    deque[0] = head
-    deque[1] = count
-    return deque[3 + head] if count > 0 else -1
-
-
-@njit(cache=True)
-def window_step(x, t, values, moments, ewm, runs, deques, windows, alphas, min_periods,
-                ddof, targets, out):
+def window_step(x, t, values, heads, tails, ewm, windows, alphas, min_periods, ddof,
+                targets, out):
     """Features of row ``t`` (0-based within its sequence) of raw values ``x``, into ``out``.
 
     ``targets[j, w, s]`` is the index in ``out`` of statistic ``s`` of column
@@ -287,36 +226,45 @@ def window_step(x, t, values, moments, ewm, runs, deques, windows, alphas, min_p
     for j in range(x.shape[0]):
         v = x[j]
         values[j, t % size] = v
-        runs[j, 0], runs[j, 1] = _run(runs[j, 0], runs[j, 1], v)
         for w in range(windows.shape[0]):
             k = windows[w]
             minp = min_periods[w]
             target = targets[j, w]
-            moment = moments[j, w]
-            if target[MEAN] >= 0 or target[STD] >= 0:
-                n, mean, squares = moment[0], moment[1], moment[2]
-                if t >= k:
-                    old = values[j, (t - k) % size]
-                    if old == old:
-                        n, mean, squares = _remove(n, mean, squares, old)
-                if v == v:
-                    n, mean, squares = _add(n, mean, squares, v)
-                if (t + 1) % k == 0:
-                    block = np.empty(k)
-                    for i in range(k):
-                        block[i] = values[j, (t - k + 1 + i) % size]
-                    n, mean, squares = _block(block)
-                moment[0], moment[1], moment[2] = n, mean, squares
+            if target[MEAN] >= 0 or target[STD] >= 0 or target[MIN] >= 0 or target[MAX] >= 0:
+                r = t % k
+                head = heads[j, w]
+                tail = tails[j, w]
+                if r == 0:
+                    head[0], head[1], head[2], head[3], head[4] = 0.0, 0.0, 0.0, np.nan, np.nan
+                head[0], head[1], head[2], head[3], head[4] = _add(
+                    head[0], head[1], head[2], head[3], head[4], v)
+                if t >= k and r < k - 1:
+                    i = r + 1
+                    wn, wmean, wsquares = _join(tail[0, i], tail[1, i], tail[2, i],
+                                                head[0], head[1], head[2])
+                    wlow, whigh = _lower(tail[3, i], head[3]), _upper(tail[4, i], head[4])
+                else:
+                    wn, wmean, wsquares, wlow, whigh = head[0], head[1], head[2], head[3], head[4]
+                enough = wn >= minp and wn > 0
                 if target[MEAN] >= 0:
-                    out[target[MEAN]] = _mean(n, mean, runs[j, 0], runs[j, 1], minp)
+                    out[target[MEAN]] = _mean(wn, wmean, minp)
                 if target[STD] >= 0:
-                    out[target[STD]] = _std(n, squares, runs[j, 1], minp, ddof)
-            for slot in (MIN, MAX):
-                if target[slot] >= 0:
-                    deque = deques[j, w, slot - MIN, :k + 3]
-                    row = _slide_extreme(values[j], deque, t, k, v, slot == MAX)
-                    enough = deque[2] >= minp and row >= 0
-                    out[target[slot]] = values[j, row % size] if enough else np.nan
+                    out[target[STD]] = _std(wn, wsquares, minp, ddof)
+                if target[MIN] >= 0:
+                    out[target[MIN]] = wlow if enough else np.nan
+                if target[MAX] >= 0:
+                    out[target[MAX]] = whigh if enough else np.nan
+                if r == k - 1:
+                    # the block is complete: its tails, for the next k rows
+                    n, mean, squares, low, high = 0.0, 0.0, 0.0, np.nan, np.nan
+                    for i in range(k - 1, -1, -1):
+                        n, mean, squares, low, high = _add(
+                            n, mean, squares, low, high, values[j, (t - k + 1 + i) % size])
+                        tail[0, i] = n
+                        tail[1, i] = mean
+                        tail[2, i] = squares
+                        tail[3, i] = low
+                        tail[4, i] = high
             if target[DIFF] >= 0:
                 out[target[DIFF]] = v - values[j, (t - k) % size] if t >= k else np.nan
             if target[EWM] >= 0:

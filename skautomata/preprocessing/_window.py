@@ -5,6 +5,7 @@ from __future__ import annotations
 from numbers import Integral
 
 import numpy as np
+import pandas as pd
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
@@ -36,7 +37,12 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
 
     These are pandas' ``groupby(ids).rolling(k, min_periods)``,
     ``groupby(ids).diff(k)`` and ``groupby(ids).ewm(span=k, adjust=False,
-    min_periods)`` of each sequence, to rounding (1e-12 relative).
+    min_periods)`` of each sequence, to rounding. A window's statistics are
+    joined from two parts of the sequence, never updated by taking the
+    leaving value out, so they carry only the rounding of the window's own
+    values: a constant window has exactly its value as mean and exactly zero
+    spread, and a large value that has left the window leaves no trace in
+    it (in pandas' running sums it does).
 
     First rows and missing values: a statistic undefined for the rows
     available is NaN, never a made-up number. Missing values (NaN) are
@@ -163,8 +169,19 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ fit / transform
     def _check_X(self, X, reset: bool) -> np.ndarray:
-        return validate_data(self, X, reset=reset, dtype=np.float64,
-                             ensure_all_finite="allow-nan", order="C")
+        try:
+            return validate_data(self, X, reset=reset, dtype=np.float64,
+                                 ensure_all_finite="allow-nan", order="C")
+        except ValueError as exc:
+            if not str(exc).startswith("could not convert"):
+                raise
+            dtypes = getattr(X, "dtypes", None)
+            where = ""
+            if dtypes is not None:
+                bad = [str(c) for c, d in dtypes.items() if not pd.api.types.is_numeric_dtype(d)]
+                where = f" (non-numeric columns: {bad})" if bad else ""
+            raise ValueError(f"{type(self).__name__} takes numeric signals only{where}: "
+                             f"{exc}") from exc
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None, sequence_ids=None):
@@ -282,12 +299,13 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
 class WindowStream:
     """The features of a fitted :class:`WindowFeatures`, one raw row of one sequence at a time.
 
-    Keeps the state of one sequence: ring buffers of the last rows, the
-    window's running count, mean and squared deviations, the exponential
-    means and monotonic deques for min and max. An update costs O(1)
-    amortised (min and max included) whatever the windows, and gives the row
-    of ``WindowFeatures.transform`` for the sequence seen so far, to the last
-    bit (both run the same compiled step). Call :meth:`reset` when a new
+    Keeps the state of one sequence: a ring buffer of the last rows, each
+    window's count, mean, spread, min and max of the rows so far in its
+    current block of k rows and of the tails of the previous block, and the
+    exponential means. An update costs O(1) amortised (min and max included)
+    whatever the windows, and gives the row of ``WindowFeatures.transform``
+    for the sequence seen so far, to the last bit (both accumulate through
+    the same compiled functions in the same order). Call :meth:`reset` when a new
     sequence starts. For several sequences at once (several robots), keep
     one stream each.
 
