@@ -8,6 +8,7 @@ layer imports only the ones above it in this list):
 * :mod:`skautomata.metrics`      calibration and scores of probabilistic predictions
 * :mod:`skautomata.plotting`     figures in scikit-learn's Display style
 * :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
+* :mod:`skautomata.preprocessing` causal window features of signal sequences, batch and streaming
 * ``skautomata._core``           the compiled filter, smoother and Viterbi kernels (Sec. 3.2)
 * :mod:`skautomata.automaton`    the stochastic automaton, its output models and identification
   (Sec. 3.1, 3.4)

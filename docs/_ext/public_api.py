@@ -20,6 +20,7 @@ PUBLIC_MODULES = (
     "skautomata.metrics",
     "skautomata.plotting",
     "skautomata.quantisation",
+    "skautomata.preprocessing",
     "skautomata.automaton",
     "skautomata.inference",
     "skautomata.diagnosis",
