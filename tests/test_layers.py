@@ -19,7 +19,8 @@ ROOT = Path(skautomata.__file__).parent
 # bottom-up: each unit may import only units listed before it
 LAYERS = ["_numba_cache", "_sklearn_compat", "_labels", "_sequences", "_json", "_format",
           "datasets",
-          "perception", "metrics", "plotting", "quantisation", "_core", "automaton", "<package>",
+          "perception", "metrics", "plotting", "quantisation", "preprocessing", "_core", "automaton",
+          "<package>",
           "inference", "diagnosis", "model_selection", "orchard", "benchmark"]
 OUTPUT_MODEL_CLASSES = ("OutputModel", "JointOutputModel", "IndependentOutputModel",
                         "EstimatorOutputModel")
