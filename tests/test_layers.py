@@ -19,11 +19,12 @@ ROOT = Path(skautomata.__file__).parent
 # bottom-up: each unit may import only units listed before it
 LAYERS = ["_numba_cache", "_sklearn_compat", "_labels", "_sequences", "_json", "_format",
           "datasets",
-          "perception", "metrics", "plotting", "quantisation", "preprocessing", "_core", "automaton",
-          "<package>",
+          "perception", "metrics", "plotting", "quantisation", "preprocessing", "_core",
+          "automaton", "<package>",
           "inference", "diagnosis", "model_selection", "orchard", "benchmark"]
 OUTPUT_MODEL_CLASSES = ("OutputModel", "JointOutputModel", "IndependentOutputModel",
-                        "EstimatorOutputModel")
+                        "EstimatorOutputModel", "ClassifierOutputModel",
+                        "CompiledClassifierOutputModel", "DensityOutputModel")
 
 
 def _unit(module: str) -> str:

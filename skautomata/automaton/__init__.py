@@ -7,12 +7,15 @@ from ._tuning import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, UNLABELLED_WEI
                       keep_reference_unless_clearly_better)
 from ._inference import ImpossibleObservationWarning, UnseenSymbolWarning
 from .classifier import StochasticAutomatonClassifier
-from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, CountingOutputModel,
-                            EstimatorOutputModel, ExpectedCounter, IndependentOutputModel,
-                            JointOutputModel, LabelledSteps, OnlineEncoder, OutputModel,
-                            StorableOutputModel, TunableOutputModel)
+from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, ClassifierOutputModel,
+                            CompiledClassifierOutputModel, CountingOutputModel,
+                            DensityOutputModel, EstimatorOutputModel, ExpectedCounter,
+                            IndependentOutputModel, JointOutputModel, LabelledSteps,
+                            OnlineEncoder, OutputModel, StorableOutputModel,
+                            TunableOutputModel)
 
-__all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
+__all__ = ["ClassifierOutputModel", "CompiledClassifierOutputModel", "CountingOutputModel",
+           "DensityOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
            "ExpectedCounter", "Frame", "ImpossibleObservationWarning", "IndependentOutputModel",
            "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
            "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",

@@ -61,7 +61,7 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
           the raw output columns: scaled likelihoods P'(z | x) / P(z), its
           posteriors mixed with a floor of the uniform distribution chosen on
           held-out sequences (wrap it in
-          :class:`~skautomata.automaton.EstimatorOutputModel` to set the
+          :class:`~skautomata.automaton.ClassifierOutputModel` to set the
           floor).
         * a **density model** (with ``score_samples``, e.g.
           ``GaussianMixture``): one clone per state, fitted on that state's
@@ -112,7 +112,7 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
         successors of each row (``transition_mask`` still holds). ``1`` is the
         automaton; ``0`` predicts every step from P(z_0), a frame model: over a
         classifier with ``output_weight=1`` and floor 0
-        (``EstimatorOutputModel(clf, floor=0)``) it equals the classifier's
+        (``ClassifierOutputModel(clf, floor=0)``) it equals the classifier's
         own ``predict_proba``. ``"auto"``: with
         ``output_weight="auto"``, chosen from ``TEMPORAL_STRENGTH_GRID``
         (0, 0.5, 1) on the same held-out log-loss, where s = 1 gives way only

@@ -8,7 +8,7 @@ and sum to one — and gives a working :class:`RecursiveObserver` that takes
 raw signal rows. The checksum detects damage, not tampering (anyone can
 recompute it): the contents are validated, never trusted.
 
-Format ``skautomata-model`` version 2
+Format ``skautomata-model`` version 3
 -------------------------------------
 Header (JSON): ``format``, ``version``, ``checksum`` (:func:`checksum`),
 ``classes`` (the state labels), ``params`` (the automaton's scalar
@@ -24,7 +24,8 @@ Arrays: ``transition`` (M, N, N, as identified), ``initial`` (N,), ``mask``
 output model's own arrays, each named ``output.<name>`` (see each output
 model's ``to_arrays``).
 
-An estimator output model (``"estimator"``) keeps no pickle either: a
+The estimator output models (``"classifier"``, ``"density"``; version 2 named both
+``"estimator"``) keep no pickle either: a
 HistGradientBoosting classifier is its trees' node arrays (read back into a
 compiled evaluator after checking that they form trees), a logistic linear
 classifier its coefficients, and any other estimator skops' format: an
@@ -60,7 +61,7 @@ from ._front_end import LevelColumn, PassColumn, quantisation_rules
 from .observer import RecursiveObserver
 
 FORMAT = "skautomata-model"
-VERSION = 2
+VERSION = 3
 _OUTPUT_PREFIX = "output."
 # the automaton parameters a file records (scalars; a mask or an estimator is not one)
 _PARAMS = ("output_model", "transition_bias", "output_weight", "cv", "initial_state")

@@ -71,9 +71,9 @@ def test_fold_models_from_summed_counts_equal_refits(rng, spec, n_sequences):
 def test_estimator_output_models_are_refitted_per_fold(rng):
     X, y = _table(rng, n=300)
     steps = _steps(y, np.zeros(len(y), dtype=np.int64), np.array([0, 300]), n_inputs=1)
-    from skautomata.automaton import EstimatorOutputModel
+    from skautomata.automaton import ClassifierOutputModel
 
-    folds = FoldModels(EstimatorOutputModel(LogisticRegression()), X[:, :3].astype(float),
+    folds = FoldModels(ClassifierOutputModel(LogisticRegression()), X[:, :3].astype(float),
                        steps, 3, transition_bias=1.0, initial_state="frequency")
     assert folds.fold_counts is None and folds.full_counts() is None
     assert folds.train_model(0).output_weight == 1.0

@@ -9,7 +9,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from skautomata import StochasticAutomatonClassifier
-from skautomata.automaton import EstimatorOutputModel
+from skautomata.automaton import ClassifierOutputModel
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def test_a_class_weighted_classifier_is_divided_by_its_own_prior(rare, inner):
     """At temporal strength 0, weight 1, no floor, the automaton is the classifier with its
     prior swapped for the state frequencies: P(z | x) / P_w(z) * P(z), normalised."""
     X, y = rare
-    over = StochasticAutomatonClassifier(output_model=EstimatorOutputModel(inner, floor=0.0),
+    over = StochasticAutomatonClassifier(output_model=ClassifierOutputModel(inner, floor=0.0),
                                          output_weight=1.0, temporal_strength=0.0).fit(X, y)
     alone = LogisticRegression().fit(X, y)               # trained under the frequencies
     np.testing.assert_allclose(over.predict_proba(X), alone.predict_proba(X), atol=0.02)
@@ -63,7 +63,7 @@ class _Short(_Empty):
 
 def test_empty_posteriors_are_uninformative_not_a_vote_for_rare_states(rare):
     X, y = rare
-    over = StochasticAutomatonClassifier(output_model=EstimatorOutputModel(_Empty(), floor=0.0),
+    over = StochasticAutomatonClassifier(output_model=ClassifierOutputModel(_Empty(), floor=0.0),
                                          output_weight=1.0, temporal_strength=0.0).fit(X, y)
     np.testing.assert_allclose(over.predict_proba(X), np.tile(over.initial_distribution_,
                                                               (len(X), 1)), atol=1e-12)

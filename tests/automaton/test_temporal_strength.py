@@ -14,7 +14,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
 
 from skautomata import StochasticAutomatonClassifier
-from skautomata.automaton import EstimatorOutputModel
+from skautomata.automaton import ClassifierOutputModel
 from skautomata.automaton._identification import mix_with_initial
 from skautomata.automaton._tuning import choose
 from skautomata.datasets import make_quantisation_demo
@@ -31,7 +31,7 @@ def demo():
 def test_at_strength_zero_the_automaton_is_its_classifier(demo, classifier):
     X, y = demo
     alone = classifier.fit(X[:1000], y[:1000])
-    over = StochasticAutomatonClassifier(output_model=EstimatorOutputModel(classifier, floor=0.0),
+    over = StochasticAutomatonClassifier(output_model=ClassifierOutputModel(classifier, floor=0.0),
                                          output_weight=1.0, temporal_strength=0.0)
     over.fit(X[:1000], y[:1000])
     np.testing.assert_allclose(over.predict_proba(X[1000:]), alone.predict_proba(X[1000:]),

@@ -6,8 +6,10 @@
   :class:`StorableOutputModel` as mixins.
 * :class:`JointOutputModel` -- the paper's joint symbol with a Witten-Bell back-off.
 * :class:`IndependentOutputModel` -- one frequency table per output column.
-* :class:`EstimatorOutputModel` -- a scikit-learn classifier or density model
-  on the raw outputs.
+* :class:`ClassifierOutputModel` -- a scikit-learn classifier on the raw outputs
+  (:class:`CompiledClassifierOutputModel` when read from a model file as its arrays);
+  :class:`DensityOutputModel` -- a density model per state; both are
+  :class:`EstimatorOutputModel`.
 
 Each model's settings are its own parameters; the classifier's string
 aliases (``"joint"``, ``"independent"``) are the models' registered names.
@@ -15,13 +17,15 @@ aliases (``"joint"``, ``"independent"``) are the models' registered names.
 
 from __future__ import annotations
 
-from sklearn.base import clone
+from sklearn.base import clone, is_classifier
 
 from .._steps import LabelledSteps
 from ._base import OnlineEncoder, OutputModel, output_model_class, registered_names
 from ._capabilities import (CountingOutputModel, ExpectedCounter, StorableOutputModel,
                             TunableOutputModel)
-from ._estimator import EMISSION_FLOOR_GRID, EstimatorOutputModel
+from ._classifier import EMISSION_FLOOR_GRID, ClassifierOutputModel, CompiledClassifierOutputModel
+from ._density import DensityOutputModel
+from ._estimator import EstimatorOutputModel
 from ._independent import IndependentOutputModel
 from ._joint import JOINT_SMOOTHING_GRID, JointOutputModel
 
@@ -31,8 +35,9 @@ def make_output_model(output_model) -> OutputModel:
 
     A string is the registered name of an output model (``"joint"``,
     ``"independent"``, or the ``name`` of your own), made with its default
-    settings; an :class:`OutputModel` is cloned; any other estimator is
-    wrapped in an :class:`EstimatorOutputModel`.
+    settings; an :class:`OutputModel` is cloned; a scikit-learn classifier is
+    wrapped in a :class:`ClassifierOutputModel`, any other estimator (a
+    density model, with ``score_samples``) in a :class:`DensityOutputModel`.
 
     Examples
     --------
@@ -46,15 +51,18 @@ def make_output_model(output_model) -> OutputModel:
     """
     if isinstance(output_model, str):
         cls = output_model_class(output_model)
-        if cls is None or output_model == EstimatorOutputModel.name:
-            known = [n for n in registered_names() if n != EstimatorOutputModel.name]
+        wrappers = (ClassifierOutputModel.name, DensityOutputModel.name)
+        if cls is None or output_model in wrappers:
+            known = [n for n in registered_names() if n not in wrappers]
             raise ValueError(f"the 'output_model' parameter {output_model!r} is not the name "
                              f"of an output model (known: {known}); pass an OutputModel or a "
                              "scikit-learn estimator otherwise")
         return cls()
     if isinstance(output_model, OutputModel):
         return clone(output_model)
-    return EstimatorOutputModel(output_model)
+    if is_classifier(output_model):
+        return ClassifierOutputModel(output_model)
+    return DensityOutputModel(output_model)
 
 
 def tuning_grid(output_model: OutputModel):
@@ -67,7 +75,8 @@ def is_counting(output_model: OutputModel) -> bool:
     return isinstance(output_model, CountingOutputModel)
 
 
-__all__ = ["CountingOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
+__all__ = ["ClassifierOutputModel", "CompiledClassifierOutputModel", "CountingOutputModel",
+           "DensityOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
            "ExpectedCounter", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
            "JointOutputModel", "LabelledSteps", "OnlineEncoder", "OutputModel",
            "StorableOutputModel", "TunableOutputModel", "is_counting", "make_output_model",

@@ -18,7 +18,6 @@ import numpy as np
 from ..._core.trees import (LINKS, SIGMOID, link_row, link_rows, linear_emission_row,
                             linear_raw_row)
 
-_LINK_NAMES = {v: k for k, v in LINKS.items()}
 # an exported model must give the estimator's predict_proba to this on probe rows
 _EXPORT_TOLERANCE = 1e-12
 
@@ -74,6 +73,15 @@ class LinearModel:
         self.n_features_in_ = int(self.coef.shape[1])
         self.link_name = link
         self.link = LINKS[link]
+
+    @property
+    def n_scores(self) -> int:
+        """Raw scores per row (one for a sigmoid link, one per class for softmax)."""
+        return self.coef.shape[0]
+
+    def file_meta(self) -> dict:
+        """How a model file names this evaluator."""
+        return {"evaluator": "linear", "link": self.link_name}
 
     # ------------------------------------------------------------- export
     @staticmethod

@@ -75,6 +75,15 @@ class TreeEnsemble:
         self._args = (*pack_trees(self.starts, *(self.nodes[k] for k in _NODE_FIELDS)),
                       self.baseline)
 
+    @property
+    def n_scores(self) -> int:
+        """Raw scores per row (trees per iteration)."""
+        return self.baseline.shape[0]
+
+    def file_meta(self) -> dict:
+        """How a model file names this evaluator."""
+        return {"evaluator": "trees"}
+
     # ------------------------------------------------------------- export
     @staticmethod
     def supports(estimator) -> bool:
