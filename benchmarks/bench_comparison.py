@@ -9,7 +9,7 @@ through, e.g.::
 
 import sys
 
-from skautomata.benchmark.cli import main
+from skautomata.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["benchmark", *sys.argv[1:]]))

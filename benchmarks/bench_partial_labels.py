@@ -60,7 +60,7 @@ from sklearn.base import clone
 
 from _timing import median_time
 from skautomata.benchmark import fixed_size_blocks, make_methods, sequence_splits
-from skautomata.benchmark.cli import REAL_DATA
+from skautomata.benchmark import REAL_DATA
 from skautomata.datasets import load_occupancy, load_orchard_signals, load_wall_following
 from skautomata.metrics import multiclass_log_loss
 from skautomata.orchard import make_orchard_pipeline

@@ -77,7 +77,7 @@ def quick_report(out_dir, version, run=None):
 
 
 def _run_quick_benchmark(out):
-    from skautomata.benchmark.cli import main
+    from skautomata.cli import main
 
     status = main(["benchmark", "--quick", "--no-scaling", "--quiet", "--out", str(out)])
     if status != 0:
@@ -88,9 +88,9 @@ def report_files(path):
     """The ``results.json`` of a report: the file itself, or those of a report folder.
 
     A folder's own ``results.json`` comes first, then those of its sub-folders in the
-    order of :data:`skautomata.benchmark.cli.DATASET_FOLDERS` (others after, by name).
+    order of :data:`skautomata.benchmark.DATASET_FOLDERS` (others after, by name).
     """
-    from skautomata.benchmark.cli import DATASET_FOLDERS
+    from skautomata.benchmark import DATASET_FOLDERS
 
     path = Path(path)
     if path.is_file():

@@ -12,7 +12,7 @@ import importlib
 import inspect
 
 #: The public modules whose ``__all__`` the API reference covers: the package, then its
-#: subpackages in layer order (bottom first).
+#: subpackages in layer order (bottom first), then the command line on top of them.
 PUBLIC_MODULES = (
     "skautomata",
     "skautomata.datasets",
@@ -26,6 +26,7 @@ PUBLIC_MODULES = (
     "skautomata.model_selection",
     "skautomata.orchard",
     "skautomata.benchmark",
+    "skautomata.cli",
 )
 
 

@@ -14,6 +14,8 @@
   and joblib (or Dask), finished folds kept by ``joblib.Memory``
 * :func:`run_scaling` -- the timing study of Fig. 15
 * :func:`write_report` -- Markdown, PNG figures, JSON and CSV
+* :func:`benchmark_command` -- the main job of ``skautomata benchmark``: every data set
+  of the run into one report folder (:func:`clear_report` removes an earlier one)
 
 The metrics (:func:`expected_calibration_error`, :func:`paired_ttest_5x2cv`, ...)
 live in :mod:`skautomata.metrics` and are re-exported here.
@@ -31,6 +33,8 @@ from ..metrics import (
 from ._crf import LinearChainCRFClassifier
 from ._data import BenchmarkData, UserDataError, check_table, read_csv_table
 from ._ghmm import GaussianMixtureHMMClassifier
+from ._main_data import REAL_DATA, REAL_DATA_LEFT_OUT, default_method_names
+from ._main_job import benchmark_command
 from ._method import Method, MethodInfo, temporal_pairs
 from ._methods import (
                        BUILTIN_METHODS,
@@ -50,6 +54,7 @@ from ._protocols import (
                        sequence_splits,
 )
 from ._report import markdown_summary, offline_table, scaling_slopes, write_report
+from ._report_folder import CHECKPOINT_NAME, DATASET_FOLDERS, MANIFEST_NAME, clear_report
 from ._result import BenchmarkResult
 from ._runner import BenchmarkWarning, run_benchmark
 from ._scaling import replicate_features, run_scaling, tile_rows
@@ -61,15 +66,16 @@ from ._wrappers import (
 )
 
 __all__ = [
-    "BUILTIN_METHODS", "DEFAULT_METHODS", "OFFLINE_METHODS", "ORCHARD_ADJACENCY", "ORCHARD_ZONES",
+    "BUILTIN_METHODS", "CHECKPOINT_NAME", "DATASET_FOLDERS", "DEFAULT_METHODS", "MANIFEST_NAME",
+    "OFFLINE_METHODS", "ORCHARD_ADJACENCY", "ORCHARD_ZONES", "REAL_DATA", "REAL_DATA_LEFT_OUT",
     "BenchmarkData", "BenchmarkResult", "BenchmarkWarning", "CalibratedSearchClassifier",
     "GaussianMixtureHMMClassifier", "LinearChainCRFClassifier", "Method", "MethodInfo",
     "PerFrameClassifier", "SmoothedClassifier", "Split", "TunedOnceClassifier",
-    "UserDataError", "blocked_splits", "brier_score", "check_table",
-    "confusion_predicted_by_actual", "contiguous_blocks", "expected_calibration_error",
-    "fixed_size_blocks", "make_methods", "markdown_summary", "multiclass_log_loss",
-    "offline_table", "orchard_transition_mask", "paired_ttest_5x2cv", "paper_splits",
-    "pooled_reliability", "read_csv_table", "reliability_bins", "replicate_features",
-    "run_benchmark", "run_scaling", "scaling_slopes", "sequence_splits", "temporal_pairs",
-    "tile_rows", "write_report",
+    "UserDataError", "benchmark_command", "blocked_splits", "brier_score", "check_table",
+    "clear_report", "confusion_predicted_by_actual", "contiguous_blocks",
+    "default_method_names", "expected_calibration_error", "fixed_size_blocks", "make_methods",
+    "markdown_summary", "multiclass_log_loss", "offline_table", "orchard_transition_mask",
+    "paired_ttest_5x2cv", "paper_splits", "pooled_reliability", "read_csv_table",
+    "reliability_bins", "replicate_features", "run_benchmark", "run_scaling", "scaling_slopes",
+    "sequence_splits", "temporal_pairs", "tile_rows", "write_report",
 ]

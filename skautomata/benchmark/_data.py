@@ -61,10 +61,6 @@ class BenchmarkData:
     orchard: bool = False
 
 
-def _split_list(text):
-    return [c.strip() for c in text.split(",") if c.strip()] if text else []
-
-
 def _record_lines(path):
     """The line of the file (1-based) on which each data record of a CSV file starts.
 

@@ -8,7 +8,7 @@ from ..automaton.output_models import ModelFileError
 from ._model_file import load_model, save_model
 from .observer import RecursiveObserver
 from .plotting import plot_belief
-from .replay import plot_replay, replay_log
+from .replay import plot_replay, replay_command, replay_log
 
 __all__ = ["ModelFileError", "RecursiveObserver", "load_model", "plot_belief", "plot_replay",
-           "replay_log", "save_model"]
+           "replay_command", "replay_log", "save_model"]

@@ -5,11 +5,13 @@ perception transformers to the signals the model takes; a CSV table holds the
 signals already. Either way each row is given to a :class:`RecursiveObserver`
 on its own, in time order, so the belief of a frame depends only on the frames
 before it, exactly as the observer running on the vehicle would have had it.
+:func:`replay_command` is the ``skautomata replay`` command around it.
 """
 
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -319,3 +321,81 @@ def plot_replay(table, *, ax=None):
         recovered=table["impossible"].to_numpy(dtype=bool),
         threshold=table.attrs.get("min_confidence", 0.5), ax=ax)
     return display.ax_
+
+
+def replay_command(args):
+    """The ``skautomata replay`` command: a model over a log, a problem told in one line.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``skautomata replay`` (see
+        :func:`skautomata.cli.build_parser`).
+
+    Returns
+    -------
+    status : int
+        0 once the table (and the figure) is written, 2 on a problem with the
+        model, the log or the output files (one line on stderr).
+    """
+    try:
+        return _replay(args)
+    except _CommandError as exc:
+        print(f"skautomata replay: error: {exc}", file=sys.stderr)
+        return 2
+
+
+class _CommandError(Exception):
+    """A problem with the command line's files, told in one line without traceback."""
+
+
+def _writable_file(option, path):
+    """``path`` can be created: its folder exists and it is not a folder itself."""
+    path = Path(path)
+    if path.is_dir():
+        raise _CommandError(f"{option} {str(path)!r} is a folder; give a file name")
+    if not path.parent.is_dir():
+        raise _CommandError(f"{option} {str(path)!r}: no folder {str(path.parent)!r}")
+    return path
+
+
+def _replay(args):
+    """The ``replay`` command; returns 0 or raises _CommandError."""
+    out = None if args.out is None else _writable_file("--out", args.out)
+    plot = None if args.plot is None else _writable_file("--plot", args.plot)
+    bag_options = {"tolerance": args.tolerance, "laser_height": args.laser_height,
+                   "unmatched": "drop" if args.drop_unmatched else "keep"}
+    if args.max_range is not None:
+        bag_options["max_range"] = args.max_range
+    shown = set()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            table = replay_log(args.model, args.log, scan_topic=args.scan_topic,
+                               cloud_topic=args.cloud_topic, odom_topic=args.odom_topic,
+                               min_confidence=args.min_confidence, time_column=args.time,
+                               sequence=args.sequence, bag_options=bag_options,
+                               progress=not args.quiet and sys.stderr.isatty())
+        except (ValueError, ImportError) as exc:
+            raise _CommandError(str(exc).splitlines()[0]) from None
+        finally:
+            for w in caught:
+                text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
+                if text not in shown:
+                    shown.add(text)
+                    print(f"skautomata replay: warning: {text}", file=sys.stderr)
+    try:
+        table.to_csv(sys.stdout if out is None else out, index=False)
+        if plot is not None:
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(10, 3.5), layout="constrained")
+            plot_replay(table, ax=fig.add_subplot())
+            fig.savefig(plot)
+    except OSError as exc:
+        raise _CommandError(f"cannot write the output ({exc.strerror or exc})") from None
+    if not args.quiet:
+        print(f"skautomata replay: {len(table)} frames, {int(table['impossible'].sum())} "
+              f"impossible, {int(table['uncertain'].sum())} uncertain"
+              + (f" -> {out}" if out is not None else ""), file=sys.stderr)
+    return 0

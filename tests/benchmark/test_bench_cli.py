@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from skautomata.benchmark.cli import main
+from skautomata.cli import main
 from skautomata.datasets import make_quantisation_demo
 
 
@@ -82,7 +82,7 @@ def test_missing_file_as_a_subprocess(tmp_path):
     env = dict(os.environ)
     root = Path(__file__).resolve().parents[2]
     env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
-    proc = subprocess.run([sys.executable, "-m", "skautomata.benchmark.cli", "benchmark",
+    proc = subprocess.run([sys.executable, "-m", "skautomata", "benchmark",
                            "--data", str(tmp_path / "missing.csv"), "--target", "zone"],
                           capture_output=True, text=True, env=env, cwd=tmp_path)
     assert proc.returncode == 2

@@ -6,7 +6,7 @@ import pytest
 
 from skautomata.benchmark import _runner
 from skautomata.benchmark._data import BenchmarkData, UserDataError, decimate
-from skautomata.benchmark.cli import main
+from skautomata.cli import main
 
 
 def _data(inputs, sequence_ids=None):

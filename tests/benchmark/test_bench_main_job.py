@@ -8,8 +8,8 @@ import pytest
 
 import skautomata
 from skautomata.benchmark import make_methods, run_benchmark, run_scaling
-from skautomata.benchmark.cli import (CHECKPOINT_NAME, MANIFEST_NAME, build_parser, clear_report,
-                                      main)
+from skautomata.benchmark import CHECKPOINT_NAME, MANIFEST_NAME, clear_report
+from skautomata.cli import build_parser, main
 from skautomata.datasets import make_quantisation_demo
 
 
@@ -228,24 +228,23 @@ def test_default_run_reports_every_data_set_in_its_own_folder(tmp_path, capsys):
 def test_real_data_that_cannot_be_read_is_a_note_not_an_error(tmp_path, monkeypatch):
     """The tables ship with the package; a damaged copy (its checksum fails) is a note."""
     import skautomata.datasets as datasets
-    from skautomata.benchmark import cli
+    from skautomata.benchmark import _main_data
 
     def damaged(**kwargs):
         raise ValueError("the packaged copy of datatest.txt is damaged: reinstall skautomata")
 
     monkeypatch.setattr(datasets, "load_occupancy", damaged)
     args = build_parser().parse_args(["benchmark", "--quick"])
-    data, why = cli._real_data("occupancy", args)
+    data, why = _main_data._real_data("occupancy", args)
     assert data is None and why.startswith("occupancy skipped: not available in")
     assert "damaged" in why
-    data, why = cli._real_data("wall_following", args)  # the other one still reads
+    data, why = _main_data._real_data("wall_following", args)  # the other one still reads
     assert data is not None and why == ""
 
 
 def test_default_run_leaves_methods_out_of_the_real_sequences_only():
-    from skautomata.benchmark.cli import (DATASET_FOLDERS, REAL_DATA_LEFT_OUT,
-                                          default_method_names)
-    from skautomata.benchmark import DEFAULT_METHODS
+    from skautomata.benchmark import (DATASET_FOLDERS, DEFAULT_METHODS, REAL_DATA_LEFT_OUT,
+                                      default_method_names)
 
     default = build_parser().parse_args(["benchmark"])
     full = build_parser().parse_args(["benchmark", "--full"])

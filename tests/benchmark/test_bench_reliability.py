@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from skautomata.benchmark import _runner
-from skautomata.benchmark.cli import CHECKPOINT_NAME, main
+from skautomata.benchmark import CHECKPOINT_NAME
+from skautomata.cli import main
 from skautomata.datasets import make_quantisation_demo
 
 N_TASKS = 2 * 2 * 2 * 2  # protocols x repeats x folds x methods

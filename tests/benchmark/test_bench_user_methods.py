@@ -7,7 +7,7 @@ from sklearn.ensemble import RandomForestClassifier
 from sklearn.preprocessing import StandardScaler
 
 from skautomata.benchmark import _runner, make_methods
-from skautomata.benchmark.cli import main
+from skautomata.cli import main
 from skautomata.datasets import make_quantisation_demo
 
 

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from rosbag_writer import write_bag
 
-from skautomata.benchmark.cli import main
+from skautomata.cli import main
 from skautomata.datasets import load_orchard_signals, simulate_orchard_tour
 from skautomata.inference import load_model, plot_replay, replay_log, save_model
 from skautomata.orchard import make_orchard_pipeline
@@ -228,7 +228,7 @@ def test_command_bad_input_exits_2_with_one_line(model_file, table, bag, tmp_pat
 def test_the_console_script_in_a_subprocess(model_file, table, tmp_path):
     path = tmp_path / "signals.csv"
     table.head(10).to_csv(path, index=False)
-    command = [sys.executable, "-m", "skautomata.benchmark.cli", "replay", str(model_file)]
+    command = [sys.executable, "-m", "skautomata", "replay", str(model_file)]
     ok = subprocess.run(command + [str(path), "--out", str(tmp_path / "b.csv")],
                         capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr
