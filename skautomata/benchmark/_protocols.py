@@ -25,8 +25,6 @@ from sklearn.model_selection import GroupKFold, RepeatedStratifiedKFold
 
 from .._sequences import sequence_layout
 
-PROTOCOLS = ("paper", "sequence")
-
 
 @dataclass(frozen=True)
 class Split:

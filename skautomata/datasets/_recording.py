@@ -188,16 +188,3 @@ class SensorRecording:
         return SensorRecording(scan_angles=self.scan_angles, max_range=self.max_range,
                                laser_height=self.laser_height, meta=dict(self.meta),
                                **kwargs)
-
-    def laser_points(self, i: int) -> np.ndarray:
-        """Laser returns of frame ``i`` as ``(k, 3)`` points in the vehicle frame.
-
-        Beams at or beyond ``max_range`` (no return) and non-finite readings
-        are left out.
-        """
-        ranges = np.asarray(self.scans[i], dtype=float)
-        hit = np.isfinite(ranges) & (ranges < self.max_range)
-        r = ranges[hit]
-        a = np.asarray(self.scan_angles)[hit]
-        return np.column_stack([r * np.cos(a), r * np.sin(a),
-                                np.full(r.shape, self.laser_height)])

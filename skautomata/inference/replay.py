@@ -28,10 +28,6 @@ from ..perception import SIGNAL_NAMES, PerceptionSignals
 from ._model_file import load_model
 from .observer import RecursiveObserver
 
-#: Columns of the replay table besides one ``p_<state>`` per state.
-REPLAY_COLUMNS = ("time", "frame", "state", "confidence", "log_likelihood", "impossible",
-                  "uncertain", "alarm")
-
 # frames of a bag run through the perception at once (the values do not depend on it)
 _CHUNK = 32
 
