@@ -5,8 +5,10 @@ indexing and the feature-name and width checks are private in scikit-learn;
 every estimator of scikit-learn and of its ecosystem uses them. Importing
 them here, once, gives a clear error naming the supported versions if a
 future release moves them, instead of an ImportError deep inside a
-subpackage. :func:`validate_data` is scikit-learn's, with a cheaper path for
-the common DataFrame of one numeric dtype.
+subpackage; the rest of the package takes them under public names
+(``fit_context``, ``safe_indexing``, ``check_feature_names_in``).
+:func:`validate_data` is scikit-learn's, with a cheaper path for the common
+DataFrame of one numeric dtype.
 """
 
 from __future__ import annotations
@@ -21,15 +23,19 @@ from sklearn.utils.validation import validate_data as _validate_data
 _SUPPORTED = "scikit-learn 1.6 to 1.9"
 
 try:
-    from sklearn.base import _fit_context
+    from sklearn.base import _fit_context as fit_context
     from sklearn.metrics._scorer import _BaseScorer
-    from sklearn.utils import _safe_indexing
+    from sklearn.utils import _safe_indexing as safe_indexing
     from sklearn.utils._param_validation import (HasMethods, Interval, InvalidParameterError,
                                                  StrOptions)
-    from sklearn.utils.validation import _check_feature_names_in, _check_n_features
+    from sklearn.utils.validation import _check_feature_names_in as check_feature_names_in
+    from sklearn.utils.validation import _check_n_features
 except ImportError as exc:  # pragma: no cover - only on an unsupported scikit-learn
     raise ImportError(f"skautomata supports {_SUPPORTED}; scikit-learn {sklearn.__version__} "
                       f"moved an internal it relies on ({exc})") from exc
+
+# scikit-learn's own spelling, until the automaton classifier imports fit_context
+_fit_context = fit_context
 
 
 def validate_data(estimator, X="no_validation", y="no_validation", **check_params):
@@ -76,6 +82,6 @@ def is_scorer(obj) -> bool:
     return isinstance(obj, _BaseScorer)
 
 
-__all__ = ["HasMethods", "Interval", "InvalidParameterError", "StrOptions",
-           "_check_feature_names_in", "_fit_context", "_safe_indexing", "is_scorer",
+__all__ = ["HasMethods", "Interval", "InvalidParameterError", "StrOptions", "_fit_context",
+           "check_feature_names_in", "fit_context", "is_scorer", "safe_indexing",
            "validate_data"]

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import clone
-from sklearn.utils import Bunch, _safe_indexing
+from sklearn.utils import Bunch
 
 from skautomata._sequences import fit_with_sequences, sequence_layout
+from skautomata._sklearn_compat import safe_indexing
 
 from ._validation import check_1d, check_int, check_sequence_ids, n_samples
 
@@ -213,8 +214,8 @@ def held_out_filter(estimator, X, y, sequence_ids, cv=None):
     proba = loglik = recovered = classes = None
     fold_of = np.full(n, -1)
     for k, (train, test) in enumerate(split_by_sequence(ids, cv)):
-        fitted = fit_on_sequences(clone(estimator), _safe_indexing(X, train), y[train], ids[train])
-        result = run_filter(fitted, _safe_indexing(X, test), ids[test])
+        fitted = fit_on_sequences(clone(estimator), safe_indexing(X, train), y[train], ids[train])
+        result = run_filter(fitted, safe_indexing(X, test), ids[test])
         automaton = split_model(fitted)[1]
         if classes is None:
             classes = automaton.classes_

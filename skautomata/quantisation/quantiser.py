@@ -12,7 +12,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from .._labels import check_class_labels, unlabelled_labels
-from .._sklearn_compat import (Interval, StrOptions, _check_feature_names_in, _fit_context,
+from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
@@ -218,7 +218,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         except ValueError as exc:
             raise ValueError(f"feature {feature}: {exc}") from None
 
-    @_fit_context(prefer_skip_nested_validation=True)
+    @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y):
         """Fit per-class densities and place the levels of every feature.
 
@@ -237,7 +237,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self._fit(X, y)
         return self
 
-    @_fit_context(prefer_skip_nested_validation=True)
+    @fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None, **fit_params):
         """Fit to ``X`` and ``y``, then transform ``X``: ``fit(X, y).transform(X)``.
 
@@ -441,7 +441,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         ``name_nan``; ``"posterior"``: ``name_P(class)``.
         """
         check_is_fitted(self)
-        names = _check_feature_names_in(self, input_features)
+        names = check_feature_names_in(self, input_features)
         if self.encode == "ordinal":
             return np.asarray(names, dtype=object)
         out = []
