@@ -20,7 +20,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from .._sklearn_compat import Interval, StrOptions
-from ..datasets._recording import SensorRecording
+from ..datasets import SensorRecording
 
 #: Names of the five perception signals (Sec. 2.3) in the column order of
 #: :class:`~skautomata.perception.PerceptionSignals`: ground plane, obstacle,

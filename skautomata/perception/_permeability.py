@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..datasets._recording import HIT_FOLIAGE, HIT_PERSON, HIT_STRUCTURE, HIT_TRUNK
+from ..datasets import HIT_FOLIAGE, HIT_PERSON, HIT_STRUCTURE, HIT_TRUNK
 
 SOLID, PERMEABLE = 0, 1
 SOLID_HITS = (HIT_TRUNK, HIT_PERSON, HIT_STRUCTURE)
