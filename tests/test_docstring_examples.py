@@ -8,7 +8,7 @@ import pytest
 
 
 PACKAGES = ("_core", "automaton", "inference", "quantisation")
-MODULES = ["skautomata._sequences"] + sorted(
+MODULES = ["skautomata._sequences", "skautomata._sequence_classifier"] + sorted(
     info.name for package in PACKAGES
     for info in pkgutil.walk_packages(
         importlib.import_module(f"skautomata.{package}").__path__, f"skautomata.{package}."))

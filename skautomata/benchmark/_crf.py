@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import sequence_layout
 
 #: How to get the optional dependency.
@@ -33,7 +33,7 @@ def import_crfsuite():
     return sklearn_crfsuite
 
 
-class LinearChainCRFClassifier(ClassifierMixin, BaseEstimator):
+class LinearChainCRFClassifier(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
     """A linear-chain conditional random field over the rows of each sequence.
 
     A sequence is the set of rows sharing one ``sequence_ids`` value, in row
@@ -175,36 +175,6 @@ class LinearChainCRFClassifier(ClassifierMixin, BaseEstimator):
         total = proba.sum(axis=1, keepdims=True)
         proba = np.where(total > 0, proba / np.where(total > 0, total, 1.0), 1.0 / len(keys))
         return layout.scatter(proba)
-
-    def predict(self, X, sequence_ids=None):
-        """Arg-max of the marginals.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        sequence_ids : array-like of shape (n_samples,), default=None
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,)
-        """
-        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
-
-    def score(self, X, y, sequence_ids=None, sample_weight=None):
-        """Accuracy of :meth:`predict` over the sequences of X.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        y : array-like of shape (n_samples,)
-        sequence_ids : array-like of shape (n_samples,), default=None
-        sample_weight : array-like of shape (n_samples,), default=None
-
-        Returns
-        -------
-        score : float
-        """
-        return accuracy_score(y, self.predict(X, sequence_ids), sample_weight=sample_weight)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

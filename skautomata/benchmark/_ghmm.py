@@ -21,11 +21,12 @@ from sklearn.metrics import accuracy_score
 from sklearn.mixture import GaussianMixture
 from sklearn.utils.validation import check_is_fitted
 
+from .._sequence_classifier import SequenceClassifierMixin
 from .._sklearn_compat import Interval, StrOptions, fit_context
 from ..automaton import StochasticAutomatonClassifier
 
 
-class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
+class GaussianMixtureHMMClassifier(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
     """Hidden Markov model with Gaussian-mixture emissions, trained from labels.
 
     Each class (hidden state) gets its own
@@ -252,24 +253,8 @@ class GaussianMixtureHMMClassifier(ClassifierMixin, BaseEstimator):
             return self.predict_proba_smoothed(X, sequence_ids)
         return self.predict_proba_filtered(X, sequence_ids)
 
-    def predict(self, X, sequence_ids=None):
-        """Most probable state of each row under :meth:`predict_proba`.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-            Observations.
-        sequence_ids : array-like of shape (n_samples,), default=None
-            Sequence of every row; ``None``: one sequence in row order.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,)
-            Predicted class labels.
-        """
-        proba = self.predict_proba(X, sequence_ids)
-        return self.classes_[np.argmax(proba, axis=1)]
-
+    # not the mixin's score: this one takes sample_weight before sequence_ids, and a
+    # positional caller relies on that order
     def score(self, X, y, sample_weight=None, sequence_ids=None):
         """Accuracy of :meth:`predict` on ``(X, y)``.
 

@@ -11,6 +11,7 @@ from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import StratifiedKFold, check_cv
 from sklearn.utils.validation import check_is_fitted
 
+from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import predict_with_sequences
 
 
@@ -21,7 +22,8 @@ def _classes_of(est):
     return np.asarray(est[-1].classes_)
 
 
-class _FittedOnSequences(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+class _FittedOnSequences(SequenceClassifierMixin, MetaEstimatorMixin, ClassifierMixin,
+                         BaseEstimator):
     """A wrapped sequence model fitted as it is: ``sequence_ids`` go to its ``fit``."""
 
     def __init__(self, estimator):
@@ -100,20 +102,6 @@ class PerFrameClassifier(_FittedOnSequences):
         with sklearn.config_context(enable_metadata_routing=True):
             return self.estimator_.predict_proba(X, sequence_ids=np.arange(len(X)))
 
-    def predict(self, X, sequence_ids=None):
-        """Arg-max of :meth:`predict_proba`.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        sequence_ids : ignored
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,)
-        """
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
-
 
 class SmoothedClassifier(_FittedOnSequences):
     """A sequence model fitted as it is, predicting with its offline smoother.
@@ -166,20 +154,6 @@ class SmoothedClassifier(_FittedOnSequences):
         check_is_fitted(self, "estimator_")
         ids = None if sequence_ids is None else np.asarray(sequence_ids)
         return predict_with_sequences(self.estimator_, "predict_proba_smoothed", X, ids)
-
-    def predict(self, X, sequence_ids=None):
-        """Arg-max of :meth:`predict_proba`.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        sequence_ids : array-like of shape (n_samples,), default=None
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,)
-        """
-        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
 
 
 class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
@@ -316,7 +290,8 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
         return tags
 
 
-class TunedOnceClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
+class TunedOnceClassifier(SequenceClassifierMixin, MetaEstimatorMixin, ClassifierMixin,
+                          BaseEstimator):
     """A sequence model over a searched frame classifier, with the search run once.
 
     ``StochasticAutomatonClassifier(output_model=CalibratedSearchClassifier(...))``
@@ -405,20 +380,6 @@ class TunedOnceClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstimator):
         check_is_fitted(self, "estimator_")
         params = {} if sequence_ids is None else {"sequence_ids": np.asarray(sequence_ids)}
         return self.estimator_.predict_proba(X, **params)
-
-    def predict(self, X, sequence_ids=None):
-        """Arg-max of :meth:`predict_proba`.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        sequence_ids : array-like of shape (n_samples,), default=None
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,)
-        """
-        return self.classes_[np.argmax(self.predict_proba(X, sequence_ids), axis=1)]
 
     def __sklearn_tags__(self):
         from sklearn.utils import get_tags

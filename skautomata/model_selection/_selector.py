@@ -12,6 +12,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
 
+from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval
 from ._candidates import default_candidates
@@ -62,7 +63,7 @@ def _score_fold(candidate, X, y, pieces, train, test, offline):
     return score, accuracy, None, time.perf_counter() - start
 
 
-class SequenceModelSelector(ClassifierMixin, BaseEstimator):
+class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
     """The candidate model of least held-out log-loss over whole training sequences.
 
     One call for a table of your own: every candidate (by default the
@@ -253,12 +254,8 @@ class SequenceModelSelector(ClassifierMixin, BaseEstimator):
         return self._predict("predict_proba", X, sequence_ids)
 
     def predict(self, X, sequence_ids=None):
-        """The chosen model's predicted states."""
+        """The chosen model's predicted states (from its own ``predict``)."""
         return self._predict("predict", X, sequence_ids)
-
-    def score(self, X, y, sequence_ids=None, sample_weight=None):
-        """Accuracy of :meth:`predict` on the sequences of X."""
-        return accuracy_score(y, self.predict(X, sequence_ids), sample_weight=sample_weight)
 
     def filter(self, X, sequence_ids=None):
         """The chosen automaton's ``filter()`` result (a frame classifier has none)."""
