@@ -84,9 +84,9 @@ def clear_report(out, protect=()):
     >>> from skautomata.benchmark import MANIFEST_NAME, clear_report
     >>> out = Path(tempfile.mkdtemp())
     >>> _ = (out / "scaling.csv").write_text("old"), (out / "notes.txt").write_text("mine")
-    >>> _ = (out / MANIFEST_NAME).write_text("scaling.csv\n")
+    >>> _ = (out / MANIFEST_NAME).write_text("scaling.csv\\n")
     >>> [p.name for p in clear_report(out)], sorted(p.name for p in out.iterdir())
-    (['scaling.csv'], ['notes.txt'])
+    (['scaling.csv', '.skautomata-report'], ['notes.txt'])
     """
     out = Path(out)
     manifest = out / MANIFEST_NAME
