@@ -14,7 +14,8 @@ layer imports only the ones above it in this list):
 * :mod:`skautomata.inference`    online use: the streaming observer and a safe model file
 * :mod:`skautomata.diagnosis`    fault alarms and decisions from the observer
 * :mod:`skautomata.orchard`      the paper's orchard study: its pipeline and findings
-* :mod:`skautomata.benchmark`    the comparison harness and the command line (Sec. 4.2)
+* :mod:`skautomata.benchmark`    the comparison harness and its main job (Sec. 4.2)
+* :mod:`skautomata.cli`          the ``skautomata`` console script (``python -m skautomata``)
 """
 
 #: The installed version of the package.
