@@ -1,4 +1,4 @@
-"""The main job, ``skautomata benchmark``: the data sets, the runs, the report folders.
+"""The main job, ``skautomata benchmark``: every data set of the run compared and reported.
 
 Every data set of the run (the orchard table or the user's, then the real
 sequences) is cross-validated with its methods, the first also timed by the
