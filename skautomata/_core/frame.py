@@ -92,7 +92,7 @@ def powers(values: np.ndarray, exponents, exact: bool = True) -> np.ndarray:
     an exp per exponent), with a relative error of at most
     ``(1 + |g log value|)`` units in the last place (7e-14 at 1e-300): for
     held-out scoring, whose candidates need not agree bit for bit with the
-    model an output model's ``set_weight`` makes.
+    model an output model's ``kernel_model`` makes.
 
     Examples
     --------

@@ -10,12 +10,12 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from sklearn.metrics import accuracy_score
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted
 
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)
+from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import sequence_layout
 
 # Warn when more than this share of a call's rows carry a joint symbol never
@@ -52,11 +52,13 @@ def _warn_if_recovered(mode: np.ndarray) -> None:
 
 
 
-class SequenceInference:
+class SequenceInference(SequenceClassifierMixin):
     """Mixin of the automaton: the batch inference methods over sequences.
 
     Needs the fitted ``behaviour_``, ``classes_`` and the encoding of
-    :class:`~skautomata.automaton._encoding.InputEncoding`.
+    :class:`~skautomata.automaton._encoding.InputEncoding`; ``predict`` (the
+    causal arg-max) and ``score`` (its accuracy) are the sequence models'
+    shared ones.
     """
 
     def _prepare(self, X, sequence_ids):
@@ -145,11 +147,6 @@ class SequenceInference:
         with np.errstate(divide="ignore"):
             return np.log(self.predict_proba(X, sequence_ids))
 
-    def predict(self, X, sequence_ids=None):
-        """Most probable state at each step given the past (causal)."""
-        proba = self.predict_proba(X, sequence_ids)
-        return self.classes_[np.argmax(proba, axis=1)]
-
     def predict_proba_smoothed(self, X, sequence_ids=None):
         """Offline state probabilities P(z_k | whole sequence), by forward-backward.
 
@@ -195,10 +192,6 @@ class SequenceInference:
         possible : ndarray of bool of shape (n_samples, n_states)
         """
         return self.predict_proba(X, sequence_ids) > threshold
-
-    def score(self, X, y, sequence_ids=None, sample_weight=None):
-        """Accuracy of :meth:`predict` on the sequences of X."""
-        return accuracy_score(y, self.predict(X, sequence_ids), sample_weight=sample_weight)
 
     def behavioural_function(self, outputs, inputs=None):
         """L(z', w | z, v) for one output tuple w and input v, as an (n_states, n_states) array.

@@ -7,7 +7,7 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 
-from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
+from .._sklearn_compat import HasMethods, Interval, StrOptions, fit_context
 from .._labels import check_class_labels, unlabelled_labels
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
@@ -349,7 +349,7 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
             raise ValueError(f"output_weight must be finite or 'auto', got {self.output_weight!r}")
 
     # ------------------------------------------------------------------ fit
-    @_fit_context(prefer_skip_nested_validation=True)
+    @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y, sequence_ids=None):
         """Identify L by frequency counts inside each labelled sequence.
 

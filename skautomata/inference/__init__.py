@@ -7,7 +7,7 @@ private core below :mod:`skautomata.automaton`.
 from .model_file import TRUSTED_TYPES, ModelFileError, StoredArrays, load_model, save_model
 from .observer import RecursiveObserver
 from .plotting import plot_belief
-from .replay import plot_replay, replay_log
+from .replay import plot_replay, replay_command, replay_log
 
 __all__ = ["ModelFileError", "RecursiveObserver", "StoredArrays", "TRUSTED_TYPES", "load_model",
-           "plot_belief", "plot_replay", "replay_log", "save_model"]
+           "plot_belief", "plot_replay", "replay_command", "replay_log", "save_model"]

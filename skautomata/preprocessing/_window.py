@@ -10,7 +10,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
 from .._sequences import sequence_layout
-from .._sklearn_compat import (Interval, StrOptions, _check_feature_names_in, _fit_context,
+from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
 from ._kernels import STATISTICS, new_state, window_batch, window_step
 
@@ -183,7 +183,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
             raise ValueError(f"{type(self).__name__} takes numeric signals only{where}: "
                              f"{exc}") from exc
 
-    @_fit_context(prefer_skip_nested_validation=True)
+    @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None, sequence_ids=None):
         """Record the columns of ``X`` and check the parameters (nothing is learned).
 
@@ -228,7 +228,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
         X = self._check_X(X, reset=False)
         return self._transform(X, sequence_ids)
 
-    @_fit_context(prefer_skip_nested_validation=True)
+    @fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None, sequence_ids=None):
         """``fit(X, y, sequence_ids).transform(X, sequence_ids)``, ``X`` validated once.
 
@@ -273,7 +273,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
         feature_names_out : ndarray of str objects
         """
         check_is_fitted(self)
-        names = _check_feature_names_in(self, input_features)
+        names = check_feature_names_in(self, input_features)
         windows, statistics = self._windows(), self._statistics()
         out = list(names) if self.keep_original else []
         out += [f"{name}__{s}_{k}" for name in names for k in windows for s in statistics]
