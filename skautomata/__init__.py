@@ -20,7 +20,7 @@ layer imports only the ones above it in this list):
 """
 
 #: The installed version of the package.
-__version__ = "0.1.0.dev0"
+__version__ = "0.1.0"
 
 # First, before any subpackage defines a cached numba kernel: importing must
 # not fail because the package folder or the home folder is read-only.
