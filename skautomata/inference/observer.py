@@ -4,8 +4,11 @@
 one compiled step whatever the history length. Given a whole fitted
 pipeline (quantiser or column transformer + automaton), it applies the
 fitted transformers itself: a quantiser's levels are looked up with
-``bisect`` on the cut points (no scikit-learn call per row); any other
-transformer is called through its ``transform`` on the single row. The
+``bisect`` on the cut points (no scikit-learn call per row); window
+features over the recent past (:class:`~skautomata.preprocessing.WindowFeatures`,
+first in the pipeline) are stepped by their stream, in ring buffers that
+restart with :meth:`RecursiveObserver.reset`; any other transformer is
+called through its ``transform`` on the single row. The
 output model's own online encoder turns the row into the step's kernel
 inputs.
 """
@@ -110,10 +113,17 @@ class RecursiveObserver:
         self._rules = None
         self._transformers = None
         self.rules = None
+        self._stream, self._after_stream = None, None
         if isinstance(model, Pipeline) and len(model) > 1:
             self._transformers = model[:-1]
             self._n_raw = model.n_features_in_ if hasattr(model, "n_features_in_") else None
             self.rules = quantisation_rules(list(self._transformers), self._n_raw)
+            first = model[0]
+            if self.rules is None and callable(getattr(first, "stream", None)):
+                # features over the recent past (window features): stepped by their own
+                # stream, one raw row at a time, never transformed as a sequence of one row
+                self._stream = first.stream()
+                self._after_stream = model[1:-1] if len(model) > 2 else None
         names = getattr(model, "feature_names_in_", None)
         self._feature_names = None if names is None else [str(n) for n in names]
         self.n_states = len(automaton.classes_)
@@ -150,6 +160,8 @@ class RecursiveObserver:
         self._check_model()
         self.prediction = self._model.initial.copy()
         self.belief = self.prediction.copy()
+        if self.__dict__.get("_stream") is not None:
+            self._stream.reset()
         self.log_likelihood = 0.0
         self.last_mode = RecoveryMode.NORMAL
         self.n_steps = 0
@@ -210,6 +222,11 @@ class RecursiveObserver:
             return [rule(raw) for rule in self.rules]
         if self._n_raw is not None and raw.shape[0] != self._n_raw:
             raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
+        if self._stream is not None:
+            features = self._stream.update(raw)
+            if self._after_stream is None:
+                return features
+            return np.asarray(self._after_stream.transform(features[None]), dtype=float)[0]
         names = getattr(self._transformers, "feature_names_in_", None)
         if names is not None:  # fitted on a DataFrame: columns may be selected by name
             import pandas as pd
