@@ -78,7 +78,9 @@ def test_against_enumeration(rng, params):
     with_inputs = "input_features" in params
     X, y = random_sequences(rng, 400, n_states=3, n_outputs=2, n_levels=3,
                             n_inputs=2 if with_inputs else 0)
-    if not isinstance(params.get("output_model", "joint"), str):  # raw signals, not levels
+    output_model = params.get("output_model", "joint")
+    if not (isinstance(output_model, str) or getattr(output_model, "takes_levels", False)):
+        # an estimator takes raw signals, not levels
         X = X + np.column_stack([np.zeros(400)] * with_inputs
                                 + [rng.normal(0, 0.3, 400) for _ in range(2)])
     if "transition_mask" in params and params["transition_mask"].ndim == 3:
