@@ -5,20 +5,22 @@ from ._partitions import fit_partitioned
 from ._restore import restore_automaton
 from ._tuning import (OUTPUT_WEIGHT_GRID, TEMPORAL_STRENGTH_GRID, UNLABELLED_WEIGHT_GRID,
                       keep_reference_unless_clearly_better)
+from ._explanation import Explanation
 from ._inference import ImpossibleObservationWarning, UnseenSymbolWarning
 from .classifier import StochasticAutomatonClassifier
-from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, ClassifierOutputModel,
-                            CompiledClassifierOutputModel, CountingOutputModel,
-                            DensityOutputModel, EstimatorOutputModel, ExpectedCounter,
-                            IndependentOutputModel, JointOutputModel, LabelledSteps,
-                            OnlineEncoder, OutputModel, StorableOutputModel,
-                            TunableOutputModel)
+from .output_models import (EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID, BackOffOutputModel,
+                            ClassifierOutputModel, CompiledClassifierOutputModel,
+                            CountingOutputModel, DensityOutputModel, EstimatorOutputModel,
+                            ExpectedCounter, IndependentOutputModel, JointOutputModel,
+                            LabelledSteps, OnlineEncoder, OutputModel, PerSignalOutputModel,
+                            StorableOutputModel, TunableOutputModel)
 
-__all__ = ["ClassifierOutputModel", "CompiledClassifierOutputModel", "CountingOutputModel",
-           "DensityOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
-           "ExpectedCounter", "Frame", "ImpossibleObservationWarning", "IndependentOutputModel",
-           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID",
-           "OnlineEncoder", "OutputModel", "RecoveryMode", "StochasticAutomatonClassifier",
-           "StorableOutputModel", "TEMPORAL_STRENGTH_GRID", "TunableOutputModel",
-           "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning", "fit_partitioned",
-           "keep_reference_unless_clearly_better", "restore_automaton"]
+__all__ = ["BackOffOutputModel", "ClassifierOutputModel", "CompiledClassifierOutputModel",
+           "CountingOutputModel", "DensityOutputModel", "EMISSION_FLOOR_GRID",
+           "EstimatorOutputModel", "ExpectedCounter", "Explanation", "Frame",
+           "ImpossibleObservationWarning", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
+           "JointOutputModel", "LabelledSteps", "OUTPUT_WEIGHT_GRID", "OnlineEncoder",
+           "OutputModel", "PerSignalOutputModel", "RecoveryMode",
+           "StochasticAutomatonClassifier", "StorableOutputModel", "TEMPORAL_STRENGTH_GRID",
+           "TunableOutputModel", "UNLABELLED_WEIGHT_GRID", "UnseenSymbolWarning",
+           "fit_partitioned", "keep_reference_unless_clearly_better", "restore_automaton"]

@@ -11,6 +11,7 @@ from .._sklearn_compat import HasMethods, Interval, StrOptions, _fit_context
 from .._labels import check_class_labels, unlabelled_labels
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
+from ._explain import Explaining
 from ._identification import count_steps, identify, identify_counts
 from ._inference import SequenceInference
 from ._partial_labels import PartialLabelEM, PartialLabelFolds, PartialLabels
@@ -20,8 +21,8 @@ from .output_models import (LabelledSteps, OutputModel, TunableOutputModel, make
                             output_model_class, registered_names, tuning_grid)
 
 
-class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchContinuation,
-                                    ClassifierMixin, BaseEstimator):
+class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding,
+                                    BatchContinuation, ClassifierMixin, BaseEstimator):
     """Stochastic automaton identified from labelled sequences, with a recursive observer.
 
     The automaton has discrete inputs v, states z (the classes) and outputs

@@ -2,8 +2,9 @@
 
 * :class:`OutputModel` -- the core interface (:meth:`~OutputModel.fit` and
   :meth:`~OutputModel.log_likelihood` or :meth:`~OutputModel.frame`), with the
-  capabilities :class:`CountingOutputModel`, :class:`TunableOutputModel` and
-  :class:`StorableOutputModel` as mixins.
+  capabilities :class:`CountingOutputModel`, :class:`TunableOutputModel`,
+  :class:`StorableOutputModel`, :class:`PerSignalOutputModel` and
+  :class:`BackOffOutputModel` as mixins.
 * :class:`JointOutputModel` -- the paper's joint symbol with a Witten-Bell back-off.
 * :class:`IndependentOutputModel` -- one frequency table per output column.
 * :class:`ClassifierOutputModel` -- a scikit-learn classifier on the raw outputs
@@ -21,8 +22,8 @@ from sklearn.base import clone, is_classifier
 
 from .._steps import LabelledSteps
 from ._base import OnlineEncoder, OutputModel, output_model_class, registered_names
-from ._capabilities import (CountingOutputModel, ExpectedCounter, StorableOutputModel,
-                            TunableOutputModel)
+from ._capabilities import (BackOffOutputModel, CountingOutputModel, ExpectedCounter,
+                            PerSignalOutputModel, StorableOutputModel, TunableOutputModel)
 from ._classifier import EMISSION_FLOOR_GRID, ClassifierOutputModel, CompiledClassifierOutputModel
 from ._density import DensityOutputModel
 from ._estimator import EstimatorOutputModel
@@ -75,9 +76,10 @@ def is_counting(output_model: OutputModel) -> bool:
     return isinstance(output_model, CountingOutputModel)
 
 
-__all__ = ["ClassifierOutputModel", "CompiledClassifierOutputModel", "CountingOutputModel",
-           "DensityOutputModel", "EMISSION_FLOOR_GRID", "EstimatorOutputModel",
-           "ExpectedCounter", "IndependentOutputModel", "JOINT_SMOOTHING_GRID",
-           "JointOutputModel", "LabelledSteps", "OnlineEncoder", "OutputModel",
-           "StorableOutputModel", "TunableOutputModel", "is_counting", "make_output_model",
-           "output_model_class", "registered_names", "tuning_grid"]
+__all__ = ["BackOffOutputModel", "ClassifierOutputModel", "CompiledClassifierOutputModel",
+           "CountingOutputModel", "DensityOutputModel", "EMISSION_FLOOR_GRID",
+           "EstimatorOutputModel", "ExpectedCounter", "IndependentOutputModel",
+           "JOINT_SMOOTHING_GRID", "JointOutputModel", "LabelledSteps", "OnlineEncoder",
+           "OutputModel", "PerSignalOutputModel", "StorableOutputModel", "TunableOutputModel",
+           "is_counting", "make_output_model", "output_model_class", "registered_names",
+           "tuning_grid"]

@@ -14,6 +14,11 @@ never for a concrete model.
   (:mod:`skautomata.automaton._tuning`).
 * :class:`StorableOutputModel` -- written to and read back from a model file
   (:func:`skautomata.inference.save_model`) as JSON metadata and arrays.
+* :class:`PerSignalOutputModel` -- its likelihood is a product of one factor
+  per output column, so the evidence of a step splits by signal
+  (:meth:`StochasticAutomatonClassifier.explain`).
+* :class:`BackOffOutputModel` -- some output rows are scored by a back-off
+  model (tuples never seen in training), and it says which.
 """
 
 from __future__ import annotations
@@ -227,3 +232,55 @@ class StorableOutputModel:
         array; raise it (``arrays.fail``) for anything else that is
         inconsistent.
         """
+
+
+class PerSignalOutputModel:
+    """Mixin of an output model whose likelihood is a product over the output columns.
+
+    The contract: ``log_likelihood(outputs, V)`` is the sum over the columns
+    of :meth:`column_log_likelihoods`, and the step matrix is
+    ``E(z) T[v, z, z']`` with ``E(z) = prod_j P(w_j | z)^g`` (the likelihood
+    does not depend on the next state). The automaton's explanation then
+    gives one term ``g log P(w_j | z')`` per signal and the belief with a
+    signal left out.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata import StochasticAutomatonClassifier
+    >>> from skautomata.automaton import PerSignalOutputModel
+    >>> X = np.array([[0, 1], [0, 1], [1, 0], [1, 0]])
+    >>> clf = StochasticAutomatonClassifier(output_model="independent",
+    ...                                     output_weight=1.0).fit(X, [0, 0, 1, 1])
+    >>> model = clf.behaviour_.output_model
+    >>> isinstance(model, PerSignalOutputModel)
+    True
+    >>> model.column_log_likelihoods(X[:1]).shape    # (rows, columns, states)
+    (1, 2, 2)
+    """
+
+    @abstractmethod
+    def column_log_likelihoods(self, outputs: np.ndarray) -> np.ndarray:
+        """log P(w_j | z) of every row, column and state at output weight 1.
+
+        Returns
+        -------
+        log_likelihood : ndarray of shape (n_rows, n_outputs, n_states)
+            -inf where a state cannot produce the column's value.
+        """
+
+
+class BackOffOutputModel:
+    """Mixin of an output model that scores some rows by a back-off model.
+
+    Examples
+    --------
+    >>> from skautomata.automaton import BackOffOutputModel, JointOutputModel
+    >>> isinstance(JointOutputModel(), BackOffOutputModel)
+    True
+    """
+
+    @abstractmethod
+    def backed_off(self, outputs: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Bool per row: whether its likelihood is the back-off's (e.g. a tuple never
+        seen in training)."""

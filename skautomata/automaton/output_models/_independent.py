@@ -8,7 +8,8 @@ from ..._core import Frame
 from .._counts import merge_keyed
 from .._symbols import ColumnCodes
 from ._base import OnlineEncoder, OutputModel, floored
-from ._capabilities import CountingOutputModel, ExpectedCounter, StorableOutputModel
+from ._capabilities import (CountingOutputModel, ExpectedCounter, PerSignalOutputModel,
+                            StorableOutputModel)
 
 
 def check_pseudocount(value) -> float:
@@ -106,7 +107,8 @@ class ColumnCounter(ExpectedCounter):
         return ColumnCounts(self.values, counts, gamma.sum(axis=0))
 
 
-class IndependentOutputModel(CountingOutputModel, StorableOutputModel, OutputModel):
+class IndependentOutputModel(CountingOutputModel, StorableOutputModel, PerSignalOutputModel,
+                             OutputModel):
     """L = T[v, z, z'] prod_j P(w_j | z)^g: a frequency table per output column.
 
     ``output_model="independent"`` of :class:`StochasticAutomatonClassifier`.
@@ -199,6 +201,13 @@ class IndependentOutputModel(CountingOutputModel, StorableOutputModel, OutputMod
 
     def log_likelihood(self, outputs, V):
         return self.log_probability(self.codes.encode(outputs))
+
+    def column_log_likelihoods(self, outputs):
+        """log P(w_j | z) per row, output column and state, shape (n, n_outputs, N), weight 1."""
+        codes = self.codes.encode(outputs)
+        columns = np.arange(codes.shape[1])
+        with np.errstate(divide="ignore"):
+            return np.log(self.probabilities[columns[None, :], codes])
 
     def frame(self, outputs, V, weight=1.0):
         return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables(weight))

@@ -25,7 +25,8 @@ from ..._core.scoring import FactoredBlocks
 from .._counts import merge_keyed, sorted_unique
 from .._symbols import _DENSE_SPAN, ColumnCodes, SymbolTable, encode_joint_pairs
 from ._base import TABLE_FLOOR, OnlineEncoder, OutputModel
-from ._capabilities import CountingOutputModel, StorableOutputModel, TunableOutputModel
+from ._capabilities import (BackOffOutputModel, CountingOutputModel, StorableOutputModel,
+                            TunableOutputModel)
 from ._independent import ColumnCounter, ColumnCounts, IndependentOutputModel, weighted_counts
 
 # The dense step matrices (pairs x states x states) stop here (512 MB).
@@ -130,7 +131,7 @@ class _TupleCounter(ColumnCounter):
 
 
 class JointOutputModel(CountingOutputModel, TunableOutputModel, StorableOutputModel,
-                       OutputModel):
+                       BackOffOutputModel, OutputModel):
     """The joint symbol w (the tuple of all output columns) with a Witten-Bell back-off.
 
     ``output_model="joint"`` of :class:`StochasticAutomatonClassifier` (the
@@ -552,6 +553,13 @@ class JointOutputModel(CountingOutputModel, TunableOutputModel, StorableOutputMo
                              np.where(found, pair, n_pairs + V)]).astype(np.int64)
         unseen = np.flatnonzero(~seen)
         return W, unseen, all_codes[unseen]
+
+    def backed_off(self, outputs, V):
+        """Bool per row: its tuple was never seen in training (the back-off's probability)."""
+        _, unseen, _ = self._indices(outputs, np.asarray(V, dtype=np.int64))
+        flags = np.zeros(len(outputs), dtype=bool)
+        flags[unseen] = True
+        return flags
 
     def backoff_log_probability(self, codes: np.ndarray, weight: float = 1.0) -> np.ndarray:
         """log (mu prod_j P(w_j | z))^g for rows of codes of tuples never seen, shape (n, N)."""
