@@ -14,15 +14,18 @@ patches) so a picture can be restyled or checked afterwards.
 * :class:`BeliefDisplay` -- the belief over time against the truth, low confidence
   and recoveries marked; optionally the path on the map (Fig. 2).
 * :class:`ReliabilityDisplay` -- calibration of the confidence, several models at once.
+* :class:`EvidenceDisplay` -- the belief over time above each signal's evidence for the
+  leading state against the runner-up, changes and alarms marked.
 
 matplotlib is imported only when something is drawn.
 """
 
 from ._belief import BeliefDisplay
+from ._evidence import EvidenceDisplay
 from ._graph import AutomatonGraphDisplay
 from ._quantisation import QuantisationDisplay
 from ._reliability import ReliabilityDisplay
 from ._signals import SignalDensityDisplay
 
-__all__ = ["AutomatonGraphDisplay", "BeliefDisplay", "QuantisationDisplay",
+__all__ = ["AutomatonGraphDisplay", "BeliefDisplay", "EvidenceDisplay", "QuantisationDisplay",
            "ReliabilityDisplay", "SignalDensityDisplay"]
