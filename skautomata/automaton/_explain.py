@@ -20,10 +20,11 @@ At step k the filter's belief over the state z' is
   say about the transition, the ``context``);
 * ``normaliser`` the log of the sum over z' of the exponentiated sum of both.
 
-Everything is computed from the compiled filter's beliefs with vectorised
-NumPy (one pass over the steps per array, loops only over inputs, chunks or
-columns); the belief with a signal left out is the compiled filter run on
-the other columns' likelihoods.
+Everything is computed from the compiled filter's beliefs: the predicted
+term, the context and the normaliser by one compiled pass over the steps
+(:func:`~skautomata._core.split_log_posterior`), the output terms by
+vectorised NumPy; the belief with a signal left out is the compiled filter
+run on the other columns' likelihoods.
 """
 
 from __future__ import annotations
@@ -31,36 +32,11 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
-from .._core import KernelModel, RecoveryMode, forward_filter
+from .._core import KernelModel, RecoveryMode, forward_filter, split_log_posterior
 from ._explanation import Explanation
 from .output_models import BackOffOutputModel, PerSignalOutputModel
 
-_RESTARTED, _IGNORED = int(RecoveryMode.RESTARTED), int(RecoveryMode.IGNORED)
-# steps per chunk of the joint model's gathered step blocks (N * N values a step)
-_CHUNK = 1 << 15
-
-
-def _through(b, T, V):
-    """Row k: ``b[k] @ T[V[k]]``, one matrix product per input value."""
-    out = np.empty_like(b)
-    for v in range(T.shape[0]):
-        rows = V == v
-        if rows.any():
-            out[rows] = b[rows] @ T[v]
-    return out
-
-
-def _through_blocks(b, block, kernel):
-    """Row k: ``sum_z b[k, z] blocks[p, z, :] / block_lik[p, z]`` with ``p = block[k]``: the
-    filter's prediction through the previous step's matrix, the output's own factor cancelled."""
-    blocks, block_lik = kernel.sparse
-    out = np.empty_like(b)
-    for lo in range(0, len(b), _CHUNK):
-        p = block[lo:lo + _CHUNK]
-        lik = block_lik[p]
-        w = np.divide(b[lo:lo + _CHUNK], lik, out=np.zeros_like(lik), where=lik > 0)
-        out[lo:lo + _CHUNK] = np.einsum("kz,kzw->kw", w, blocks[p])
-    return out
+_IGNORED = int(RecoveryMode.IGNORED)
 
 
 def _frame_log_likelihood(frame, kernel):
@@ -75,14 +51,6 @@ def _frame_log_likelihood(frame, kernel):
     if frame.log_scale is not None:
         out += frame.log_scale[:, None]
     return out
-
-
-def _log_sum(values):
-    """log sum exp over the last axis (-inf when every entry is)."""
-    peak = values.max(axis=-1, keepdims=True)
-    peak[~np.isfinite(peak)] = 0.0
-    with np.errstate(divide="ignore"):
-        return np.log(np.exp(values - peak).sum(axis=-1)) + peak[..., 0]
 
 
 def _leave_out(raw, V, starts, kernel):
@@ -139,52 +107,29 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     n, N = proba.shape
     first = np.zeros(n, dtype=bool)
     first[starts[:-1][starts[:-1] < starts[1:]]] = True
-    prev = np.maximum(np.arange(n) - 1, 0)
-    b_prev = proba[prev]
-    b_prev[first] = 0.0
-    V_prev = V[prev]
-    T, P0 = kernel.T, kernel.P0
-    predicted = _through(b_prev, T, V_prev)
-    after_ignored = (mode[prev] == _IGNORED) & ~first
-    if kernel.has_sparse:
-        transit = _through_blocks(b_prev, frame.W[prev, -1], kernel)
-        transit[after_ignored] = predicted[after_ignored]
-    elif kernel.Td is T or np.array_equal(kernel.Td, T):
-        transit = predicted
-    else:
-        transit = _through(b_prev, kernel.Td, V_prev)
-        transit[after_ignored] = predicted[after_ignored]
-    support = np.where((mode == _IGNORED)[:, None], True, transit > 0)
-    restart = first | (mode == _RESTARTED)
-    predicted[restart] = P0
-    if transit is not predicted:
-        transit[restart] = P0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        log_predicted = np.log(predicted)
-        if transit is predicted:
-            context = np.zeros((n, N))
-        else:
-            mass = transit.sum(axis=1, keepdims=True)
-            context = np.log(transit / np.where(mass > 0, mass, 1.0)) - log_predicted
-            context[~np.isfinite(log_predicted)] = 0.0
-    per_signal = isinstance(model, PerSignalOutputModel) and not kernel.has_sparse
     ignored = mode == _IGNORED
+    per_signal = isinstance(model, PerSignalOutputModel) and not kernel.has_sparse
     signal_terms = signal_likelihood = without = impossible = None
     if per_signal:
         columns = model.column_log_likelihoods(outputs)
-        raw = g * columns
+        raw = columns if g == 1.0 else g * columns
         signal_likelihood = np.exp(columns)
+        signal_terms = raw.copy()
+        signal_terms[ignored] = 0.0
+        loglik = signal_terms.sum(axis=1)
+    else:
+        loglik = _frame_log_likelihood(frame, kernel)
+    block = frame.W[:, -1] if kernel.has_sparse else np.zeros(n, dtype=np.int64)
+    log_predicted, context, normaliser, support = split_log_posterior(
+        proba, V, first, mode, kernel, block, loglik)
+    if per_signal:
         impossible = _impossible(raw, mode, support)
         if leave_out:
             without = _leave_out(raw, V, starts, kernel)
-        signal_terms = raw.copy()
-        signal_terms[ignored] = 0.0
-        output = signal_terms.sum(axis=1)
+        output = loglik
     else:
-        output = _frame_log_likelihood(frame, kernel)
-        output[ignored] = 0.0
+        output = np.where(ignored[:, None], 0.0, loglik)
     output += context
-    normaliser = _log_sum(log_predicted + output)
     backed_off = model.backed_off(outputs, V) if isinstance(model, BackOffOutputModel) else None
     return dict(proba=proba, mode=mode, first=first, predicted=log_predicted, output=output,
                 context=context, normaliser=normaliser, signal_terms=signal_terms,

@@ -121,15 +121,18 @@ class Explanation:
     sequence_ids: Optional[np.ndarray] = None
 
     def __post_init__(self):
-        order = np.argsort(-self.proba, axis=1, kind="stable")
-        self.leader = order[:, 0]
-        self.runner_up = order[:, 1] if self.proba.shape[1] > 1 else order[:, 0]
-        rows = np.arange(len(self.proba))
+        n, N = self.proba.shape
+        rows = np.arange(n)
+        self.leader = np.argmax(self.proba, axis=1)
+        others = self.proba.copy()
+        others[rows, self.leader] = -np.inf
+        self.runner_up = np.argmax(others, axis=1) if N > 1 else self.leader
         with np.errstate(invalid="ignore"):
-            self.contributions = (self.terms[rows, :, self.leader]
-                                  - self.terms[rows, :, self.runner_up])
-            log_post = self.log_posterior
-            self.margin = log_post[rows, self.leader] - log_post[rows, self.runner_up]
+            self.contributions = (
+                np.take_along_axis(self.terms, self.leader[:, None, None], axis=2)[:, :, 0]
+                - np.take_along_axis(self.terms, self.runner_up[:, None, None], axis=2)[:, :, 0])
+            # the normaliser cancels: the margin is the sum of the contributions
+            self.margin = self.contributions.sum(axis=1)
         size = np.where(np.isnan(self.contributions), -1.0, np.abs(self.contributions))
         self.decisive = np.argmax(size, axis=1) if size.size else np.zeros(0, dtype=int)
 

@@ -205,9 +205,14 @@ class IndependentOutputModel(CountingOutputModel, StorableOutputModel, PerSignal
     def column_log_likelihoods(self, outputs):
         """log P(w_j | z) per row, output column and state, shape (n, n_outputs, N), weight 1."""
         codes = self.codes.encode(outputs)
-        columns = np.arange(codes.shape[1])
-        with np.errstate(divide="ignore"):
-            return np.log(self.probabilities[columns[None, :], codes])
+        logs = self.__dict__.get("_log_tables")
+        if logs is None or logs[0] is not self.probabilities:
+            with np.errstate(divide="ignore"):
+                logs = self._log_tables = (self.probabilities, np.log(self.probabilities))
+        out = np.empty((codes.shape[0], codes.shape[1], self.probabilities.shape[2]))
+        for j in range(codes.shape[1]):
+            out[:, j] = logs[1][j][codes[:, j]]
+        return out
 
     def frame(self, outputs, V, weight=1.0):
         return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables(weight))
