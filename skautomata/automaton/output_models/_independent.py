@@ -8,7 +8,8 @@ from ..._core import Frame
 from .._counts import merge_keyed
 from .._symbols import ColumnCodes
 from ._base import OnlineEncoder, OutputModel, floored
-from ._capabilities import CountingOutputModel, ExpectedCounter, StorableOutputModel
+from ._capabilities import (CountingOutputModel, ExpectedCounter, PerSignalOutputModel,
+                            StorableOutputModel)
 
 
 def check_pseudocount(value) -> float:
@@ -106,7 +107,8 @@ class ColumnCounter(ExpectedCounter):
         return ColumnCounts(self.values, counts, gamma.sum(axis=0))
 
 
-class IndependentOutputModel(CountingOutputModel, StorableOutputModel, OutputModel):
+class IndependentOutputModel(CountingOutputModel, StorableOutputModel, PerSignalOutputModel,
+                             OutputModel):
     """L = T[v, z, z'] prod_j P(w_j | z)^g: a frequency table per output column.
 
     ``output_model="independent"`` of :class:`StochasticAutomatonClassifier`.
@@ -199,6 +201,18 @@ class IndependentOutputModel(CountingOutputModel, StorableOutputModel, OutputMod
 
     def log_likelihood(self, outputs, V):
         return self.log_probability(self.codes.encode(outputs))
+
+    def column_log_likelihoods(self, outputs):
+        """log P(w_j | z) per row, output column and state, shape (n, n_outputs, N), weight 1."""
+        codes = self.codes.encode(outputs)
+        logs = self.__dict__.get("_log_tables")
+        if logs is None or logs[0] is not self.probabilities:
+            with np.errstate(divide="ignore"):
+                logs = self._log_tables = (self.probabilities, np.log(self.probabilities))
+        out = np.empty((codes.shape[0], codes.shape[1], self.probabilities.shape[2]))
+        for j in range(codes.shape[1]):
+            out[:, j] = logs[1][j][codes[:, j]]
+        return out
 
     def frame(self, outputs, V, weight=1.0):
         return Frame(W=np.ascontiguousarray(self.codes.encode(outputs)), O=self.tables(weight))
