@@ -8,7 +8,8 @@ import pytest
 
 
 PACKAGES = ("_core", "automaton", "inference", "preprocessing", "quantisation")
-MODULES = ["skautomata._sequences", "skautomata._sequence_classifier"] + sorted(
+MODULES = ["skautomata._files", "skautomata._sequences",
+           "skautomata._sequence_classifier"] + sorted(
     info.name for package in PACKAGES
     for info in pkgutil.walk_packages(
         importlib.import_module(f"skautomata.{package}").__path__, f"skautomata.{package}."))

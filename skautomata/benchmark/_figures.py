@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._files import save_figure
 from ..metrics import pooled_reliability
 from ..plotting import ReliabilityDisplay
 
@@ -37,7 +38,7 @@ def plot_accuracy(result, path):
     ax.set_title("Correct classification rate, mean ± std over folds")
     ax.legend(title="protocol", loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -99,7 +100,7 @@ def plot_confusions(result, protocol, path):
     fig.suptitle(f"Mean confusion ({protocol} protocol): rows = predicted class, "
                  f"columns = actual class; {shading}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -127,7 +128,7 @@ def plot_timings(result, path):
     axes[0].set_yticks(pos, names, fontsize=8)
     axes[0].invert_yaxis()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -164,7 +165,7 @@ def plot_scaling(scaling, path):
         handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 5) or 1, fontsize=8)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -240,5 +241,5 @@ def plot_reliability(result, protocol, path):
                  f"the diagonal = over-confident; bins of fewer than {RELIABILITY_MIN_ROWS} rows "
                  "not drawn (ECE counts them)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)

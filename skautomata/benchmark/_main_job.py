@@ -14,6 +14,7 @@ import time
 import warnings
 from pathlib import Path
 
+from .._files import write_text
 from ._console import Console
 from ._data import UserDataError, decimate
 from ._main_data import (
@@ -151,12 +152,12 @@ def _run(args):
     index = None
     if plans[0][0] is not None:
         index = out / "summary.md"
-        index.write_text(index_summary(plans, results, notes, console.warnings,
-                                       time.perf_counter() - t_wall, load_start, _load(),
-                                       mode, args) + "\n")
+        write_text(index, index_summary(plans, results, notes, console.warnings,
+                                        time.perf_counter() - t_wall, load_start, _load(),
+                                        mode, args) + "\n")
         written.append(index)
-    (out / MANIFEST_NAME).write_text(
-        "\n".join(sorted(str(p.relative_to(out)) for p in written)) + "\n")
+    write_text(
+        out / MANIFEST_NAME, "\n".join(sorted(str(p.relative_to(out)) for p in written)) + "\n")
     for folder, *_ in plans:  # everything is in results.json now
         shutil.rmtree((out if folder is None else out / folder) / CHECKPOINT_NAME,
                       ignore_errors=True)

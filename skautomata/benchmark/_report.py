@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._files import atomic_write, write_text
 from .._format import duration, mean_std
 from ..metrics import paired_ttest_5x2cv
 from ..orchard import paper_findings
@@ -582,7 +583,8 @@ def write_report(result, out_dir):
                                 if isinstance(b, (list, np.ndarray)) else ""
                                 for b in folds["reliability"]]
     paths["results.csv"] = out / "results.csv"
-    folds.to_csv(paths["results.csv"], index=False)
+    with atomic_write(paths["results.csv"], "w", newline="") as handle:
+        folds.to_csv(handle, index=False)
     summ = result.summary().reset_index()
     doc = {**result.to_dict(), "summary": summ.to_dict(orient="records"),
            "significance": result.significance().to_dict(orient="records"),
@@ -595,9 +597,10 @@ def write_report(result, out_dir):
            "choices": result.choices().to_dict(orient="records")}
     if result.scaling is not None:
         paths["scaling.csv"] = out / "scaling.csv"
-        result.scaling.to_csv(paths["scaling.csv"], index=False)
+        with atomic_write(paths["scaling.csv"], "w", newline="") as handle:
+            result.scaling.to_csv(handle, index=False)
     paths["results.json"] = out / "results.json"
-    paths["results.json"].write_text(json.dumps(_clean(doc), indent=1, default=_jsonable))
+    write_text(paths["results.json"], json.dumps(_clean(doc), indent=1, default=_jsonable))
     if len(summ):
         paths["accuracy.png"] = out / "accuracy.png"
         plot_accuracy(result, paths["accuracy.png"])
@@ -613,7 +616,7 @@ def write_report(result, out_dir):
         paths["scaling.png"] = out / "scaling.png"
         plot_scaling(result.scaling, paths["scaling.png"])
     paths["summary.md"] = out / "summary.md"
-    paths["summary.md"].write_text(markdown_summary(result) + "\n")
+    write_text(paths["summary.md"], markdown_summary(result) + "\n")
     return paths
 
 

@@ -54,6 +54,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 
+from .._files import atomic_write
 from .._json import to_jsonable
 from ..automaton import StochasticAutomatonClassifier, StorableOutputModel, restore_automaton
 from ..automaton.output_models import output_model_class
@@ -444,7 +445,7 @@ def save_model(model, path) -> Path:
     header["checksum"] = checksum(header, arrays)
     arrays["__header__"] = np.frombuffer(json.dumps(header).encode("utf-8"), dtype=np.uint8)
     path = Path(path)
-    with open(path, "wb") as handle:
+    with atomic_write(path, "wb") as handle:
         np.savez_compressed(handle, **arrays)
     return path
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._files import atomic_write
 from ._base import SIGNAL_NAMES
 from ._signals import PerceptionSignals
 
@@ -119,6 +120,7 @@ def write_signal_table(path=TABLE_PATH, **kwargs):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     compression = {"method": "gzip", "mtime": 0} if path.suffix == ".gz" else None
-    make_signal_table(**kwargs).to_csv(path, index=False, float_format="%.17g",
-                                       compression=compression)
+    table = make_signal_table(**kwargs)
+    with atomic_write(path, "wb") as handle:
+        table.to_csv(handle, index=False, float_format="%.17g", compression=compression)
     return path
