@@ -162,11 +162,19 @@ def _add_replay_parser(sub):
             "signals with the model's column names. Writes per frame the time, the belief "
             "p_<state> of each state, the state, its confidence, log_likelihood and the "
             "alarms: impossible (no state could produce the observation: the observer "
-            "recovered), uncertain (confidence below --min-confidence) and alarm (either)."))
+            "recovered), uncertain (confidence below --min-confidence) and alarm (either). "
+            "The log is replayed sequence after sequence, each in time order: a time going "
+            "back within a sequence is refused (give --sequence for a log of several tours). "
+            "An output file is never an input, and an existing one is replaced only with "
+            "--force, whole or not at all."))
     p.add_argument("model", metavar="MODEL", help="model file (.npz) from save_model")
     p.add_argument("log", metavar="LOG", help="ROS bag or CSV table of signals")
     p.add_argument("--out", metavar="FILE.csv", help="the per-frame table (default: stdout)")
-    p.add_argument("--plot", metavar="FILE.png", help="also draw the belief over time")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="also draw the belief over time (the suffix names the format: .png, "
+                        ".pdf, .svg, ...)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing --out or --plot file (never the model or the log)")
     p.add_argument("--scan-topic", metavar="TOPIC",
                    help="sensor_msgs/LaserScan topic (default: the bag's only one)")
     p.add_argument("--cloud-topic", metavar="TOPIC", help="sensor_msgs/PointCloud2 topic")
@@ -188,8 +196,8 @@ def _add_replay_parser(sub):
     p.add_argument("--time", metavar="COL", help="CSV: the time column (default: 'time' if "
                                                  "present, else the row number)")
     p.add_argument("--sequence", metavar="COL",
-                   help="CSV: column of sequence ids; the observer starts afresh where it "
-                        "changes")
+                   help="CSV: column of sequence ids; the rows sharing an id are one sequence "
+                        "(its rows in time order), the observer starts afresh at each")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
 
 

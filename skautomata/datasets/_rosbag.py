@@ -319,8 +319,17 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     if stamps not in ("header", "receipt"):
         raise ValueError(f"stamps must be 'header' or 'receipt', got {stamps!r}")
     if isinstance(tolerance, bool) or not (isinstance(tolerance, (int, float))
-                                           and tolerance >= 0):
-        raise ValueError(f"tolerance must be a non-negative number of seconds, got {tolerance!r}")
+                                           and 0 <= tolerance < math.inf):
+        raise ValueError("tolerance must be a finite non-negative number of seconds, got "
+                         f"{tolerance!r}")
+    if isinstance(laser_height, bool) or not (isinstance(laser_height, (int, float))
+                                              and 0 < laser_height < math.inf):
+        raise ValueError(f"laser_height must be a positive finite number of metres, got "
+                         f"{laser_height!r}")
+    if isinstance(moving_threshold, bool) or not (isinstance(moving_threshold, (int, float))
+                                                  and 0 <= moving_threshold < math.inf):
+        raise ValueError("moving_threshold must be a finite non-negative speed, got "
+                         f"{moving_threshold!r}")
     AnyReader, AnyReaderError, Stores, get_typestore = _import_rosbags()
     paths = _bag_paths(path)
     source = Path(path)
@@ -348,6 +357,12 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         if str(exc).startswith(str(source)):
             raise
         raise ValueError(f"{source}: {exc}") from None
+    except (ImportError, MemoryError, RecursionError):
+        raise
+    except Exception as exc:  # a damaged record the reader does not catch itself
+        text = str(exc).strip().splitlines()
+        raise ValueError(f"{source}: cannot read the bag, it is damaged "
+                         f"({type(exc).__name__}{': ' + text[0] if text else ''})") from None
 
     if stamps == "header" and not frame_ns.any():
         warnings.warn(f"{source}: every scan's header stamp is zero (not set by the driver): "

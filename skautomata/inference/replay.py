@@ -10,8 +10,11 @@ before it, exactly as the observer running on the vehicle would have had it.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 import warnings
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +25,8 @@ from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
 from .._core import RecoveryMode
+from .._files import atomic_write
+from .._sequences import sequence_layout
 from ..automaton import StochasticAutomatonClassifier
 from ..datasets import SensorRecording, load_rosbag
 from ..perception import SIGNAL_NAMES, PerceptionSignals
@@ -51,7 +56,8 @@ def _feature_names(observer):
 def _csv_signals(path, names, n_raw, time_column, sequence):
     try:
         table = pd.read_csv(path)
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
+    except (OSError, ValueError, UnicodeDecodeError, EOFError, zlib.error) as exc:
+        # EOFError, zlib.error: a truncated or damaged .csv.gz
         raise ValueError(f"{path}: cannot read the CSV table ({exc})".splitlines()[0]) from None
     return _table_signals(table, names, n_raw, time_column, sequence, str(path))
 
@@ -87,6 +93,12 @@ def _table_signals(table, names, n_raw, time_column, sequence, source):
     else:
         time = np.arange(len(table), dtype=float)
     ids = None if sequence is None else table[sequence].to_numpy()
+    if ids is not None:
+        try:
+            sequence_layout(ids, len(ids))
+        except ValueError as exc:
+            raise ValueError(f"{source}: column {sequence!r} (sequence): "
+                             f"{str(exc).replace('sequence_ids ', '')}") from None
     return X.to_numpy(dtype=float), time, ids
 
 
@@ -152,6 +164,34 @@ def _load_log(log, names, n_raw, *, perception, time_column, sequence, bag_optio
         np.asarray(recording.time, dtype=float), None
 
 
+def _replay_order(time, ids, source):
+    """(the rows in the order replayed, where a sequence starts in that order).
+
+    Sequence after sequence (the rows sharing an id, in order of first
+    appearance, as ``sequence_ids`` everywhere in the package), each in the
+    log's row order, which must be time order: a time going back within a
+    sequence is refused (sorting it would silently interleave two tours of a
+    log whose clock restarts).
+    """
+    n = len(time)
+    layout = sequence_layout(ids, n)
+    order = layout.order
+    fresh = np.zeros(n, dtype=bool)
+    fresh[layout.starts[:-1][layout.starts[:-1] < n]] = True
+    t = time[order]
+    back = np.flatnonzero((np.diff(t) < 0) & ~fresh[1:]) + 1
+    if back.size:
+        k = back[0]
+        where = "" if ids is None else f" of sequence {ids[order[k]]!r}"
+        hint = ("sort the rows by time" if ids is not None else
+                "give the column of sequence ids (a log of several tours), or sort the rows "
+                "by time")
+        raise ValueError(f"{source}: the time goes back at row {int(order[k])}{where} "
+                         f"(from {t[k - 1]:g} to {t[k]:g}); the log is replayed in time "
+                         f"order: {hint}")
+    return order, fresh
+
+
 def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None,
                perception=None, min_confidence=0.5, time_column=None, sequence=None,
                bag_options=None, progress=False):
@@ -184,7 +224,10 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
         one, else the row number.
     sequence : str, optional
         A column of the table naming the sequence (tour) of each row: the
-        observer starts afresh where it changes.
+        rows sharing an id are one sequence, as ``sequence_ids`` everywhere
+        in the package (they need not be contiguous), and the observer
+        starts afresh at each sequence. A missing id (empty, NaN) is a
+        ValueError naming the row.
     bag_options : dict, optional
         More keyword arguments of ``load_rosbag`` (``tolerance``,
         ``max_range``, ``laser_height``, ...).
@@ -194,7 +237,13 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     Returns
     -------
     table : pandas.DataFrame
-        One row per frame: ``time``, ``frame`` (0, 1, ...), ``p_<state>`` the
+        One row per frame in the order replayed: sequence after sequence (in
+        order of first appearance), each in the log's row order, which must
+        be time order (equal times are allowed; a time going back within a
+        sequence is a ValueError naming the row: give ``sequence`` for a log
+        of several tours whose clock restarts, or sort the rows); a bag's
+        frames are in time order already. The columns: ``time``, ``frame``
+        (the row of the log, or the bag's frame: 0, 1, ...), ``p_<state>`` the
         causal belief P(state | frames up to this one) for each state (in
         ``table.attrs["classes"]`` order), ``state`` (the most probable),
         ``confidence`` (its probability), ``log_likelihood`` (log P(frame's
@@ -247,6 +296,11 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     n, blocks, time, ids = _load_log(log, names, n_raw, perception=perception,
                                      time_column=time_column, sequence=sequence,
                                      bag_options=options)
+    order, fresh = _replay_order(time, ids, "the table" if isinstance(log, pd.DataFrame)
+                                 else "the recording" if isinstance(log, SensorRecording)
+                                 else str(log))
+    if not np.array_equal(order, np.arange(n)):
+        blocks = iter([np.vstack(list(blocks))[order]])
     classes = observer.automaton.classes_
     proba = np.empty((n, len(classes)))
     loglik = np.empty(n)
@@ -258,19 +312,19 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
               dynamic_ncols=True, leave=False) as bar:
         for block in blocks:
             for row in block:
-                if ids is not None and k > 0 and ids[k] != ids[k - 1]:
+                if k > 0 and fresh[k]:
                     observer.reset()
                 try:
                     proba[k] = observer.update(row)
                 except ValueError as exc:
-                    raise ValueError(f"frame {k}: {exc}") from None
+                    raise ValueError(f"frame {order[k]}: {exc}") from None
                 loglik[k] = observer.log_likelihood
                 impossible[k] = observer.last_mode != RecoveryMode.NORMAL
                 k += 1
                 bar.update()
     confidence = proba.max(axis=1)
     uncertain = confidence < min_confidence
-    table = pd.DataFrame({"time": time, "frame": np.arange(n)})
+    table = pd.DataFrame({"time": time[order], "frame": order})
     for j, c in enumerate(classes):
         table[f"p_{c}"] = proba[:, j]
     table["state"] = classes[np.argmax(proba, axis=1)]
@@ -345,20 +399,91 @@ class _CommandError(Exception):
     """A problem with the command line's files, told in one line without traceback."""
 
 
-def _writable_file(option, path):
-    """``path`` can be created: its folder exists and it is not a folder itself."""
+def _writable_file(option, path, force):
+    """``path`` can be created: its folder exists, it is not a folder, nor a file unforced."""
     path = Path(path)
     if path.is_dir():
         raise _CommandError(f"{option} {str(path)!r} is a folder; give a file name")
     if not path.parent.is_dir():
         raise _CommandError(f"{option} {str(path)!r}: no folder {str(path.parent)!r}")
+    if os.path.lexists(path) and not force:
+        raise _CommandError(f"{option} {str(path)!r} exists; give --force to replace it")
     return path
+
+
+def _same_or_inside(path, other):
+    """Whether ``path`` is ``other`` or lies in the folder ``other``, links resolved."""
+    path, other = Path(os.path.realpath(path)), Path(os.path.realpath(other))
+    return path == other or other in path.parents or \
+        (path.exists() and other.exists() and os.path.samefile(path, other))
+
+
+def _check_outputs(args):
+    """The output files: never an input, never each other, a plot format known."""
+    force = getattr(args, "force", False)
+    out = None if args.out is None else _writable_file("--out", args.out, force)
+    plot = None if args.plot is None else _writable_file("--plot", args.plot, force)
+    for option, path in (("--out", out), ("--plot", plot)):
+        if path is None:
+            continue
+        for role, given in (("the model file", args.model), ("the log", args.log)):
+            if _same_or_inside(path, given):
+                raise _CommandError(f"{option} {str(path)!r} is {role} {str(given)!r} (or a "
+                                    "link to it, or inside it); give another file name")
+    if out is not None and plot is not None and _same_or_inside(out, plot):
+        raise _CommandError(f"--out {str(out)!r} and --plot {str(plot)!r} are the same file; "
+                            "give two file names")
+    if plot is not None:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        formats = sorted(FigureCanvasBase.get_supported_filetypes())
+        if plot.suffix[1:].lower() not in formats:
+            raise _CommandError(f"--plot {str(plot)!r}: the suffix names the figure's format, "
+                                f"one of {', '.join('.' + f for f in formats)}")
+    return out, plot
+
+
+def _check_numbers(args):
+    """The numeric options: finite, and positive where a length."""
+    for option, value, low, strict in (("--tolerance", args.tolerance, 0.0, False),
+                                       ("--laser-height", args.laser_height, 0.0, True),
+                                       ("--max-range", args.max_range, 0.0, True),
+                                       ("--min-confidence", args.min_confidence, 0.0, False)):
+        if value is None:
+            continue
+        if not np.isfinite(value) or value < low or (strict and value == low):
+            what = "positive" if strict else "non-negative"
+            raise _CommandError(f"{option} must be a finite {what} number, got {value}")
+    if not args.min_confidence <= 1:
+        raise _CommandError(f"--min-confidence must be in [0, 1], got {args.min_confidence}")
+
+
+def _write_outputs(table, out, plot):
+    """The table and the figure, each replaced whole or left as it was.
+
+    Both are written in full before either is renamed over its file, so a
+    failed write (a full disk, ...) leaves both files as they were.
+    """
+    with contextlib.ExitStack() as stack:
+        if plot is not None:
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(10, 3.5), layout="constrained")
+            plot_replay(table, ax=fig.add_subplot())
+            handle = stack.enter_context(atomic_write(plot, "wb"))
+            fig.savefig(handle, format=plot.suffix[1:].lower())
+        if out is None:
+            table.to_csv(sys.stdout, index=False)
+        else:
+            # entered last, renamed first: the table, then the figure
+            handle = stack.enter_context(atomic_write(out, "w", newline=""))
+            table.to_csv(handle, index=False)
 
 
 def _replay(args):
     """The ``replay`` command; returns 0 or raises _CommandError."""
-    out = None if args.out is None else _writable_file("--out", args.out)
-    plot = None if args.plot is None else _writable_file("--plot", args.plot)
+    out, plot = _check_outputs(args)
+    _check_numbers(args)
     bag_options = {"tolerance": args.tolerance, "laser_height": args.laser_height,
                    "unmatched": "drop" if args.drop_unmatched else "keep"}
     if args.max_range is not None:
@@ -381,15 +506,10 @@ def _replay(args):
                     shown.add(text)
                     print(f"skautomata replay: warning: {text}", file=sys.stderr)
     try:
-        table.to_csv(sys.stdout if out is None else out, index=False)
-        if plot is not None:
-            from matplotlib.figure import Figure
-
-            fig = Figure(figsize=(10, 3.5), layout="constrained")
-            plot_replay(table, ax=fig.add_subplot())
-            fig.savefig(plot)
+        _write_outputs(table, out, plot)
     except OSError as exc:
-        raise _CommandError(f"cannot write the output ({exc.strerror or exc})") from None
+        raise _CommandError(f"cannot write the output ({exc.strerror or exc}); nothing was "
+                            "replaced") from None
     if not args.quiet:
         print(f"skautomata replay: {len(table)} frames, {int(table['impossible'].sum())} "
               f"impossible, {int(table['uncertain'].sum())} uncertain"

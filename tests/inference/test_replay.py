@@ -106,8 +106,10 @@ def test_a_csv_of_signals_replays_as_the_batch_observer(fitted, model_file, tabl
         _belief(result), fitted.predict_proba(part[COLUMNS], sequence_ids=part.tour),
         atol=1e-9)
     np.testing.assert_array_equal(result.time, part.time)
-    # without the sequence column the two tours are one sequence
-    joined = replay_log(model_file, path)
+    # without the sequence column the two tours are one sequence whose time goes back
+    with pytest.raises(ValueError, match="time goes back at row 150"):
+        replay_log(model_file, path)
+    joined = replay_log(model_file, part.drop(columns=["time"]))  # timed by the row number
     np.testing.assert_allclose(_belief(joined), fitted.predict_proba(part[COLUMNS]), atol=1e-9)
     assert not np.allclose(_belief(joined)[150:160], _belief(result)[150:160])
     # an in-memory table and a fitted model give the same
