@@ -15,6 +15,7 @@ import pandas as pd
 from sklearn.pipeline import Pipeline
 
 from .._sequences import sequence_layout
+from ._atomic import restored_on_failure
 from .classifier import StochasticAutomatonClassifier
 
 
@@ -91,9 +92,13 @@ def fit_partitioned(model, data, *, target, sequence=None, classes=None, sample_
         The table, partitions (or chunks, e.g. ``pandas.read_csv(...,
         chunksize=...)``) in time order: a sequence's rows in time order
         within a partition, and a sequence may run on into the next
-        partition. A Dask DataFrame's partitions are counted on its cluster
-        (the scheduler of the active ``distributed.Client``, else Dask's
-        default), in parallel; chunks are counted one after another, never
+        partition (but not come back after a partition without it: that is
+        a ValueError naming the sequence and the partitions). A chunk must
+        be a non-empty DataFrame (else an error naming it); one DataFrame
+        or array is not an iterable of chunks (a TypeError). A Dask
+        DataFrame's partitions are counted on its cluster (the scheduler
+        of the active ``distributed.Client``, else Dask's default), in
+        parallel; chunks are counted one after another, never
         more than one (and the sample) in memory.
     target : str
         Column of the state labels.
@@ -103,7 +108,7 @@ def fit_partitioned(model, data, *, target, sequence=None, classes=None, sample_
         Every state label; by default those of the sample (a Dask DataFrame:
         all labels of the table, computed).
     sample_size : int, default=100_000
-        Rows on which the steps before the automaton are fitted and the
+        Rows (a positive whole number) on which the steps before the automaton are fitted and the
         input ranges are learnt: drawn at random from a Dask DataFrame, the
         first rows of an iterable of chunks. An input value outside the
         sample's range is refused (a 3-D ``transition_mask`` fixes the range).
@@ -115,9 +120,10 @@ def fit_partitioned(model, data, *, target, sequence=None, classes=None, sample_
     Returns
     -------
     model
-        Fitted, equal to ``model.fit`` on the whole table in memory (with
-        its leading steps fitted on the same sample) at a fixed
-        ``output_weight``; ``"auto"`` choices are made as by
+        Fitted, or, when anything raises (a chunk that fails to read, a bad
+        chunk), left exactly as it was before the call. Equal to
+        ``model.fit`` on the whole table in memory (with its leading steps
+        fitted on the same sample) at a fixed ``output_weight``; ``"auto"`` choices are made as by
         :meth:`StochasticAutomatonClassifier.partial_fit`.
 
     Examples
@@ -136,10 +142,42 @@ def fit_partitioned(model, data, *, target, sequence=None, classes=None, sample_
     True
     """
     head, automaton = _split_model(model)
-    if hasattr(data, "to_delayed") and hasattr(data, "npartitions"):
-        return _fit_dask(model, head, automaton, data, target, sequence, classes, sample_size,
-                         random_state, progress)
-    chunks = iter(data)
+    if isinstance(sample_size, bool) or not isinstance(sample_size, (int, np.integer)) or \
+            sample_size < 1:
+        raise ValueError(f"sample_size must be a positive whole number of rows, got "
+                         f"{sample_size!r}")
+    steps = [model] + (list(model) if isinstance(model, Pipeline) else [])
+    with restored_on_failure(*steps):
+        if hasattr(data, "to_delayed") and hasattr(data, "npartitions"):
+            return _fit_dask(model, head, automaton, data, target, sequence, classes,
+                             sample_size, random_state, progress)
+        return _fit_chunks(model, head, automaton, data, target, sequence, classes,
+                           sample_size, progress)
+
+
+def _checked_chunks(data):
+    """The chunks of ``data``, each a non-empty DataFrame, numbered from 0."""
+    if isinstance(data, (pd.DataFrame, pd.Series, np.ndarray)):
+        raise TypeError(f"data must be a Dask DataFrame or an iterable of pandas DataFrames "
+                        f"(chunks), got one {type(data).__name__}: pass [table] for a single "
+                        "chunk, or use fit on a table in memory")
+    try:
+        chunks = iter(data)
+    except TypeError:
+        raise TypeError("data must be a Dask DataFrame or an iterable of pandas DataFrames "
+                        f"(chunks), got {type(data).__name__}") from None
+    for k, chunk in enumerate(chunks):
+        if not isinstance(chunk, pd.DataFrame):
+            raise TypeError(f"data: chunk {k} is a {type(chunk).__name__}, not a pandas "
+                            "DataFrame")
+        if len(chunk) == 0:
+            raise ValueError(f"data: chunk {k} has no rows")
+        yield chunk
+
+
+def _fit_chunks(model, head, automaton, data, target, sequence, classes, sample_size,
+                progress):
+    chunks = _checked_chunks(data)
     buffered, rows = [], 0
     for chunk in chunks:
         buffered.append(chunk)
@@ -180,11 +218,30 @@ def _start(head, automaton, sample, target, sequence, classes):
     automaton.partial_fit(X, y, sequence_ids=ids, classes=classes)
 
 
+def _check_rejoin(seen, labels, k):
+    """Refuse a sequence that comes back after a partition without it.
+
+    Only the cut from one partition into the next is joined, so the rows of
+    a sequence in partitions k - 2 and k (and not k - 1) would be counted as
+    two sequences where ``fit`` gathers them into one.
+    """
+    for label in labels.tolist():
+        last = seen.get(label)
+        if last is not None and last < k - 1:
+            raise ValueError(f"sequence {label!r} is in partition {last} and again in "
+                             f"partition {k}, but not in those between: fit_partitioned "
+                             "joins a sequence only from one partition into the next; give "
+                             "each sequence's rows in consecutive partitions (sort the table "
+                             "by sequence, then time), or fit on the table in memory")
+        seen[label] = k
+
+
 def _join(automaton, summaries, progress):
     """Sum the partitions' counts in order, each cut joined to the partition before, and
     identify the automaton of the total."""
-    total, before = None, None
-    for counts, first, last in summaries:
+    total, before, seen = None, None, {}
+    for k, (counts, first, last) in enumerate(summaries):
+        _check_rejoin(seen, first[0], k)
         total = _add(total, counts, _boundary(automaton, before, first) if before else None)
         before = last
         if progress is not None:

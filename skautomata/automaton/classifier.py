@@ -9,6 +9,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, fit_context
 from .._labels import check_class_labels, unlabelled_labels
+from ._atomic import keeps_previous_fit
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
 from ._identification import count_steps, identify, identify_counts
@@ -349,6 +350,7 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
             raise ValueError(f"output_weight must be finite or 'auto', got {self.output_weight!r}")
 
     # ------------------------------------------------------------------ fit
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y, sequence_ids=None):
         """Identify L by frequency counts inside each labelled sequence.
@@ -426,6 +428,7 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
         self._set_behaviour(behaviour, weight, strength)
         return self
 
+    @keeps_previous_fit
     def partial_fit(self, X, y, sequence_ids=None, classes=None):
         """Add the counts of more labelled sequences to the automaton's.
 
