@@ -18,6 +18,27 @@ from sklearn.preprocessing import FunctionTransformer
 from ..quantisation import OptimisedQuantiser
 
 
+def chosen_model(model):
+    """The model a fitted selector chose (its ``best_estimator_``), else ``model`` itself.
+
+    A model selector (``SequenceModelSelector``, ``GridSearchCV``) is asked for
+    the model it refitted on all rows, so the inference takes it without
+    knowing the selector's class.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from skautomata.inference._front_end import chosen_model
+    >>> chosen_model(SimpleNamespace(best_estimator_="the chosen one"))
+    'the chosen one'
+    >>> chosen_model("a model")
+    'a model'
+    """
+    if hasattr(model, "steps") or hasattr(model, "behaviour_"):
+        return model
+    return getattr(model, "best_estimator_", model)
+
+
 @dataclass(frozen=True)
 class LevelColumn:
     """An automaton column that is the level of one raw column (an ordinal quantiser feature).

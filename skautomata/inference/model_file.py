@@ -58,7 +58,7 @@ from .._files import atomic_write
 from .._json import to_jsonable
 from ..automaton import StochasticAutomatonClassifier, StorableOutputModel, restore_automaton
 from ..automaton.output_models import output_model_class
-from ._front_end import LevelColumn, PassColumn, quantisation_rules
+from ._front_end import LevelColumn, PassColumn, chosen_model, quantisation_rules
 from .observer import RecursiveObserver
 
 FORMAT = "skautomata-model"
@@ -350,8 +350,9 @@ def save_model(model, path) -> Path:
 
     Parameters
     ----------
-    model : StochasticAutomatonClassifier or Pipeline
-        Fitted, with an output model that can be written as arrays (the
+    model : StochasticAutomatonClassifier, Pipeline or fitted model selector
+        Fitted (a fitted ``SequenceModelSelector`` or search gives the model
+        it chose, its ``best_estimator_``), with an output model that can be written as arrays (the
         quantised ``"joint"`` and ``"independent"`` models, an estimator
         output model, or your own :class:`~skautomata.automaton.OutputModel`
         with ``to_arrays``); a pipeline's transformers must be one
@@ -387,6 +388,7 @@ def save_model(model, path) -> Path:
     >>> bool(np.allclose(online, pipe.predict_proba(X[:20])))
     True
     """
+    model = chosen_model(model)
     automaton = _automaton_of(model)
     output_model = automaton.behaviour_.output_model
     if not isinstance(output_model, StorableOutputModel):

@@ -20,7 +20,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._core import OneStepFilter, RecoveryMode
 from ..automaton import StochasticAutomatonClassifier
-from ._front_end import quantisation_rules
+from ._front_end import chosen_model, quantisation_rules
 
 
 class RecursiveObserver:
@@ -48,10 +48,11 @@ class RecursiveObserver:
 
     Parameters
     ----------
-    model : StochasticAutomatonClassifier or Pipeline
+    model : StochasticAutomatonClassifier, Pipeline or fitted model selector
         A fitted automaton, or a fitted pipeline whose last step is one
         (quantiser, column transformer or perception-free transformers
-        before it).
+        before it); a fitted ``SequenceModelSelector`` (or search) gives
+        the model it chose, its ``best_estimator_``.
 
     Attributes
     ----------
@@ -99,6 +100,7 @@ class RecursiveObserver:
     """
 
     def __init__(self, model):
+        model = chosen_model(model)
         automaton = model[-1] if isinstance(model, Pipeline) else model
         if not isinstance(automaton, StochasticAutomatonClassifier):
             raise TypeError("RecursiveObserver needs a fitted StochasticAutomatonClassifier or "

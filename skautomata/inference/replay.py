@@ -30,6 +30,7 @@ from .._sequences import sequence_layout
 from ..automaton import StochasticAutomatonClassifier
 from ..datasets import SensorRecording, load_rosbag
 from ..perception import SIGNAL_NAMES, PerceptionSignals
+from ._front_end import chosen_model
 from .model_file import load_model
 from .observer import RecursiveObserver
 
@@ -38,6 +39,7 @@ _CHUNK = 32
 
 
 def _observer(model):
+    model = chosen_model(model)
     if isinstance(model, RecursiveObserver):
         return model.reset()
     if isinstance(model, (StochasticAutomatonClassifier, Pipeline)):
