@@ -172,9 +172,9 @@ def scaled_likelihood_row(given, classes, prior, floor, weight, out):
     """One row of an automaton's classifier emission, as the batch path computes it.
 
     ``given``: the classifier's posteriors over its ``classes``; ``out[z]``
-    becomes exp(g (log((1 - f) P(z | x) + f / N) - log P(z)) - peak) and the
-    peak is returned (the step's log scale). A row of zero posteriors is
-    uninformative (the prior).
+    becomes exp(g (log P'(z | x) - log P'(z)) - peak), P' = (1 - f) P + f / N
+    the floored posterior and prior, and the peak is returned (the step's log
+    scale). A row of zero posteriors is uninformative (the prior).
     """
     N = prior.shape[0]
     for z in range(N):
@@ -188,7 +188,8 @@ def scaled_likelihood_row(given, classes, prior, floor, weight, out):
     for z in range(N):
         p = out[z] / total if total > 0 else prior[z]
         p = (1 - floor) * p + floor / N
-        lp = weight * (math.log(p) - math.log(prior[z])) if p > 0 else -np.inf
+        floored = (1 - floor) * prior[z] + floor / N
+        lp = weight * (math.log(p) - math.log(floored)) if p > 0 else -np.inf
         out[z] = lp
         if lp > peak:
             peak = lp

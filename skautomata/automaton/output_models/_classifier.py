@@ -1,4 +1,4 @@
-"""A scikit-learn classifier on the raw outputs: scaled likelihoods P'(z | x) / P(z)."""
+"""A scikit-learn classifier on the raw outputs: scaled likelihoods P'(z | x) / P'(z)."""
 
 from __future__ import annotations
 
@@ -47,11 +47,15 @@ def _class_weights(estimator, Z, n_states):
 class ClassifierOutputModel(TunableOutputModel, EstimatorOutputModel):
     """A scikit-learn classifier on the raw output columns: scaled likelihoods.
 
-    The classifier, fitted on the state codes, gives P'(z | x) / P(z): P(z)
+    The classifier, fitted on the state codes, gives P'(z | x) / P'(z): P(z)
     the prior it was trained under (its training class frequencies,
-    re-weighted by its own ``class_weight``), and P' = (1 - f) P + f / N its
-    posteriors mixed with the share ``floor`` of the uniform distribution.
-    What ``output_model=<classifier>`` of
+    re-weighted by its own ``class_weight``), P(z | x) its posteriors, and
+    P' = (1 - f) P + f / N each of them mixed with the share ``floor`` of the
+    uniform distribution. Flooring the prior as well keeps the ratio a
+    likelihood ratio: its expectation over the classifier's own training
+    distribution is 1 in every state, so an uninformative classifier leaves
+    the belief where the transitions put it. What
+    ``output_model=<classifier>`` of
     :class:`StochasticAutomatonClassifier` builds.
 
     On the robot: a ``HistGradientBoostingClassifier`` (without categorical
@@ -165,13 +169,14 @@ class ClassifierOutputModel(TunableOutputModel, EstimatorOutputModel):
         return np.where(total > 0, proba / np.where(total > 0, total, 1.0), self.prior_)
 
     def _log_likelihood(self, outputs, posteriors=None) -> np.ndarray:
-        """log P'(z | x) - log P(z) at the floor in use."""
+        """log P'(z | x) - log P'(z) at the floor in use, both floored alike."""
         floor, N = self.floor_, self.n_states
         if posteriors is None:
             posteriors = self._posteriors(outputs)
         proba = (1 - floor) * posteriors + floor / N
+        prior = (1 - floor) * self.prior_ + floor / N
         with np.errstate(divide="ignore"):
-            return np.log(proba) - np.log(self.prior_)
+            return np.log(proba) - np.log(prior)
 
     def fitted_attributes(self):
         return {"output_estimator_": self.estimator_, "emission_floor_": self.floor_}

@@ -2,7 +2,7 @@
 
 :class:`EstimatorOutputModel` is the base of
 :class:`~skautomata.automaton.ClassifierOutputModel` (a classifier's scaled
-likelihoods P'(z | x) / P(z)) and
+likelihoods P'(z | x) / P'(z)) and
 :class:`~skautomata.automaton.DensityOutputModel` (one density p(x | z) per
 state): fitted on the raw output columns, refitted on every fold's rows
 (they do not count), and fitted with the unlabelled rows' posteriors as
