@@ -158,9 +158,56 @@ def expected_pairs(frame: Frame, V, starts, model, known, group, n_groups):
     # a sequence the smoother could not normalise keeps the filter's beliefs
     lost = ~(smoothed.sum(axis=1) > 0)
     smoothed[lost] = filtered[lost]
+    return smoothed, pairs, _possible_log_likelihood(step_loglik, full.log_scale), mode
+
+
+def _possible_log_likelihood(step_loglik, log_scale) -> float:
+    """The sum of the per-step log-likelihoods (with the frame's log scale) over the steps
+    the filter did not have to recover."""
     # a step no state can produce given the known ones (a labelled pair across a forbidden
     # transition) is recovered by the filter's restart rule and left out of the sum, so
     # that the likelihood of the rest still guides EM
     possible = np.isfinite(step_loglik)
-    log_scale = 0.0 if full.log_scale is None else float(np.sum(full.log_scale[possible]))
-    return smoothed, pairs, float(np.sum(step_loglik[possible])) + log_scale, mode
+    scale = 0.0 if log_scale is None else float(np.sum(log_scale[possible]))
+    return float(np.sum(step_loglik[possible])) + scale
+
+
+def clamped_log_likelihood(frame: Frame, V, starts, model, known) -> float:
+    """log P(outputs, known states) over all sequences, by the forward pass alone.
+
+    The quantity :func:`expected_pairs` returns as ``log_likelihood``, without
+    its backward pass: what EM needs of the sequences it has nothing to
+    expect in (every state known).
+
+    Parameters
+    ----------
+    frame : Frame
+        The output model's frame of the steps (not clamped).
+    V : ndarray of int64, shape (n_steps,)
+    starts : ndarray of int64, shape (n_sequences + 1,)
+    model : KernelModel
+    known : ndarray of int64, shape (n_steps,)
+        Known state of each step, -1 where unknown.
+
+    Returns
+    -------
+    float
+        Over the steps the filter did not have to recover, as in
+        :func:`expected_pairs`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skautomata._core import KernelModel
+    >>> T = np.array([[[0.9, 0.1], [0.1, 0.9]]])
+    >>> model = KernelModel.dense(T, np.array([0.5, 0.5]))
+    >>> frame = Frame(W=np.array([[0], [1]]), O=np.array([[[0.8, 0.2], [0.2, 0.8]]]))
+    >>> ll = clamped_log_likelihood(frame, np.zeros(2, np.int64), np.array([0, 2]), model,
+    ...                             np.array([0, 1]))
+    >>> bool(np.isclose(ll, np.log(0.5 * 0.8 * 0.1 * 0.8)))
+    True
+    """
+    n_states = int(model.P0.shape[0])
+    full = clamped(frame, known, n_states)
+    _, _, step_loglik, _, _ = forward_filter(full.W, V, starts, full.O, model, want_loglik=True)
+    return _possible_log_likelihood(step_loglik, full.log_scale)

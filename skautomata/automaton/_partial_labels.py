@@ -17,10 +17,14 @@ labelled ones. Each iteration
 
 The E-step uses the generative model (output weight 1, temporal strength 1);
 the observer's output weight and the other ``"auto"`` choices are made on
-labelled held-out steps afterwards. The counted quantity that EM climbs is
-log P(outputs, labelled states); with exact counting (no pseudo-counts, no
-bias, a given initial distribution) it never decreases, and the pseudo-counts
-and back-off of the default models change it by little.
+labelled held-out steps afterwards. The objective, recorded before each M-step
+and tested by the stopping rule, is log P(outputs, labelled states) of all
+training sequences: the sequences with an unlabelled step from the E-step's
+forward pass, the fully labelled ones from a forward pass of their own (every
+state clamped; they change with the model too). At ``unlabelled_weight=1``
+with exact counting (no pseudo-counts, no bias, a given initial distribution)
+it never decreases; the pseudo-counts and back-off of the default models
+change it by little.
 
 Output models that do not count (estimators) are refitted in each M-step on
 the labelled rows plus the unlabelled rows weighted by their smoothed states
@@ -36,7 +40,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
-from .._core.expectation import expected_pairs
+from .._core.expectation import clamped_log_likelihood, expected_pairs
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
 from ._steps import LabelledSteps, run_starts
@@ -151,6 +155,24 @@ class Expectation:
         return EStep(counts, gamma, self.rows, log_likelihood)
 
 
+class LabelledLikelihood:
+    """log P(outputs, states) of the sequences of ``data`` that are labelled at every step.
+
+    Their part of the EM objective: one clamped forward pass per call, no
+    backward pass (there is nothing to expect in them).
+    """
+
+    def __init__(self, data: PartialLabels, keep: np.ndarray):
+        self.sub = data.subset(keep)
+
+    def __call__(self, behaviour) -> float:
+        sub = self.sub
+        if len(sub.Z) == 0:
+            return 0.0
+        frame = behaviour.frame(sub.outputs, sub.V)
+        return clamped_log_likelihood(frame, sub.V, sub.starts, behaviour.kernel, sub.Z)
+
+
 @dataclass
 class EMResult:
     """The automaton EM identified, and how it got there."""
@@ -174,7 +196,8 @@ class PartialLabelEM:
         As in :func:`identify`.
     max_iter : int
     tol : float
-        Stop when the log-likelihood per step gains less than this.
+        Stop when the objective, log P(outputs, labelled states) of all
+        sequences, gains less than this per training step.
     """
 
     def __init__(self, spec, data: PartialLabels, *, transition_bias, initial_state, max_iter,
@@ -188,11 +211,19 @@ class PartialLabelEM:
         has_unlabelled = np.bincount(seq[~data.labelled], minlength=len(data.starts) - 1) > 0
         self.active = has_unlabelled[seq]
         self._expectation = None
+        self._labelled_likelihood = None
 
     def expectation(self) -> Expectation:
         if self._expectation is None:
             self._expectation = Expectation(self.spec, self.data, self.active)
         return self._expectation
+
+    def objective(self, behaviour, expected: EStep) -> float:
+        """log P(outputs, labelled states) of all sequences: the E-step's part (the sequences
+        with an unlabelled step) plus that of the fully labelled sequences."""
+        if self._labelled_likelihood is None:
+            self._labelled_likelihood = LabelledLikelihood(self.data, ~self.active)
+        return expected.log_likelihood + self._labelled_likelihood(behaviour)
 
     def identify(self, weight: float, expected: EStep = None):
         """The automaton of the labelled counts plus ``weight`` x the expected ones."""
@@ -217,12 +248,12 @@ class PartialLabelEM:
         behaviour, counts = self.identify(0.0)
         if weight == 0 or not self.active.any():
             return EMResult(behaviour, [], 0, True, counts)
-        n_steps = max(int(self.active.sum()), 1)
+        n_steps = max(len(self.data.Z), 1)
         history, converged = [], False
         for _ in range(self.max_iter):
             behaviour.set_output_weight(1.0)
             expected = self.expectation()(behaviour)
-            history.append(expected.log_likelihood)
+            history.append(self.objective(behaviour, expected))
             behaviour, counts = self.identify(weight, expected)
             if len(history) >= 2 and (history[-1] - history[-2]) / n_steps < self.tol:
                 converged = True
