@@ -268,31 +268,64 @@ class PartialLabelEM:
 class PartialLabelFolds:
     """Fold models for the held-out choices: EM without one fold's labelled steps.
 
-    The folds split the labelled steps (:func:`sequence_folds` over their runs:
-    whole labelled runs, or contiguous pieces when there are fewer than
-    folds). A fold's model is EM on everything but that fold's labelled rows,
-    which are dropped entirely (not kept as unlabelled): they are the held-out
-    labels the choice is scored on. Duck-types :class:`FoldModels` for
-    :func:`held_out_log_loss`.
+    With at least ``n_folds`` sequences that hold a labelled step, the folds
+    are whole training sequences (:func:`sequence_folds` over them, balanced
+    by their labelled steps): a fold holds out the labelled steps of its
+    sequences, and its model is EM on the other sequences only, those
+    sequences dropped entirely (their unlabelled steps too), so no tour is
+    ever both in a fold's training and in its held-out part. Sequences
+    without a label are in every fold's training. With fewer such
+    sequences, the folds are whole labelled runs, or contiguous pieces of
+    them when there are fewer runs than folds, and a fold's model is EM on
+    everything but that fold's labelled rows: the rest of the same tour
+    stays in its training. The held-out steps are scored run by run (a run
+    of labelled steps is one sequence to the observer). Duck-types
+    :class:`FoldModels` for :func:`held_out_log_loss`.
+
+    Attributes
+    ----------
+    whole_sequences : bool
+        Whether the folds are whole training sequences.
     """
 
     def __init__(self, em: PartialLabelEM, n_folds: int, weight: float):
         self.em, self.weight = em, float(weight)
-        rows, steps = em.data.labelled_steps()
-        self.rows, self.steps, self.outputs = rows, steps, em.data.outputs[rows]
-        self.fold, self.piece = sequence_folds(steps.starts, n_folds)
-        self.piece_starts = run_starts(self.piece)
+        data = em.data
+        rows, steps = data.labelled_steps()
+        self.rows, self.steps, self.outputs = rows, steps, data.outputs[rows]
         self.n_folds = n_folds
         self.fold_counts = None  # EM does not count: each fold is refitted
+        self.sequence = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
+        labelled_sequence = self.sequence[rows]  # ascending: rows are in sequence order
+        self.whole_sequences = np.unique(labelled_sequence).size >= n_folds
+        if self.whole_sequences:
+            # every labelled row of one sequence goes to that sequence's fold; the pieces
+            # scored are the labelled runs
+            self.fold, _ = sequence_folds(run_starts(labelled_sequence), n_folds)
+            self.piece = np.repeat(np.arange(len(steps.starts) - 1), np.diff(steps.starts))
+        else:
+            self.fold, self.piece = sequence_folds(steps.starts, n_folds)
+        self.piece_starts = run_starts(self.piece)
 
-    def train_model(self, f: int, kernel: bool = True):
-        """EM without fold ``f``'s labelled rows (its automaton keeps the kernel EM used,
-        whatever ``kernel`` asks)."""
+    def training_rows(self, f: int) -> np.ndarray:
+        """Which training rows fold ``f``'s EM keeps (a mask over the rows of ``em.data``)."""
+        if self.whole_sequences:
+            held_out = np.unique(self.sequence[self.rows[self.fold == f]])
+            return ~np.isin(self.sequence, held_out)
         keep = np.ones(len(self.em.data.Z), dtype=bool)
         keep[self.rows[self.fold == f]] = False
+        return keep
+
+    def held_out_rows(self, f: int) -> np.ndarray:
+        """The rows of ``em.data`` whose labels fold ``f`` is scored on."""
+        return self.rows[self.fold == f]
+
+    def train_model(self, f: int, kernel: bool = True):
+        """EM without fold ``f``'s held-out rows (its automaton keeps the kernel EM used,
+        whatever ``kernel`` asks)."""
         em = self.em
-        inner = PartialLabelEM(em.spec, em.data.subset(keep), max_iter=em.max_iter, tol=em.tol,
-                               **em.options)
+        inner = PartialLabelEM(em.spec, em.data.subset(self.training_rows(f)),
+                               max_iter=em.max_iter, tol=em.tol, **em.options)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             return inner.fit(self.weight).behaviour
