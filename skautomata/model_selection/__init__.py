@@ -1,7 +1,8 @@
 """Choosing a model for a table of your own, and scoring it the way it will be used.
 
-* :class:`SequenceModelSelector` -- the candidate of least held-out log-loss over
-  whole training sequences, refitted on all rows
+* :class:`SequenceModelSelector` -- the simplest candidate unless another is clearly
+  better on held-out whole training sequences, refitted on all rows
+  (:class:`UncertainSelectionWarning` when the folds cannot tell)
 * :func:`default_candidates` -- the paper's quantised automata and the automaton
   over a gradient-boosting and over a logistic classifier
 
@@ -10,6 +11,6 @@ own model selection are :func:`skautomata.metrics.sequence_scorer`.
 """
 
 from ._candidates import default_candidates
-from ._selector import SequenceModelSelector
+from ._selector import SequenceModelSelector, UncertainSelectionWarning
 
-__all__ = ["SequenceModelSelector", "default_candidates"]
+__all__ = ["SequenceModelSelector", "UncertainSelectionWarning", "default_candidates"]

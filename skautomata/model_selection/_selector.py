@@ -1,4 +1,5 @@
-"""One call for a user's own table: the candidate of least held-out log-loss over sequences."""
+"""One call for a user's own table: the simplest candidate unless another is clearly better on
+held-out sequences."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval
+from ..automaton import keep_reference_unless_clearly_better
 from ._candidates import default_candidates
 
 # log-loss floor for a probability of exactly zero (scikit-learn's log_loss clips alike)
@@ -38,6 +40,77 @@ def _columns(X, spec):
                              f"DataFrame or an integer index in [0, {n})")
         index.append(int(c))
     return index, [j for j in range(n) if j not in index]
+
+
+class UncertainSelectionWarning(UserWarning):
+    """The held-out folds of :class:`SequenceModelSelector` could not tell the candidates apart.
+
+    Issued when the chosen candidate's lead over its closest rival is within
+    one standard error of their per-fold differences, or when the candidate
+    of least held-out log-loss is not the same on every fold. The choice is
+    then the reference (the simplest candidate) or a close call: more
+    training sequences, or folds (``cv``), would be needed to tell.
+    """
+
+
+def choose_candidate(losses, reference=0, names=None):
+    """The candidate to use from a table of held-out log-loss, and why the folds cannot tell.
+
+    Parameters
+    ----------
+    losses : ndarray of shape (n_candidates, n_folds)
+        Mean held-out log-loss of every candidate on every fold; a candidate
+        with a NaN anywhere is left out.
+    reference : int or None, default=0
+        The candidate kept unless another is clearly better
+        (:func:`~skautomata.automaton.keep_reference_unless_clearly_better`);
+        ``None``: the least mean log-loss.
+    names : list of str, default=None
+        For the message; the indices by default.
+
+    Returns
+    -------
+    chosen : int
+    doubt : str or None
+        Why the folds cannot tell (the chosen candidate's lead over its
+        closest rival, the one of least mean log-loss among the others, is
+        within one standard error of their per-fold differences, or the
+        candidate of least log-loss changes from fold to fold); None when
+        they can, or fewer than two candidates were scored.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> losses = np.array([[0.50, 0.60, 0.55], [0.40, 0.50, 0.45]])
+    >>> choose_candidate(losses)
+    (1, None)
+    >>> choose_candidate(np.array([[0.50, 0.60, 0.55], [0.30, 0.70, 0.60]]))[0]
+    0
+    """
+    losses = np.asarray(losses, dtype=float)
+    names = [str(c) for c in range(len(losses))] if names is None else list(names)
+    usable = ~np.isnan(losses).any(axis=1)
+    means = np.where(usable, np.where(usable[:, None], losses, 0.0).mean(axis=1), np.inf)
+    if reference is None:
+        chosen = int(np.argmin(means))
+    else:
+        chosen = keep_reference_unless_clearly_better(means, losses.T, reference)
+    scored = np.flatnonzero(usable)
+    if scored.size < 2 or not usable[chosen]:
+        return chosen, None
+    reasons = []
+    rival = int(next(c for c in np.argsort(means, kind="stable") if c != chosen))
+    # the rival as the reference: does the chosen candidate clearly beat it?
+    pair = [rival, chosen]
+    if keep_reference_unless_clearly_better(means[pair], losses[pair].T, 0) == 0:
+        reasons.append(f"the lead of {names[chosen]!r} over {names[rival]!r} "
+                       f"({means[rival] - means[chosen]:+.4g} mean log-loss) is within one "
+                       "standard error of their per-fold differences")
+    winners = scored[np.argmin(losses[scored], axis=0)]
+    if np.unique(winners).size > 1:
+        reasons.append("the best candidate changes from fold to fold (" + ", ".join(
+            f"fold {f}: {names[c]!r}" for f, c in enumerate(winners)) + ")")
+    return chosen, ("; ".join(reasons) if reasons else None)
 
 
 def _score_fold(candidate, X, y, pieces, train, test, offline):
@@ -64,7 +137,7 @@ def _score_fold(candidate, X, y, pieces, train, test, offline):
 
 
 class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
-    """The candidate model of least held-out log-loss over whole training sequences.
+    """The simplest candidate model, unless another is clearly better on held-out sequences.
 
     One call for a table of your own: every candidate (by default the
     paper's quantised automata and the automaton over a gradient-boosting
@@ -72,17 +145,27 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     on ``cv`` folds of whole training sequences (contiguous pieces when there
     are fewer sequences than folds) and scored by the log-loss of its
     probabilities on the held-out sequences, each predicted with its own
-    sequence ids; the best is refitted on all rows (``best_estimator_``) and
+    sequence ids. The reference candidate (the first, by default: the
+    paper's joint automaton among the default candidates) is kept unless
+    the candidate of least mean held-out log-loss is lower by more than one
+    standard error of the per-fold differences, the rule of every ``"auto"``
+    choice (:func:`~skautomata.automaton.keep_reference_unless_clearly_better`).
+    The chosen candidate is refitted on all rows (``best_estimator_``) and
     answers every prediction. The candidates' own ``"auto"`` choices are made
     inside each fit, on the training rows only.
+
+    An :class:`UncertainSelectionWarning` says when the folds cannot tell:
+    the chosen candidate's lead over its closest rival is within one
+    standard error of their per-fold differences, or the candidate of least
+    log-loss is not the same on every fold.
 
     Parameters
     ----------
     candidates : dict of str to estimator, default=None
-        Unfitted estimators by name (cloned for every fit): sequence models
-        taking ``sequence_ids`` (an automaton or a Pipeline ending in one)
-        or frame classifiers. ``None``: :func:`default_candidates` for the
-        columns of X.
+        Unfitted estimators by name (cloned for every fit), the simplest
+        first: sequence models taking ``sequence_ids`` (an automaton or a
+        Pipeline ending in one) or frame classifiers. ``None``:
+        :func:`default_candidates` for the columns of X.
     input_features : list of int or str, default=None
         Discrete input columns of X (e.g. motion), for the default candidates:
         passed through unquantised and given to each automaton as inputs.
@@ -96,6 +179,12 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         sequence seen, ``predict_proba_smoothed``) where a candidate has
         them, for labelling recordings after the fact; frame classifiers are
         scored by ``predict_proba`` either way.
+    reference : str or None, default="first"
+        The candidate kept unless another is clearly better: ``"first"``,
+        the first of ``candidates``; a candidate's name; ``None``, no
+        reference (the least mean held-out log-loss, however small the
+        lead). A reference that fails on a fold gives way to the best
+        candidate scored.
     n_jobs : int, default=None
         joblib workers over the (candidate, fold) fits, as in scikit-learn
         (``None``: 1, ``-1``: all cores); the choice does not depend on it.
@@ -104,13 +193,19 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     ----------
     best_name_ : str
         The chosen candidate.
+    reference_name_ : str or None
+        The reference candidate of the rule.
     best_estimator_ : estimator
         The chosen candidate fitted on all rows.
     cv_results_ : dict of ndarray
         As ``GridSearchCV``'s: ``candidate``, ``mean_test_score`` and
         ``std_test_score`` (negative log-loss), ``split<k>_test_score``,
-        ``mean_test_accuracy``, ``rank_test_score``, ``mean_fit_time``; one
-        entry per candidate, in the order of ``candidates_``.
+        ``mean_test_accuracy``, ``rank_test_score`` (by the mean score:
+        the chosen candidate need not be ranked 1), ``mean_fit_time``; one
+        entry per candidate, in the order of ``candidates_``. The chosen
+        candidate's ``mean_test_score`` is not nested (the same folds chose
+        it), so it is optimistic as an estimate of its performance: score
+        the selector itself in an outer cross-validation for that.
     candidates_ : dict of str to estimator
         The candidates compared (unfitted).
     errors_ : dict of str to str
@@ -143,16 +238,18 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         "transition_mask": ["array-like", None],
         "cv": [Interval(Integral, 2, None, closed="left")],
         "offline": ["boolean"],
+        "reference": [str, None],
         "n_jobs": [Integral, None],
     }
 
     def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
-                 offline=False, n_jobs=None):
+                 offline=False, reference="first", n_jobs=None):
         self.candidates = candidates
         self.input_features = input_features
         self.transition_mask = transition_mask
         self.cv = cv
         self.offline = offline
+        self.reference = reference
         self.n_jobs = n_jobs
 
     def _candidates(self, X, present=None):
@@ -193,11 +290,20 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
             raise ValueError(f"X has {X.shape[0]} rows but y has {n}")
         self.classes_ = np.unique(y)
         self.candidates_ = self._candidates(X)
+        names = list(self.candidates_)
+        if self.reference is None:
+            reference = None
+        elif self.reference == "first":
+            reference = 0
+        elif self.reference in names:
+            reference = names.index(self.reference)
+        else:
+            raise ValueError(f"reference={self.reference!r} is not 'first', None or a "
+                             f"candidate's name ({names})")
         folds, pieces = held_out_folds(sequence_ids, n, self.cv)
         if not folds:
             raise ValueError("no fold with both training and held-out rows: give more "
                              "sequences or rows")
-        names = list(self.candidates_)
         tasks = [(c, f) for c in range(len(names)) for f in range(len(folds))]
         per_fold = []
         for train, _ in folds:
@@ -238,7 +344,14 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
             **{f"split{f}_test_score": scores[:, f] for f in range(len(folds))},
         }
         self.errors_ = errors
-        self.best_name_ = names[int(order[0])]
+        chosen, doubt = choose_candidate(-scores, reference, names)
+        self.reference_name_ = None if reference is None else names[reference]
+        self.best_name_ = names[chosen]
+        if doubt is not None:
+            warnings.warn(f"the held-out folds cannot tell the candidates apart: {doubt}; "
+                          f"{self.best_name_!r} is chosen"
+                          + (" (the reference)" if chosen == reference else ""),
+                          UncertainSelectionWarning, stacklevel=2)
         best = clone(self.candidates_[self.best_name_])
         ids = None if sequence_ids is None else np.asarray(sequence_ids)
         self.best_estimator_ = fit_with_sequences(best, X, y, ids)
