@@ -112,8 +112,15 @@ class StochasticAutomatonClassifier(SequenceInference, InputEncoding, BatchConti
         successors of each row (``transition_mask`` still holds). ``1`` is the
         automaton; ``0`` predicts every step from P(z_0), a frame model: over a
         classifier with ``output_weight=1`` and floor 0
-        (``ClassifierOutputModel(clf, floor=0)``) it equals the classifier's
-        own ``predict_proba``. ``"auto"``: with
+        (``ClassifierOutputModel(clf, floor=0)``) and without
+        ``transition_mask``, it gives the classifier's posteriors re-weighted
+        by P(z_0) / P_c(z), P_c the prior the classifier was trained under,
+        so it equals the classifier's own ``predict_proba`` when
+        ``initial_distribution_`` is that prior: ``initial_state="frequency"``
+        with no ``class_weight``, or the same ``class_weight`` given to the
+        classifier itself. With a mask each step's prediction is P(z_0)
+        restricted to the feasible successors of the last belief's states,
+        so it does not. ``"auto"``: with
         ``output_weight="auto"``, chosen from ``TEMPORAL_STRENGTH_GRID``
         (0, 0.5, 1) on the same held-out log-loss, where s = 1 gives way only
         to a strength whose log-loss is lower by more than one standard error
