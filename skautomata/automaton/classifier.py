@@ -60,9 +60,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         * ``"independent"``, :class:`~skautomata.automaton.IndependentOutputModel`:
           L = T(z' | z, v) prod_j P(w_j | z).
         * a scikit-learn **classifier** (with ``predict_proba``), fitted on
-          the raw output columns: scaled likelihoods P'(z | x) / P(z), its
-          posteriors mixed with a floor of the uniform distribution chosen on
-          held-out sequences (wrap it in
+          the raw output columns: scaled likelihoods P'(z | x) / P'(z), its
+          posteriors and its training prior both mixed with a floor of the
+          uniform distribution chosen on held-out sequences (wrap it in
           :class:`~skautomata.automaton.ClassifierOutputModel` to set the
           floor).
         * a **density model** (with ``score_samples``, e.g.
@@ -87,7 +87,7 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         output model: ``transition_matrix_`` is the marginal of L over w.
     output_weight : float > 0 or "auto", default="auto"
         Exponent g on the output likelihood: L = T Q^g (joint), T prod_j
-        P(w_j | z)^g (independent), T (P(z | x) / P(z))^g (classifier).
+        P(w_j | z)^g (independent), T (P'(z | x) / P'(z))^g (classifier).
         ``1`` is the paper. ``g < 1`` tempers over-confident outputs (many
         columns, a classifier's sharp posteriors). ``"auto"``: chosen from
         ``OUTPUT_WEIGHT_GRID`` by the held-out log-loss of the causal
@@ -173,18 +173,18 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         ``0`` ignores the unlabelled steps (the automaton of the labelled
         ones). ``"auto"``: chosen from ``UNLABELLED_WEIGHT_GRID`` (0, 0.25,
         1) by the held-out log-loss of the observer on labelled steps (``cv``
-        folds of the labelled sequences, contiguous pieces of them when there
-        are fewer than folds; each fold's EM runs without that fold's rows),
-        where 0 gives way only to a weight whose log-loss is lower by more
-        than one standard error of the per-fold differences: the unlabelled
-        tours improve the model or are ignored. The choice is
+        folds of whole sequences with a labelled step, each fold's EM run
+        without its sequences; labelled runs or contiguous pieces of them
+        when there are fewer such sequences than folds), where 0 gives way
+        only to a weight whose log-loss is lower by more than one standard
+        error of the per-fold differences. The choice is
         ``unlabelled_weight_``.
     max_iter : int >= 1, default=50
         EM iterations at most (a :class:`~sklearn.exceptions.ConvergenceWarning`
         when reached).
     tol : float >= 0, default=1e-5
-        EM stops when log P(outputs, labelled states) per step gains less
-        than this in an iteration.
+        EM stops when log P(outputs, labelled states) of all training
+        sequences, per training step, gains less than this in an iteration.
 
     Attributes
     ----------
@@ -247,8 +247,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
     n_iter_ : int
         Identifications made: 1 for labelled data, one more per EM iteration.
     em_log_likelihood_ : ndarray
-        With unlabelled steps: log P(outputs, labelled states) before each
-        M-step (like hmmlearn's ``monitor_.history``).
+        With unlabelled steps: log P(outputs, labelled states) of all
+        training sequences (the labelled steps clamped) before each M-step,
+        EM's objective (like hmmlearn's ``monitor_.history``).
     converged_ : bool
         With unlabelled steps: whether EM met ``tol`` before ``max_iter``.
     n_features_in_ : int

@@ -79,7 +79,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
     ----------
     n_features_in_ : int
         Number of input columns.
-    feature_names_in_ : ndarray of shape (n_features_in_,)
+    feature_names_in_ : ndarray of str of shape (n_features,)
         Input column names, when ``X`` has string column names.
 
     See Also
@@ -356,7 +356,7 @@ class WindowStream:
 
         Parameters
         ----------
-        row : array-like of shape (n_features_in_,)
+        row : array-like of shape (n_features,)
             The raw values, in the order of the fitted columns (a pandas
             Series is taken by the fitted column names); NaN for a missing
             reading.
