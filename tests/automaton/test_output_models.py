@@ -88,7 +88,7 @@ def test_classifier_output_model_is_a_forward_pass_over_scaled_posteriors():
     clf.fit(X[:1000], y[:1000])
     lr = clf.output_estimator_
     posterior = (1 - 1e-6) * lr.predict_proba(X[1000:]) + 1e-6 / 3
-    prior = np.bincount(y[:1000]) / 1000
+    prior = (1 - 1e-6) * np.bincount(y[:1000]) / 1000 + 1e-6 / 3  # floored as the posterior
     b = (posterior / prior) ** g
     expected, loglik = _filter_by_hand(b, clf.transition_matrix_[0], clf.initial_distribution_)
     np.testing.assert_allclose(clf.predict_proba(X[1000:]), expected, atol=1e-10)
