@@ -44,7 +44,8 @@ extensions = [
 source_suffix = {".rst": "restructuredtext"}
 root_doc = "index"
 templates_path = ["_templates"]
-exclude_patterns = ["_build", "_ext", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "_ext", "Thumbs.db", ".DS_Store",
+                    "package_description.md"]  # the package index's page, not the site's
 add_module_names = False
 toc_object_entries_show_parents = "hide"  # "fit", not "StochasticAutomatonClassifier.fit"
 default_role = "obj"
