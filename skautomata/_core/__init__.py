@@ -5,7 +5,7 @@ or estimators. An output model turns rows into a :class:`Frame` (W, O) and
 its fitted tables into a :class:`KernelModel`; the kernels do the rest.
 """
 
-from .evidence import split_log_posterior
+from .evidence import leave_one_out, log_posterior_terms, summarise
 from .frame import Frame, powers
 from .kernels import (KernelModel, forward_backward, forward_filter, state_values, step_matrix,
                       truth_log_loss, viterbi)
@@ -14,5 +14,5 @@ from .recovery import RecoveryMode
 from .step import OneStepFilter
 
 __all__ = ["Frame", "KernelModel", "OneStepFilter", "RecoveryMode", "forward_backward",
-           "forward_filter", "over_sequences", "powers", "split_log_posterior", "state_values",
-           "step_matrix", "truth_log_loss", "viterbi"]
+           "forward_filter", "leave_one_out", "log_posterior_terms", "over_sequences", "powers",
+           "state_values", "step_matrix", "summarise", "truth_log_loss", "viterbi"]

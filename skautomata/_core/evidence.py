@@ -1,83 +1,156 @@
-"""The filter's log-posterior split into its predicted and output terms, from its own beliefs.
+"""The filter's log-posterior split into its exact terms, from its own beliefs, compiled.
 
-Not a recursion: every step reads the filtered belief of the step before
-(the forward filter's output), so the pass is one loop over the steps, each
-step an N x N product, compiled like the kernels it reads.
+:func:`log_posterior_terms` is not a recursion: every step reads the filtered
+belief of the step before (the forward filter's output), so the pass is one
+loop over the steps that writes every term of the explanation in place (the
+predicted term, the output terms per table or per column, the context, the
+normaliser). The tables are logged once, before the pass, and indexed per
+step. :func:`leave_one_out` runs the filter once for every left-out column,
+all of them in the same pass over the steps. :func:`summarise` reads the
+leader, the runner-up and their margin off the terms.
+
+Like the kernels, each pass is compiled per number of states and of tables
+or columns (closure constants), so that its per-state loops unroll.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit
 
+from .buffers import state_vector
 from .recovery import RecoveryMode
 
 _RESTARTED, _IGNORED = int(RecoveryMode.RESTARTED), int(RecoveryMode.IGNORED)
+# the forward filter's thresholds (see :mod:`.kernels`): the left-out filters decide their
+# recoveries by the same rule
+_RESCALE_BELOW, _IMPOSSIBLE, _TINY = 1e-150, 1e-300, 1e-280
 
 
-@njit(cache=True, nogil=True)
-def _split(filtered, V, first, mode, T, Td, P0, has_sparse, with_context, blocks, block_lik,
-           block, loglik, log_predicted, context, normaliser, support):
-    n, N = filtered.shape
-    pred, transit = np.empty(N), np.empty(N)
-    total = np.empty(N)
-    for k in range(n):
-        md = mode[k]
-        if first[k]:
-            for z in range(N):
-                pred[z] = P0[z]
-                transit[z] = P0[z]
-        else:
-            v = V[k - 1]
-            after_ignored = mode[k - 1] == _IGNORED
-            for zn in range(N):
-                pred[zn] = 0.0
-                transit[zn] = 0.0
-            for z in range(N):
-                b = filtered[k - 1, z]
-                if b == 0.0:
-                    continue
-                if has_sparse and not after_ignored:
-                    p = block[k - 1]
-                    w = b / block_lik[p, z] if block_lik[p, z] > 0 else 0.0
-                    for zn in range(N):
+@functools.lru_cache(maxsize=None)
+def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_parts):
+    @njit(cache=True, nogil=True)
+    def kernel(filtered, V, first, mode, T, Td, P0, blocks, block_lik, log_block_lik, W,
+               log_tables, likelihood_tables, log_scale, g, terms, context, normaliser,
+               signal_likelihood, impossible):
+        n = filtered.shape[0]
+        pred, transit = state_vector(n_states), state_vector(n_states)
+        total, out = state_vector(n_states), state_vector(n_states)
+        for k in range(n):
+            md = mode[k]
+            if first[k]:
+                for z in range(n_states):
+                    pred[z] = P0[z]
+                    transit[z] = P0[z]
+            else:
+                v = V[k - 1]
+                after_ignored = mode[k - 1] == _IGNORED
+                for zn in range(n_states):
+                    pred[zn] = 0.0
+                    transit[zn] = 0.0
+                for z in range(n_states):
+                    b = filtered[k - 1, z]
+                    if b == 0.0:
+                        continue
+                    for zn in range(n_states):
                         pred[zn] += b * T[v, z, zn]
-                        transit[zn] += w * blocks[p, z, zn]
-                else:
-                    for zn in range(N):
-                        pred[zn] += b * T[v, z, zn]
-                        transit[zn] += b * (T[v, z, zn] if after_ignored else Td[v, z, zn])
-        mass = 0.0
-        for z in range(N):
-            mass += transit[z]
-        for z in range(N):
-            support[k, z] = md == _IGNORED or transit[z] > 0
-        if md == _RESTARTED:
-            for z in range(N):
-                pred[z] = P0[z]
-                transit[z] = P0[z]
+                    if not with_context:
+                        continue
+                    if has_sparse and not after_ignored:
+                        p = W[k - 1, n_parts]
+                        w = b / block_lik[p, z] if block_lik[p, z] > 0 else 0.0
+                        for zn in range(n_states):
+                            transit[zn] += w * blocks[p, z, zn]
+                    else:
+                        for zn in range(n_states):
+                            transit[zn] += b * (T[v, z, zn] if after_ignored else Td[v, z, zn])
             mass = 1.0
-        peak = -np.inf
-        for z in range(N):
-            lp = np.log(pred[z])
-            log_predicted[k, z] = lp
-            c = 0.0
-            if with_context and np.isfinite(lp) and mass > 0:
-                c = np.log(transit[z] / mass) - lp
-            context[k, z] = c
-            total[z] = lp + c + (0.0 if md == _IGNORED else loglik[k, z])
-            if total[z] > peak:
-                peak = total[z]
-        if not np.isfinite(peak):
-            peak = 0.0
-        s = 0.0
-        for z in range(N):
-            s += np.exp(total[z] - peak)
-        normaliser[k] = np.log(s) + peak
+            if with_context and not first[k]:
+                mass = 0.0
+                for z in range(n_states):
+                    mass += transit[z]
+            if per_signal and md > 0:
+                # the states predicted before the restart
+                _impossible(k, W, log_tables, g, pred, transit, with_context, md, impossible,
+                            n_states, n_parts)
+            if md == _RESTARTED:
+                for z in range(n_states):
+                    pred[z] = P0[z]
+                    transit[z] = P0[z]
+                mass = 1.0
+            # the output terms: per column (0 on an ignored row), or the frame's tables
+            for z in range(n_states):
+                out[z] = 0.0
+            if per_signal:
+                for j in range(n_parts):
+                    r = W[k, j]
+                    for z in range(n_states):
+                        signal_likelihood[k, j, z] = likelihood_tables[r, z]
+                        t = 0.0 if md == _IGNORED else g * log_tables[0, r, z]
+                        terms[k, 1 + j, z] = t
+                        out[z] += t
+            elif md != _IGNORED:
+                for j in range(n_parts):
+                    r = W[k, j]
+                    for z in range(n_states):
+                        out[z] += log_tables[j, r, z]
+                if has_sparse:
+                    p = W[k, n_parts]
+                    for z in range(n_states):
+                        out[z] += log_block_lik[p, z]
+                if has_scale:
+                    for z in range(n_states):
+                        out[z] += log_scale[k]
+            peak = -np.inf
+            for z in range(n_states):
+                lp = np.log(pred[z])
+                terms[k, 0, z] = lp
+                c = 0.0
+                if with_context and np.isfinite(lp) and mass > 0:
+                    c = np.log(transit[z] / mass) - lp
+                context[k, z] = c
+                if not per_signal:
+                    terms[k, 1, z] = out[z] + c
+                total[z] = lp + c + out[z]
+                if total[z] > peak:
+                    peak = total[z]
+            if not np.isfinite(peak):
+                peak = 0.0
+            s = 0.0
+            for z in range(n_states):
+                s += np.exp(total[z] - peak)
+            normaliser[k] = np.log(s) + peak
+    return kernel
 
 
-def split_log_posterior(filtered, V, first, mode, model, block, loglik):
-    """The predicted term, the context and the normaliser of every step.
+@njit(cache=True, inline="always")
+def _impossible(k, W, log_tables, g, pred, transit, with_context, md, impossible, n_states,
+                n_parts):
+    """The columns no predicted state could produce at recovery row k: those of zero
+    likelihood in every such state, else the one of least likelihood there."""
+    any_zero = False
+    least, worst = 0, np.inf
+    for j in range(n_parts):
+        r = W[k, j]
+        best = -np.inf
+        for z in range(n_states):
+            inside = md == _IGNORED or (transit[z] if with_context else pred[z]) > 0
+            if inside and g * log_tables[0, r, z] > best:
+                best = g * log_tables[0, r, z]
+        zero = best == -np.inf
+        impossible[k, j] = zero
+        any_zero = any_zero or zero
+        if best < worst:
+            least, worst = j, best
+    if not any_zero and n_parts > 0:
+        impossible[k, least] = True
+
+
+def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_signal,
+                   likelihood_tables=None, log_scale=None, weight=1.0):
+    """Every term of the filter's log-posterior, in one compiled pass over the steps.
 
     Parameters
     ----------
@@ -89,36 +162,250 @@ def split_log_posterior(filtered, V, first, mode, model, block, loglik):
     mode : ndarray of int8, shape (n,)
         The filter's recovery modes.
     model : KernelModel
-    block : ndarray of int64, shape (n,)
-        The step block of each step (joint model; zeros otherwise).
-    loglik : ndarray of shape (n, N)
-        log P(w_k | z, v_k) at the output weight (ignored on mode-2 steps).
+    W : ndarray of int64, shape (n, n_parts + has_sparse)
+        Per step, a row of each table (and the step block last, joint model).
+    log_tables : ndarray of shape (n_tables, n_rows, N)
+        Per signal: one table (``n_tables`` 1), ``log P(w_j | z)`` at output
+        weight 1 in row ``W[k, j]`` for column j. Otherwise the frame's
+        tables, logged.
+    per_signal : bool
+        One output term per column, else one for all of them.
+    likelihood_tables : ndarray of shape (n_rows, N), default=None
+        Per signal: ``P(w_j | z)`` at output weight 1, the rows of ``log_tables``.
+    log_scale : ndarray of shape (n,), default=None
+        The frame's per-step log-factor (not per signal).
+    weight : float, default=1.0
+        The output weight g (per signal: it multiplies ``log_tables``).
 
     Returns
     -------
-    log_predicted, context : ndarray of shape (n, N)
-        ``log sum_z b_{k-1}(z) T[v_{k-1}, z, z']`` (log P0 at a start or a
-        restart), and the log-ratio of the filter's own prediction (through
-        the previous step's matrix, normalised) to it.
+    terms : ndarray of shape (n, 1 + n_terms, N)
+        The predicted term ``log sum_z b_{k-1}(z) T[v_{k-1}, z, z']`` (log P0
+        at a start or a restart), then the output terms (with the context
+        when not per signal).
+    context : ndarray of shape (n, N)
+        The log-ratio of the filter's own prediction (through the previous
+        step's matrix, normalised) to the predicted term.
     normaliser : ndarray of shape (n,)
-        log sum over z' of exp(log_predicted + context + loglik).
-    support : ndarray of bool, shape (n, N)
-        The states the filter predicted before any restart (all on mode-2 steps).
+        log sum over z' of exp(predicted + context + outputs).
+    signal_likelihood : ndarray of shape (n, n_parts, N) or None
+        Per signal: the columns' likelihoods at output weight 1.
+    impossible : ndarray of bool, shape (n, n_parts) or None
+        Per signal, at recovery rows: the columns no predicted state could
+        produce (every state on ignored rows), else the least likely one.
     """
     n, N = filtered.shape
-    log_predicted, context = np.empty((n, N)), np.empty((n, N))
-    normaliser, support = np.empty(n), np.empty((n, N), dtype=np.bool_)
+    n_parts = W.shape[1] - int(model.has_sparse)
+    n_terms = n_parts if per_signal else 1
+    terms = np.empty((n, 1 + n_terms, N))
+    context, normaliser = np.empty((n, N)), np.empty(n)
+    if per_signal:
+        signal_likelihood = np.empty((n, n_parts, N))
+        impossible = np.zeros((n, n_parts), dtype=np.bool_)
+    else:
+        signal_likelihood, impossible = np.empty((0, 0, N)), np.zeros((0, 0), dtype=np.bool_)
+        likelihood_tables = np.empty((0, N))
     blocks, block_lik = model.sparse
     # a dense model whose transition factor is T predicts through T itself: no context
     with_context = bool(model.has_sparse) or not (model.Td is model.T
                                                   or np.array_equal(model.Td, model.T))
     if blocks.shape[0] == 0:
         blocks, block_lik = np.zeros((1, N, N)), np.ones((1, N))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        _split(np.ascontiguousarray(filtered), np.asarray(V, dtype=np.int64), first,
-               np.asarray(mode, dtype=np.int8), model.T, np.ascontiguousarray(model.Td),
-               model.P0, bool(model.has_sparse), with_context, np.ascontiguousarray(blocks),
-               block_lik,
-               np.asarray(block, dtype=np.int64), np.ascontiguousarray(loglik), log_predicted,
-               context, normaliser, support)
-    return log_predicted, context, normaliser, support
+    with np.errstate(divide="ignore"):
+        log_block_lik = np.log(block_lik)
+    has_scale = log_scale is not None
+    kernel = _make_terms(bool(model.has_sparse), with_context, bool(per_signal), has_scale,
+                         N, n_parts)
+    kernel(np.ascontiguousarray(filtered), np.asarray(V, dtype=np.int64), first,
+           np.asarray(mode, dtype=np.int8), model.T, np.ascontiguousarray(model.Td), model.P0,
+           np.ascontiguousarray(blocks), block_lik, log_block_lik,
+           np.ascontiguousarray(W, dtype=np.int64), np.ascontiguousarray(log_tables),
+           np.ascontiguousarray(likelihood_tables),
+           np.asarray(log_scale, dtype=float) if has_scale else np.zeros(0), float(weight),
+           terms, context, normaliser, signal_likelihood, impossible)
+    if not per_signal:
+        signal_likelihood = impossible = None
+    return terms, context, normaliser, signal_likelihood, impossible
+
+
+@functools.lru_cache(maxsize=None)
+def _make_leave_out(n_states, n_columns):
+    @njit(cache=True, nogil=True)
+    def kernel(W, V, starts, tables, T, P0, without):
+        pred = np.empty((n_columns, n_states))
+        lik, nxt = state_vector(n_states), state_vector(n_states)
+        for q in range(starts.shape[0] - 1):
+            for j in range(n_columns):
+                for z in range(n_states):
+                    pred[j, z] = P0[z]
+            for k in range(starts[q], starts[q + 1]):
+                v = V[k]
+                for j in range(n_columns):
+                    _others(k, j, W, tables, lik, n_states, n_columns)
+                    s = 0.0
+                    for z in range(n_states):
+                        s += pred[j, z] * lik[z]
+                    if s < _TINY:
+                        peak = 0.0
+                        for z in range(n_states):
+                            peak = lik[z] if lik[z] > peak else peak
+                        if 0.0 < peak < 1e-200:
+                            for z in range(n_states):
+                                lik[z] /= peak
+                        s = 0.0
+                        for z in range(n_states):
+                            s += pred[j, z] * lik[z]
+                    ignored = False
+                    if not s > _IMPOSSIBLE:
+                        s0 = 0.0
+                        for z in range(n_states):
+                            s0 += P0[z] * lik[z]
+                        if s0 > _IMPOSSIBLE:
+                            for z in range(n_states):
+                                pred[j, z] = P0[z]
+                            s = s0
+                        else:
+                            ignored = True
+                    for zn in range(n_states):
+                        nxt[zn] = 0.0
+                    if ignored:
+                        mass = 0.0
+                        for z in range(n_states):
+                            mass += pred[j, z]
+                        inv = 1.0 / mass
+                        for z in range(n_states):
+                            b = pred[j, z] * inv
+                            without[k, j, z] = min(b, 1.0)
+                            for zn in range(n_states):
+                                nxt[zn] += b * T[v, z, zn]
+                    else:
+                        inv = 1.0 / s
+                        for z in range(n_states):
+                            b = pred[j, z] * lik[z]
+                            without[k, j, z] = min(b * inv, 1.0)
+                            for zn in range(n_states):
+                                nxt[zn] += b * T[v, z, zn]
+                        if s < 1e-30 or s > 1e30:
+                            for zn in range(n_states):
+                                nxt[zn] *= inv
+                    for zn in range(n_states):
+                        pred[j, zn] = nxt[zn]
+    return kernel
+
+
+@njit(cache=True, inline="always")
+def _others(k, j, W, tables, lik, n_states, n_columns):
+    """lik[z] = prod over the columns i != j of tables[W[k, i], z], rescaled against underflow
+    as the filter's emission is (the product is recomputed so only where it nears it)."""
+    for z in range(n_states):
+        lik[z] = 1.0
+    peak = 0.0
+    for i in range(n_columns):
+        if i != j:
+            r = W[k, i]
+            for z in range(n_states):
+                lik[z] *= tables[r, z]
+    for z in range(n_states):
+        peak = lik[z] if lik[z] > peak else peak
+    if peak >= _RESCALE_BELOW * 1e10:
+        return
+    for z in range(n_states):
+        lik[z] = 1.0
+    for i in range(n_columns):
+        if i != j:
+            peak = 0.0
+            for z in range(n_states):
+                peak = lik[z] if lik[z] > peak else peak
+            if 0.0 < peak < _RESCALE_BELOW:
+                for z in range(n_states):
+                    lik[z] /= peak
+            r = W[k, i]
+            for z in range(n_states):
+                lik[z] *= tables[r, z]
+
+
+def leave_one_out(W, V, starts, tables, model):
+    """The filtered belief with each column's factor dropped, every column in one pass.
+
+    Parameters
+    ----------
+    W : ndarray of int64, shape (n, n_columns)
+        Per step, the row of ``tables`` of each column.
+    V : ndarray of int64, shape (n,)
+    starts : ndarray of int64, shape (n_sequences + 1,)
+    tables : ndarray of shape (n_rows, N)
+        Each column's likelihood at the output weight (any positive factor
+        per row: the beliefs are normalised).
+    model : KernelModel
+        Its transitions T and initial distribution P0 (the left-out filters
+        step with T, the transition factor of a per-signal model).
+
+    Returns
+    -------
+    without : ndarray of shape (n, n_columns, N)
+        The forward filter's belief over the other columns, with its own
+        recoveries.
+    """
+    n, J = W.shape
+    N = int(model.P0.shape[0])
+    without = np.empty((n, J, N))
+    if J == 0 or n == 0:
+        return without
+    _make_leave_out(N, J)(np.ascontiguousarray(W, dtype=np.int64),
+                          np.asarray(V, dtype=np.int64), np.asarray(starts, dtype=np.int64),
+                          np.ascontiguousarray(tables), model.T, model.P0, without)
+    return without
+
+
+@njit(cache=True, nogil=True)
+def _summarise(proba, terms, leader, runner_up, contributions, margin, decisive):
+    n, n_terms = terms.shape[0], terms.shape[1]
+    N = proba.shape[1]
+    for k in range(n):
+        lead = 0
+        for z in range(1, N):
+            if proba[k, z] > proba[k, lead]:
+                lead = z
+        run = lead
+        if N > 1:
+            run = 1 if lead == 0 else 0
+            for z in range(N):
+                if z != lead and proba[k, z] > proba[k, run]:
+                    run = z
+        leader[k], runner_up[k] = lead, run
+        m = 0.0
+        best, size = 0, -np.inf
+        for i in range(n_terms):
+            c = terms[k, i, lead] - terms[k, i, run]
+            contributions[k, i] = c
+            m += c
+            a = -1.0 if np.isnan(c) else abs(c)
+            if a > size:
+                best, size = i, a
+        margin[k] = m
+        decisive[k] = best
+
+
+def summarise(proba, terms):
+    """The leader, runner-up, each term's contribution to their margin, the margin and the
+    decisive term of every row (see :class:`~skautomata.automaton.Explanation`).
+
+    Parameters
+    ----------
+    proba : ndarray of shape (n, N)
+    terms : ndarray of shape (n, n_terms, N)
+
+    Returns
+    -------
+    leader, runner_up : ndarray of int64, shape (n,)
+    contributions : ndarray of shape (n, n_terms)
+    margin : ndarray of shape (n,)
+    decisive : ndarray of int64, shape (n,)
+    """
+    n, n_terms = terms.shape[:2]
+    leader, runner_up = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    contributions, margin = np.empty((n, n_terms)), np.empty(n)
+    decisive = np.empty(n, dtype=np.int64)
+    _summarise(np.ascontiguousarray(proba, dtype=float), np.ascontiguousarray(terms, dtype=float),
+               leader, runner_up, contributions, margin, decisive)
+    return leader, runner_up, contributions, margin, decisive

@@ -20,11 +20,11 @@ At step k the filter's belief over the state z' is
   say about the transition, the ``context``);
 * ``normaliser`` the log of the sum over z' of the exponentiated sum of both.
 
-Everything is computed from the compiled filter's beliefs: the predicted
-term, the context and the normaliser by one compiled pass over the steps
-(:func:`~skautomata._core.split_log_posterior`), the output terms by
-vectorised NumPy; the belief with a signal left out is the compiled filter
-run on the other columns' likelihoods.
+Everything is computed from the compiled filter's beliefs, by one compiled
+pass over the steps that writes every term in place from the tables, logged
+once (:func:`~skautomata._core.log_posterior_terms`); the beliefs with a
+signal left out are the filter run once per column, all columns in one more
+compiled pass (:func:`~skautomata._core.leave_one_out`).
 """
 
 from __future__ import annotations
@@ -32,109 +32,80 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
-from .._core import KernelModel, RecoveryMode, forward_filter, split_log_posterior
+from .._core import forward_filter, leave_one_out, log_posterior_terms
 from ._explanation import Explanation
-from .output_models import BackOffOutputModel, PerSignalOutputModel
-
-_IGNORED = int(RecoveryMode.IGNORED)
+from .output_models import BackOffOutputModel, IndependentOutputModel, PerSignalOutputModel
 
 
-def _frame_log_likelihood(frame, kernel):
-    """log P(w_k | z, v_k)^g of every step from the frame (and the step blocks' row sums)."""
-    n, n_tables = frame.W.shape[0], frame.O.shape[0]
-    out = np.zeros((n, frame.O.shape[2]))
-    with np.errstate(divide="ignore"):
-        for j in range(n_tables):
-            out += np.log(frame.O[j][frame.W[:, j]])
-        if kernel.has_sparse:
-            out += np.log(kernel.block_lik[frame.W[:, n_tables]])
-    if frame.log_scale is not None:
-        out += frame.log_scale[:, None]
-    return out
+def _reads_its_frame(model):
+    """Whether the model's column likelihoods are its frame's tables, row ``W[k, j]`` of
+    table j (the independent model's own methods, not overridden)."""
+    own = IndependentOutputModel
+    kind = type(model)
+    return isinstance(model, own) and all(
+        getattr(kind, name) is getattr(own, name)
+        for name in ("frame", "tables", "column_log_likelihoods"))
 
 
-def _leave_out(raw, V, starts, kernel):
-    """The filtered belief with each column's term dropped, (n, n_columns, N): the compiled
-    filter over the other columns' likelihoods, every column's run one set of sequences."""
-    n, J, N = raw.shape
-    if J == 0:
-        return np.zeros((n, 0, N))
-    rest = np.empty((J, n, N))
-    keep = np.ones(J, dtype=bool)
-    for j in range(J):
-        keep[j] = False
-        rest[j] = raw[:, keep].sum(axis=1)
-        keep[j] = True
-    peak = rest.max(axis=2, keepdims=True)
-    peak[~np.isfinite(peak)] = 0.0
-    O = np.exp(rest - peak).reshape(1, J * n, N)
-    W = np.arange(J * n, dtype=np.int64)[:, None]
-    all_starts = np.concatenate([starts[:-1] + j * n for j in range(J)] + [[J * n]])
-    dense = KernelModel.dense(kernel.T, kernel.P0)
-    filtered = forward_filter(W, np.tile(V, J), all_starts.astype(np.int64), O, dense)[0]
-    return filtered.reshape(J, n, N).transpose(1, 0, 2)
-
-
-def _impossible(raw, mode, support):
-    """Per recovery row, the columns that no state of ``support`` could produce: those with
-    zero likelihood in every such state, else the one of least likelihood there."""
-    n, J, _ = raw.shape
-    out = np.zeros((n, J), dtype=bool)
-    rows = np.flatnonzero(mode > 0)
-    if rows.size == 0 or J == 0:
-        return out
-    inside = support[rows][:, None, :]
-    best = np.where(inside, raw[rows], -np.inf).max(axis=2)          # (r, J)
-    zero = best == -np.inf
-    least = np.zeros_like(zero)
-    least[np.arange(rows.size), np.argmin(best, axis=1)] = True
-    out[rows] = np.where(zero.any(axis=1, keepdims=True), zero, least)
-    return out
+def _column_tables(model, outputs, frame, g, leave_out):
+    """Per signal, every column's likelihoods as rows of one table: the row of column j at
+    step k, ``log P(w_j | z)`` and ``P(w_j | z)`` at output weight 1, and (to leave columns
+    out) the likelihood at the output weight, up to a factor per row."""
+    if _reads_its_frame(model):
+        # the tables themselves, not a row per step: nothing is encoded or logged twice
+        P = model.tables(1.0)
+        J, R, N = P.shape
+        rows = frame.W + R * np.arange(J, dtype=np.int64)
+        with np.errstate(divide="ignore"):
+            logs = np.log(P).reshape(1, J * R, N)
+        weighted = frame.O.reshape(J * R, N) if leave_out else None
+        return rows, logs, P.reshape(J * R, N), weighted
+    columns = model.column_log_likelihoods(outputs)
+    n, J, N = columns.shape
+    rows = np.arange(n * J, dtype=np.int64).reshape(n, J)
+    weighted = None
+    if leave_out:
+        raw = g * columns
+        peak = raw.max(axis=2, keepdims=True)
+        peak[~np.isfinite(peak)] = 0.0
+        weighted = np.exp(raw - peak).reshape(n * J, N)
+    return rows, columns.reshape(1, n * J, N), np.exp(columns).reshape(n * J, N), weighted
 
 
 def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     """The terms of the filter's log-posterior for steps in sequence-major order.
 
     Returns a dict of arrays over the steps (see :class:`Explanation`): ``proba``,
-    ``mode``, ``predicted``, ``output``, ``context``, ``normaliser``, ``signal_terms`` and
-    ``signal_likelihood`` (None without per-signal terms), ``without``, ``impossible`` and
-    ``backed_off`` (None where they do not apply), ``first``.
+    ``mode``, ``terms``, ``context``, ``normaliser``, ``signal_likelihood`` (None without
+    per-signal terms), ``without``, ``impossible`` and ``backed_off`` (None where they do
+    not apply), ``first``.
     """
     kernel, model = behaviour.kernel, behaviour.output_model
     g = float(behaviour.output_weight)
     frame = behaviour.frame(outputs, V)
     proba, _, _, mode, _ = forward_filter(frame.W, V, starts, frame.O, kernel)
-    n, N = proba.shape
+    n = proba.shape[0]
     first = np.zeros(n, dtype=bool)
     first[starts[:-1][starts[:-1] < starts[1:]]] = True
-    ignored = mode == _IGNORED
     per_signal = isinstance(model, PerSignalOutputModel) and not kernel.has_sparse
-    signal_terms = signal_likelihood = without = impossible = None
+    without = None
     if per_signal:
-        columns = model.column_log_likelihoods(outputs)
-        raw = columns if g == 1.0 else g * columns
-        signal_likelihood = np.exp(columns)
-        signal_terms = raw.copy()
-        signal_terms[ignored] = 0.0
-        loglik = signal_terms.sum(axis=1)
-    else:
-        loglik = _frame_log_likelihood(frame, kernel)
-    block = frame.W[:, -1] if kernel.has_sparse else np.zeros(n, dtype=np.int64)
-    log_predicted, context, normaliser, support = split_log_posterior(
-        proba, V, first, mode, kernel, block, loglik)
-    if per_signal:
-        impossible = _impossible(raw, mode, support)
+        rows, logs, likelihood, weighted = _column_tables(model, outputs, frame, g, leave_out)
+        terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
+            proba, V, first, mode, kernel, rows, logs, per_signal=True,
+            likelihood_tables=likelihood, weight=g)
         if leave_out:
-            without = _leave_out(raw, V, starts, kernel)
-        output = loglik
+            without = leave_one_out(rows, V, starts, weighted, kernel)
     else:
-        output = np.where(ignored[:, None], 0.0, loglik)
-    output += context
+        with np.errstate(divide="ignore"):
+            logs = np.log(frame.O)
+        terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
+            proba, V, first, mode, kernel, frame.W, logs, per_signal=False,
+            log_scale=frame.log_scale)
     backed_off = model.backed_off(outputs, V) if isinstance(model, BackOffOutputModel) else None
-    return dict(proba=proba, mode=mode, first=first, predicted=log_predicted, output=output,
-                context=context, normaliser=normaliser, signal_terms=signal_terms,
-                signal_likelihood=signal_likelihood, without=without, impossible=impossible,
-                backed_off=backed_off)
+    return dict(proba=proba, mode=mode, first=first, terms=terms, context=context,
+                normaliser=normaliser, signal_likelihood=signal_likelihood, without=without,
+                impossible=impossible, backed_off=backed_off)
 
 
 def _rows(values, n, name, dtype=float):
@@ -208,16 +179,14 @@ class Explaining:
         order = layout.order
         previous = scatter(np.where(previous >= 0, order[np.maximum(previous, 0)], -1))
         names = self._signal_names()
-        per_signal = parts["signal_terms"] is not None
+        per_signal = parts["signal_likelihood"] is not None
         term_names = ["transitions"] + (names if per_signal else ["outputs"])
-        output_terms = parts["signal_terms"] if per_signal else parts["output"][:, None, :]
-        terms = np.concatenate([parts["predicted"][:, None, :], output_terms], axis=1)
 
         def maybe(name):
             return None if parts[name] is None else scatter(parts[name])
 
         return Explanation(
-            classes=self.classes_, proba=scatter(parts["proba"]), terms=scatter(terms),
+            classes=self.classes_, proba=scatter(parts["proba"]), terms=scatter(parts["terms"]),
             term_names=term_names, normaliser=scatter(parts["normaliser"]),
             context=scatter(parts["context"]), signal_names=names,
             signal_values=scatter(outputs), signal_likelihood=maybe("signal_likelihood"),

@@ -8,6 +8,8 @@ from typing import Optional
 
 import numpy as np
 
+from .._core import summarise
+
 # contributions below this many nats are left out of a reading
 _NEGLIGIBLE = 0.005
 
@@ -121,20 +123,8 @@ class Explanation:
     sequence_ids: Optional[np.ndarray] = None
 
     def __post_init__(self):
-        n, N = self.proba.shape
-        rows = np.arange(n)
-        self.leader = np.argmax(self.proba, axis=1)
-        others = self.proba.copy()
-        others[rows, self.leader] = -np.inf
-        self.runner_up = np.argmax(others, axis=1) if N > 1 else self.leader
-        with np.errstate(invalid="ignore"):
-            self.contributions = (
-                np.take_along_axis(self.terms, self.leader[:, None, None], axis=2)[:, :, 0]
-                - np.take_along_axis(self.terms, self.runner_up[:, None, None], axis=2)[:, :, 0])
-            # the normaliser cancels: the margin is the sum of the contributions
-            self.margin = self.contributions.sum(axis=1)
-        size = np.where(np.isnan(self.contributions), -1.0, np.abs(self.contributions))
-        self.decisive = np.argmax(size, axis=1) if size.size else np.zeros(0, dtype=int)
+        (self.leader, self.runner_up, self.contributions, self.margin,
+         self.decisive) = summarise(self.proba, self.terms)
 
     # derived from the fields above in __post_init__
     leader: np.ndarray = field(init=False, repr=False)
