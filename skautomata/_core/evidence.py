@@ -38,20 +38,23 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
         n = filtered.shape[0]
         pred, transit = state_vector(n_states), state_vector(n_states)
         total, out = state_vector(n_states), state_vector(n_states)
-        for k in range(n):
+        for i in range(n):
+            # unsigned indices: no wraparound of negative ones (see :mod:`.kernels`)
+            k = np.uint64(i)
             md = mode[k]
             if first[k]:
                 for z in range(n_states):
                     pred[z] = P0[z]
                     transit[z] = P0[z]
             else:
-                v = V[k - 1]
-                after_ignored = mode[k - 1] == _IGNORED
+                kp = np.uint64(i - 1)
+                v = np.uint64(V[kp])
+                after_ignored = mode[kp] == _IGNORED
                 for zn in range(n_states):
                     pred[zn] = 0.0
                     transit[zn] = 0.0
                 for z in range(n_states):
-                    b = filtered[k - 1, z]
+                    b = filtered[kp, z]
                     if b == 0.0:
                         continue
                     for zn in range(n_states):
@@ -59,7 +62,7 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                     if not with_context:
                         continue
                     if has_sparse and not after_ignored:
-                        p = W[k - 1, n_parts]
+                        p = np.uint64(W[kp, n_parts])
                         w = b / block_lik[p, z] if block_lik[p, z] > 0 else 0.0
                         for zn in range(n_states):
                             transit[zn] += w * blocks[p, z, zn]
@@ -85,7 +88,7 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                 out[z] = 0.0
             if per_signal:
                 for j in range(n_parts):
-                    r = W[k, j]
+                    r = np.uint64(W[k, j])
                     for z in range(n_states):
                         signal_likelihood[k, j, z] = likelihood_tables[r, z]
                         t = 0.0 if md == _IGNORED else g * log_tables[0, r, z]
@@ -93,17 +96,17 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                         out[z] += t
             elif md != _IGNORED:
                 for j in range(n_parts):
-                    r = W[k, j]
+                    r = np.uint64(W[k, j])
                     for z in range(n_states):
                         out[z] += log_tables[j, r, z]
                 if has_sparse:
-                    p = W[k, n_parts]
+                    p = np.uint64(W[k, n_parts])
                     for z in range(n_states):
                         out[z] += log_block_lik[p, z]
                 if has_scale:
                     for z in range(n_states):
                         out[z] += log_scale[k]
-            peak = -np.inf
+            lead = 0
             for z in range(n_states):
                 lp = np.log(pred[z])
                 terms[k, 0, z] = lp
@@ -114,15 +117,29 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                 if not per_signal:
                     terms[k, 1, z] = out[z] + c
                 total[z] = lp + c + out[z]
-                if total[z] > peak:
-                    peak = total[z]
-            if not np.isfinite(peak):
-                peak = 0.0
-            s = 0.0
-            for z in range(n_states):
-                s += np.exp(total[z] - peak)
-            normaliser[k] = np.log(s) + peak
+                if filtered[k, z] > filtered[k, lead]:
+                    lead = z
+            # The filter's belief is exp(total) normalised, so the normaliser is read off
+            # at its leader (a belief of at least 1 / N, whose log is well conditioned): one
+            # log instead of a sum of N exponentials.
+            if np.isfinite(total[lead]) and filtered[k, lead] > 0:
+                normaliser[k] = total[lead] - np.log(filtered[k, lead])
+            else:
+                normaliser[k] = _log_sum_exp(total, n_states)
     return kernel
+
+
+@njit(cache=True, inline="always")
+def _log_sum_exp(total, n_states):
+    peak = -np.inf
+    for z in range(n_states):
+        peak = total[z] if total[z] > peak else peak
+    if not np.isfinite(peak):
+        peak = 0.0
+    s = 0.0
+    for z in range(n_states):
+        s += np.exp(total[z] - peak)
+    return np.log(s) + peak
 
 
 @njit(cache=True, inline="always")
@@ -357,33 +374,35 @@ def leave_one_out(W, V, starts, tables, model):
     return without
 
 
-@njit(cache=True, nogil=True)
-def _summarise(proba, terms, leader, runner_up, contributions, margin, decisive):
-    n, n_terms = terms.shape[0], terms.shape[1]
-    N = proba.shape[1]
-    for k in range(n):
-        lead = 0
-        for z in range(1, N):
-            if proba[k, z] > proba[k, lead]:
-                lead = z
-        run = lead
-        if N > 1:
-            run = 1 if lead == 0 else 0
-            for z in range(N):
-                if z != lead and proba[k, z] > proba[k, run]:
-                    run = z
-        leader[k], runner_up[k] = lead, run
-        m = 0.0
-        best, size = 0, -np.inf
-        for i in range(n_terms):
-            c = terms[k, i, lead] - terms[k, i, run]
-            contributions[k, i] = c
-            m += c
-            a = -1.0 if np.isnan(c) else abs(c)
-            if a > size:
-                best, size = i, a
-        margin[k] = m
-        decisive[k] = best
+@functools.lru_cache(maxsize=None)
+def _make_summarise(n_terms, n_states):
+    @njit(cache=True, nogil=True)
+    def kernel(proba, terms, leader, runner_up, contributions, margin, decisive):
+        for i in range(proba.shape[0]):
+            k = np.uint64(i)
+            lead = 0
+            for z in range(1, n_states):
+                if proba[k, z] > proba[k, lead]:
+                    lead = z
+            run = lead
+            if n_states > 1:
+                run = 1 if lead == 0 else 0
+                for z in range(n_states):
+                    if z != lead and proba[k, z] > proba[k, run]:
+                        run = z
+            leader[k], runner_up[k] = lead, run
+            m = 0.0
+            best, size = 0, -np.inf
+            for t in range(n_terms):
+                c = terms[k, t, lead] - terms[k, t, run]
+                contributions[k, t] = c
+                m += c
+                a = -1.0 if np.isnan(c) else abs(c)
+                if a > size:
+                    best, size = t, a
+            margin[k] = m
+            decisive[k] = best
+    return kernel
 
 
 def summarise(proba, terms):
@@ -406,6 +425,7 @@ def summarise(proba, terms):
     leader, runner_up = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     contributions, margin = np.empty((n, n_terms)), np.empty(n)
     decisive = np.empty(n, dtype=np.int64)
-    _summarise(np.ascontiguousarray(proba, dtype=float), np.ascontiguousarray(terms, dtype=float),
-               leader, runner_up, contributions, margin, decisive)
+    _make_summarise(int(n_terms), int(proba.shape[1]))(
+        np.ascontiguousarray(proba, dtype=float), np.ascontiguousarray(terms, dtype=float),
+        leader, runner_up, contributions, margin, decisive)
     return leader, runner_up, contributions, margin, decisive
