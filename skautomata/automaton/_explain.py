@@ -47,10 +47,11 @@ def _reads_its_frame(model):
         for name in ("frame", "tables", "column_log_likelihoods"))
 
 
-def _column_tables(model, outputs, frame, g, leave_out):
+def _column_tables(model, outputs, frame, g):
     """Per signal, every column's likelihoods as rows of one table: the row of column j at
-    step k, ``log P(w_j | z)`` and ``P(w_j | z)`` at output weight 1, and (to leave columns
-    out) the likelihood at the output weight, up to a factor per row."""
+    step k, ``log P(w_j | z)`` and ``P(w_j | z)`` at output weight 1, and a function that
+    gives (to leave columns out) the likelihood at the output weight, up to a factor per
+    row."""
     if _reads_its_frame(model):
         # the tables themselves, not a row per step: nothing is encoded or logged twice
         P = model.tables(1.0)
@@ -58,17 +59,18 @@ def _column_tables(model, outputs, frame, g, leave_out):
         rows = frame.W + R * np.arange(J, dtype=np.int64)
         with np.errstate(divide="ignore"):
             logs = np.log(P).reshape(1, J * R, N)
-        weighted = frame.O.reshape(J * R, N) if leave_out else None
-        return rows, logs, P.reshape(J * R, N), weighted
+        weighted = frame.O.reshape(J * R, N)
+        return rows, logs, P.reshape(J * R, N), lambda: weighted
     columns = model.column_log_likelihoods(outputs)
     n, J, N = columns.shape
     rows = np.arange(n * J, dtype=np.int64).reshape(n, J)
-    weighted = None
-    if leave_out:
+
+    def weighted():
         raw = g * columns
         peak = raw.max(axis=2, keepdims=True)
         peak[~np.isfinite(peak)] = 0.0
-        weighted = np.exp(raw - peak).reshape(n * J, N)
+        return np.exp(raw - peak).reshape(n * J, N)
+
     return rows, columns.reshape(1, n * J, N), np.exp(columns).reshape(n * J, N), weighted
 
 
@@ -77,8 +79,9 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
 
     Returns a dict of arrays over the steps (see :class:`Explanation`): ``proba``,
     ``mode``, ``terms``, ``context``, ``normaliser``, ``signal_likelihood`` (None without
-    per-signal terms), ``without``, ``impossible`` and ``backed_off`` (None where they do
-    not apply), ``first``.
+    per-signal terms), ``impossible`` and ``backed_off`` (None where they do not apply),
+    ``first``; and ``without``, None or a function of no arguments that runs the left-out
+    filters.
     """
     kernel, model = behaviour.kernel, behaviour.output_model
     g = float(behaviour.output_weight)
@@ -90,12 +93,13 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     per_signal = isinstance(model, PerSignalOutputModel) and not kernel.has_sparse
     without = None
     if per_signal:
-        rows, logs, likelihood, weighted = _column_tables(model, outputs, frame, g, leave_out)
+        rows, logs, likelihood, weighted = _column_tables(model, outputs, frame, g)
         terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
             proba, V, first, mode, kernel, rows, logs, per_signal=True,
             likelihood_tables=likelihood, weight=g)
         if leave_out:
-            without = leave_one_out(rows, V, starts, weighted, kernel)
+            def without():
+                return leave_one_out(rows, V, starts, weighted(), kernel)
     else:
         with np.errstate(divide="ignore"):
             logs = np.log(frame.O)
@@ -141,8 +145,9 @@ class Explaining:
             Time of each row in seconds, for :meth:`Explanation.describe`
             and the display's x axis.
         leave_out : bool, default=True
-            Per-signal models: also run the filter with each signal left out
-            (one compiled pass over the rows per signal).
+            Per-signal models: also give the belief with each signal left out
+            (:attr:`Explanation.without`), computed when first read: one
+            compiled pass over the rows that runs the filter once per signal.
 
         Returns
         -------
@@ -191,10 +196,16 @@ class Explaining:
             context=scatter(parts["context"]), signal_names=names,
             signal_values=scatter(outputs), signal_likelihood=maybe("signal_likelihood"),
             output_weight=float(self.behaviour_.output_weight), mode=scatter(parts["mode"]),
-            previous=previous, without=maybe("without"),
+            previous=previous, without=self._left_out(parts["without"], scatter),
             impossible_signals=maybe("impossible"), backed_off=maybe("backed_off"),
             levels=bool(self.behaviour_.output_model.takes_levels), times=times,
             sequence_ids=None if sequence_ids is None else np.asarray(sequence_ids))
+
+    @staticmethod
+    def _left_out(run, scatter):
+        """The beliefs with each signal left out, as the explanation's field takes them: run
+        on first access, in the order of X."""
+        return None if run is None else (lambda: scatter(run()))
 
     def _signal_names(self):
         names = getattr(self, "feature_names_in_", None)

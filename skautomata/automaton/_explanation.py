@@ -14,6 +14,25 @@ from .._core import summarise
 _NEGLIGIBLE = 0.005
 
 
+class _OnFirstAccess:
+    """A field whose value may also be given as a function of no arguments: called when the
+    field is first read, and its result kept."""
+
+    def __set_name__(self, owner, name):
+        self._name = f"_{name}_value"
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return None        # the field's default
+        value = obj.__dict__[self._name]
+        if callable(value):
+            value = obj.__dict__[self._name] = value()
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self._name] = value
+
+
 @dataclass
 class Explanation:
     """The exact decomposition of the observer's causal log-posterior, step by step.
@@ -64,7 +83,10 @@ class Explanation:
         The row before each row in its sequence, -1 at a sequence start.
     without : ndarray of shape (n_samples, n_outputs, n_states) or None
         Per-signal models: the filtered belief with each signal left out
-        (the same recursion with that column's term dropped).
+        (the same recursion with that column's term dropped). It may be
+        given as a function of no arguments that returns it: it is then
+        called when ``without`` is first read (``explain`` passes one, so
+        that the left-out filters run only for a caller who reads them).
     impossible_signals : ndarray of bool, shape (n_samples, n_outputs) or None
         Per-signal models, at recovery rows: the columns whose likelihood is
         zero in every predicted state (restarts) or every state (ignored
@@ -115,7 +137,7 @@ class Explanation:
     output_weight: float
     mode: np.ndarray
     previous: np.ndarray
-    without: Optional[np.ndarray] = None
+    without: Optional[np.ndarray] = _OnFirstAccess()
     impossible_signals: Optional[np.ndarray] = None
     backed_off: Optional[np.ndarray] = None
     levels: bool = True
@@ -132,6 +154,11 @@ class Explanation:
     contributions: np.ndarray = field(init=False, repr=False)
     margin: np.ndarray = field(init=False, repr=False)
     decisive: np.ndarray = field(init=False, repr=False)
+
+    def __getstate__(self):
+        # a pending ``without`` is a function, which does not pickle: run it first
+        self.without
+        return self.__dict__
 
     def __repr__(self):
         return (f"Explanation(n_samples={len(self.proba)}, classes={self.classes.tolist()}, "

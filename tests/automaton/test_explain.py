@@ -1,5 +1,6 @@
 """explain(): the terms of the causal log-posterior against a plain NumPy forward filter."""
 
+import pickle
 import warnings
 
 import numpy as np
@@ -252,6 +253,43 @@ def test_leaving_a_signal_out_is_the_filter_over_the_other_columns():
         filtered = reference_filter(other, X_test[:, keep], ids_test)[0]
         np.testing.assert_allclose(ex.without[:, j], filtered, rtol=1e-9, atol=1e-12)
     assert model.explain(X_test, ids_test, leave_out=False).without is None
+
+
+class _ColumnsAsGiven(IndependentOutputModel):
+    """The independent model through its per-signal contract only: explain cannot read the
+    columns' likelihoods off its frame's tables."""
+
+    def column_log_likelihoods(self, outputs):
+        return super().column_log_likelihoods(outputs)
+
+
+def test_a_per_signal_model_of_ones_own_is_explained_as_the_independent_model():
+    X, y, ids = _interleave(*_tours())
+    X_test, _, ids_test = _interleave(*_tours(3, 90, seed=7), seed=4)
+    explained = []
+    for output_model in (IndependentOutputModel(pseudocount=0.5),
+                         _ColumnsAsGiven(pseudocount=0.5)):
+        model = StochasticAutomatonClassifier(**dict(OPTIONS, output_model=output_model))
+        explained.append(model.fit(X, y, ids).explain(X_test, ids_test))
+    tables, given = explained
+    np.testing.assert_allclose(given.terms, tables.terms, rtol=0, atol=TOL)
+    np.testing.assert_allclose(given.normaliser, tables.normaliser, rtol=0, atol=TOL)
+    np.testing.assert_allclose(given.signal_likelihood, tables.signal_likelihood, rtol=1e-14)
+    np.testing.assert_allclose(given.without, tables.without, rtol=1e-12, atol=1e-15)
+
+
+def test_the_beliefs_left_out_are_computed_when_first_read():
+    X, y, ids = _interleave(*_tours())
+    model = StochasticAutomatonClassifier(**dict(OPTIONS, output_model="independent"))
+    model.fit(X, y, ids)
+    ex = model.explain(X, ids)
+    assert callable(ex.__dict__["_without_value"])
+    without = ex.without
+    assert ex.without is without and not callable(ex.__dict__["_without_value"])
+    # an explanation not yet read pickles with its left-out beliefs
+    again = pickle.loads(pickle.dumps(model.explain(X, ids)))
+    np.testing.assert_array_equal(again.without, without)
+    np.testing.assert_allclose(without.sum(axis=2), 1.0, atol=1e-12)
 
 
 def _decided_by_obstacles(seed=0):
