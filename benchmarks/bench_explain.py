@@ -5,9 +5,12 @@ fitted on tours 1-5 of the built-in signal table, for the joint and the
 independent output model; both methods then run on the automaton's own
 input (the quantised rows of all six tours, as one batch of six sequences,
 repeated to about 100,000 steps), timed alternately so that a slow spell of
-a shared machine falls on both. For the independent model, explain is
-timed with and without the belief with each signal left out (one compiled
-filter pass per signal).
+a shared machine falls on all of them alike: predict_proba, explain with
+``leave_out=False``, explain as it is called by default (``leave_out=True``:
+the beliefs with each signal left out are computed when first read) and
+explain followed by reading ``without`` (the left-out filters, all signals
+in one compiled pass). The joint model has no per-signal terms: its three
+explain rows do the same work.
 
     python benchmarks/bench_explain.py [--repeats 5] [--steps 100000]
 """
@@ -47,9 +50,10 @@ def main(argv=None):
         Xt = pd.concat([model[:-1].transform(X)] * copies, ignore_index=True)
         ids = np.concatenate([tours + 10 * c for c in range(copies)])
         calls = {"predict_proba": lambda: automaton.predict_proba(Xt, ids),
-                 "explain": lambda: automaton.explain(Xt, ids, leave_out=False)}
-        if output_model == "independent":
-            calls["explain, signals left out"] = lambda: automaton.explain(Xt, ids)
+                 "explain, leave_out=False": lambda: automaton.explain(Xt, ids,
+                                                                       leave_out=False),
+                 "explain (default)": lambda: automaton.explain(Xt, ids),
+                 "explain, then .without": lambda: automaton.explain(Xt, ids).without}
         times = interleaved_medians(calls, args.repeats)
         base = times["predict_proba"]
         for name, seconds in times.items():

@@ -33,7 +33,7 @@ _RESCALE_BELOW, _IMPOSSIBLE, _TINY = 1e-150, 1e-300, 1e-280
 def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_parts):
     @njit(cache=True, nogil=True)
     def kernel(filtered, V, first, mode, T, Td, P0, blocks, block_lik, log_block_lik, W,
-               log_tables, likelihood_tables, log_scale, g, terms, context, normaliser,
+               offsets, log_tables, likelihood_tables, log_scale, g, terms, context, normaliser,
                signal_likelihood, impossible):
         n = filtered.shape[0]
         pred, transit = state_vector(n_states), state_vector(n_states)
@@ -76,8 +76,8 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                     mass += transit[z]
             if per_signal and md > 0:
                 # the states predicted before the restart
-                _impossible(k, W, log_tables, g, pred, transit, with_context, md, impossible,
-                            n_states, n_parts)
+                _impossible(k, W, offsets, log_tables, g, pred, transit, with_context, md,
+                            impossible, n_states, n_parts)
             if md == _RESTARTED:
                 for z in range(n_states):
                     pred[z] = P0[z]
@@ -87,13 +87,19 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
             for z in range(n_states):
                 out[z] = 0.0
             if per_signal:
+                ignored = md == _IGNORED
                 for j in range(n_parts):
-                    r = np.uint64(W[k, j])
+                    r = np.uint64(W[k, j] + offsets[j])
                     for z in range(n_states):
                         signal_likelihood[k, j, z] = likelihood_tables[r, z]
-                        t = 0.0 if md == _IGNORED else g * log_tables[0, r, z]
-                        terms[k, 1 + j, z] = t
-                        out[z] += t
+                    if ignored:
+                        for z in range(n_states):
+                            terms[k, 1 + j, z] = 0.0
+                    else:
+                        for z in range(n_states):
+                            t = g * log_tables[0, r, z]
+                            terms[k, 1 + j, z] = t
+                            out[z] += t
             elif md != _IGNORED:
                 for j in range(n_parts):
                     r = np.uint64(W[k, j])
@@ -143,14 +149,14 @@ def _log_sum_exp(total, n_states):
 
 
 @njit(cache=True, inline="always")
-def _impossible(k, W, log_tables, g, pred, transit, with_context, md, impossible, n_states,
+def _impossible(k, W, offsets, log_tables, g, pred, transit, with_context, md, impossible, n_states,
                 n_parts):
     """The columns no predicted state could produce at recovery row k: those of zero
     likelihood in every such state, else the one of least likelihood there."""
     any_zero = False
     least, worst = 0, np.inf
     for j in range(n_parts):
-        r = W[k, j]
+        r = W[k, j] + offsets[j]
         best = -np.inf
         for z in range(n_states):
             inside = md == _IGNORED or (transit[z] if with_context else pred[z]) > 0
@@ -166,7 +172,7 @@ def _impossible(k, W, log_tables, g, pred, transit, with_context, md, impossible
 
 
 def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_signal,
-                   likelihood_tables=None, log_scale=None, weight=1.0):
+                        offsets=None, likelihood_tables=None, log_scale=None, weight=1.0):
     """Every term of the filter's log-posterior, in one compiled pass over the steps.
 
     Parameters
@@ -187,6 +193,8 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
         tables, logged.
     per_signal : bool
         One output term per column, else one for all of them.
+    offsets : ndarray of int64, shape (n_parts,), default=None
+        Per signal: column j's row is ``W[k, j] + offsets[j]`` (default 0).
     likelihood_tables : ndarray of shape (n_rows, N), default=None
         Per signal: ``P(w_j | z)`` at output weight 1, the rows of ``log_tables``.
     log_scale : ndarray of shape (n,), default=None
@@ -236,7 +244,9 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
     kernel(np.ascontiguousarray(filtered), np.asarray(V, dtype=np.int64), first,
            np.asarray(mode, dtype=np.int8), model.T, np.ascontiguousarray(model.Td), model.P0,
            np.ascontiguousarray(blocks), block_lik, log_block_lik,
-           np.ascontiguousarray(W, dtype=np.int64), np.ascontiguousarray(log_tables),
+           np.ascontiguousarray(W, dtype=np.int64),
+           np.zeros(n_parts, dtype=np.int64) if offsets is None
+           else np.asarray(offsets, dtype=np.int64), np.ascontiguousarray(log_tables),
            np.ascontiguousarray(likelihood_tables),
            np.asarray(log_scale, dtype=float) if has_scale else np.zeros(0), float(weight),
            terms, context, normaliser, signal_likelihood, impossible)
@@ -248,7 +258,7 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
 @functools.lru_cache(maxsize=None)
 def _make_leave_out(n_states, n_columns):
     @njit(cache=True, nogil=True)
-    def kernel(W, V, starts, tables, T, P0, without):
+    def kernel(W, offsets, V, starts, tables, T, P0, without):
         pred = np.empty((n_columns, n_states))
         lik, nxt = state_vector(n_states), state_vector(n_states)
         for q in range(starts.shape[0] - 1):
@@ -258,7 +268,7 @@ def _make_leave_out(n_states, n_columns):
             for k in range(starts[q], starts[q + 1]):
                 v = V[k]
                 for j in range(n_columns):
-                    _others(k, j, W, tables, lik, n_states, n_columns)
+                    _others(k, j, W, offsets, tables, lik, n_states, n_columns)
                     s = 0.0
                     for z in range(n_states):
                         s += pred[j, z] * lik[z]
@@ -311,15 +321,16 @@ def _make_leave_out(n_states, n_columns):
 
 
 @njit(cache=True, inline="always")
-def _others(k, j, W, tables, lik, n_states, n_columns):
-    """lik[z] = prod over the columns i != j of tables[W[k, i], z], rescaled against underflow
-    as the filter's emission is (the product is recomputed so only where it nears it)."""
+def _others(k, j, W, offsets, tables, lik, n_states, n_columns):
+    """lik[z] = prod over the columns i != j of tables[W[k, i] + offsets[i], z], rescaled
+    against underflow as the filter's emission is (the product is recomputed so only where it
+    nears it)."""
     for z in range(n_states):
         lik[z] = 1.0
     peak = 0.0
     for i in range(n_columns):
         if i != j:
-            r = W[k, i]
+            r = W[k, i] + offsets[i]
             for z in range(n_states):
                 lik[z] *= tables[r, z]
     for z in range(n_states):
@@ -336,18 +347,18 @@ def _others(k, j, W, tables, lik, n_states, n_columns):
             if 0.0 < peak < _RESCALE_BELOW:
                 for z in range(n_states):
                     lik[z] /= peak
-            r = W[k, i]
+            r = W[k, i] + offsets[i]
             for z in range(n_states):
                 lik[z] *= tables[r, z]
 
 
-def leave_one_out(W, V, starts, tables, model):
+def leave_one_out(W, V, starts, tables, model, offsets=None):
     """The filtered belief with each column's factor dropped, every column in one pass.
 
     Parameters
     ----------
     W : ndarray of int64, shape (n, n_columns)
-        Per step, the row of ``tables`` of each column.
+        Per step, the row of ``tables`` of each column (less its offset).
     V : ndarray of int64, shape (n,)
     starts : ndarray of int64, shape (n_sequences + 1,)
     tables : ndarray of shape (n_rows, N)
@@ -356,6 +367,8 @@ def leave_one_out(W, V, starts, tables, model):
     model : KernelModel
         Its transitions T and initial distribution P0 (the left-out filters
         step with T, the transition factor of a per-signal model).
+    offsets : ndarray of int64, shape (n_columns,), default=None
+        Column j's row is ``W[k, j] + offsets[j]`` (default 0).
 
     Returns
     -------
@@ -368,9 +381,11 @@ def leave_one_out(W, V, starts, tables, model):
     without = np.empty((n, J, N))
     if J == 0 or n == 0:
         return without
+    offsets = np.zeros(J, dtype=np.int64) if offsets is None else offsets
     _make_leave_out(N, J)(np.ascontiguousarray(W, dtype=np.int64),
-                          np.asarray(V, dtype=np.int64), np.asarray(starts, dtype=np.int64),
-                          np.ascontiguousarray(tables), model.T, model.P0, without)
+                          np.asarray(offsets, dtype=np.int64), np.asarray(V, dtype=np.int64),
+                          np.asarray(starts, dtype=np.int64), np.ascontiguousarray(tables),
+                          model.T, model.P0, without)
     return without
 
 

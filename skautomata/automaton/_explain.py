@@ -49,18 +49,18 @@ def _reads_its_frame(model):
 
 def _column_tables(model, outputs, frame, g):
     """Per signal, every column's likelihoods as rows of one table: the row of column j at
-    step k, ``log P(w_j | z)`` and ``P(w_j | z)`` at output weight 1, and a function that
-    gives (to leave columns out) the likelihood at the output weight, up to a factor per
-    row."""
+    step k (``rows[k, j] + offsets[j]``), ``log P(w_j | z)`` and ``P(w_j | z)`` at output
+    weight 1, and a function that gives (to leave columns out) the likelihood at the output
+    weight, up to a factor per row."""
     if _reads_its_frame(model):
         # the tables themselves, not a row per step: nothing is encoded or logged twice
         P = model.tables(1.0)
         J, R, N = P.shape
-        rows = frame.W + R * np.arange(J, dtype=np.int64)
         with np.errstate(divide="ignore"):
             logs = np.log(P).reshape(1, J * R, N)
         weighted = frame.O.reshape(J * R, N)
-        return rows, logs, P.reshape(J * R, N), lambda: weighted
+        return (frame.W, R * np.arange(J, dtype=np.int64), logs, P.reshape(J * R, N),
+                lambda: weighted)
     columns = model.column_log_likelihoods(outputs)
     n, J, N = columns.shape
     rows = np.arange(n * J, dtype=np.int64).reshape(n, J)
@@ -71,7 +71,8 @@ def _column_tables(model, outputs, frame, g):
         peak[~np.isfinite(peak)] = 0.0
         return np.exp(raw - peak).reshape(n * J, N)
 
-    return rows, columns.reshape(1, n * J, N), np.exp(columns).reshape(n * J, N), weighted
+    return (rows, np.zeros(J, dtype=np.int64), columns.reshape(1, n * J, N),
+            np.exp(columns).reshape(n * J, N), weighted)
 
 
 def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
@@ -93,13 +94,13 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     per_signal = isinstance(model, PerSignalOutputModel) and not kernel.has_sparse
     without = None
     if per_signal:
-        rows, logs, likelihood, weighted = _column_tables(model, outputs, frame, g)
+        rows, offsets, logs, likelihood, weighted = _column_tables(model, outputs, frame, g)
         terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
-            proba, V, first, mode, kernel, rows, logs, per_signal=True,
+            proba, V, first, mode, kernel, rows, logs, per_signal=True, offsets=offsets,
             likelihood_tables=likelihood, weight=g)
         if leave_out:
             def without():
-                return leave_one_out(rows, V, starts, weighted(), kernel)
+                return leave_one_out(rows, V, starts, weighted(), kernel, offsets)
     else:
         with np.errstate(divide="ignore"):
             logs = np.log(frame.O)
