@@ -34,17 +34,30 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._core import forward_filter, leave_one_out, log_posterior_terms
 from ._explanation import Explanation
-from .output_models import BackOffOutputModel, IndependentOutputModel, PerSignalOutputModel
+from .output_models import (BackOffOutputModel, IndependentOutputModel, JointOutputModel,
+                            PerSignalOutputModel)
+
+
+def _its_own(model, kind, names):
+    """Whether the model is a ``kind`` whose methods ``names`` are not overridden."""
+    return isinstance(model, kind) and all(
+        getattr(type(model), name) is getattr(kind, name) for name in names)
 
 
 def _reads_its_frame(model):
     """Whether the model's column likelihoods are its frame's tables, row ``W[k, j]`` of
-    table j (the independent model's own methods, not overridden)."""
-    own = IndependentOutputModel
-    kind = type(model)
-    return isinstance(model, own) and all(
-        getattr(kind, name) is getattr(own, name)
-        for name in ("frame", "tables", "column_log_likelihoods"))
+    table j (the independent model's own methods)."""
+    return _its_own(model, IndependentOutputModel,
+                    ("frame", "tables", "column_log_likelihoods"))
+
+
+def _backed_off(model, frame, outputs, V):
+    """The rows whose probability is the back-off's, None for a model without one."""
+    if _its_own(model, JointOutputModel, ("frame", "_frame", "_indices", "backed_off")):
+        # its frame gives each tuple never seen a row of O of its own, after the seen
+        # tuples' rows and the row of ones: the flags without encoding the rows again
+        return frame.W[:, 0] > model.n_symbols
+    return model.backed_off(outputs, V) if isinstance(model, BackOffOutputModel) else None
 
 
 def _column_tables(model, outputs, frame, g):
@@ -107,7 +120,7 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
         terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
             proba, V, first, mode, kernel, frame.W, logs, per_signal=False,
             log_scale=frame.log_scale)
-    backed_off = model.backed_off(outputs, V) if isinstance(model, BackOffOutputModel) else None
+    backed_off = _backed_off(model, frame, outputs, V)
     return dict(proba=proba, mode=mode, first=first, terms=terms, context=context,
                 normaliser=normaliser, signal_likelihood=signal_likelihood, without=without,
                 impossible=impossible, backed_off=backed_off)

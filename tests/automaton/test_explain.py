@@ -176,6 +176,18 @@ def test_backed_off_flags_the_tuples_never_seen():
     assert ex.backed_off.tolist() == expected and ex.backed_off[2]
 
 
+def test_the_back_off_rows_read_off_the_frame_are_the_models_own():
+    X, y, ids = _tours()
+    model = StochasticAutomatonClassifier(output_model="joint", **OPTIONS).fit(X, y, ids)
+    X_test = X[:40].copy()
+    X_test[::3, :2] = [[7, 9], [8, 0], [9, 9], [7, 1], [8, 8], [6, 2], [9, 0]] * 2
+    outputs = X_test[:, model.output_columns_].astype(np.int64)
+    V = X_test[:, model.input_columns_].astype(np.int64).ravel()
+    flags = model.behaviour_.output_model.backed_off(outputs, V)
+    assert flags.sum() == 14
+    np.testing.assert_array_equal(model.explain(X_test).backed_off, flags)
+
+
 @pytest.mark.parametrize("estimator", [LogisticRegression(max_iter=500),
                                        GaussianMixture(n_components=1, random_state=0)],
                          ids=["classifier", "density"])
