@@ -32,7 +32,7 @@ _RESCALE_BELOW, _IMPOSSIBLE, _TINY = 1e-150, 1e-300, 1e-280
 @functools.lru_cache(maxsize=None)
 def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_parts):
     @njit(cache=True, nogil=True)
-    def kernel(filtered, V, first, mode, T, Td, P0, blocks, block_lik, log_block_lik, W,
+    def kernel(filtered, V, first, mode, T, Td, P0, blocks, inv_block_lik, log_block_lik, W,
                offsets, log_tables, likelihood_tables, log_scale, g, terms, context, normaliser,
                signal_likelihood, impossible):
         n = filtered.shape[0]
@@ -63,7 +63,7 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                         continue
                     if has_sparse and not after_ignored:
                         p = np.uint64(W[kp, n_parts])
-                        w = b / block_lik[p, z] if block_lik[p, z] > 0 else 0.0
+                        w = b * inv_block_lik[p, z]
                         for zn in range(n_states):
                             transit[zn] += w * blocks[p, z, zn]
                     else:
@@ -113,12 +113,13 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                     for z in range(n_states):
                         out[z] += log_scale[k]
             lead = 0
+            inv_mass = 1.0 / mass if mass > 0 else 0.0
             for z in range(n_states):
                 lp = np.log(pred[z])
                 terms[k, 0, z] = lp
                 c = 0.0
                 if with_context and np.isfinite(lp) and mass > 0:
-                    c = np.log(transit[z] / mass) - lp
+                    c = np.log(transit[z] * inv_mass) - lp
                 context[k, z] = c
                 if not per_signal:
                     terms[k, 1, z] = out[z] + c
@@ -238,12 +239,14 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
         blocks, block_lik = np.zeros((1, N, N)), np.ones((1, N))
     with np.errstate(divide="ignore"):
         log_block_lik = np.log(block_lik)
+    # a row of zero likelihood carries no belief into the next step
+    inv_block_lik = np.divide(1.0, block_lik, out=np.zeros_like(block_lik), where=block_lik > 0)
     has_scale = log_scale is not None
     kernel = _make_terms(bool(model.has_sparse), with_context, bool(per_signal), has_scale,
                          N, n_parts)
     kernel(np.ascontiguousarray(filtered), np.asarray(V, dtype=np.int64), first,
            np.asarray(mode, dtype=np.int8), model.T, np.ascontiguousarray(model.Td), model.P0,
-           np.ascontiguousarray(blocks), block_lik, log_block_lik,
+           np.ascontiguousarray(blocks), inv_block_lik, log_block_lik,
            np.ascontiguousarray(W, dtype=np.int64),
            np.zeros(n_parts, dtype=np.int64) if offsets is None
            else np.asarray(offsets, dtype=np.int64), np.ascontiguousarray(log_tables),
