@@ -22,6 +22,8 @@ from numba import njit
 
 from .buffers import state_vector
 from .recovery import RecoveryMode
+from .sum_product import row_sum_step
+from .vector_ir import VECTOR_STATES
 
 _RESTARTED, _IGNORED = int(RecoveryMode.RESTARTED), int(RecoveryMode.IGNORED)
 # the forward filter's thresholds (see :mod:`.kernels`): the left-out filters decide their
@@ -260,21 +262,25 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
 
 @functools.lru_cache(maxsize=None)
 def _make_leave_out(n_states, n_columns):
+    n_pred = n_columns * n_states
+
     @njit(cache=True, nogil=True)
     def kernel(W, offsets, V, starts, tables, T, P0, without):
-        pred = np.empty((n_columns, n_states))
+        # every left-out filter's prediction, column j at j * n_states: on the stack
+        pred = state_vector(n_pred)
         lik, nxt = state_vector(n_states), state_vector(n_states)
+        weights = state_vector(n_states)
         for q in range(starts.shape[0] - 1):
             for j in range(n_columns):
                 for z in range(n_states):
-                    pred[j, z] = P0[z]
+                    pred[j * n_states + z] = P0[z]
             for k in range(starts[q], starts[q + 1]):
-                v = V[k]
+                v = np.uint64(V[k])
                 for j in range(n_columns):
                     _others(k, j, W, offsets, tables, lik, n_states, n_columns)
                     s = 0.0
                     for z in range(n_states):
-                        s += pred[j, z] * lik[z]
+                        s += pred[j * n_states + z] * lik[z]
                     if s < _TINY:
                         peak = 0.0
                         for z in range(n_states):
@@ -284,7 +290,7 @@ def _make_leave_out(n_states, n_columns):
                                 lik[z] /= peak
                         s = 0.0
                         for z in range(n_states):
-                            s += pred[j, z] * lik[z]
+                            s += pred[j * n_states + z] * lik[z]
                     ignored = False
                     if not s > _IMPOSSIBLE:
                         s0 = 0.0
@@ -292,7 +298,7 @@ def _make_leave_out(n_states, n_columns):
                             s0 += P0[z] * lik[z]
                         if s0 > _IMPOSSIBLE:
                             for z in range(n_states):
-                                pred[j, z] = P0[z]
+                                pred[j * n_states + z] = P0[z]
                             s = s0
                         else:
                             ignored = True
@@ -301,25 +307,29 @@ def _make_leave_out(n_states, n_columns):
                     if ignored:
                         mass = 0.0
                         for z in range(n_states):
-                            mass += pred[j, z]
+                            mass += pred[j * n_states + z]
                         inv = 1.0 / mass
                         for z in range(n_states):
-                            b = pred[j, z] * inv
+                            b = pred[j * n_states + z] * inv
                             without[k, j, z] = min(b, 1.0)
                             for zn in range(n_states):
                                 nxt[zn] += b * T[v, z, zn]
                     else:
                         inv = 1.0 / s
                         for z in range(n_states):
-                            b = pred[j, z] * lik[z]
-                            without[k, j, z] = min(b * inv, 1.0)
-                            for zn in range(n_states):
-                                nxt[zn] += b * T[v, z, zn]
+                            weights[z] = pred[j * n_states + z] * lik[z]
+                            without[k, j, z] = min(weights[z] * inv, 1.0)
+                        if n_states <= VECTOR_STATES:
+                            row_sum_step(weights, T[v], nxt, n_states)
+                        else:
+                            for z in range(n_states):
+                                for zn in range(n_states):
+                                    nxt[zn] += weights[z] * T[v, z, zn]
                         if s < 1e-30 or s > 1e30:
                             for zn in range(n_states):
                                 nxt[zn] *= inv
                     for zn in range(n_states):
-                        pred[j, zn] = nxt[zn]
+                        pred[j * n_states + zn] = nxt[zn]
     return kernel
 
 
