@@ -9,8 +9,9 @@ a shared machine falls on all of them alike: predict_proba, explain with
 ``leave_out=False``, explain as it is called by default (``leave_out=True``:
 the beliefs with each signal left out are computed when first read) and
 explain followed by reading ``without`` (the left-out filters, all signals
-in one compiled pass). The joint model has no per-signal terms: its three
-explain rows do the same work.
+in one compiled pass), in rounds in one order and then in the reverse
+order. The joint model has no per-signal terms: its three explain rows do
+the same work.
 
     python benchmarks/bench_explain.py [--repeats 5] [--steps 100000]
 """
@@ -54,7 +55,12 @@ def main(argv=None):
                                                                        leave_out=False),
                  "explain (default)": lambda: automaton.explain(Xt, ids),
                  "explain, then .without": lambda: automaton.explain(Xt, ids).without}
-        times = interleaved_medians(calls, args.repeats)
+        # a call runs slower right after another explain (the allocator hands back the large
+        # arrays it just freed page by page): the rounds run in both orders, their medians
+        # averaged, so that no method always takes that place
+        forward = interleaved_medians(calls, args.repeats)
+        backward = interleaved_medians(dict(reversed(calls.items())), args.repeats)
+        times = {name: (forward[name] + backward[name]) / 2 for name in calls}
         base = times["predict_proba"]
         for name, seconds in times.items():
             rows.append({"output model": output_model, "method": name, "steps": len(Xt),

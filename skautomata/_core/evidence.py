@@ -35,8 +35,7 @@ _RESCALE_BELOW, _IMPOSSIBLE, _TINY = 1e-150, 1e-300, 1e-280
 def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_parts):
     @njit(cache=True, nogil=True)
     def kernel(filtered, V, first, mode, T, Td, P0, blocks, inv_block_lik, log_block_lik, W,
-               offsets, log_tables, likelihood_tables, log_scale, g, terms, context, normaliser,
-               signal_likelihood, impossible):
+               offsets, log_tables, log_scale, g, terms, context, normaliser, impossible):
         n = filtered.shape[0]
         pred, transit = state_vector(n_states), state_vector(n_states)
         total, out = state_vector(n_states), state_vector(n_states)
@@ -92,8 +91,6 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                 ignored = md == _IGNORED
                 for j in range(n_parts):
                     r = np.uint64(W[k, j] + offsets[j])
-                    for z in range(n_states):
-                        signal_likelihood[k, j, z] = likelihood_tables[r, z]
                     if ignored:
                         for z in range(n_states):
                             terms[k, 1 + j, z] = 0.0
@@ -122,7 +119,8 @@ def _make_terms(has_sparse, with_context, per_signal, has_scale, n_states, n_par
                 c = 0.0
                 if with_context and np.isfinite(lp) and mass > 0:
                     c = np.log(transit[z] * inv_mass) - lp
-                context[k, z] = c
+                if with_context:
+                    context[k, z] = c
                 if not per_signal:
                     terms[k, 1, z] = out[z] + c
                 total[z] = lp + c + out[z]
@@ -175,7 +173,7 @@ def _impossible(k, W, offsets, log_tables, g, pred, transit, with_context, md, i
 
 
 def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_signal,
-                        offsets=None, likelihood_tables=None, log_scale=None, weight=1.0):
+                        offsets=None, log_scale=None, weight=1.0):
     """Every term of the filter's log-posterior, in one compiled pass over the steps.
 
     Parameters
@@ -198,8 +196,6 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
         One output term per column, else one for all of them.
     offsets : ndarray of int64, shape (n_parts,), default=None
         Per signal: column j's row is ``W[k, j] + offsets[j]`` (default 0).
-    likelihood_tables : ndarray of shape (n_rows, N), default=None
-        Per signal: ``P(w_j | z)`` at output weight 1, the rows of ``log_tables``.
     log_scale : ndarray of shape (n,), default=None
         The frame's per-step log-factor (not per signal).
     weight : float, default=1.0
@@ -213,11 +209,10 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
         when not per signal).
     context : ndarray of shape (n, N)
         The log-ratio of the filter's own prediction (through the previous
-        step's matrix, normalised) to the predicted term.
+        step's matrix, normalised) to the predicted term (zeros, not
+        written, for a model that predicts through T itself).
     normaliser : ndarray of shape (n,)
         log sum over z' of exp(predicted + context + outputs).
-    signal_likelihood : ndarray of shape (n, n_parts, N) or None
-        Per signal: the columns' likelihoods at output weight 1.
     impossible : ndarray of bool, shape (n, n_parts) or None
         Per signal, at recovery rows: the columns no predicted state could
         produce (every state on ignored rows), else the least likely one.
@@ -226,17 +221,14 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
     n_parts = W.shape[1] - int(model.has_sparse)
     n_terms = n_parts if per_signal else 1
     terms = np.empty((n, 1 + n_terms, N))
-    context, normaliser = np.empty((n, N)), np.empty(n)
-    if per_signal:
-        signal_likelihood = np.empty((n, n_parts, N))
-        impossible = np.zeros((n, n_parts), dtype=np.bool_)
-    else:
-        signal_likelihood, impossible = np.empty((0, 0, N)), np.zeros((0, 0), dtype=np.bool_)
-        likelihood_tables = np.empty((0, N))
     blocks, block_lik = model.sparse
     # a dense model whose transition factor is T predicts through T itself: no context
     with_context = bool(model.has_sparse) or not (model.Td is model.T
                                                   or np.array_equal(model.Td, model.T))
+    # zeros from np.zeros are the operating system's untouched pages: nothing to write
+    context = np.empty((n, N)) if with_context else np.zeros((n, N))
+    normaliser = np.empty(n)
+    impossible = np.zeros((n, n_parts) if per_signal else (0, 0), dtype=np.bool_)
     if blocks.shape[0] == 0:
         blocks, block_lik = np.zeros((1, N, N)), np.ones((1, N))
     with np.errstate(divide="ignore"):
@@ -252,12 +244,38 @@ def log_posterior_terms(filtered, V, first, mode, model, W, log_tables, *, per_s
            np.ascontiguousarray(W, dtype=np.int64),
            np.zeros(n_parts, dtype=np.int64) if offsets is None
            else np.asarray(offsets, dtype=np.int64), np.ascontiguousarray(log_tables),
-           np.ascontiguousarray(likelihood_tables),
            np.asarray(log_scale, dtype=float) if has_scale else np.zeros(0), float(weight),
-           terms, context, normaliser, signal_likelihood, impossible)
-    if not per_signal:
-        signal_likelihood = impossible = None
-    return terms, context, normaliser, signal_likelihood, impossible
+           terms, context, normaliser, impossible)
+    return terms, context, normaliser, impossible if per_signal else None
+
+
+@njit(cache=True, nogil=True)
+def _gather(W, offsets, table, out):
+    for i in range(W.shape[0]):
+        k = np.uint64(i)
+        for j in range(W.shape[1]):
+            r = np.uint64(W[k, j] + offsets[j])
+            for z in range(table.shape[1]):
+                out[k, j, z] = table[r, z]
+
+
+def column_rows(W, offsets, table):
+    """Row ``W[k, j] + offsets[j]`` of ``table`` for every step k and column j.
+
+    Parameters
+    ----------
+    W : ndarray of int64, shape (n, n_columns)
+    offsets : ndarray of int64, shape (n_columns,)
+    table : ndarray of shape (n_rows, N)
+
+    Returns
+    -------
+    rows : ndarray of shape (n, n_columns, N)
+    """
+    out = np.empty((W.shape[0], W.shape[1], table.shape[1]))
+    _gather(np.ascontiguousarray(W, dtype=np.int64), np.asarray(offsets, dtype=np.int64),
+            np.ascontiguousarray(table), out)
+    return out
 
 
 @functools.lru_cache(maxsize=None)

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
-from .._core import forward_filter, leave_one_out, log_posterior_terms
+from .._core import column_rows, forward_filter, leave_one_out, log_posterior_terms
 from ._explanation import Explanation
 from .output_models import (BackOffOutputModel, IndependentOutputModel, JointOutputModel,
                             PerSignalOutputModel)
@@ -92,10 +92,10 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     """The terms of the filter's log-posterior for steps in sequence-major order.
 
     Returns a dict of arrays over the steps (see :class:`Explanation`): ``proba``,
-    ``mode``, ``terms``, ``context``, ``normaliser``, ``signal_likelihood`` (None without
-    per-signal terms), ``impossible`` and ``backed_off`` (None where they do not apply),
-    ``first``; and ``without``, None or a function of no arguments that runs the left-out
-    filters.
+    ``mode``, ``terms``, ``context``, ``normaliser``, ``impossible`` and ``backed_off``
+    (None where they do not apply), ``first``; and, None without per-signal terms,
+    functions of no arguments that give ``signal_likelihood`` and ``without`` (the
+    left-out filters, None also with ``leave_out=False``).
     """
     kernel, model = behaviour.kernel, behaviour.output_model
     g = float(behaviour.output_weight)
@@ -108,16 +108,20 @@ def evidence_terms(behaviour, outputs, V, starts, leave_out=True):
     without = None
     if per_signal:
         rows, offsets, logs, likelihood, weighted = _column_tables(model, outputs, frame, g)
-        terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
+        terms, context, normaliser, impossible = log_posterior_terms(
             proba, V, first, mode, kernel, rows, logs, per_signal=True, offsets=offsets,
-            likelihood_tables=likelihood, weight=g)
+            weight=g)
+
+        def signal_likelihood():
+            return column_rows(rows, offsets, likelihood)
         if leave_out:
             def without():
                 return leave_one_out(rows, V, starts, weighted(), kernel, offsets)
     else:
         with np.errstate(divide="ignore"):
             logs = np.log(frame.O)
-        terms, context, normaliser, signal_likelihood, impossible = log_posterior_terms(
+        signal_likelihood = None
+        terms, context, normaliser, impossible = log_posterior_terms(
             proba, V, first, mode, kernel, frame.W, logs, per_signal=False,
             log_scale=frame.log_scale)
     backed_off = _backed_off(model, frame, outputs, V)
@@ -208,17 +212,17 @@ class Explaining:
             classes=self.classes_, proba=scatter(parts["proba"]), terms=scatter(parts["terms"]),
             term_names=term_names, normaliser=scatter(parts["normaliser"]),
             context=scatter(parts["context"]), signal_names=names,
-            signal_values=scatter(outputs), signal_likelihood=maybe("signal_likelihood"),
+            signal_values=scatter(outputs),
+            signal_likelihood=self._on_first_access(parts["signal_likelihood"], scatter),
             output_weight=float(self.behaviour_.output_weight), mode=scatter(parts["mode"]),
-            previous=previous, without=self._left_out(parts["without"], scatter),
+            previous=previous, without=self._on_first_access(parts["without"], scatter),
             impossible_signals=maybe("impossible"), backed_off=maybe("backed_off"),
             levels=bool(self.behaviour_.output_model.takes_levels), times=times,
             sequence_ids=None if sequence_ids is None else np.asarray(sequence_ids))
 
     @staticmethod
-    def _left_out(run, scatter):
-        """The beliefs with each signal left out, as the explanation's field takes them: run
-        on first access, in the order of X."""
+    def _on_first_access(run, scatter):
+        """A field the explanation computes when first read (``run``), in the order of X."""
         return None if run is None else (lambda: scatter(run()))
 
     def _signal_names(self):

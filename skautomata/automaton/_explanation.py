@@ -16,14 +16,21 @@ _NEGLIGIBLE = 0.005
 
 class _OnFirstAccess:
     """A field whose value may also be given as a function of no arguments: called when the
-    field is first read, and its result kept."""
+    field is first read, and its result kept. ``default``: the field's default, or none."""
+
+    _NONE = object()
+
+    def __init__(self, default=_NONE):
+        self._default = default
 
     def __set_name__(self, owner, name):
         self._name = f"_{name}_value"
 
     def __get__(self, obj, objtype=None):
         if obj is None:
-            return None        # the field's default
+            if self._default is self._NONE:
+                raise AttributeError(self._name)     # a field without a default
+            return self._default
         value = obj.__dict__[self._name]
         if callable(value):
             value = obj.__dict__[self._name] = value()
@@ -31,6 +38,10 @@ class _OnFirstAccess:
 
     def __set__(self, obj, value):
         obj.__dict__[self._name] = value
+
+    def given(self, obj):
+        """Whether the field holds a value or a function (not None), without calling it."""
+        return obj.__dict__[self._name] is not None
 
 
 @dataclass
@@ -74,7 +85,9 @@ class Explanation:
     signal_values : ndarray of shape (n_samples, n_outputs)
         The output columns' values (levels for a quantised model).
     signal_likelihood : ndarray of shape (n_samples, n_outputs, n_states) or None
-        Per-signal models: P(w_j | z) at output weight 1.
+        Per-signal models: P(w_j | z) at output weight 1. Like ``without``,
+        it may be given as a function of no arguments, called when first
+        read (``explain`` passes one: the array is as large as the terms).
     output_weight : float
         The output weight g in use.
     mode : ndarray of int8, shape (n_samples,)
@@ -133,11 +146,11 @@ class Explanation:
     context: np.ndarray
     signal_names: list
     signal_values: np.ndarray
-    signal_likelihood: Optional[np.ndarray]
+    signal_likelihood: Optional[np.ndarray] = _OnFirstAccess()
     output_weight: float
     mode: np.ndarray
     previous: np.ndarray
-    without: Optional[np.ndarray] = _OnFirstAccess()
+    without: Optional[np.ndarray] = _OnFirstAccess(None)
     impossible_signals: Optional[np.ndarray] = None
     backed_off: Optional[np.ndarray] = None
     levels: bool = True
@@ -156,8 +169,8 @@ class Explanation:
     decisive: np.ndarray = field(init=False, repr=False)
 
     def __getstate__(self):
-        # a pending ``without`` is a function, which does not pickle: run it first
-        self.without
+        # a pending field is a function, which does not pickle: run it first
+        self.signal_likelihood, self.without
         return self.__dict__
 
     def __repr__(self):
@@ -172,7 +185,7 @@ class Explanation:
     @property
     def per_signal(self) -> bool:
         """Whether the output term splits by signal."""
-        return self.signal_likelihood is not None
+        return vars(type(self))["signal_likelihood"].given(self)
 
     @property
     def signal_terms(self) -> Optional[np.ndarray]:

@@ -290,12 +290,17 @@ def test_a_per_signal_model_of_ones_own_is_explained_as_the_independent_model():
     np.testing.assert_allclose(given.without, tables.without, rtol=1e-12, atol=1e-15)
 
 
-def test_the_beliefs_left_out_are_computed_when_first_read():
+def test_the_beliefs_left_out_and_the_likelihoods_are_computed_when_first_read():
     X, y, ids = _interleave(*_tours())
     model = StochasticAutomatonClassifier(**dict(OPTIONS, output_model="independent"))
     model.fit(X, y, ids)
     ex = model.explain(X, ids)
     assert callable(ex.__dict__["_without_value"])
+    # so are the columns' likelihoods, which telling a per-signal explanation does not read
+    assert ex.per_signal and callable(ex.__dict__["_signal_likelihood_value"])
+    outputs = X[:, model.output_columns_].astype(np.int64)
+    columns = model.behaviour_.output_model.column_log_likelihoods(outputs)
+    np.testing.assert_allclose(np.log(ex.signal_likelihood), columns, atol=1e-14)
     without = ex.without
     assert ex.without is without and not callable(ex.__dict__["_without_value"])
     # an explanation not yet read pickles with its left-out beliefs
