@@ -8,8 +8,40 @@ from typing import Optional
 
 import numpy as np
 
+from .._core import summarise
+
 # contributions below this many nats are left out of a reading
 _NEGLIGIBLE = 0.005
+
+
+class _OnFirstAccess:
+    """A field whose value may also be given as a function of no arguments: called when the
+    field is first read, and its result kept. ``default``: the field's default, or none."""
+
+    _NONE = object()
+
+    def __init__(self, default=_NONE):
+        self._default = default
+
+    def __set_name__(self, owner, name):
+        self._name = f"_{name}_value"
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            if self._default is self._NONE:
+                raise AttributeError(self._name)     # a field without a default
+            return self._default
+        value = obj.__dict__[self._name]
+        if callable(value):
+            value = obj.__dict__[self._name] = value()
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self._name] = value
+
+    def given(self, obj):
+        """Whether the field holds a value or a function (not None), without calling it."""
+        return obj.__dict__[self._name] is not None
 
 
 @dataclass
@@ -53,7 +85,9 @@ class Explanation:
     signal_values : ndarray of shape (n_samples, n_outputs)
         The output columns' values (levels for a quantised model).
     signal_likelihood : ndarray of shape (n_samples, n_outputs, n_states) or None
-        Per-signal models: P(w_j | z) at output weight 1.
+        Per-signal models: P(w_j | z) at output weight 1. Like ``without``,
+        it may be given as a function of no arguments, called when first
+        read (``explain`` passes one: the array is as large as the terms).
     output_weight : float
         The output weight g in use.
     mode : ndarray of int8, shape (n_samples,)
@@ -62,7 +96,10 @@ class Explanation:
         The row before each row in its sequence, -1 at a sequence start.
     without : ndarray of shape (n_samples, n_outputs, n_states) or None
         Per-signal models: the filtered belief with each signal left out
-        (the same recursion with that column's term dropped).
+        (the same recursion with that column's term dropped). It may be
+        given as a function of no arguments that returns it: it is then
+        called when ``without`` is first read (``explain`` passes one, so
+        that the left-out filters run only for a caller who reads them).
     impossible_signals : ndarray of bool, shape (n_samples, n_outputs) or None
         Per-signal models, at recovery rows: the columns whose likelihood is
         zero in every predicted state (restarts) or every state (ignored
@@ -109,11 +146,11 @@ class Explanation:
     context: np.ndarray
     signal_names: list
     signal_values: np.ndarray
-    signal_likelihood: Optional[np.ndarray]
+    signal_likelihood: Optional[np.ndarray] = _OnFirstAccess()
     output_weight: float
     mode: np.ndarray
     previous: np.ndarray
-    without: Optional[np.ndarray] = None
+    without: Optional[np.ndarray] = _OnFirstAccess(None)
     impossible_signals: Optional[np.ndarray] = None
     backed_off: Optional[np.ndarray] = None
     levels: bool = True
@@ -121,20 +158,8 @@ class Explanation:
     sequence_ids: Optional[np.ndarray] = None
 
     def __post_init__(self):
-        n, N = self.proba.shape
-        rows = np.arange(n)
-        self.leader = np.argmax(self.proba, axis=1)
-        others = self.proba.copy()
-        others[rows, self.leader] = -np.inf
-        self.runner_up = np.argmax(others, axis=1) if N > 1 else self.leader
-        with np.errstate(invalid="ignore"):
-            self.contributions = (
-                np.take_along_axis(self.terms, self.leader[:, None, None], axis=2)[:, :, 0]
-                - np.take_along_axis(self.terms, self.runner_up[:, None, None], axis=2)[:, :, 0])
-            # the normaliser cancels: the margin is the sum of the contributions
-            self.margin = self.contributions.sum(axis=1)
-        size = np.where(np.isnan(self.contributions), -1.0, np.abs(self.contributions))
-        self.decisive = np.argmax(size, axis=1) if size.size else np.zeros(0, dtype=int)
+        (self.leader, self.runner_up, self.contributions, self.margin,
+         self.decisive) = summarise(self.proba, self.terms)
 
     # derived from the fields above in __post_init__
     leader: np.ndarray = field(init=False, repr=False)
@@ -142,6 +167,11 @@ class Explanation:
     contributions: np.ndarray = field(init=False, repr=False)
     margin: np.ndarray = field(init=False, repr=False)
     decisive: np.ndarray = field(init=False, repr=False)
+
+    def __getstate__(self):
+        # a pending field is a function, which does not pickle: run it first
+        self.signal_likelihood, self.without
+        return self.__dict__
 
     def __repr__(self):
         return (f"Explanation(n_samples={len(self.proba)}, classes={self.classes.tolist()}, "
@@ -155,7 +185,7 @@ class Explanation:
     @property
     def per_signal(self) -> bool:
         """Whether the output term splits by signal."""
-        return self.signal_likelihood is not None
+        return vars(type(self))["signal_likelihood"].given(self)
 
     @property
     def signal_terms(self) -> Optional[np.ndarray]:
