@@ -198,6 +198,10 @@ def _add_replay_parser(sub):
     p.add_argument("--sequence", metavar="COL",
                    help="CSV: column of sequence ids; the rows sharing an id are one sequence "
                         "(its rows in time order), the observer starts afresh at each")
+    p.add_argument("--explain", action="store_true",
+                   help="add the evidence per frame: runner_up, margin (nats) and one "
+                        "evidence_<term> column per term (transitions, each signal), the "
+                        "nats it gives the state over the runner-up")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
 
 

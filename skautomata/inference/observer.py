@@ -75,6 +75,10 @@ class RecursiveObserver:
         What the last update did (``NORMAL``, ``RESTARTED`` or ``IGNORED``).
     n_steps : int
         Updates since the last reset.
+    last_row : ndarray of shape (n_automaton_columns,) or None
+        The automaton's row of the last update (its levels and inputs, after
+        the pipeline's transformers), for a batch analysis of what was
+        replayed (:meth:`~skautomata.automaton.StochasticAutomatonClassifier.explain`).
 
     Examples
     --------
@@ -166,6 +170,7 @@ class RecursiveObserver:
             self._stream.reset()
         self.log_likelihood = 0.0
         self.last_mode = RecoveryMode.NORMAL
+        self.last_row = None
         self.n_steps = 0
         return self
 
@@ -276,6 +281,7 @@ class RecursiveObserver:
         self.belief, self.prediction, loglik, self.last_mode = self._step.step(
             W, self._V, O, self.prediction)
         self.log_likelihood = loglik + log_scale
+        self.last_row = row
         self.n_steps += 1
         return self.belief
 

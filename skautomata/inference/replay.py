@@ -196,7 +196,7 @@ def _replay_order(time, ids, source):
 
 def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None,
                perception=None, min_confidence=0.5, time_column=None, sequence=None,
-               bag_options=None, progress=False):
+               bag_options=None, progress=False, explain=False):
     """Run a saved model over a recorded log, frame by frame as the robot would.
 
     Parameters
@@ -235,6 +235,15 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
         ``max_range``, ``laser_height``, ...).
     progress : bool, default=False
         Show a progress bar over the frames (tqdm, on stderr).
+    explain : bool, default=False
+        Add the evidence of each frame
+        (:meth:`~skautomata.automaton.StochasticAutomatonClassifier.explain` on
+        the rows the observer saw): ``runner_up`` (the second most probable
+        state), ``margin`` (log P(state) - log P(runner_up)), and for every
+        term of the decomposition (``transitions``, one per signal for a
+        per-signal output model, else the output model's one) a column
+        ``evidence_<term>``: the nats it gives the state over the runner-up,
+        the columns adding up to the margin.
 
     Returns
     -------
@@ -309,6 +318,7 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     impossible = np.zeros(n, dtype=bool)
     from tqdm.auto import tqdm
 
+    rows = [] if explain else None
     k = 0
     with tqdm(total=n, disable=not progress, unit="frame", file=sys.stderr,
               dynamic_ncols=True, leave=False) as bar:
@@ -322,6 +332,8 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
                     raise ValueError(f"frame {order[k]}: {exc}") from None
                 loglik[k] = observer.log_likelihood
                 impossible[k] = observer.last_mode != RecoveryMode.NORMAL
+                if rows is not None:
+                    rows.append(np.asarray(observer.last_row, dtype=float))
                 k += 1
                 bar.update()
     confidence = proba.max(axis=1)
@@ -335,9 +347,31 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     table["impossible"] = impossible.astype(np.int64)
     table["uncertain"] = uncertain.astype(np.int64)
     table["alarm"] = (impossible | uncertain).astype(np.int64)
+    if rows is not None and n:
+        # the signals as the log names them (the automaton may know them as x0, x1, ...)
+        names = [observer._column_name(int(c)).strip("'")
+                 for c in observer.automaton.output_columns_]
+        _add_evidence(table, observer.automaton, np.vstack(rows), np.cumsum(fresh) - 1, names)
     table.attrs["classes"] = list(classes)
     table.attrs["min_confidence"] = float(min_confidence)
     return table
+
+
+def _add_evidence(table, automaton, rows, sequence, signal_names):
+    """The explanation's runner-up, margin and each term's share of it, as columns."""
+    levels = rows.astype(np.int64) if np.all(rows == np.round(rows)) and \
+        np.isfinite(rows).all() else rows
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the replay warned already, row by row
+        explanation = automaton.explain(levels, sequence_ids=sequence, leave_out=False)
+    classes = explanation.classes
+    table["runner_up"] = classes[explanation.runner_up]
+    table["margin"] = explanation.margin
+    signals = list(explanation.signal_names)
+    for t, name in enumerate(explanation.term_names):
+        if name in signals:
+            name = signal_names[signals.index(name)]
+        table[f"evidence_{name}"] = explanation.contributions[:, t]
 
 
 def plot_replay(table, *, ax=None):
@@ -498,7 +532,8 @@ def _replay(args):
                                cloud_topic=args.cloud_topic, odom_topic=args.odom_topic,
                                min_confidence=args.min_confidence, time_column=args.time,
                                sequence=args.sequence, bag_options=bag_options,
-                               progress=not args.quiet and sys.stderr.isatty())
+                               progress=not args.quiet and sys.stderr.isatty(),
+                               explain=args.explain)
         except (ValueError, ImportError) as exc:
             raise _CommandError(str(exc).splitlines()[0]) from None
         finally:
