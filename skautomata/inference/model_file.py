@@ -47,6 +47,8 @@ import io
 import json
 import math
 import numbers
+import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -58,6 +60,7 @@ from .._files import atomic_write
 from .._json import to_jsonable
 from ..automaton import StochasticAutomatonClassifier, StorableOutputModel, restore_automaton
 from ..automaton.output_models import output_model_class
+from ._estimator_checks import InvalidEstimator, check_estimator
 from ._front_end import LevelColumn, PassColumn, chosen_model, quantisation_rules
 from .observer import RecursiveObserver
 
@@ -78,11 +81,13 @@ _MAX_SKOPS_MEMBERS = 100_000
 _MAX_SKOPS_DEPTH = 200
 _TOL = 1e-9
 
-#: The only types the estimator of a model file may name (``module.qualified_name``), in
-#: skops' format: every type it names must be on this list, checked before skops reads
-#: anything else, and skops is given the same list. No function is on it (skops would look
-#: it up by name), so an estimator holding one (a ``FunctionTransformer``, a
-#: HistGradientBoosting model with categorical features) is refused.
+#: The types the estimator of a model file may name by default (``module.qualified_name``),
+#: in skops' format: every type it names must be on this list (or among the types the caller
+#: trusts, ``load_model(path, trusted=[...])``), checked before skops reads anything else,
+#: and skops is given the same list. Each estimator on it has its fitted arrays checked
+#: after skops reads it and before it is used (a tree's nodes, every shape), so a forged file
+#: can at worst be refused. No function is on it (skops would look it up by name), so an
+#: estimator holding one (a ``FunctionTransformer``) is refused.
 TRUSTED_TYPES = (
     # containers, numbers and arrays
     "builtins.dict", "builtins.list", "builtins.tuple", "builtins.str", "builtins.int",
@@ -92,40 +97,14 @@ TRUSTED_TYPES = (
     "numpy.random.mtrand.RandomState", "numpy.random._generator.Generator",
     "numpy.random._pcg64.PCG64",
     # classifiers
-    "sklearn.naive_bayes.GaussianNB", "sklearn.naive_bayes.BernoulliNB",
-    "sklearn.naive_bayes.MultinomialNB", "sklearn.naive_bayes.ComplementNB",
-    "sklearn.naive_bayes.CategoricalNB",
-    "sklearn.discriminant_analysis.LinearDiscriminantAnalysis",
-    "sklearn.discriminant_analysis.QuadraticDiscriminantAnalysis",
-    "sklearn.linear_model._logistic.LogisticRegression",
-    "sklearn.linear_model._logistic.LogisticRegressionCV",
-    "sklearn.linear_model._stochastic_gradient.SGDClassifier",
-    "sklearn.svm._classes.SVC", "sklearn.svm._classes.NuSVC",
+    "sklearn.naive_bayes.GaussianNB", "sklearn.linear_model._logistic.LogisticRegression",
     "sklearn.tree._classes.DecisionTreeClassifier", "sklearn.tree._classes.ExtraTreeClassifier",
-    "sklearn.tree._classes.DecisionTreeRegressor", "sklearn.tree._tree.Tree",
-    "sklearn.ensemble._forest.RandomForestClassifier",
-    "sklearn.ensemble._forest.ExtraTreesClassifier",
-    "sklearn.ensemble._gb.GradientBoostingClassifier", "sklearn.dummy.DummyClassifier",
-    "sklearn._loss.loss.HalfBinomialLoss", "sklearn._loss.loss.HalfMultinomialLoss",
-    "sklearn._loss._loss.CyHalfBinomialLoss", "sklearn._loss._loss.CyHalfMultinomialLoss",
-    "sklearn._loss.link.LogitLink", "sklearn._loss.link.MultinomialLogit",
-    "sklearn._loss.link.Interval",
-    "sklearn.neighbors._classification.KNeighborsClassifier",
-    "sklearn.neighbors._kd_tree.KDTree", "sklearn.neighbors._ball_tree.BallTree",
-    "sklearn.metrics._dist_metrics.EuclideanDistance64",
-    "sklearn.neural_network._multilayer_perceptron.MLPClassifier",
-    "sklearn.neural_network._stochastic_optimizers.AdamOptimizer",
-    "sklearn.neural_network._stochastic_optimizers.SGDOptimizer",
-    "sklearn.preprocessing._label.LabelBinarizer", "sklearn.preprocessing._label.LabelEncoder",
+    "sklearn.tree._tree.Tree", "sklearn.ensemble._forest.RandomForestClassifier",
+    "sklearn.ensemble._forest.ExtraTreesClassifier", "sklearn.dummy.DummyClassifier",
     # density models (one per state)
     "sklearn.mixture._gaussian_mixture.GaussianMixture",
-    "sklearn.mixture._bayesian_mixture.BayesianGaussianMixture",
-    "sklearn.neighbors._kde.KernelDensity",
     # preprocessing in front of either
     "sklearn.pipeline.Pipeline", "sklearn.preprocessing._data.StandardScaler",
-    "sklearn.preprocessing._data.MinMaxScaler", "sklearn.preprocessing._data.RobustScaler",
-    "sklearn.preprocessing._data.MaxAbsScaler", "sklearn.impute._base.SimpleImputer",
-    "sklearn.decomposition._pca.PCA",
 )
 
 
@@ -136,6 +115,27 @@ class ModelFileError(ValueError):
 # ------------------------------------------------------------ skops' format
 class _Untrusted(ValueError):
     """Estimator bytes that name a type off the list, or are not skops' format."""
+
+
+class _Budget:
+    """The bytes a model file may still decompress: one budget for its arrays and for the
+    skops members inside them, so nested archives do not multiply the allowance."""
+
+    def __init__(self, limit: int):
+        self.remaining = limit
+
+    def spend(self, n: int, what: str) -> None:
+        if n > self.remaining:
+            raise _Untrusted(f"{what} expands to {n:,} bytes, beyond what a file of its size "
+                             "may hold: refused")
+        self.remaining -= n
+
+
+def _trusted_types(trusted=()) -> frozenset:
+    """The default list and the types the caller names."""
+    if isinstance(trusted, str) or not all(isinstance(t, str) for t in trusted):
+        raise TypeError("trusted must be a list of type names ('module.qualified_name')")
+    return frozenset(TRUSTED_TYPES).union(trusted)
 
 
 def _skops():
@@ -166,17 +166,16 @@ def _schema_types(schema) -> set:
     return found
 
 
-def _check_skops(data: bytes) -> None:
+def _check_skops(data: bytes, trusted: frozenset, budget: _Budget | None = None) -> None:
     """Bounded sizes and only trusted types, before skops reads the content."""
+    if budget is None:
+        budget = _Budget(_MAX_EXPANSION * len(data) + _SLACK_BYTES)
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             members = archive.infolist()
             if len(members) > _MAX_SKOPS_MEMBERS:
                 raise _Untrusted(f"{len(members)} members in the estimator's bytes")
-            total = sum(info.file_size for info in members)
-            if total > _MAX_EXPANSION * len(data) + _SLACK_BYTES:
-                raise _Untrusted(f"the estimator's bytes expand to {total:,} bytes from "
-                                 f"{len(data):,}: refused")
+            budget.spend(sum(info.file_size for info in members), "the estimator's bytes")
             schema = json.loads(archive.read("schema.json").decode("utf-8"))
     except (zipfile.BadZipFile, KeyError, ValueError, UnicodeDecodeError, RecursionError,
             EOFError, OSError) as exc:
@@ -184,33 +183,41 @@ def _check_skops(data: bytes) -> None:
             raise
         raise _Untrusted(f"the estimator's bytes are not skops' format "
                          f"({type(exc).__name__})") from exc
-    untrusted = sorted(_schema_types(schema) - frozenset(TRUSTED_TYPES))
+    untrusted = sorted(_schema_types(schema) - trusted)
     if untrusted:
         raise _Untrusted(f"the estimator names types that are not trusted: {untrusted} "
-                         "(only skautomata.inference.TRUSTED_TYPES are read)")
+                         "(skautomata.inference.TRUSTED_TYPES are read, and the types named "
+                         "by load_model's trusted=)")
 
 
-def _skops_dumps(estimator) -> np.ndarray:
-    """The estimator in skops' format as uint8 bytes; ValueError if a type is not trusted."""
+def _skops_dumps(estimator, trusted: frozenset) -> np.ndarray:
+    """The estimator in skops' format as uint8 bytes; ValueError if it could not be read."""
     data = _skops().dumps(estimator)
     try:
-        _check_skops(data)
-    except _Untrusted as exc:
+        _check_skops(data, trusted)
+        check_estimator(estimator, trusted)
+    except (_Untrusted, InvalidEstimator) as exc:
         raise ValueError(f"{type(estimator).__name__} cannot be written to a model file: {exc}; "
-                         "use pickle or joblib, from sources you trust") from exc
+                         "name the types you trust in save_model's and load_model's trusted=, "
+                         "or use pickle or joblib, from sources you trust") from exc
     return np.frombuffer(data, dtype=np.uint8).copy()
 
 
-def _skops_loads(array: np.ndarray):
-    """The estimator of :func:`_skops_dumps`; :class:`_Untrusted` on anything not trusted."""
+def _skops_loads(array: np.ndarray, trusted: frozenset, budget: _Budget | None = None):
+    """The estimator of :func:`_skops_dumps`, checked; :class:`_Untrusted` on anything else."""
     data = np.ascontiguousarray(array, dtype=np.uint8).tobytes()
-    _check_skops(data)
+    _check_skops(data, trusted, budget)
     skops_io = _skops()
     try:
-        return skops_io.loads(data, trusted=list(TRUSTED_TYPES))
+        estimator = skops_io.loads(data, trusted=sorted(trusted))
     except Exception as exc:  # skops raises many kinds on malformed content
         raise _Untrusted(f"skops could not read the estimator ({type(exc).__name__}: "
                          f"{exc})") from exc
+    try:
+        check_estimator(estimator, trusted)
+    except InvalidEstimator as exc:
+        raise _Untrusted(f"the estimator is inconsistent: {exc}") from exc
+    return estimator
 
 
 def _is_array(value) -> bool:
@@ -237,6 +244,10 @@ class StoredArrays:
         The file, for messages.
     prefix : str, default=""
         Prefix of this section's array names in the file.
+    trusted : list of str, default=()
+        Types an estimator may name besides :data:`TRUSTED_TYPES`
+        (``module.qualified_name``), read as they are where no check covers
+        them.
 
     Examples
     --------
@@ -252,10 +263,13 @@ class StoredArrays:
     model.npz: array 'q' is missing
     """
 
-    def __init__(self, arrays: dict, source: str, prefix: str = ""):
+    def __init__(self, arrays: dict, source: str, prefix: str = "", *, trusted=(),
+                 _budget=None):
         self._arrays = arrays
         self.source = str(source)
         self.prefix = prefix
+        self.trusted = tuple(trusted)
+        self._budget = _budget
 
     def fail(self, message: str):
         """Raise :class:`ModelFileError` for this file."""
@@ -311,13 +325,16 @@ class StoredArrays:
         """The estimator (or list of estimators) written under ``name`` in skops' format.
 
         Read only if every type its bytes name is in :data:`TRUSTED_TYPES`
-        (checked before skops reads anything else) and its bytes are bounded;
-        anything else, and a missing skops, fails.
+        or :attr:`trusted` (checked before skops reads anything else) and its
+        bytes are bounded; then every estimator's fitted arrays are checked
+        (types the caller trusts and no check covers are read as they are).
+        Anything else, and a missing skops, fails.
         """
         data = self.array(name, kind="i", ndim=1)
         self.in_range(name, data, 0, 256)
         try:
-            return _skops_loads(data.astype(np.uint8))
+            return _skops_loads(data.astype(np.uint8), _trusted_types(self.trusted),
+                                self._budget)
         except (_Untrusted, ImportError) as exc:
             self.fail(str(exc))
 
@@ -345,7 +362,26 @@ def _automaton_of(model):
     return automaton
 
 
-def save_model(model, path) -> Path:
+def _classes_problem(classes) -> str | None:
+    """Why a list of state labels cannot be a model's states, or None.
+
+    At least two, all strings, all integers or all finite floats (a JSON
+    ``true`` is no number here), and distinct as values: ``1`` and ``1.0``
+    are one state, ``[0, "0"]`` would be two labels printed alike.
+    """
+    if not isinstance(classes, list) or len(classes) < 2:
+        return "at least two state labels are needed"
+    kinds = {str if isinstance(c, str) else
+             int if isinstance(c, int) and not isinstance(c, bool) else
+             float if isinstance(c, float) and math.isfinite(c) else None for c in classes}
+    if len(kinds) != 1 or None in kinds:
+        return "the state labels must be all strings, all integers or all finite numbers"
+    if len(set(classes)) != len(classes):
+        return "the state labels must be distinct"
+    return None
+
+
+def save_model(model, path, *, trusted=()) -> Path:
     """Write a fitted quantiser + automaton pipeline (or a bare automaton) to a safe file.
 
     Parameters
@@ -367,10 +403,21 @@ def save_model(model, path) -> Path:
         those, from sources you trust.
     path : str or Path
         The file to write (``.npz`` is customary).
+    trusted : list of str, default=()
+        Types (``module.qualified_name``) an estimator in skops' format may
+        hold besides :data:`TRUSTED_TYPES`; the file is then read only by
+        ``load_model(path, trusted=...)`` naming them.
 
     Returns
     -------
     path : Path
+
+    Raises
+    ------
+    ValueError
+        A model that the file could not hold or that :func:`load_model`
+        would refuse (one state, state labels of mixed types), before
+        anything is written.
 
     Examples
     --------
@@ -390,6 +437,12 @@ def save_model(model, path) -> Path:
     """
     model = chosen_model(model)
     automaton = _automaton_of(model)
+    trusted = _trusted_types(trusted)
+    classes = to_jsonable(automaton.classes_)
+    problem = _classes_problem(classes)
+    if problem is not None:
+        raise ValueError(f"this model cannot be written to a model file: {problem} (its "
+                         f"states are {classes!r})")
     output_model = automaton.behaviour_.output_model
     if not isinstance(output_model, StorableOutputModel):
         raise ValueError(f"the output model {type(output_model).__name__} cannot be written to "
@@ -400,7 +453,7 @@ def save_model(model, path) -> Path:
                          "it a class attribute `name` to write it to a model file")
     meta, own = output_model.to_arrays()
     # an estimator, or anything else that is not an array, is written in skops' format
-    own = {name: value if _is_array(value) else _skops_dumps(value)
+    own = {name: value if _is_array(value) else _skops_dumps(value, trusted)
            for name, value in own.items()}
     if isinstance(model, Pipeline) and len(model) > 1:
         n_raw = model.n_features_in_
@@ -434,7 +487,7 @@ def save_model(model, path) -> Path:
         "format": FORMAT, "version": VERSION,
         "output_model": {"name": output_model.name,
                          "meta": to_jsonable(meta, non_finite="raise")},
-        "classes": to_jsonable(automaton.classes_),
+        "classes": classes,
         "params": to_jsonable(params, non_finite="raise"),
         "n_features": int(automaton.n_features_in_), "n_raw": int(n_raw),
         "input_columns": to_jsonable(automaton.input_columns_),
@@ -457,25 +510,40 @@ def _fail(path, message):
     raise ModelFileError(f"{path}: {message}")
 
 
-def _check_sizes(path):
+def _open(path):
+    """The file, opened for reading only if it is a regular file (a device such as
+    ``/dev/zero`` would be read until memory runs out, a FIFO would wait for a writer)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        _fail(path, f"cannot be opened ({type(exc).__name__}: {exc})")
+    handle = os.fdopen(fd, "rb")
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        handle.close()
+        _fail(path, "is not a regular file")
+    if hasattr(os, "set_blocking"):
+        os.set_blocking(fd, True)
+    return handle
+
+
+def _check_sizes(path, handle) -> _Budget:
     """Refuse a file whose members declare more bytes than a model file can hold, before
     anything is decompressed or allocated (a small file of deflated zeros, a header
-    declaring a huge shape)."""
+    declaring a huge shape); what is left of the budget is for the skops members."""
     try:
-        size = Path(path).stat().st_size
-        with zipfile.ZipFile(path) as archive:
+        size = os.fstat(handle.fileno()).st_size
+        budget = _Budget(_MAX_EXPANSION * size + _SLACK_BYTES)
+        with zipfile.ZipFile(handle) as archive:
             members = archive.infolist()
             if len(members) > _MAX_MEMBERS:
                 _fail(path, f"{len(members)} members: not a skautomata model file")
-            total = 0
             for info in members:
                 if not info.filename.endswith(".npy"):
                     _fail(path, f"member {info.filename!r} is not a numpy array")
-                total += info.file_size
-                if info.file_size > _MAX_EXPANSION * size + _SLACK_BYTES or \
-                        total > _MAX_EXPANSION * size + _SLACK_BYTES:
-                    _fail(path, f"member {info.filename!r} expands to {info.file_size:,} bytes "
-                                f"from a {size:,}-byte file: refused")
+                try:
+                    budget.spend(info.file_size, f"member {info.filename!r}")
+                except _Untrusted as exc:
+                    _fail(path, f"{exc} (a {size:,}-byte file)")
                 with archive.open(info) as member:
                     version = np.lib.format.read_magic(member)
                     read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
@@ -491,15 +559,14 @@ def _check_sizes(path):
         if isinstance(exc, ModelFileError):
             raise
         _fail(path, f"not a skautomata model file ({type(exc).__name__}: {exc})")
+    return budget
 
 
 def _read(path):
-    _check_sizes(path)
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            arrays = {name: archive[name] for name in archive.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        _fail(path, f"not a skautomata model file ({exc})")
+    with _open(path) as handle:
+        budget = _check_sizes(path, handle)
+        handle.seek(0)
+        arrays = _arrays(path, handle)
     if "__header__" not in arrays:
         _fail(path, "no __header__: not a skautomata model file")
     try:
@@ -514,7 +581,15 @@ def _read(path):
                     f"reads version {VERSION}; save the model again with this version)")
     if header.get("checksum") != checksum(header, arrays):
         _fail(path, "its contents do not match its checksum: the file was modified or damaged")
-    return header, arrays
+    return header, arrays, budget
+
+
+def _arrays(path, handle):
+    try:
+        with np.load(handle, allow_pickle=False) as archive:
+            return {name: archive[name] for name in archive.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        _fail(path, f"not a skautomata model file ({exc})")
 
 
 def _int_list(path, header, key):
@@ -574,7 +649,7 @@ def _automaton_params(header, output_model, inputs):
     return {**params, "input_features": inputs or None}
 
 
-def load_model(path):
+def load_model(path, *, trusted=()):
     """Read a model file written by :func:`save_model`: a working streaming observer.
 
     Everything is validated before use; nothing is unpickled, and no code is
@@ -584,6 +659,13 @@ def load_model(path):
     Parameters
     ----------
     path : str or Path
+        A regular file (a device or a FIFO is refused before it is read).
+    trusted : list of str, default=()
+        Types (``module.qualified_name``) that an estimator in skops' format
+        may name besides :data:`TRUSTED_TYPES`, as skops' own ``trusted``:
+        name only types you trust from this file's source. Each estimator on
+        :data:`TRUSTED_TYPES` has its fitted arrays checked; a type named
+        here that no check covers is read as it is.
 
     Returns
     -------
@@ -596,12 +678,12 @@ def load_model(path):
     ModelFileError
         A malformed, tampered or other-version file, with what is wrong.
     """
-    header, arrays = _read(path)
+    trusted = tuple(sorted(_trusted_types(trusted) - frozenset(TRUSTED_TYPES)))
+    header, arrays, budget = _read(path)
     classes = header.get("classes")
-    if not isinstance(classes, list) or len(classes) < 2 \
-            or not all(isinstance(c, (str, int, float)) for c in classes) \
-            or len(set(map(str, classes))) != len(classes):
-        _fail(path, "header entry 'classes' must list at least two distinct state labels")
+    problem = _classes_problem(classes)
+    if problem is not None:
+        _fail(path, f"header entry 'classes' is not a list of state labels: {problem}")
     N = len(classes)
     n_features, n_raw, inputs, outputs, radices = _columns(path, header)
     M = math.prod(radices)
@@ -636,7 +718,8 @@ def load_model(path):
         _fail(path, f"output_model {section['name']!r} is not an output model known to this "
                     "process (import the module that defines it before loading)")
     output_model = cls.from_arrays(section["meta"],
-                                   StoredArrays(arrays, str(path), _OUTPUT_PREFIX),
+                                   StoredArrays(arrays, str(path), _OUTPUT_PREFIX,
+                                                trusted=trusted, _budget=budget),
                                    n_states=N, n_inputs=M, n_outputs=len(outputs))
     try:
         automaton = restore_automaton(
