@@ -517,13 +517,12 @@ def _open(path):
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except OSError as exc:
         _fail(path, f"cannot be opened ({type(exc).__name__}: {exc})")
-    handle = os.fdopen(fd, "rb")
     if not stat.S_ISREG(os.fstat(fd).st_mode):
-        handle.close()
+        os.close(fd)
         _fail(path, "is not a regular file")
     if hasattr(os, "set_blocking"):
         os.set_blocking(fd, True)
-    return handle
+    return os.fdopen(fd, "rb")
 
 
 def _check_sizes(path, handle) -> _Budget:
