@@ -152,7 +152,8 @@ TREE_FORGERIES = {
     "a negative feature": _set("feature", -3),
 }
 TREE_MESSAGES = {"a child past the nodes": "child is outside the tree",
-                 "a negative child": "child is outside the tree", "the root its own child": "child is outside",
+                 "a negative child": "child is outside the tree",
+                 "the root its own child": "child is outside the tree",
                  "a feature past the columns": "splits on a column outside",
                  "a negative feature": "splits on a column outside"}
 
