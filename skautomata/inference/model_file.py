@@ -32,7 +32,13 @@ classifier its coefficients, and any other estimator skops' format: an
 output model's ``to_arrays`` may give any value that is not an array (an
 estimator, a list of them), written as the uint8 bytes of skops' format and
 read back with :meth:`StoredArrays.estimator`, only if every type it names
-is in :data:`TRUSTED_TYPES`.
+is in :data:`TRUSTED_TYPES` or among the types the caller trusts
+(``load_model(path, trusted=[...])``). Each estimator on
+:data:`TRUSTED_TYPES` then has the fitted arrays its prediction uses
+checked (a tree's nodes, every shape) before it is used, so a forged file
+can at worst be refused. Everything a file decompresses, its skops members
+included, shares one budget bounded by the file's size, and only a regular
+file is read.
 
 This module owns the whole file: the header, the automaton's and the front
 end's arrays, the validated reading of every array (:class:`StoredArrays`,
