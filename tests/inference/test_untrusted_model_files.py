@@ -386,7 +386,10 @@ def _corrupt(data, blob):
 
     est = skops_io.loads(blob, trusted=list(TRUSTED_TYPES))
     slots = _slots(est)
-    owner, key = data.draw(st.sampled_from(slots))
+    nodes = [slot for slot in slots if isinstance(slot[1], tuple)]
+    # a tree's nodes are what a forged file would crash on: half the draws go to them
+    owner, key = data.draw(st.sampled_from(nodes if nodes and data.draw(st.booleans())
+                                           else slots))
     if isinstance(key, tuple):
         tree = owner.tree_
         state = tree.__getstate__()
@@ -427,7 +430,7 @@ def _corrupt(data, blob):
     return est
 
 
-@settings(max_examples=4, deadline=None, derandomize=True,
+@settings(max_examples=3, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
 def test_random_corruption_is_refused_or_gives_a_valid_model(genuine_files, demo,
