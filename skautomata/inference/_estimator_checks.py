@@ -237,6 +237,50 @@ def _check_standard_scaler(est, trusted):
                 _fail("StandardScaler.scale_ must be positive")
 
 
+def _check_min_max_scaler(est, trusted):
+    n_features = _n_features(est)
+    for name in ("scale_", "min_", "data_min_", "data_max_", "data_range_"):
+        _array(est, name, (n_features,))
+    low_high = getattr(est, "feature_range", None)
+    if not isinstance(low_high, (tuple, list)) or len(low_high) != 2 or \
+            not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+                    and np.isfinite(v) for v in low_high) or not low_high[0] < low_high[1]:
+        _fail("MinMaxScaler.feature_range must be two increasing finite numbers")
+
+
+def _check_max_abs_scaler(est, trusted):
+    if np.any(_array(est, "scale_", (_n_features(est),)) <= 0):
+        _fail("MaxAbsScaler.scale_ must be positive")
+
+
+def _check_robust_scaler(est, trusted):
+    n_features = _n_features(est)
+    for name, flag in (("center_", "with_centering"), ("scale_", "with_scaling")):
+        if getattr(est, flag, True) or getattr(est, name, None) is not None:
+            a = _array(est, name, (n_features,))
+            if name == "scale_" and np.any(a <= 0):
+                _fail("RobustScaler.scale_ must be positive")
+
+
+def _check_pca(est, trusted):
+    n_features = _n_features(est)
+    components = _array(est, "components_", ndim=2)
+    k = components.shape[0]
+    if components.shape != (k, n_features) or k < 1 or _attr(est, "n_components_") != k:
+        _fail(f"PCA.components_ has shape {components.shape}, expected (n_components_, "
+              f"{n_features})")
+    _array(est, "mean_", (n_features,))
+    if np.any(_array(est, "explained_variance_", (k,)) < 0):
+        _fail("PCA.explained_variance_ must be non-negative")
+
+
+def _columns_out(step):
+    """The number of columns a checked transformer gives."""
+    if type_name(step) == "sklearn.decomposition._pca.PCA":
+        return step.n_components_
+    return getattr(step, "n_features_in_", None)
+
+
 def _check_pipeline(est, trusted):
     steps = _attr(est, "steps")
     if not isinstance(steps, list) or not steps or \
@@ -248,10 +292,11 @@ def _check_pipeline(est, trusted):
         _fail("a Pipeline's steps must be estimators, or 'passthrough'")
     for step in fitted:
         check_estimator(step, trusted)
-    # the transformers validated here keep the number of columns
-    n_features = getattr(fitted[0], "n_features_in_", None)
-    if any(getattr(s, "n_features_in_", n_features) != n_features for s in fitted):
-        _fail("the steps of a Pipeline take different numbers of columns")
+    for before, after in zip(fitted, fitted[1:]):
+        # a step the caller trusts unchecked may change the columns in its own way
+        if type_name(before) in CHECKS and \
+                getattr(after, "n_features_in_", None) != _columns_out(before):
+            _fail("a step of a Pipeline does not take the columns the step before gives")
 
 
 #: the check of each type the model file reads by default
@@ -263,6 +308,10 @@ CHECKS = {
     "sklearn.dummy.DummyClassifier": _check_dummy,
     "sklearn.mixture._gaussian_mixture.GaussianMixture": _check_gaussian_mixture,
     "sklearn.preprocessing._data.StandardScaler": _check_standard_scaler,
+    "sklearn.preprocessing._data.MinMaxScaler": _check_min_max_scaler,
+    "sklearn.preprocessing._data.MaxAbsScaler": _check_max_abs_scaler,
+    "sklearn.preprocessing._data.RobustScaler": _check_robust_scaler,
+    "sklearn.decomposition._pca.PCA": _check_pca,
     "sklearn.pipeline.Pipeline": _check_pipeline,
 }
 

@@ -111,6 +111,8 @@ TRUSTED_TYPES = (
     "sklearn.mixture._gaussian_mixture.GaussianMixture",
     # preprocessing in front of either
     "sklearn.pipeline.Pipeline", "sklearn.preprocessing._data.StandardScaler",
+    "sklearn.preprocessing._data.MinMaxScaler", "sklearn.preprocessing._data.RobustScaler",
+    "sklearn.preprocessing._data.MaxAbsScaler", "sklearn.decomposition._pca.PCA",
 )
 
 

@@ -21,12 +21,13 @@ from hypothesis import strategies as st
 from sklearn.dummy import DummyClassifier
 from sklearn.ensemble import ExtraTreesClassifier, RandomForestClassifier
 from sklearn.linear_model import LogisticRegression
+from sklearn.decomposition import PCA
 from sklearn.mixture import GaussianMixture
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
+from sklearn.preprocessing import MaxAbsScaler, MinMaxScaler, RobustScaler, StandardScaler
 from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier, ExtraTreeClassifier
 
@@ -332,6 +333,11 @@ ACCEPTED = {
     "scaled gaussian-mixture": lambda: make_pipeline(StandardScaler(),
                                                      GaussianMixture(2, covariance_type="diag",
                                                                      random_state=0)),
+    "min-max scaled nb": lambda: make_pipeline(MinMaxScaler(clip=True), GaussianNB()),
+    "max-abs scaled nb": lambda: make_pipeline(MaxAbsScaler(), GaussianNB()),
+    "robust scaled tree": lambda: make_pipeline(RobustScaler(),
+                                                DecisionTreeClassifier(max_depth=3)),
+    "whitened pca nb": lambda: make_pipeline(PCA(1, whiten=True), GaussianNB()),
     "tied gaussian-mixture": lambda: GaussianMixture(2, covariance_type="tied",
                                                      random_state=0),
     "spherical gaussian-mixture": lambda: GaussianMixture(2, covariance_type="spherical",
