@@ -105,8 +105,9 @@ def test_every_shipped_tour_separates_trees_from_open_field(tour_id):
     assert m.y_fs[1] > m.y_fs[3] and m.y_o[3] > m.y_o[1] and m.y_vp[3] > m.y_vp[2]
 
 
-@pytest.mark.skipif(not CARMEN, reason="CARMEN logs not available")
-@pytest.mark.parametrize("path", CARMEN, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", CARMEN or [pytest.param(
+    None, marks=pytest.mark.skip(reason="the shared CARMEN logs are not beside this checkout"))],
+    ids=lambda p: getattr(p, "name", "none"))
 def test_carmen_laser_signals_compute_for_every_scan(path):
     rec = load_carmen_log(path)
     fs = FreeSpaceSignal().fit_transform(rec)[:, 0]
