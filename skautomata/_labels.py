@@ -56,3 +56,45 @@ def unlabelled_labels(y, marker) -> np.ndarray:
     if (y.dtype.kind in "iuf") != numeric_marker:
         return np.zeros(y.shape, dtype=bool)
     return np.asarray(y == marker, dtype=bool)
+
+
+def check_unlabelled_marker(y, marker) -> None:
+    """ValueError unless ``marker`` (the ``unlabelled`` parameter) can mark entries of ``y``.
+
+    A marker that could never equal a label -- a number among string labels, a
+    string among numbers, a boolean, NaN, a list -- would mark nothing, and the
+    steps it was meant to mark would become a class of their own: refused, the
+    parameter named. ``None`` (no marker) is always valid.
+
+    Examples
+    --------
+    >>> check_unlabelled_marker([0, -1, 2], -1)
+    >>> try:
+    ...     check_unlabelled_marker([0, -1, 2], "-1")
+    ... except ValueError as exc:
+    ...     print(str(exc).split(":")[0])
+    unlabelled='-1' is a string but y holds numbers
+    """
+    if marker is None:
+        return
+    if isinstance(marker, (bool, np.bool_)) or not isinstance(marker, (str, int, float,
+                                                                          np.number)):
+        raise ValueError(f"unlabelled must be a single label value (a number or a string) "
+                         f"or None, got {marker!r}")
+    if not isinstance(marker, str) and marker != marker:
+        raise ValueError("unlabelled must not be NaN: NaN equals no label; mark unlabelled "
+                         "steps with a value such as -1")
+    labels = np.asarray(y)
+    if labels.dtype.kind == "O":
+        kinds = {isinstance(v, str) for v in labels.ravel()}
+        numbers = kinds == {False}
+    else:
+        numbers = labels.dtype.kind in "iuf"
+        kinds = {not numbers}
+    if kinds == {True} and not isinstance(marker, str):
+        raise ValueError(f"unlabelled={marker!r} is a number but y holds strings: it would mark "
+                         f"no step (give the marker as a string, e.g. {str(marker)!r})")
+    if numbers and isinstance(marker, str):
+        raise ValueError(f"unlabelled={marker!r} is a string but y holds numbers: it would mark "
+                         f"no step (give the marker as a number, e.g. -1)")
+

@@ -8,7 +8,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, fit_context
-from .._labels import check_class_labels, unlabelled_labels
+from .._labels import check_class_labels, check_unlabelled_marker, unlabelled_labels
 from ._atomic import keeps_previous_fit
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
@@ -321,7 +321,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         "cv": [Interval(Integral, 2, None, closed="left")],
         "class_weight": [StrOptions({"balanced"}), dict, None],
         "initial_state": [StrOptions({"frequency", "uniform", "start"}), "array-like"],
-        "n_jobs": [Integral, None],
+        # joblib's convention: 1, 2, ... threads, -1 all cores, -2 all but one; never 0
+        "n_jobs": [Interval(Integral, 1, None, closed="left"),
+                   Interval(Integral, None, -1, closed="right"), None],
         "unlabelled_weight": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
@@ -388,6 +390,7 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         self._check_parameters()
         spec = self._output_spec()
         X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
+        check_unlabelled_marker(y, self.unlabelled)
         unlabelled = unlabelled_labels(y, self.unlabelled)
         if unlabelled.all():
             raise ValueError(f"every step of y is unlabelled ({self.unlabelled!r}): nothing "

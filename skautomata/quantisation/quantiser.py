@@ -11,7 +11,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from .._labels import check_class_labels, unlabelled_labels
+from .._labels import check_class_labels, check_unlabelled_marker, unlabelled_labels
 from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
@@ -265,6 +265,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         """:meth:`fit`; returns ``X`` validated (every row, for :meth:`fit_transform`)."""
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
         X_validated = X
+        check_unlabelled_marker(y, self.unlabelled)
         labelled = ~unlabelled_labels(y, self.unlabelled)
         if not labelled.all():  # the levels are placed on labelled rows only
             if not labelled.any():
