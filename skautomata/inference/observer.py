@@ -199,6 +199,21 @@ class RecursiveObserver:
             raise ValueError(f"the row lacks the model's columns {missing} (it has {index})")
         return x.set_axis(index)[self._feature_names]
 
+    def _numbers(self, x) -> np.ndarray:
+        """The raw row as floats; a value that is not a number is a ValueError naming its
+        column."""
+        try:
+            return np.asarray(x, dtype=float).ravel()
+        except (TypeError, ValueError):
+            values = list(x.values) if hasattr(x, "values") else list(x)
+            for j, value in enumerate(values):
+                problem = _value_problem(value, integer=False)
+                if problem is not None and "not a number" in problem:
+                    names = self._feature_names
+                    name = repr(names[j]) if names is not None and j < len(names) else str(j)
+                    raise ValueError(f"raw column {name} {problem}") from None
+            raise
+
     def _automaton_row(self, x, inputs):
         """The automaton's row (a 1-d sequence of its columns' values) for one observation."""
         automaton = self.automaton
@@ -220,7 +235,7 @@ class RecursiveObserver:
             row[automaton.output_columns_] = outputs
             row[automaton.input_columns_] = inputs
             return row
-        raw = np.asarray(x, dtype=float).ravel()
+        raw = self._numbers(x)
         if self._transformers is None:
             return raw
         if self.rules is not None:

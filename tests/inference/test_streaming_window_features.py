@@ -63,3 +63,16 @@ def test_without_a_reset_the_next_tour_continues_the_windows(tours):
     with sklearn.config_context(enable_metadata_routing=True):
         as_one = pipe.predict_proba(X[:200], sequence_ids=np.zeros(200))
     np.testing.assert_allclose(online, as_one, rtol=0, atol=1e-12)
+
+
+def test_a_value_that_is_not_a_number_names_its_column(tours):
+    X, y, ids = tours
+    import pandas as pd
+
+    frame = pd.DataFrame(X, columns=["speed", "height"])
+    automaton = StochasticAutomatonClassifier(output_model=_trees(), output_weight=1.0)
+    observer = RecursiveObserver(automaton.fit(frame, y))
+    with pytest.raises(ValueError, match="'height' is 'abc', not a number"):
+        observer.update(pd.Series({"speed": 1.0, "height": "abc"}))
+    with pytest.raises(ValueError, match="column 1 is 'abc', not a number"):
+        RecursiveObserver(automaton.fit(X, y)).update([1.0, "abc"])
