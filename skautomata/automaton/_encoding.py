@@ -252,8 +252,15 @@ class InputEncoding:
     @staticmethod
     def _classes_of(classes):
         classes = np.asarray(classes)
-        check_class_labels(classes)
-        return np.unique(classes)
+        if classes.dtype.kind == "f" and np.isnan(classes).any():
+            raise ValueError(f"classes must not hold NaN, got {classes.tolist()!r}")
+        try:
+            check_class_labels(classes)
+            unique = np.unique(classes)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"classes must be labels of one comparable type (all numbers or "
+                             f"all strings), got {classes.tolist()!r} ({exc})") from None
+        return unique
 
     def _label_codes(self, y):
         """Codes of labels y in ``classes_``; a label not among them is a ValueError."""
@@ -262,7 +269,11 @@ class InputEncoding:
             raise ValueError(f"y marks unlabelled steps ({self.unlabelled!r}): partial_fit and "
                              "fit_partitioned take labelled steps only; fit learns from "
                              "unlabelled ones")
-        code = np.searchsorted(self.classes_, y)
+        try:
+            code = np.searchsorted(self.classes_, y)
+        except TypeError:  # labels of another type than the classes: none of them is one
+            raise ValueError(f"y holds labels of type {type(y.ravel()[0]).__name__!r}, but the "
+                             f"classes are {self.classes_.tolist()!r}") from None
         bad = (code >= len(self.classes_)) | (self.classes_[np.minimum(
             code, len(self.classes_) - 1)] != y)
         if bad.any():

@@ -51,3 +51,14 @@ def test_n_jobs_zero_is_refused_naming_it(steps):
     with pytest.raises(InvalidParameterError, match="n_jobs"):
         StochasticAutomatonClassifier(n_jobs=0).fit(X, np.abs(y))
     StochasticAutomatonClassifier(n_jobs=-2, output_weight=1.0).fit(X, np.abs(y))
+
+
+def test_partial_fit_names_labels_of_another_type_and_nan_classes(steps):
+    X, y = steps
+    y = np.abs(y)
+    model = StochasticAutomatonClassifier(output_weight=1.0).partial_fit(X[:50], y[:50],
+                                                                         classes=[0, 1])
+    with pytest.raises(ValueError, match="y holds labels of type 'str'"):
+        model.partial_fit(X[50:60], np.array(["a"] * 10, dtype=object))
+    with pytest.raises(ValueError, match="classes must not hold NaN"):
+        StochasticAutomatonClassifier().partial_fit(X[:50], y[:50], classes=[0.0, 1.0, np.nan])
