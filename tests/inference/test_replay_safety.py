@@ -6,34 +6,12 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
+from orchard_replay import COLUMNS
 from rosbag_writer import write_bag
 
 from skautomata.cli import main
-from skautomata.datasets import load_orchard_signals, simulate_orchard_tour
-from skautomata.inference import replay_log, save_model
-from skautomata.orchard import make_orchard_pipeline
-
-COLUMNS = ["y_gp", "y_o", "y_ls", "y_fs", "y_vp", "moving"]
-
-
-@pytest.fixture(scope="module")
-def table():
-    data = load_orchard_signals(as_frame=True)
-    return data.frame.assign(moving=data.moving, tour=data.sequence_id)
-
-
-@pytest.fixture(scope="module")
-def fitted(table):
-    train = table[table.tour != 0]
-    model = make_orchard_pipeline(adjacency=None, output_weight=1.0)
-    model.fit(train[COLUMNS], train.zone,
-              stochasticautomatonclassifier__sequence_ids=train.tour)
-    return model
-
-
-@pytest.fixture(scope="module")
-def model_file(fitted, tmp_path_factory):
-    return save_model(fitted, tmp_path_factory.mktemp("model") / "orchard.npz")
+from skautomata.datasets import simulate_orchard_tour
+from skautomata.inference import replay_log
 
 
 @pytest.fixture
