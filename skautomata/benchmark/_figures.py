@@ -169,6 +169,17 @@ def plot_scaling(scaling, path):
     plt.close(fig)
 
 
+def _mean_fold_ece(result, protocol):
+    """Method -> the mean over the successful folds of ``protocol`` of each fold's ECE.
+
+    The one ECE the report names: the table's mean, also in the reliability legend.
+    """
+    summary = result.summary()
+    if protocol not in summary.index.get_level_values(0):
+        return {}
+    return summary.loc[protocol, "ece_mean"].to_dict()
+
+
 def _pooled_bins(result, protocol):
     """Method -> reliability bins summed over the successful folds of ``protocol``."""
     out = {}
@@ -195,7 +206,9 @@ def plot_reliability(result, protocol, path):
     there are any, the offline methods (``MethodInfo.offline``). Drawn by
     :class:`skautomata.plotting.ReliabilityDisplay` from the per-fold bin sums
     kept by the runner (:func:`~skautomata.metrics.reliability_bins`), so
-    the pooled bins are exact without storing the probabilities.
+    the pooled bins are exact without storing the probabilities. The legend's
+    ECE is the report table's: each fold's top-label ECE, averaged over the
+    folds (not the ECE of the pooled bins, which weights the folds by rows).
 
     Parameters
     ----------
@@ -208,6 +221,7 @@ def plot_reliability(result, protocol, path):
     """
     plt = _plt()
     pooled = _pooled_bins(result, protocol)
+    fold_ece = _mean_fold_ece(result, protocol)
     info = {m: result.methods[m] for m in pooled}
     groups = (("per frame", [m for m in pooled if not info[m].over_time and not info[m].offline]),
               ("over time (filtering the test sequence)",
@@ -230,7 +244,8 @@ def plot_reliability(result, protocol, path):
             n_bins = pooled[names[0]].shape[1]
             ReliabilityDisplay(acc, conf, [st[2] for st in stats],
                                np.linspace(0.0, 1.0, n_bins + 1), names,
-                               [st[3] for st in stats]).plot(ax=ax, count_ax=cax)
+                               [fold_ece.get(m, np.nan) for m in names]).plot(ax=ax,
+                                                                             count_ax=cax)
             # the legend under the panels, where it hides no point
             handles, labels = ax.get_legend_handles_labels()
             ax.get_legend().remove()
@@ -239,7 +254,8 @@ def plot_reliability(result, protocol, path):
         ax.set_title(f"{title}", fontsize=10)
     fig.suptitle(f"Reliability ({protocol} protocol): test rows of all folds pooled; below "
                  f"the diagonal = over-confident; bins of fewer than {RELIABILITY_MIN_ROWS} rows "
-                 "not drawn (ECE counts them)", fontsize=9)
+                 "not drawn\nECE: top-label, 10 bins, per fold and averaged over the folds, as "
+                 "in the report's table", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -442,8 +442,10 @@ def markdown_summary(result):
                          f"{mean_std(r['brier_mean'], r['brier_std'])} | "
                          f"{duration(r['fit_time_mean'])} | {duration(r['predict_time_mean'])} |")
         lines += ["", ("Accuracy is the correct-classification rate over each test half "
-                  "(mean ± std over folds); log-loss, ECE (top-label, 10 bins) and Brier from "
-                  "each method's test probabilities; n/a: the method gives no probabilities."
+                  "(mean ± std over folds); log-loss, ECE (top-label expected calibration error, "
+                  "10 bins, computed per fold; its mean is also the reliability figure's) and "
+                  "Brier from each method's test probabilities; n/a: the method gives no "
+                  "probabilities."
                   + (" Causal methods only: the offline ones are in the next table."
                      if len(offline) else "")), ""]
         o = offline[offline["protocol"] == p]

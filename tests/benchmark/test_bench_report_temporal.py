@@ -124,3 +124,23 @@ def test_plain_feature_ticks_and_readable_timings(result, tmp_path, monkeypatch)
     assert [t.get_text() for t in ax.get_xticklabels(minor=True) if t.get_text()] == []
     names = [t.get_text() for t in timing_fig.axes[0].get_yticklabels()]
     assert names == list(result.methods)  # method names along the vertical axis
+
+
+def test_the_reliability_legend_gives_the_tables_ece(result, tmp_path, monkeypatch):
+    """One ECE in the report: the figure's legend shows the table's per-fold mean."""
+    from skautomata.benchmark import _figures
+
+    shown = {}
+
+    class Recording(_figures.ReliabilityDisplay):
+        def __init__(self, accuracy, confidence, counts, bin_edges, names, ece):
+            shown.update(zip(names, ece))
+            super().__init__(accuracy, confidence, counts, bin_edges, names, ece)
+
+    monkeypatch.setattr(_figures, "ReliabilityDisplay", Recording)
+    _figures.plot_reliability(result, "paper", tmp_path / "r.png")
+    folds = result.folds[result.folds["protocol"] == "paper"]
+    expected = folds.groupby("method")["ece"].mean()
+    assert shown and set(shown) <= set(expected.index)
+    for name, ece in shown.items():
+        assert ece == pytest.approx(expected[name], abs=1e-12)
