@@ -5,6 +5,9 @@ from __future__ import annotations
 import re
 import sys
 
+#: "method: SomeWarning: message", as the runner passes a fold's warnings on.
+_METHOD_CATEGORY = re.compile(r"^([\w.-]+: \w*Warning): ")
+
 
 class Console:
     """Progress bar (tqdm, on a terminal), progress lines (otherwise) and warnings once each."""
@@ -13,8 +16,8 @@ class Console:
         self.quiet = quiet
         self.bar_on = not quiet and sys.stderr.isatty()
         self.bar = None
-        self.printed = set()
-        self.warnings = []
+        self.printed = {}
+        self.repeats = {}
 
     @property
     def lines(self):
@@ -49,15 +52,29 @@ class Console:
             print(text, file=sys.stderr, flush=True)
 
     def showwarning(self, message, category, filename, lineno, file=None, line=None):
-        """``warnings.showwarning``: one clean line per distinct message, even when quiet."""
+        """``warnings.showwarning``: one clean line per kind of warning, even when quiet.
+
+        A method's warnings of one category ("selector: UncertainSelectionWarning: ...",
+        raised in many folds with different numbers and names) are one kind: the first
+        is printed, and :attr:`warnings` says how many folds raised more of it.
+        """
         text = str(message).strip().splitlines()
         text = text[0] if text else category.__name__
-        key = re.sub(r"\d+(\.\d+)?", "#", text)  # "90% of ..." and "95% of ...": one warning
+        kind = _METHOD_CATEGORY.match(text)
+        # "90% of ..." and "95% of ...": one warning
+        key = kind.group(1) if kind else re.sub(r"\d+(\.\d+)?", "#", text)
         if key in self.printed:
+            self.repeats[key] = self.repeats.get(key, 0) + 1
             return
-        self.printed.add(key)
-        self.warnings.append(text)
+        self.printed[key] = text
         self.write(f"skautomata benchmark: warning: {text}")
+
+    @property
+    def warnings(self):
+        """Each kind of warning once, its first message, with how many more there were."""
+        return [text + (f" (and {self.repeats[key]} more like it)" if key in self.repeats
+                        else "")
+                for key, text in self.printed.items()]
 
     def close(self):
         if self.bar is not None:

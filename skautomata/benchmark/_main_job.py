@@ -137,6 +137,9 @@ def _run(args):
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = console.showwarning
+        # joblib on the benchmark's own checkpoint of finished folds: nothing a user can act on
+        warnings.filterwarnings("ignore", message="Persisting input arguments",
+                                category=UserWarning)
         bar = console.start(n_tasks + n_scaling)
         try:
             for why in notes:
