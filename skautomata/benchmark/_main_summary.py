@@ -6,6 +6,8 @@ import shlex
 import sys
 import time
 
+import numpy as np
+
 from ._main_data import REAL_DATA_LEFT_OUT
 
 
@@ -15,6 +17,62 @@ def _fmt_acc(summ, protocol, method):
     except KeyError:
         return "n/a"
     return f"{row['accuracy_mean']:.3f} ± {row['accuracy_std']:.3f}"
+
+
+def headline_lines(folder, result):
+    """The headline of one data set, read off its tables: a line or two of Markdown.
+
+    The best causal method by mean accuracy, and the reference method (the
+    paper's automaton) against the best frame classifier (a method that reads
+    neither the test sequence nor its ids), with the 5x2cv F-test of the paired
+    accuracies when the folds are complete. On the ``sequence`` protocol where
+    the data set has it (whole sequences held out), else the first one run.
+
+    Parameters
+    ----------
+    folder : str
+        The data set's name in the report.
+    result : BenchmarkResult
+
+    Returns
+    -------
+    lines : list of str
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import run_benchmark
+    >>> X, y = make_quantisation_demo(300, random_state=0)
+    >>> res = run_benchmark(X, y, methods=["automaton", "adaboost"], protocol="paper",
+    ...                     n_repeats=1, verbose=False)
+    >>> print(headline_lines("demo", res)[0])  # doctest: +ELLIPSIS
+    - **demo** (paper protocol): best ... of accuracy (mean over 2 folds).
+    """
+    summ = result.summary()
+    if not len(summ):
+        return [f"- **{folder}**: no method completed a fold."]
+    protos = list(dict.fromkeys(summ.index.get_level_values(0)))
+    protocol = "sequence" if "sequence" in protos else protos[0]
+    causal = {m: info for m, info in result.methods.items()
+              if not info.offline and (protocol, m) in summ.index}
+    acc = summ.loc[protocol, "accuracy_mean"]
+    n_folds = int(summ.loc[protocol, "n_folds"].max())
+    best = max(causal, key=lambda m: acc[m])
+    lines = [f"- **{folder}** ({protocol} protocol): best {best}, {acc[best]:.3f} of accuracy "
+             f"(mean over {n_folds} folds)."]
+    reference = result.reference()
+    frame = [m for m, info in causal.items() if not info.sequence and not info.over_time]
+    if reference in causal and frame:
+        rival = max(frame, key=lambda m: acc[m])
+        diff = acc[reference] - acc[rival]
+        tests = result.significance(reference)
+        row = tests[(tests["protocol"] == protocol) & (tests["method"] == rival)] \
+            if len(tests) else tests
+        p_text = (f", 5x2cv F p = {row['p_F'].iloc[0]:.3g}"
+                  if len(row) and np.isfinite(row["p_F"].iloc[0]) else "")
+        lines.append(f"  {reference}: {acc[reference]:.3f} against the best frame classifier "
+                     f"{rival}, {acc[rival]:.3f} ({diff:+.3f}{p_text}).")
+    return lines
 
 
 def index_summary(plans, results, notes, warning_lines, elapsed, load_start, load_end, mode,
@@ -47,7 +105,13 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
     """
     import joblib
 
-    lines = ["# skautomata benchmark", "",
+    lines = ["# skautomata benchmark", ""]
+    if mode == "quick":
+        lines += ["Quick run: a few hundred rows per table, so these are checks that the run "
+                  "works, not findings.", ""]
+    for (folder, *_), res in zip(plans, results):
+        lines += headline_lines(folder, res)
+    lines += ["",
              (f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{mode} run, {elapsed / 60:.1f} min wall time on {joblib.cpu_count()} CPUs "
              f"(n_jobs={args.n_jobs}; load average {load_start:.1f} at the start, "

@@ -220,6 +220,10 @@ def test_default_run_reports_every_data_set_in_its_own_folder(tmp_path, capsys):
     for folder in ("orchard", "wall_following", "occupancy"):
         assert f"[{folder}]({folder}/summary.md)" in top
     assert "load average" in top and "about 500 rows" in top
+    # the headline opens the page: a line per data set before the run's provenance
+    head = top[:top.index("Written")]
+    for folder in ("orchard", "wall_following", "occupancy"):
+        assert f"- **{folder}** (" in head, folder
     occ = pd.read_csv(out / "occupancy" / "results.csv")
     assert set(occ["protocol"]) == {"sequence"}
     assert "data" in capsys.readouterr().out.splitlines()[0]

@@ -144,3 +144,23 @@ def test_the_reliability_legend_gives_the_tables_ece(result, tmp_path, monkeypat
     assert shown and set(shown) <= set(expected.index)
     for name, ece in shown.items():
         assert ece == pytest.approx(expected[name], abs=1e-12)
+
+
+def test_the_headline_names_the_best_method_and_the_reference_against_the_best_frame(result):
+    from skautomata.benchmark._main_summary import headline_lines
+
+    lines = headline_lines("orchard", result)
+    summ = result.summary()
+    protocol = "sequence" if "sequence" in summ.index.get_level_values(0) else "paper"
+    acc = summ.loc[protocol, "accuracy_mean"]
+    causal = [m for m in acc.index if not result.methods[m].offline]
+    best = max(causal, key=acc.get)
+    assert lines[0].startswith(f"- **orchard** ({protocol} protocol): best {best}, "
+                               f"{acc[best]:.3f}")
+    frame = [m for m in causal if not result.methods[m].sequence
+             and not result.methods[m].over_time]
+    rival = max(frame, key=acc.get)
+    reference = result.reference()
+    assert lines[1].strip().startswith(f"{reference}: {acc[reference]:.3f} against the best "
+                                       f"frame classifier {rival}, {acc[rival]:.3f} "
+                                       f"({acc[reference] - acc[rival]:+.3f}, 5x2cv F p = ")
