@@ -12,7 +12,7 @@
 * :func:`paper_splits`, :func:`sequence_splits` -- the two 5x2 protocols
 * :func:`run_benchmark` -- folds x methods x repetitions through ``cross_validate``
   and joblib (or Dask), finished folds kept by ``joblib.Memory``
-* :func:`run_scaling` -- the timing study of Fig. 15
+* :func:`run_scaling` -- the timing study of Fig. 15, planned by :func:`plan_scaling`
 * :func:`write_report` -- Markdown, PNG figures, JSON and CSV
 * :func:`benchmark_command` -- the main job of ``skautomata benchmark``: every data set
   of the run into one report folder (:func:`clear_report` removes an earlier one)
@@ -57,7 +57,7 @@ from ._report import markdown_summary, offline_table, scaling_slopes, write_repo
 from ._report_folder import CHECKPOINT_NAME, DATASET_FOLDERS, MANIFEST_NAME, clear_report
 from ._result import BenchmarkResult
 from ._runner import BenchmarkWarning, run_benchmark
-from ._scaling import replicate_features, run_scaling, tile_rows
+from ._scaling import plan_scaling, replicate_features, run_scaling, tile_rows
 from ._wrappers import (
                        CalibratedSearchClassifier,
                        PerFrameClassifier,
@@ -75,7 +75,7 @@ __all__ = [
     "clear_report", "confusion_predicted_by_actual", "contiguous_blocks",
     "default_method_names", "expected_calibration_error", "fixed_size_blocks", "make_methods",
     "markdown_summary", "multiclass_log_loss", "offline_table", "orchard_transition_mask",
-    "paired_ttest_5x2cv", "paper_splits", "pooled_reliability", "read_csv_table",
+    "paired_ttest_5x2cv", "paper_splits", "plan_scaling", "pooled_reliability", "read_csv_table",
     "reliability_bins", "replicate_features", "run_benchmark", "run_scaling", "scaling_slopes",
     "sequence_splits", "temporal_pairs", "tile_rows", "write_report",
 ]

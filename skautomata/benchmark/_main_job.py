@@ -33,8 +33,12 @@ from ._report_folder import CHECKPOINT_NAME, MANIFEST_NAME, check_out_dir, clear
 
 #: Defaults of the scaling study: (sizes, seconds per measurement, seconds for the study).
 _SCALING = {"quick": ([200, 400, 800], 5.0, 30.0),
-            "default": ([1000, 3000, 10000, 30000], 10.0, 30.0),
+            "default": ([300, 1000, 3000, 10000, 30000], 10.0, 45.0),
             "full": ([1000, 3000, 10000, 30000, 100000], 60.0, None)}
+
+#: The default run's scaling study: the methods of the paper's Fig. 15 (the automaton, an
+#: SVM, AdaBoost), the HMM and the strongest frame classifier, planned to fit its budget.
+DEFAULT_SCALING_METHODS = ("automaton", "svm_rbf", "adaboost", "ghmm", "hgb")
 
 
 def _load():
@@ -199,6 +203,8 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
     """Cross-validation of every data set, then the scaling study on the first."""
     import numpy as np
 
+    from ._scaling import plan_scaling
+
     results = []
     for k, (folder, data, protocol, still_level, methods, mkw) in enumerate(plans):
         where = out if folder is None else out / folder
@@ -246,12 +252,28 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
                                                          .mean()))
                    for m, g in first.groupby("method")}
             base = None if args.full else min(len(data.y) // 2, 1141)
+            plan = None
+            if not args.full and not args.quick:
+                # planned from the folds' times: it measures what it shows, skips nothing
+                names = [m.name for m in methods if m.name in DEFAULT_SCALING_METHODS
+                         or args.methods is not None]
+                plan = plan_scaling({m: ref[m] for m in names if m in ref}, data.X.shape[1],
+                                    feature_counts=args.features, sample_sizes=sizes,
+                                    base_size=base, time_budget=budget,
+                                    total_budget=total_budget)
+                if bar is not None:  # the bar counted every method at every size
+                    planned = (len(plan["features"]) * len(args.features)
+                               + sum(len(v) for v in plan["samples"].values()))
+                    bar.total -= len(methods) * (len(args.features) + len(sizes)) - planned
+                    bar.refresh()
             result.scaling = run_scaling(methods, data.X, data.y, data.sequence_ids, inp,
                                          feature_counts=args.features, sample_sizes=sizes,
                                          base_size=base, time_budget=budget,
-                                         total_budget=total_budget, reference_times=ref,
-                                         random_state=args.seed, verbose=console.lines,
-                                         progress=bar)
+                                         total_budget=None if plan else total_budget,
+                                         reference_times=ref, random_state=args.seed,
+                                         verbose=console.lines, progress=bar, plan=plan)
             result.meta["scaling_budget"] = {"per_measurement_s": budget,
                                              "study_s": total_budget}
+            if plan is not None:
+                result.meta["scaling_plan"] = plan["left_out"]
     return results

@@ -154,15 +154,19 @@ def index_summary(plans, results, notes, warning_lines, elapsed, load_start, loa
                           f"{budget.get('per_measurement_s', float('nan')):g} s per "
                           "measurement" + (f", {budget['study_s']:g} s in all"
                                            if budget.get("study_s") else "")
-                      + "; a measurement predicted from the smaller ones to exceed it is "
-                        "skipped before it starts."]
+                      + ("; planned from the cross-validation's times to fit it, each "
+                         "method measured at the sizes shown."
+                         if "scaling_plan" in res.meta else
+                         "; a measurement predicted from the smaller ones to exceed it is "
+                         "skipped before it starts.")]
+            lines += [f"* {m}: {why}" for m, why in res.meta.get("scaling_plan", {}).items()]
             if len(sk):
                 lines += ["", "| method | study | features | rows | status |",
                           "|---|---|---|---|---|"]
                 for _, r in sk.iterrows():
                     lines.append(f"| {r['method']} | {r['study']} | {r['n_features']} | "
                                  f"{r['n_samples']} | {r['status']} |")
-            else:
+            elif "scaling_plan" not in res.meta:
                 lines.append("Every measurement ran.")
     if warning_lines:
         lines += ["", "## Warnings", ""] + [f"* {w}" for w in warning_lines]

@@ -517,10 +517,17 @@ def markdown_summary(result):
                   ("Fit on n rows and classify n other rows; features replicated cyclically; "
                   "run serially."), "", "| method | fit slope | predict slope | largest n |",
                   "|---|---|---|---|"]
-        for _, r in scaling_slopes(result.scaling).iterrows():
+        slopes = scaling_slopes(result.scaling)
+        for _, r in slopes[slopes["fit_slope"].notna()].iterrows():
             lines.append(f"| {r['method']} | {r['fit_slope']:.2f} | {r['predict_slope']:.2f} | "
                          f"{r['largest_n']} |")
-        lines += ["", "Slope of log time against log rows (1 = linear).", ""]
+        lines += ["", "Slope of log time against log rows (1 = linear), for the methods "
+                      "measured at two sizes or more."]
+        left_out = result.meta.get("scaling_plan", {})
+        if left_out:
+            lines += ["The study was planned from the cross-validation's times to fit its "
+                      "budget:"] + [f"* {m}: {why}" for m, why in left_out.items()]
+        lines.append("")
     lines += ["## Findings, each from a table above", ""] + _findings(result, summ) + [""]
     lines += ["## Figures", "", "![accuracy](accuracy.png)", ""]
     for p in dict.fromkeys(summ.index.get_level_values(0)):

@@ -177,10 +177,105 @@ def predict_time(known, size):
     return t1 * (size / n1) ** slope
 
 
+def plan_scaling(reference_times, n_features, *, feature_counts, sample_sizes, base_size,
+                 time_budget, total_budget=None):
+    """The measurements a scaling study can make within its budget, chosen before it starts.
+
+    Each method's time at a size is predicted by :func:`predict_time` from its
+    reference time (measured elsewhere, e.g. the cross-validation folds); a
+    width's time grows linearly with the features. A method keeps the sample
+    sizes whose predicted time is within ``time_budget``, and is left out of
+    the samples study when fewer than two are (one size gives no slope); it
+    is in the features study when its widest measurement is within the budget.
+    While the predicted total exceeds ``total_budget``, the most expensive
+    method's largest size goes (its samples study with it when one size would
+    be left). So the study measures what it shows and says what it left out,
+    instead of skipping measurements as the time runs out.
+
+    Parameters
+    ----------
+    reference_times : dict
+        Method name -> (training rows, seconds of fit plus classification).
+        Methods without one are left out.
+    n_features : int
+        The table's own width (the reference times' width).
+    feature_counts, sample_sizes : sequence of int
+        As in :func:`run_scaling`.
+    base_size : int
+        Rows of the features study.
+    time_budget : float
+        Seconds allowed for one measurement.
+    total_budget : float, default=None
+        Seconds allowed for the predicted total (``None``: no limit).
+
+    Returns
+    -------
+    plan : dict
+        ``"samples"``: method -> the sizes it measures; ``"features"``: the
+        methods of the features study; ``"left_out"``: method -> why its
+        samples study is shorter or missing (a sentence).
+
+    Examples
+    --------
+    >>> from skautomata.benchmark import plan_scaling
+    >>> plan = plan_scaling({"fast": (1000, 0.1), "slow": (1000, 4.0)}, 5,
+    ...                     feature_counts=(5, 10), sample_sizes=(300, 1000, 3000),
+    ...                     base_size=1000, time_budget=10.0)
+    >>> plan["samples"]
+    {'fast': [300, 1000, 3000], 'slow': [300, 1000]}
+    >>> plan["features"]
+    ['fast', 'slow']
+    >>> print(plan["left_out"]["slow"])
+    measured up to 1,000 rows: predicted 36.0 s at 3,000 rows, over the 10 s of one measurement
+    """
+    sizes = sorted(int(n) for n in sample_sizes)
+    plan = {"samples": {}, "features": [], "left_out": {}}
+    cost = {}
+    for name, ref in reference_times.items():
+        within = []
+        for size in sizes:
+            pred = predict_time([ref], size)
+            if pred > time_budget:
+                plan["left_out"][name] = (
+                    (f"measured up to {within[-1]:,} rows: " if within else "")
+                    + f"predicted {pred:.1f} s at {size:,} rows, over the {time_budget:g} s of "
+                    "one measurement")
+                break
+            within.append(size)
+            cost[name, size] = pred
+        if len(within) >= 2:
+            plan["samples"][name] = within
+        elif name not in plan["left_out"]:  # pragma: no cover - one size configured
+            plan["left_out"][name] = "one size only"
+        widths = [predict_time([ref], base_size) * max(k / n_features, 1.0)
+                  for k in feature_counts]
+        if max(widths, default=0.0) <= time_budget:
+            plan["features"].append(name)
+            cost.update({(name, f"features {k}"): t for k, t in zip(feature_counts, widths)})
+        if len(within) < 2:
+            for size in within:
+                del cost[name, size]
+    while total_budget is not None and sum(cost.values()) > total_budget and plan["samples"]:
+        name = max(plan["samples"], key=lambda m: cost[m, plan["samples"][m][-1]])
+        kept = plan["samples"][name]
+        dropped = kept.pop()
+        del cost[name, dropped]
+        why = (f"predicted {sum(cost.values()):.0f} s in all with {dropped:,} rows, over the "
+               f"{total_budget:g} s of the study")
+        if len(kept) < 2:
+            del plan["samples"][name]
+            for size in kept:
+                del cost[name, size]
+            plan["left_out"][name] = f"not measured: {why}"
+        else:
+            plan["left_out"][name] = f"measured up to {kept[-1]:,} rows: {why}"
+    return plan
+
+
 def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5, 10, 15),
                 sample_sizes=(1000, 3000, 10000, 30000, 100000), base_size=None,
                 time_budget=60.0, total_budget=None, reference_times=None, block=20,
-                random_state=0, verbose=True, progress=None):
+                random_state=0, verbose=True, progress=None, plan=None):
     """Training and classification times versus features and samples (Fig. 15).
 
     Each measurement fits on ``size`` rows and classifies another ``size``
@@ -228,6 +323,9 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         A progress line per measurement on stderr.
     progress : object with an ``update(n)`` method, default=None
         Told of every measurement, run or skipped (e.g. a ``tqdm`` bar).
+    plan : dict, default=None
+        From :func:`plan_scaling`: only the measurements it names are made
+        (and get a row); ``None``: every method at every size and width.
 
     Returns
     -------
@@ -255,11 +353,15 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
     y = np.asarray(y)
     seq = np.zeros(len(y), dtype=np.int64) if sequence_ids is None else np.asarray(sequence_ids)
     base = int(base_size or max(len(y) // 2, 2))
+    if plan is not None:
+        methods = [m for m in methods if m.name in plan["features"] or m.name in plan["samples"]]
     reference_times = dict(reference_times or {})
     rows = []
     t_start = time.perf_counter()
     width = max([20] + [len(m.name) for m in methods])
-    n_total = len(methods) * (len(feature_counts) + len(sample_sizes))
+    n_total = (len(methods) * (len(feature_counts) + len(sample_sizes)) if plan is None else
+               len(plan["features"]) * len(feature_counts)
+               + sum(len(v) for v in plan["samples"].values()))
 
     def log(msg):
         if verbose:
@@ -280,7 +382,7 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
             left = share - (time.perf_counter() - t_start)
             if pred > left:
                 part = "the features study's third of " if study == "features" else ""
-                return (f"skipped: predicted {pred:.1f}s > {max(left, 0):.0f}s left of "
+                return (f"skipped: predicted {pred:.1f}s > {max(left, 0):.1f}s left of "
                         f"{part}the {total_budget:g}s of the scaling study")
         return ""
 
@@ -327,8 +429,17 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
                  np.arange(base))
     t_start = time.perf_counter()  # the budget counts measurements, not the compiling warm-up
     feat_known = {m.name: [] for m in methods}   # (n_features, seconds) at base rows
+    def planned(m, size=None):
+        if plan is None:
+            return True
+        if size is None:
+            return m.name in plan["features"]
+        return size in plan["samples"].get(m.name, ())
+
     for k in sorted(feature_counts):
         for m in methods:
+            if not planned(m):
+                continue
             ref = reference_times.get(m.name)
             known = feat_known[m.name]
             if known:  # time grows about linearly with the width
@@ -348,6 +459,8 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         Xs, ys, ss, is_ = tile_rows(X, y, seq, inp, 2 * size, block=block,
                                     random_state=random_state)
         for m in methods:
+            if not planned(m, size):
+                continue
             # the method's own measurements; before the first, the reference (measured
             # elsewhere, e.g. in parallel cross-validation, so not mixed with them)
             own = samp_known[m.name]
