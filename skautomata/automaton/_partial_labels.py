@@ -33,6 +33,7 @@ the labelled rows plus the unlabelled rows weighted by their smoothed states
 
 from __future__ import annotations
 
+import copy
 import warnings
 from dataclasses import dataclass
 
@@ -41,6 +42,7 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from .._core.expectation import clamped_log_likelihood, expected_pairs
+from .._core.kernels import forward_filter
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
 from ._steps import LabelledSteps, run_starts
@@ -306,6 +308,7 @@ class PartialLabelFolds:
         else:
             self.fold, self.piece = sequence_folds(steps.starts, n_folds)
         self.piece_starts = run_starts(self.piece)
+        self._models = {}
 
     def training_rows(self, f: int) -> np.ndarray:
         """Which training rows fold ``f``'s EM keeps (a mask over the rows of ``em.data``)."""
@@ -322,10 +325,40 @@ class PartialLabelFolds:
 
     def train_model(self, f: int, kernel: bool = True):
         """EM without fold ``f``'s held-out rows (its automaton keeps the kernel EM used,
-        whatever ``kernel`` asks)."""
-        em = self.em
-        inner = PartialLabelEM(em.spec, em.data.subset(self.training_rows(f)),
-                               max_iter=em.max_iter, tol=em.tol, **em.options)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            return inner.fit(self.weight).behaviour
+        whatever ``kernel`` asks). Run once per fold: :meth:`held_out_accuracy` reuses it."""
+        if f not in self._models:
+            em = self.em
+            inner = PartialLabelEM(em.spec, em.data.subset(self.training_rows(f)),
+                                   max_iter=em.max_iter, tol=em.tol, **em.options)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                self._models[f] = inner.fit(self.weight).behaviour
+        return self._models[f]
+
+    def held_out_accuracy(self, choice) -> tuple[float, np.ndarray]:
+        """The accuracy of the causal observer on the held-out labelled steps, each fold's
+        model at ``choice`` (a :class:`~skautomata.automaton._tuning.Choice`: output weight,
+        temporal strength, output-model parameter), each labelled run filtered from the
+        initial distribution.
+
+        Returns the accuracy over all held-out steps (NaN without any) and that of every
+        fold with a held-out step.
+        """
+        correct, scored = [], []
+        for f in range(self.n_folds):
+            held = self.fold == f
+            if not held.any():
+                continue
+            model = copy.deepcopy(self.train_model(f))  # the cached fold model stays as EM made it
+            if choice.candidate is not None:
+                model.output_model.set_tuning(choice.candidate)
+            model.set_temporal_strength(choice.strength, output_weight=choice.weight)
+            V = self.steps.V[held]
+            frame = model.frame(self.outputs[held], V)
+            filtered = forward_filter(frame.W, V, run_starts(self.piece[held]), frame.O,
+                                      model.kernel)[0]
+            correct.append(np.count_nonzero(filtered.argmax(axis=1) == self.steps.Z[held]))
+            scored.append(np.count_nonzero(held))
+        correct, scored = np.array(correct, dtype=float), np.array(scored, dtype=float)
+        pooled = correct.sum() / scored.sum() if scored.size else float("nan")
+        return pooled, correct / np.maximum(scored, 1)

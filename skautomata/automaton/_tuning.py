@@ -23,7 +23,11 @@ output weight (the weight of least held-out log-loss, ties to the one
 nearest 1: :func:`best_weight`); the output weight itself has no neutral
 reference inside its grid and is that least-loss weight. The choices are
 made in the order strength, output-model parameter, weight
-(:func:`choose`), the unlabelled weight before them.
+(:func:`choose`), the unlabelled weight before them. The unlabelled weight
+must be clearly better by the same rule in held-out accuracy too (the error
+rate of the observer's arg-max, :func:`choose_unlabelled_weight`): EM fits
+the outputs of every step, the labels of none of the unlabelled ones, so a
+lower log-loss alone is not enough to leave the labels.
 
 Scoring is bounded: each fold is scored on at most :data:`MAX_SCORED_STEPS`
 (20,000) of its held-out steps (:func:`scored_steps`): every step of a
@@ -490,10 +494,27 @@ def choose(scored, *, candidates, reference, tuning_name, temporal_strength,
     return Choice(weight, strength, float(candidates[r]), published)
 
 
-def choose_unlabelled_weight(scored: list, weights) -> tuple[int, dict]:
+def choose_unlabelled_weight(scored: list, weights, accuracy=None) -> tuple[int, dict]:
     """The index of the unlabelled weight to use (the labelled steps alone, weight 0,
     unless another is clearly better) from each weight's :func:`score_choices`, and the
-    fitted attributes of the choice. Each weight is compared at its best other choices."""
+    fitted attributes of the choice. Each weight is compared at its best other choices.
+
+    ``accuracy(i)``: (pooled, per-fold) held-out accuracy of weight ``i`` at its choices.
+    Given, the weight clearly better in log-loss is kept only if it is clearly better in
+    accuracy too (its error rate lower than weight 0's by more than one standard error of
+    the per-fold differences, :func:`clearly_better`); else weight 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> folds = [np.array([0.50, 0.60, 0.55]), np.array([0.40, 0.50, 0.45])]
+    >>> scored = [(f.mean()[None], f[:, None]) for f in folds]
+    >>> choose_unlabelled_weight(scored, (0.0, 1.0))[0]   # clearly better log-loss
+    1
+    >>> same = lambda i: (0.8, np.array([0.78, 0.80, 0.82]))   # no more accurate
+    >>> choose_unlabelled_weight(scored, (0.0, 1.0), accuracy=same)[0]
+    0
+    """
     least, folds = [], []
     for scores, per_fold in scored:
         if np.isfinite(scores).any():
@@ -505,5 +526,12 @@ def choose_unlabelled_weight(scored: list, weights) -> tuple[int, dict]:
             folds.append(np.full(len(per_fold), np.nan))
     least = np.asarray(least)
     best = keep_reference_unless_clearly_better(least, np.column_stack(folds), 0)
-    return best, {"unlabelled_weight_grid_": np.array(weights),
+    published = {}
+    if best != 0 and accuracy is not None:
+        (reference, reference_folds), (candidate, candidate_folds) = accuracy(0), accuracy(best)
+        published["unlabelled_weight_accuracy_"] = np.array([reference, candidate])
+        if not clearly_better(1.0 - reference_folds, 1.0 - candidate_folds,
+                              mean_gain=candidate - reference):
+            best = 0
+    return best, {**published, "unlabelled_weight_grid_": np.array(weights),
                   "unlabelled_weight_log_loss_": np.where(np.isfinite(least), least, np.nan)}

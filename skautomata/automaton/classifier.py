@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -172,13 +173,14 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         labelled steps, and counted again until the log-likelihood settles.
         ``0`` ignores the unlabelled steps (the automaton of the labelled
         ones). ``"auto"``: chosen from ``UNLABELLED_WEIGHT_GRID`` (0, 0.25,
-        1) by the held-out log-loss of the observer on labelled steps (``cv``
-        folds of whole sequences with a labelled step, each fold's EM run
-        without its sequences; labelled runs or contiguous pieces of them
-        when there are fewer such sequences than folds), where 0 gives way
-        only to a weight whose log-loss is lower by more than one standard
-        error of the per-fold differences. The choice is
-        ``unlabelled_weight_``.
+        1) on held-out labelled steps (``cv`` folds of whole sequences with a
+        labelled step, each fold's EM run without its sequences; labelled
+        runs or contiguous pieces of them when there are fewer such sequences
+        than folds). The rule: 0 is kept unless the weight of least held-out
+        log-loss is clearly better in both held-out log-loss and held-out
+        accuracy of the causal observer, each by more than one standard error
+        of the per-fold differences; unlabelled steps that do not clearly
+        help are ignored. The choice is ``unlabelled_weight_``.
     max_iter : int >= 1, default=50
         EM iterations at most (a :class:`~sklearn.exceptions.ConvergenceWarning`
         when reached).
@@ -244,6 +246,10 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
     unlabelled_weight_grid_, unlabelled_weight_log_loss_ : ndarray
         With unlabelled steps and ``unlabelled_weight="auto"``: the weights
         tried and the least held-out log-loss at each.
+    unlabelled_weight_accuracy_ : ndarray of shape (2,)
+        When a weight above 0 was clearly better in held-out log-loss: the
+        held-out accuracy of weight 0 and of that weight (it is used only if
+        clearly more accurate).
     n_iter_ : int
         Identifications made: 1 for labelled data, one more per EM iteration.
     em_log_likelihood_ : ndarray
@@ -559,7 +565,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
 
     def _fit_partially_labelled(self, spec, outputs, steps, X, layout):
         """EM over the unlabelled steps, the weight of their evidence chosen on held-out
-        labelled steps (the labelled-only automaton unless another is clearly better)."""
+        labelled steps (the labelled-only automaton unless another is clearly better in
+        held-out log-loss and accuracy)."""
         data = PartialLabels(Z=steps.Z, V=steps.V, starts=steps.starts, weight=steps.weight,
                              mask=steps.mask, outputs=outputs)
         em = PartialLabelEM(spec, data, transition_bias=self.transition_bias,
@@ -568,16 +575,21 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         auto_weight = self.output_weight == "auto"
         alphas = UNLABELLED_WEIGHT_GRID if self.unlabelled_weight == "auto" else \
             (float(self.unlabelled_weight),)
-        scored = []
+        scored, folds = [], []
         if auto_weight or len(alphas) > 1:
             for alpha in alphas:
+                folds.append(PartialLabelFolds(em, self.cv, alpha))
                 scored.append(score_choices(
-                    PartialLabelFolds(em, self.cv, alpha), candidates=tuning_grid(spec),
+                    folds[-1], candidates=tuning_grid(spec),
                     output_weight=self.output_weight, temporal_strength=self.temporal_strength,
                     n_jobs=self.n_jobs))
         best = 0
         if len(alphas) > 1:
-            best, published = choose_unlabelled_weight(scored, alphas)
+            choices = [self._choose(spec, s, publish=False) if auto_weight
+                       else self._fixed_choice() for s in scored]
+            best, published = choose_unlabelled_weight(
+                scored, alphas,
+                accuracy=lambda i: folds[i].held_out_accuracy(choices[i]))
             self.__dict__.update(published)
         alpha = alphas[best]
         choice = self._choose(spec, scored[best]) if auto_weight else self._fixed_choice()
@@ -591,14 +603,19 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         self._set_behaviour(result.behaviour, choice.weight, choice.strength)
         return self
 
-    def _choose(self, spec, scored):
-        """The held-out choices of ``"auto"`` from their scores, their tables published."""
+    def _choose(self, spec, scored, publish=True):
+        """The held-out choices of ``"auto"`` from their scores, their tables published
+        (``publish``)."""
         tunable = isinstance(spec, TunableOutputModel)
-        choice = choose(scored, candidates=tuning_grid(spec),
-                        reference=spec.tuning_reference if tunable else None,
-                        tuning_name=spec.tuning_name if tunable else None,
-                        temporal_strength=self.temporal_strength)
-        self.__dict__.update(choice.published)
+        with warnings.catch_warnings():
+            if not publish:  # the choice made for the model warns once, when published
+                warnings.simplefilter("ignore", UserWarning)
+            choice = choose(scored, candidates=tuning_grid(spec),
+                            reference=spec.tuning_reference if tunable else None,
+                            tuning_name=spec.tuning_name if tunable else None,
+                            temporal_strength=self.temporal_strength)
+        if publish:
+            self.__dict__.update(choice.published)
         return choice
 
     def _fixed_choice(self):
@@ -614,7 +631,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
                   for suffix in ("grid_", "log_loss_")]
         names += ["temporal_strength_grid_", "temporal_strength_log_loss_",
                   "output_weight_grid_", "output_weight_log_loss_", "unlabelled_weight_grid_",
-                  "unlabelled_weight_log_loss_", "em_log_likelihood_", "converged_"]
+                  "unlabelled_weight_log_loss_", "unlabelled_weight_accuracy_",
+                  "em_log_likelihood_", "converged_"]
         for name in names:
             self.__dict__.pop(name, None)
 
