@@ -20,7 +20,9 @@ log-loss over all classes):
    are unlabelled.
    Printed per rotation and as means: the gap (full - labelled-only), the
    gain (partial - labelled-only), gain / gap, and the worst rotation's gain.
-   Expected: a positive mean gain, a part of the gap (0 < gain/gap < 1).
+   Targets: no rotation's partial accuracy more than 0.01 below labelled-only
+   (:data:`MAX_DROP`), and a mean accuracy gain of at least half the mean gap
+   (:data:`MIN_GAP_CLOSED`).
 2. The two real UCI sequences of ``skautomata benchmark`` (wall-following
    and occupancy, cut into contiguous blocks of the benchmark's sizes, each
    block a sequence) with the benchmark's ``automaton`` method (quantiser ->
@@ -31,7 +33,7 @@ log-loss over all classes):
    drawn with seeds 0, 1, ... (three distinct sets per fold by default; a
    seed repeating an earlier set is skipped, and a draw whose blocks miss a
    class of the training half is drawn again: no model learns a state nobody
-   labelled). Printed per fold and draw, and as means.
+   labelled). Printed per fold and draw, and as means; the same drop target.
 3. Cost: the fit time on the orchard table (tour 0 held out, tour 1
    labelled) of the partial fit, as a ratio to the labelled-only fit and to
    the fully labelled fit, median of a few runs. Target: partial fit < 5 s.
@@ -42,6 +44,9 @@ kernels load from the disk cache). Usage::
     python benchmarks/bench_partial_labels.py            # full run, about a minute
     python benchmarks/bench_partial_labels.py --quick    # 2 rotations, 1 fold x 1 draw
     python benchmarks/bench_partial_labels.py --json results.json
+    python benchmarks/bench_partial_labels.py --rst docs/user_guide/partial_labels_results.inc
+
+``--rst`` writes the tables the user guide includes (its partial-labels page).
 """
 
 from __future__ import annotations
@@ -70,6 +75,10 @@ SETTINGS = ("labelled", "partial", "full")
 LABELLED_SHARE = 0.10
 #: Partial fit on the orchard table, seconds.
 TARGET_PARTIAL_FIT_S = 5.0
+#: Largest accuracy drop of partial labels below labelled-only, in any rotation or draw.
+MAX_DROP = 0.01
+#: Least share of the mean accuracy gap (full - labelled-only) the mean gain must close.
+MIN_GAP_CLOSED = 0.5
 
 
 @dataclass
@@ -126,7 +135,8 @@ def fit_and_score(task, X, y, seq, train, test, labelled):
             "log_loss": multiclass_log_loss(y[test], proba, classes),
             "fit_s": fit_s, "unlabelled_weight": float(sac.unlabelled_weight_),
             "n_iter": int(sac.n_iter_), "converged": bool(getattr(sac, "converged_", True)),
-            "grid_log_loss": getattr(sac, "unlabelled_weight_log_loss_", None)}
+            "grid_log_loss": getattr(sac, "unlabelled_weight_log_loss_", None),
+            "held_out_accuracy": getattr(sac, "unlabelled_weight_accuracy_", None)}
     return out
 
 
@@ -148,6 +158,8 @@ def _row(scores, **keys):
     row["converged"] = p["converged"]
     grid = p["grid_log_loss"]
     row["held-out loss per weight"] = "" if grid is None else " ".join(f"{v:.3f}" for v in grid)
+    acc = p["held_out_accuracy"]
+    row["held-out acc 0 / best"] = "" if acc is None else " ".join(f"{v:.3f}" for v in acc)
     return row
 
 
@@ -268,6 +280,11 @@ def summary(table, names):
                        "gain_over_gap": gain.mean() / gap.mean() if gap.mean() > 0 else None,
                        "worst_gain": gain.iloc[worst], "worst_gap": gap.iloc[worst],
                        "worst": names[worst]}
+    drop = table["acc labelled"] - table["acc partial"]
+    out["worst_drop"] = float(drop.max())
+    out["drop_met"] = bool(drop.max() <= MAX_DROP)
+    ratio = out["acc"]["gain_over_gap"]
+    out["gap_closed_met"] = ratio is None or ratio >= MIN_GAP_CLOSED
     for s in SETTINGS:
         out[f"fit_s {s}"] = table[f"fit s {s}"].mean()
     out["weights chosen"] = table["weight"].value_counts().sort_index().to_dict()
@@ -285,6 +302,13 @@ def format_summary(summ):
                      f"gain/gap {ratio}")
         lines.append(f"  worst for partial ({label}): gain {m['worst_gain']:+.3f} "
                      f"({m['worst']}; full labels there {m['worst_gap']:+.3f})")
+    verdict = {True: "met", False: "NOT met"}
+    lines.append(f"target: no partial accuracy more than {MAX_DROP:g} below labelled-only -> "
+                 f"worst drop {summ['worst_drop']:+.3f}, {verdict[summ['drop_met']]}")
+    ratio = summ["acc"]["gain_over_gap"]
+    lines.append(f"target: mean gain >= {MIN_GAP_CLOSED:g} x mean gap -> "
+                 + ("n/a (gap <= 0)" if ratio is None else
+                    f"{ratio:.2f}, {verdict[summ['gap_closed_met']]}"))
     lines.append("mean fit s: " + "   ".join(f"{s} {summ[f'fit_s {s}']:.2f}" for s in SETTINGS))
     lines.append("unlabelled_weight_ chosen: " + ", ".join(
         f"{w:g} x{c}" for w, c in summ["weights chosen"].items()))
@@ -324,6 +348,48 @@ def format_cost(times):
     return "\n".join(lines)
 
 
+def rst_tables(results):
+    """The user guide's tables (reStructuredText): accuracy per orchard rotation and per real
+    data draw, the gap closed and the worst drop, from :func:`main`'s results."""
+    def table(header, rows):
+        widths = [max(len(str(c)) for c in col) for col in zip(header, *rows)]
+        rule = "  ".join("=" * w for w in widths)
+
+        def line(cells):
+            return "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
+        return [rule, line(header), rule, *map(line, rows), rule, ""]
+
+    def verdicts(summ):
+        acc = summ["acc"]
+        ratio = acc["gain_over_gap"]
+        return [f"Mean accuracy: labelled-only {acc['labelled']:.3f}, partial "
+                f"{acc['partial']:.3f}, all labelled {acc['full']:.3f}; the gain closes "
+                + ("no gap (all labels do not beat labelled-only)" if ratio is None
+                   else f"{ratio:.2f} of the gap") + f". Worst drop of partial below "
+                f"labelled-only: {summ['worst_drop']:+.3f} (target at most {MAX_DROP:g}). "
+                f"Weight chosen: " + ", ".join(f"{w:g} x{c}" for w, c in
+                                               summ["weights chosen"].items()) + ".", ""]
+
+    header = ("rotation", "test tour", "labelled tour", "labelled-only", "partial",
+              "all labelled", "weight")
+    orchard = results["orchard"]
+    rows = [(r["rotation"], r["test"], r["labelled"], f"{r['acc labelled']:.3f}",
+             f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}")
+            for r in orchard["rotations"]]
+    out = [".. generated by benchmarks/bench_partial_labels.py --rst; do not edit", "",
+           "Orchard, accuracy on the test tour:", "", *table(header, rows),
+           *verdicts(orchard["summary"])]
+    for name, res in results["real_data"].items():
+        header = ("fold", "seed", "labelled blocks", "labelled-only", "partial",
+                  "all labelled", "weight")
+        rows = [(r["fold"], r["seed"], r["blocks"], f"{r['acc labelled']:.3f}",
+                 f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}")
+                for r in res["runs"]]
+        out += [f"{name}, {LABELLED_SHARE:.0%} of the training blocks labelled, accuracy on "
+                "the held-out blocks:", "", *table(header, rows), *verdicts(res["summary"])]
+    return "\n".join(out)
+
+
 def _fmt(table):
     return table.to_string(index=False, float_format=lambda v: f"{v:.3f}")
 
@@ -353,6 +419,8 @@ def main(argv=None):
     parser.add_argument("--datasets", nargs="*", default=list(REAL_DATA),
                         choices=list(REAL_DATA), help="real data sets (none: orchard only)")
     parser.add_argument("--json", default=None, metavar="PATH", help="also write the results")
+    parser.add_argument("--rst", default=None, metavar="PATH",
+                        help="also write the user guide's tables (reStructuredText)")
     args = parser.parse_args(argv)
     rotations = range(2) if args.quick else range(6)
     n_seeds = args.seeds if args.seeds is not None else (1 if args.quick else 3)
@@ -395,6 +463,9 @@ def main(argv=None):
           + "s" * (repeats != 1) + ", after a warm-up)")
     print(format_cost(times))
     results["cost_s"] = times
+    if args.rst:
+        with open(args.rst, "w", encoding="utf-8") as f:
+            f.write(rst_tables(results) + "\n")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(results, f, indent=2, default=_plain)
