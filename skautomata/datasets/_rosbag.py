@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +51,15 @@ def _import_rosbags():
 def _short_type(msgtype):
     """``sensor_msgs/msg/LaserScan`` -> ``sensor_msgs/LaserScan`` (both spellings accepted)."""
     return None if msgtype is None else msgtype.replace("/msg/", "/")
+
+
+def _check_number(name, value, what, *, positive=False):
+    """``value`` as a float: a real number (not a bool), finite, non-negative or positive."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real) \
+            or not math.isfinite(value) or value < 0 or (positive and value == 0):
+        raise ValueError(f"{name} must be a {'positive' if positive else 'non-negative'} "
+                         f"finite {what}, got {value!r}")
+    return float(value)
 
 
 def _bag_paths(path):
@@ -161,6 +171,8 @@ def _cloud(msg, k):
 def _odometry(msg, k):
     """(x, y, yaw, forward speed) of one Odometry message."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    if q.x == q.y == q.z == q.w == 0:  # an unset orientation has no yaw (not 0)
+        return float(p.x), float(p.y), math.nan, float(msg.twist.twist.linear.x)
     # the yaw of the rotation; this form does not need a normalised quaternion
     yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
     return float(p.x), float(p.y), yaw, float(msg.twist.twist.linear.x)
@@ -168,6 +180,8 @@ def _odometry(msg, k):
 
 def _align(frame_ns, times, tolerance_ns):
     """Index of the latest message at or before each frame within the tolerance, else -1."""
+    if len(times) == 0:
+        return np.full(len(frame_ns), -1)
     order = np.argsort(times, kind="stable")
     sorted_times = times[order]
     pos = np.searchsorted(sorted_times, frame_ns, side="right") - 1
@@ -236,11 +250,15 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     odom_topic : str, optional
         A ``nav_msgs/Odometry`` topic giving ``pose`` (x, y, yaw) and
         ``speed`` (``twist.linear.x``); without it ``pose``, ``speed`` and
-        ``moving`` are None.
+        ``moving`` are None. A message whose pose or speed is not finite (NaN
+        or inf, e.g. from a diverged filter; an all-zero quaternion has no
+        yaw) is left out with a warning, as if never received: a frame takes
+        the latest finite message within the tolerance, and a frame without
+        one has no odometry (see Returns).
     max_range : float, optional
         Readings at or beyond it are "no return". Default: the largest
         ``range_max`` of the scans. A reading at or above its own message's
-        ``range_max`` is always "no return".
+        ``range_max`` is always "no return". Positive and finite.
     invalid : {"nan", "no_return"}, default="nan"
         What ``NaN``, ``-inf`` and readings below ``range_min`` become:
         ``NaN`` (the perception leaves the beam out) or ``max_range`` (no
@@ -248,17 +266,20 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     tolerance : float, default=0.1
         Seconds. A frame takes the latest cloud and odometry message stamped
         at or before its scan and at most ``tolerance`` older; none such:
-        an empty cloud, NaN pose and speed.
+        an empty cloud, NaN pose and speed. Non-negative and finite (a
+        tolerance longer than the recording lets every frame take the latest
+        earlier message, however old).
     unmatched : {"keep", "drop"}, default="keep"
-        Frames lacking a cloud or odometry message (of the topics given)
-        within the tolerance are kept or left out.
+        Frames lacking a cloud or (finite) odometry message (of the topics
+        given) within the tolerance are kept or left out.
     stamps : {"header", "receipt"}, default="header"
         The messages' time: the ``header.stamp`` or when the bag recorded them.
     laser_height : float, default=0.5
         Height of the laser above the ground, metres (a bag does not say it
-        without its transforms).
+        without its transforms). Positive and finite.
     moving_threshold : float, default=0.05
         Speed (m/s, either direction) above which a frame counts as moving.
+        Non-negative and finite.
 
     Returns
     -------
@@ -268,12 +289,13 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         increasing (a clockwise scanner's beams are reversed), ``clouds`` in
         the cloud messages' own frame (no transform applied: they must be in
         the vehicle frame, x forward, y left, z up), ``pose``, ``speed`` and
-        ``moving`` (None where a kept frame has no odometry within the
-        tolerance: a warning says how many). ``meta`` holds ``source``,
+        ``moving`` (None if a kept frame has no finite odometry message
+        within the tolerance, a warning naming the topic and saying how
+        many: an unknown motion is never read as standing still). ``meta`` holds ``source``,
         ``start_time`` (the first scan's stamp, s), ``topics`` (topic ->
         type of the whole bag), the topics read, ``frame_id``,
-        ``n_invalid_readings``, ``n_without_cloud``, ``n_without_odometry``
-        and ``n_dropped``.
+        ``n_invalid_readings``, ``n_without_cloud``, ``n_without_odometry``,
+        ``n_nonfinite_odometry`` (messages left out) and ``n_dropped``.
 
     Raises
     ------
@@ -282,7 +304,10 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     ValueError
         A missing or unreadable bag, a missing topic, a topic of another
         message type (the message lists the bag's topics and types), scans
-        of changing geometry, or an unreadable point cloud.
+        of changing geometry, an unreadable point cloud, or a numeric
+        argument (``max_range``, ``tolerance``, ``laser_height``,
+        ``moving_threshold``) that is not a finite real number in its range
+        (NaN, inf, negative, a bool or a string; the message names it).
 
     Examples
     --------
@@ -318,18 +343,12 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         raise ValueError(f"unmatched must be 'keep' or 'drop', got {unmatched!r}")
     if stamps not in ("header", "receipt"):
         raise ValueError(f"stamps must be 'header' or 'receipt', got {stamps!r}")
-    if isinstance(tolerance, bool) or not (isinstance(tolerance, (int, float))
-                                           and 0 <= tolerance < math.inf):
-        raise ValueError("tolerance must be a finite non-negative number of seconds, got "
-                         f"{tolerance!r}")
-    if isinstance(laser_height, bool) or not (isinstance(laser_height, (int, float))
-                                              and 0 < laser_height < math.inf):
-        raise ValueError(f"laser_height must be a positive finite number of metres, got "
-                         f"{laser_height!r}")
-    if isinstance(moving_threshold, bool) or not (isinstance(moving_threshold, (int, float))
-                                                  and 0 <= moving_threshold < math.inf):
-        raise ValueError("moving_threshold must be a finite non-negative speed, got "
-                         f"{moving_threshold!r}")
+    tolerance = _check_number("tolerance", tolerance, "number of seconds")
+    laser_height = _check_number("laser_height", laser_height, "number of metres",
+                                 positive=True)
+    moving_threshold = _check_number("moving_threshold", moving_threshold, "speed (m/s)")
+    if max_range is not None:
+        max_range = _check_number("max_range", max_range, "number of metres", positive=True)
     AnyReader, AnyReaderError, Stores, get_typestore = _import_rosbags()
     paths = _bag_paths(path)
     source = Path(path)
@@ -374,17 +393,32 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     frame_ns = frame_ns[order]
     ranges, angles, max_range, n_invalid = _laser_array([scans[i] for i in order], source,
                                                         max_range, invalid)
-    tol_ns = int(round(tolerance * 1e9))
+    # a tolerance longer than any recording: every earlier message is recent enough
+    tol_ns = min(tolerance * 1e9, float(np.iinfo(np.int64).max))
+    tol_ns = int(np.iinfo(np.int64).max) if tol_ns >= np.iinfo(np.int64).max else round(tol_ns)
     keep = np.ones(len(frame_ns), dtype=bool)
     cloud_idx = odom_idx = None
     if clouds is not None:
         cloud_idx = _align(frame_ns, clouds[0], tol_ns)
         keep &= (cloud_idx >= 0) | (unmatched == "keep")
+    n_nonfinite = 0
     if odometry is not None:
-        odom_idx = _align(frame_ns, odometry[0], tol_ns)
+        table = np.array(odometry[1], dtype=np.float64).reshape(-1, 4)
+        # a message with a NaN or infinite pose or speed (a diverged filter, an unset
+        # field) says nothing of the motion: it is left out as if never received
+        finite = np.flatnonzero(np.isfinite(table).all(axis=1))
+        n_nonfinite = len(table) - len(finite)
+        if n_nonfinite:
+            warnings.warn(f"{source}: {n_nonfinite} of {len(table)} odometry messages on "
+                          f"{odom_topic!r} have a non-finite pose or speed (NaN or inf); they "
+                          "are left out (a frame takes the latest finite one within the "
+                          "tolerance)", UserWarning, stacklevel=2)
+        odom_idx = _align(frame_ns, odometry[0][finite], tol_ns)
+        odom_idx[odom_idx >= 0] = finite[odom_idx[odom_idx >= 0]]
         keep &= (odom_idx >= 0) | (unmatched == "keep")
     if not keep.any():
-        raise ValueError(f"{source}: no laser scan has a cloud and odometry message within "
+        raise ValueError(f"{source}: no laser scan has a cloud and "
+                         f"{'finite ' if n_nonfinite else ''}odometry message within "
                          f"tolerance={tolerance} s before it")
     n_dropped = int((~keep).sum())
     frame_ns, ranges = frame_ns[keep], ranges[keep]
@@ -399,14 +433,14 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
     pose = speed = moving = None
     if odom_idx is not None:
         odom_idx = odom_idx[keep]
-        table = np.array(odometry[1], dtype=np.float64).reshape(-1, 4)
         values = np.where((odom_idx >= 0)[:, None], table[np.maximum(odom_idx, 0)], np.nan)
         pose, speed = values[:, :3], values[:, 3]
         n_without_odometry = int((odom_idx < 0).sum())
         if n_without_odometry:
-            warnings.warn(f"{source}: {n_without_odometry} of {n} frames have no odometry "
-                          f"message within tolerance={tolerance} s (NaN pose and speed, no "
-                          "'moving' input); raise the tolerance or pass unmatched='drop'",
+            warnings.warn(f"{source}: {n_without_odometry} of {n} frames have no "
+                          f"{'finite ' if n_nonfinite else ''}odometry message on "
+                          f"{odom_topic!r} within tolerance={tolerance} s (NaN pose and speed, "
+                          "no 'moving' input); raise the tolerance or pass unmatched='drop'",
                           UserWarning, stacklevel=2)
         else:
             moving = (np.abs(speed) > moving_threshold).astype(np.int64)
@@ -419,5 +453,6 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
               "topics": all_topics, "scan_topic": scan_topic, "cloud_topic": cloud_topic,
               "odom_topic": odom_topic, "frame_id": frame_id, "tolerance": float(tolerance),
               "n_invalid_readings": n_invalid, "n_without_cloud": n_without_cloud,
-              "n_without_odometry": n_without_odometry, "n_dropped": n_dropped,
+              "n_without_odometry": n_without_odometry, "n_nonfinite_odometry": n_nonfinite,
+              "n_dropped": n_dropped,
               "n_time_reversals": n_reversals})

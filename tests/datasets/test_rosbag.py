@@ -181,6 +181,49 @@ def test_odometry_is_the_latest_message_within_the_tolerance(tmp_path):
     assert kept.meta["n_dropped"] == 2
 
 
+
+def test_non_finite_odometry_is_left_out_not_read_as_standing_still(tmp_path):
+    nan_speed = odometry(1.0, x=1.0, speed=np.nan)
+    nan_pose = odometry(2.0, x=np.nan, speed=1.0)
+    no_yaw = odometry(3.0, x=3.0, speed=1.0)
+    no_yaw.pose.pose.orientation = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0,
+                                                                     w=0.0)
+    odom = [(0.0, odometry(0.0, x=0.0, speed=1.0)), (1.0, nan_speed), (2.0, nan_pose),
+            (3.0, no_yaw)]
+    messages = [("/scan", t, scan(t, [1.0, 2.0])) for t in (0.0, 1.0, 2.0, 3.0)]
+    messages += [("/odom", t, m) for t, m in odom]
+    bag = write_messages(tmp_path / "b", sorted(messages, key=lambda m: m[1]))
+    # only the message at 0 s is finite: frames 0 and 1 take it (within 1.5 s), 2 and 3 none
+    with pytest.warns(UserWarning) as caught:
+        rec = load_rosbag(bag, odom_topic="/odom", tolerance=1.5)
+    text = " | ".join(str(w.message) for w in caught)
+    assert "3 of 4 odometry messages on '/odom' have a non-finite pose or speed" in text
+    assert "2 of 4 frames have no finite odometry message on '/odom'" in text
+    np.testing.assert_array_equal(rec.pose[:, 0], [0.0, 0.0, np.nan, np.nan])
+    np.testing.assert_array_equal(rec.speed, [1.0, 1.0, np.nan, np.nan])
+    assert rec.moving is None  # unknown motion is not "standing still"
+    assert rec.meta["n_nonfinite_odometry"] == 3 and rec.meta["n_without_odometry"] == 2
+    with pytest.warns(UserWarning, match="non-finite"):
+        kept = load_rosbag(bag, odom_topic="/odom", tolerance=1.5, unmatched="drop")
+    np.testing.assert_array_equal(kept.moving, [1, 1])
+    assert kept.meta["n_dropped"] == 2
+
+
+def test_odometry_that_is_nan_everywhere_gives_no_motion_input(tmp_path):
+    messages = [("/scan", t, scan(t, [1.0, 2.0])) for t in (0.0, 1.0)]
+    messages += [("/odom", t, odometry(t, x=np.nan, speed=np.nan)) for t in (0.0, 1.0)]
+    bag = write_messages(tmp_path / "b", sorted(messages, key=lambda m: m[1]))
+    with pytest.warns(UserWarning) as caught:
+        rec = load_rosbag(bag, odom_topic="/odom")
+    messages = [str(w.message) for w in caught]
+    assert len(messages) == 2
+    assert "2 of 2 odometry messages on '/odom' have a non-finite" in messages[0]
+    assert "2 of 2 frames have no finite odometry message on '/odom'" in messages[1]
+    assert rec.moving is None and np.isnan(rec.pose).all() and np.isnan(rec.speed).all()
+    with pytest.warns(UserWarning, match="2 of 2 odometry messages"), \
+            pytest.raises(ValueError, match="no laser scan has a cloud and finite odometry"):
+        load_rosbag(bag, odom_topic="/odom", unmatched="drop")
+
 def test_scans_are_put_in_stamp_order(tmp_path):
     bag = write_messages(tmp_path / "b", [("/scan", 0.0, scan(1.0, [2.0, 2.0])),
                                           ("/scan", 0.1, scan(0.0, [1.0, 1.0]))])
@@ -279,11 +322,44 @@ def test_bad_options(ros2_bag):
     for kwargs, match in [({"invalid": "zero"}, "invalid must be"),
                           ({"unmatched": "fill"}, "unmatched must be"),
                           ({"stamps": "bag"}, "stamps must be"),
-                          ({"tolerance": -1}, "tolerance must be"),
-                          ({"max_range": 0.0}, "max_range must be positive")]:
+                          ({"tolerance": -1}, "tolerance must be")]:
         with pytest.raises(ValueError, match=match):
             load_rosbag(ros2_bag, **kwargs)
 
+
+
+@pytest.mark.parametrize("name", ["max_range", "tolerance", "laser_height", "moving_threshold"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf, -1.0, True, "0.5", None])
+def test_a_numeric_argument_that_is_not_a_finite_number_in_range_is_named(ros2_bag, name,
+                                                                          value):
+    if value is None and name == "max_range":
+        return  # None is max_range's default: the scans' range_max
+    with pytest.raises(ValueError, match=rf"^{name} must be a (positive|non-negative) finite "):
+        load_rosbag(ros2_bag, odom_topic="/odom", **{name: value})
+
+
+@pytest.mark.parametrize("name", ["max_range", "laser_height"])
+def test_a_length_of_zero_is_refused(ros2_bag, name):
+    with pytest.raises(ValueError, match=rf"^{name} must be a positive finite"):
+        load_rosbag(ros2_bag, **{name: 0.0})
+
+
+def test_numpy_scalars_and_a_tolerance_longer_than_the_bag(tmp_path, ros2_bag):
+    plain = load_rosbag(ros2_bag, odom_topic="/odom", max_range=6.0, laser_height=0.4,
+                        moving_threshold=0.05)
+    numpy = load_rosbag(ros2_bag, odom_topic="/odom", max_range=np.float32(6.0),
+                        laser_height=np.float64(0.4), moving_threshold=np.float32(0.05),
+                        tolerance=np.int64(0))
+    np.testing.assert_array_equal(numpy.scans, plain.scans)
+    np.testing.assert_array_equal(numpy.moving, plain.moving)
+    assert numpy.laser_height == plain.laser_height
+    # a tolerance too long for nanoseconds in int64 still means "any earlier message"
+    bag = write_messages(tmp_path / "b", [("/odom", 0.0, odometry(0.0, x=5.0, speed=1.0)),
+                                          ("/scan", 100.0, scan(100.0, [1.0, 2.0]))])
+    for tolerance in (1e300, 1e9, 100.0):
+        assert load_rosbag(bag, odom_topic="/odom", tolerance=tolerance).pose[0, 0] == 5.0
+    with pytest.warns(UserWarning, match="1 of 1 frames have no odometry message on '/odom'"):
+        assert np.isnan(load_rosbag(bag, odom_topic="/odom", tolerance=99.9).pose[0, 0])
 
 def test_without_rosbags_the_error_names_the_extra(ros2_bag, monkeypatch):
     for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
