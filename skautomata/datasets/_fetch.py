@@ -25,13 +25,17 @@ from __future__ import annotations
 
 import gzip
 import hashlib
+import math
 import os
 import socket
+import stat
 import tempfile
 import threading
 import time
+import urllib.parse
 import urllib.request
 import zlib
+from numbers import Real
 from pathlib import Path
 from typing import NamedTuple
 
@@ -179,11 +183,36 @@ def read_registered(relpath):
     return packaged, raw
 
 
+#: The address schemes a mirror may use: the others (ftp, data, ...) are not read.
+_SCHEMES = ("http", "https", "file")
+
+
+def _check_base(base, name):
+    """Refuse a mirror address of another scheme than http, https or file."""
+    if not isinstance(base, str):
+        raise DataDownloadError(f"{name} must be a str (an http://, https:// or file:// "
+                                f"address), got {type(base).__name__}")
+    scheme = urllib.parse.urlsplit(base).scheme.lower()
+    if scheme not in _SCHEMES:
+        raise DataDownloadError(f"{name} must be an http://, https:// or file:// address, "
+                                f"got {base!r}")
+
+
 def _url(relpath, base_url):
     base = base_url if base_url is not None else os.environ.get(DATA_URL_ENV)
     if base:
+        _check_base(base, "base_url" if base_url is not None else DATA_URL_ENV)
         return base.rstrip("/") + "/" + relpath
     return REGISTRY[relpath].url
+
+
+def _check_seconds(name, value):
+    """``value`` as a float number of seconds: positive, ``inf`` for no limit."""
+    if isinstance(value, bool) or not isinstance(value, Real) or math.isnan(value) \
+            or value <= 0:
+        raise ValueError(f"{name} must be a positive number of seconds (inf for no limit), "
+                         f"got {value!r}")
+    return float(value)
 
 
 def fetch_file(relpath, data_home=None, *, base_url=None, timeout=30.0, deadline=300.0):
@@ -200,11 +229,20 @@ def fetch_file(relpath, data_home=None, *, base_url=None, timeout=30.0, deadline
         Mirror laid out like the data home; default: the environment
         variable ``SKAUTOMATA_DATA_URL``, else the file's public address in
         :data:`REGISTRY` (the CARMEN logs have none).
+        Only ``http://``, ``https://`` and ``file://`` addresses are read
+        (another scheme is a :class:`DataDownloadError` naming ``base_url``
+        or the variable); from a ``file://`` mirror only a regular file is read (a
+        FIFO, a device or a folder is refused, never waited on).
     timeout : float, default=30.0
-        Seconds to wait for the connection and for each read.
+        Seconds to wait for the connection and for each read; ``math.inf``
+        waits as long as the server takes (then only ``deadline`` bounds
+        the download).
     deadline : float, default=300.0
         Seconds the whole download may take; past it the download is
-        abandoned, whatever the server still sends.
+        abandoned, whatever the server still sends (a ``file://`` mirror:
+        checked between reads). ``math.inf``: no overall deadline. Both
+        must be positive numbers (not NaN, not a bool), or a ``ValueError``
+        names them.
 
     Returns
     -------
@@ -233,9 +271,10 @@ def fetch_file(relpath, data_home=None, *, base_url=None, timeout=30.0, deadline
     """
     if relpath not in REGISTRY:
         raise ValueError(f"unknown data file {relpath!r}; known: {', '.join(REGISTRY)}")
-    for name, value in (("timeout", timeout), ("deadline", deadline)):
-        if not (isinstance(value, (int, float)) and value > 0):
-            raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+    timeout = _check_seconds("timeout", timeout)
+    deadline = _check_seconds("deadline", deadline)
+    if base_url is not None:
+        _check_base(base_url, "base_url")
     home = get_data_home(data_home)
     local = home / relpath
     if local.is_file():
@@ -259,9 +298,11 @@ class _Watchdog:
         self.expired = False
         self._connections = []
         self._lock = threading.Lock()
-        self._timer = threading.Timer(seconds, self._expire)
-        self._timer.daemon = True
-        self._timer.start()
+        self._timer = None
+        if math.isfinite(seconds):  # no deadline: nothing to watch for
+            self._timer = threading.Timer(seconds, self._expire)
+            self._timer.daemon = True
+            self._timer.start()
 
     def watch(self, connection):
         """Called once ``connection`` is connected: shut it at once if the deadline has passed."""
@@ -286,7 +327,39 @@ class _Watchdog:
                 pass
 
     def cancel(self):
-        self._timer.cancel()
+        if self._timer is not None:
+            self._timer.cancel()
+
+
+class _LocalFile:
+    """A regular file of a ``file://`` mirror, read like a response (never a FIFO or device)."""
+
+    def __init__(self, url):
+        parts = urllib.parse.urlsplit(url)
+        if parts.netloc not in ("", "localhost"):
+            raise _Abandon(f"a file:// address names the host {parts.netloc!r}; give "
+                           "file:///path/of/the/mirror")
+        path = urllib.request.url2pathname(parts.path)
+        # non-blocking: opening a FIFO that no process writes to would wait forever
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            os.close(fd)
+            kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket")
+            raise _Abandon(f"{path} is {kind}, not a regular file; a file:// mirror must hold "
+                           "the files themselves")
+        self._file = os.fdopen(fd, "rb", buffering=0)
+        self.headers = {"Content-Length": str(os.fstat(fd).st_size)}
+
+    def read(self, n):
+        return self._file.read(n)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._file.close()
 
 
 def _opener(watchdog):
@@ -337,7 +410,14 @@ def _download(relpath, target, base_url, timeout, deadline):
     created, tmp, received = [], None, 0
     try:
         try:
-            response = _opener(watchdog).open(url, timeout=min(timeout, deadline))
+            if urllib.parse.urlsplit(url).scheme.lower() == "file":
+                response = _LocalFile(url)
+            else:
+                wait = min(timeout, deadline)
+                response = _opener(watchdog).open(url, timeout=wait if math.isfinite(wait)
+                                                  else None)
+        except _Abandon:
+            raise
         except Exception as exc:  # URLError, HTTPError, a socket timeout, bad headers, ...
             if watchdog.expired or time.monotonic() - start >= deadline:
                 raise _Abandon(f"no answer within the deadline of {deadline:g} s") from None

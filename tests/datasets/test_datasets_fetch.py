@@ -10,6 +10,7 @@ import gzip
 import hashlib
 import http.client
 import http.server
+import os
 import threading
 
 import numpy as np
@@ -402,3 +403,108 @@ def test_the_watchdog_stops_a_blocked_read_of_any_phase():
     finally:
         left.close()
         right.close()
+
+
+# -- file:// mirrors, schemes, and the limits' values ----------------------------------------
+
+@pytest.fixture
+def mirror(tmp_path, files):
+    """A file:// mirror folder holding the test file (a test may replace it)."""
+    folder = tmp_path / "mirror"
+    (folder / TEST_FILE).parent.mkdir(parents=True)
+    (folder / TEST_FILE).write_bytes(files[f"/{TEST_FILE}"])
+    return folder
+
+
+def test_a_file_mirror_is_read_and_checked(home, mirror):
+    path = fetch_file(TEST_FILE, base_url=mirror.as_uri())
+    assert path == home / TEST_FILE
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == KNOWN[TEST_FILE][0]
+    (home / TEST_FILE).unlink()
+    (mirror / TEST_FILE).write_bytes(b"not the file")
+    _refused(r"the body ended after 12 of 182971 bytes", base_url=mirror.as_uri())
+    assert _left_in(home) == ["occupancy"]  # the folder was there; no partial file
+
+
+def _unblock_a_reader(fifo):
+    """Open ``fifo`` for writing and close it: a reader blocked in open() then reads EOF."""
+    try:
+        os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+    except OSError:  # no reader: nothing was waiting on it
+        pass
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_a_fifo_in_a_file_mirror_is_refused_not_waited_on(home, mirror):
+    fifo = mirror / TEST_FILE
+    fifo.unlink()
+    os.mkfifo(fifo)
+    # a guard for a regression only: a reader stuck in open() gets EOF after a while, so the
+    # test fails on the message (an empty body) instead of hanging
+    guard = threading.Timer(20, _unblock_a_reader, (fifo,))
+    guard.daemon = True
+    guard.start()
+    try:
+        msg = _refused("is a FIFO, not a regular file", base_url=mirror.as_uri(), deadline=5)
+    finally:
+        guard.cancel()
+    assert str(fifo) in msg and not home.exists()
+
+
+@pytest.mark.parametrize("what, kind", [("folder", "a folder"), ("device", "a device")])
+def test_a_folder_or_a_device_in_a_file_mirror_is_refused(home, mirror, what, kind):
+    target = mirror / TEST_FILE
+    target.unlink()
+    if what == "folder":
+        target.mkdir()
+    else:
+        if not os.path.exists("/dev/zero"):
+            pytest.skip("no /dev/zero")
+        target.symlink_to("/dev/zero")  # an endless body, if it were read
+    _refused(f"is {kind}, not a regular file", base_url=mirror.as_uri())
+    assert not home.exists()
+
+
+def test_a_file_mirror_with_a_host_or_a_missing_file(home, mirror):
+    _refused("names the host 'example.org'", base_url="file://example.org" + str(mirror))
+    _refused("FileNotFoundError", base_url=(mirror / "elsewhere").as_uri())
+    assert not home.exists()
+
+
+def test_only_http_https_and_file_addresses_are_read(home, monkeypatch):
+    with pytest.raises(DataDownloadError, match=r"^base_url must be an http://, https:// or "
+                                                r"file:// address, got 'ftp://127.0.0.1/d'"):
+        fetch_file(TEST_FILE, base_url="ftp://127.0.0.1/d")
+    with pytest.raises(DataDownloadError, match="^base_url must be a str"):
+        fetch_file(TEST_FILE, base_url=b"http://127.0.0.1")
+    monkeypatch.setenv("SKAUTOMATA_DATA_URL", "data:text/plain,x")
+    with pytest.raises(DataDownloadError, match="^SKAUTOMATA_DATA_URL must be an http://"):
+        fetch_file(TEST_FILE)
+    assert not home.exists()
+
+
+@pytest.mark.parametrize("name", ["timeout", "deadline"])
+@pytest.mark.parametrize("value", [0, -1.0, np.nan, -np.inf, True, "30", None])
+def test_a_limit_that_is_not_a_positive_number_is_named(home, name, value):
+    with pytest.raises(ValueError, match=rf"^{name} must be a positive number of seconds "
+                                         r"\(inf for no limit\)"):
+        fetch_file(TEST_FILE, **{name: value})
+    assert not home.exists()
+
+
+def test_inf_means_no_limit(home, serve, monkeypatch):
+    errors = []
+    monkeypatch.setattr(threading, "excepthook", errors.append)
+    server = serve()
+    path = fetch_file(TEST_FILE, base_url=server.url, timeout=np.float64(np.inf),
+                      deadline=float("inf"))
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == KNOWN[TEST_FILE][0]
+    for thread in threading.enumerate():  # a failing watchdog has reported by its end
+        if isinstance(thread, threading.Timer):
+            thread.join()
+    assert errors == []
+    # no read timeout: the deadline alone still stops a server that never answers
+    (home / TEST_FILE).unlink()
+    server = serve({f"/{TEST_FILE}": "silent"})
+    _refused("no answer within the deadline of 0.5 s", base_url=server.url,
+             timeout=np.inf, deadline=0.5)
