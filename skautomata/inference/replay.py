@@ -125,9 +125,17 @@ def _bag_frames(recording, names, n_raw, perception, source):
     """Yield the model's rows of the frames of ``recording``, a chunk of frames at a time."""
     perception = _perception_for(names, n_raw, perception)
     if "moving" in names and recording.moving is None:
+        meta = recording.meta or {}
+        why = ""
+        if meta.get("n_without_odometry"):
+            why = (f": {meta['n_without_odometry']} of {len(recording)} frames have no "
+                   f"{'finite ' if meta.get('n_nonfinite_odometry') else ''}odometry "
+                   "message within the tolerance")
+            if meta.get("n_nonfinite_odometry"):
+                why += f" ({meta['n_nonfinite_odometry']} messages are NaN or inf)"
         raise ValueError(f"{source}: the model takes 'moving', but the recording has no "
-                         "motion input (give odom_topic; frames without odometry within the "
-                         "tolerance can be left out with unmatched='drop')")
+                         f"motion input{why} (give odom_topic; frames without odometry within "
+                         "the tolerance can be left out with unmatched='drop')")
     try:
         check_is_fitted(perception)
     except NotFittedError:
@@ -421,8 +429,10 @@ def replay_command(args):
     Returns
     -------
     status : int
-        0 once the table (and the figure) is written, 2 on a problem with the
-        model, the log or the output files (one line on stderr).
+        0 once the table (and the figure) is written, then the run's
+        warnings on stderr (one line each); 2 on a problem with the model,
+        the log or the output files: one line on stderr, the error alone,
+        and no file created or changed.
     """
     try:
         return _replay(args)
@@ -524,7 +534,6 @@ def _replay(args):
                    "unmatched": "drop" if args.drop_unmatched else "keep"}
     if args.max_range is not None:
         bag_options["max_range"] = args.max_range
-    shown = set()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -535,18 +544,19 @@ def _replay(args):
                                progress=not args.quiet and sys.stderr.isatty(),
                                explain=args.explain)
         except (ValueError, ImportError) as exc:
+            # the error line alone: it names the problem (a failed run's warnings are not told)
             raise _CommandError(str(exc).splitlines()[0]) from None
-        finally:
-            for w in caught:
-                text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
-                if text not in shown:
-                    shown.add(text)
-                    print(f"skautomata replay: warning: {text}", file=sys.stderr)
-    try:
-        _write_outputs(table, out, plot)
-    except OSError as exc:
-        raise _CommandError(f"cannot write the output ({exc.strerror or exc}); nothing was "
-                            "replaced") from None
+        try:
+            _write_outputs(table, out, plot)
+        except OSError as exc:
+            raise _CommandError(f"cannot write the output ({exc.strerror or exc}); nothing "
+                                "was replaced") from None
+    shown = set()
+    for w in caught:  # the replay's and the figure's, once the outputs are written
+        text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
+        if text not in shown:
+            shown.add(text)
+            print(f"skautomata replay: warning: {text}", file=sys.stderr)
     if not args.quiet:
         print(f"skautomata replay: {len(table)} frames, {int(table['impossible'].sum())} "
               f"impossible, {int(table['uncertain'].sum())} uncertain"

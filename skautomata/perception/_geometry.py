@@ -308,9 +308,15 @@ def heron_areas(a, b, c):
 
     Uses Kahan's arrangement with sides sorted ``a >= b >= c``; the textbook
     form loses all precision for the needle-like triangles between adjacent
-    laser beams (0.5 degree apart).
+    laser beams (0.5 degree apart). Exact scaling by a power of two keeps
+    the intermediate product finite for any sides whose area is (an area
+    beyond the largest float is ``inf``).
     """
     sides = np.sort(np.stack([a, b, c], axis=-1), axis=-1)[..., ::-1]
-    a, b, c = sides[..., 0], sides[..., 1], sides[..., 2]
+    # sides scaled by a power of two near the largest (exact): the product of four sums
+    # would overflow for sides above ~1e77 although the area itself is representable
+    _, exponent = np.frexp(np.where(np.isfinite(sides[..., 0]), sides[..., 0], 1.0))
+    scale = np.ldexp(1.0, exponent - 1)  # at most 2**1023: finite
+    a, b, c = (sides[..., k] / scale for k in range(3))
     prod = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
-    return 0.25 * np.sqrt(np.maximum(prod, 0.0))
+    return 0.25 * np.sqrt(np.maximum(prod, 0.0)) * scale * scale

@@ -69,6 +69,10 @@ def time_spans(t, starts, stops):
     """(x, width) pairs covering samples ``starts[i]:stops[i]`` on a step-post time axis."""
     t = np.asarray(t, dtype=float)
     step = np.diff(t)
-    last = t[-1] + (np.median(step) if step.size else 1.0)
+    width = np.median(step) if step.size else 1.0
+    if not width > 0:  # mostly equal times: the typical step between distinct times, or 1
+        positive = step[step > 0]
+        width = np.median(positive) if positive.size else 1.0
+    last = t[-1] + width
     right = np.append(t[1:], last)
     return [(t[a], right[b - 1] - t[a]) for a, b in zip(starts, stops)]

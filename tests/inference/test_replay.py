@@ -228,3 +228,17 @@ def test_plot_replay_marks_the_impossible_frames(model_file, table):
     ax = plot_replay(result)
     assert ax.get_ylabel() == "P(state | past)"
     assert [t.get_text() for t in ax.get_legend().get_texts()][:4] == ["1", "2", "3", "4"]
+
+
+@pytest.mark.parametrize("times", [[1.0] * 6, [0.0, 0.0, 0.0, 0.5, 0.5, 0.5], [2.0]])
+def test_plot_replay_of_equal_times_spans_a_positive_width(model_file, table, times):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    rows = table.head(len(times)).assign(time=times)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no singular axis limits
+        ax = plot_replay(replay_log(model_file, rows, time_column="time"))
+    low, high = ax.get_xlim()
+    # the last frame lasts the typical step between distinct times (0.5 s), or 1 without one
+    assert (low, high) == (times[0], times[-1] + (0.5 if len(set(times)) > 1 else 1.0))

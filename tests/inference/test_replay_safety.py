@@ -223,3 +223,24 @@ def test_no_temporary_file_is_left_by_the_command(model_file, log, tmp_path):
     assert main(["replay", str(model_file), str(log), "--out", str(tmp_path / "b.csv"),
                  "--plot", str(tmp_path / "b.png"), "--quiet"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "b.png", "log.csv"]
+
+
+def test_a_failed_run_is_its_error_line_alone_and_a_run_tells_its_warnings(model_file,
+                                                                           tmp_path, capsys):
+    import dataclasses
+
+    tour = simulate_orchard_tour(3, n_frames=8)
+    speed = tour.speed.copy()
+    speed[:3] = np.nan  # frames 0-2: odometry that says nothing of the motion
+    bag = write_bag(dataclasses.replace(tour, speed=speed), tmp_path / "tour")
+    argv = ["replay", str(model_file), str(bag), "--odom-topic", "/odom", "--cloud-topic",
+            "/cloud", "--quiet", "--tolerance", "0"]
+    line = _error(capsys, argv)  # the warnings that led to it are not printed
+    assert "no motion input: 3 of 8 frames have no finite odometry message" in line
+    assert "(3 messages are NaN or inf)" in line
+    out = tmp_path / "belief.csv"
+    assert main(argv + ["--drop-unmatched", "--out", str(out)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("skautomata replay: warning: ")
+    assert "3 of 8 odometry messages on '/odom' have a non-finite pose or speed" in err[0]
+    assert pd.read_csv(out)["frame"].tolist() == list(range(5))

@@ -101,6 +101,25 @@ def test_heron_matches_two_sides_and_angle(a, b, angle):
                                [expected], rtol=1e-6, atol=1e-12)
 
 
+
+@pytest.mark.parametrize("scale", [2.0 ** -500, 1e-100, 1e100, 2.0 ** 500, 1e152])
+def test_heron_of_tiny_and_huge_triangles_is_the_scaled_area(scale):
+    # the needle between two beams 0.5 degree apart, and a right triangle
+    a, b = np.array([7.9, 3.0]), np.array([7.8, 4.0])
+    angle = np.array([np.radians(0.5), np.pi / 2])
+    c = np.sqrt(a * a + b * b - 2 * a * b * np.cos(angle))
+    small = heron_areas(a, b, c)
+    np.testing.assert_allclose(heron_areas(a * scale, b * scale, c * scale), small * scale ** 2,
+                               rtol=1e-12)
+    np.testing.assert_allclose(small, 0.5 * a * b * np.sin(angle), rtol=1e-6)
+
+
+def test_heron_of_sides_near_the_largest_float_is_inf_not_nan():
+    with np.errstate(over="ignore"):
+        area = heron_areas(np.array([1e308, 1e308]), np.array([1e308, 0.0]),
+                           np.array([1e308, 1e308]))
+    assert area.tolist() == [np.inf, 0.0]
+
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(0.05, 7.9), min_size=361, max_size=361),
        st.floats(0.1, 3.0), st.floats(-np.pi, np.pi))
