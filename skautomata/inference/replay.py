@@ -15,6 +15,7 @@ import os
 import sys
 import warnings
 import zlib
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -228,7 +229,7 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
         models).
     min_confidence : float, default=0.5
         A frame whose most probable state has less probability is
-        ``uncertain``.
+        ``uncertain``. A real number in [0, 1] (NumPy numbers too).
     time_column : str, optional
         The table's time column (seconds); default: ``time`` if the table has
         one, else the row number.
@@ -300,8 +301,8 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     >>> bool(np.allclose(table.filter(regex="^p_"), model.predict_proba(X.iloc[:5])))
     True
     """
-    if isinstance(min_confidence, bool) or not isinstance(min_confidence, (int, float)) or \
-            not 0 <= min_confidence <= 1:
+    if isinstance(min_confidence, (bool, np.bool_)) or not isinstance(min_confidence, Real) \
+            or not 0 <= min_confidence <= 1:  # NaN too
         raise ValueError(f"min_confidence must be a number in [0, 1], got {min_confidence!r}")
     observer = _observer(model)
     names = _feature_names(observer)

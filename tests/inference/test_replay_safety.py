@@ -244,3 +244,12 @@ def test_a_failed_run_is_its_error_line_alone_and_a_run_tells_its_warnings(model
     assert len(err) == 1 and err[0].startswith("skautomata replay: warning: ")
     assert "3 of 8 odometry messages on '/odom' have a non-finite pose or speed" in err[0]
     assert pd.read_csv(out)["frame"].tolist() == list(range(5))
+
+
+def test_min_confidence_takes_numpy_numbers_and_refuses_the_rest(model_file, log):
+    plain = replay_log(model_file, log, min_confidence=0.75)
+    for value in (np.float32(0.75), np.float64(0.75)):
+        pd.testing.assert_frame_equal(replay_log(model_file, log, min_confidence=value), plain)
+    for value in (np.nan, np.inf, -0.1, 1.5, True, np.bool_(True), "0.5", None):
+        with pytest.raises(ValueError, match=r"^min_confidence must be a number in \[0, 1\]"):
+            replay_log(model_file, log, min_confidence=value)
