@@ -228,11 +228,11 @@ def fetch_file(relpath, data_home=None, *, base_url=None, timeout=30.0, deadline
     base_url : str, default=None
         Mirror laid out like the data home; default: the environment
         variable ``SKAUTOMATA_DATA_URL``, else the file's public address in
-        :data:`REGISTRY` (the CARMEN logs have none).
-        Only ``http://``, ``https://`` and ``file://`` addresses are read
-        (another scheme is a :class:`DataDownloadError` naming ``base_url``
-        or the variable); from a ``file://`` mirror only a regular file is read (a
-        FIFO, a device or a folder is refused, never waited on).
+        :data:`REGISTRY` (the CARMEN logs have none). Only ``http://``,
+        ``https://`` and ``file://`` addresses are read (another scheme is a
+        :class:`DataDownloadError` naming ``base_url`` or the variable);
+        from a ``file://`` mirror only a regular file is read (a FIFO, a
+        device or a folder is refused, never waited on).
     timeout : float, default=30.0
         Seconds to wait for the connection and for each read; ``math.inf``
         waits as long as the server takes (then only ``deadline`` bounds
@@ -263,6 +263,9 @@ def fetch_file(relpath, data_home=None, *, base_url=None, timeout=30.0, deadline
         partial or temporary file, no folder the download created. A
         ``ValueError`` like the loaders' own. An interruption
         (``KeyboardInterrupt``) cleans up the same way and is raised as is.
+    ValueError
+        An unknown ``relpath``, or a ``timeout`` or ``deadline`` that is not
+        a positive number (NaN, zero, negative, a bool or a string).
 
     Examples
     --------
