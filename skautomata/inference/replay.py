@@ -15,6 +15,7 @@ import os
 import sys
 import warnings
 import zlib
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -125,9 +126,17 @@ def _bag_frames(recording, names, n_raw, perception, source):
     """Yield the model's rows of the frames of ``recording``, a chunk of frames at a time."""
     perception = _perception_for(names, n_raw, perception)
     if "moving" in names and recording.moving is None:
+        meta = recording.meta or {}
+        why = ""
+        if meta.get("n_without_odometry"):
+            why = (f": {meta['n_without_odometry']} of {len(recording)} frames have no "
+                   f"{'finite ' if meta.get('n_nonfinite_odometry') else ''}odometry "
+                   "message within the tolerance")
+            if meta.get("n_nonfinite_odometry"):
+                why += f" ({meta['n_nonfinite_odometry']} messages are NaN or inf)"
         raise ValueError(f"{source}: the model takes 'moving', but the recording has no "
-                         "motion input (give odom_topic; frames without odometry within the "
-                         "tolerance can be left out with unmatched='drop')")
+                         f"motion input{why} (give odom_topic; frames without odometry within "
+                         "the tolerance can be left out with unmatched='drop')")
     try:
         check_is_fitted(perception)
     except NotFittedError:
@@ -220,7 +229,7 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
         models).
     min_confidence : float, default=0.5
         A frame whose most probable state has less probability is
-        ``uncertain``.
+        ``uncertain``. A real number in [0, 1] (NumPy numbers too).
     time_column : str, optional
         The table's time column (seconds); default: ``time`` if the table has
         one, else the row number.
@@ -292,8 +301,8 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
     >>> bool(np.allclose(table.filter(regex="^p_"), model.predict_proba(X.iloc[:5])))
     True
     """
-    if isinstance(min_confidence, bool) or not isinstance(min_confidence, (int, float)) or \
-            not 0 <= min_confidence <= 1:
+    if isinstance(min_confidence, (bool, np.bool_)) or not isinstance(min_confidence, Real) \
+            or not 0 <= min_confidence <= 1:  # NaN too
         raise ValueError(f"min_confidence must be a number in [0, 1], got {min_confidence!r}")
     observer = _observer(model)
     names = _feature_names(observer)
@@ -421,8 +430,10 @@ def replay_command(args):
     Returns
     -------
     status : int
-        0 once the table (and the figure) is written, 2 on a problem with the
-        model, the log or the output files (one line on stderr).
+        0 once the table (and the figure) is written, then the run's
+        warnings on stderr (one line each); 2 on a problem with the model,
+        the log or the output files: one line on stderr, the error alone,
+        and no file created or changed.
     """
     try:
         return _replay(args)
@@ -524,7 +535,6 @@ def _replay(args):
                    "unmatched": "drop" if args.drop_unmatched else "keep"}
     if args.max_range is not None:
         bag_options["max_range"] = args.max_range
-    shown = set()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -535,18 +545,19 @@ def _replay(args):
                                progress=not args.quiet and sys.stderr.isatty(),
                                explain=args.explain)
         except (ValueError, ImportError) as exc:
+            # the error line alone: it names the problem (a failed run's warnings are not told)
             raise _CommandError(str(exc).splitlines()[0]) from None
-        finally:
-            for w in caught:
-                text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
-                if text not in shown:
-                    shown.add(text)
-                    print(f"skautomata replay: warning: {text}", file=sys.stderr)
-    try:
-        _write_outputs(table, out, plot)
-    except OSError as exc:
-        raise _CommandError(f"cannot write the output ({exc.strerror or exc}); nothing was "
-                            "replaced") from None
+        try:
+            _write_outputs(table, out, plot)
+        except OSError as exc:
+            raise _CommandError(f"cannot write the output ({exc.strerror or exc}); nothing "
+                                "was replaced") from None
+    shown = set()
+    for w in caught:  # the replay's and the figure's, once the outputs are written
+        text = (str(w.message).strip().splitlines() or [w.category.__name__])[0]
+        if text not in shown:
+            shown.add(text)
+            print(f"skautomata replay: warning: {text}", file=sys.stderr)
     if not args.quiet:
         print(f"skautomata replay: {len(table)} frames, {int(table['impossible'].sum())} "
               f"impossible, {int(table['uncertain'].sum())} uncertain"
