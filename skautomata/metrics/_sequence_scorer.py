@@ -10,6 +10,7 @@ and hands the test fold's ids to every prediction the wrapped scorer makes.
 from __future__ import annotations
 
 import numpy as np
+import sklearn
 from sklearn.metrics import get_scorer, make_scorer
 from sklearn.utils.metadata_routing import MetadataRequest
 
@@ -17,6 +18,19 @@ from .._sequences import predict_with_sequences
 from .._sklearn_compat import is_scorer
 
 _PREDICTIONS = ("predict", "predict_proba", "predict_log_proba", "decision_function")
+
+
+class SequenceIdsMissingError(BaseException):
+    """A :class:`SequenceScorer` was called without the test fold's ``sequence_ids``.
+
+    It derives from :class:`BaseException` (as :class:`KeyboardInterrupt` does), not from
+    :class:`Exception`, on purpose: ``cross_validate``, ``cross_val_score`` and the
+    ``*SearchCV`` classes turn an :class:`Exception` raised while scoring into the score
+    ``error_score`` (NaN by default) with a warning, and a search whose every score is NaN
+    still names and refits a "best" candidate. A scorer that never received ids is a
+    mistake of the set-up, the same on every fold, so it stops the search with a message
+    that says what to do. Catch it by name (``except SequenceIdsMissingError``).
+    """
 
 
 class _WithSequenceIds:
@@ -67,12 +81,18 @@ class SequenceScorer:
 
     def __call__(self, estimator, X, y, sequence_ids=None):
         if sequence_ids is None:
-            raise ValueError(
-                "a sequence scorer got no sequence_ids: turn on metadata routing "
-                "(sklearn.set_config(enable_metadata_routing=True)) and pass the ids "
-                "as params={'sequence_ids': ids} (cross_validate, cross_val_score) or as "
-                "fit(X, y, sequence_ids=ids) (GridSearchCV, RandomizedSearchCV); each test "
-                "fold is otherwise scored as one sequence in row order")
+            if sklearn.get_config()["enable_metadata_routing"]:
+                first = ("metadata routing is on but no sequence_ids were passed: pass them "
+                         "as")
+            else:
+                first = ("metadata routing is off: call it inside "
+                         "sklearn.config_context(enable_metadata_routing=True) (or "
+                         "sklearn.set_config(enable_metadata_routing=True)) and pass the ids as")
+            raise SequenceIdsMissingError(
+                f"{self!r} got no sequence_ids; {first} params={{'sequence_ids': ids}} "
+                "(cross_validate, cross_val_score) or fit(X, y, sequence_ids=ids) "
+                "(GridSearchCV, RandomizedSearchCV). It refuses to score a test fold as one "
+                "sequence in row order, and stops the search rather than give NaN scores")
         ids = np.asarray(sequence_ids)
         if len(ids) != len(y):
             raise ValueError(f"sequence_ids has {len(ids)} entries for {len(y)} test rows")
@@ -95,8 +115,14 @@ def sequence_scorer(metric="neg_log_loss", *, response_method="predict",
     (:class:`~skautomata.StochasticAutomatonClassifier` requests it by
     default). A frame classifier, whose predictions take no
     ``sequence_ids``, is scored without them, so one scorer compares both
-    kinds of model in one search. A scorer called without ids raises an
-    error instead of scoring a fold as one sequence.
+    kinds of model in one search.
+
+    A scorer called without ids (metadata routing off, or no
+    ``sequence_ids`` passed) raises :class:`SequenceIdsMissingError` instead
+    of scoring a fold as one sequence. That error is not turned into
+    ``error_score`` (NaN) by ``cross_validate``, ``cross_val_score`` or
+    ``GridSearchCV``: it stops them, so a search without ids can never
+    report and refit a "best" candidate chosen from NaN scores.
 
     Parameters
     ----------
@@ -115,6 +141,11 @@ def sequence_scorer(metric="neg_log_loss", *, response_method="predict",
     Returns
     -------
     scorer : SequenceScorer
+
+    Raises
+    ------
+    SequenceIdsMissingError
+        When the scorer is called without ``sequence_ids``.
 
     Examples
     --------

@@ -16,7 +16,7 @@ from sklearn.pipeline import make_pipeline
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import make_quantisation_demo
-from skautomata.metrics import sequence_scorer
+from skautomata.metrics import SequenceIdsMissingError, sequence_scorer
 
 
 @pytest.fixture(scope="module")
@@ -110,12 +110,64 @@ def test_the_automaton_requests_sequence_ids_without_set_request(interleaved, ro
 def test_a_scorer_without_ids_is_an_error_not_one_long_sequence(interleaved):
     X, y, ids = interleaved
     model = _model().fit(X, y, stochasticautomatonclassifier__sequence_ids=ids)
-    with pytest.raises(ValueError, match="enable_metadata_routing"):
+    with pytest.raises(SequenceIdsMissingError, match="enable_metadata_routing"):
         sequence_scorer("accuracy")(model, X, y)
     with pytest.raises(ValueError, match="entries for"):
         sequence_scorer("accuracy")(model, X, y, sequence_ids=ids[:10])
     with pytest.raises(TypeError, match="scorer name"):
         sequence_scorer(3)
+
+
+def _searches(X, y, ids, scoring, routed):
+    """The ways a sequence scorer reaches scikit-learn's scoring, without the ids for it (the
+    fits get them when routing is off, as a user without routing would pass them)."""
+    if routed:
+        split, fit = {"params": {"groups": ids}}, {"groups": ids}
+    else:
+        fit = {"stochasticautomatonclassifier__sequence_ids": ids}
+        split = {"groups": ids, "params": fit}
+        fit = {"groups": ids, **fit}
+    search = GridSearchCV(_model(), {"stochasticautomatonclassifier__output_weight": [0.5, 1.0]},
+                          cv=GroupKFold(3), scoring=scoring)
+    return {
+        "GridSearchCV": lambda: search.fit(X, y, **fit),
+        "cross_val_score": lambda: cross_val_score(_model(), X, y, cv=GroupKFold(3),
+                                                   scoring=scoring, **split),
+        "cross_validate": lambda: cross_validate(_model(), X, y, cv=GroupKFold(3),
+                                                 scoring={"ll": scoring, "acc": "accuracy"},
+                                                 **split),
+    }
+
+
+@pytest.mark.parametrize("routed", [False, True], ids=["routing-off", "routing-on-no-ids"])
+@pytest.mark.parametrize("how", ["GridSearchCV", "cross_val_score", "cross_validate"])
+def test_a_search_without_ids_stops_with_the_remedy_instead_of_nan_scores(interleaved, routed,
+                                                                         how):
+    """Under the default error_score=nan, scikit-learn turns an Exception raised while
+    scoring into NaN scores and a search still refits a "best" candidate: the scorer's error
+    must get through instead, saying what to do."""
+    X, y, ids = interleaved
+    remedy = "no sequence_ids were passed" if routed else "enable_metadata_routing=True"
+    with sklearn.config_context(enable_metadata_routing=routed):
+        run = _searches(X, y, ids, sequence_scorer("neg_log_loss"), routed)[how]
+        with pytest.raises(SequenceIdsMissingError, match=remedy) as raised:
+            run()
+    assert "params={'sequence_ids': ids}" in str(raised.value)
+    assert not isinstance(raised.value, Exception)  # what error_score would swallow
+
+
+def test_error_score_nan_is_what_a_plain_error_would_have_given(interleaved):
+    """The property the dedicated error protects against: an ordinary scoring error in the
+    same search is NaN scores and a refitted "best" candidate, with a warning only."""
+    X, y, ids = interleaved
+
+    def failing(estimator, X, y):
+        raise ValueError("scoring failed")
+
+    with pytest.warns(UserWarning, match="Scoring failed"):
+        search = _searches(X, y, ids, failing, routed=False)["GridSearchCV"]()
+    assert np.isnan(search.cv_results_["mean_test_score"]).all()
+    assert hasattr(search, "best_estimator_")
 
 
 def test_one_scorer_scores_a_frame_classifier_and_an_automaton_in_one_search(interleaved,
