@@ -30,7 +30,9 @@ class RecursiveObserver:
     """The recursive observer of Eq. 1-2, stepped one raw observation at a time.
 
     Gives exactly the rows of the model's ``predict_proba`` on the same
-    sequence, recovery rows included. A pandas row (Series) of a model
+    sequence, recovery rows included, and refuses, with the same exception
+    type, a row that ``predict_proba`` refuses (a classifier whose posteriors
+    for the row are not finite, too). A pandas row (Series) of a model
     fitted on a DataFrame is read by column name, in any order. A bad value
     (NaN or infinite where the column cannot take it, an input outside its
     range, a row or ``inputs`` of the wrong length) is a ValueError naming

@@ -44,6 +44,27 @@ def _class_weights(estimator, Z, n_states):
     return weights
 
 
+def check_classifier_posteriors(given) -> None:
+    """ValueError unless a classifier's posteriors are finite and non-negative.
+
+    The one check of the batch path (:meth:`ClassifierOutputModel.predict_proba`
+    through its ``_posteriors``) and of the observer's compiled step, so a row
+    is refused by both or by neither: finite inputs whose decision scores
+    overflow (a logistic model given values near the largest double) have no
+    posterior, and treating it as uninformative would give a prior-like belief
+    with log-likelihood 0 and no alarm.
+    """
+    given = np.asarray(given)
+    if given.size <= 32:  # one row of the observer: a plain loop is ten times numpy's speed
+        valid = all(0.0 <= value < math.inf for value in given.ravel().tolist())
+    else:
+        valid = bool(np.isfinite(given).all() and not (given < 0).any())
+    if not valid:
+        raise ValueError("output_model's predict_proba gave negative or non-finite "
+                         "probabilities (the row's decision scores overflow, or the "
+                         "classifier is broken)")
+
+
 class ClassifierOutputModel(TunableOutputModel, EstimatorOutputModel):
     """A scikit-learn classifier on the raw output columns: scaled likelihoods.
 
@@ -160,9 +181,7 @@ class ClassifierOutputModel(TunableOutputModel, EstimatorOutputModel):
         if given.shape != (outputs.shape[0], classes.size):
             raise ValueError(f"output_model's predict_proba gave shape {given.shape} for "
                              f"{outputs.shape[0]} rows and {classes.size} classes")
-        if not np.all(np.isfinite(given)) or np.any(given < 0):
-            raise ValueError("output_model's predict_proba gave negative or non-finite "
-                             "probabilities")
+        check_classifier_posteriors(given)
         proba = np.zeros((outputs.shape[0], self.n_states))
         proba[:, classes] = given
         total = proba.sum(axis=1, keepdims=True)
@@ -322,4 +341,5 @@ class _CompiledClassifierEncoder(OnlineEncoder):
         model = self.output_model
         log_scale = self.evaluator.emission_row(x, self.classes, model.prior_, model.floor_,
                                                 self.weight, self.raw, self.given, self.O[0, 0])
+        check_classifier_posteriors(self.given)  # the batch path's check, on the same numbers
         return self.W, self.O, log_scale
