@@ -3,6 +3,9 @@ of an unlabelled sample."""
 
 from __future__ import annotations
 
+import warnings
+from numbers import Number
+
 import numpy as np
 from sklearn.utils.multiclass import check_classification_targets
 
@@ -27,6 +30,46 @@ def check_class_labels(y) -> None:
     if labels.ndim == 1 and labels.dtype.kind in "iubUS":
         return
     check_classification_targets(y)
+
+
+def check_label_types(y, marker=None, name: str = "y") -> None:
+    """ValueError when ``y`` mixes string and number labels, as scikit-learn's ``unique_labels``.
+
+    Checked on ``y`` as given, before any conversion: NumPy turns the list
+    ``[0, "a"]`` into the strings ``["0", "a"]`` (so the class ``0`` would
+    silently become ``"0"``), and an object array of both cannot be sorted.
+    Entries equal to ``marker`` (the ``unlabelled`` parameter) are not labels
+    and are left out. An array of one dtype other than object holds one type
+    and is accepted at no cost.
+
+    Examples
+    --------
+    >>> check_label_types(["road", "row"])
+    >>> check_label_types(["road", -1, "row"], marker=-1)
+    >>> check_label_types([0, "a"])
+    Traceback (most recent call last):
+    ...
+    ValueError: Mix of label input types (string and number) in y: ...
+    """
+    if getattr(getattr(y, "dtype", None), "kind", "O") != "O":
+        return
+    try:
+        values = np.asarray(y, dtype=object).ravel()
+    except ValueError:  # ragged: not labels, which the other checks say
+        return
+    types = set(map(type, values))  # a pass at C speed; the marker only when both are there
+    if not any(issubclass(t, (str, bytes)) for t in types) or all(
+            issubclass(t, (str, bytes)) for t in types):
+        return
+    if marker is not None:
+        values = values[~unlabelled_labels(values, marker)]
+    is_string = np.fromiter((isinstance(v, (str, bytes)) for v in values), bool, len(values))
+    if not is_string.any() or is_string.all():
+        return
+    string, other = values[np.argmax(is_string)], values[np.argmin(is_string)]
+    kind = "number" if isinstance(other, Number) else type(other).__name__
+    raise ValueError(f"Mix of label input types (string and {kind}) in {name}: {string!r} and "
+                     f"{other!r}; give every label as a string or every label as a number")
 
 
 def unlabelled_labels(y, marker) -> np.ndarray:
@@ -58,7 +101,7 @@ def unlabelled_labels(y, marker) -> np.ndarray:
     return np.asarray(y == marker, dtype=bool)
 
 
-def check_unlabelled_marker(y, marker) -> None:
+def check_unlabelled_marker(y, marker, name: str = "y") -> None:
     """ValueError unless ``marker`` (the ``unlabelled`` parameter) can mark entries of ``y``.
 
     A marker that could never equal a label -- a number among string labels, a
@@ -92,9 +135,58 @@ def check_unlabelled_marker(y, marker) -> None:
         numbers = labels.dtype.kind in "iuf"
         kinds = {not numbers}
     if kinds == {True} and not isinstance(marker, str):
-        raise ValueError(f"unlabelled={marker!r} is a number but y holds strings: it would mark "
-                         f"no step (give the marker as a string, e.g. {str(marker)!r})")
+        raise ValueError(f"unlabelled={marker!r} is a number but {name} holds strings: it would "
+                         f"mark no step (give the marker as a string, e.g. {str(marker)!r})")
     if numbers and isinstance(marker, str):
-        raise ValueError(f"unlabelled={marker!r} is a string but y holds numbers: it would mark "
-                         f"no step (give the marker as a number, e.g. -1)")
+        raise ValueError(f"unlabelled={marker!r} is a string but {name} holds numbers: it would "
+                         f"mark no step (give the marker as a number, e.g. -1)")
 
+
+
+def check_marker_not_a_class(classes, marker) -> None:
+    """ValueError when ``marker`` (the ``unlabelled`` parameter) is among ``classes``.
+
+    A step equal to the marker is unlabelled, so a class equal to it could never be
+    learnt nor predicted: refused, naming both. A marker of another kind than the
+    classes is refused as by :func:`check_unlabelled_marker`.
+
+    Examples
+    --------
+    >>> check_marker_not_a_class([0, 1], -1)
+    >>> try:
+    ...     check_marker_not_a_class([-1, 0, 1], -1)
+    ... except ValueError as exc:
+    ...     print(str(exc).split(":")[0])
+    unlabelled=-1 is among classes=[-1, 0, 1]
+    """
+    if marker is None:
+        return
+    check_unlabelled_marker(classes, marker, "classes")
+    classes = np.asarray(classes)
+    if unlabelled_labels(classes, marker).any():
+        raise ValueError(f"unlabelled={marker!r} is among classes={classes.tolist()!r}: a step "
+                         f"equal to it is unlabelled, so that class could never be learnt; "
+                         f"choose a marker that is not a class or drop it from classes")
+
+
+def warn_one_class(classes, subject: str, consequence: str) -> None:
+    """Warn when ``classes`` holds a single class: the model knows one class only.
+
+    scikit-learn's classifiers either refuse one class or fit a model that
+    predicts it; the automaton and the quantiser fit it, and say so, as it is
+    rarely what was meant -- with unlabelled steps, every one of them is given
+    that class. ``subject`` says where the class came from (``"y holds"``),
+    ``consequence`` what the estimator does with it.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warn_one_class(np.array(["row"]), "y holds", "one state")
+    >>> print(caught[0].message)
+    y holds one class only, 'row': one state; label steps of at least two classes
+    """
+    if len(classes) == 1:
+        warnings.warn(f"{subject} one class only, {classes[0].item()!r}: {consequence}; label "
+                      f"steps of at least two classes", UserWarning, stacklevel=3)

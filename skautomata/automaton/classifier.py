@@ -8,7 +8,14 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, fit_context
-from .._labels import check_class_labels, check_unlabelled_marker, unlabelled_labels
+from .._labels import (
+           check_class_labels,
+           check_label_types,
+           check_marker_not_a_class,
+           check_unlabelled_marker,
+           unlabelled_labels,
+           warn_one_class,
+)
 from ._atomic import keeps_previous_fit
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
@@ -21,6 +28,9 @@ from ._tuning import (UNLABELLED_WEIGHT_GRID, Choice, FoldModels, choose,
 from .output_models import (LabelledSteps, OutputModel, TunableOutputModel, make_output_model,
                             output_model_class, registered_names, tuning_grid)
 
+
+_ONE_STATE = ("the automaton has a single state and gives it to every step, unlabelled ones "
+              "too, with probability 1")
 
 class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding,
                                     BatchContinuation, ClassifierMixin, BaseEstimator):
@@ -159,10 +169,13 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         The value of y that marks a step nobody labelled: ``-1`` as in
         :mod:`sklearn.semi_supervised`, or a string such as ``"?"`` among
         string labels. Whole sequences and stretches inside labelled ones
-        may be unlabelled; the marker is never a class. ``None``: every value
+        may be unlabelled; the marker is never a class (a marker among the
+        ``classes`` of :meth:`partial_fit` is refused). ``None``: every value
         of y is a class (-1 included, as in any scikit-learn classifier).
         Give the same value to an :class:`~skautomata.OptimisedQuantiser`
-        before the automaton.
+        before the automaton. Labelled steps of a single class give a model
+        of that one state (every step, unlabelled ones too, gets it), with a
+        warning.
     unlabelled_weight : float in [0, 1] or "auto", default="auto"
         Only when ``y`` holds unlabelled steps: the weight of their evidence
         in the counts. The automaton
@@ -385,10 +398,19 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         Raises
         ------
         ValueError
-            When every step is unlabelled: nothing anchors the states.
+            When every step is unlabelled: nothing anchors the states; when y
+            mixes string and number labels ("Mix of label input types", as
+            scikit-learn's ``unique_labels``).
+
+        Warns
+        -----
+        UserWarning
+            When the labelled steps hold a single class: the automaton has one
+            state, given to every step with probability 1.
         """
         self._check_parameters()
         spec = self._output_spec()
+        check_label_types(y, self.unlabelled)
         X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
         check_unlabelled_marker(y, self.unlabelled)
         unlabelled = unlabelled_labels(y, self.unlabelled)
@@ -401,6 +423,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         except TypeError as exc:
             raise ValueError("y must hold labels of one comparable type (all numbers or "
                              f"all strings), not a mix: {exc}") from exc
+        warn_one_class(self.classes_, "the labelled steps of y hold" if unlabelled.any() else
+                       "y holds", _ONE_STATE)
         y_code = np.full(len(y), -1, dtype=np.int64)
         y_code[~unlabelled] = labels.ravel()
         n_states = len(self.classes_)
@@ -485,7 +509,14 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
             Without ``classes`` on the first call, with a label not in it, with
             an unlabelled step (``fit`` learns from those), with
             an input value outside the first call's range, or for an output
-            model that is not identified from counts (an estimator).
+            model that is not identified from counts (an estimator); when
+            ``classes`` hold the ``unlabelled`` marker (naming both), or y or
+            ``classes`` mix string and number labels.
+
+        Warns
+        -----
+        UserWarning
+            When ``classes`` hold a single class (later batches cannot add one).
 
         Examples
         --------
@@ -499,9 +530,10 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         >>> bool(np.allclose(model.transition_matrix_, whole.transition_matrix_))
         True
         """
-        if classes is not None and unlabelled_labels(classes, self.unlabelled).any():
-            raise ValueError(f"classes hold {self.unlabelled!r}, the mark of an unlabelled "
-                             "step (the unlabelled parameter), which is never a class")
+        check_label_types(y)
+        if classes is not None:
+            check_label_types(classes, name="classes")
+            check_marker_not_a_class(classes, self.unlabelled)
         first = self.__dict__.get("_counts") is None
         spec = self._output_spec()
         if first:
@@ -511,6 +543,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
                                  "(every state label, as later batches cannot add states)")
             X, y, layout = self._training_rows(X, y, sequence_ids, spec, reset=True)
             self.classes_ = self._classes_of(classes)
+            warn_one_class(self.classes_, "classes holds", _ONE_STATE + " (later batches "
+                           "cannot add a class)")
             self.input_columns_, self.output_columns_ = self._resolve_columns()
             self._set_input_ranges(X, len(self.classes_), spec.takes_levels)
             self._forget_published()

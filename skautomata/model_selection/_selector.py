@@ -13,6 +13,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
 
+from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval
@@ -284,7 +285,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         self
         """
         self._validate_params()
+        check_label_types(y)
         y = np.asarray(y)
+        check_class_labels(y)
         n = len(y)
         if getattr(X, "shape", (n,))[0] != n:
             raise ValueError(f"X has {X.shape[0]} rows but y has {n}")

@@ -11,7 +11,13 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from .._labels import check_class_labels, check_unlabelled_marker, unlabelled_labels
+from .._labels import (
+           check_class_labels,
+           check_label_types,
+           check_unlabelled_marker,
+           unlabelled_labels,
+           warn_one_class,
+)
 from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
@@ -91,6 +97,9 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         :mod:`sklearn.semi_supervised`, or a string such as ``"?"``): those
         rows are left out of the densities, so the levels are placed on
         the labelled rows only. ``None``: every value of y is a class.
+        Labelled rows of a single class are fitted with a warning (there is
+        no other class for the levels to separate it from); labels mixing
+        strings and numbers are a ValueError ("Mix of label input types").
 
     Attributes
     ----------
@@ -263,6 +272,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
 
     def _fit(self, X, y) -> np.ndarray:
         """:meth:`fit`; returns ``X`` validated (every row, for :meth:`fit_transform`)."""
+        check_label_types(y, self.unlabelled)
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite=False)
         X_validated = X
         check_unlabelled_marker(y, self.unlabelled)
@@ -275,6 +285,9 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         check_class_labels(y)
         probabilities = self._probability_grid()
         self.classes_, y_code = np.unique(y, return_inverse=True)
+        warn_one_class(self.classes_, "y holds" if labelled.all() else
+                       "the labelled rows of y hold", "there is no other class for the levels "
+                       "to separate it from (every posterior is 1)")
         n_classes = len(self.classes_)
         class_counts = np.bincount(y_code, minlength=n_classes).astype(float)
         self.class_prior_ = self._resolve_prior(class_counts)

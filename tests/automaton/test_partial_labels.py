@@ -219,7 +219,7 @@ def test_partial_fit_and_fit_partitioned_refuse_unlabelled_steps():
     model = StochasticAutomatonClassifier(unlabelled=-1)
     with pytest.raises(ValueError, match="partial_fit and fit_partitioned take labelled"):
         model.partial_fit(np.zeros((3, 1), int), [0, -1, 1], classes=[0, 1])
-    with pytest.raises(ValueError, match="never a class"):
+    with pytest.raises(ValueError, match="unlabelled=-1 is among classes"):
         model.partial_fit(np.zeros((3, 1), int), [0, 1, 1], classes=[-1, 0, 1])
     frame = pd.DataFrame({"w": [0, 1, 1, 0], "y": [0, -1, 1, 1]})
     with pytest.raises(ValueError, match="partial_fit and fit_partitioned take labelled"):

@@ -5,6 +5,8 @@ NaN) equals no label: without the check the steps it was meant to mark become a
 state of their own, silently.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -62,3 +64,68 @@ def test_partial_fit_names_labels_of_another_type_and_nan_classes(steps):
         model.partial_fit(X[50:60], np.array(["a"] * 10, dtype=object))
     with pytest.raises(ValueError, match="classes must not hold NaN"):
         StochasticAutomatonClassifier().partial_fit(X[:50], y[:50], classes=[0.0, 1.0, np.nan])
+
+
+@pytest.mark.parametrize("classes, marker", [([0, 1, 2], 2), ([0.0, 1.0, -1.0], -1),
+                                             (["road", "row", "?"], "?")])
+def test_partial_fit_refuses_a_marker_that_is_one_of_the_classes_naming_both(classes, marker):
+    """Steps equal to the marker are unlabelled, so that class could never be learnt."""
+    X = np.zeros((4, 1), dtype=int)
+    y = np.array(classes[:2] * 2, dtype=np.asarray(classes).dtype)
+    with pytest.raises(ValueError, match=r"unlabelled=.* is among classes=\[") as raised:
+        StochasticAutomatonClassifier(unlabelled=marker).partial_fit(X, y, classes=classes)
+    assert repr(marker) in str(raised.value)
+    # without the marker the same classes are all learnt
+    model = StochasticAutomatonClassifier(output_weight=1.0).partial_fit(X, y, classes=classes)
+    assert sorted(model.classes_.tolist()) == sorted(classes)
+
+
+def test_partial_fit_refuses_a_marker_of_another_kind_than_the_classes():
+    X = np.zeros((4, 1), dtype=int)
+    with pytest.raises(ValueError, match="is a string but classes holds numbers"):
+        StochasticAutomatonClassifier(unlabelled="?").partial_fit(X, [0, 1, 0, 1],
+                                                                  classes=[0, 1])
+
+
+def _one_class_fits(steps):
+    X, y = steps
+    one = np.zeros_like(y)
+    marked = np.where(y == -1, -1, 0)  # labelled steps of one state, unlabelled ones between
+    single = np.full_like(y, -1)
+    single[0] = 0                      # a single labelled step
+    automaton = StochasticAutomatonClassifier(output_weight=1.0)
+    return {
+        "fit": lambda: automaton.fit(X, one),
+        "fit-one-labelled-state": lambda: StochasticAutomatonClassifier(
+            unlabelled=-1, output_weight=1.0, unlabelled_weight=1.0).fit(X, marked),
+        "fit-one-labelled-step": lambda: StochasticAutomatonClassifier(
+            unlabelled=-1, output_weight=1.0, unlabelled_weight=1.0).fit(X, single),
+        "partial_fit": lambda: StochasticAutomatonClassifier(output_weight=1.0).partial_fit(
+            X, one, classes=[0]),
+        "quantiser": lambda: OptimisedQuantiser().fit(X.astype(float), one),
+        "quantiser-unlabelled": lambda: OptimisedQuantiser(unlabelled=-1).fit(X.astype(float),
+                                                                              marked),
+    }
+
+
+@pytest.mark.parametrize("how", ["fit", "fit-one-labelled-state", "fit-one-labelled-step",
+                                 "partial_fit", "quantiser", "quantiser-unlabelled"])
+def test_one_class_is_fitted_as_today_but_said_aloud(steps, how):
+    """One class gives a model of that class alone (as scikit-learn's trees and naive Bayes
+    do), and a warning: with unlabelled steps every one of them silently got that class."""
+    X, _ = steps
+    with pytest.warns(UserWarning, match="one class only, 0: .*at least two classes"):
+        model = _one_class_fits(steps)[how]()
+    assert model.classes_.tolist() == [0]
+    if hasattr(model, "predict"):
+        assert (model.predict(X) == 0).all()
+
+
+def test_two_classes_give_no_one_class_warning(steps):
+    X, y = steps
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        StochasticAutomatonClassifier(unlabelled=-1, output_weight=1.0,
+                                      unlabelled_weight=1.0).fit(X, y)
+        OptimisedQuantiser(unlabelled=-1).fit(X.astype(float), y)
+    assert not [w for w in caught if "one class only" in str(w.message)]
