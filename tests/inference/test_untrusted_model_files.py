@@ -436,6 +436,16 @@ def _corrupt(data, blob):
     return est
 
 
+def test_the_random_corruption_covers_every_trusted_estimator_type(genuine_files):
+    """Every scikit-learn type a model file reads by default is in one of the corrupted
+    files, so a type added to TRUSTED_TYPES without a case here fails."""
+    named = set().union(*(_types_named(json.loads(zipfile.ZipFile(io.BytesIO(blob))
+                                                  .read("schema.json")))
+                          for _, _, blob in genuine_files.values()))
+    estimators = {name for name in TRUSTED_TYPES if name.startswith("sklearn.")}
+    assert estimators - named == set()
+
+
 @settings(max_examples=3, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
