@@ -4,7 +4,7 @@ belief, or both refuse the row with the same exception type.
 Rows are drawn with extreme finite values (near the largest double, whose decision scores
 overflow a linear classifier), infinities, NaN, huge integers and strings, after a prefix of
 ordinary rows, for a quantised pipeline and an automaton over a logistic regression (fitted, and
-read back from a model file, where it runs as its compiled arrays).
+read back from a model file, where it runs as its compiled arrays, and behind a scaler).
 """
 
 import warnings
@@ -15,6 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.datasets import make_quantisation_demo
@@ -37,9 +38,12 @@ def models(data, tmp_path_factory):
                                   StochasticAutomatonClassifier(output_weight=1.0)).fit(X, y)
         logistic = StochasticAutomatonClassifier(output_model=LogisticRegression(),
                                                  output_weight=1.0).fit(X, y)
+        scaled = make_pipeline(StandardScaler(), StochasticAutomatonClassifier(
+            output_model=LogisticRegression(), output_weight=1.0)).fit(X, y)
     path = save_model(logistic, tmp_path_factory.mktemp("model") / "logistic.npz")
     from_file = load_model(path).automaton
-    return {"quantised": quantised, "logistic": logistic, "logistic-from-file": from_file}
+    return {"quantised": quantised, "logistic": logistic, "logistic-from-file": from_file,
+            "scaled-logistic": scaled}
 
 
 values = st.one_of(
@@ -73,7 +77,8 @@ def _batch(model, X, row):
         return exc
 
 
-@pytest.mark.parametrize("name", ["quantised", "logistic", "logistic-from-file"])
+@pytest.mark.parametrize("name", ["quantised", "logistic", "logistic-from-file",
+                                  "scaled-logistic"])
 @settings(max_examples=150, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(row=st.lists(values, min_size=2, max_size=2))
