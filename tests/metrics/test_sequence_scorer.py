@@ -156,6 +156,15 @@ def test_a_search_without_ids_stops_with_the_remedy_instead_of_nan_scores(interl
     assert not isinstance(raised.value, Exception)  # what error_score would swallow
 
 
+def test_the_error_gets_through_worker_processes(interleaved):
+    """joblib's process workers send the error back to the search as it was raised."""
+    X, y, ids = interleaved
+    search = GridSearchCV(_model(), {"stochasticautomatonclassifier__output_weight": [0.5, 1.0]},
+                          cv=GroupKFold(3), scoring=sequence_scorer(), n_jobs=2)
+    with pytest.raises(SequenceIdsMissingError, match="enable_metadata_routing=True"):
+        search.fit(X, y, groups=ids, stochasticautomatonclassifier__sequence_ids=ids)
+
+
 def test_error_score_nan_is_what_a_plain_error_would_have_given(interleaved):
     """The property the dedicated error protects against: an ordinary scoring error in the
     same search is NaN scores and a refitted "best" candidate, with a warning only."""
