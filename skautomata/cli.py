@@ -55,6 +55,13 @@ def _names(text):
     return names
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line on stderr and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser():
     """The argument parser of the ``skautomata`` console script.
 
@@ -69,7 +76,7 @@ def build_parser():
     >>> args.quick, args.methods
     (True, ['svm_rbf', 'ghmm'])
     """
-    parser = argparse.ArgumentParser(prog="skautomata", description=(
+    parser = _OneLineParser(prog="skautomata", description=(
         "Stochastic-automaton classification with optimised signal quantisation."))
     parser.add_argument("--version", action="version", version=f"skautomata {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
