@@ -9,6 +9,7 @@ confusion counts, the reliability bins and the prediction time) from one
 from __future__ import annotations
 
 import contextlib
+import re
 import time
 import warnings
 
@@ -144,12 +145,19 @@ def warm_up(method: Method, Xm, y, seq, rows):
         predict(Xm[rows], **params)
 
 
+#: scikit-learn's advice in a solver's convergence warning, which the benchmark's SVMs
+#: already follow (each is a pipeline after a StandardScaler): not repeated to the user.
+_SCALING_ADVICE = re.compile(r"\s*Consider pre-processing your data with StandardScaler "
+                             r"or MinMaxScaler\.?")
+
+
 def _warning_lines(caught):
     """Distinct warnings of a task as one line each: ``"Category: message"``."""
     out = []
     for w in caught or ():
         text = str(w.message).strip().splitlines()
-        line = f"{w.category.__name__}: {text[0] if text else ''}"[:300]
+        first = _SCALING_ADVICE.sub("", text[0]) if text else ""
+        line = f"{w.category.__name__}: {first}"[:300]
         if line not in out:
             out.append(line)
     return out

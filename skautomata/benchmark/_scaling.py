@@ -325,7 +325,10 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         Told of every measurement, run or skipped (e.g. a ``tqdm`` bar).
     plan : dict, default=None
         From :func:`plan_scaling`: only the measurements it names are made
-        (and get a row); ``None``: every method at every size and width.
+        (and get a row), each whatever its prediction (the plan kept to the
+        budget), except after a smaller size of the same method ran over
+        ``time_budget``; ``None``: every method at every size and width, each
+        skipped when predicted over the budgets.
 
     Returns
     -------
@@ -390,7 +393,9 @@ def run_scaling(methods, X, y, sequence_ids=None, inp=None, *, feature_counts=(5
         row = {"study": study, "method": m.name, "n_features": int(k), "n_samples": int(size),
                "fit_time": np.nan, "predict_time": np.nan,
                "predicted_time": np.nan if pred is None else float(pred)}
-        why = why or budget_check(m, pred, study)
+        # a planned measurement runs: the plan already kept to the budget, and the method's
+        # own smaller sizes on a busy machine would over-predict and leave holes in it
+        why = why or ("" if plan is not None else budget_check(m, pred, study))
         if why:
             row["status"] = why
         else:

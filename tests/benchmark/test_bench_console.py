@@ -37,3 +37,19 @@ def test_other_warnings_differing_only_in_numbers_are_one():
           "a different warning")
     assert console.warnings == ["90% of the rows are short (and 1 more like it)",
                                 "a different warning"]
+
+
+def test_a_solvers_advice_to_scale_is_not_repeated_for_the_scaled_svms():
+    from sklearn.exceptions import ConvergenceWarning
+
+    from skautomata.benchmark._fold import _warning_lines
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.warn("Solver terminated early (max_iter=200000).  Consider pre-processing "
+                      "your data with StandardScaler or MinMaxScaler.", ConvergenceWarning,
+                      stacklevel=1)
+        warnings.warn("Something else. Consider a smaller grid.", UserWarning, stacklevel=1)
+    assert _warning_lines(caught) == [
+        "ConvergenceWarning: Solver terminated early (max_iter=200000).",
+        "UserWarning: Something else. Consider a smaller grid."]
