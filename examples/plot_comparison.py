@@ -25,10 +25,7 @@ runs it on a table of your own.
 # ------------------------
 # The built-in table holds six simulated tours of 2,281 frames each. Like the
 # command, the example keeps every k-th row of each tour (k = 6 gives the
-# paper's 2,281 frames in all); the documentation build
-# (``SKAUTOMATA_DOCS_QUICK=1``) keeps every 12th row, runs 2 repetitions of
-# the 2-fold split instead of 5 and fewer methods.
-import os
+# paper's 2,281 frames in all).
 import tempfile
 from pathlib import Path
 
@@ -39,12 +36,17 @@ import pandas as pd
 from skautomata.benchmark import run_benchmark, write_report
 from skautomata.datasets import load_orchard_signals
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
-every = 12 if QUICK else 6
-n_repeats = 2 if QUICK else 5
-methods = ["automaton", "automaton_per_frame", "svm_rbf", "adaboost", "ghmm"]
-if not QUICK:
-    methods += ["svm_linear", "hgb"]
+every = 6
+n_repeats = 5
+methods = ["automaton", "automaton_per_frame", "svm_rbf", "adaboost", "ghmm",
+           "svm_linear", "hgb"]
+# sphinx_gallery_start_ignore
+import os  # noqa: E402
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))  # the documentation build
+if QUICK:  # every 12th row, 2 repetitions of the 2-fold split, fewer methods
+    every, n_repeats, methods = 12, 2, methods[:5]
+# sphinx_gallery_end_ignore
 
 data = load_orchard_signals(as_frame=True)
 keep = np.arange(len(data.target))[::every]          # tours follow each other in time order

@@ -20,9 +20,8 @@ example
 # %%
 # The model and its explanation
 # -----------------------------
-# The documentation build (``SKAUTOMATA_DOCS_QUICK=1``) explains the first
-# 900 frames of the held-out tour; a plain run explains all of it.
-import os
+# The whole held-out tour is explained (``n_rows = None``; a number explains
+# its first frames only).
 import warnings
 
 import matplotlib.pyplot as plt
@@ -34,8 +33,14 @@ from skautomata.inference import explain
 from skautomata.orchard import make_orchard_pipeline
 from skautomata.plotting import EvidenceDisplay
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
-n_rows = 900 if QUICK else None
+n_rows = None
+# sphinx_gallery_start_ignore
+import os  # noqa: E402
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))  # the documentation build
+if QUICK:
+    n_rows = 900
+# sphinx_gallery_end_ignore
 
 data = load_orchard_signals(as_frame=True)
 X = data.data.assign(moving=data.moving)

@@ -28,15 +28,14 @@ trees (4) -- from a laser scanner and a stereo camera. This example
 # signal table (:func:`~skautomata.datasets.load_orchard_signals`), which the
 # model below is not trained on.
 #
-# The documentation build (``SKAUTOMATA_DOCS_QUICK=1``) simulates the tour
-# with almost empty stereo clouds, for the map and the poses only, and takes
-# the tour's perception signals from the table (where they were computed from
-# the full simulation of the same tour); a plain run computes them here from
-# the raw laser scans and stereo clouds. The number of frames stays the same:
+# The table already holds this tour's perception signals, computed from its
+# full simulation. So that the example runs in seconds, it simulates the tour
+# with almost empty stereo clouds (for the map and the poses only) and reads
+# the signals from the table; set ``from_raw_sensors = True`` to simulate the
+# full stereo clouds and compute the signals from the raw laser scans and
+# clouds here (a few minutes). The number of frames is the same either way:
 # the automaton's transition probabilities are per frame, so a tour must be
 # recorded at the frame rate of the training tours.
-import os
-
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -46,11 +45,11 @@ from skautomata.orchard import make_orchard_pipeline
 from skautomata.perception import PerceptionSignals
 from skautomata.plotting import BeliefDisplay
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
+from_raw_sensors = False
 
 data = load_orchard_signals(as_frame=True)
 tours = np.asarray(data.sequence_id)
-tour = simulate_orchard_tour(random_state=0, n_cloud_points=50 if QUICK else 5000)
+tour = simulate_orchard_tour(random_state=0, n_cloud_points=5000 if from_raw_sensors else 50)
 print(f"{len(tour)} frames over {tour.time[-1]:.0f} s; laser scans {tour.scans.shape}; "
       f"same zones as tour 0 of the table: {bool((tour.zone == data.target[tours == 0]).all())}")
 ax = plot_orchard_tour(tour)
@@ -64,7 +63,7 @@ ax.set_title("the simulated tour, coloured by the true zone")
 # and vegetation permeability ``y_vp`` (NaN where the laser sees nothing to
 # judge), by :class:`~skautomata.perception.PerceptionSignals`.
 shipped = data.data[tours == 0].reset_index(drop=True)
-if QUICK:
+if not from_raw_sensors:
     signals = shipped
 else:
     print(f"median stereo cloud: {int(np.median([len(c) for c in tour.clouds]))} points")

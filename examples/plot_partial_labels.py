@@ -21,10 +21,7 @@ training tour labelled.
 # -----------------------
 # The paper's pipeline (:func:`~skautomata.orchard.make_orchard_pipeline`)
 # with ``unlabelled=-1``, which the quantiser (levels placed on the labelled
-# rows) and the automaton both take. The documentation build
-# (``SKAUTOMATA_DOCS_QUICK=1``) runs two of the six rotations.
-import os
-
+# rows) and the automaton both take. Each of the six tours takes its turn.
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -32,8 +29,14 @@ import pandas as pd
 from skautomata.datasets import load_orchard_signals
 from skautomata.orchard import make_orchard_pipeline
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
-rotations = [0, 4] if QUICK else [0, 1, 2, 3, 4, 5]
+rotations = [0, 1, 2, 3, 4, 5]
+# sphinx_gallery_start_ignore
+import os  # noqa: E402
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))  # the documentation build
+if QUICK:
+    rotations = [0, 4]
+# sphinx_gallery_end_ignore
 
 data = load_orchard_signals(as_frame=True)
 X = data.data.assign(moving=data.moving)

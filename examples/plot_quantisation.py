@@ -22,10 +22,7 @@ simulated orchard (Fig. 12).
 # ------------------
 # :func:`~skautomata.datasets.make_quantisation_demo` draws a time-ordered
 # sequence: the state follows a Markov chain, and in each state each signal is
-# drawn from an interval that overlaps its neighbours'. The documentation build
-# (``SKAUTOMATA_DOCS_QUICK=1``) uses fewer samples.
-import os
-
+# drawn from an interval that overlaps its neighbours'.
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -33,8 +30,14 @@ from skautomata import OptimisedQuantiser
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.plotting import QuantisationDisplay, SignalDensityDisplay
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
-n_samples = 1500 if QUICK else 3000
+n_samples = 3000
+# sphinx_gallery_start_ignore
+import os  # noqa: E402
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))  # the documentation build
+if QUICK:
+    n_samples = 1500
+# sphinx_gallery_end_ignore
 
 X, y = make_quantisation_demo(n_samples, random_state=0, as_frame=True)  # signal_1, signal_2
 n_train = 2 * n_samples // 3                 # the first two thirds train, the rest tests
@@ -115,7 +118,11 @@ for name, q in [("initial", unmerged), ("merged", quantiser)]:
 # the open field often has none). Perceptual aliasing shows as overlapping
 # curves, e.g. free space in the open field (1) and in the sparse trees (4).
 data = load_orchard_signals(as_frame=True)
-tours = [1, 2] if QUICK else [1, 2, 3, 4, 5]
+tours = [1, 2, 3, 4, 5]
+# sphinx_gallery_start_ignore
+if QUICK:
+    tours = [1, 2]
+# sphinx_gallery_end_ignore
 rows = np.isin(data.sequence_id, tours)
 signals, zones = data.data[rows], data.target[rows]
 orchard_quantiser = OptimisedQuantiser().fit(signals, zones)

@@ -27,12 +27,8 @@ would.
 # %%
 # Writing and reading the CSV file
 # --------------------------------
-# :func:`~skautomata.datasets.load_occupancy` reads the data set from the data
-# home (downloaded once when it is missing). Where it cannot be had (no
-# network, no offline copy), the example falls back to the synthetic signals of
-# the paper's Fig. 9 and says so. The documentation build
-# (``SKAUTOMATA_DOCS_QUICK=1``) keeps every second minute.
-import os
+# :func:`~skautomata.datasets.load_occupancy` reads the data set from the copy
+# that ships inside the package: no network and no data folder are needed.
 import tempfile
 from pathlib import Path
 
@@ -52,9 +48,6 @@ from skautomata.metrics import sequence_scorer
 from skautomata.model_selection import SequenceModelSelector, default_candidates
 from skautomata.plotting import BeliefDisplay
 
-QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))
-every = 2 if QUICK else 1
-
 try:
     occupancy = load_occupancy(subset="train", as_frame=True)
     table = occupancy.frame[list(occupancy.feature_names) + ["Occupancy"]]
@@ -66,7 +59,13 @@ except Exception as error:  # no data home and no network: a synthetic table ins
     table = X_demo.assign(state=y_demo)
     source = f"synthetic Fig. 9 signals (the occupancy data could not be loaded: {error})"
     state_note = ""
+# sphinx_gallery_start_ignore
+import os  # noqa: E402
+
+QUICK = bool(os.environ.get("SKAUTOMATA_DOCS_QUICK"))  # the documentation build
+every = 2 if QUICK else 1  # which keeps every second minute
 table = table.iloc[::every].reset_index(drop=True)
+# sphinx_gallery_end_ignore
 
 path = Path(tempfile.mkdtemp()) / "my_table.csv"
 table.to_csv(path, index=False)
@@ -85,7 +84,10 @@ print(frame["state"].value_counts().sort_index().to_string())
 # no test minute has its neighbours in the training rows.
 # :func:`~skautomata.benchmark.fixed_size_blocks` numbers the blocks (here of
 # 250 minutes each). The last quarter of the blocks is kept as a test period.
-block_size = 250 // every
+block_size = 250
+# sphinx_gallery_start_ignore
+block_size //= every
+# sphinx_gallery_end_ignore
 blocks = fixed_size_blocks(len(frame), block_size)
 X, y = frame[signals], frame["state"].to_numpy()
 test = blocks >= int(0.75 * (blocks.max() + 1))
@@ -110,8 +112,10 @@ print(f"{blocks.max() + 1} blocks of {block_size} rows; "
 # can slow it down many times over; ``OMP_NUM_THREADS=1`` in the environment
 # avoids that.
 candidates = default_candidates()
+# sphinx_gallery_start_ignore
 if QUICK:
     del candidates["over_gradient_boosting"]
+# sphinx_gallery_end_ignore
 selector = SequenceModelSelector(candidates, cv=3)
 selector.fit(X[~test], y[~test], sequence_ids=blocks[~test])
 results = pd.DataFrame(selector.cv_results_).set_index("candidate")
