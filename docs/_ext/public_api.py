@@ -22,6 +22,7 @@ PUBLIC_MODULES = (
     "skautomata.quantisation",
     "skautomata.preprocessing",
     "skautomata.automaton",
+    "skautomata.automaton.output_models",
     "skautomata.inference",
     "skautomata.diagnosis",
     "skautomata.model_selection",

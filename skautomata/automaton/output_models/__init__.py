@@ -67,12 +67,54 @@ def make_output_model(output_model) -> OutputModel:
 
 
 def tuning_grid(output_model: OutputModel):
-    """The candidates of the model's parameter to choose on held-out sequences, or None."""
+    """The candidates of the model's parameter to choose on held-out sequences, or None.
+
+    Parameters
+    ----------
+    output_model : OutputModel
+        An output model.
+
+    Returns
+    -------
+    grid : sequence or None
+        Its :meth:`TunableOutputModel.tuning_grid` for a
+        :class:`TunableOutputModel`; None for a model with nothing to choose.
+
+    Examples
+    --------
+    >>> from skautomata.automaton.output_models import (IndependentOutputModel,
+    ...                                                 JointOutputModel, tuning_grid)
+    >>> tuning_grid(IndependentOutputModel()) is None
+    True
+    >>> tuning_grid(JointOutputModel()) is not None
+    True
+    """
     return output_model.tuning_grid() if isinstance(output_model, TunableOutputModel) else None
 
 
 def is_counting(output_model: OutputModel) -> bool:
-    """Whether the model is identified from additive counts (:class:`CountingOutputModel`)."""
+    """Whether the model is identified from additive counts (:class:`CountingOutputModel`).
+
+    A counting model's counts add up across batches and partitions, and take
+    EM's expected counts; an estimator output model is fitted on the rows.
+
+    Parameters
+    ----------
+    output_model : OutputModel
+        An output model.
+
+    Returns
+    -------
+    counting : bool
+
+    Examples
+    --------
+    >>> from sklearn.linear_model import LogisticRegression
+    >>> from skautomata.automaton.output_models import (ClassifierOutputModel,
+    ...                                                 JointOutputModel, is_counting)
+    >>> is_counting(JointOutputModel()), is_counting(ClassifierOutputModel(LogisticRegression()))
+    (True, False)
+    """
     return isinstance(output_model, CountingOutputModel)
 
 

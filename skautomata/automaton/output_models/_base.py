@@ -287,10 +287,45 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
 
 
 def output_model_class(name: str):
-    """The registered output-model class of that ``name``, or None."""
+    """The registered output-model class of that ``name``, or None.
+
+    Every :class:`OutputModel` subclass with a class attribute ``name`` is
+    registered when it is defined; the automaton's string ``output_model``
+    and a model file name output models this way.
+
+    Parameters
+    ----------
+    name : str
+        A registered name, such as ``"joint"``.
+
+    Returns
+    -------
+    cls : type or None
+        The output-model class, or None when no output model has that name.
+
+    Examples
+    --------
+    >>> from skautomata.automaton.output_models import output_model_class
+    >>> output_model_class("joint").__name__
+    'JointOutputModel'
+    >>> output_model_class("no such model") is None
+    True
+    """
     return _REGISTRY.get(name)
 
 
 def registered_names() -> list:
-    """The names of every registered output model, sorted."""
+    """The names of every registered output model, sorted.
+
+    Returns
+    -------
+    names : list of str
+        The built-in ones and those of output models of your own defined so far.
+
+    Examples
+    --------
+    >>> from skautomata.automaton.output_models import registered_names
+    >>> {"joint", "independent"} <= set(registered_names())
+    True
+    """
     return sorted(_REGISTRY)
