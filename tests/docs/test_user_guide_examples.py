@@ -12,7 +12,8 @@ import pytest
 matplotlib.use("Agg")
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
-PAGES = [DOCS / "getting_started.rst", *sorted((DOCS / "user_guide").glob("*.rst"))]
+PAGES = [DOCS / "getting_started.rst", DOCS / "install.rst", DOCS / "which_model.rst",
+         *sorted((DOCS / "user_guide").glob("*.rst"))]
 _DIRECTIVE = re.compile(r"^(\s*)\.\. code-block:: python\s*$")
 
 
