@@ -9,9 +9,8 @@ layer imports only the ones above it in this list):
 * :mod:`skautomata.plotting`     figures in scikit-learn's Display style
 * :mod:`skautomata.quantisation` the optimised quantiser (Sec. 3.3)
 * :mod:`skautomata.preprocessing` causal window features of signal sequences, batch and streaming
-* ``skautomata._core``           the compiled filter, smoother and Viterbi kernels (Sec. 3.2)
 * :mod:`skautomata.automaton`    the stochastic automaton, its output models and identification
-  (Sec. 3.1, 3.4)
+  (Sec. 3.1, 3.4), over the compiled filter, smoother and Viterbi kernels (Sec. 3.2)
 * :mod:`skautomata.inference`    online use: the streaming observer and a safe model file
 * :mod:`skautomata.diagnosis`    fault alarms and decisions from the observer
 * :mod:`skautomata.orchard`      the paper's orchard study: its pipeline and findings

@@ -86,8 +86,8 @@ class GaussianMixtureHMMClassifier(SequenceClassifierMixin, ClassifierMixin, Bas
 
     Notes
     -----
-    Sequences are given per row as ``sequence_ids`` (see
-    :func:`skautomata._sequences.sequence_layout`); without them all rows
+    Sequences are given per row as ``sequence_ids`` (one id per row; the
+    rows of an id need not be contiguous); without them all rows
     form one sequence in row order. Inside scikit-learn's model selection use
     metadata routing: ``est.set_fit_request(sequence_ids=True)`` and the
     matching ``set_predict_request`` / ``set_predict_proba_request`` /

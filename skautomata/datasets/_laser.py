@@ -50,7 +50,9 @@ def simulate_laser_scan(world, pose, *, angles=None, max_range=8.0, laser_height
 
     Beams are cast exactly against circles (trunks, posts, people, crown
     cross-sections at ``laser_height``) and segments (fences, walls). Crowns
-    are permeable: see :mod:`skautomata.datasets._raycast`.
+    are permeable: a beam entering a crown travels an exponentially
+    distributed depth (rate ``density`` per metre) before it returns, and
+    passes through if that depth is longer than its chord through the crown.
 
     Parameters
     ----------

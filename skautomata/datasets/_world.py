@@ -76,8 +76,9 @@ class OrchardWorld:
         Vertical rectangles ``(x0, y0, x1, y1, height, laser_opacity,
         camera_opacity)``: fences (permeable) and walls (opaque).
     ground : ndarray
-        Height field ``(z0, gx, gy, [amp, kx, ky, phase] ...)`` (see
-        :func:`skautomata.datasets._raycast.ground_height`).
+        Height field ``(z0, gx, gy, [amp, kx, ky, phase] ...)``: the height at
+        ``(x, y)`` is ``z0 + gx x + gy y`` plus ``amp sin(kx x + ky y + phase)``
+        for each wave.
     zones : ndarray of shape (n, 5)
         Rectangles ``(x0, y0, x1, y1, zone)``; the first that contains a point
         gives its zone, :data:`OPEN_FIELD` when none does.
@@ -153,8 +154,7 @@ class OrchardWorld:
         """Horizontal cross-sections at height ``laser_z`` above the ground at z=0.
 
         Returns solid circles with labels, crown circles with densities, and
-        segments with labels and opacity, as taken by
-        :func:`~skautomata.datasets._raycast.cast_scan`.
+        segments with labels and opacity, as the laser's ray caster takes them.
         """
         solids, labels = [], []
         for arr, lab in ((self.trunks, HIT_TRUNK), (self.posts, HIT_STRUCTURE),
@@ -178,7 +178,7 @@ class OrchardWorld:
                 np.ascontiguousarray(w[:, 5]))
 
     def camera_geometry(self, t=0.0):
-        """3-D shapes as taken by :func:`~skautomata.datasets._raycast.cast_camera`.
+        """3-D shapes as the stereo camera's ray caster takes them.
 
         Object heights are relative to the ground under each object.
         """

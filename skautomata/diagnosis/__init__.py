@@ -16,17 +16,17 @@ one (``filter()``: belief, per-step log-likelihood, recovered rows).
   than healthy data ever do (a frozen sensor the automaton finds plausible).
 * :class:`MissionMonitor` -- follow a planned zone sequence with the belief
   and alarm when the robot is confidently elsewhere; :func:`zone_plan`.
-* :mod:`~skautomata.diagnosis.faults` -- :func:`freeze_laser`,
+* fault injection -- :func:`freeze_laser`,
   :func:`blind_camera` (raw recording), :func:`stick_signal` (signal table).
 * :func:`held_out_filter` -- out-of-fold beliefs and log-likelihoods over
   whole sequences, to fit the thresholds on data the model has not seen;
   :func:`split_by_sequence` (its folds), :func:`fit_on_sequences` and
   :func:`run_filter` (fit, and filter raw rows with, an automaton or a
   Pipeline ending in one).
+* :func:`plot_diagnosis` -- the belief with the flags under it.
 
 A sequence is the set of rows sharing one ``sequence_ids`` value, in row
 order; its rows need not be contiguous.
-* :func:`plot_diagnosis` -- the belief with the flags under it.
 """
 
 from ._model import fit_on_sequences, held_out_filter, run_filter, split_by_sequence

@@ -12,12 +12,6 @@ list of them) and gives one row per frame:
 
 :func:`make_signal_table` / :func:`write_signal_table` rebuild the table that
 :func:`skautomata.datasets.load_orchard_signals` ships.
-
-Layering, lowest first (no module imports from its own layer or above, tested
-in ``tests/perception/test_perception_imports.py``): the primitives of
-``_base`` and ``_geometry``; the signal modules ``_ground``, ``_obstacles``,
-``_linear``, ``_free_space`` and ``_permeability``; the frame loop ``_frame``;
-the transformers of ``_transformers`` and ``_signals``; ``_signal_table``.
 """
 
 from ._base import SIGNAL_NAMES

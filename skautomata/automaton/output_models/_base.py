@@ -92,7 +92,7 @@ class OnlineEncoder:
         Returns
         -------
         W, O : ndarray
-            As in :class:`~skautomata._core.Frame`.
+            As in :class:`~skautomata.automaton.Frame`.
         log_scale : float
             log of the factor taken out of the step's likelihood.
         """
@@ -256,8 +256,8 @@ class OutputModel(BaseEstimator, metaclass=_OutputModelMeta):
         """The kernels of every (transitions, weight) for one frame's indices ``W``, for the
         held-out scoring of ``output_weight="auto"``, transitions major.
 
-        Returns ``(T, W, Td, blocks)`` as
-        :func:`~skautomata._core.scoring.held_out_losses` takes them, ``T`` one
+        Returns ``(T, W, Td, blocks)`` as the compiled held-out scoring
+        takes them, ``T`` one
         transition matrix per entry of ``transitions``, ``Td`` one per
         (transitions, weight). The default stacks :meth:`kernel_model` at each
         weight (dense models); a model with step blocks overrides it to give
