@@ -31,10 +31,15 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    # MathJax's files copied into the site (no CDN: the equations render offline); before
+    # site_check, which then finds the script the pages load
+    "sphinx-mathjax-offline",
+    "sphinx_copybutton",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
     "myst_parser",
     "api_docstrings",
+    "api_links",
     "benchmark_results",
     "site_check",
     "trusted_types",
@@ -64,6 +69,11 @@ for (_module, _name), _page in api_pages().items():
         _aliases.setdefault(_page, []).append(f"{_module}.{_name}")
 autosummary_context = {"aliases": _aliases}
 
+# -- Copy buttons ----------------------------------------------------------------------------
+# A copied doctest leaves out its prompts and its output: what is copied runs.
+copybutton_prompt_text = r">>> |\.\.\. "
+copybutton_prompt_is_regexp = True
+
 # -- Gallery -----------------------------------------------------------------------------
 sphinx_gallery_conf = {
     "examples_dirs": "../examples",
@@ -76,6 +86,8 @@ sphinx_gallery_conf = {
     "reference_url": {"skautomata": None},
     "within_subsection_order": "FileNameSortKey",
     "remove_config_comments": True,
+    # no page of the build's own run times (its table would load scripts from a CDN)
+    "write_computation_times": False,
 }
 
 # -- Results page --------------------------------------------------------------------------
@@ -91,7 +103,8 @@ html_static_path = ["_static"]
 html_css_files = ["benchmark.css"]
 html_show_sourcelink = False
 # pages without sub-pages: no empty section navigation, the width to the tables
-html_sidebars = {"index": [], "results": [], "changelog": [], "getting_started": []}
+html_sidebars = {"index": [], "results": [], "changelog": [], "getting_started": [],
+                 "install": [], "which_model": []}
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,

@@ -128,14 +128,15 @@ def check_table(frame, *, target, sequence=None, input=None, columns=None, drop=
     Examples
     --------
     >>> import pandas as pd
-    >>> from skautomata.benchmark import check_table
+    >>> from skautomata.benchmark import UserDataError, check_table
     >>> df = pd.DataFrame({"a": [0.1, 0.2, 0.3, 0.4], "z": [1, 1, 2, 2]})
     >>> check_table(df, target="z").X.shape
     (4, 1)
-    >>> check_table(df.assign(z=[1, 1, 1, 2]), target="z")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    skautomata.benchmark._data.UserDataError: class 2 of target column 'z' has only 1 sample; ...
+    >>> try:
+    ...     check_table(df.assign(z=[1, 1, 1, 2]), target="z")
+    ... except UserDataError as error:
+    ...     print(error)  # doctest: +ELLIPSIS
+    class 2 of target column 'z' has only 1 sample; ...
     """
     cols = list(frame.columns)
     for role, col in (("target", target), ("sequence", sequence), ("input", input)):
