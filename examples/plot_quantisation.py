@@ -69,8 +69,8 @@ fig.tight_layout()
 # three classes and nine probabilities a signal starts with 28 levels. Each
 # initial level is shaded in the colour of its dominant class (the class of
 # largest posterior P(z | level), Eq. 10).
-# sphinx_gallery_thumbnail_number = 3
 quantiser = OptimisedQuantiser().fit(X_train, y_train)
+# sphinx_gallery_thumbnail_number = 3
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
 for j in range(2):
     QuantisationDisplay.from_estimator(quantiser, j, kind="cdf", ax=axes[j])
