@@ -112,6 +112,22 @@ def _selector(ns):
     assert selector.score(ns["X"][~train], ns["y"][~train]) > 0.9
 
 
+def _which_model(ns):
+    selector, train = ns["selector"], ns["train"]
+    results = selector.cv_results_
+    names = list(results["candidate"])
+    folds = sorted(k for k in results if k.startswith("split") and k.endswith("_test_score"))
+    scores = np.array([[results[k][i] for k in folds] for i in range(len(names))])
+    # the reference (the first candidate) is kept unless another's lead over it is more than
+    # one standard error of the per-fold differences
+    best = int(np.argmax(scores.mean(axis=1)))
+    lead = scores[best] - scores[0]
+    clearly_better = lead.mean() > lead.std(ddof=1) / np.sqrt(len(folds))
+    assert selector.best_name_ == (names[best] if clearly_better else names[0])
+    assert selector.best_name_ == "paper_joint"          # "On the orchard it is the selector's"
+    assert selector.score(ns["X"][~train], ns["y"][~train]) > 0.9
+
+
 def _diagnosis(ns):
     result, followed = ns["result"], ns["followed"]
     assert result.flag[:1000].sum() == 7            # healthy part of the held-out tour
@@ -158,6 +174,7 @@ CLAIMS = {
     "over_hgb = StochasticAutomatonClassifier(": _over_hgb,
     "cross_val_score(": _cross_validation,
     "SequenceModelSelector(candidates)": _selector,
+    'SequenceModelSelector(candidates, reference="first")': _which_model,
     "ConsistencyMonitor(model": _diagnosis,
     "RecursiveObserver(pipe)": _observer,
     "ax = plot_orchard_tour(rec)": _simulated_tour,
