@@ -4,6 +4,8 @@ A pipeline's quantiser (or a column transformer of quantisers and
 passthrough columns) becomes one rule per automaton column: a level looked
 up with ``bisect`` on the cut points, or a raw value passed through. No
 scikit-learn call per row, and the rules are what a model file stores.
+Window features first in the pipeline are stepped by their own stream
+before the rules, which then read the window features' columns.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 from sklearn.compose import ColumnTransformer
 from sklearn.preprocessing import FunctionTransformer
 
+from ..preprocessing import WindowFeatures
 from ..quantisation import OptimisedQuantiser
 
 
@@ -125,3 +128,27 @@ def quantisation_rules(steps, n_features):
         else:
             return None
     return rules
+
+
+def front_end(steps, n_features):
+    """A pipeline's transformer steps as (window features or None, rules or None).
+
+    Window features first in ``steps`` are kept as they are (a stream of
+    them gives each row's features); the steps after them must then be
+    expressible as rules (:func:`quantisation_rules`) over the window
+    features' columns, or be absent (every window feature passed through).
+    The rules are None when the steps are not expressible.
+
+    Returns
+    -------
+    window : WindowFeatures or None
+    rules : list of LevelColumn or PassColumn, or None
+    """
+    steps = list(steps)
+    if not steps or not isinstance(steps[0], WindowFeatures):
+        return None, quantisation_rules(steps, n_features)
+    window, rest = steps[0], steps[1:]
+    n_out = len(window.get_feature_names_out())
+    if not rest:
+        return window, [PassColumn(j) for j in range(n_out)]
+    return window, quantisation_rules(rest, n_out)

@@ -8,7 +8,7 @@ and sum to one — and gives a working :class:`RecursiveObserver` that takes
 raw signal rows. The checksum detects damage, not tampering (anyone can
 recompute it): the contents are validated, never trusted.
 
-Format ``skautomata-model`` version 3
+Format ``skautomata-model`` version 4
 -------------------------------------
 Header (JSON): ``format``, ``version``, ``checksum`` (:func:`checksum`),
 ``classes`` (the state labels), ``params`` (the automaton's scalar
@@ -17,8 +17,13 @@ parameters), ``n_features`` (automaton columns), ``n_raw`` (raw columns),
 ``front_end`` (per automaton column ``["level", raw_column, nan_level]``
 with its cut points in array ``cuts_<k>``, or ``["pass", raw_column]``),
 ``temporal_strength`` (s: the observer uses s T + (1 - s) P0 within the
-mask), ``feature_names`` (or null), and ``output_model``: ``{"name": ...,
-"meta": {...}}``, the output model's name and metadata.
+mask), ``feature_names`` (or null), ``window_features`` (null, or the
+parameters of :class:`~skautomata.preprocessing.WindowFeatures` first in
+the pipeline: ``windows``, ``statistics``, ``min_periods``, ``ddof``,
+``keep_original``, ``n_features`` and ``n_features_out``; the front end's
+columns are then its output columns) and ``output_model``: ``{"name": ...,
+"meta": {...}}``, the output model's name and metadata. Version 3 (read
+too) is version 4 without window features.
 Arrays: ``transition`` (M, N, N, as identified), ``initial`` (N,), ``mask``
 (M, N, N, int8 0/1: the feasible transitions), ``cuts_<k>``, and the
 output model's own arrays, each named ``output.<name>`` (see each output
@@ -66,12 +71,20 @@ from .._files import atomic_write
 from .._json import to_jsonable
 from ..automaton import StochasticAutomatonClassifier, StorableOutputModel, restore_automaton
 from ..automaton.output_models import output_model_class
+from ..preprocessing import WindowFeatures
+from ..preprocessing._kernels import STATISTICS
 from ._estimator_checks import InvalidEstimator, check_estimator
-from ._front_end import LevelColumn, PassColumn, chosen_model, quantisation_rules
+from ._front_end import LevelColumn, PassColumn, chosen_model, front_end
 from .observer import RecursiveObserver
 
 FORMAT = "skautomata-model"
-VERSION = 3
+VERSION = 4
+# the versions this module reads: version 3 is version 4 without window features
+_READABLE = (3, 4)
+# window features' stream state (columns x windows x largest window) a file may ask for
+_MAX_WINDOW_CELLS = 2**22
+_WINDOW_KEYS = ("windows", "statistics", "min_periods", "ddof", "keep_original", "n_features",
+                "n_features_out")
 _OUTPUT_PREFIX = "output."
 # the automaton parameters a file records (scalars; a mask or an estimator is not one)
 _PARAMS = ("output_model", "transition_bias", "output_weight", "cv", "initial_state")
@@ -401,7 +414,11 @@ def save_model(model, path, *, trusted=()) -> Path:
         output model, or your own :class:`~skautomata.automaton.OutputModel`
         with ``to_arrays``); a pipeline's transformers must be one
         ``OptimisedQuantiser`` or one ``ColumnTransformer`` of quantisers and
-        passthrough columns. A ``HistGradientBoostingClassifier`` (without
+        passthrough columns, optionally after
+        :class:`~skautomata.preprocessing.WindowFeatures` first (or
+        ``WindowFeatures`` alone, in front of an estimator output model):
+        the file stores their parameters, and the loaded observer steps
+        them one raw row at a time. A ``HistGradientBoostingClassifier`` (without
         categorical features) is written as its trees' arrays, a
         ``LogisticRegression``, ``LogisticRegressionCV`` or
         ``SGDClassifier(loss="log_loss")`` as its coefficients; any other
@@ -463,13 +480,15 @@ def save_model(model, path, *, trusted=()) -> Path:
     # an estimator, or anything else that is not an array, is written in skops' format
     own = {name: value if _is_array(value) else _skops_dumps(value, trusted)
            for name, value in own.items()}
+    window = None
     if isinstance(model, Pipeline) and len(model) > 1:
         n_raw = model.n_features_in_
-        rules = quantisation_rules(list(model[:-1]), n_raw)
+        window, rules = front_end(list(model[:-1]), n_raw)
         if rules is None:
             raise ValueError("save_model supports a pipeline whose transformers are one "
                              "OptimisedQuantiser (ordinal) or one ColumnTransformer of "
-                             "quantisers and passthrough columns")
+                             "quantisers and passthrough columns, optionally after "
+                             "WindowFeatures first (or WindowFeatures alone)")
     else:
         n_raw = automaton.n_features_in_
         rules = [PassColumn(j) for j in range(n_raw)]
@@ -504,6 +523,7 @@ def save_model(model, path, *, trusted=()) -> Path:
         "output_weight": float(automaton.output_weight_),
         "temporal_strength": float(behaviour.temporal_strength), "front_end": front,
         "feature_names": to_jsonable(getattr(model, "feature_names_in_", None)),
+        "window_features": None if window is None else _window_section(window),
     }
     header["checksum"] = checksum(header, arrays)
     arrays["__header__"] = np.frombuffer(json.dumps(header).encode("utf-8"), dtype=np.uint8)
@@ -583,9 +603,10 @@ def _read(path):
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         _fail(path, f"format is {header.get('format') if isinstance(header, dict) else None!r}, "
                     f"expected {FORMAT!r}")
-    if header.get("version") != VERSION:
+    if header.get("version") not in _READABLE or isinstance(header.get("version"), bool):
         _fail(path, f"version {header.get('version')!r} is not supported (this skautomata "
-                    f"reads version {VERSION}; save the model again with this version)")
+                    f"reads versions {', '.join(map(str, _READABLE))}; save the model again "
+                    "with this version)")
     if header.get("checksum") != checksum(header, arrays):
         _fail(path, "its contents do not match its checksum: the file was modified or damaged")
     return header, arrays, budget
@@ -623,6 +644,7 @@ def _columns(path, header):
 
 
 def _rules(path, header, arrays, n_features, n_raw):
+    """The front end's rules; ``n_raw`` is the number of columns they read."""
     front = header.get("front_end")
     if not isinstance(front, list) or len(front) != n_features:
         _fail(path, f"header entry 'front_end' must have one entry per automaton column "
@@ -644,6 +666,79 @@ def _rules(path, header, arrays, n_features, n_raw):
         else:
             rules.append(PassColumn(entry[1]))
     return rules
+
+
+def _window_section(window) -> dict:
+    """The header section of fitted window features: their parameters and column counts."""
+    params = window.get_params()
+    windows = [params["windows"]] if isinstance(params["windows"], numbers.Integral) \
+        else list(params["windows"])
+    statistics = [params["statistics"]] if isinstance(params["statistics"], str) \
+        else list(params["statistics"])
+    min_periods = params["min_periods"]
+    return {"windows": [int(k) for k in windows], "statistics": [str(s) for s in statistics],
+            "min_periods": None if min_periods is None else int(min_periods),
+            "ddof": int(params["ddof"]), "keep_original": bool(params["keep_original"]),
+            "n_features": int(window.n_features_in_),
+            "n_features_out": len(window.get_feature_names_out())}
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _window(path, header, n_raw, names):
+    """The fitted window features the header describes (None without any), checked."""
+    section = header.get("window_features")
+    if section is None:
+        return None
+    if header.get("version") == 3:
+        _fail(path, "a version 3 file has no window features")
+    if not isinstance(section, dict) or sorted(section) != sorted(_WINDOW_KEYS):
+        _fail(path, f"header entry 'window_features' must have the entries {list(_WINDOW_KEYS)}")
+    windows, statistics = section["windows"], section["statistics"]
+    if not isinstance(windows, list) or not windows or not all(_is_int(k) for k in windows) \
+            or min(windows) < 1 or len(set(windows)) != len(windows):
+        _fail(path, f"window_features 'windows' must be distinct whole numbers of at least 1 "
+                    f"row, got {windows!r}")
+    if not isinstance(statistics, list) or not statistics \
+            or not all(isinstance(s, str) and s in STATISTICS for s in statistics) \
+            or len(set(statistics)) != len(statistics):
+        _fail(path, f"window_features 'statistics' must be distinct names among "
+                    f"{list(STATISTICS)}, got {statistics!r}")
+    min_periods, ddof = section["min_periods"], section["ddof"]
+    if min_periods is not None and not (_is_int(min_periods) and 1 <= min_periods
+                                        <= min(windows)):
+        _fail(path, f"window_features 'min_periods' must be null or a whole number from 1 to "
+                    f"the smallest window, got {min_periods!r}")
+    if not _is_int(ddof) or ddof < 0:
+        _fail(path, f"window_features 'ddof' must be a whole number of at least 0, "
+                    f"got {ddof!r}")
+    if not isinstance(section["keep_original"], bool):
+        _fail(path, "window_features 'keep_original' must be true or false")
+    if section["n_features"] != n_raw or isinstance(section["n_features"], bool):
+        _fail(path, f"window_features 'n_features' is {section['n_features']!r}, but the model "
+                    f"takes {n_raw} raw columns")
+    if n_raw * len(windows) * max(windows) > _MAX_WINDOW_CELLS:
+        _fail(path, f"window_features of {n_raw} columns over windows up to {max(windows)} rows "
+                    "would not fit in memory")
+    window = WindowFeatures(windows=tuple(windows), statistics=tuple(statistics),
+                            min_periods=min_periods, ddof=ddof,
+                            keep_original=section["keep_original"])
+    try:
+        if names is None:
+            window.fit(np.zeros((1, n_raw)))
+        else:
+            import pandas as pd
+
+            window.fit(pd.DataFrame(np.zeros((1, n_raw)), columns=names))
+    except ValueError as exc:
+        _fail(path, f"the window features cannot be rebuilt from it: {exc}")
+    n_out = len(window.get_feature_names_out())
+    if section["n_features_out"] != n_out or isinstance(section["n_features_out"], bool):
+        _fail(path, f"window_features 'n_features_out' is {section['n_features_out']!r}, but "
+                    f"its parameters give {n_out} columns")
+    return window
 
 
 def _automaton_params(header, output_model, inputs):
@@ -714,7 +809,13 @@ def load_model(path, *, trusted=()):
     if isinstance(strength, bool) or not isinstance(strength, (int, float)) \
             or not 0 <= strength <= 1:
         _fail(path, "header entry 'temporal_strength' must be a number in [0, 1]")
-    rules = _rules(path, header, arrays, n_features, n_raw)
+    names = header.get("feature_names")
+    if names is not None and (not isinstance(names, list) or len(names) != n_raw
+                              or not all(isinstance(n, str) for n in names)):
+        _fail(path, f"header entry 'feature_names' must be null or {n_raw} column names")
+    window = _window(path, header, n_raw, names)
+    n_front = n_raw if window is None else header["window_features"]["n_features_out"]
+    rules = _rules(path, header, arrays, n_features, n_front)
 
     section = header.get("output_model")
     if not isinstance(section, dict) or not isinstance(section.get("name"), str) \
@@ -736,8 +837,4 @@ def load_model(path, *, trusted=()):
             temporal_strength=float(strength), mask=mask)
     except ValueError as exc:
         _fail(path, f"the automaton cannot be rebuilt from it: {exc}")
-    names = header.get("feature_names")
-    if names is not None and (not isinstance(names, list) or len(names) != n_raw
-                              or not all(isinstance(n, str) for n in names)):
-        _fail(path, f"header entry 'feature_names' must be null or {n_raw} column names")
-    return RecursiveObserver.from_quantisation(automaton, rules, n_raw, names)
+    return RecursiveObserver.from_quantisation(automaton, rules, n_raw, names, window)

@@ -23,7 +23,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._core import OneStepFilter, RecoveryMode
 from ..automaton import StochasticAutomatonClassifier
-from ._front_end import chosen_model, quantisation_rules
+from ._front_end import PassColumn, chosen_model, front_end
 
 
 class RecursiveObserver:
@@ -123,29 +123,32 @@ class RecursiveObserver:
         if isinstance(model, Pipeline) and len(model) > 1:
             self._transformers = model[:-1]
             self._n_raw = model.n_features_in_ if hasattr(model, "n_features_in_") else None
-            self.rules = quantisation_rules(list(self._transformers), self._n_raw)
-            first = model[0]
-            if self.rules is None and callable(getattr(first, "stream", None)):
+            window, self.rules = front_end(list(self._transformers), self._n_raw)
+            if window is not None:
                 # features over the recent past (window features): stepped by their own
                 # stream, one raw row at a time, never transformed as a sequence of one row
-                self._stream = first.stream()
-                self._after_stream = model[1:-1] if len(model) > 2 else None
+                self._stream = window.stream()
+                if self.rules is None:
+                    self._after_stream = model[1:-1]
         names = getattr(model, "feature_names_in_", None)
         self._feature_names = None if names is None else [str(n) for n in names]
         self.n_states = len(automaton.classes_)
         self._encoder = self._model.online_encoder()
         self._step = OneStepFilter(self._model.kernel)
         self._V = np.zeros(1, dtype=np.int64)
+        self._passes_all = _passes_all(self.rules)
         self.reset()
 
     @classmethod
-    def from_quantisation(cls, automaton, rules, n_raw, feature_names=None):
+    def from_quantisation(cls, automaton, rules, n_raw, feature_names=None, window=None):
         """An observer of ``automaton`` behind the quantisation described by ``rules``.
 
         ``rules`` (one :class:`LevelColumn` or :class:`PassColumn` per
         automaton column) say how each automaton column is computed from a
         raw row of ``n_raw`` values (named ``feature_names``, if given: a
-        pandas row is then read by name); used by
+        pandas row is then read by name), or, with ``window`` (fitted
+        :class:`~skautomata.preprocessing.WindowFeatures` on those raw
+        columns), from the row's window features; used by
         :func:`~skautomata.inference.load_model`.
         """
         obs = cls(automaton)
@@ -153,7 +156,10 @@ class RecursiveObserver:
         obs._n_raw = int(n_raw)
         obs._transformers = ()  # raw rows are expected; no scikit-learn transformer to call
         obs._feature_names = None if feature_names is None else [str(n) for n in feature_names]
-        return obs
+        obs._stream = None if window is None else window.stream()
+        obs._after_stream = None
+        obs._passes_all = _passes_all(obs.rules)
+        return obs.reset()
 
     # ---------------------------------------------------------------- state
     def _check_model(self):
@@ -238,17 +244,16 @@ class RecursiveObserver:
         raw = self._numbers(x)
         if self._transformers is None:
             return raw
-        if self.rules is not None:
-            if raw.shape[0] != self._n_raw:
-                raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
-            return [rule(raw) for rule in self.rules]
         if self._n_raw is not None and raw.shape[0] != self._n_raw:
             raise ValueError(f"expected {self._n_raw} raw values, got {raw.shape[0]}")
         if self._stream is not None:
-            features = self._stream.update(raw)
-            if self._after_stream is None:
-                return features
-            return np.asarray(self._after_stream.transform(features[None]), dtype=float)[0]
+            raw = self._stream.update(raw)
+            if self.rules is None:
+                return np.asarray(self._after_stream.transform(raw[None]), dtype=float)[0]
+        if self.rules is not None:
+            if self._stream is not None and self._passes_all:
+                return raw
+            return [rule(raw) for rule in self.rules]
         names = getattr(self._transformers, "feature_names_in_", None)
         if names is not None:  # fitted on a DataFrame: columns may be selected by name
             import pandas as pd
@@ -306,6 +311,8 @@ class RecursiveObserver:
         raw = k
         if self.rules is not None:
             raw = self.rules[k].raw_column
+            if self._stream is not None:  # a column of the window features
+                return repr(str(self._stream.get_feature_names_out()[raw]))
         elif self._transformers:
             try:
                 return repr(str(self._transformers.get_feature_names_out()[k]))
@@ -349,6 +356,11 @@ class RecursiveObserver:
                 return ValueError(f"output column {name} {problem}, which the output model "
                                   f"({_estimator_name(output_model)}) does not take")
         return exc
+
+
+def _passes_all(rules) -> bool:
+    """Whether the rules pass every column through, in order (the row is the automaton's)."""
+    return rules is not None and rules == [PassColumn(j) for j in range(len(rules))]
 
 
 def _value_problem(value, integer: bool):

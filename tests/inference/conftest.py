@@ -1,3 +1,4 @@
-"""The orchard pipeline and its model file, shared by the replay tests of this folder."""
+"""The orchard pipelines and their model files, shared by the replay tests of this folder."""
 
-from orchard_replay import fitted, model_file, table  # noqa: F401 (fixtures)
+from orchard_replay import (fitted, model_file, table, window_fitted,  # noqa: F401 (fixtures)
+                            window_model_file)
