@@ -135,6 +135,12 @@ def build_parser():
                         "each of their 3 inner folds, every method on the real sequences, "
                         "scaling sizes up to 100000 at 60 s per measurement (hours on 2 "
                         "cores)")
+    r.add_argument("--window-features", action="store_true",
+                   help="also run every frame classifier and over-time method fed the same "
+                        "causal window features of its columns (<method>_windows: the mean, "
+                        "standard deviation and change over the last 5 and 15 rows of each "
+                        "sequence, computed inside each fold), so the report separates what "
+                        "the features add from what the automaton adds")
     r.add_argument("--seed", type=int, default=0, help="seed of splits and estimators")
     r.add_argument("--n-jobs", type=int, default=-1,
                    help="joblib workers of the cross-validation (default: %(default)s, all "

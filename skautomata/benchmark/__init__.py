@@ -9,6 +9,8 @@
   model run frame by frame; a sequence model predicting with its offline smoother; an
   SVM tuned then calibrated inside the training fold; an over-time model whose SVM is
   tuned once
+* :class:`WindowFeaturesClassifier` -- any method fed causal window features per sequence
+  (the ``<method>_windows`` variants, ``make_methods(window_features=True)``)
 * :func:`paper_splits`, :func:`sequence_splits` -- the two 5x2 protocols
 * :func:`run_benchmark` -- folds x methods x repetitions through ``cross_validate``
   and joblib (or Dask), finished folds kept by ``joblib.Memory``
@@ -42,6 +44,7 @@ from ._methods import (
                        OFFLINE_METHODS,
                        ORCHARD_ADJACENCY,
                        ORCHARD_ZONES,
+                       WINDOWED_METHODS,
                        make_methods,
                        orchard_transition_mask,
 )
@@ -53,7 +56,7 @@ from ._protocols import (
                        paper_splits,
                        sequence_splits,
 )
-from ._report import markdown_summary, offline_table, scaling_slopes, write_report
+from ._report import markdown_summary, offline_table, scaling_slopes, window_table, write_report
 from ._report_folder import CHECKPOINT_NAME, DATASET_FOLDERS, MANIFEST_NAME, clear_report
 from ._result import BenchmarkResult
 from ._runner import BenchmarkWarning, run_benchmark
@@ -63,11 +66,13 @@ from ._wrappers import (
                        PerFrameClassifier,
                        SmoothedClassifier,
                        TunedOnceClassifier,
+                       WindowFeaturesClassifier,
 )
 
 __all__ = [
     "BUILTIN_METHODS", "CHECKPOINT_NAME", "DATASET_FOLDERS", "DEFAULT_METHODS", "MANIFEST_NAME",
     "OFFLINE_METHODS", "ORCHARD_ADJACENCY", "ORCHARD_ZONES", "REAL_DATA", "REAL_DATA_LEFT_OUT",
+    "WINDOWED_METHODS", "WindowFeaturesClassifier",
     "BenchmarkData", "BenchmarkResult", "BenchmarkWarning", "CalibratedSearchClassifier",
     "GaussianMixtureHMMClassifier", "LinearChainCRFClassifier", "Method", "MethodInfo",
     "PerFrameClassifier", "SmoothedClassifier", "Split", "TunedOnceClassifier",
@@ -77,5 +82,5 @@ __all__ = [
     "markdown_summary", "multiclass_log_loss", "offline_table", "orchard_transition_mask",
     "paired_ttest_5x2cv", "paper_splits", "pooled_reliability", "read_csv_table",
     "reliability_bins", "replicate_features", "run_benchmark", "run_scaling", "scaling_slopes",
-    "sequence_splits", "temporal_pairs", "tile_rows", "write_report",
+    "sequence_splits", "temporal_pairs", "tile_rows", "window_table", "write_report",
 ]

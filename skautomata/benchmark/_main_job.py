@@ -56,7 +56,8 @@ def _method_names(args, data, still_level, full, names=None):
     kwargs = {"classes": np.unique(data.y), "n_signals": data.X.shape[1],
                   "n_inputs": 0 if data.input_values is None else len(np.unique(data.input_values)),
                   "still_level": still_level, "has_nan": bool(np.isnan(data.X).any()),
-                  "quick": args.quick, "random_state": args.seed, "full": full}
+                  "quick": args.quick, "random_state": args.seed, "full": full,
+                  "window_features": args.window_features}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         methods = make_methods(args.methods if args.methods is not None else names, **kwargs)
@@ -212,7 +213,7 @@ def _run_jobs(args, out, plans, console, bar, run_benchmark, run_scaling, sizes,
                       "random_state": args.seed, "n_jobs": args.n_jobs, "scheduler": args.scheduler,
                       "verbose": console.lines, "still_level": still_level, "data_name": data.name,
                       "memory": where / CHECKPOINT_NAME, "full": args.full, "progress": bar,
-                      "orchard": data.orchard}
+                      "orchard": data.orchard, "window_features": args.window_features}
         try:
             result = run_benchmark(data.X, data.y, data.sequence_ids, **kwargs)
         except ValueError as exc:  # unknown method names, ...

@@ -52,6 +52,10 @@ class MethodInfo:
         A fitted attribute naming what the method chose inside the training
         fold (``"best_name_"`` of a model selector): recorded per fold in the
         ``chosen`` column of the results.
+    window_of : str or None
+        The method this one is fed window features of (``hgb`` for
+        ``hgb_windows``): the same model on the same columns plus their
+        causal statistics over the last rows of the sequence.
 
     Examples
     --------
@@ -71,6 +75,7 @@ class MethodInfo:
     reference: bool = False
     offline: bool = False
     choice_attribute: str | None = None
+    window_of: str | None = None
 
     @classmethod
     def from_dict(cls, doc) -> MethodInfo:
@@ -109,7 +114,7 @@ class Method:
         One line for the report.
     over_time, pair_of, nan_handling, input_drives_transitions, reference
         As in :class:`MethodInfo`.
-    offline, choice_attribute
+    offline, choice_attribute, window_of
         As in :class:`MethodInfo`.
     cost_rank : int, default=3
         Rough order of a fold's length, 0 the longest: the longest folds are
@@ -142,6 +147,7 @@ class Method:
     reference: bool = False
     offline: bool = False
     choice_attribute: str | None = None
+    window_of: str | None = None
     cost_rank: int = 3
     jit: bool = True
     build: Callable[[int], object] | None = None

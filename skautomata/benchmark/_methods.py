@@ -9,6 +9,7 @@ which method it pairs with and how it reads NaN.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 from functools import partial
@@ -37,6 +38,7 @@ from ._wrappers import (
     PerFrameClassifier,
     SmoothedClassifier,
     TunedOnceClassifier,
+    WindowFeaturesClassifier,
 )
 
 #: The frame classifiers: each classifies one row on its own and has an
@@ -48,11 +50,16 @@ DEFAULT_METHODS = ("automaton", "automaton_per_frame", "automaton_topology", "sv
 #: The offline methods (each test row classified from its whole test sequence, the
 #: rows after it too): the automaton's smoother and a linear-chain CRF (optional extra).
 OFFLINE_METHODS = ("automaton_smoother", "crf")
+#: The methods with a version fed window features, ``<name>_windows``: every frame
+#: classifier and its over-time version (``make_methods(window_features=True)`` adds it
+#: beside each of them in the run).
+WINDOWED_METHODS = FRAME_CLASSIFIERS + tuple(f"{name}_over_time" for name in FRAME_CLASSIFIERS)
 #: Every built-in name: the defaults, the over-time versions of the other frame
-#: classifiers and the offline methods.
+#: classifiers, the offline methods and the versions fed window features.
 BUILTIN_METHODS = DEFAULT_METHODS + ("svm_linear_over_time", "svm_poly3_over_time",
                                      "svm_sigmoid_over_time", "adaboost_over_time"
-                                     ) + OFFLINE_METHODS
+                                     ) + OFFLINE_METHODS + tuple(
+                                         f"{name}_windows" for name in WINDOWED_METHODS)
 
 
 #: Inner folds of the over-time methods' output weight: default run, ``--full``.
@@ -295,6 +302,24 @@ def _over_time_method(base, ctx):
                               + tuning + (_INPUT_NOTE if ctx.frame_input else ""))
 
 
+_WINDOW_TEXT = ("fed WindowFeatures() of the same columns: the raw values, and the mean, "
+                "standard deviation and change over the last 5 and 15 rows of their sequence "
+                "(never a later row or another sequence; computed on the training and on the "
+                "test sequences of each fold apart, the ids routed)")
+
+
+def _windowed_method(name, ctx):
+    """The method ``name`` (a frame classifier or its over-time version) fed window features."""
+    # the first rows of a sequence have undefined window statistics (NaN): the methods that
+    # cannot read NaN get the imputer with missing indicators whatever the raw data holds
+    inner = _BUILDERS[name](dataclasses.replace(ctx, has_nan=True))
+    return Method(f"{name}_windows", _with_requests(WindowFeaturesClassifier(inner.estimator)),
+                  sequence=True, uses_input=inner.uses_input, over_time=True,
+                  pair_of=f"{inner.pair_of}_windows" if inner.over_time else None,
+                  window_of=name, nan_handling=inner.nan_handling, cost_rank=inner.cost_rank,
+                  description=f"{name} {_WINDOW_TEXT}; {name}: {inner.description}")
+
+
 def _selector_for(n_signals, **params):
     """The selector for ``n_signals`` signal columns, the input column (if any) after them."""
     from skautomata.model_selection import SequenceModelSelector
@@ -356,10 +381,41 @@ _BUILDERS = {"automaton": _automaton, "automaton_per_frame": _automaton_per_fram
              **{name: partial(_frame_method, name) for name in FRAME_CLASSIFIERS},
              **{f"{name}_over_time": partial(_over_time_method, name)
                 for name in FRAME_CLASSIFIERS}}
+_BUILDERS.update({f"{name}_windows": partial(_windowed_method, name)
+                  for name in WINDOWED_METHODS})
+
+
+def with_window_features(names):
+    """``names`` with the version fed window features after each method that has one.
+
+    Parameters
+    ----------
+    names : list of str or estimator
+        Method names (or estimators, kept as they are).
+
+    Returns
+    -------
+    names : list
+        Every name of :data:`WINDOWED_METHODS` followed by ``<name>_windows``
+        (unless already there).
+
+    Examples
+    --------
+    >>> from skautomata.benchmark._methods import with_window_features
+    >>> with_window_features(["automaton", "hgb", "hgb_over_time"])
+    ['automaton', 'hgb', 'hgb_windows', 'hgb_over_time', 'hgb_over_time_windows']
+    """
+    out = []
+    for spec in names:
+        out.append(spec)
+        if isinstance(spec, str) and spec in WINDOWED_METHODS and f"{spec}_windows" not in names:
+            out.append(f"{spec}_windows")
+    return out
 
 
 def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_level=0,
-                 has_nan=False, quick=False, random_state=0, full=False):
+                 has_nan=False, quick=False, random_state=0, full=False,
+                 window_features=False):
     """Build the compared methods.
 
     Parameters
@@ -379,6 +435,13 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
         automaton's observer over the frame classifier ``<m>``'s posteriors.
         ``selector`` is :class:`~skautomata.model_selection.SequenceModelSelector`
         (its choice per fold recorded in the results' ``chosen`` column).
+        ``<m>_windows`` (``m`` a frame classifier or its over-time version,
+        :data:`WINDOWED_METHODS`) is ``m`` fed
+        :class:`~skautomata.preprocessing.WindowFeatures` of the same columns
+        (:class:`WindowFeaturesClassifier`: computed per sequence, inside each
+        fold); ``hgb_over_time_windows`` is paired with ``hgb_windows`` as
+        over time with per frame, so the report tells what the window
+        features add from what the automaton adds over them.
         The offline methods (``offline=True``: a test row's probabilities use
         its whole test sequence): ``automaton_smoother``, the ``automaton``
         pipeline predicting with its smoother (:class:`SmoothedClassifier`),
@@ -419,6 +482,10 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
         training fold (:class:`TunedOnceClassifier`). Either way the chosen
         SVC is sigmoid-calibrated on inner folds of the training fold, so
         every SVM has probabilities.
+    window_features : bool, default=False
+        Add ``<m>_windows`` after every method ``m`` of ``names`` that has
+        one (:func:`with_window_features`): each frame classifier and each
+        over-time method is then also run on the same window features.
 
     Returns
     -------
@@ -435,6 +502,8 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
     ['automaton_per_frame', 'hgb_over_time']
     """
     names = list(DEFAULT_METHODS if names is None else names)
+    if window_features:
+        names = with_window_features(names)
     ctx = _Context(classes=classes, n_signals=n_signals, n_inputs=n_inputs,
                    still_level=still_level, has_nan=has_nan, quick=quick,
                    random_state=random_state, full=full)

@@ -34,6 +34,81 @@ PROTOCOL_TEXT = {
 }
 
 
+def _paired(acc, first, second):
+    """(both columns on their common folds, second minus first, 5x2cv p of the F-test), or
+    None when the two methods share no fold."""
+    if first not in acc or second not in acc:
+        return None
+    both = acc[[first, second]].dropna()
+    if not len(both):
+        return None
+    gain = both[second] - both[first]
+    n_rep = both.index.get_level_values(0).nunique()
+    p_f = np.nan
+    if len(both) == 2 * n_rep and n_rep >= 1:
+        p_f = paired_ttest_5x2cv(both[second].to_numpy().reshape(n_rep, 2),
+                                 both[first].to_numpy().reshape(n_rep, 2))["p_F"]
+    return both, gain, p_f
+
+
+def window_table(result):
+    """What window features add: each method against the same method fed them.
+
+    Pairs come from ``MethodInfo.window_of`` (``hgb_windows`` is ``hgb`` fed
+    :class:`~skautomata.preprocessing.WindowFeatures` of the same columns),
+    both scored on the same folds, so the difference is paired. What the
+    automaton adds over the window features is the temporal pair
+    (:func:`temporal_table`) of ``hgb_windows`` and ``hgb_over_time_windows``.
+
+    Parameters
+    ----------
+    result : BenchmarkResult
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per (protocol, pair): ``method`` (the one without window
+        features), ``windowed`` (its version with them), ``acc_plain_mean/std``,
+        ``acc_windows_mean/std``, ``gain_mean/std`` (with minus without, per
+        fold), ``ll_plain``, ``ll_windows`` (mean log-loss) and ``p_F``
+        (5x2cv combined F-test; NaN without complete repeats).
+
+    Examples
+    --------
+    >>> from skautomata.datasets import make_quantisation_demo
+    >>> from skautomata.benchmark import run_benchmark, window_table
+    >>> X, y = make_quantisation_demo(200, random_state=0)
+    >>> res = run_benchmark(X, y, methods=["hgb"], window_features=True, quick=True,
+    ...                     protocol="paper", n_repeats=1, verbose=False)
+    >>> window_table(res)[["method", "windowed"]].values.tolist()
+    [['hgb', 'hgb_windows']]
+    """
+    columns = ["protocol", "method", "windowed", "acc_plain_mean", "acc_plain_std",
+               "acc_windows_mean", "acc_windows_std", "gain_mean", "gain_std", "ll_plain",
+               "ll_windows", "p_F"]
+    rows = []
+    ok = result.folds[result.folds["error"] == ""]
+    pairs = [(info.window_of, m) for m, info in result.methods.items()
+             if getattr(info, "window_of", None) in result.methods]
+    for protocol, df in ok.groupby("protocol", sort=False):
+        acc = df.pivot_table(index=["repeat", "fold"], columns="method", values="accuracy")
+        ll = df.groupby("method")["log_loss"].mean()
+        for plain, windowed in pairs:
+            paired = _paired(acc, plain, windowed)
+            if paired is None:
+                continue
+            both, gain, p_f = paired
+            rows.append({"protocol": protocol, "method": plain, "windowed": windowed,
+                         "acc_plain_mean": both[plain].mean(),
+                         "acc_plain_std": both[plain].std(),
+                         "acc_windows_mean": both[windowed].mean(),
+                         "acc_windows_std": both[windowed].std(),
+                         "gain_mean": gain.mean(), "gain_std": gain.std(),
+                         "ll_plain": ll.get(plain, np.nan), "ll_windows": ll.get(windowed, np.nan),
+                         "p_F": p_f})
+    return pd.DataFrame(rows, columns=columns)
+
+
 def temporal_table(result):
     """What filtering over time adds: each model per frame against over time.
 
@@ -64,17 +139,10 @@ def temporal_table(result):
         acc = df.pivot_table(index=["repeat", "fold"], columns="method", values="accuracy")
         ll = df.groupby("method")["log_loss"].mean()
         for base, pf, ot in pairs:
-            if pf not in acc or ot not in acc:
+            paired = _paired(acc, pf, ot)
+            if paired is None:
                 continue
-            both = acc[[pf, ot]].dropna()
-            if not len(both):
-                continue
-            gain = both[ot] - both[pf]
-            n_rep = both.index.get_level_values(0).nunique()
-            p_f = np.nan
-            if len(both) == 2 * n_rep and n_rep >= 1:
-                p_f = paired_ttest_5x2cv(both[ot].to_numpy().reshape(n_rep, 2),
-                                         both[pf].to_numpy().reshape(n_rep, 2))["p_F"]
+            both, gain, p_f = paired
             err = 1.0 - both[pf].mean()
             rows.append({"protocol": protocol, "method": base, "per_frame": pf, "over_time": ot,
                          "acc_frame_mean": both[pf].mean(), "acc_frame_std": both[pf].std(),
@@ -118,6 +186,8 @@ def inputs_table(result):
              "|---|---|---|---|"]
     for m, info in result.methods.items():
         ctx = ("the whole test sequence (offline: looks ahead)" if info.offline else
+               "window features of its last rows (causal)" if info.window_of and
+               not info.pair_of else
                "over the test sequence (causal filter)" if info.over_time
                else "each row on its own")
         nan = _NAN_TEXT[info.nan_handling] if has_nan else "—"
@@ -372,6 +442,26 @@ def _findings(result, summ):
 _SVM_TUNING = {True: "exhaustive grid search", False: "successive halving"}
 
 
+def _window_lines(table, protocol):
+    """Markdown: each method against the same method fed window features."""
+    if not len(table):
+        return []
+    lines = [(f"Window features (`{protocol}` protocol): each method against the same method "
+              "fed the window features of the same columns, paired over the same folds: the "
+              "difference is what the features add. What the automaton adds over them is the "
+              "per-frame / over-time pair of the windowed methods in the next table."), "",
+             ("| method | accuracy | with window features | accuracy | difference | p (F) | "
+              "log-loss → with window features |"), "|---|---|---|---|---|---|---|"]
+    for _, r in table.iterrows():
+        p_f = f"{r['p_F']:.3g}" if np.isfinite(r["p_F"]) else "n/a"
+        lines.append(f"| {r['method']} | {mean_std(r['acc_plain_mean'], r['acc_plain_std'])} | "
+                     f"{r['windowed']} | "
+                     f"{mean_std(r['acc_windows_mean'], r['acc_windows_std'])} | "
+                     f"{r['gain_mean']:+.3f} ± {r['gain_std']:.3f} | {p_f} | "
+                     f"{mean_std(r['ll_plain'], np.nan)} → {mean_std(r['ll_windows'], np.nan)} |")
+    return lines + [""]
+
+
 def markdown_summary(result):
     """The report's Markdown text.
 
@@ -419,6 +509,7 @@ def markdown_summary(result):
                   f"({left.get('why', 'left out')})."), ""]
     lines += ["What each method reads (the same signals for all):", ""] + inputs_table(result)
     temporal = temporal_table(result)
+    windows = window_table(result)
     if len(temporal):
         lines += ["", ("Per-frame versions: the same fitted model, every test row its own "
                   "sequence; over-time versions: the automaton's observer over that frame "
@@ -469,6 +560,7 @@ def markdown_summary(result):
                 lines.append(row)
             lines.append("")
         lines += choices_lines(result, p)
+        lines += _window_lines(windows[windows["protocol"] == p], p)
         t = temporal[temporal["protocol"] == p]
         if len(t):
             lines += [(f"Per frame against over time (`{p}` protocol): the difference is what "

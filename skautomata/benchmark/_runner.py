@@ -132,7 +132,8 @@ def _plain(values):
 def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
                   protocol="both", n_repeats=5, quick=False, random_state=0, n_jobs=1,
                   scheduler=None, verbose=True, still_level=0, data_name="data",
-                  memory=None, full=False, progress=None, orchard=False):
+                  memory=None, full=False, progress=None, orchard=False,
+                  window_features=False):
     """Compare methods under the paper's and the sequence-aware 5x2 protocols.
 
     Every fold is a :func:`~sklearn.model_selection.cross_validate` of one
@@ -194,6 +195,10 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
     orchard : bool, default=False
         The data is the paper's orchard: the report then checks the paper's
         findings (:mod:`skautomata.orchard`).
+    window_features : bool, default=False
+        Also run every frame classifier and over-time method of ``methods``
+        fed window features (``<m>_windows``, see :func:`make_methods`),
+        under the same protocols and folds.
 
     Warns
     -----
@@ -229,7 +234,8 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
     has_nan = bool(np.isnan(X).any())
     method_list = make_methods(methods, classes=labels, n_signals=X.shape[1],
                                n_inputs=len(input_levels), still_level=still_level,
-                               has_nan=has_nan, quick=quick, random_state=random_state, full=full)
+                               has_nan=has_nan, quick=quick, random_state=random_state, full=full,
+                               window_features=window_features)
     splits, seq_kind = [], None
     if protocol in ("paper", "both"):
         splits += paper_splits(y, n_repeats=n_repeats, random_state=random_state)
@@ -283,7 +289,8 @@ def run_benchmark(X, y, sequence_ids=None, *, input_values=None, methods=None,
             "n_repeats": int(n_repeats), "sequence_protocol_groups": seq_kind,
             "labels_raw": _plain(labels), "has_nan": has_nan, "orchard": bool(orchard),
             "random_state": random_state, "quick": bool(quick), "full": bool(full),
-            "n_jobs": n_jobs, "scheduler": None if scheduler is None else str(scheduler),
+            "window_features": bool(window_features), "n_jobs": n_jobs,
+            "scheduler": None if scheduler is None else str(scheduler),
             "python": platform.python_version(), "sklearn": sklearn.__version__,
             "machine": _machine(), "skautomata": skautomata.__version__,
             "cpu_count": joblib.cpu_count(),

@@ -1,8 +1,10 @@
 """Meta-estimators of the comparison: a sequence model run frame by frame, a sequence
-model's offline smoother, an SVM tuned then calibrated inside the training fold, and an
-over-time model whose frame classifier is tuned once."""
+model's offline smoother, an SVM tuned then calibrated inside the training fold, an
+over-time model whose frame classifier is tuned once, and any model fed window features."""
 
 from __future__ import annotations
+
+import inspect
 
 import numpy as np
 import sklearn
@@ -386,4 +388,122 @@ class TunedOnceClassifier(SequenceClassifierMixin, MetaEstimatorMixin, Classifie
 
         tags = super().__sklearn_tags__()
         tags.input_tags.allow_nan = get_tags(self.estimator).input_tags.allow_nan
+        return tags
+
+
+def _takes_sequence_ids(estimator) -> bool:
+    try:
+        return "sequence_ids" in inspect.signature(estimator.fit).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+class WindowFeaturesClassifier(SequenceClassifierMixin, MetaEstimatorMixin, ClassifierMixin,
+                               BaseEstimator):
+    """A classifier fed causal window features of its columns, computed per sequence.
+
+    ``fit`` and ``predict_proba`` compute
+    :class:`~skautomata.preprocessing.WindowFeatures` of X with the given
+    ``sequence_ids`` (so no window runs across two sequences, nor across a
+    training and a test sequence), then fit or ask the wrapped classifier on
+    them. A sequence model (its ``fit`` takes ``sequence_ids``, such as the
+    automaton over a frame classifier) gets the ids as well; a frame
+    classifier does not, and is fitted with metadata routing off, so one
+    that does not implement routing (AdaBoost) works here. Unlike a
+    ``Pipeline``, it needs no routing request of the wrapped estimator.
+
+    Parameters
+    ----------
+    estimator : classifier
+        The model fed the window features.
+    features : WindowFeatures or None, default=None
+        The window features (cloned); ``None``: ``WindowFeatures()``, the
+        raw columns with the mean, standard deviation and change over the
+        last 5 and 15 rows.
+
+    Attributes
+    ----------
+    features_ : WindowFeatures
+        The fitted clone.
+    estimator_ : classifier
+        The fitted clone of ``estimator``.
+    classes_ : ndarray of shape (n_classes,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.ensemble import HistGradientBoostingClassifier
+    >>> from skautomata.benchmark import WindowFeaturesClassifier
+    >>> from skautomata.preprocessing import WindowFeatures
+    >>> X = np.array([[0.0], [1.0], [0.0], [1.0], [5.0], [6.0], [5.0], [6.0]])
+    >>> y = np.array([0, 0, 0, 0, 1, 1, 1, 1]); ids = [0, 0, 0, 0, 1, 1, 1, 1]
+    >>> model = WindowFeaturesClassifier(HistGradientBoostingClassifier(min_samples_leaf=1),
+    ...                                  WindowFeatures(windows=2, statistics="mean"))
+    >>> model.fit(X, y, sequence_ids=ids).predict(X, sequence_ids=ids).tolist()
+    [0, 0, 0, 0, 1, 1, 1, 1]
+    >>> model.features_.get_feature_names_out().tolist()
+    ['x0', 'x0__mean_2']
+    """
+
+    def __init__(self, estimator, features=None):
+        self.estimator = estimator
+        self.features = features
+
+    def _features(self):
+        if self.features is not None:
+            return clone(self.features)
+        from ..preprocessing import WindowFeatures
+
+        return WindowFeatures()
+
+    def _call(self, estimator, method, Xt, y, ids):
+        takes_ids = _takes_sequence_ids(estimator)
+        params = {"sequence_ids": ids} if takes_ids and ids is not None else {}
+        with sklearn.config_context(enable_metadata_routing=takes_ids):
+            if method == "fit":
+                return estimator.fit(Xt, y, **params)
+            return estimator.predict_proba(Xt, **params)
+
+    def fit(self, X, y, sequence_ids=None):
+        """Window features of X per sequence, then the wrapped classifier fitted on them.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Per-row sequence id; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        self : WindowFeaturesClassifier
+        """
+        ids = None if sequence_ids is None else np.asarray(sequence_ids)
+        self.features_ = self._features()
+        Xt = self.features_.fit_transform(X, sequence_ids=ids)
+        self.estimator_ = self._call(clone(self.estimator), "fit", Xt, y, ids)
+        self.classes_ = _classes_of(self.estimator_)
+        return self
+
+    def predict_proba(self, X, sequence_ids=None):
+        """The wrapped classifier's probabilities on the window features of X.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        sequence_ids : array-like of shape (n_samples,), default=None
+            Per-row sequence id; ``None``: one sequence in row order.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        check_is_fitted(self, "estimator_")
+        ids = None if sequence_ids is None else np.asarray(sequence_ids)
+        Xt = self.features_.transform(X, sequence_ids=ids)
+        return self._call(self.estimator_, "predict_proba", Xt, None, ids)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = True
         return tags
