@@ -72,7 +72,6 @@ from .._json import to_jsonable
 from ..automaton import StochasticAutomatonClassifier, StorableOutputModel, restore_automaton
 from ..automaton.output_models import output_model_class
 from ..preprocessing import WindowFeatures
-from ..preprocessing._kernels import STATISTICS
 from ._estimator_checks import InvalidEstimator, check_estimator
 from ._front_end import LevelColumn, PassColumn, chosen_model, front_end
 from .observer import RecursiveObserver
@@ -701,11 +700,12 @@ def _window(path, header, n_raw, names):
             or min(windows) < 1 or len(set(windows)) != len(windows):
         _fail(path, f"window_features 'windows' must be distinct whole numbers of at least 1 "
                     f"row, got {windows!r}")
+    # the names themselves are checked by WindowFeatures below
     if not isinstance(statistics, list) or not statistics \
-            or not all(isinstance(s, str) and s in STATISTICS for s in statistics) \
+            or not all(isinstance(s, str) for s in statistics) \
             or len(set(statistics)) != len(statistics):
-        _fail(path, f"window_features 'statistics' must be distinct names among "
-                    f"{list(STATISTICS)}, got {statistics!r}")
+        _fail(path, f"window_features 'statistics' must be distinct statistic names, "
+                    f"got {statistics!r}")
     min_periods, ddof = section["min_periods"], section["ddof"]
     if min_periods is not None and not (_is_int(min_periods) and 1 <= min_periods
                                         <= min(windows)):
