@@ -9,10 +9,20 @@ subpackage; the rest of the package takes them under public names
 (``fit_context``, ``safe_indexing``, ``check_feature_names_in``).
 :func:`validate_data` is scikit-learn's, with a cheaper path for the common
 DataFrame of one numeric dtype.
+
+Before scikit-learn 1.8 the scorer that stands for an estimator's own
+``score`` (``scoring=None`` in ``cross_validate``, ``cross_val_score`` and
+the ``*SearchCV`` classes) requested only what the estimator itself
+requests, so a Pipeline ending in a sequence model was scored without the
+routed ``sequence_ids``: every test fold one sequence in row order, a
+silently different score. On those releases the scorer is given 1.8's
+routing (the scored estimator's, a meta-estimator's included) when this
+module is imported.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 
 import numpy as np
@@ -20,19 +30,31 @@ import sklearn
 from sklearn.utils.validation import check_array, check_X_y
 from sklearn.utils.validation import validate_data as _validate_data
 
-_SUPPORTED = "scikit-learn 1.6 to 1.9"
+_SUPPORTED = "scikit-learn 1.6 to 1.10"
+SKLEARN_VERSION = tuple(int(part) for part in re.match(r"(\d+)\.(\d+)",
+                                                        sklearn.__version__).groups())
 
 try:
     from sklearn.base import _fit_context as fit_context
-    from sklearn.metrics._scorer import _BaseScorer
+    from sklearn.metrics._scorer import _BaseScorer, _PassthroughScorer
     from sklearn.utils import _safe_indexing as safe_indexing
     from sklearn.utils._param_validation import (HasMethods, Interval, InvalidParameterError,
                                                  StrOptions)
     from sklearn.utils.validation import _check_feature_names_in as check_feature_names_in
+    from sklearn.utils.metadata_routing import get_routing_for_object
     from sklearn.utils.validation import _check_n_features
 except ImportError as exc:  # pragma: no cover - only on an unsupported scikit-learn
     raise ImportError(f"skautomata supports {_SUPPORTED}; scikit-learn {sklearn.__version__} "
                       f"moved an internal it relies on ({exc})") from exc
+
+
+def _passthrough_routing(self):
+    """What the estimator's ``score`` takes, routed through it if it is a meta-estimator."""
+    return get_routing_for_object(self._estimator)
+
+
+if SKLEARN_VERSION < (1, 8):
+    _PassthroughScorer.get_metadata_routing = _passthrough_routing
 
 
 def validate_data(estimator, X="no_validation", y="no_validation", **check_params):

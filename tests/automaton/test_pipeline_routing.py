@@ -33,11 +33,14 @@ def test_cross_val_score_with_group_kfold_routes_sequence_ids(tours):
         pipe = _pipeline()
         cv = GroupKFold(n_splits=3)
         scores = cross_val_score(pipe, X, y, cv=cv, params={"groups": ids, "sequence_ids": ids})
-        manual = []
+        manual, as_one_sequence = [], []
         for train, test in cv.split(X, y, groups=ids):
             model = clone(pipe).fit(X[train], y[train], sequence_ids=ids[train])
             manual.append(model.score(X[test], y[test], sequence_ids=ids[test]))
+            as_one_sequence.append(model.score(X[test], y[test]))
     np.testing.assert_allclose(scores, manual)
+    # the scores a scorer that drops the ids would give differ (scikit-learn 1.6 and 1.7 did)
+    assert not np.allclose(scores, as_one_sequence)
     assert scores.mean() > 0.9
     # the ids matter: treating the test fold as one sequence changes the beliefs
     with sklearn.config_context(enable_metadata_routing=True):
@@ -61,6 +64,21 @@ def test_cross_validate_and_grid_search(tours):
         search.fit(X, y, groups=ids, sequence_ids=ids)
     assert len(search.cv_results_["mean_test_score"]) == 4
     assert search.best_score_ > 0.9
+
+
+def test_grid_search_scores_each_candidate_with_the_routed_ids(tours):
+    """The estimator's own score (scoring=None) gets the test folds' ids, on every release."""
+    X, y, ids = tours
+    cv = GroupKFold(n_splits=3)
+    with sklearn.config_context(enable_metadata_routing=True):
+        search = GridSearchCV(_pipeline(), {"stochasticautomatonclassifier__output_weight": [1.0]},
+                              cv=cv, refit=False).fit(X, y, groups=ids, sequence_ids=ids)
+        manual = []
+        for train, test in cv.split(X, y, groups=ids):
+            model = clone(_pipeline()).fit(X[train], y[train], sequence_ids=ids[train])
+            manual.append(model.score(X[test], y[test], sequence_ids=ids[test]))
+    found = [search.cv_results_[f"split{k}_test_score"][0] for k in range(3)]
+    np.testing.assert_allclose(found, manual)
 
 
 def test_string_scorer_sees_one_sequence_in_row_order(tours):
