@@ -36,6 +36,9 @@ from .observer import RecursiveObserver
 
 # frames of a bag run through the perception at once (the values do not depend on it)
 _CHUNK = 32
+# pandas before 3 reads a float to within one unit in the last place unless asked for the
+# round trip; 3 always reads what ``to_csv`` wrote, bit for bit (and deprecates the argument)
+_EXACT_FLOATS = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
 def _observer(model):
@@ -57,7 +60,7 @@ def _feature_names(observer):
 
 def _csv_signals(path, names, n_raw, time_column, sequence):
     try:
-        table = pd.read_csv(path)
+        table = pd.read_csv(path, **_EXACT_FLOATS)
     except (OSError, ValueError, UnicodeDecodeError, EOFError, zlib.error) as exc:
         # EOFError, zlib.error: a truncated or damaged .csv.gz
         raise ValueError(f"{path}: cannot read the CSV table ({exc})".splitlines()[0]) from None
@@ -208,6 +211,8 @@ def replay_log(model, log, *, scan_topic=None, cloud_topic=None, odom_topic=None
         A ROS bag (``.bag``, a ROS 2 bag folder, ``.db3`` or ``.mcap``), a
         ``.csv`` (or ``.csv.gz``) table of signals with the model's column
         names as columns (other columns are ignored), a recording, or a table.
+        A table written by ``DataFrame.to_csv`` is read back bit for bit
+        (every pandas release), so a CSV replays as the table it was made of.
     scan_topic, cloud_topic, odom_topic : str, optional
         The bag's topics (see :func:`~skautomata.datasets.load_rosbag`);
         ``odom_topic`` is needed when the model takes ``moving``.
