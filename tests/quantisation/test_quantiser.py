@@ -221,10 +221,13 @@ def test_more_informative_than_unsupervised_bins_at_equal_level_count(demo):
     X, y = demo
     X_test, y_test = make_quantisation_demo(3000, random_state=5)
     q = OptimisedQuantiser().fit(X, y)
+    # scikit-learn 1.6 has only the linear quantiles; 1.7 to 1.8 warn that their default changes
+    quantiles = ({"quantile_method": "averaged_inverted_cdf"}
+                 if "quantile_method" in KBinsDiscretizer().get_params() else {})
     for j in range(2):
         ours = np.mean(q.level_classes_[j][q.transform(X_test)[:, j]] == y_test)
         kb = KBinsDiscretizer(n_bins=int(q.n_levels_[j]), encode="ordinal",
-                              strategy="quantile", quantile_method="averaged_inverted_cdf")
+                              strategy="quantile", **quantiles)
         bins = kb.fit_transform(X[:, [j]]).astype(int).ravel()
         majority = np.array([np.bincount(y[bins == b], minlength=3).argmax()
                              for b in range(int(bins.max()) + 1)])
