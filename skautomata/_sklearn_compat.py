@@ -18,6 +18,9 @@ routed ``sequence_ids``: every test fold one sequence in row order, a
 silently different score. On those releases the scorer is given 1.8's
 routing (the scored estimator's, a meta-estimator's included) when this
 module is imported.
+
+Tested on the declared floor, 1.6 (nox's ``minimum`` session), and on the
+newest release, 1.10; the releases between share these internals.
 """
 
 from __future__ import annotations

@@ -98,6 +98,14 @@ def sequence_scorer(metric="neg_log_loss", *, response_method="predict",
     kinds of model in one search. A scorer called without ids raises an
     error instead of scoring a fold as one sequence.
 
+    scikit-learn's own scorers (a name, ``get_scorer``, ``make_scorer``)
+    call the prediction with X alone on every supported release, 1.6 to
+    1.10 as measured, routing on or off: routed ``sequence_ids`` never
+    reach ``predict_proba`` through them, so such a scorer scores each test
+    fold as one sequence in row order whatever the estimator requests. The
+    estimator's own ``score`` (``scoring=None``) gets the ids (on 1.6 and
+    1.7 too, through a Pipeline, once skautomata is imported).
+
     Parameters
     ----------
     metric : str or callable, default="neg_log_loss"
