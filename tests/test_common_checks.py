@@ -14,6 +14,10 @@ _SEQUENCE_MODEL = {
     "check_class_weight_classifiers": (
         "feeds continuous features; the automaton takes integer-coded symbols "
         "(quantise first) and rejects non-integer values with a clear error"),
+    # scikit-learn 1.10 and later
+    "check_positive_only_tag_during_fit": (
+        "feeds centred continuous features; the automaton takes integer-coded symbols "
+        "(negative ones too) and rejects non-integer values with a clear error"),
 }
 
 _WINDOW_FEATURES = {
