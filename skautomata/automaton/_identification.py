@@ -35,8 +35,8 @@ def count_sequences(Z, V, W, starts, weight, n_inputs, n_states, n_codes):
     >>> trans, out, state, start = count_sequences(Z, V, W, starts, np.ones(2), 2, 2, 2)
     >>> trans[0].tolist()   # 0 -> 0 and 1 -> 1; nothing across the boundary (row 1 -> 2)
     [[1.0, 0.0], [0.0, 1.0]]
-    >>> trans[1].sum(), state.tolist(), start.tolist()
-    (np.float64(0.0), [2.0, 2.0], [1.0, 1.0])
+    >>> float(trans[1].sum()), state.tolist(), start.tolist()
+    (0.0, [2.0, 2.0], [1.0, 1.0])
     """
     Z = np.asarray(Z, dtype=np.int64)
     wt = np.asarray(weight, dtype=float)[Z]
