@@ -1,8 +1,10 @@
 """scikit-learn's common estimator checks, with the few that cannot hold for a sequence model."""
 
-from sklearn.utils.estimator_checks import parametrize_with_checks
+from sklearn.datasets import load_iris
+from sklearn.utils.estimator_checks import _enforce_estimator_tags_X, parametrize_with_checks
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata._sklearn_compat import SKLEARN_VERSION
 from skautomata.preprocessing import WindowFeatures
 
 _SEQUENCE_MODEL = {
@@ -14,11 +16,29 @@ _SEQUENCE_MODEL = {
     "check_class_weight_classifiers": (
         "feeds continuous features; the automaton takes integer-coded symbols "
         "(quantise first) and rejects non-integer values with a clear error"),
-    # scikit-learn 1.10 and later
-    "check_positive_only_tag_during_fit": (
-        "feeds centred continuous features; the automaton takes integer-coded symbols "
-        "(negative ones too) and rejects non-integer values with a clear error"),
 }
+
+
+def _positive_only_check_failure():
+    """Why scikit-learn's positive-only check fails for the automaton, or None if it passes.
+
+    The check centres iris on the estimator's input: integers for a categorical estimator
+    (1.7 to 1.9, which the automaton takes), fractions where the input stays float (1.10),
+    and on 1.6 it subtracts the float mean from its integers in place, which numpy refuses.
+    """
+    X = _enforce_estimator_tags_X(StochasticAutomatonClassifier(), load_iris().data)
+    if X.dtype.kind == "f":
+        return ("feeds centred continuous features; the automaton takes integer-coded symbols "
+                "(negative ones too) and rejects non-integer values with a clear error")
+    if SKLEARN_VERSION < (1, 7):
+        return ("scikit-learn 1.6's check subtracts a float mean in place from the integer "
+                "symbols it made for a categorical estimator: numpy's casting error, before fit")
+    return None
+
+
+if _positive_only_check_failure() is not None:
+    _SEQUENCE_MODEL["check_positive_only_tag_during_fit"] = _positive_only_check_failure()
+
 
 _WINDOW_FEATURES = {
     "check_methods_subset_invariance": (
