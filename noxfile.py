@@ -68,14 +68,14 @@ def check_floors() -> None:
 
 @nox.session(python=[OLDEST, NEWEST])
 def tests(session):
-    session.install("-e", ".[test]")
+    session.install("-e", ".[test,docs]")
     session.run("python", "-m", "pytest", "-q", *session.posargs)
 
 
 @nox.session(python=OLDEST)
 def minimum(session):
     check_floors()
-    session.install("-c", str(MINIMUM), "-e", ".[test]")
+    session.install("-c", str(MINIMUM), "-e", ".[test,docs]")
     # what was tested, in the log
     session.run("python", "-c", "import numpy, scipy, sklearn, pandas, matplotlib, numba; "
                 "print(*(f'{m.__name__} {m.__version__}' for m in "
