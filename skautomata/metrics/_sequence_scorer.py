@@ -124,6 +124,14 @@ def sequence_scorer(metric="neg_log_loss", *, response_method="predict",
     ``GridSearchCV``: it stops them, so a search without ids can never
     report and refit a "best" candidate chosen from NaN scores.
 
+    scikit-learn's own scorers (a name, ``get_scorer``, ``make_scorer``)
+    call the prediction with X alone on every supported release, 1.6 to
+    1.10 as measured, routing on or off: routed ``sequence_ids`` never
+    reach ``predict_proba`` through them, so such a scorer scores each test
+    fold as one sequence in row order whatever the estimator requests. The
+    estimator's own ``score`` (``scoring=None``) gets the ids (on 1.6 and
+    1.7 too, through a Pipeline, once skautomata is imported).
+
     Parameters
     ----------
     metric : str or callable, default="neg_log_loss"
