@@ -1,7 +1,6 @@
 """The minimum-versions constraints pin exactly the declared floors."""
 
 import sys
-from pathlib import Path
 
 from packaging.requirements import Requirement
 from packaging.version import Version
@@ -11,7 +10,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10: pytest's own TOML reader
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parents[1]
+from checkout import require  # noqa: E402
+
+ROOT = require("pyproject.toml", ".ci/minimum-versions.txt").parent
 CONSTRAINTS = ROOT / ".ci" / "minimum-versions.txt"
 
 

@@ -9,7 +9,6 @@ were drawn and saves them as PNG into the test's temporary directory.
 
 import json
 import os
-from pathlib import Path
 
 import pytest
 
@@ -17,7 +16,9 @@ nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 pytest.importorskip("ipykernel")
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+from checkout import require  # noqa: E402
+
+NOTEBOOKS = sorted(require("notebooks").glob("*.ipynb"))
 
 # appended to the executed copy only, never stored
 SAVE_FIGURES = """

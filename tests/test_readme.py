@@ -2,7 +2,6 @@
 commands are those of the docs and of CI, and every file it points at exists."""
 
 import re
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -10,7 +9,9 @@ import pytest
 
 matplotlib.use("Agg")
 
-ROOT = Path(__file__).resolve().parents[1]
+from checkout import require  # noqa: E402
+
+ROOT = require("README.md", "docs/getting_started.rst").parent
 README = (ROOT / "README.md").read_text()
 BLOCKS = re.findall(r"```python\n(.*?)```", README, flags=re.S)
 COMMANDS = [

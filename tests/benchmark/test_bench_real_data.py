@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from checkout import require
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from skautomata.datasets._fetch import PACKAGED, read_registered
@@ -26,6 +27,7 @@ def data_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def bench():
+    require("benchmarks/bench_real_data.py")
     spec = importlib.util.spec_from_file_location("bench_real_data", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module

@@ -5,9 +5,10 @@ is checked against the public names themselves."""
 import importlib
 import inspect
 import sys
-from pathlib import Path
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+from checkout import require  # noqa: E402
+
+DOCS = require("docs/_ext").parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from api_links import is_private, page_of, public_bases  # noqa: E402

@@ -2,13 +2,14 @@
 
 import json
 import sys
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("sphinx")  # the docs extra
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+from checkout import require  # noqa: E402
+
+DOCS = require("docs/_ext").parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from benchmark_results import quick_report, report_files, report_lines  # noqa: E402

@@ -7,11 +7,12 @@ sources are read, so the test is fast.
 import ast
 import importlib
 import re
-from pathlib import Path
 
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+from checkout import require  # noqa: E402
+
+EXAMPLES = require("examples")
 SCRIPTS = sorted(EXAMPLES.glob("plot_*.py"))
 TITLE = re.compile(r"^\s*\n?(=+)\n([^\n]+)\n(=+)\n", re.MULTILINE)
 

@@ -7,11 +7,12 @@ and the API reference is read as reStructuredText.
 import importlib
 import re
 import sys
-from pathlib import Path
 
 import pytest
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+from checkout import require  # noqa: E402
+
+DOCS = require("docs/_ext").parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from public_api import PUBLIC_MODULES, api_pages, canonical_name, public_names  # noqa: E402

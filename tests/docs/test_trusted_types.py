@@ -1,13 +1,14 @@
 """The robot page's list of the estimators a model file reads is TRUSTED_TYPES itself."""
 
 import sys
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("sphinx")  # the docs extra
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+from checkout import require  # noqa: E402
+
+DOCS = require("docs/_ext").parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from docutils import nodes  # noqa: E402

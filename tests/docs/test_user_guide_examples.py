@@ -3,7 +3,6 @@ fresh namespace, as pasted; the claims the text makes next to an example hold.""
 
 import re
 import textwrap
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -11,7 +10,9 @@ import pytest
 
 matplotlib.use("Agg")
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+from checkout import require  # noqa: E402
+
+DOCS = require("docs")
 PAGES = [DOCS / "getting_started.rst", DOCS / "install.rst", DOCS / "which_model.rst",
          *sorted((DOCS / "user_guide").glob("*.rst"))]
 _DIRECTIVE = re.compile(r"^(\s*)\.\. code-block:: python\s*$")
