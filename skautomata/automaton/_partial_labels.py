@@ -33,7 +33,6 @@ the labelled rows plus the unlabelled rows weighted by their smoothed states
 
 from __future__ import annotations
 
-import copy
 import warnings
 from dataclasses import dataclass
 
@@ -42,10 +41,10 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from .._core.expectation import clamped_log_likelihood, expected_pairs
-from .._core.kernels import forward_filter
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
 from ._steps import LabelledSteps, run_starts
+from ._tuning import held_out_scores
 from .output_models import ExpectedCounter, is_counting
 
 
@@ -344,21 +343,8 @@ class PartialLabelFolds:
         Returns the accuracy over all held-out steps (NaN without any) and that of every
         fold with a held-out step.
         """
-        correct, scored = [], []
-        for f in range(self.n_folds):
-            held = self.fold == f
-            if not held.any():
-                continue
-            model = copy.deepcopy(self.train_model(f))  # the cached fold model stays as EM made it
-            if choice.candidate is not None:
-                model.output_model.set_tuning(choice.candidate)
-            model.set_temporal_strength(choice.strength, output_weight=choice.weight)
-            V = self.steps.V[held]
-            frame = model.frame(self.outputs[held], V)
-            filtered = forward_filter(frame.W, V, run_starts(self.piece[held]), frame.O,
-                                      model.kernel)[0]
-            correct.append(np.count_nonzero(filtered.argmax(axis=1) == self.steps.Z[held]))
-            scored.append(np.count_nonzero(held))
-        correct, scored = np.array(correct, dtype=float), np.array(scored, dtype=float)
-        pooled = correct.sum() / scored.sum() if scored.size else float("nan")
-        return pooled, correct / np.maximum(scored, 1)
+        _, accuracy, n_steps = held_out_scores(self, choice)
+        scored = n_steps > 0
+        pooled = float(np.sum(accuracy[scored] * n_steps[scored]) / n_steps.sum()) \
+            if scored.any() else float("nan")
+        return pooled, accuracy[scored]

@@ -43,16 +43,18 @@ blocks given as their factors, only those of the pairs its scored steps use.
 
 from __future__ import annotations
 
+import copy
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from joblib import effective_n_jobs
+from joblib import Parallel, delayed, effective_n_jobs
 from sklearn.base import clone
 
 from .._core import powers
+from .._core.kernels import forward_filter
 from .._core.scoring import held_out_losses
 from .._sequences import sequence_folds
 from ._identification import (count_step_parts, count_steps, identify, identify_counts,
@@ -63,9 +65,10 @@ from .output_models import EMISSION_FLOOR_GRID, JOINT_SMOOTHING_GRID
 
 __all__ = ["Choice", "EMISSION_FLOOR_GRID", "FoldModels", "JOINT_SMOOTHING_GRID",
            "MAX_SCORED_STEPS", "OUTPUT_WEIGHT_GRID", "TEMPORAL_STRENGTH_GRID",
-           "UNLABELLED_WEIGHT_GRID", "best_weight", "choose", "choose_unlabelled_weight",
-           "clearly_better", "held_out_log_loss", "keep_reference_unless_clearly_better",
-           "score_choices", "scored_steps", "sum_counts"]
+           "UNLABELLED_WEIGHT_GRID", "best_weight", "choices_without_each_fold", "choose",
+           "choose_unlabelled_weight",
+           "clearly_better", "held_out_log_loss", "held_out_scores",
+           "keep_reference_unless_clearly_better", "score_choices", "scored_steps", "sum_counts"]
 
 #: Temporal strengths s tried by ``temporal_strength="auto"``: 1 is the automaton, 0 the frame
 #: model (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
@@ -124,9 +127,37 @@ class FoldModels:
         pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=self.piece_starts,
                                weight=steps.weight, mask=steps.mask)
         self.fold_counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
+        self._models = {}  # refitted models by fold (-1: all rows)
 
     def _part(self, rows) -> LabelledSteps:
         return self.steps.of_rows(rows, self.piece)
+
+    def _refit(self, f: int):
+        """The automaton of the rows outside fold ``f`` (``f = -1``: all rows), refitted."""
+        rows = np.flatnonzero(self.fold != f)
+        steps = self.steps if f < 0 else self._part(rows)
+        outputs = self.outputs if f < 0 else self.outputs[rows]
+        return identify(clone(self.spec), outputs, steps, **self.options)
+
+    def refit_all(self, n_jobs=None, full=True):
+        """Refit the fold models of a model that does not count, and (``full``) the model
+        of all rows, on ``n_jobs`` joblib processes (None: 1), each kept for
+        :meth:`train_model` and :meth:`full_model`; one at a time they are the same fits.
+        Processes, not threads: an estimator's fit may run threads of its own (joblib
+        gives each worker its share of the cores), and holds the GIL in Python code."""
+        if self.fold_counts is not None:
+            return self
+        wanted = [f for f in [-1] * full + trainable_folds(self) if f not in self._models]
+        if effective_n_jobs(n_jobs) > 1 and len(wanted) > 1:
+            fitted = Parallel(n_jobs=n_jobs)(delayed(self._refit)(f) for f in wanted)
+        else:
+            fitted = [self._refit(f) for f in wanted]
+        self._models.update(zip(wanted, fitted))
+        return self
+
+    def full_model(self):
+        """The model of all rows made by :meth:`refit_all`, or None."""
+        return self._models.get(-1)
 
     def _from_counts(self, counts, kernel=True):
         return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,
@@ -143,9 +174,9 @@ class FoldModels:
             counts = sum_counts(c for g, c in enumerate(self.fold_counts) if g != f)
             self._last_train = (f, counts)  # full_counts then needs one sum, not n_folds - 1
             return self._from_counts(counts, kernel)
-        train = np.flatnonzero(self.fold != f)
-        return identify(clone(self.spec), self.outputs[train], self._part(train),
-                        **self.options)
+        if f not in self._models:  # refitted once: the scores of every choice reuse it
+            self._models[f] = self._refit(f)
+        return self._models[f]
 
     def full_counts(self):
         """The counts of all steps (their sequences whole), or None for a model that does
@@ -159,6 +190,24 @@ class FoldModels:
             return sum_counts(self.fold_counts)
         # sequences were cut into pieces: count the transitions across the cuts too
         return count_steps(self.spec, self.outputs, self.steps)
+
+
+def fold_states(folds) -> np.ndarray:
+    """The steps of every state in each fold, shape (n_folds, n_states): from the folds'
+    counts, else a bincount (np.unique would sort all the rows)."""
+    if folds.fold_counts is not None:
+        return np.array([c.state for c in folds.fold_counts])
+    n_states = folds.steps.n_states
+    return np.bincount(folds.fold * n_states + folds.steps.Z,
+                       minlength=folds.n_folds * n_states).reshape(-1, n_states)
+
+
+def trainable_folds(folds) -> list:
+    """The folds with held-out steps whose training part holds at least two states: those
+    :func:`held_out_log_loss` scores."""
+    states = fold_states(folds)
+    return [f for f in range(folds.n_folds)
+            if states[f].sum() and np.count_nonzero(states.sum(axis=0) - states[f]) >= 2]
 
 
 def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
@@ -251,14 +300,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
     strengths = (None,) if temporal_grid is None else tuple(temporal_grid)
     grid = np.asarray(grid, dtype=float)
-    n_states = steps.n_states
-    # the states met in each fold: from its counts, else a bincount (np.unique would sort
-    # all the rows)
-    if folds.fold_counts is not None:
-        per_fold_states = np.array([c.state for c in folds.fold_counts])
-    else:
-        per_fold_states = np.bincount(fold * n_states + steps.Z,
-                                      minlength=folds.n_folds * n_states).reshape(-1, n_states)
+    per_fold_states = fold_states(folds)
     # a fold's rows from its pieces (contiguous runs), without a pass over all rows
     piece_starts = folds.piece_starts
     piece_fold = fold[piece_starts[:-1]]
@@ -324,6 +366,62 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     total, losses = total.squeeze(axis=squeeze), losses.squeeze(
         axis=tuple(a + 1 for a in squeeze))
     return (total, losses) if per_fold else total
+
+
+def choices_without_each_fold(scored, n_folds: int, choose_one):
+    """For every fold, the choice made without its scores: ``choose_one`` (a function of
+    :func:`score_choices`' ``(scores, per-fold scores)``, as :func:`choose`) given the other
+    folds' per-fold scores and their mean. None unless all ``n_folds`` folds were scored.
+
+    Scoring each fold at the choice of the others keeps the fold's own held-out loss out
+    of the choice it is scored at, as a nested cross-validation does, with no refit.
+    """
+    per_fold = scored[1]
+    if n_folds < 2 or len(per_fold) != n_folds:
+        return None
+    choices = []
+    for f in range(n_folds):
+        others = np.delete(per_fold, f, axis=0)
+        choices.append(choose_one((others.mean(axis=0), others)))
+    return choices
+
+
+def held_out_scores(folds, choice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The causal observer's mean log-loss and accuracy on every fold's held-out steps, each
+    fold's model (identified on the other folds, as :func:`held_out_log_loss` scores it) at
+    ``choice``: its output weight, temporal strength and output-model parameter (a
+    :class:`Choice`, or a list of one per fold).
+
+    Every held-out step is scored (each run of a fold filtered from the initial
+    distribution), a step's probability floored at 1e-15 as scikit-learn's ``log_loss``
+    clips. ``folds``: a :class:`FoldModels` or what duck-types it.
+
+    Returns
+    -------
+    log_loss, accuracy, n_steps : ndarray of shape (n_folds,)
+        NaN log-loss and accuracy for a fold without held-out steps or with fewer
+        than two states in its training part.
+    """
+    log_loss = np.full(folds.n_folds, np.nan)
+    accuracy = np.full(folds.n_folds, np.nan)
+    n_steps = np.zeros(folds.n_folds, dtype=np.int64)
+    for f in trainable_folds(folds):
+        held = np.flatnonzero(folds.fold == f)
+        # a refitted fold model is kept by its folds: the choice is set on a copy
+        model = copy.deepcopy(folds.train_model(f))
+        chosen = choice[f] if isinstance(choice, list) else choice
+        if chosen.candidate is not None:
+            model.output_model.set_tuning(chosen.candidate)
+        model.set_temporal_strength(chosen.strength, output_weight=chosen.weight)
+        V, Z = folds.steps.V[held], folds.steps.Z[held]
+        frame = model.frame(folds.outputs[held], V)
+        filtered = forward_filter(frame.W, V, run_starts(folds.piece[held]), frame.O,
+                                  model.kernel)[0]
+        truth = filtered[np.arange(held.size), Z]
+        log_loss[f] = -np.mean(np.log(np.maximum(truth, _LOG_LOSS_FLOOR)))
+        accuracy[f] = np.count_nonzero(filtered.argmax(axis=1) == Z) / held.size
+        n_steps[f] = held.size
+    return log_loss, accuracy, n_steps
 
 
 def clearly_better(reference_folds: np.ndarray, candidate_folds: np.ndarray,

@@ -25,7 +25,8 @@ from ._identification import count_steps, identify, identify_counts
 from ._inference import SequenceInference
 from ._partial_labels import PartialLabelEM, PartialLabelFolds, PartialLabels
 from ._tuning import (UNLABELLED_WEIGHT_GRID, Choice, FoldModels, choose,
-                      choose_unlabelled_weight, score_choices)
+                      choices_without_each_fold, choose_unlabelled_weight, held_out_scores,
+                      score_choices)
 from .output_models import (LabelledSteps, OutputModel, TunableOutputModel, make_output_model,
                             output_model_class, registered_names, tuning_grid)
 
@@ -165,7 +166,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         thread whatever ``n_jobs`` says. In :meth:`fit`, the held-out folds
         of the ``"auto"`` choices of a counting output model (``"joint"``,
         ``"independent"``) are identified and scored on as many threads, with
-        the same choices.
+        the same choices; the fold models of an estimator output model (and
+        the model of all rows) are refitted on as many joblib processes.
     unlabelled : label or None, default=None
         The value of y that marks a step nobody labelled: ``-1`` as in
         :mod:`sklearn.semi_supervised`, or a string such as ``"?"`` among
@@ -233,6 +235,15 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
     output_weight_grid_, output_weight_log_loss_ : ndarray
         With ``output_weight="auto"``: the candidates and their mean held-out
         log-loss (at the chosen ``joint_smoothing_``).
+    cv_log_loss_, cv_accuracy_ : ndarray of shape (cv,)
+        With ``output_weight="auto"`` and every step labelled: the causal
+        observer's mean log-loss and accuracy on every held-out step of each
+        fold of the choices, the fold's model identified on the other folds
+        at the chosen settings (NaN for a fold without steps). The settings
+        were chosen on the same folds, so these are optimistic as estimates
+        of performance, as ``GridSearchCV``'s ``best_score_`` is.
+        :class:`~skautomata.model_selection.SequenceModelSelector` reads them
+        instead of fitting the candidate again on every fold.
     joint_smoothing_ : float
         Joint model: the back-off strength in use (``inf``: the factorised
         model alone).
@@ -450,14 +461,20 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         if self.output_weight == "auto":
             folds = FoldModels(spec, outputs, steps, self.cv,
                                transition_bias=self.transition_bias,
-                               initial_state=self.initial_state)
-            choice = self._choose(spec, score_choices(
-                folds, candidates=tuning_grid(spec), output_weight="auto",
-                temporal_strength=self.temporal_strength, n_jobs=self.n_jobs))
+                               initial_state=self.initial_state).refit_all(self.n_jobs)
+            scored = score_choices(folds, candidates=tuning_grid(spec), output_weight="auto",
+                                   temporal_strength=self.temporal_strength,
+                                   n_jobs=self.n_jobs)
+            choice = self._choose(spec, scored)
+            each = choices_without_each_fold(scored, self.cv,
+                                             lambda s: self._choose(spec, s, publish=False))
+            self.cv_log_loss_, self.cv_accuracy_ = (np.full(self.cv, np.nan),) * 2 \
+                if each is None else held_out_scores(folds, each)[:2]
             counts = folds.full_counts()
+            refitted = folds.full_model()
         else:
             choice = self._fixed_choice()
-            counts = count_steps(spec, outputs, steps)
+            counts, refitted = count_steps(spec, outputs, steps), None
         self._counts, self._tuning = counts, choice.candidate
         weight, strength = choice.weight, choice.strength
         self._tail = self._last_rows(X, y_code, layout)
@@ -466,7 +483,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
             behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options,
                                         kernel=False)
         else:
-            behaviour = identify(clone(spec), outputs, steps, **options)
+            behaviour = refitted if refitted is not None else \
+                identify(clone(spec), outputs, steps, **options)
         self._set_behaviour(behaviour, weight, strength)
         return self
 
@@ -666,7 +684,7 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         names += ["temporal_strength_grid_", "temporal_strength_log_loss_",
                   "output_weight_grid_", "output_weight_log_loss_", "unlabelled_weight_grid_",
                   "unlabelled_weight_log_loss_", "unlabelled_weight_accuracy_",
-                  "em_log_likelihood_", "converged_"]
+                  "em_log_likelihood_", "converged_", "cv_log_loss_", "cv_accuracy_"]
         for name in names:
             self.__dict__.pop(name, None)
 

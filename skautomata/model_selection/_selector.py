@@ -17,7 +17,8 @@ from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval
-from ..automaton import keep_reference_unless_clearly_better
+from ..automaton import StochasticAutomatonClassifier, keep_reference_unless_clearly_better
+from ..preprocessing import WindowFeatures
 from ._candidates import default_candidates
 
 # log-loss floor for a probability of exactly zero (scikit-learn's log_loss clips alike)
@@ -137,6 +138,40 @@ def _score_fold(candidate, X, y, pieces, train, test, offline):
     return score, accuracy, None, time.perf_counter() - start
 
 
+def _own_cross_fit(candidate, cv: int, offline: bool):
+    """Whether a candidate's own ``"auto"`` cross-fit scores it on the selector's folds.
+
+    True for an automaton (alone, or behind steps that learn nothing from the rows)
+    whose choices are made on ``cv`` folds: its fit on all rows then publishes the
+    held-out log-loss and accuracy of every fold (``cv_log_loss_``), each fold's model
+    identified on the other folds, over the selector's partition of the sequences.
+    Offline selection scores smoothed probabilities, which that cross-fit does not make.
+    """
+    steps = getattr(candidate, "steps", None)
+    automaton = steps[-1][1] if steps else candidate
+    if offline or not isinstance(automaton, StochasticAutomatonClassifier):
+        return False
+    if steps and not all(step in (None, "passthrough") or isinstance(step, WindowFeatures)
+                         for _, step in steps[:-1]):
+        return False
+    params = automaton.get_params(deep=False)
+    return params["output_weight"] == "auto" and params["cv"] == cv and \
+        params["unlabelled"] is None
+
+
+def _fit_scored(candidate, X, y, sequence_ids, n_folds):
+    """(fitted model, per-fold log-likelihood, per-fold accuracy, seconds) of a candidate
+    scored by its own cross-fit (:func:`_own_cross_fit`); None scores where a fold could
+    not be scored, for the selector to score it fold by fold instead."""
+    start = time.perf_counter()
+    model = fit_with_sequences(clone(candidate), X, y, sequence_ids)
+    last = model[-1] if hasattr(model, "steps") else model
+    loss, accuracy = last.cv_log_loss_, last.cv_accuracy_
+    if loss.shape != (n_folds,) or not np.isfinite(loss).all():
+        return model, None, None, time.perf_counter() - start
+    return model, -loss, accuracy, time.perf_counter() - start
+
+
 class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
     """The simplest candidate model, unless another is clearly better on held-out sequences.
 
@@ -152,8 +187,21 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     standard error of the per-fold differences, the rule of every ``"auto"``
     choice (:func:`~skautomata.automaton.keep_reference_unless_clearly_better`).
     The chosen candidate is refitted on all rows (``best_estimator_``) and
-    answers every prediction. The candidates' own ``"auto"`` choices are made
-    inside each fit, on the training rows only.
+    answers every prediction.
+
+    One cross-fit serves every choice of an automaton whose ``"auto"``
+    choices are made on the same ``cv`` folds (the default candidates, and
+    any such automaton alone or behind :class:`~skautomata.preprocessing.WindowFeatures`):
+    it is fitted once on all rows, which fits its model of each fold on the
+    other folds (a classifier output model: one classifier fit per fold)
+    and chooses its settings on their held-out sequences; its score on each
+    fold is the held-out log-loss of that fold's model at the chosen
+    settings (``cv_log_loss_``), and the fit is its refit if chosen. No
+    fold's model saw a row of its held-out sequences; the settings, as in
+    ``GridSearchCV``, were chosen on the same folds. Any other candidate
+    (a frame classifier, a Pipeline that learns a step such as a
+    quantiser, ``offline=True``) is fitted on every fold's training rows,
+    its own ``"auto"`` choices made inside each fit on those rows only.
 
     An :class:`UncertainSelectionWarning` says when the folds cannot tell:
     the chosen candidate's lead over its closest rival is within one
@@ -186,9 +234,15 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         reference (the least mean held-out log-loss, however small the
         lead). A reference that fails on a fold gives way to the best
         candidate scored.
-    n_jobs : int, default=None
-        joblib workers over the (candidate, fold) fits, as in scikit-learn
-        (``None``: 1, ``-1``: all cores); the choice does not depend on it.
+    n_jobs : int or None, default=-1
+        joblib workers, as in scikit-learn (``-1``: every core, ``None``: 1),
+        over the folds of the candidates fitted fold by fold, and given to
+        the default candidates' automata, whose own fold models and final
+        model are then refitted in parallel (see
+        :class:`~skautomata.StochasticAutomatonClassifier`'s ``n_jobs``);
+        a candidate of your own keeps its ``n_jobs``. The choice and the
+        scores do not depend on it. Workers are processes: the first
+        parallel fit of a Python session starts them (about a second).
 
     Attributes
     ----------
@@ -244,7 +298,7 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     }
 
     def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
-                 offline=False, reference="first", n_jobs=None):
+                 offline=False, reference="first", n_jobs=-1):
         self.candidates = candidates
         self.input_features = input_features
         self.transition_mask = transition_mask
@@ -268,7 +322,7 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
             if present is not None and mask.shape[-1] == len(present) and not present.all():
                 mask = mask[..., present, :][..., present]
             params["transition_mask"] = mask
-        return default_candidates(inputs, outputs, **params)
+        return default_candidates(inputs, outputs, n_jobs=self.n_jobs, **params)
 
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.
@@ -307,7 +361,26 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         if not folds:
             raise ValueError("no fold with both training and held-out rows: give more "
                              "sequences or rows")
-        tasks = [(c, f) for c in range(len(names)) for f in range(len(folds))]
+        ids = None if sequence_ids is None else np.asarray(sequence_ids)
+        scores = np.full((len(names), len(folds)), np.nan)
+        accuracy = np.full((len(names), len(folds)), np.nan)
+        fit_time = np.zeros(len(names))
+        errors, fitted = {}, {}
+        # one fit on all rows scores an automaton on every fold from its own cross-fit
+        # (each fold's model fitted once, on the other folds) and is the refit if chosen
+        shared = [c for c, name in enumerate(names) if len(folds) == self.cv and
+                  _own_cross_fit(self.candidates_[name], self.cv, self.offline)]
+        for c in shared:
+            try:
+                model, score, acc, elapsed = _fit_scored(self.candidates_[names[c]], X, y, ids,
+                                                         len(folds))
+            except ValueError:  # scored fold by fold below, where the error is recorded
+                continue
+            if score is not None:
+                fitted[names[c]], scores[c], accuracy[c], fit_time[c] = model, score, acc, \
+                    elapsed
+        tasks = [(c, f) for c in range(len(names)) if names[c] not in fitted
+                 for f in range(len(folds))]
         per_fold = []
         for train, _ in folds:
             present = np.isin(self.classes_, y[train])
@@ -315,10 +388,6 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         outcomes = Parallel(n_jobs=self.n_jobs)(
             delayed(_score_fold)(per_fold[f][names[c]], X, y, pieces, *folds[f], self.offline)
             for c, f in tasks)
-        scores = np.full((len(names), len(folds)), np.nan)
-        accuracy = np.full((len(names), len(folds)), np.nan)
-        fit_time = np.zeros(len(names))
-        errors = {}
         for (c, f), (score, acc, error, elapsed) in zip(tasks, outcomes):
             fit_time[c] += elapsed / len(folds)
             if error is not None:
@@ -355,9 +424,10 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
                           f"{self.best_name_!r} is chosen"
                           + (" (the reference)" if chosen == reference else ""),
                           UncertainSelectionWarning, stacklevel=2)
-        best = clone(self.candidates_[self.best_name_])
-        ids = None if sequence_ids is None else np.asarray(sequence_ids)
-        self.best_estimator_ = fit_with_sequences(best, X, y, ids)
+        self.best_estimator_ = fitted.get(self.best_name_)
+        if self.best_estimator_ is None:
+            best = clone(self.candidates_[self.best_name_])
+            self.best_estimator_ = fit_with_sequences(best, X, y, ids)
         return self
 
     # ------------------------------------------------------------ predictions
