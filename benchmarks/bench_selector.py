@@ -1,15 +1,22 @@
 """The model selector's cost against a single HistGradientBoosting fit, and what it buys.
 
-Run: python benchmarks/bench_selector.py [--repeats 3]
+Run: python benchmarks/bench_selector.py [--repeats 3] [--rows 100000]
 
-On the built-in orchard table (tours 1-5 for training, tour 0 held out) and,
-where the data home has them, the wall-following and occupancy sequences
-(first half of the blocks for training, the rest held out), the same run
-times ``SequenceModelSelector().fit`` (every default candidate on 3 folds of
-whole training sequences, then the refit of the chosen one) and
-``HistGradientBoostingClassifier().fit`` on the same rows, and prints the
-ratio with the held-out accuracy and log-loss of the selector's choice, of
-the frame classifier alone and of the automaton over it.
+On the built-in orchard table (tours 1-5 for training, tour 0 held out),
+where the data home has them the wall-following and occupancy sequences
+(first half of the blocks for training, the rest held out), and a synthetic
+table of ``--rows`` rows (five noisy signals of four sticky states, 100
+sequences; first half for training), the same run times
+``SequenceModelSelector().fit`` and ``HistGradientBoostingClassifier().fit``
+on the same rows, on one core (``n_jobs=None``, every thread pool limited to
+one thread) and on all cores (the defaults), and prints the ratio (targets:
+at most 5 on one core, at most 3 on all) with the held-out accuracy and
+log-loss of the selector's choice, of the frame classifier alone and of the
+automaton over it. Each data set's choice is printed twice: scored as the
+selector scores it (an automaton from its own cross-fit) and fold by fold
+(every candidate fitted on every fold's training rows, its choices made
+inside: each candidate behind a step of its own, which the selector cannot
+see through), with every candidate's mean held-out score.
 """
 
 from __future__ import annotations
@@ -20,6 +27,9 @@ import warnings
 
 import numpy as np
 from sklearn.base import clone
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+from threadpoolctl import threadpool_limits
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.metrics import log_loss
 
@@ -44,13 +54,36 @@ def _blocks(name, load):
     return name, X, y, ids, ids < 5, None
 
 
-def _time(fit, repeats):
+def _synthetic(rows):
+    rng = np.random.default_rng(0)
+    y = np.repeat(rng.integers(0, 4, rows // 40 + 1), 40)[:rows]
+    X = rng.normal(y[:, None] * np.array([1.0, 0.6, 0.3, 0.0, -0.5]), 1.5, (rows, 5))
+    ids = np.arange(rows) * 100 // rows                # 100 contiguous sequences
+    return f"synthetic {rows:.0e}", X, y, ids, ids < 50, None
+
+
+def _time(fit, repeats, one_core=False):
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
-        model = fit()
-        times.append(time.perf_counter() - start)
+        with threadpool_limits(1 if one_core else None):
+            start = time.perf_counter()
+            model = fit()
+            times.append(time.perf_counter() - start)
     return model, float(np.median(times))
+
+
+def _fold_by_fold(selector, X):
+    """The selector's candidates each behind a step of its own: fitted on every fold."""
+    candidates = selector._candidates(X)
+    return {name: make_pipeline(FunctionTransformer(), model)
+            for name, model in candidates.items()}
+
+
+def _choice(selector):
+    results = selector.cv_results_
+    scores = ", ".join(f"{name} {score:.4f}" for name, score in
+                       zip(results["candidate"], results["mean_test_score"]))
+    return f"{selector.best_name_} ({scores})"
 
 
 def _scores(model, X, y, ids):
@@ -63,6 +96,7 @@ def _scores(model, X, y, ids):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--rows", type=float, default=1e5)
     args = parser.parse_args(argv)
     sets = [_orchard()]
     for name, load in (("wall_following", load_wall_following), ("occupancy", load_occupancy)):
@@ -70,30 +104,44 @@ def main(argv=None):
             sets.append(_blocks(name, load))
         except DataDownloadError as exc:
             print(f"{name}: skipped ({str(exc)[:80]}...)")
-    print(f"{'data':15s} {'model':28s} {'fit s':>7s} {'x HGB':>6s} {'accuracy':>9s} "
+    sets.append(_synthetic(int(args.rows)))
+    print(f"{'data':17s} {'model':34s} {'fit s':>7s} {'x HGB':>6s} {'accuracy':>9s} "
           f"{'log-loss':>9s}")
+    choices = []
     for name, X, y, ids, train, inputs in sets:
         take = (lambda rows: X[rows]) if isinstance(X, np.ndarray) else \
             (lambda rows: X.iloc[np.flatnonzero(rows)])
         Xtr, Xte, ytr, yte = take(train), take(~train), y[train], y[~train]
         raw_tr = Xtr if inputs is None else Xtr.drop(columns=inputs)
         raw_te = Xte if inputs is None else Xte.drop(columns=inputs)
+        rows = []
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            hgb, t_hgb = _time(lambda: clone(HistGradientBoostingClassifier()).fit(raw_tr, ytr),
-                               args.repeats)
-            over, t_over = _time(lambda: StochasticAutomatonClassifier(
-                output_model=HistGradientBoostingClassifier(), input_features=inputs).fit(
-                    Xtr, ytr, sequence_ids=ids[train]), args.repeats)
-            selector, t_sel = _time(lambda: SequenceModelSelector(input_features=inputs).fit(
-                Xtr, ytr, sequence_ids=ids[train]), args.repeats)
-        rows = [("HistGradientBoosting alone", hgb, t_hgb, raw_te),
-                ("automaton over it", over, t_over, Xte),
-                (f"selector ({selector.best_name_})", selector, t_sel, Xte)]
-        for label, model, seconds, X_test in rows:
+            for cores, one_core, n_jobs in (("1 core", True, None), ("all cores", False, -1)):
+                hgb, t_hgb = _time(lambda: clone(HistGradientBoostingClassifier()).fit(
+                    raw_tr, ytr), args.repeats, one_core)
+                over, t_over = _time(lambda: StochasticAutomatonClassifier(
+                    output_model=HistGradientBoostingClassifier(), input_features=inputs,
+                    n_jobs=n_jobs).fit(Xtr, ytr, sequence_ids=ids[train]), args.repeats,
+                    one_core)
+                selector, t_sel = _time(lambda: SequenceModelSelector(
+                    input_features=inputs, n_jobs=n_jobs).fit(Xtr, ytr,
+                                                              sequence_ids=ids[train]),
+                    args.repeats, one_core)
+                rows += [(f"HistGradientBoosting, {cores}", hgb, t_hgb, t_hgb, raw_te),
+                         (f"automaton over it, {cores}", over, t_over, t_hgb, Xte),
+                         (f"selector, {cores}", selector, t_sel, t_hgb, Xte)]
+            folded = SequenceModelSelector(_fold_by_fold(selector, Xtr), n_jobs=-1).fit(
+                Xtr, ytr, sequence_ids=ids[train])
+        for label, model, seconds, t_hgb, X_test in rows:
             accuracy, loss = _scores(model, X_test, yte, ids[~train])
-            print(f"{name:15s} {label:28s} {seconds:7.2f} {seconds / t_hgb:6.1f} "
+            print(f"{name:17s} {label:34s} {seconds:7.2f} {seconds / t_hgb:6.1f} "
                   f"{accuracy:9.3f} {loss:9.3f}")
+        choices.append((name, _choice(selector), _choice(folded)))
+    print()
+    for name, shared, folded in choices:
+        print(f"{name}: chosen {shared}")
+        print(f"{'':{len(name)}s}  fold by fold: {folded}")
 
 
 if __name__ == "__main__":

@@ -239,9 +239,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         With ``output_weight="auto"`` and every step labelled: the causal
         observer's mean log-loss and accuracy on every held-out step of each
         fold of the choices, the fold's model identified on the other folds
-        at the chosen settings (NaN for a fold without steps). The settings
-        were chosen on the same folds, so these are optimistic as estimates
-        of performance, as ``GridSearchCV``'s ``best_score_`` is.
+        and set to the choices the same rule makes on the other folds'
+        scores alone, so that no fold's loss picks the settings it is scored
+        at (NaN for every fold when some fold could not be scored).
         :class:`~skautomata.model_selection.SequenceModelSelector` reads them
         instead of fitting the candidate again on every fold.
     joint_smoothing_ : float

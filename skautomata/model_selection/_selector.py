@@ -195,10 +195,10 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     it is fitted once on all rows, which fits its model of each fold on the
     other folds (a classifier output model: one classifier fit per fold)
     and chooses its settings on their held-out sequences; its score on each
-    fold is the held-out log-loss of that fold's model at the chosen
-    settings (``cv_log_loss_``), and the fit is its refit if chosen. No
-    fold's model saw a row of its held-out sequences; the settings, as in
-    ``GridSearchCV``, were chosen on the same folds. Any other candidate
+    fold is the held-out log-loss of that fold's model at the settings the
+    other folds choose (``cv_log_loss_``), and the fit is its refit if
+    chosen. No fold's model saw a row of its held-out sequences, and no
+    fold's loss picks the settings it is scored at. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
     quantiser, ``offline=True``) is fitted on every fold's training rows,
     its own ``"auto"`` choices made inside each fit on those rows only.
@@ -256,11 +256,13 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         As ``GridSearchCV``'s: ``candidate``, ``mean_test_score`` and
         ``std_test_score`` (negative log-loss), ``split<k>_test_score``,
         ``mean_test_accuracy``, ``rank_test_score`` (by the mean score:
-        the chosen candidate need not be ranked 1), ``mean_fit_time``; one
-        entry per candidate, in the order of ``candidates_``. The chosen
-        candidate's ``mean_test_score`` is not nested (the same folds chose
-        it), so it is optimistic as an estimate of its performance: score
-        the selector itself in an outer cross-validation for that.
+        the chosen candidate need not be ranked 1), ``mean_fit_time`` (the
+        mean seconds of a fold's fit; for a candidate scored from its own
+        cross-fit, its one fit on all rows); one entry per candidate, in the
+        order of ``candidates_``. The chosen candidate's ``mean_test_score``
+        is not nested (the same folds chose it), so it is optimistic as an
+        estimate of its performance: score the selector itself in an outer
+        cross-validation for that.
     candidates_ : dict of str to estimator
         The candidates compared (unfitted).
     errors_ : dict of str to str

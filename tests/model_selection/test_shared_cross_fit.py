@@ -1,0 +1,105 @@
+"""An automaton scored from its own cross-fit: the same held-out scores as fitting each fold's
+model on the other folds, with no fold's loss in the choice it is scored at."""
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.linear_model import LogisticRegression
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+
+from skautomata import StochasticAutomatonClassifier
+from skautomata._sequences import held_out_folds
+from skautomata.automaton import OUTPUT_WEIGHT_GRID
+from skautomata.model_selection import SequenceModelSelector
+from skautomata.preprocessing import WindowFeatures
+
+
+@pytest.fixture(scope="module")
+def sticky():
+    """Three sticky states seen through two noisy signals, nine sequences."""
+    rng = np.random.default_rng(3)
+    y = np.repeat(rng.integers(0, 3, 90), 12)
+    X = rng.normal(y[:, None] * [1.0, 0.5], 1.0, size=(len(y), 2))
+    return X, y, np.repeat(np.arange(9), 120)
+
+
+def _least(losses):
+    """The weight of least loss, near-ties going to the weight nearest 1."""
+    near = [g for g, loss in zip(OUTPUT_WEIGHT_GRID, losses) if loss <= losses.min() + 1e-9]
+    return min(near, key=lambda g: abs(np.log(g)))
+
+
+def _fold_losses(X, y, ids, make, weights):
+    """Brute force: each fold's held-out log-loss at each fixed output weight, the model
+    fitted on the other folds (whole sequences) through the public API."""
+    folds, pieces = held_out_folds(ids, len(y), 3)
+    table = np.empty((len(folds), len(weights)))
+    for f, (train, test) in enumerate(folds):
+        for g, weight in enumerate(weights):
+            model = make(weight).fit(X[train], y[train], sequence_ids=pieces[train])
+            proba = model.predict_proba(X[test], sequence_ids=pieces[test])
+            table[f, g] = -np.mean(np.log(np.maximum(proba[np.arange(len(test)), y[test]],
+                                                     1e-15)))
+    return table
+
+
+def test_each_fold_is_scored_at_the_weight_the_other_folds_choose(sticky):
+    X, y, ids = sticky
+    levels = np.digitize(X, [-0.5, 0.5, 1.5, 2.5])
+
+    def make(weight):
+        return StochasticAutomatonClassifier(output_model="independent", output_weight=weight,
+                                             temporal_strength=1.0)
+
+    auto = make("auto").fit(levels, y, sequence_ids=ids)
+    table = _fold_losses(levels, y, ids, make, OUTPUT_WEIGHT_GRID)
+    # the weights chosen on all folds are those of least mean loss
+    assert auto.output_weight_ == _least(table.mean(axis=0))
+    for f in range(3):
+        others = np.delete(table, f, axis=0).mean(axis=0)
+        chosen = list(OUTPUT_WEIGHT_GRID).index(_least(others))
+        assert auto.cv_log_loss_[f] == pytest.approx(table[f, chosen], abs=1e-9)
+
+
+def test_an_estimator_output_model_is_scored_and_refitted_from_one_cross_fit(sticky):
+    X, y, ids = sticky
+    candidate = StochasticAutomatonClassifier(output_model=LogisticRegression())
+    selector = SequenceModelSelector({"over_logistic": candidate,
+                                      "refitted": make_pipeline(FunctionTransformer(),
+                                                                candidate)}, n_jobs=1)
+    selector.fit(X, y, sequence_ids=ids)
+    alone = clone(candidate).fit(X, y, sequence_ids=ids)
+    scores = [selector.cv_results_[f"split{f}_test_score"][0] for f in range(3)]
+    np.testing.assert_allclose(scores, -alone.cv_log_loss_, atol=1e-12)
+    # the pipeline with a step of its own is fitted fold by fold, its choices made inside
+    # each fold; on these data they are those the other folds choose, so the two ways of
+    # scoring give the same held-out log-loss
+    for f in range(3):
+        assert selector.cv_results_[f"split{f}_test_score"][1] == pytest.approx(scores[f],
+                                                                              abs=1e-12)
+    if selector.best_name_ == "over_logistic":   # no refit: the scored fit answers
+        np.testing.assert_allclose(selector.predict_proba(X, sequence_ids=ids),
+                                   alone.predict_proba(X, sequence_ids=ids), atol=1e-12)
+
+
+def test_behind_window_features_the_cross_fit_is_used_too(sticky):
+    X, y, ids = sticky
+    candidate = make_pipeline(WindowFeatures(windows=3, statistics="mean"),
+                              StochasticAutomatonClassifier(output_model=LogisticRegression()))
+    selector = SequenceModelSelector({"windows": candidate}, n_jobs=1).fit(
+        X, y, sequence_ids=ids)
+    alone = clone(candidate).fit(X, y, stochasticautomatonclassifier__sequence_ids=ids)
+    np.testing.assert_allclose(selector.cv_results_["mean_test_score"][0],
+                               -alone[-1].cv_log_loss_.mean(), atol=1e-12)
+
+
+def test_parallel_refits_give_the_same_automaton(sticky):
+    X, y, ids = sticky
+    one = StochasticAutomatonClassifier(output_model=LogisticRegression()).fit(
+        X, y, sequence_ids=ids)
+    two = StochasticAutomatonClassifier(output_model=LogisticRegression(), n_jobs=2).fit(
+        X, y, sequence_ids=ids)
+    np.testing.assert_array_equal(one.cv_log_loss_, two.cv_log_loss_)
+    np.testing.assert_array_equal(one.predict_proba(X, sequence_ids=ids),
+                                  two.predict_proba(X, sequence_ids=ids))
