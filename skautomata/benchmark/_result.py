@@ -169,7 +169,10 @@ class BenchmarkResult:
         folds = self.folds
         if "chosen" not in folds:
             return pd.DataFrame(columns=columns)
-        ok = folds[(folds["error"] == "") & (folds["chosen"].fillna("") != "")]
+        # a column built without any choice (read_csv of empty cells, rows without the key)
+        # is float NaN: filling it with a string would change its dtype
+        chosen = folds["chosen"].astype(object).fillna("").astype(str)
+        ok = folds.assign(chosen=chosen)[(folds["error"] == "") & (chosen != "")]
         if not len(ok):
             return pd.DataFrame(columns=columns)
         counts = ok.groupby(["protocol", "method", "chosen"], sort=False).size()
