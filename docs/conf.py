@@ -91,9 +91,12 @@ sphinx_gallery_conf = {
 }
 
 # -- Results page --------------------------------------------------------------------------
-# A results.json of a full benchmark run; without it the quick benchmark runs once at build
-# time into _build/benchmark-report (reused while the package version is the same).
+# SKAUTOMATA_DOCS_REPORT: a report (results.json or report folder) to build the page from;
+# otherwise the report kept in docs/benchmark (each data set's results.json and accuracy.png
+# from a default `skautomata benchmark` run); without that, the quick benchmark runs once at
+# build time into _build/benchmark-report (reused while the package version is the same).
 benchmark_report = os.environ.get("SKAUTOMATA_DOCS_REPORT") or None
+benchmark_kept_report = "benchmark"
 benchmark_quick_dir = str(HERE / "_build" / "benchmark-report")
 
 # -- HTML ----------------------------------------------------------------------------------

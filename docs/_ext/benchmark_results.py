@@ -1,11 +1,14 @@
 """The ``benchmark-results`` directive: a benchmark report's tables, read from its results.json.
 
-The report comes from the ``benchmark_report`` setting (``SKAUTOMATA_DOCS_REPORT`` in
-``conf.py``): a ``results.json`` written by :func:`skautomata.benchmark.write_report`, or a
-report folder (every ``results.json`` in it and in its data-set sub-folders). Without one,
-the quick benchmark (``skautomata benchmark --quick``) runs once into ``benchmark_quick_dir``
-and is reused by later builds while the package version is the same. The numbers on the page
-are always the report's own: nothing is typed in by hand.
+The report is, in this order: the ``benchmark_report`` setting (``SKAUTOMATA_DOCS_REPORT`` in
+``conf.py``), a ``results.json`` written by :func:`skautomata.benchmark.write_report` or a
+report folder (every ``results.json`` in it and in its data-set sub-folders); the report kept
+with the documentation's sources (``benchmark_kept_report``, relative to the configuration
+folder: ``docs/benchmark``, each data set's ``results.json`` and ``accuracy.png`` copied from
+the folder of a ``skautomata benchmark`` run); without either, the quick benchmark
+(``skautomata benchmark --quick``) runs once into ``benchmark_quick_dir`` and is reused by
+later builds while the package version is the same. Every result on the page, the run's date
+and machine included, is the report's own: nothing is typed in by hand.
 """
 
 from __future__ import annotations
@@ -197,6 +200,98 @@ def report_lines(doc, figure=None, name=None):
     return lines
 
 
+def _mode_text(meta):
+    if meta.get("quick"):
+        return ("a quick run (``skautomata benchmark --quick``: at most 500 rows per table and "
+                "small grids), whose tables show what the methods do at small sizes, not the "
+                "paper's full comparison")
+    if meta.get("full"):
+        return ("a full run (``skautomata benchmark --full``: every row of every table and "
+                "exhaustive grid searches)")
+    return ("a default run (``skautomata benchmark``: every table cut to a fixed number of "
+            "rows by keeping every k-th row, SVMs tuned by successive halving; ``--full`` "
+            "runs every row with exhaustive grids)")
+
+
+def _folder_name(path):
+    name = Path(path).parent.name
+    return name if name in _DATA_TITLES else None
+
+
+def overview_lines(docs, paths, names=None):
+    """reStructuredText of what run the report is and its headline per data set.
+
+    Parameters
+    ----------
+    docs : list of dict
+        The parsed ``results.json`` of each data set, in the report's order.
+    paths : list of str or Path
+        The same files, read back as :class:`~skautomata.benchmark.BenchmarkResult`.
+    names : list of str, default=None
+        Each data set's name in the headlines (its report folder); ``None`` or a ``None``
+        entry: the data's description.
+
+    Returns
+    -------
+    lines : list of str
+    """
+    from skautomata.benchmark import BenchmarkResult
+    from skautomata.benchmark._main_summary import headline_lines
+
+    names = names or [None] * len(docs)
+    metas = [doc.get("meta", {}) for doc in docs]
+    modes = list(dict.fromkeys(_mode_text(m) for m in metas))
+    machines = list(dict.fromkeys(f"{m.get('machine') or 'an unrecorded machine'} "
+                                  f"({m.get('cpu_count')} CPUs)" for m in metas))
+    dates = sorted(str(m["date_utc"]) for m in metas if m.get("date_utc"))
+    versions = list(dict.fromkeys(str(m["skautomata"]) for m in metas if m.get("skautomata")))
+    when = f"finished {dates[-1]} UTC" if dates else "finished at an unrecorded time"
+    lines = [f"These tables come from {' and '.join(modes)}, {when} on {', '.join(machines)}"
+             + (f" with skautomata {', '.join(versions)}" if versions else "") + ".", ""]
+    heads = []
+    for path, name, meta in zip(paths, names, metas):
+        try:
+            result = BenchmarkResult.from_json(path)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ExtensionError(f"results.json of {meta.get('data')!r} cannot be read back "
+                                 f"as a benchmark result: {exc!r}") from None
+        heads += headline_lines(name or str(meta.get("data", "data")), result)
+    if heads:
+        lines += ["The headline of each data set: the best method by mean accuracy, and the "
+                  "reference method against the best frame classifier with the 5x2cv F-test "
+                  "of their paired accuracies.", ""] + heads + [""]
+    return lines
+
+
+def page_lines(paths, here=None):
+    """reStructuredText of the whole directive: the overview, then one section per data set.
+
+    Parameters
+    ----------
+    paths : list of str or Path
+        The report's ``results.json`` files (:func:`report_files`).
+    here : str or Path, default=None
+        Folder of the page, that figure paths are made relative to; ``None``: no figures.
+
+    Returns
+    -------
+    lines : list of str
+    """
+    docs, names, sections = [], [], []
+    for path in paths:
+        try:
+            doc = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as exc:
+            raise ExtensionError(f"cannot read benchmark report {path}: {exc}") from None
+        png = Path(path).parent / "accuracy.png"
+        figure = os.path.relpath(png, here) if here is not None and png.is_file() else None
+        name = _folder_name(path)
+        sections += report_lines(doc, figure, name=_DATA_TITLES.get(name))
+        docs.append(doc)
+        names.append(name)
+    return overview_lines(docs, paths, names) + sections
+
+
 class BenchmarkResults(SphinxDirective):
     """``.. benchmark-results::``: the configured report's tables, one section per data set."""
 
@@ -207,17 +302,12 @@ class BenchmarkResults(SphinxDirective):
     def run(self):
         paths = benchmark_paths(self.env.app)
         here = Path(self.env.doc2path(self.env.docname)).parent
-        lines = []
         for path in paths:
             self.env.note_dependency(str(path))
-            try:
-                doc = json.loads(Path(path).read_text())
-            except (OSError, ValueError) as exc:
-                raise self.error(f"cannot read benchmark report {path}: {exc}") from None
-            png = Path(path).parent / "accuracy.png"
-            figure = os.path.relpath(png, here) if png.is_file() else None
-            folder = Path(path).parent.name
-            lines += report_lines(doc, figure, name=_DATA_TITLES.get(folder))
+        try:
+            lines = page_lines(paths, here)
+        except ExtensionError as exc:
+            raise self.error(str(exc)) from None
         container = nodes.section()
         container.document = self.state.document
         nested_parse_with_titles(self.state, StringList(lines, source=str(paths[0])), container)
@@ -225,14 +315,21 @@ class BenchmarkResults(SphinxDirective):
 
 
 def benchmark_paths(app):
-    """The report files of this build (the quick run made at most once per build)."""
+    """The report files of this build: the given report, else the kept one, else a quick run.
+
+    The quick run is made at most once per build.
+    """
     cached = getattr(app, "_skautomata_benchmark_paths", None)
     if cached is None:
         given = app.config.benchmark_report
+        kept = app.config.benchmark_kept_report
+        kept = Path(app.confdir, kept) if kept else None
         if given:
             cached = report_files(given)
             if not cached:
                 raise ExtensionError(f"benchmark report {given!r} holds no results.json")
+        elif kept is not None and kept.exists() and report_files(kept):
+            cached = report_files(kept)
         else:
             import skautomata
 
@@ -243,6 +340,7 @@ def benchmark_paths(app):
 
 def setup(app):
     app.add_config_value("benchmark_report", None, "env")
+    app.add_config_value("benchmark_kept_report", "benchmark", "env")
     app.add_config_value("benchmark_quick_dir", "_build/benchmark-report", "env")
     app.add_directive("benchmark-results", BenchmarkResults)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,7 +1,9 @@
-"""The results page renders a benchmark report's own numbers, and the quick run is made once."""
+"""The results page renders a benchmark report's own numbers: the report kept with the docs,
+a given one before it, and the quick run, made once, only without either."""
 
 import json
 import sys
+from types import SimpleNamespace
 
 import pytest
 
@@ -12,7 +14,14 @@ from checkout import require  # noqa: E402
 DOCS = require("docs/_ext").parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
-from benchmark_results import quick_report, report_files, report_lines  # noqa: E402
+from benchmark_results import (  # noqa: E402
+    STAMP_NAME,
+    benchmark_paths,
+    page_lines,
+    quick_report,
+    report_files,
+    report_lines,
+)
 from docutils import nodes  # noqa: E402
 from docutils.core import publish_doctree  # noqa: E402
 from docutils.utils import Reporter  # noqa: E402
@@ -94,3 +103,56 @@ def test_the_quick_run_is_reused_for_the_same_version(tmp_path, report):
     (tmp_path / "orchard" / "results.json").unlink()  # a report gone: run again
     quick_report(tmp_path, "1.1", run=run)
     assert len(runs) == 3 and first == [tmp_path / "orchard" / "results.json"]
+
+
+def test_the_page_is_made_from_the_report_kept_with_the_docs():
+    paths = report_files(DOCS / "benchmark")
+    assert [p.parent.name for p in paths] == ["orchard", "wall_following", "occupancy"]
+    text = "\n".join(page_lines(paths, DOCS))
+    docs = [json.loads(p.read_text()) for p in paths]
+    latest = max(d["meta"]["date_utc"] for d in docs)
+    assert f"finished {latest} UTC on {docs[0]['meta']['machine']}" in text
+    for p, doc in zip(paths, docs):
+        meta = doc["meta"]
+        # a default run: neither quick nor full, so the page says so and gives no quick caveat
+        assert not meta["quick"] and not meta["full"]
+        assert f"Cross-validation finished {meta['date_utc']} UTC on {meta['machine']}" in text
+        assert f"{meta['n_samples']} rows, {meta['n_signals']} signals" in text
+        for r in doc["summary"]:
+            assert mean_std(r["accuracy_mean"], r["accuracy_std"]) in text
+        # the headline's best accuracy, recomputed from the fold rows of the same file
+        ok = [f for f in doc["folds"] if not f["error"] and f["protocol"] == "sequence"
+              and not doc["methods"][f["method"]].get("offline")]
+        means = {}
+        for f in ok:
+            means.setdefault(f["method"], []).append(f["accuracy"])
+        best = max(means, key=lambda m: sum(means[m]) / len(means[m]))
+        best_mean = sum(means[best]) / len(means[best])
+        assert f"**{p.parent.name}** (sequence protocol): best {best}, {best_mean:.3f}" in text
+        assert f"benchmark/{p.parent.name}/accuracy.png" in text
+    assert "a default run (``skautomata benchmark``" in text and "quick mode" not in text
+    tree = publish_doctree(text, settings_overrides={
+        "report_level": Reporter.INFO_LEVEL + 1, "halt_level": Reporter.WARNING_LEVEL})
+    assert len(list(tree.findall(nodes.image))) == 3
+
+
+def _app(tmp_path, given=None, kept="benchmark"):
+    config = SimpleNamespace(benchmark_report=given, benchmark_kept_report=kept,
+                             benchmark_quick_dir=str(tmp_path / "quick"))
+    return SimpleNamespace(config=config, confdir=str(DOCS))
+
+
+def test_a_given_report_comes_first_then_the_kept_one_then_the_quick_run(tmp_path, report):
+    import skautomata
+
+    _, path = report
+    assert benchmark_paths(_app(tmp_path, given=str(path))) == [path]
+    kept = report_files(DOCS / "benchmark")
+    assert benchmark_paths(_app(tmp_path)) == kept
+    # no kept report: the quick run's folder, here already stamped for this version
+    quick = tmp_path / "quick"
+    (quick / "orchard").mkdir(parents=True)
+    (quick / "orchard" / "results.json").write_text(path.read_text())
+    (quick / STAMP_NAME).write_text(json.dumps({"version": skautomata.__version__,
+                                                "results": ["orchard/results.json"]}))
+    assert benchmark_paths(_app(tmp_path, kept="absent")) == [quick / "orchard" / "results.json"]
