@@ -29,7 +29,9 @@ class EstimatorOutputModel(StorableOutputModel, OutputModel):
     ``output_model=<estimator>`` of :class:`StochasticAutomatonClassifier`
     makes a :class:`ClassifierOutputModel` of a classifier and a
     :class:`DensityOutputModel` of a density model; make one yourself to set
-    its options. A subclass implements ``_fit_rows``.
+    its options. A subclass says how its estimator is fitted on rows of known
+    states, each with a sample weight, and how the log-likelihoods of the
+    states are read off the fitted estimator.
 
     Parameters
     ----------
