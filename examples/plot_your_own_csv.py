@@ -43,22 +43,14 @@ from sklearn.preprocessing import StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata.benchmark import fixed_size_blocks
-from skautomata.datasets import load_occupancy, make_quantisation_demo
+from skautomata.datasets import load_occupancy
 from skautomata.metrics import sequence_scorer
 from skautomata.model_selection import SequenceModelSelector, default_candidates
 from skautomata.plotting import BeliefDisplay
 
-try:
-    occupancy = load_occupancy(subset="train", as_frame=True)
-    table = occupancy.frame[list(occupancy.feature_names) + ["Occupancy"]]
-    table = table.rename(columns={"Occupancy": "state"}).reset_index(drop=True)
-    source = "UCI Occupancy Detection (datatraining.txt)"
-    state_note = " (state 1: occupied)"
-except Exception as error:  # no data home and no network: a synthetic table instead
-    X_demo, y_demo = make_quantisation_demo(8000, random_state=0, as_frame=True)
-    table = X_demo.assign(state=y_demo)
-    source = f"synthetic Fig. 9 signals (the occupancy data could not be loaded: {error})"
-    state_note = ""
+occupancy = load_occupancy(subset="train", as_frame=True)
+table = occupancy.frame[list(occupancy.feature_names) + ["Occupancy"]]
+table = table.rename(columns={"Occupancy": "state"}).reset_index(drop=True)
 # sphinx_gallery_start_ignore
 import os  # noqa: E402
 
@@ -72,7 +64,7 @@ table.to_csv(path, index=False)
 
 frame = pd.read_csv(path)
 signals = [c for c in frame.columns if c != "state"]
-print(f"{source}: {len(frame)} rows, signals {signals}")
+print(f"{len(frame)} rows, signals {signals}")
 print(frame["state"].value_counts().sort_index().to_string())
 
 # %%
@@ -141,7 +133,7 @@ print(f"test period: accuracy {np.mean(state == y[test]):.3f}, "
       f"mean confidence {proba.max(1).mean():.3f}")
 display = BeliefDisplay.from_predictions(proba, selector.classes_, y_true=y[test])
 display.ax_.set(xlabel="row of the test period",
-                title=f"belief of {selector.best_name_} over the test period{state_note}")
+                title=f"belief of {selector.best_name_} over the test period (state 1: occupied)")
 display.figure_.set_size_inches(10, 3.5)
 display.figure_.tight_layout()
 
