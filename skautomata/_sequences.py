@@ -194,40 +194,65 @@ def _last_step(estimator):
     return (steps[-1][0], steps[-1][1]) if steps else (None, estimator)
 
 
+def _takes_ids(step, method: str) -> bool:
+    function = getattr(step, method, None)
+    return function is not None and "sequence_ids" in inspect.signature(function).parameters
+
+
+def _inner_steps(estimator, method: str):
+    """The (name, step) of a Pipeline's steps before the last that are fitted, and whether
+    their ``method`` takes ``sequence_ids`` (a transformer that works per sequence)."""
+    steps = getattr(estimator, "steps", None) or [(None, estimator)]
+    return [(name, step, _takes_ids(step, method)) for name, step in steps[:-1]
+            if step is not None and not isinstance(step, str)]
+
+
 def takes_sequence_ids(estimator, method: str = "fit") -> bool:
     """Whether the estimator (or a Pipeline's last step) takes ``sequence_ids`` in ``method``."""
-    _, last = _last_step(estimator)
-    function = getattr(last, method, None)
-    return function is not None and "sequence_ids" in inspect.signature(function).parameters
+    return _takes_ids(_last_step(estimator)[1], method)
+
+
+def _routing() -> bool:
+    return bool(sklearn.get_config().get("enable_metadata_routing", False))
 
 
 def fit_with_sequences(estimator, X, y, sequence_ids):
     """``estimator.fit`` with the sequence ids where the estimator takes them.
 
     A Pipeline gets them through metadata routing when it is on, else as
-    ``<last step>__sequence_ids``; an estimator that takes no ids is fitted
-    without them (a frame classifier).
+    ``<step>__sequence_ids`` for every step whose ``fit`` takes them (the last
+    step, and a per-sequence transformer such as
+    :class:`~skautomata.preprocessing.WindowFeatures`); an estimator that takes
+    no ids is fitted without them (a frame classifier).
     """
-    if sequence_ids is None or not takes_sequence_ids(estimator):
-        return estimator.fit(X, y)
     name, _ = _last_step(estimator)
-    if name is None or sklearn.get_config().get("enable_metadata_routing", False):
+    inner = [n for n, _, takes in _inner_steps(estimator, "fit") if takes]
+    if sequence_ids is None or not (takes_sequence_ids(estimator) or inner):
+        return estimator.fit(X, y)
+    if name is None or _routing():
         return estimator.fit(X, y, sequence_ids=sequence_ids)
-    return estimator.fit(X, y, **{f"{name}__sequence_ids": sequence_ids})
+    names = inner + ([name] if takes_sequence_ids(estimator) else [])
+    return estimator.fit(X, y, **{f"{n}__sequence_ids": sequence_ids for n in names})
 
 
 def predict_with_sequences(estimator, method: str, X, sequence_ids):
     """``estimator.<method>(X)`` with the sequence ids where the estimator takes them.
 
-    A Pipeline passes them to its last step in either routing mode; a method
-    the Pipeline itself lacks (``predict_proba_smoothed``, ``filter``) is
-    called on its last step after the other steps transform X.
+    A Pipeline passes them to its last step in either routing mode, and to the
+    steps before it whose ``transform`` takes them (with routing off, those
+    steps are run here one by one); a method the Pipeline itself lacks
+    (``predict_proba_smoothed``, ``filter``) is called on its last step after
+    the other steps transform X.
     """
     name, last = _last_step(estimator)
     function = getattr(estimator, method, None)
-    if function is None and name is not None:
-        if len(estimator) > 1:
-            X = estimator[:-1].transform(X)
+    inner = _inner_steps(estimator, "transform")
+    by_hand = name is not None and (function is None or (
+        sequence_ids is not None and not _routing() and any(t for _, _, t in inner)))
+    if by_hand:
+        for _, step, takes in inner:
+            X = step.transform(X, sequence_ids=sequence_ids) \
+                if takes and sequence_ids is not None else step.transform(X)
         estimator, function = last, getattr(last, method)
     elif function is None:
         raise AttributeError(f"{type(estimator).__name__} has no {method}")

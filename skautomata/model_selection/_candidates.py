@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from sklearn.base import clone
 from sklearn.compose import ColumnTransformer
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.impute import SimpleImputer
@@ -26,7 +27,8 @@ def _quantised(output_model, inputs, outputs, automaton_params):
     return Pipeline([("columns", columns), ("stochasticautomatonclassifier", automaton)])
 
 
-def default_candidates(inputs=(), outputs=None, **automaton_params) -> dict:
+def default_candidates(inputs=(), outputs=None, *, window_features=None,
+                       **automaton_params) -> dict:
     """The default candidates: the paper's quantised automata and two over a classifier.
 
     Parameters
@@ -35,6 +37,13 @@ def default_candidates(inputs=(), outputs=None, **automaton_params) -> dict:
         Discrete input columns of X (never quantised).
     outputs : list of int or str, default=None
         The other columns (needed with inputs, to quantise them alone).
+    window_features : WindowFeatures or None, default=None
+        Given, one more candidate, ``"over_gradient_boosting_windows"``: the
+        automaton over ``HistGradientBoostingClassifier`` fed these window
+        features of every column (cloned; the raw columns stay, the inputs
+        among them as the automaton's inputs). With temporal strength 0 it is
+        that classifier on the window features alone, which its ``"auto"``
+        choice reaches.
     **automaton_params
         Parameters of every :class:`~skautomata.StochasticAutomatonClassifier`
         (e.g. ``transition_mask``).
@@ -59,10 +68,18 @@ def default_candidates(inputs=(), outputs=None, **automaton_params) -> dict:
     over = {"input_features": inputs or None, **automaton_params}
     linear = make_pipeline(SimpleImputer(add_indicator=True, keep_empty_features=True),
                            StandardScaler(), LogisticRegression(max_iter=1000))
-    return {
+    candidates = {
         "paper_joint": _quantised("joint", inputs, outputs, automaton_params),
         "paper_independent": _quantised("independent", inputs, outputs, automaton_params),
         "over_gradient_boosting": StochasticAutomatonClassifier(
             output_model=HistGradientBoostingClassifier(), **over),
         "over_logistic": StochasticAutomatonClassifier(output_model=linear, **over),
     }
+    if window_features is not None:
+        # pandas output keeps the raw columns' names, so named inputs are still found
+        features = clone(window_features).set_output(transform="pandas")
+        candidates["over_gradient_boosting_windows"] = Pipeline([
+            ("windowfeatures", features),
+            ("stochasticautomatonclassifier", StochasticAutomatonClassifier(
+                output_model=HistGradientBoostingClassifier(), **over))])
+    return candidates

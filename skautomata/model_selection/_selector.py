@@ -244,6 +244,15 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         scores do not depend on it. Workers are processes: the first
         parallel fit of a Python session starts them (about a second).
 
+    window_features : WindowFeatures or None, default=None
+        Given (e.g. ``WindowFeatures()``), the default candidates include the
+        automaton over gradient boosting fed these causal window features of
+        every column (:func:`default_candidates`), chosen on the held-out
+        sequences like the rest. It costs its classifier ``cv + 1`` more
+        fits on several times the columns, so it is not a default; it helps
+        where a signal's recent history tells the state
+        (:doc:`/user_guide/window_features`).
+
     Attributes
     ----------
     best_name_ : str
@@ -297,10 +306,11 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         "offline": ["boolean"],
         "reference": [str, None],
         "n_jobs": [Integral, None],
+        "window_features": [WindowFeatures, None],
     }
 
     def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
-                 offline=False, reference="first", n_jobs=-1):
+                 offline=False, reference="first", n_jobs=-1, window_features=None):
         self.candidates = candidates
         self.input_features = input_features
         self.transition_mask = transition_mask
@@ -308,6 +318,7 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         self.offline = offline
         self.reference = reference
         self.n_jobs = n_jobs
+        self.window_features = window_features
 
     def _candidates(self, X, present=None):
         """The candidates; for a fold whose training rows lack some states (``present``:
@@ -324,7 +335,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
             if present is not None and mask.shape[-1] == len(present) and not present.all():
                 mask = mask[..., present, :][..., present]
             params["transition_mask"] = mask
-        return default_candidates(inputs, outputs, n_jobs=self.n_jobs, **params)
+        return default_candidates(inputs, outputs, window_features=self.window_features,
+                                  n_jobs=self.n_jobs, **params)
 
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.

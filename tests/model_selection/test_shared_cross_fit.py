@@ -2,6 +2,7 @@
 model on the other folds, with no fold's loss in the choice it is scored at."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.base import clone
 from sklearn.linear_model import LogisticRegression
@@ -89,9 +90,14 @@ def test_behind_window_features_the_cross_fit_is_used_too(sticky):
                               StochasticAutomatonClassifier(output_model=LogisticRegression()))
     selector = SequenceModelSelector({"windows": candidate}, n_jobs=1).fit(
         X, y, sequence_ids=ids)
-    alone = clone(candidate).fit(X, y, stochasticautomatonclassifier__sequence_ids=ids)
+    # the ids reach the window features too: no window runs across two sequences
+    alone = clone(candidate).fit(X, y, windowfeatures__sequence_ids=ids,
+                                 stochasticautomatonclassifier__sequence_ids=ids)
     np.testing.assert_allclose(selector.cv_results_["mean_test_score"][0],
                                -alone[-1].cv_log_loss_.mean(), atol=1e-12)
+    features = alone[0].transform(X, sequence_ids=ids)
+    np.testing.assert_allclose(selector.predict_proba(X, sequence_ids=ids),
+                               alone[-1].predict_proba(features, sequence_ids=ids), atol=1e-12)
 
 
 def test_parallel_refits_give_the_same_automaton(sticky):
@@ -103,3 +109,26 @@ def test_parallel_refits_give_the_same_automaton(sticky):
     np.testing.assert_array_equal(one.cv_log_loss_, two.cv_log_loss_)
     np.testing.assert_array_equal(one.predict_proba(X, sequence_ids=ids),
                                   two.predict_proba(X, sequence_ids=ids))
+
+
+def test_window_features_add_a_candidate_that_reads_the_recent_past():
+    """Two states with the same marginal N(0, 1): white noise, or a slow AR(1) drift. One
+    frame cannot tell them; the spread and change over a few rows can."""
+    rng = np.random.default_rng(0)
+    y = np.repeat(rng.integers(0, 2, 60), 25)
+    x = np.empty(len(y))
+    x[0] = rng.normal()
+    for t in range(1, len(y)):
+        x[t] = 0.95 * x[t - 1] + np.sqrt(1 - 0.95 ** 2) * rng.normal() if y[t] else rng.normal()
+    X = pd.DataFrame({"signal": x, "moving": rng.integers(0, 2, len(y))})
+    ids = np.repeat(np.arange(6), 250)
+    selector = SequenceModelSelector(input_features=["moving"], n_jobs=1,
+                                     window_features=WindowFeatures(windows=(5,),
+                                                                    statistics=("std", "diff")))
+    selector.fit(X, y, sequence_ids=ids)
+    names = list(selector.cv_results_["candidate"])
+    score = dict(zip(names, selector.cv_results_["mean_test_score"]))
+    assert score["over_gradient_boosting_windows"] > score["over_gradient_boosting"] + 0.1
+    assert selector.best_name_ == "over_gradient_boosting_windows"
+    windowed = selector.best_estimator_[-1]
+    assert windowed.input_columns_.tolist() == [1]     # "moving", found by its name
