@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import sklearn
+from sklearn.base import clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 
@@ -10,6 +11,7 @@ from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata._sequences import (fit_with_sequences, held_out_folds, predict_with_sequences,
                                    takes_sequence_ids)
 from skautomata.datasets import make_quantisation_demo
+from skautomata.preprocessing import WindowFeatures
 
 
 def test_held_out_folds_keep_interleaved_sequences_whole():
@@ -43,6 +45,28 @@ def test_fit_and_predict_with_ids_in_either_routing_mode(routing):
     with sklearn.config_context(enable_metadata_routing=routing):
         fit_with_sequences(pipe, X, y, ids)
         proba = predict_with_sequences(pipe, "predict_proba", X, ids)
+    np.testing.assert_allclose(proba, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("routing", [False, True])
+@pytest.mark.parametrize("method", ["predict_proba", "predict_proba_smoothed"])
+def test_a_per_sequence_transformer_in_a_pipeline_gets_the_ids_too(routing, method):
+    """Window features over interleaved sequences: each window inside its own sequence,
+    whether the ids are routed or given step by step."""
+    rng = np.random.default_rng(1)
+    ids = np.tile(np.arange(3), 200)
+    y = (np.arange(600) // 60) % 2
+    X = rng.normal(y, 1.0)[:, None]
+    features = WindowFeatures(windows=4, statistics="mean")
+    expected_features = features.fit_transform(X, sequence_ids=ids)
+    automaton = StochasticAutomatonClassifier(output_model=LogisticRegression(),
+                                              output_weight=1.0)
+    reference = clone(automaton).fit(expected_features, y, sequence_ids=ids)
+    expected = getattr(reference, method)(expected_features, sequence_ids=ids)
+    pipe = make_pipeline(clone(features), clone(automaton))
+    with sklearn.config_context(enable_metadata_routing=routing):
+        fit_with_sequences(pipe, X, y, ids)
+        proba = predict_with_sequences(pipe, method, X, ids)
     np.testing.assert_allclose(proba, expected, atol=1e-12)
 
 
