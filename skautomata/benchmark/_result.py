@@ -70,6 +70,14 @@ class BenchmarkResult:
     meta: dict = field(default_factory=dict)
     scaling: pd.DataFrame | None = None
 
+    def __post_init__(self):
+        # a fold succeeded where "error" is empty: a table read back from CSV has NaN there
+        # (and in "chosen"), which would otherwise read as every fold failed
+        text = {c: self.folds[c].astype(object).fillna("").astype(str)
+                for c in ("error", "chosen") if c in self.folds.columns}
+        if text:
+            self.folds = self.folds.assign(**text)
+
     def to_dict(self) -> dict:
         """The result as plain JSON-able types (NaN kept as float).
 
@@ -103,8 +111,6 @@ class BenchmarkResult:
         folds = pd.DataFrame(doc["folds"], columns=FOLD_COLUMNS)
         for c in ["accuracy", "log_loss", "ece", "brier"] + TIME_COLUMNS:
             folds[c] = folds[c].astype(float)
-        for c in ("error", "chosen"):
-            folds[c] = folds[c].astype(object).fillna("").astype(str)
         scaling = pd.DataFrame(doc["scaling"]) if doc.get("scaling") is not None else None
         if scaling is not None:
             for c in TIME_COLUMNS:
