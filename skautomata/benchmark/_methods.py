@@ -326,7 +326,8 @@ def _selector_for(n_signals, **params):
 
     if "input_features" in params:
         params = dict(params, input_features=[n_signals])
-    return _with_requests(SequenceModelSelector(**params))
+    # one process, as every method of the comparison runs on one core
+    return _with_requests(SequenceModelSelector(**{"n_jobs": None, **params}))
 
 
 def _selector(ctx):
