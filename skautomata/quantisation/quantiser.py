@@ -23,6 +23,7 @@ from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit
 from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
                    rule_of_thumb_bandwidth)
+from ._kde_kernels import class_densities
 from ._levels import (initial_cut_points, interval_masses, merge_dominated,
                       merge_uninformative, posteriors)
 
@@ -306,6 +307,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         by_class = np.argsort(y_code, kind="stable")
         class_ends = np.cumsum(class_counts.astype(np.int64)).tolist()
         class_starts = [0] + class_ends[:-1]  # strictly increasing: every class has rows
+        bounds = np.array(class_starts, dtype=np.int64), np.array(class_ends, dtype=np.int64)
         for j in range(n_features):
             column = X[by_class, j]
             finite = np.isfinite(column)
@@ -318,21 +320,25 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             if not math.isfinite(scale):
                 raise ValueError(f"feature {j}: the quartiles of its finite values lie further "
                                  "apart than the floating-point range; rescale the feature")
-            densities = []
-            finite_share, nan_share = np.zeros(n_classes), np.zeros(n_classes)
-            for z in range(n_classes):
-                start, end = class_starts[z], class_ends[z]
-                x_z = column[start:end]
-                if n_finite[z] < end - start:
-                    x_z = x_z[finite[start:end]]
-                finite_share[z] = n_finite[z] / class_counts[z]
-                nan_share[z] = n_nan[z] / class_counts[z]
-                if n_finite[z] == 0:
-                    densities.append(None)
-                    continue
-                h, density = self._class_density(x_z, scale, j)
-                self.bandwidths_[j, z] = h
-                densities.append(density)
+            finite_share = np.array(n_finite) / class_counts
+            nan_share = np.array(n_nan) / class_counts
+            # in two compiled passes when they cover the classes, else class by class
+            compiled = class_densities(column, *bounds, self.bandwidth, scale)
+            if compiled is not None:
+                self.bandwidths_[j], densities = compiled
+            else:
+                densities = []
+                for z in range(n_classes):
+                    start, end = class_starts[z], class_ends[z]
+                    x_z = column[start:end]
+                    if n_finite[z] < end - start:
+                        x_z = x_z[finite[start:end]]
+                    if n_finite[z] == 0:
+                        densities.append(None)
+                        continue
+                    h, density = self._class_density(x_z, scale, j)
+                    self.bandwidths_[j, z] = h
+                    densities.append(density)
             self.densities_.append(densities)
 
             stack = DensityStack(densities) if any(d is not None for d in densities) else None
