@@ -20,12 +20,12 @@ from .._labels import (
 )
 from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
-from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
+from ._kde import (BANDWIDTH_RULES, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
                    rule_of_thumb_bandwidth)
 from ._kde_kernels import class_densities
-from ._levels import (initial_cut_points, interval_masses, merge_dominated,
-                      merge_uninformative, posteriors)
+from ._level_kernels import feature_levels
+from ._levels import merge_uninformative, posteriors
 
 DEFAULT_PROBABILITIES = np.round(np.arange(1, 10) / 10.0, 10)
 
@@ -341,15 +341,15 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
                     densities.append(density)
             self.densities_.append(densities)
 
-            stack = DensityStack(densities) if any(d is not None for d in densities) else None
-            cuts = initial_cut_points(stack, probabilities)
-            mass = interval_masses(stack, finite_share, cuts)
+            cuts, mass, first_post, merged_cuts, merged_mass = feature_levels(
+                *_stacked(densities), probabilities, finite_share, prior,
+                self.merge and self.min_confidence is None)
             initial_edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
-            initial_post.append(posteriors(mass, prior))
+            initial_post.append(first_post)
             if self.min_confidence is not None:
                 cuts, mass = merge_uninformative(cuts, mass, prior, self.min_confidence)
-            elif self.merge:
-                cuts, mass = merge_dominated(cuts, mass, prior, initial_post[-1])
+            else:
+                cuts, mass = merged_cuts, merged_mass
             post = np.vstack([posteriors(mass, prior), posteriors(nan_share[None, :], prior)])
             edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
             level_post.append(post)
@@ -557,6 +557,20 @@ def _level_centres(values: np.ndarray, cuts: np.ndarray, ordered=None) -> np.nda
         edges = [c for c in cut_list[max(lev - 1, 0):lev + 1] if math.isfinite(c)]
         out.append(0.0 if not edges else edges[0] if len(edges) == 1 else sum(edges) / 2)
     return np.array(out, dtype=float)
+
+
+def _stacked(densities):
+    """The nodes of the fitted ``densities`` end to end: grid, pdf, cdf, each one's first
+    node and number of nodes, and its position in ``densities`` (``None`` for a class without
+    finite values)."""
+    fitted = [d for d in densities if d is not None]
+    members = np.array([z for z, d in enumerate(densities) if d is not None], dtype=np.int64)
+    size = np.array([d.grid.shape[0] for d in fitted], dtype=np.int64)
+    first = np.cumsum(size) - size
+    if not fitted:
+        return np.empty(0), np.empty(0), np.empty(0), first, size, members
+    return (np.concatenate([d.grid for d in fitted]), np.concatenate([d.pdf for d in fitted]),
+            np.concatenate([d.cdf for d in fitted]), first, size, members)
 
 
 def _object_array(arrays) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The compiled per-class densities against the numpy path they replace, and against scipy."""
+"""The compiled densities and levels against the numpy path they replace, and against scipy."""
 
 import warnings
 
@@ -11,15 +11,34 @@ from scipy.stats import gaussian_kde
 from skautomata import OptimisedQuantiser
 from skautomata.datasets import load_orchard_signals, make_quantisation_demo
 from skautomata.quantisation import quantiser as quantiser_module
+from skautomata.quantisation._kde import DensityStack, GridDensity
 from skautomata.quantisation._kde_kernels import _pairwise_sum, class_densities
+from skautomata.quantisation._levels import (initial_cut_points, interval_masses,
+                                             merge_dominated, posteriors)
 
 BANDWIDTHS = ["scott", "silverman", 0.3]
 
 
+def _numpy_levels(grid, pdf, cdf, first, size, members, probabilities, finite_share, prior,
+                  merge):
+    """``feature_levels`` with the numpy functions of ``_levels`` on a ``DensityStack``."""
+    densities = [None] * len(prior)
+    for a, n, z in zip(first, size, members):
+        densities[z] = GridDensity(grid=grid[a:a + n], pdf=pdf[a:a + n], cdf=cdf[a:a + n],
+                                   bandwidth=1.0, n_samples=1)
+    stack = DensityStack(densities) if len(members) else None
+    cuts = initial_cut_points(stack, probabilities)
+    mass = interval_masses(stack, finite_share, cuts)
+    post = posteriors(mass, prior)
+    return (cuts, mass, post) + (merge_dominated(cuts, mass, prior, post) if merge
+                                 else (cuts, mass))
+
+
 def _numpy_fit(X, y, monkeypatch, **params):
-    """The quantiser fitted class by class with numpy (the compiled passes switched off)."""
+    """The quantiser fitted with numpy: class by class, level by level."""
     with monkeypatch.context() as patch:
         patch.setattr(quantiser_module, "class_densities", lambda *args: None)
+        patch.setattr(quantiser_module, "feature_levels", _numpy_levels)
         return OptimisedQuantiser(**params).fit(X, y)
 
 
@@ -124,14 +143,17 @@ def _samples(draw):
     return np.column_stack(columns), y
 
 
-@given(_samples(), st.sampled_from(BANDWIDTHS))
-@settings(max_examples=150, deadline=None)
-def test_generated_samples_fit_as_with_numpy(sample, bandwidth):
+@given(_samples(), st.sampled_from(BANDWIDTHS),
+       st.sampled_from([{}, {"merge": False}, {"class_prior": "balanced"},
+                        {"min_confidence": 0.7}, {"probabilities": [0.05, 0.5, 0.5, 0.95]}]))
+@settings(max_examples=200, deadline=None)
+def test_generated_samples_fit_as_with_numpy(sample, bandwidth, params):
     """NaN, ties, constant columns, outliers, one class: the same levels either way."""
     X, y = sample
     with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
         warnings.simplefilter("ignore")  # one class: warned about, fitted all the same
-        compiled = OptimisedQuantiser(bandwidth=bandwidth).fit(X, y)
+        compiled = OptimisedQuantiser(bandwidth=bandwidth, **params).fit(X, y)
         patch.setattr(quantiser_module, "class_densities", lambda *args: None)
-        reference = OptimisedQuantiser(bandwidth=bandwidth).fit(X, y)
+        patch.setattr(quantiser_module, "feature_levels", _numpy_levels)
+        reference = OptimisedQuantiser(bandwidth=bandwidth, **params).fit(X, y)
     _assert_same_fit(compiled, reference)
