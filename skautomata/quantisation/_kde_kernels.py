@@ -1,4 +1,4 @@
-"""The per-class densities of one feature in two compiled passes, for small samples.
+"""The per-class densities of one feature in a few compiled passes, for small samples.
 
 :func:`class_densities` gives the same bandwidths and grids as
 :class:`~skautomata.quantisation._kde.SampleStatistics`,
@@ -365,7 +365,8 @@ def class_densities(column, starts, ends, bandwidth, feature_scale):
         (``None`` without finite values); ``None`` where numpy's path is
         needed.
     """
-    if (ends - starts).max(initial=0) > SORT_LIMIT:  # numpy partitions large samples
+    if (ends - starts).max(initial=0) > SORT_LIMIT:
+        # large classes: numpy partitions rather than sorts them, and per-call costs are moot
         return None
     if isinstance(bandwidth, str):
         if bandwidth not in _RULES:
