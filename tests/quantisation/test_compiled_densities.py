@@ -68,10 +68,19 @@ def orchard():
 @pytest.mark.parametrize("bandwidth", BANDWIDTHS)
 def test_orchard_signals_fit_as_with_numpy(orchard, bandwidth, monkeypatch):
     X, y, tours = orchard
+    results = []
+
+    def spy(*args):
+        results.append(class_densities(*args))
+        return results[-1]
+
     for rows in (slice(None), tours == 2):
-        compiled = OptimisedQuantiser(bandwidth=bandwidth).fit(X[rows], y[rows])
+        with monkeypatch.context() as patch:
+            patch.setattr(quantiser_module, "class_densities", spy)
+            compiled = OptimisedQuantiser(bandwidth=bandwidth).fit(X[rows], y[rows])
         _assert_same_fit(compiled, _numpy_fit(X[rows], y[rows], monkeypatch,
                                               bandwidth=bandwidth))
+    assert results and all(r is not None for r in results)  # the compiled path, every signal
 
 
 @pytest.mark.parametrize("bandwidth", BANDWIDTHS)
