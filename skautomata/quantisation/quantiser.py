@@ -20,11 +20,12 @@ from .._labels import (
 )
 from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
-from ._kde import (BANDWIDTH_RULES, DensityStack, SampleStatistics, fit_grid_density,
+from ._kde import (BANDWIDTH_RULES, SampleStatistics, fit_grid_density,
                    likelihood_cv_bandwidth, order_values, outlier_fences, robust_spread,
                    rule_of_thumb_bandwidth)
-from ._levels import (initial_cut_points, interval_masses, merge_dominated,
-                      merge_uninformative, posteriors)
+from ._kde_kernels import class_densities
+from ._level_kernels import feature_levels
+from ._levels import merge_uninformative, posteriors
 
 DEFAULT_PROBABILITIES = np.round(np.arange(1, 10) / 10.0, 10)
 
@@ -306,6 +307,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         by_class = np.argsort(y_code, kind="stable")
         class_ends = np.cumsum(class_counts.astype(np.int64)).tolist()
         class_starts = [0] + class_ends[:-1]  # strictly increasing: every class has rows
+        bounds = np.array(class_starts, dtype=np.int64), np.array(class_ends, dtype=np.int64)
         for j in range(n_features):
             column = X[by_class, j]
             finite = np.isfinite(column)
@@ -318,32 +320,36 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
             if not math.isfinite(scale):
                 raise ValueError(f"feature {j}: the quartiles of its finite values lie further "
                                  "apart than the floating-point range; rescale the feature")
-            densities = []
-            finite_share, nan_share = np.zeros(n_classes), np.zeros(n_classes)
-            for z in range(n_classes):
-                start, end = class_starts[z], class_ends[z]
-                x_z = column[start:end]
-                if n_finite[z] < end - start:
-                    x_z = x_z[finite[start:end]]
-                finite_share[z] = n_finite[z] / class_counts[z]
-                nan_share[z] = n_nan[z] / class_counts[z]
-                if n_finite[z] == 0:
-                    densities.append(None)
-                    continue
-                h, density = self._class_density(x_z, scale, j)
-                self.bandwidths_[j, z] = h
-                densities.append(density)
+            finite_share = np.array(n_finite) / class_counts
+            nan_share = np.array(n_nan) / class_counts
+            # in two compiled passes when they cover the classes, else class by class
+            compiled = class_densities(column, *bounds, self.bandwidth, scale)
+            if compiled is not None:
+                self.bandwidths_[j], densities = compiled
+            else:
+                densities = []
+                for z in range(n_classes):
+                    start, end = class_starts[z], class_ends[z]
+                    x_z = column[start:end]
+                    if n_finite[z] < end - start:
+                        x_z = x_z[finite[start:end]]
+                    if n_finite[z] == 0:
+                        densities.append(None)
+                        continue
+                    h, density = self._class_density(x_z, scale, j)
+                    self.bandwidths_[j, z] = h
+                    densities.append(density)
             self.densities_.append(densities)
 
-            stack = DensityStack(densities) if any(d is not None for d in densities) else None
-            cuts = initial_cut_points(stack, probabilities)
-            mass = interval_masses(stack, finite_share, cuts)
+            cuts, mass, first_post, merged_cuts, merged_mass = feature_levels(
+                *_stacked(densities), probabilities, finite_share, prior,
+                self.merge and self.min_confidence is None)
             initial_edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
-            initial_post.append(posteriors(mass, prior))
+            initial_post.append(first_post)
             if self.min_confidence is not None:
                 cuts, mass = merge_uninformative(cuts, mass, prior, self.min_confidence)
-            elif self.merge:
-                cuts, mass = merge_dominated(cuts, mass, prior, initial_post[-1])
+            else:
+                cuts, mass = merged_cuts, merged_mass
             post = np.vstack([posteriors(mass, prior), posteriors(nan_share[None, :], prior)])
             edges.append(np.concatenate([[-np.inf], cuts, [np.inf]]))
             level_post.append(post)
@@ -551,6 +557,20 @@ def _level_centres(values: np.ndarray, cuts: np.ndarray, ordered=None) -> np.nda
         edges = [c for c in cut_list[max(lev - 1, 0):lev + 1] if math.isfinite(c)]
         out.append(0.0 if not edges else edges[0] if len(edges) == 1 else sum(edges) / 2)
     return np.array(out, dtype=float)
+
+
+def _stacked(densities):
+    """The nodes of the fitted ``densities`` end to end: grid, pdf, cdf, each one's first
+    node and number of nodes, and its position in ``densities`` (``None`` for a class without
+    finite values)."""
+    fitted = [d for d in densities if d is not None]
+    members = np.array([z for z, d in enumerate(densities) if d is not None], dtype=np.int64)
+    size = np.array([d.grid.shape[0] for d in fitted], dtype=np.int64)
+    first = np.cumsum(size) - size
+    if not fitted:
+        return np.empty(0), np.empty(0), np.empty(0), first, size, members
+    return (np.concatenate([d.grid for d in fitted]), np.concatenate([d.pdf for d in fitted]),
+            np.concatenate([d.cdf for d in fitted]), first, size, members)
 
 
 def _object_array(arrays) -> np.ndarray:
