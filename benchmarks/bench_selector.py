@@ -12,11 +12,13 @@ on the same rows, on one core (``n_jobs=None``, every thread pool limited to
 one thread) and on all cores (the defaults), and prints the ratio (targets:
 at most 5 on one core, at most 3 on all) with the held-out accuracy and
 log-loss of the selector's choice, of the frame classifier alone and of the
-automaton over it. Each data set's choice is printed twice: scored as the
-selector scores it (an automaton from its own cross-fit) and fold by fold
-(every candidate fitted on every fold's training rows, its choices made
-inside: each candidate behind a step of its own, which the selector cannot
-see through), with every candidate's mean held-out score.
+automaton over it. Each data set's choice is printed twice, with every
+candidate's mean held-out score: scored as the selector scores it (an
+automaton from its own cross-fit) and fold by fold (every candidate fitted
+on every fold's training rows, its choices made inside: each candidate
+behind a step of its own, which the selector cannot see through), the way
+every candidate was scored before the cross-fit was shared; the fold-by-fold
+fit is timed too (once, on one core).
 """
 
 from __future__ import annotations
@@ -131,8 +133,11 @@ def main(argv=None):
                 rows += [(f"HistGradientBoosting, {cores}", hgb, t_hgb, t_hgb, raw_te),
                          (f"automaton over it, {cores}", over, t_over, t_hgb, Xte),
                          (f"selector, {cores}", selector, t_sel, t_hgb, Xte)]
-            folded = SequenceModelSelector(_fold_by_fold(selector, Xtr), n_jobs=-1).fit(
-                Xtr, ytr, sequence_ids=ids[train])
+            folded, t_folded = _time(lambda: SequenceModelSelector(
+                _fold_by_fold(selector, Xtr), n_jobs=None).fit(Xtr, ytr,
+                                                               sequence_ids=ids[train]),
+                1, True)
+            rows.append(("selector fold by fold, 1 core", folded, t_folded, rows[0][3], Xte))
         for label, model, seconds, t_hgb, X_test in rows:
             accuracy, loss = _scores(model, X_test, yte, ids[~train])
             print(f"{name:17s} {label:34s} {seconds:7.2f} {seconds / t_hgb:6.1f} "
