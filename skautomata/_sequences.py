@@ -189,9 +189,23 @@ def held_out_folds(sequence_ids, n_samples: int, n_folds: int):
     return [(train, test) for train, test in folds if test.size and train.size], piece
 
 
-def _last_step(estimator):
+def _flat_steps(estimator, prefix: str = "") -> list:
+    """(routing-off parameter name prefix, step) of every fitted step, nested Pipelines
+    flattened: the last is the final estimator (an estimator alone: ``("", estimator)``)."""
     steps = getattr(estimator, "steps", None)
-    return (steps[-1][0], steps[-1][1]) if steps else (None, estimator)
+    if not steps:
+        return [(prefix, estimator)]
+    flat = []
+    for name, step in steps:
+        if step is None or isinstance(step, str):  # "passthrough"
+            continue
+        flat += _flat_steps(step, f"{prefix}{name}__")
+    return flat
+
+
+def _last_step(estimator):
+    prefix, last = _flat_steps(estimator)[-1]
+    return prefix, last
 
 
 def _takes_ids(step, method: str) -> bool:
@@ -200,11 +214,11 @@ def _takes_ids(step, method: str) -> bool:
 
 
 def _inner_steps(estimator, method: str):
-    """The (name, step) of a Pipeline's steps before the last that are fitted, and whether
-    their ``method`` takes ``sequence_ids`` (a transformer that works per sequence)."""
-    steps = getattr(estimator, "steps", None) or [(None, estimator)]
-    return [(name, step, _takes_ids(step, method)) for name, step in steps[:-1]
-            if step is not None and not isinstance(step, str)]
+    """The (prefix, step) of a Pipeline's fitted steps before the final estimator (nested
+    Pipelines flattened), and whether their ``method`` takes ``sequence_ids`` (a
+    transformer that works per sequence)."""
+    return [(prefix, step, _takes_ids(step, method))
+            for prefix, step in _flat_steps(estimator)[:-1]]
 
 
 def takes_sequence_ids(estimator, method: str = "fit") -> bool:
@@ -220,19 +234,20 @@ def fit_with_sequences(estimator, X, y, sequence_ids):
     """``estimator.fit`` with the sequence ids where the estimator takes them.
 
     A Pipeline gets them through metadata routing when it is on, else as
-    ``<step>__sequence_ids`` for every step whose ``fit`` takes them (the last
-    step, and a per-sequence transformer such as
-    :class:`~skautomata.preprocessing.WindowFeatures`); an estimator that takes
-    no ids is fitted without them (a frame classifier).
+    ``<step>__sequence_ids`` for every step whose ``fit`` takes them (the final
+    estimator, and a per-sequence transformer such as
+    :class:`~skautomata.preprocessing.WindowFeatures`), through nested
+    Pipelines too; an estimator that takes no ids is fitted without them (a
+    frame classifier).
     """
-    name, _ = _last_step(estimator)
-    inner = [n for n, _, takes in _inner_steps(estimator, "fit") if takes]
+    prefix, _ = _last_step(estimator)
+    inner = [p for p, _, takes in _inner_steps(estimator, "fit") if takes]
     if sequence_ids is None or not (takes_sequence_ids(estimator) or inner):
         return estimator.fit(X, y)
-    if name is None or _routing():
+    if not prefix or _routing():
         return estimator.fit(X, y, sequence_ids=sequence_ids)
-    names = inner + ([name] if takes_sequence_ids(estimator) else [])
-    return estimator.fit(X, y, **{f"{n}__sequence_ids": sequence_ids for n in names})
+    prefixes = inner + ([prefix] if takes_sequence_ids(estimator) else [])
+    return estimator.fit(X, y, **{f"{p}sequence_ids": sequence_ids for p in prefixes})
 
 
 def predict_with_sequences(estimator, method: str, X, sequence_ids):
@@ -244,10 +259,10 @@ def predict_with_sequences(estimator, method: str, X, sequence_ids):
     (``predict_proba_smoothed``, ``filter``) is called on its last step after
     the other steps transform X.
     """
-    name, last = _last_step(estimator)
+    prefix, last = _last_step(estimator)
     function = getattr(estimator, method, None)
     inner = _inner_steps(estimator, "transform")
-    by_hand = name is not None and (function is None or (
+    by_hand = bool(prefix) and (function is None or (
         sequence_ids is not None and not _routing() and any(t for _, _, t in inner)))
     if by_hand:
         for _, step, takes in inner:

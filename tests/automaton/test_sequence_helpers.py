@@ -6,6 +6,7 @@ import sklearn
 from sklearn.base import clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata._sequences import (fit_with_sequences, held_out_folds, predict_with_sequences,
@@ -48,9 +49,10 @@ def test_fit_and_predict_with_ids_in_either_routing_mode(routing):
     np.testing.assert_allclose(proba, expected, atol=1e-12)
 
 
+@pytest.mark.parametrize("nested", [False, True])
 @pytest.mark.parametrize("routing", [False, True])
 @pytest.mark.parametrize("method", ["predict_proba", "predict_proba_smoothed"])
-def test_a_per_sequence_transformer_in_a_pipeline_gets_the_ids_too(routing, method):
+def test_a_per_sequence_transformer_in_a_pipeline_gets_the_ids_too(routing, method, nested):
     """Window features over interleaved sequences: each window inside its own sequence,
     whether the ids are routed or given step by step."""
     rng = np.random.default_rng(1)
@@ -64,6 +66,8 @@ def test_a_per_sequence_transformer_in_a_pipeline_gets_the_ids_too(routing, meth
     reference = clone(automaton).fit(expected_features, y, sequence_ids=ids)
     expected = getattr(reference, method)(expected_features, sequence_ids=ids)
     pipe = make_pipeline(clone(features), clone(automaton))
+    if nested:   # a Pipeline inside a Pipeline: the ids still reach both steps
+        pipe = make_pipeline(FunctionTransformer(), pipe)
     with sklearn.config_context(enable_metadata_routing=routing):
         fit_with_sequences(pipe, X, y, ids)
         proba = predict_with_sequences(pipe, method, X, ids)
