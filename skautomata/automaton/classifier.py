@@ -202,6 +202,12 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
     tol : float >= 0, default=1e-5
         EM stops when log P(outputs, labelled states) of all training
         sequences, per training step, gains less than this in an iteration.
+    cv_scores : bool, default=False
+        With ``output_weight="auto"``, also score every fold of the choices
+        at the settings chosen on the other folds (``cv_log_loss_``,
+        ``cv_accuracy_``): one more causal filter of the held-out steps.
+        :class:`~skautomata.model_selection.SequenceModelSelector` sets it on
+        its copies of a candidate.
 
     Attributes
     ----------
@@ -236,7 +242,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         With ``output_weight="auto"``: the candidates and their mean held-out
         log-loss (at the chosen ``joint_smoothing_``).
     cv_log_loss_, cv_accuracy_ : ndarray of shape (cv,)
-        With ``output_weight="auto"`` and every step labelled: the causal
+        With ``cv_scores=True``, ``output_weight="auto"`` and every step
+        labelled: the causal
         observer's mean log-loss and accuracy on every held-out step of each
         fold of the choices, the fold's model identified on the other folds
         and set to the choices the same rule makes on the other folds'
@@ -357,13 +364,15 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         "unlabelled_weight": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"})],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
+        "cv_scores": ["boolean"],
         "unlabelled": "no_validation",
     }
 
     def __init__(self, *, input_features=None, output_model="joint", transition_mask=None,
                  transition_bias=1.0, output_weight="auto", temporal_strength="auto", cv=3,
                  class_weight=None, initial_state="frequency", n_jobs=None,
-                 unlabelled=None, unlabelled_weight="auto", max_iter=50, tol=1e-5):
+                 unlabelled=None, unlabelled_weight="auto", max_iter=50, tol=1e-5,
+                 cv_scores=False):
         self.input_features = input_features
         self.output_model = output_model
         self.transition_mask = transition_mask
@@ -377,6 +386,7 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         self.unlabelled_weight = unlabelled_weight
         self.max_iter = max_iter
         self.tol = tol
+        self.cv_scores = cv_scores
         self.n_jobs = n_jobs
 
     # ------------------------------------------------------------ validation
@@ -466,10 +476,11 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
                                    temporal_strength=self.temporal_strength,
                                    n_jobs=self.n_jobs)
             choice = self._choose(spec, scored)
-            each = choices_without_each_fold(scored, self.cv,
-                                             lambda s: self._choose(spec, s, publish=False))
-            self.cv_log_loss_, self.cv_accuracy_ = (np.full(self.cv, np.nan),) * 2 \
-                if each is None else held_out_scores(folds, each)[:2]
+            if self.cv_scores:
+                each = choices_without_each_fold(
+                    scored, self.cv, lambda s: self._choose(spec, s, publish=False))
+                self.cv_log_loss_, self.cv_accuracy_ = (np.full(self.cv, np.nan),) * 2 \
+                    if each is None else held_out_scores(folds, each)[:2]
             counts = folds.full_counts()
             refitted = folds.full_model()
         else:

@@ -164,8 +164,10 @@ def _fit_scored(candidate, X, y, sequence_ids, n_folds):
     scored by its own cross-fit (:func:`_own_cross_fit`); None scores where a fold could
     not be scored, for the selector to score it fold by fold instead."""
     start = time.perf_counter()
-    model = fit_with_sequences(clone(candidate), X, y, sequence_ids)
+    model = clone(candidate)
     last = model[-1] if hasattr(model, "steps") else model
+    last.set_params(cv_scores=True)
+    fit_with_sequences(model, X, y, sequence_ids)
     loss, accuracy = last.cv_log_loss_, last.cv_accuracy_
     if loss.shape != (n_folds,) or not np.isfinite(loss).all():
         return model, None, None, time.perf_counter() - start

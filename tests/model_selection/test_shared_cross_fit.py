@@ -53,7 +53,7 @@ def test_each_fold_is_scored_at_the_weight_the_other_folds_choose(sticky):
         return StochasticAutomatonClassifier(output_model="independent", output_weight=weight,
                                              temporal_strength=1.0)
 
-    auto = make("auto").fit(levels, y, sequence_ids=ids)
+    auto = make("auto").set_params(cv_scores=True).fit(levels, y, sequence_ids=ids)
     table = _fold_losses(levels, y, ids, make, OUTPUT_WEIGHT_GRID)
     # the weights chosen on all folds are those of least mean loss
     assert auto.output_weight_ == _least(table.mean(axis=0))
@@ -70,7 +70,7 @@ def test_an_estimator_output_model_is_scored_and_refitted_from_one_cross_fit(sti
                                       "refitted": make_pipeline(FunctionTransformer(),
                                                                 candidate)}, n_jobs=1)
     selector.fit(X, y, sequence_ids=ids)
-    alone = clone(candidate).fit(X, y, sequence_ids=ids)
+    alone = clone(candidate).set_params(cv_scores=True).fit(X, y, sequence_ids=ids)
     scores = [selector.cv_results_[f"split{f}_test_score"][0] for f in range(3)]
     np.testing.assert_allclose(scores, -alone.cv_log_loss_, atol=1e-12)
     # the pipeline with a step of its own is fitted fold by fold, its choices made inside
@@ -91,8 +91,9 @@ def test_behind_window_features_the_cross_fit_is_used_too(sticky):
     selector = SequenceModelSelector({"windows": candidate}, n_jobs=1).fit(
         X, y, sequence_ids=ids)
     # the ids reach the window features too: no window runs across two sequences
-    alone = clone(candidate).fit(X, y, windowfeatures__sequence_ids=ids,
-                                 stochasticautomatonclassifier__sequence_ids=ids)
+    alone = clone(candidate).set_params(stochasticautomatonclassifier__cv_scores=True)
+    alone.fit(X, y, windowfeatures__sequence_ids=ids,
+              stochasticautomatonclassifier__sequence_ids=ids)
     np.testing.assert_allclose(selector.cv_results_["mean_test_score"][0],
                                -alone[-1].cv_log_loss_.mean(), atol=1e-12)
     features = alone[0].transform(X, sequence_ids=ids)
@@ -102,10 +103,10 @@ def test_behind_window_features_the_cross_fit_is_used_too(sticky):
 
 def test_parallel_refits_give_the_same_automaton(sticky):
     X, y, ids = sticky
-    one = StochasticAutomatonClassifier(output_model=LogisticRegression()).fit(
+    one = StochasticAutomatonClassifier(output_model=LogisticRegression(), cv_scores=True).fit(
         X, y, sequence_ids=ids)
-    two = StochasticAutomatonClassifier(output_model=LogisticRegression(), n_jobs=2).fit(
-        X, y, sequence_ids=ids)
+    two = StochasticAutomatonClassifier(output_model=LogisticRegression(), cv_scores=True,
+                                        n_jobs=2).fit(X, y, sequence_ids=ids)
     np.testing.assert_array_equal(one.cv_log_loss_, two.cv_log_loss_)
     np.testing.assert_array_equal(one.predict_proba(X, sequence_ids=ids),
                                   two.predict_proba(X, sequence_ids=ids))
