@@ -123,13 +123,12 @@ def _fitted(output_model):
 
 def _with_nodes(tree_est, change):
     """A copy of a fitted tree classifier whose node array was changed in place."""
-    from sklearn.tree._tree import Tree
-
     est = skops_io.loads(skops_io.dumps(tree_est), trusted=list(TRUSTED_TYPES))
-    state = est.tree_.__getstate__()
+    # the tree's own constructor arguments: their number differs between scikit-learn releases
+    cls, args, state = est.tree_.__reduce__()
     state["nodes"] = state["nodes"].copy()
     change(state["nodes"])
-    tree = Tree(est.tree_.n_features, np.asarray(est.tree_.n_classes), est.tree_.n_outputs)
+    tree = cls(*args)
     tree.__setstate__(state)
     est.tree_ = tree
     return est
