@@ -11,6 +11,7 @@ own model selection are :func:`skautomata.metrics.sequence_scorer`.
 """
 
 from ._candidates import default_candidates
-from ._selector import SequenceModelSelector, UncertainSelectionWarning
+from ._selector import PARALLEL_FROM_ROWS, SequenceModelSelector, UncertainSelectionWarning
 
-__all__ = ["SequenceModelSelector", "UncertainSelectionWarning", "default_candidates"]
+__all__ = ["PARALLEL_FROM_ROWS", "SequenceModelSelector", "UncertainSelectionWarning",
+           "default_candidates"]

@@ -16,13 +16,15 @@ from sklearn.utils.validation import check_is_fitted
 from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
-from .._sklearn_compat import Interval
+from .._sklearn_compat import Interval, StrOptions
 from ..automaton import StochasticAutomatonClassifier, keep_reference_unless_clearly_better
 from ..preprocessing import WindowFeatures
 from ._candidates import default_candidates
 
 # log-loss floor for a probability of exactly zero (scikit-learn's log_loss clips alike)
 _EPS = 1e-15
+#: Rows from which ``SequenceModelSelector(n_jobs="auto")`` fits on every core.
+PARALLEL_FROM_ROWS = 50_000
 
 
 def _columns(X, spec):
@@ -236,16 +238,18 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         reference (the least mean held-out log-loss, however small the
         lead). A reference that fails on a fold gives way to the best
         candidate scored.
-    n_jobs : int or None, default=-1
+    n_jobs : int, "auto" or None, default="auto"
         joblib workers, as in scikit-learn (``-1``: every core, ``None``: 1),
         over the folds of the candidates fitted fold by fold, and given to
         the default candidates' automata, whose own fold models and final
         model are then refitted in parallel (see
         :class:`~skautomata.StochasticAutomatonClassifier`'s ``n_jobs``);
-        a candidate of your own keeps its ``n_jobs``. The choice and the
-        scores do not depend on it. Workers are processes: the first
-        parallel fit of a Python session starts them (about a second).
-
+        a candidate of your own keeps its ``n_jobs``. ``"auto"``: every core
+        for a table of at least :data:`PARALLEL_FROM_ROWS` rows, one process
+        below, where starting the worker processes (once per Python session,
+        a few seconds on a small machine) costs more than they save; ``-1``
+        pays that once and then speeds up every fit. The choice and the
+        scores do not depend on it.
     window_features : WindowFeatures or None, default=None
         Given (e.g. ``WindowFeatures()``), the default candidates include the
         automaton over gradient boosting fed these causal window features of
@@ -307,12 +311,12 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         "cv": [Interval(Integral, 2, None, closed="left")],
         "offline": ["boolean"],
         "reference": [str, None],
-        "n_jobs": [Integral, None],
+        "n_jobs": [Integral, StrOptions({"auto"}), None],
         "window_features": [WindowFeatures, None],
     }
 
     def __init__(self, candidates=None, *, input_features=None, transition_mask=None, cv=3,
-                 offline=False, reference="first", n_jobs=-1, window_features=None):
+                 offline=False, reference="first", n_jobs="auto", window_features=None):
         self.candidates = candidates
         self.input_features = input_features
         self.transition_mask = transition_mask
@@ -338,7 +342,14 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
                 mask = mask[..., present, :][..., present]
             params["transition_mask"] = mask
         return default_candidates(inputs, outputs, window_features=self.window_features,
-                                  n_jobs=self.n_jobs, **params)
+                                  n_jobs=self._workers(X.shape[0]), **params)
+
+    def _workers(self, n_rows: int):
+        """``n_jobs`` for joblib: ``"auto"`` is every core from :data:`PARALLEL_FROM_ROWS`
+        rows, one process below (starting the workers costs more than they save there)."""
+        if self.n_jobs == "auto":
+            return -1 if n_rows >= PARALLEL_FROM_ROWS else None
+        return self.n_jobs
 
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.
@@ -401,7 +412,7 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         for train, _ in folds:
             present = np.isin(self.classes_, y[train])
             per_fold.append(self.candidates_ if present.all() else self._candidates(X, present))
-        outcomes = Parallel(n_jobs=self.n_jobs)(
+        outcomes = Parallel(n_jobs=self._workers(n))(
             delayed(_score_fold)(per_fold[f][names[c]], X, y, pieces, *folds[f], self.offline)
             for c, f in tasks)
         for (c, f), (score, acc, error, elapsed) in zip(tasks, outcomes):

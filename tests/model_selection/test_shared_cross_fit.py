@@ -133,3 +133,16 @@ def test_window_features_add_a_candidate_that_reads_the_recent_past():
     assert selector.best_name_ == "over_gradient_boosting_windows"
     windowed = selector.best_estimator_[-1]
     assert windowed.input_columns_.tolist() == [1]     # "moving", found by its name
+
+
+def test_auto_n_jobs_runs_in_parallel_only_on_large_tables(sticky, monkeypatch):
+    from skautomata.model_selection import _selector
+
+    X, y, ids = sticky
+    small = SequenceModelSelector()._candidates(X)
+    assert small["over_gradient_boosting"].n_jobs is None           # one process
+    monkeypatch.setattr(_selector, "PARALLEL_FROM_ROWS", len(y))
+    large = SequenceModelSelector()._candidates(X)
+    assert large["over_gradient_boosting"].n_jobs == -1             # every core
+    assert SequenceModelSelector(n_jobs=None)._candidates(X)[
+        "over_gradient_boosting"].n_jobs is None
