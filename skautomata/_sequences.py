@@ -204,8 +204,7 @@ def _flat_steps(estimator, prefix: str = "") -> list:
 
 
 def _last_step(estimator):
-    prefix, last = _flat_steps(estimator)[-1]
-    return prefix, last
+    return _flat_steps(estimator)[-1]
 
 
 def _takes_ids(step, method: str) -> bool:

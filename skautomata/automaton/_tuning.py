@@ -139,15 +139,15 @@ class FoldModels:
         outputs = self.outputs if f < 0 else self.outputs[rows]
         return identify(clone(self.spec), outputs, steps, **self.options)
 
-    def refit_all(self, n_jobs=None, full=True):
-        """Refit the fold models of a model that does not count, and (``full``) the model
-        of all rows, on ``n_jobs`` joblib processes (None: 1), each kept for
+    def refit_all(self, n_jobs=None):
+        """Refit the fold models of a model that does not count, and the model of all
+        rows, on ``n_jobs`` joblib processes (None: 1), each kept for
         :meth:`train_model` and :meth:`full_model`; one at a time they are the same fits.
         Processes, not threads: an estimator's fit may run threads of its own (joblib
         gives each worker its share of the cores), and holds the GIL in Python code."""
         if self.fold_counts is not None:
             return self
-        wanted = [f for f in [-1] * full + trainable_folds(self) if f not in self._models]
+        wanted = [f for f in [-1] + trainable_folds(self) if f not in self._models]
         if effective_n_jobs(n_jobs) > 1 and len(wanted) > 1:
             fitted = Parallel(n_jobs=n_jobs)(delayed(self._refit)(f) for f in wanted)
         else:

@@ -479,8 +479,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
             if self.cv_scores:
                 each = choices_without_each_fold(
                     scored, self.cv, lambda s: self._choose(spec, s, publish=False))
-                self.cv_log_loss_, self.cv_accuracy_ = (np.full(self.cv, np.nan),) * 2 \
-                    if each is None else held_out_scores(folds, each)[:2]
+                self.cv_log_loss_, self.cv_accuracy_ = \
+                    (np.full(self.cv, np.nan), np.full(self.cv, np.nan)) if each is None \
+                    else held_out_scores(folds, each)[:2]
             counts = folds.full_counts()
             refitted = folds.full_model()
         else:
