@@ -127,31 +127,43 @@ class FoldModels:
         pieces = LabelledSteps(Z=steps.Z, V=steps.V, starts=self.piece_starts,
                                weight=steps.weight, mask=steps.mask)
         self.fold_counts = count_step_parts(spec, outputs, pieces, self.fold, n_folds)
-        self._models = {}  # refitted models by fold (-1: all rows)
+        self._models = {}  # refitted models by fold (-1: all rows; a pair: both left out)
 
     def _part(self, rows) -> LabelledSteps:
         return self.steps.of_rows(rows, self.piece)
 
-    def _refit(self, f: int):
-        """The automaton of the rows outside fold ``f`` (``f = -1``: all rows), refitted."""
-        rows = np.flatnonzero(self.fold != f)
-        steps = self.steps if f < 0 else self._part(rows)
-        outputs = self.outputs if f < 0 else self.outputs[rows]
-        return identify(clone(self.spec), outputs, steps, **self.options)
+    @staticmethod
+    def _key(f: int, without=None):
+        """The key of a refitted model: its held-out fold, or the pair of folds left out."""
+        return f if without is None else (min(f, without), max(f, without))
 
-    def refit_all(self, n_jobs=None):
+    def _refit(self, key):
+        """The automaton of the rows outside the fold (or pair of folds) ``key``; ``-1``:
+        all rows, refitted."""
+        if key == -1:
+            return identify(clone(self.spec), self.outputs, self.steps, **self.options)
+        rows = np.flatnonzero(~np.isin(self.fold, key))
+        return identify(clone(self.spec), self.outputs[rows], self._part(rows), **self.options)
+
+    def refit_all(self, n_jobs=None, pairs: bool = False):
         """Refit the fold models of a model that does not count, and the model of all
         rows, on ``n_jobs`` joblib processes (None: 1), each kept for
         :meth:`train_model` and :meth:`full_model`; one at a time they are the same fits.
+        ``pairs=True``: also the model of every pair of folds left out, which
+        :func:`choices_without_each_fold` scores.
         Processes, not threads: an estimator's fit may run threads of its own (joblib
         gives each worker its share of the cores), and holds the GIL in Python code."""
         if self.fold_counts is not None:
             return self
-        wanted = [f for f in [-1] + trainable_folds(self) if f not in self._models]
+        wanted = [-1] + trainable_folds(self)
+        if pairs:
+            wanted += sorted({self._key(f, k) for k in range(self.n_folds)
+                              for f in trainable_folds(self, without=k)})
+        wanted = [key for key in wanted if key not in self._models]
         if effective_n_jobs(n_jobs) > 1 and len(wanted) > 1:
-            fitted = Parallel(n_jobs=n_jobs)(delayed(self._refit)(f) for f in wanted)
+            fitted = Parallel(n_jobs=n_jobs)(delayed(self._refit)(key) for key in wanted)
         else:
-            fitted = [self._refit(f) for f in wanted]
+            fitted = [self._refit(key) for key in wanted]
         self._models.update(zip(wanted, fitted))
         return self
 
@@ -163,20 +175,24 @@ class FoldModels:
         return identify_counts(clone(self.spec), counts, self.steps.weight, self.steps.mask,
                                **self.options, kernel=kernel)
 
-    def train_model(self, f: int, kernel: bool = True):
-        """The model identified on every fold but ``f``.
+    def train_model(self, f: int, kernel: bool = True, without=None):
+        """The model identified on every fold but ``f`` (and but ``without``, a second
+        fold left out, for the choices made without that fold).
 
         ``kernel=False``: a counting model's comes without its
         :attr:`~BehaviouralModel.kernel` (None), for a caller that makes its own
         (:func:`held_out_log_loss`).
         """
         if self.fold_counts is not None:
-            counts = sum_counts(c for g, c in enumerate(self.fold_counts) if g != f)
-            self._last_train = (f, counts)  # full_counts then needs one sum, not n_folds - 1
+            counts = sum_counts(c for g, c in enumerate(self.fold_counts)
+                                if g != f and g != without)
+            if without is None:  # full_counts then needs one sum, not n_folds - 1
+                self._last_train = (f, counts)
             return self._from_counts(counts, kernel)
-        if f not in self._models:  # refitted once: the scores of every choice reuse it
-            self._models[f] = self._refit(f)
-        return self._models[f]
+        key = self._key(f, without)
+        if key not in self._models:  # refitted once: the scores of every choice reuse it
+            self._models[key] = self._refit(key)
+        return self._models[key]
 
     def full_counts(self):
         """The counts of all steps (their sequences whole), or None for a model that does
@@ -202,12 +218,14 @@ def fold_states(folds) -> np.ndarray:
                        minlength=folds.n_folds * n_states).reshape(-1, n_states)
 
 
-def trainable_folds(folds) -> list:
+def trainable_folds(folds, without=None) -> list:
     """The folds with held-out steps whose training part holds at least two states: those
-    :func:`held_out_log_loss` scores."""
+    :func:`held_out_log_loss` scores (``without``: a fold left out of every training part,
+    and not scored)."""
     states = fold_states(folds)
+    total = states.sum(axis=0) - (0 if without is None else states[without])
     return [f for f in range(folds.n_folds)
-            if states[f].sum() and np.count_nonzero(states.sum(axis=0) - states[f]) >= 2]
+            if f != without and states[f].sum() and np.count_nonzero(total - states[f]) >= 2]
 
 
 def scored_steps(starts: np.ndarray, max_steps: int = MAX_SCORED_STEPS):
@@ -271,7 +289,7 @@ def sum_counts(parts):
 
 def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=None,
                       temporal_grid=None, per_fold=False, max_steps=MAX_SCORED_STEPS,
-                      n_jobs=None):
+                      n_jobs=None, without=None):
     """Mean held-out log-loss of the causal observer for each output weight in ``grid``.
 
     ``folds`` gives the model of each fold, identified on the training part
@@ -295,6 +313,11 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     a model (estimator output models, EM) stay in one thread: a refit may
     run threads of its own, and EM silences its convergence warnings, which
     Python's warning filters do not do per thread.
+
+    ``without``: a fold left out of every training part and not scored, each
+    other fold's model identified on the folds but it and ``without``
+    (:meth:`FoldModels.train_model`): the scores the automaton fitted on the
+    rows outside ``without`` would make on those folds.
     """
     steps, outputs, fold = folds.steps, folds.outputs, folds.fold
     candidates = (None,) if tuning_grid is None else tuple(tuning_grid)
@@ -307,13 +330,19 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
 
     def score(f):
         """(summed log-loss of every candidate on fold f, steps scored), or None."""
+        if f == without:
+            return None
         in_training = per_fold_states.sum(axis=0) - per_fold_states[f]
+        if without is not None:
+            in_training = in_training - per_fold_states[without]
         mine = piece_fold == f
         lo = piece_starts[:-1][mine]
         lengths = piece_starts[1:][mine] - lo
         if lengths.sum() == 0 or np.count_nonzero(in_training) < 2:
             return None
-        model = folds.train_model(f, kernel=False)  # the kernels are made below
+        # the kernels are made below
+        model = folds.train_model(f, kernel=False) if without is None else \
+            folds.train_model(f, kernel=False, without=without)
         held_out_starts = np.concatenate([[0], np.cumsum(lengths)])
         rows, test_starts = scored_steps(held_out_starts, max_steps)
         at = np.searchsorted(held_out_starts, rows, side="right") - 1
@@ -368,22 +397,22 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
     return (total, losses) if per_fold else total
 
 
-def choices_without_each_fold(scored, n_folds: int, choose_one):
-    """For every fold, the choice made without its scores: ``choose_one`` (a function of
-    :func:`score_choices`' ``(scores, per-fold scores)``, as :func:`choose`) given the other
-    folds' per-fold scores and their mean. None unless all ``n_folds`` folds were scored.
+def choices_without_each_fold(scored, n_folds: int, score_without, choose_one):
+    """For every fold, the choice made without it: ``choose_one`` (a function of
+    :func:`score_choices`' ``(scores, per-fold scores)``, as :func:`choose`) given
+    ``score_without(k)``, the scores of the other folds with fold ``k`` left out of their
+    training parts too (:func:`score_choices` with ``without=k``). None unless all
+    ``n_folds`` folds were scored in ``scored``, the scores of every fold.
 
-    Scoring each fold at the choice of the others keeps the fold's own held-out loss out
-    of the choice it is scored at, as a nested cross-validation does, with no refit.
+    This is a nested cross-validation whose inner folds are the other outer folds: the
+    settings fold ``k`` is scored at are those the automaton fitted on the rows outside it
+    chooses, so neither a row of fold ``k`` nor its held-out loss reaches them. A counting
+    model sums the other folds' counts; a model that is refitted costs one more fit per
+    pair of folds (:meth:`FoldModels.refit_all` with ``pairs=True``).
     """
-    per_fold = scored[1]
-    if n_folds < 2 or len(per_fold) != n_folds:
+    if n_folds < 2 or len(scored[1]) != n_folds:
         return None
-    choices = []
-    for f in range(n_folds):
-        others = np.delete(per_fold, f, axis=0)
-        choices.append(choose_one((others.mean(axis=0), others)))
-    return choices
+    return [choose_one(score_without(k)) for k in range(n_folds)]
 
 
 def held_out_scores(folds, choice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -511,19 +540,21 @@ class Choice:
     published: dict = field(default_factory=dict)
 
 
-def score_choices(folds, *, candidates, output_weight, temporal_strength, n_jobs=None):
+def score_choices(folds, *, candidates, output_weight, temporal_strength, n_jobs=None,
+                  without=None):
     """(scores, per-fold scores) of the held-out log-loss of every ``"auto"`` choice.
 
     ``candidates``: the output model's tuning grid (None: nothing to tune);
     with a fixed ``output_weight`` only that weight is scored (the unlabelled
-    weight's choice needs the scores still).
+    weight's choice needs the scores still). ``without``: a fold left out, as in
+    :func:`held_out_log_loss`.
     """
     if output_weight != "auto":
         return held_out_log_loss(folds, grid=(float(output_weight),), per_fold=True,
-                                 n_jobs=n_jobs)
+                                 n_jobs=n_jobs, without=without)
     strengths = TEMPORAL_STRENGTH_GRID if temporal_strength == "auto" else None
     return held_out_log_loss(folds, tuning_grid=candidates, temporal_grid=strengths,
-                             per_fold=True, n_jobs=n_jobs)
+                             per_fold=True, n_jobs=n_jobs, without=without)
 
 
 def choose(scored, *, candidates, reference, tuning_name, temporal_strength,

@@ -204,8 +204,12 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         sequences, per training step, gains less than this in an iteration.
     cv_scores : bool, default=False
         With ``output_weight="auto"``, also score every fold of the choices
-        at the settings chosen on the other folds (``cv_log_loss_``,
-        ``cv_accuracy_``): one more causal filter of the held-out steps.
+        at the settings chosen without it (``cv_log_loss_``,
+        ``cv_accuracy_``), a nested cross-validation: the choices are made
+        again for each fold on the other folds, with that fold left out of
+        their training parts too. It costs a causal filter of the held-out
+        steps per fold and, for an output model that is refitted rather
+        than counted, one more fit per pair of folds.
         :class:`~skautomata.model_selection.SequenceModelSelector` sets it on
         its copies of a candidate.
 
@@ -246,9 +250,11 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         labelled: the causal
         observer's mean log-loss and accuracy on every held-out step of each
         fold of the choices, the fold's model identified on the other folds
-        and set to the choices the same rule makes on the other folds'
-        scores alone, so that no fold's loss picks the settings it is scored
-        at (NaN for every fold when some fold could not be scored).
+        and set to the choices the same rule makes on the other folds with
+        the fold left out of every training part: the choices the automaton
+        fitted on the other folds alone would make, so that neither a row of
+        the fold nor its loss reaches the settings it is scored at (NaN for
+        every fold when some fold could not be scored).
         :class:`~skautomata.model_selection.SequenceModelSelector` reads them
         instead of fitting the candidate again on every fold.
     joint_smoothing_ : float
@@ -471,14 +477,16 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         if self.output_weight == "auto":
             folds = FoldModels(spec, outputs, steps, self.cv,
                                transition_bias=self.transition_bias,
-                               initial_state=self.initial_state).refit_all(self.n_jobs)
-            scored = score_choices(folds, candidates=tuning_grid(spec), output_weight="auto",
-                                   temporal_strength=self.temporal_strength,
-                                   n_jobs=self.n_jobs)
+                               initial_state=self.initial_state).refit_all(
+                                   self.n_jobs, pairs=self.cv_scores)
+            scoring = {"candidates": tuning_grid(spec), "output_weight": "auto",
+                       "temporal_strength": self.temporal_strength, "n_jobs": self.n_jobs}
+            scored = score_choices(folds, **scoring)
             choice = self._choose(spec, scored)
             if self.cv_scores:
                 each = choices_without_each_fold(
-                    scored, self.cv, lambda s: self._choose(spec, s, publish=False))
+                    scored, self.cv, lambda k: score_choices(folds, **scoring, without=k),
+                    lambda s: self._choose(spec, s, publish=False))
                 self.cv_log_loss_, self.cv_accuracy_ = \
                     (np.full(self.cv, np.nan), np.full(self.cv, np.nan)) if each is None \
                     else held_out_scores(folds, each)[:2]

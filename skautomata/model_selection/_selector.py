@@ -198,11 +198,14 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     any such automaton alone or behind :class:`~skautomata.preprocessing.WindowFeatures`):
     it is fitted once on all rows, which fits its model of each fold on the
     other folds (a classifier output model: one classifier fit per fold)
-    and chooses its settings on their held-out sequences; its score on each
-    fold is the held-out log-loss of that fold's model at the settings the
-    other folds choose (``cv_log_loss_``), and the fit is its refit if
-    chosen. No fold's model saw a row of its held-out sequences, and no
-    fold's loss picks the settings it is scored at. Any other candidate
+    and chooses its settings on their held-out sequences. Its score on each
+    fold is a nested cross-validation's (``cv_log_loss_``): that fold's
+    model at the settings the automaton fitted on the other folds would
+    choose, on those folds' held-out losses with the fold left out of every
+    training part too (one more classifier fit per pair of folds, on the
+    rows of the remaining folds). No row of a fold's held-out sequences,
+    and not its loss, reaches the model or the settings it is scored at.
+    The fit is the candidate's refit if it is chosen. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
     quantiser, ``offline=True``) is fitted on every fold's training rows,
     its own ``"auto"`` choices made inside each fit on those rows only.

@@ -11,7 +11,7 @@ from sklearn.preprocessing import FunctionTransformer
 
 from skautomata import StochasticAutomatonClassifier
 from skautomata._sequences import held_out_folds
-from skautomata.automaton import OUTPUT_WEIGHT_GRID
+from skautomata.automaton import OUTPUT_WEIGHT_GRID, ClassifierOutputModel
 from skautomata.model_selection import SequenceModelSelector
 from skautomata.preprocessing import WindowFeatures
 
@@ -31,36 +31,65 @@ def _least(losses):
     return min(near, key=lambda g: abs(np.log(g)))
 
 
+def _log_loss(model, X, y, rows, pieces):
+    proba = model.predict_proba(X[rows], sequence_ids=pieces[rows])
+    return -np.mean(np.log(np.maximum(proba[np.arange(len(rows)), y[rows]], 1e-15)))
+
+
 def _fold_losses(X, y, ids, make, weights):
-    """Brute force: each fold's held-out log-loss at each fixed output weight, the model
-    fitted on the other folds (whole sequences) through the public API."""
+    """Brute force through the public API, over the 3 folds of whole sequences:
+    ``table[f, g]``, fold f's held-out log-loss at weight g of the model fitted on the other
+    folds; ``nested[k, f, g]``, the same with fold k left out of the training rows too."""
     folds, pieces = held_out_folds(ids, len(y), 3)
-    table = np.empty((len(folds), len(weights)))
-    for f, (train, test) in enumerate(folds):
+    fold = np.empty(len(y), dtype=int)
+    for f, (_, test) in enumerate(folds):
+        fold[test] = f
+    table = np.empty((3, len(weights)))
+    nested = np.full((3, 3, len(weights)), np.nan)
+    for f in range(3):
         for g, weight in enumerate(weights):
-            model = make(weight).fit(X[train], y[train], sequence_ids=pieces[train])
-            proba = model.predict_proba(X[test], sequence_ids=pieces[test])
-            table[f, g] = -np.mean(np.log(np.maximum(proba[np.arange(len(test)), y[test]],
-                                                     1e-15)))
-    return table
+            model = make(weight)
+            train = np.flatnonzero(fold != f)
+            model.fit(X[train], y[train], sequence_ids=pieces[train])
+            table[f, g] = _log_loss(model, X, y, np.flatnonzero(fold == f), pieces)
+            for k in set(range(3)) - {f}:
+                train = np.flatnonzero((fold != f) & (fold != k))
+                model.fit(X[train], y[train], sequence_ids=pieces[train])
+                nested[k, f, g] = _log_loss(model, X, y, np.flatnonzero(fold == f), pieces)
+    return table, nested
 
 
-def test_each_fold_is_scored_at_the_weight_the_other_folds_choose(sticky):
+@pytest.mark.parametrize("counted", [True, False], ids=["counted", "refitted"])
+def test_each_fold_is_scored_at_the_weight_chosen_without_it(sticky, counted):
+    """A nested cross-validation: fold k is scored at the weight the automaton fitted on the
+    other folds chooses, on those folds' held-out losses with fold k left out of every
+    training part (a counting model sums counts, a classifier is refitted)."""
     X, y, ids = sticky
-    levels = np.digitize(X, [-0.5, 0.5, 1.5, 2.5])
+    if counted:
+        X, outputs = np.digitize(X, [-0.5, 0.5, 1.5, 2.5]), "independent"
+    else:
+        outputs = ClassifierOutputModel(LogisticRegression(), floor=0.01)
 
     def make(weight):
-        return StochasticAutomatonClassifier(output_model="independent", output_weight=weight,
+        return StochasticAutomatonClassifier(output_model=outputs if counted else clone(outputs),
+                                             output_weight=weight,
                                              temporal_strength=1.0)
 
-    auto = make("auto").set_params(cv_scores=True).fit(levels, y, sequence_ids=ids)
-    table = _fold_losses(levels, y, ids, make, OUTPUT_WEIGHT_GRID)
+    auto = make("auto").set_params(cv_scores=True).fit(X, y, sequence_ids=ids)
+    table, nested = _fold_losses(X, y, ids, make, OUTPUT_WEIGHT_GRID)
     # the weights chosen on all folds are those of least mean loss
     assert auto.output_weight_ == _least(table.mean(axis=0))
-    for f in range(3):
-        others = np.delete(table, f, axis=0).mean(axis=0)
-        chosen = list(OUTPUT_WEIGHT_GRID).index(_least(others))
-        assert auto.cv_log_loss_[f] == pytest.approx(table[f, chosen], abs=1e-9)
+    chosen = []
+    for k in range(3):
+        chosen.append(list(OUTPUT_WEIGHT_GRID).index(_least(np.nanmean(nested[k], axis=0))))
+        assert auto.cv_log_loss_[k] == pytest.approx(table[k, chosen[-1]], abs=1e-9)
+    # with the counted model, choosing on the other folds' losses of models that saw fold k
+    # would choose otherwise for some fold: the test tells the two apart
+    if not counted:
+        return
+    leaky = [list(OUTPUT_WEIGHT_GRID).index(_least(np.delete(table, k, axis=0).mean(axis=0)))
+             for k in range(3)]
+    assert chosen != leaky
 
 
 def test_an_estimator_output_model_is_scored_and_refitted_from_one_cross_fit(sticky):
