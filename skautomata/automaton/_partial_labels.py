@@ -94,6 +94,11 @@ class PartialLabels(LabelledSteps):
     def first_rows(self) -> np.ndarray:
         return self.starts[:-1][self.starts[1:] > self.starts[:-1]]
 
+    def labelled_sequences(self) -> int:
+        """How many sequences hold a labelled step."""
+        seq = np.repeat(np.arange(len(self.starts) - 1), np.diff(self.starts))
+        return int(np.unique(seq[self.labelled]).size)
+
 
 def labelled_counts(spec, data: PartialLabels) -> StepCounts:
     """The counts of the labelled steps: transitions inside labelled runs, and the starts of
@@ -298,7 +303,7 @@ class PartialLabelFolds:
         self.fold_counts = None  # EM does not count: each fold is refitted
         self.sequence = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
         labelled_sequence = self.sequence[rows]  # ascending: rows are in sequence order
-        self.whole_sequences = np.unique(labelled_sequence).size >= n_folds
+        self.whole_sequences = data.labelled_sequences() >= n_folds
         if self.whole_sequences:
             # every labelled row of one sequence goes to that sequence's fold; the pieces
             # scored are the labelled runs

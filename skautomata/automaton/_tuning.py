@@ -592,7 +592,8 @@ def choose(scored, *, candidates, reference, tuning_name, temporal_strength,
     return Choice(weight, strength, float(candidates[r]), published)
 
 
-def choose_unlabelled_weight(scored: list, weights, accuracy=None) -> tuple[int, dict]:
+def choose_unlabelled_weight(scored: list, weights, accuracy=None,
+                             whole_sequences=True) -> tuple[int, dict]:
     """The index of the unlabelled weight to use (the labelled steps alone, weight 0,
     unless another is clearly better) from each weight's :func:`score_choices`, and the
     fitted attributes of the choice. Each weight is compared at its best other choices.
@@ -601,6 +602,14 @@ def choose_unlabelled_weight(scored: list, weights, accuracy=None) -> tuple[int,
     Given, the weight clearly better in log-loss is kept only if it is clearly better in
     accuracy too (its error rate lower than weight 0's by more than one standard error of
     the per-fold differences, :func:`clearly_better`); else weight 0.
+
+    ``whole_sequences``: whether the folds held out whole training sequences. False (fewer
+    sequences hold labels than there are folds, so the held-out steps are pieces of the
+    sequences the fold models train on): weight 0, whatever the scores. A fold's
+    labelled-only model then misses the states of its held-out piece, which the final
+    labelled-only model has, and no held-out step comes from a sequence the model has not
+    seen: the check measures neither the model that is fitted nor a new sequence. An entry
+    of ``scored`` may be None (not scored): that weight is not a candidate.
 
     Examples
     --------
@@ -612,18 +621,23 @@ def choose_unlabelled_weight(scored: list, weights, accuracy=None) -> tuple[int,
     >>> same = lambda i: (0.8, np.array([0.78, 0.80, 0.82]))   # no more accurate
     >>> choose_unlabelled_weight(scored, (0.0, 1.0), accuracy=same)[0]
     0
+    >>> choose_unlabelled_weight(scored, (0.0, 1.0), whole_sequences=False)[0]   # pieces
+    0
     """
+    n_folds = next((len(s[1]) for s in scored if s is not None), 0)
     least, folds = [], []
-    for scores, per_fold in scored:
-        if np.isfinite(scores).any():
+    for entry in scored:
+        if entry is not None and np.isfinite(entry[0]).any():
+            scores, per_fold = entry
             at = int(np.nanargmin(scores))
             least.append(np.ravel(scores)[at])
             folds.append(per_fold.reshape(len(per_fold), -1)[:, at])
         else:
             least.append(np.inf)
-            folds.append(np.full(len(per_fold), np.nan))
+            folds.append(np.full(n_folds, np.nan))
     least = np.asarray(least)
-    best = keep_reference_unless_clearly_better(least, np.column_stack(folds), 0)
+    best = keep_reference_unless_clearly_better(least, np.column_stack(folds), 0) \
+        if whole_sequences else 0
     published = {}
     if best != 0 and accuracy is not None:
         (reference, reference_folds), (candidate, candidate_folds) = accuracy(0), accuracy(best)

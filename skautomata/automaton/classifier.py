@@ -629,8 +629,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
 
     def _fit_partially_labelled(self, spec, outputs, steps, X, layout):
         """EM over the unlabelled steps, the weight of their evidence chosen on held-out
-        labelled steps (the labelled-only automaton unless another is clearly better in
-        held-out log-loss and accuracy)."""
+        labelled sequences (the labelled-only automaton unless another is clearly better in
+        held-out log-loss and accuracy; the labelled-only automaton, without running EM,
+        when fewer than ``cv`` sequences hold labels)."""
         data = PartialLabels(Z=steps.Z, V=steps.V, starts=steps.starts, weight=steps.weight,
                              mask=steps.mask, outputs=outputs)
         em = PartialLabelEM(spec, data, transition_bias=self.transition_bias,
@@ -639,9 +640,16 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         auto_weight = self.output_weight == "auto"
         alphas = UNLABELLED_WEIGHT_GRID if self.unlabelled_weight == "auto" else \
             (float(self.unlabelled_weight),)
+        # a weight other than 0 is chosen only on held-out whole sequences: with fewer
+        # labelled sequences than folds, the others are not scored (no EM runs for them)
+        whole_sequences = data.labelled_sequences() >= self.cv
         scored, folds = [], []
         if auto_weight or len(alphas) > 1:
             for alpha in alphas:
+                if len(alphas) > 1 and alpha != 0 and not whole_sequences:
+                    scored.append(None)
+                    folds.append(None)
+                    continue
                 folds.append(PartialLabelFolds(em, self.cv, alpha))
                 scored.append(score_choices(
                     folds[-1], candidates=tuning_grid(spec),
@@ -649,11 +657,11 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
                     n_jobs=self.n_jobs))
         best = 0
         if len(alphas) > 1:
-            choices = [self._choose(spec, s, publish=False) if auto_weight
-                       else self._fixed_choice() for s in scored]
+            choices = [None if s is None else self._choose(spec, s, publish=False)
+                       if auto_weight else self._fixed_choice() for s in scored]
             best, published = choose_unlabelled_weight(
-                scored, alphas,
-                accuracy=lambda i: folds[i].held_out_accuracy(choices[i]))
+                scored, alphas, accuracy=lambda i: folds[i].held_out_accuracy(choices[i]),
+                whole_sequences=whole_sequences)
             self.__dict__.update(published)
         alpha = alphas[best]
         choice = self._choose(spec, scored[best]) if auto_weight else self._fixed_choice()

@@ -177,8 +177,9 @@ def test_fully_labelled_fit_ignores_the_em_parameters(rng):
 
 def test_unlabelled_sequences_improve_the_fit_and_auto_says_so(rng):
     W, Z, ids, _, _ = _known_automaton(rng, 40, 250)
-    # the first 150 steps of two sequences labelled, the rest unlabelled
-    labelled = (ids < 2) & (np.arange(len(Z)) - 250 * ids < 150)
+    # the first 150 steps of three sequences labelled (as many as cv: whole sequences are
+    # held out), the rest unlabelled
+    labelled = (ids < 3) & (np.arange(len(Z)) - 250 * ids < 150)
     y = np.where(labelled, Z, -1)
     test_W, test_Z, test_ids, _, _ = _known_automaton(rng, 10, 250)
     labelled_only = StochasticAutomatonClassifier(output_model="independent").fit(

@@ -1,5 +1,6 @@
-"""The unlabelled weight gives way from 0 only to a weight better on held-out labels in both
-log-loss and accuracy: unlabelled tours that cannot help leave the labelled-only fit."""
+"""The unlabelled weight gives way from 0 only to a weight better on held-out labelled sequences
+in both log-loss and accuracy: unlabelled tours that cannot help, or that cannot be shown to
+help on a labelled sequence held out whole, leave the labelled-only fit."""
 
 import warnings
 
@@ -97,3 +98,59 @@ def test_unlabelled_tours_of_the_same_automaton_are_no_worse_on_new_tours():
     reference, chosen = partial.unlabelled_weight_accuracy_
     assert chosen > reference
     assert partial.score(W_test, Z_test, ids_test) >= labelled.score(W_test, Z_test, ids_test)
+
+
+def _same_model(a, b, rng):
+    W_test, _, ids_test = _tours(rng, 3, 300)
+    np.testing.assert_array_equal(a.predict_proba(W_test, ids_test),
+                                  b.predict_proba(W_test, ids_test))
+    np.testing.assert_array_equal(a.transition_matrix_, b.transition_matrix_)
+    assert a.output_weight_ == b.output_weight_
+    assert a.temporal_strength_ == b.temporal_strength_
+
+
+@pytest.mark.parametrize("n_labelled, cv", [(1, 3), (2, 3), (3, 4)])
+def test_with_fewer_labelled_tours_than_folds_auto_is_the_labelled_only_fit(rng, n_labelled,
+                                                                           cv):
+    """Unlabelled tours of the very automaton of the labelled ones (they may well help): with
+    fewer labelled tours than folds no labelled tour can be held out whole, so no weight but
+    0 is scored and the fit is the labelled-only one, bit for bit, without EM."""
+    W, Z, ids = _tours(rng, n_labelled + 6, 300)
+    y = np.where(ids < n_labelled, Z, -1)
+    partial = _fit(W, y, ids, cv=cv)
+    labelled = _fit(W[ids < n_labelled], Z[ids < n_labelled], ids[ids < n_labelled], cv=cv)
+    assert partial.unlabelled_weight_ == 0.0
+    assert partial.n_iter_ == 1 and partial.em_log_likelihood_.size == 0
+    assert partial.unlabelled_weight_grid_.tolist() == [0.0, 0.25, 1.0]
+    log_loss = partial.unlabelled_weight_log_loss_
+    assert np.isfinite(log_loss[0]) and np.all(np.isnan(log_loss[1:]))
+    assert not hasattr(partial, "unlabelled_weight_accuracy_")
+    _same_model(partial, labelled, rng)
+    # a weight given is used whatever the number of labelled tours
+    forced = _fit(W, y, ids, cv=cv, unlabelled_weight=0.25)
+    assert forced.unlabelled_weight_ == 0.25 and forced.n_iter_ > 1
+
+
+def test_as_many_labelled_tours_as_folds_score_every_weight(rng):
+    """Two labelled tours and ``cv=2``: each is held out whole, so every weight is scored
+    (the same data with ``cv=3`` scores weight 0 alone)."""
+    W, Z, ids = _tours(rng, 8, 300)
+    y = np.where(ids < 2, Z, -1)
+    assert np.all(np.isfinite(_fit(W, y, ids, cv=2).unlabelled_weight_log_loss_))
+    assert np.isnan(_fit(W, y, ids, cv=3).unlabelled_weight_log_loss_[1:]).all()
+
+
+def test_fold_pieces_of_one_tour_are_never_enough_for_a_weight():
+    """choose_unlabelled_weight with folds that are pieces of too few sequences keeps weight
+    0 even when every fold shows a large gain in log-loss and accuracy."""
+    folds = [np.array([0.9, 1.0, 0.95]), np.array([0.3, 0.4, 0.35])]
+    accuracy = {0: (0.6, np.array([0.5, 0.6, 0.7])), 1: (0.9, np.array([0.9, 0.9, 0.9]))}
+    kwargs = {"accuracy": accuracy.__getitem__}
+    assert choose_unlabelled_weight(_scored(folds), (0.0, 1.0), **kwargs)[0] == 1
+    best, published = choose_unlabelled_weight(_scored(folds), (0.0, 1.0),
+                                               whole_sequences=False, **kwargs)
+    assert best == 0 and "unlabelled_weight_accuracy_" not in published
+    # a weight not scored (None) is no candidate, and its log-loss is NaN
+    best, published = choose_unlabelled_weight([_scored(folds)[0], None], (0.0, 1.0))
+    assert best == 0
+    assert np.isnan(published["unlabelled_weight_log_loss_"][1])
