@@ -6,9 +6,12 @@ One labelled tour: learning from the unlabelled ones
 An operator labels one tour of the orchard; the robot recorded five. Marking
 the frames nobody labelled with ``-1`` (``unlabelled=-1``) lets the automaton
 learn from them by EM: the expected counts of the unlabelled frames are added
-to the counts of the labelled ones. The weight of that evidence is chosen on
-held-out labelled frames, and the labelled-only automaton is kept unless the
-unlabelled tours clearly help.
+to the counts of the labelled ones. ``unlabelled_weight="auto"`` chooses the
+weight of that evidence on labelled tours held out whole, and keeps the
+labelled-only automaton unless the unlabelled tours clearly help there; with
+one labelled tour there is none to hold out, so it keeps the labelled-only
+automaton. This example gives the weight (0.25) to show what the unlabelled
+tours do.
 
 Each rotation holds one tour out for testing, labels the next one and gives
 the other four unlabelled; it compares the automaton of the labelled tour
@@ -21,7 +24,8 @@ training tour labelled.
 # -----------------------
 # The paper's pipeline (:func:`~skautomata.orchard.make_orchard_pipeline`)
 # with ``unlabelled=-1``, which the quantiser (levels placed on the labelled
-# rows) and the automaton both take. Each of the six tours takes its turn.
+# rows) and the automaton both take, and ``unlabelled_weight=0.25``. Each of
+# the six tours takes its turn.
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -55,7 +59,7 @@ for r in rotations:
         "all 5 tours labelled": (X[train], zones[train], tours[train]),
     }
     for name, (X_fit, y_fit, ids) in fits.items():
-        model = make_orchard_pipeline(unlabelled=-1)
+        model = make_orchard_pipeline(unlabelled=-1, unlabelled_weight=0.25)
         model.fit(X_fit, y_fit, stochasticautomatonclassifier__sequence_ids=ids)
         automaton = model[-1]
         rows.append({"test tour": test, "fit": name,
@@ -70,11 +74,12 @@ print(table.pivot(index="test tour", columns="fit", values="accuracy").round(3))
 # %%
 # Accuracy on the test tour
 # -------------------------
-# The unlabelled tours close part of the gap between one labelled tour and
-# five; where the held-out labelled frames do not show a clear gain, the
-# chosen weight is 0 and the fit is the labelled-only one. Where the test
-# tour resembles the labelled tour more than the others, even full labels
-# do worse than the one tour, and so does EM.
+# Where the labelled tour carries over badly to the test tour, the
+# unlabelled tours close much of the gap between one labelled tour and five.
+# Where the test tour resembles the labelled tour more than the others, even
+# full labels do worse than the one tour, and so does EM: nothing in the
+# training tours tells the two cases apart, which is why ``"auto"`` keeps
+# the labelled-only automaton with a single labelled tour.
 pivot = table.pivot(index="test tour", columns="fit", values="accuracy")
 ax = pivot[list(fits)].plot.bar(figsize=(7, 3.5), rot=0, width=0.8)
 ax.set_ylim(0.5, 1.0)
@@ -86,7 +91,7 @@ plt.tight_layout()
 # EM's climb
 # ----------
 # ``em_log_likelihood_`` holds log P(outputs, labelled states) before each
-# M-step of the final fit (empty when the chosen weight is 0: no EM ran).
+# M-step of the final fit (empty at weight 0: no EM runs).
 fig, ax = plt.subplots(figsize=(6, 3))
 for r, history in histories.items():
     if history.size:

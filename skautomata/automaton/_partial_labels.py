@@ -284,9 +284,13 @@ class PartialLabelFolds:
     sequences, the folds are whole labelled runs, or contiguous pieces of
     them when there are fewer runs than folds, and a fold's model is EM on
     everything but that fold's labelled rows: the rest of the same tour
-    stays in its training. The held-out steps are scored run by run (a run
-    of labelled steps is one sequence to the observer). Duck-types
-    :class:`FoldModels` for :func:`held_out_log_loss`.
+    stays in its training. Those folds make the output weight's and the other
+    ``"auto"`` choices of a fixed unlabelled weight only: the unlabelled
+    weight's own choice keeps 0 without them
+    (:func:`~skautomata.automaton._tuning.choose_unlabelled_weight`). The
+    held-out steps are scored run by run (a run of labelled steps is one
+    sequence to the observer). Duck-types :class:`FoldModels` for
+    :func:`held_out_log_loss`.
 
     Attributes
     ----------

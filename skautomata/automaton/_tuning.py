@@ -27,7 +27,13 @@ made in the order strength, output-model parameter, weight
 must be clearly better by the same rule in held-out accuracy too (the error
 rate of the observer's arg-max, :func:`choose_unlabelled_weight`): EM fits
 the outputs of every step, the labels of none of the unlabelled ones, so a
-lower log-loss alone is not enough to leave the labels.
+lower log-loss alone is not enough to leave the labels. And it leaves 0 only
+on folds of whole held-out sequences: with fewer labelled sequences than
+folds, the held-out steps are pieces of the sequences the fold models train
+on, a fold's labelled-only model misses the states of its piece (which the
+final labelled-only model has, and the unlabelled steps fill in), and no
+held-out step comes from a sequence the model never met; such folds measure
+neither the model that is fitted nor how it carries over, so 0 is kept.
 
 Scoring is bounded: each fold is scored on at most :data:`MAX_SCORED_STEPS`
 (20,000) of its held-out steps (:func:`scored_steps`): every step of a
@@ -74,7 +80,8 @@ __all__ = ["Choice", "EMISSION_FLOOR_GRID", "FoldModels", "JOINT_SMOOTHING_GRID"
 #: model (every step predicted from P(z_0)); s = 1 gives way only to a clearly better one.
 TEMPORAL_STRENGTH_GRID = (0.0, 0.5, 1.0)
 #: Weights of the unlabelled evidence tried by ``unlabelled_weight="auto"``: 0 ignores it (the
-#: labelled-only automaton), which is kept unless another is clearly better on held-out labels.
+#: labelled-only automaton), which is kept unless another is clearly better on held-out labelled
+#: sequences (held out whole: with fewer labelled sequences than folds, 0 is kept).
 UNLABELLED_WEIGHT_GRID = (0.0, 0.25, 1.0)
 #: Output weights g tried by ``output_weight="auto"`` (1 is the paper's automaton; ties go to
 #: the weight nearest 1).

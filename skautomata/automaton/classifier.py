@@ -188,14 +188,20 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         labelled steps, and counted again until the log-likelihood settles.
         ``0`` ignores the unlabelled steps (the automaton of the labelled
         ones). ``"auto"``: chosen from ``UNLABELLED_WEIGHT_GRID`` (0, 0.25,
-        1) on held-out labelled steps (``cv`` folds of whole sequences with a
-        labelled step, each fold's EM run without its sequences; labelled
-        runs or contiguous pieces of them when there are fewer such sequences
-        than folds). The rule: 0 is kept unless the weight of least held-out
-        log-loss is clearly better in both held-out log-loss and held-out
-        accuracy of the causal observer, each by more than one standard error
-        of the per-fold differences; unlabelled steps that do not clearly
-        help are ignored. The choice is ``unlabelled_weight_``.
+        1) on held-out labelled sequences (``cv`` folds of whole sequences
+        with a labelled step, each fold's EM run without its sequences). The
+        rule: 0 is kept unless the weight of least held-out log-loss is
+        clearly better in both held-out log-loss and held-out accuracy of the
+        causal observer, each by more than one standard error of the per-fold
+        differences; unlabelled steps that do not clearly help are ignored.
+        A weight other than 0 is only ever chosen on sequences held out
+        whole: with fewer than ``cv`` sequences holding a labelled step, the
+        held-out steps could only be pieces of the sequences the fold models
+        train on, whose labelled-only models miss the states of the piece
+        held out, so 0 is kept without scoring the others (no EM runs; the
+        fit is the labelled-only one); give a number to use the unlabelled
+        steps anyway, or a smaller ``cv``. The choice is
+        ``unlabelled_weight_``.
     max_iter : int >= 1, default=50
         EM iterations at most (a :class:`~sklearn.exceptions.ConvergenceWarning`
         when reached).
@@ -276,7 +282,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         The weight of the unlabelled steps' evidence in use (0 for labelled data).
     unlabelled_weight_grid_, unlabelled_weight_log_loss_ : ndarray
         With unlabelled steps and ``unlabelled_weight="auto"``: the weights
-        tried and the least held-out log-loss at each.
+        tried and the least held-out log-loss at each (NaN for a weight not
+        scored: every weight but 0 with fewer labelled sequences than ``cv``).
     unlabelled_weight_accuracy_ : ndarray of shape (2,)
         When a weight above 0 was clearly better in held-out log-loss: the
         held-out accuracy of weight 0 and of that weight (it is used only if
