@@ -10,7 +10,9 @@ log-loss over all classes):
     the labelled sequences plus the unlabelled ones with ``y = -1`` (``"?"``
     among string labels), named by ``unlabelled=`` on the quantiser and the
     automaton: EM over the unlabelled steps, the weight of their evidence
-    (``unlabelled_weight="auto"``) chosen on held-out labelled steps;
+    (``unlabelled_weight="auto"``) chosen on labelled sequences held out
+    whole (with fewer labelled sequences than ``cv``, as in every comparison
+    here, weight 0: the labelled-only fit);
 ``full``
     every training sequence labelled (the ceiling).
 
