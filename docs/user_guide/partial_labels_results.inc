@@ -5,15 +5,15 @@ Orchard, accuracy on the test tour:
 ========  =========  =============  =============  =======  ============  ======
 rotation  test tour  labelled tour  labelled-only  partial  all labelled  weight
 ========  =========  =============  =============  =======  ============  ======
-0         0          1              0.924          0.943    0.953         0.25
-1         1          2              0.954          0.881    0.918         1
+0         0          1              0.924          0.924    0.953         0
+1         1          2              0.954          0.954    0.918         0
 2         2          3              0.906          0.906    0.952         0
 3         3          4              0.934          0.934    0.961         0
-4         4          5              0.661          0.849    0.867         0.25
+4         4          5              0.661          0.661    0.867         0
 5         5          0              0.943          0.943    0.879         0
 ========  =========  =============  =============  =======  ============  ======
 
-Mean accuracy: labelled-only 0.887, partial 0.909, all labelled 0.921; the gain closes 0.65 of the gap. Worst drop of partial below labelled-only: +0.073 (target at most 0.01). Weight chosen: 0 x3, 0.25 x2, 1 x1.
+Mean accuracy: labelled-only 0.887, partial 0.887, all labelled 0.921; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6.
 
 wall_following, 10% of the training blocks labelled, accuracy on the held-out blocks:
 
@@ -21,14 +21,14 @@ wall_following, 10% of the training blocks labelled, accuracy on the held-out bl
 fold  seed  labelled blocks  labelled-only  partial  all labelled  weight
 ====  ====  ===============  =============  =======  ============  ======
 0     0     1/5              0.768          0.768    0.805         0
-0     1     1/5              0.581          0.583    0.805         0.25
+0     1     1/5              0.581          0.581    0.805         0
 0     4     1/5              0.693          0.693    0.805         0
 1     0     1/6              0.690          0.690    0.797         0
 1     3     1/6              0.621          0.621    0.797         0
 1     8     1/6              0.708          0.708    0.797         0
 ====  ====  ===============  =============  =======  ============  ======
 
-Mean accuracy: labelled-only 0.677, partial 0.677, all labelled 0.801; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x5, 0.25 x1.
+Mean accuracy: labelled-only 0.677, partial 0.677, all labelled 0.801; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6.
 
 occupancy, 10% of the training blocks labelled, accuracy on the held-out blocks:
 
