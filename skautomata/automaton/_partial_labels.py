@@ -94,6 +94,11 @@ class PartialLabels(LabelledSteps):
     def first_rows(self) -> np.ndarray:
         return self.starts[:-1][self.starts[1:] > self.starts[:-1]]
 
+    def labelled_sequences(self) -> int:
+        """How many sequences hold a labelled step."""
+        seq = np.repeat(np.arange(len(self.starts) - 1), np.diff(self.starts))
+        return int(np.unique(seq[self.labelled]).size)
+
 
 def labelled_counts(spec, data: PartialLabels) -> StepCounts:
     """The counts of the labelled steps: transitions inside labelled runs, and the starts of
@@ -279,9 +284,13 @@ class PartialLabelFolds:
     sequences, the folds are whole labelled runs, or contiguous pieces of
     them when there are fewer runs than folds, and a fold's model is EM on
     everything but that fold's labelled rows: the rest of the same tour
-    stays in its training. The held-out steps are scored run by run (a run
-    of labelled steps is one sequence to the observer). Duck-types
-    :class:`FoldModels` for :func:`held_out_log_loss`.
+    stays in its training. Those folds make the output weight's and the other
+    ``"auto"`` choices of a fixed unlabelled weight only: the unlabelled
+    weight's own choice keeps 0 without them
+    (:func:`~skautomata.automaton._tuning.choose_unlabelled_weight`). The
+    held-out steps are scored run by run (a run of labelled steps is one
+    sequence to the observer). Duck-types :class:`FoldModels` for
+    :func:`held_out_log_loss`.
 
     Attributes
     ----------
@@ -298,7 +307,7 @@ class PartialLabelFolds:
         self.fold_counts = None  # EM does not count: each fold is refitted
         self.sequence = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
         labelled_sequence = self.sequence[rows]  # ascending: rows are in sequence order
-        self.whole_sequences = np.unique(labelled_sequence).size >= n_folds
+        self.whole_sequences = data.labelled_sequences() >= n_folds
         if self.whole_sequences:
             # every labelled row of one sequence goes to that sequence's fold; the pieces
             # scored are the labelled runs

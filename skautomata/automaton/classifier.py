@@ -188,14 +188,20 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         labelled steps, and counted again until the log-likelihood settles.
         ``0`` ignores the unlabelled steps (the automaton of the labelled
         ones). ``"auto"``: chosen from ``UNLABELLED_WEIGHT_GRID`` (0, 0.25,
-        1) on held-out labelled steps (``cv`` folds of whole sequences with a
-        labelled step, each fold's EM run without its sequences; labelled
-        runs or contiguous pieces of them when there are fewer such sequences
-        than folds). The rule: 0 is kept unless the weight of least held-out
-        log-loss is clearly better in both held-out log-loss and held-out
-        accuracy of the causal observer, each by more than one standard error
-        of the per-fold differences; unlabelled steps that do not clearly
-        help are ignored. The choice is ``unlabelled_weight_``.
+        1) on held-out labelled sequences (``cv`` folds of whole sequences
+        with a labelled step, each fold's EM run without its sequences). The
+        rule: 0 is kept unless the weight of least held-out log-loss is
+        clearly better in both held-out log-loss and held-out accuracy of the
+        causal observer, each by more than one standard error of the per-fold
+        differences; unlabelled steps that do not clearly help are ignored.
+        A weight other than 0 is only ever chosen on sequences held out
+        whole: with fewer than ``cv`` sequences holding a labelled step, the
+        held-out steps could only be pieces of the sequences the fold models
+        train on, whose labelled-only models miss the states of the piece
+        held out, so 0 is kept without scoring the others (no EM runs; the
+        fit is the labelled-only one); give a number to use the unlabelled
+        steps anyway, or a smaller ``cv``. The choice is
+        ``unlabelled_weight_``.
     max_iter : int >= 1, default=50
         EM iterations at most (a :class:`~sklearn.exceptions.ConvergenceWarning`
         when reached).
@@ -282,7 +288,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         The weight of the unlabelled steps' evidence in use (0 for labelled data).
     unlabelled_weight_grid_, unlabelled_weight_log_loss_ : ndarray
         With unlabelled steps and ``unlabelled_weight="auto"``: the weights
-        tried and the least held-out log-loss at each.
+        tried and the least held-out log-loss at each (NaN for a weight not
+        scored: every weight but 0 with fewer labelled sequences than ``cv``).
     unlabelled_weight_accuracy_ : ndarray of shape (2,)
         When a weight above 0 was clearly better in held-out log-loss: the
         held-out accuracy of weight 0 and of that weight (it is used only if
@@ -637,8 +644,9 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
 
     def _fit_partially_labelled(self, spec, outputs, steps, X, layout):
         """EM over the unlabelled steps, the weight of their evidence chosen on held-out
-        labelled steps (the labelled-only automaton unless another is clearly better in
-        held-out log-loss and accuracy)."""
+        labelled sequences (the labelled-only automaton unless another is clearly better in
+        held-out log-loss and accuracy; the labelled-only automaton, without running EM,
+        when fewer than ``cv`` sequences hold labels)."""
         data = PartialLabels(Z=steps.Z, V=steps.V, starts=steps.starts, weight=steps.weight,
                              mask=steps.mask, outputs=outputs)
         em = PartialLabelEM(spec, data, transition_bias=self.transition_bias,
@@ -647,9 +655,16 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         auto_weight = self.output_weight == "auto"
         alphas = UNLABELLED_WEIGHT_GRID if self.unlabelled_weight == "auto" else \
             (float(self.unlabelled_weight),)
+        # a weight other than 0 is chosen only on held-out whole sequences: with fewer
+        # labelled sequences than folds, the others are not scored (no EM runs for them)
+        whole_sequences = data.labelled_sequences() >= self.cv
         scored, folds = [], []
         if auto_weight or len(alphas) > 1:
             for alpha in alphas:
+                if len(alphas) > 1 and alpha != 0 and not whole_sequences:
+                    scored.append(None)
+                    folds.append(None)
+                    continue
                 folds.append(PartialLabelFolds(em, self.cv, alpha))
                 scored.append(score_choices(
                     folds[-1], candidates=tuning_grid(spec),
@@ -657,11 +672,11 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
                     n_jobs=self.n_jobs))
         best = 0
         if len(alphas) > 1:
-            choices = [self._choose(spec, s, publish=False) if auto_weight
-                       else self._fixed_choice() for s in scored]
+            choices = [None if s is None else self._choose(spec, s, publish=False)
+                       if auto_weight else self._fixed_choice() for s in scored]
             best, published = choose_unlabelled_weight(
-                scored, alphas,
-                accuracy=lambda i: folds[i].held_out_accuracy(choices[i]))
+                scored, alphas, accuracy=lambda i: folds[i].held_out_accuracy(choices[i]),
+                whole_sequences=whole_sequences)
             self.__dict__.update(published)
         alpha = alphas[best]
         choice = self._choose(spec, scored[best]) if auto_weight else self._fixed_choice()
