@@ -118,6 +118,9 @@ def test_with_fewer_labelled_tours_than_folds_auto_is_the_labelled_only_fit(rng,
     W, Z, ids = _tours(rng, n_labelled + 6, 300)
     y = np.where(ids < n_labelled, Z, -1)
     partial = _fit(W, y, ids, cv=cv)
+    with pytest.warns(UserWarning, match="ignores the unlabelled steps"):   # and says so
+        StochasticAutomatonClassifier(output_model="independent", unlabelled=-1,
+                                      cv=cv).fit(W, y, ids)
     labelled = _fit(W[ids < n_labelled], Z[ids < n_labelled], ids[ids < n_labelled], cv=cv)
     assert partial.unlabelled_weight_ == 0.0
     assert partial.n_iter_ == 1 and partial.em_log_likelihood_.size == 0
