@@ -409,7 +409,9 @@ def choices_without_each_fold(scored, n_folds: int, score_without, choose_one):
     :func:`score_choices`' ``(scores, per-fold scores)``, as :func:`choose`) given
     ``score_without(k)``, the scores of the other folds with fold ``k`` left out of their
     training parts too (:func:`score_choices` with ``without=k``). None unless all
-    ``n_folds`` folds were scored in ``scored``, the scores of every fold.
+    ``n_folds`` folds were scored in ``scored``, the scores of every fold, and every fold's
+    choice could be scored on some other fold (never with 2 folds: the one other fold has
+    no training part once both are left out).
 
     This is a nested cross-validation whose inner folds are the other outer folds: the
     settings fold ``k`` is scored at are those the automaton fitted on the rows outside it
@@ -417,9 +419,15 @@ def choices_without_each_fold(scored, n_folds: int, score_without, choose_one):
     model sums the other folds' counts; a model that is refitted costs one more fit per
     pair of folds (:meth:`FoldModels.refit_all` with ``pairs=True``).
     """
-    if n_folds < 2 or len(scored[1]) != n_folds:
+    if n_folds < 3 or len(scored[1]) != n_folds:
         return None
-    return [choose_one(score_without(k)) for k in range(n_folds)]
+    choices = []
+    for k in range(n_folds):
+        inner = score_without(k)
+        if not np.isfinite(inner[0]).any():
+            return None
+        choices.append(choose_one(inner))
+    return choices
 
 
 def held_out_scores(folds, choice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -260,7 +260,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         the fold left out of every training part: the choices the automaton
         fitted on the other folds alone would make, so that neither a row of
         the fold nor its loss reaches the settings it is scored at (NaN for
-        every fold when some fold could not be scored).
+        every fold when some fold could not be scored, and with ``cv=2``,
+        which leaves no inner fold).
         :class:`~skautomata.model_selection.SequenceModelSelector` reads them
         instead of fitting the candidate again on every fold.
     joint_smoothing_ : float

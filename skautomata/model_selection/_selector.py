@@ -205,7 +205,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     training part too (one more classifier fit per pair of folds, on the
     rows of the remaining folds). No row of a fold's held-out sequences,
     and not its loss, reaches the model or the settings it is scored at.
-    The fit is the candidate's refit if it is chosen. Any other candidate
+    The fit is the candidate's refit if it is chosen. With ``cv=2`` no inner
+    fold is left once two are out, and every candidate is fitted fold by
+    fold. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
     quantiser, ``offline=True``) is fitted on every fold's training rows,
     its own ``"auto"`` choices made inside each fit on those rows only.

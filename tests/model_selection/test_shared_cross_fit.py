@@ -175,3 +175,20 @@ def test_auto_n_jobs_runs_in_parallel_only_on_large_tables(sticky, monkeypatch):
     assert large["over_gradient_boosting"].n_jobs == -1             # every core
     assert SequenceModelSelector(n_jobs=None)._candidates(X)[
         "over_gradient_boosting"].n_jobs is None
+
+
+def test_with_two_folds_each_candidate_is_fitted_fold_by_fold(sticky):
+    """Two folds leave no inner fold once both are out: the automaton publishes no nested
+    scores, and the selector fits it on each fold's training rows, as any other candidate."""
+    X, y, ids = sticky
+    candidate = StochasticAutomatonClassifier(output_model=LogisticRegression(), cv=2)
+    alone = clone(candidate).set_params(cv_scores=True).fit(X, y, sequence_ids=ids)
+    assert np.isnan(alone.cv_log_loss_).all() and alone.cv_log_loss_.shape == (2,)
+    selector = SequenceModelSelector({"shared": candidate,
+                                      "refitted": make_pipeline(FunctionTransformer(),
+                                                                candidate)}, cv=2, n_jobs=1)
+    with pytest.warns(UserWarning):   # the two cannot be told apart
+        selector.fit(X, y, sequence_ids=ids)
+    for f in range(2):
+        shared, refitted = selector.cv_results_[f"split{f}_test_score"]
+        assert np.isfinite(shared) and shared == pytest.approx(refitted, abs=1e-12)
