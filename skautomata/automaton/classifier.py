@@ -658,11 +658,12 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
             (float(self.unlabelled_weight),)
         # a weight other than 0 is chosen only on held-out whole sequences: with fewer
         # labelled sequences than folds, the others are not scored (no EM runs for them)
-        whole_sequences = data.labelled_sequences() >= self.cv
+        n_labelled = data.labelled_sequences()
+        whole_sequences = n_labelled >= self.cv
         if len(alphas) > 1 and not whole_sequences:
             warnings.warn(
                 f"unlabelled_weight='auto' ignores the unlabelled steps: only "
-                f"{data.labelled_sequences()} sequence(s) hold labels, fewer than cv={self.cv}, "
+                f"{n_labelled} sequence(s) hold labels, fewer than cv={self.cv}, "
                 "so none can be held out whole to check that the unlabelled steps help; give "
                 "unlabelled_weight a number to use them anyway, or a smaller cv",
                 UserWarning, stacklevel=3)
