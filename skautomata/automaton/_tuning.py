@@ -152,17 +152,18 @@ class FoldModels:
         rows = np.flatnonzero(~np.isin(self.fold, key))
         return identify(clone(self.spec), self.outputs[rows], self._part(rows), **self.options)
 
-    def refit_all(self, n_jobs=None, pairs: bool = False):
+    def refit_all(self, n_jobs=None, pairs: bool = False, full: bool = True):
         """Refit the fold models of a model that does not count, and the model of all
         rows, on ``n_jobs`` joblib processes (None: 1), each kept for
         :meth:`train_model` and :meth:`full_model`; one at a time they are the same fits.
         ``pairs=True``: also the model of every pair of folds left out, which
-        :func:`choices_without_each_fold` scores.
+        :func:`choices_without_each_fold` scores. ``full=False``: not the model of all
+        rows (:meth:`full_model` is then None).
         Processes, not threads: an estimator's fit may run threads of its own (joblib
         gives each worker its share of the cores), and holds the GIL in Python code."""
         if self.fold_counts is not None:
             return self
-        wanted = [-1] + trainable_folds(self)
+        wanted = [-1] * full + trainable_folds(self)
         if pairs:
             wanted += sorted({self._key(f, k) for k in range(self.n_folds)
                               for f in trainable_folds(self, without=k)})

@@ -449,6 +449,27 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
             When the labelled steps hold a single class: the automaton has one
             state, given to every step with probability 1.
         """
+        return self._identify_chosen(self._cross_fit(X, y, sequence_ids))
+
+    @fit_context(prefer_skip_nested_validation=True)
+    def _fit_until_final_model(self, X, y, sequence_ids=None):
+        """:meth:`fit` without its final model: the choices and the fold scores
+        (``cv_scores``) are set; the returned function makes the final model (for a
+        refitted output model, its fit on all rows) and returns the fitted automaton, for
+        a caller that needs it only if it chooses this automaton."""
+        cross_fit = self._cross_fit(X, y, sequence_ids, full_refit_now=False)
+        return lambda: self._identify_chosen(cross_fit)
+
+    def _cross_fit(self, X, y, sequence_ids, full_refit_now=True):
+        """Everything of :meth:`fit` before its final model: the checks, the steps and, for
+        ``"auto"``, the fold models, the choices and (``cv_scores``) the nested fold scores.
+
+        Returns what :meth:`_identify_chosen` needs to identify the final model, or None when
+        the fit is complete (partial labels: EM's model is the final one).
+        ``full_refit_now=False``: a refitted output model's fit on all rows is left to
+        :meth:`_identify_chosen` (for a caller that may not need the final model), where
+        otherwise it runs with the fold models' refits (in parallel with ``n_jobs``).
+        """
         self._check_parameters()
         spec = self._output_spec()
         check_label_types(y, self.unlabelled)
@@ -480,13 +501,14 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
 
         self._forget_published()
         if unlabelled.any():
-            return self._fit_partially_labelled(spec, outputs, steps, X, layout)
+            self._fit_partially_labelled(spec, outputs, steps, X, layout)
+            return None
         self.n_iter_, self.unlabelled_weight_ = 1, 0.0
         if self.output_weight == "auto":
             folds = FoldModels(spec, outputs, steps, self.cv,
                                transition_bias=self.transition_bias,
                                initial_state=self.initial_state).refit_all(
-                                   self.n_jobs, pairs=self.cv_scores)
+                                   self.n_jobs, pairs=self.cv_scores, full=full_refit_now)
             scoring = {"candidates": tuning_grid(spec), "output_weight": "auto",
                        "temporal_strength": self.temporal_strength, "n_jobs": self.n_jobs}
             scored = score_choices(folds, **scoring)
@@ -503,9 +525,17 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         else:
             choice = self._fixed_choice()
             counts, refitted = count_steps(spec, outputs, steps), None
+        self._tail = self._last_rows(X, y_code, layout)
+        return spec, outputs, steps, choice, counts, refitted
+
+    def _identify_chosen(self, cross_fit):
+        """The final model of :meth:`fit` from :meth:`_cross_fit`'s result: the counts of all
+        steps at the chosen settings, or the output model refitted on all rows."""
+        if cross_fit is None:
+            return self
+        spec, outputs, steps, choice, counts, refitted = cross_fit
         self._counts, self._tuning = counts, choice.candidate
         weight, strength = choice.weight, choice.strength
-        self._tail = self._last_rows(X, y_code, layout)
         options = {"transition_bias": self.transition_bias, "initial_state": self.initial_state}
         if counts is not None:  # the kernel is made once, at the chosen weight
             behaviour = identify_counts(clone(spec), counts, steps.weight, steps.mask, **options,

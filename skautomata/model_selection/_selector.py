@@ -162,18 +162,27 @@ def _own_cross_fit(candidate, cv: int, offline: bool):
 
 
 def _fit_scored(candidate, X, y, sequence_ids, n_folds):
-    """(fitted model, per-fold log-likelihood, per-fold accuracy, seconds) of a candidate
-    scored by its own cross-fit (:func:`_own_cross_fit`); None scores where a fold could
-    not be scored, for the selector to score it fold by fold instead."""
+    """(function returning the model fitted on all rows, per-fold log-likelihood, per-fold
+    accuracy, seconds) of a candidate scored by its own cross-fit (:func:`_own_cross_fit`);
+    None scores where a fold could not be scored, for the selector to score it fold by
+    fold instead. An automaton alone makes its final model (its output model refitted on
+    all rows) only when the function is called: the selector calls it for the chosen
+    candidate only."""
     start = time.perf_counter()
     model = clone(candidate)
     last = model[-1] if hasattr(model, "steps") else model
     last.set_params(cv_scores=True)
-    fit_with_sequences(model, X, y, sequence_ids)
+    if last is model:
+        final = model._fit_until_final_model(X, y, sequence_ids)
+    else:  # a Pipeline: fitted whole
+        fitted = fit_with_sequences(model, X, y, sequence_ids)
+
+        def final():
+            return fitted
     loss, accuracy = last.cv_log_loss_, last.cv_accuracy_
     if loss.shape != (n_folds,) or not np.isfinite(loss).all():
-        return model, None, None, time.perf_counter() - start
-    return model, -loss, accuracy, time.perf_counter() - start
+        return final, None, None, time.perf_counter() - start
+    return final, -loss, accuracy, time.perf_counter() - start
 
 
 class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstimator):
@@ -205,7 +214,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     training part too (one more classifier fit per pair of folds, on the
     rows of the remaining folds). No row of a fold's held-out sequences,
     and not its loss, reaches the model or the settings it is scored at.
-    The fit is the candidate's refit if it is chosen. With ``cv=2`` no inner
+    The same fit, completed, is the candidate's refit if it is chosen: an
+    automaton alone refits its classifier on all rows only then. With ``cv=2`` no inner
     fold is left once two are out, and every candidate is fitted fold by
     fold. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
@@ -259,8 +269,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         Given (e.g. ``WindowFeatures()``), the default candidates include the
         automaton over gradient boosting fed these causal window features of
         every column (:func:`default_candidates`), chosen on the held-out
-        sequences like the rest. It costs its classifier ``cv + 1`` more
-        fits on several times the columns, so it is not a default; it helps
+        sequences like the rest. It costs its classifier's cross-fit (with
+        ``cv=3``, 7 fits) on several times the columns, so it is not a default; it helps
         where a signal's recent history tells the state
         (:doc:`/user_guide/window_features`).
 
@@ -278,8 +288,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         ``mean_test_accuracy``, ``rank_test_score`` (by the mean score:
         the chosen candidate need not be ranked 1), ``mean_fit_time`` (the
         mean seconds of a fold's fit; for a candidate scored from its own
-        cross-fit, its one fit on all rows); one entry per candidate, in the
-        order of ``candidates_``. The chosen candidate's ``mean_test_score``
+        cross-fit, that cross-fit on all rows, without the refit of its
+        classifier on all rows that only the chosen one makes); one entry
+        per candidate, in the order of ``candidates_``. The chosen candidate's ``mean_test_score``
         is not nested (the same folds chose it), so it is optimistic as an
         estimate of its performance: score the selector itself in an outer
         cross-validation for that.
@@ -398,18 +409,18 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         accuracy = np.full((len(names), len(folds)), np.nan)
         fit_time = np.zeros(len(names))
         errors, fitted = {}, {}
-        # one fit on all rows scores an automaton on every fold from its own cross-fit
-        # (each fold's model fitted once, on the other folds) and is the refit if chosen
+        # one cross-fit on all rows scores an automaton on every fold (each fold's model
+        # fitted once, on the other folds) and, completed, is the refit if chosen
         shared = [c for c, name in enumerate(names) if len(folds) == self.cv and
                   _own_cross_fit(self.candidates_[name], self.cv, self.offline)]
         for c in shared:
             try:
-                model, score, acc, elapsed = _fit_scored(self.candidates_[names[c]], X, y, ids,
+                final, score, acc, elapsed = _fit_scored(self.candidates_[names[c]], X, y, ids,
                                                          len(folds))
             except ValueError:  # scored fold by fold below, where the error is recorded
                 continue
             if score is not None:
-                fitted[names[c]], scores[c], accuracy[c], fit_time[c] = model, score, acc, \
+                fitted[names[c]], scores[c], accuracy[c], fit_time[c] = final, score, acc, \
                     elapsed
         tasks = [(c, f) for c in range(len(names)) if names[c] not in fitted
                  for f in range(len(folds))]
@@ -456,7 +467,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
                           f"{self.best_name_!r} is chosen"
                           + (" (the reference)" if chosen == reference else ""),
                           UncertainSelectionWarning, stacklevel=2)
-        self.best_estimator_ = fitted.get(self.best_name_)
+        final = fitted.get(self.best_name_)
+        self.best_estimator_ = None if final is None else final()
         if self.best_estimator_ is None:
             best = clone(self.candidates_[self.best_name_])
             self.best_estimator_ = fit_with_sequences(best, X, y, ids)

@@ -4,7 +4,7 @@ model on the other folds, with no fold's loss in the choice it is scored at."""
 import numpy as np
 import pandas as pd
 import pytest
-from sklearn.base import clone
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
@@ -192,3 +192,44 @@ def test_with_two_folds_each_candidate_is_fitted_fold_by_fold(sticky):
     for f in range(2):
         shared, refitted = selector.cv_results_[f"split{f}_test_score"]
         assert np.isfinite(shared) and shared == pytest.approx(refitted, abs=1e-12)
+
+
+class _RecordedLogistic(ClassifierMixin, BaseEstimator):
+    """A logistic regression that records the rows of every fit, by its tag."""
+
+    fits: list = []
+
+    def __init__(self, tag=""):
+        self.tag = tag
+
+    def fit(self, X, y):
+        _RecordedLogistic.fits.append((self.tag, len(X)))
+        self.model_ = LogisticRegression().fit(X, y)
+        self.classes_ = self.model_.classes_
+        return self
+
+    def predict_proba(self, X):
+        return self.model_.predict_proba(X)
+
+
+def test_only_the_chosen_automaton_refits_its_classifier_on_all_rows(sticky):
+    """Both candidates are scored from their cross-fits (3 fold fits, 3 fits with a pair of
+    folds left out); the final fit on all rows is made for the chosen one only, and it is the
+    automaton that ``fit`` makes."""
+    X, y, ids = sticky
+    _RecordedLogistic.fits.clear()
+    candidates = {tag: StochasticAutomatonClassifier(output_model=_RecordedLogistic(tag))
+                  for tag in ("first", "second")}
+    selector = SequenceModelSelector(candidates, n_jobs=1)
+    with pytest.warns(UserWarning):   # the same model twice: the folds cannot tell
+        selector.fit(X, y, sequence_ids=ids)
+    assert selector.best_name_ == "first"   # the reference, not clearly beaten
+    rows = {tag: [n for t, n in _RecordedLogistic.fits if t == tag] for tag in candidates}
+    assert len(rows["second"]) == 6 and len(y) not in rows["second"]
+    assert len(rows["first"]) == 7 and rows["first"].count(len(y)) == 1
+    np.testing.assert_array_equal(selector.cv_results_["split0_test_score"][0],
+                                  selector.cv_results_["split0_test_score"][1])
+    alone = clone(candidates["first"]).fit(X, y, sequence_ids=ids)
+    np.testing.assert_array_equal(selector.predict_proba(X, sequence_ids=ids),
+                                  alone.predict_proba(X, sequence_ids=ids))
+    assert selector.best_estimator_.output_weight_ == alone.output_weight_
