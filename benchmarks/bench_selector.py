@@ -18,7 +18,11 @@ automaton from its own cross-fit) and fold by fold (every candidate fitted
 on every fold's training rows, its choices made inside: each candidate
 behind a step of its own, which the selector cannot see through), the way
 every candidate was scored before the cross-fit was shared; the fold-by-fold
-fit is timed too (once, on one core).
+fit is timed too (once, on one core). The last line of each data set times the
+classifier fits that nested held-out scores of the automaton over gradient
+boosting cannot do without (on one core: one fit on the rows outside each of
+the 3 folds, one on the rows outside each pair of folds), the floor of its
+cost whatever else is shared.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.metrics import log_loss
 
 from skautomata import StochasticAutomatonClassifier
+from skautomata._sequences import held_out_folds
 from skautomata.datasets import DataDownloadError, load_occupancy, load_orchard_signals
 from skautomata.datasets import load_wall_following
 from skautomata.model_selection import SequenceModelSelector
@@ -79,6 +84,24 @@ def _fold_by_fold(selector, X):
     candidates = selector._candidates(X)
     return {name: make_pipeline(FunctionTransformer(), model)
             for name, model in candidates.items()}
+
+
+def _nested_fits(X, y, ids, cv=3):
+    """The classifier fits that nested held-out scores need at least, on the selector's
+    folds: one on the rows outside each fold, one on the rows outside each pair of folds."""
+    folds, _ = held_out_folds(ids, len(y), cv)
+    fold = np.empty(len(y), dtype=np.int64)
+    for f, (_, test) in enumerate(folds):
+        fold[test] = f
+    parts = [[f] for f in range(cv)] + [[j, k] for j in range(cv) for k in range(j + 1, cv)]
+    take = (lambda rows: X[rows]) if isinstance(X, np.ndarray) else \
+        (lambda rows: X.iloc[rows])
+
+    def fit_all():
+        for part in parts:
+            rows = np.flatnonzero(~np.isin(fold, part))
+            HistGradientBoostingClassifier().fit(take(rows), y[rows])
+    return len(parts), fit_all
 
 
 def _choice(selector):
@@ -138,10 +161,14 @@ def main(argv=None):
                                                                sequence_ids=ids[train]),
                 1, True)
             rows.append(("selector fold by fold, 1 core", folded, t_folded, rows[0][3], Xte))
+            n_fits, fit_all = _nested_fits(raw_tr, ytr, ids[train])
+            _, t_nested = _time(fit_all, args.repeats, True)
         for label, model, seconds, t_hgb, X_test in rows:
             accuracy, loss = _scores(model, X_test, yte, ids[~train])
             print(f"{name:17s} {label:34s} {seconds:7.2f} {seconds / t_hgb:6.1f} "
                   f"{accuracy:9.3f} {loss:9.3f}")
+        print(f"{name:17s} {f'its {n_fits} nested-score fits, 1 core':34s} {t_nested:7.2f} "
+              f"{t_nested / rows[0][3]:6.1f}")
         choices.append((name, _choice(selector), _choice(folded)))
     print()
     for name, shared, folded in choices:
