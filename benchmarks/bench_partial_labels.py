@@ -1,6 +1,6 @@
 """Partially labelled fitting: what the unlabelled steps add, and what they cost.
 
-Every comparison fits the same model three ways on the same training rows
+Every comparison fits the same model four ways on the same training rows
 and scores it on the same held-out sequences (causal filter, accuracy and
 log-loss over all classes):
 
@@ -14,7 +14,10 @@ log-loss over all classes):
     whole (with fewer labelled sequences than ``cv``, as in every comparison
     here, weight 0: the labelled-only fit);
 ``full``
-    every training sequence labelled (the ceiling).
+    every training sequence labelled (the ceiling);
+``fixed``
+    as ``partial`` at ``unlabelled_weight=0.25`` (:data:`FIXED_WEIGHT`), a number
+    instead of ``"auto"``: EM always runs, what a user who gives a weight gets.
 
 1. Orchard: the built-in table (six tours) with the paper's pipeline
    ``make_orchard_pipeline(unlabelled=-1)`` (defaults otherwise). Rotation r:
@@ -72,7 +75,9 @@ from skautomata.datasets import load_occupancy, load_orchard_signals, load_wall_
 from skautomata.metrics import multiclass_log_loss
 from skautomata.orchard import make_orchard_pipeline
 
-SETTINGS = ("labelled", "partial", "full")
+SETTINGS = ("labelled", "partial", "full", "fixed")
+#: The unlabelled weight of the ``fixed`` setting (the partial fit at a number, not ``"auto"``).
+FIXED_WEIGHT = 0.25
 #: Share of the training blocks of the real data that keep their labels.
 LABELLED_SHARE = 0.10
 #: Partial fit on the orchard table, seconds.
@@ -113,15 +118,19 @@ def with_marker(estimator, marker):
 
 
 def fit_and_score(task, X, y, seq, train, test, labelled):
-    """Fit the three settings on ``train`` (``labelled``: the rows keeping their labels) and
+    """Fit the settings on ``train`` (``labelled``: the rows keeping their labels) and
     score each on ``test``; one dict per setting."""
-    rows = {"labelled": train & labelled, "partial": train, "full": train}
-    targets = {"labelled": y[train & labelled], "partial": unlabelled_marks(y, ~labelled)[train],
-               "full": y[train]}
+    rows = {"labelled": train & labelled, "partial": train, "full": train, "fixed": train}
+    marked = unlabelled_marks(y, ~labelled)[train]
+    targets = {"labelled": y[train & labelled], "partial": marked, "full": y[train],
+               "fixed": marked}
     classes = np.unique(y)
     out = {}
     for setting in SETTINGS:
         model = with_marker(task.estimator, unlabelled_marker(y))
+        if setting == "fixed":
+            model.set_params(**{k: FIXED_WEIGHT for k in model.get_params()
+                                if k.split("__")[-1] == "unlabelled_weight"})
         r = rows[setting]
         with sklearn.config_context(enable_metadata_routing=task.routed):
             start = time.perf_counter()
@@ -274,7 +283,7 @@ def summary(table, names):
     is a decrease)."""
     out = {}
     for metric, sign in (("acc", 1), ("loss", -1)):
-        lab, part, full = (table[f"{metric} {s}"] for s in SETTINGS)
+        lab, part, full = (table[f"{metric} {s}"] for s in ("labelled", "partial", "full"))
         gain, gap = sign * (part - lab), sign * (full - lab)
         worst = int(np.argmin(gain.to_numpy()))
         out[metric] = {"labelled": lab.mean(), "partial": part.mean(), "full": full.mean(),
@@ -284,6 +293,11 @@ def summary(table, names):
                        "worst": names[worst]}
     drop = table["acc labelled"] - table["acc partial"]
     out["worst_drop"] = float(drop.max())
+    fixed_gain = table["acc fixed"] - table["acc labelled"]
+    gap = out["acc"]["gap"]
+    out["fixed"] = {"partial": table["acc fixed"].mean(), "gain": fixed_gain.mean(),
+                    "gain_over_gap": fixed_gain.mean() / gap if gap > 0 else None,
+                    "worst_drop": float(-fixed_gain.min())}
     out["drop_met"] = bool(drop.max() <= MAX_DROP)
     ratio = out["acc"]["gain_over_gap"]
     out["gap_closed_met"] = ratio is None or ratio >= MIN_GAP_CLOSED
@@ -311,6 +325,10 @@ def format_summary(summ):
     lines.append(f"target: mean gain >= {MIN_GAP_CLOSED:g} x mean gap -> "
                  + ("n/a (gap <= 0)" if ratio is None else
                     f"{ratio:.2f}, {verdict[summ['gap_closed_met']]}"))
+    fixed = summ["fixed"]
+    lines.append(f"at unlabelled_weight={FIXED_WEIGHT:g} (fixed): mean accuracy "
+                 f"{fixed['partial']:.3f}, gain {fixed['gain']:+.3f}, worst drop "
+                 f"{fixed['worst_drop']:+.3f}")
     lines.append("mean fit s: " + "   ".join(f"{s} {summ[f'fit_s {s}']:.2f}" for s in SETTINGS))
     lines.append("unlabelled_weight_ chosen: " + ", ".join(
         f"{w:g} x{c}" for w, c in summ["weights chosen"].items()))
@@ -362,7 +380,7 @@ def rst_tables(results):
         return [rule, line(header), rule, *map(line, rows), rule, ""]
 
     def verdicts(summ):
-        acc = summ["acc"]
+        acc, fixed = summ["acc"], summ["fixed"]
         ratio = acc["gain_over_gap"]
         return [f"Mean accuracy: labelled-only {acc['labelled']:.3f}, partial "
                 f"{acc['partial']:.3f}, all labelled {acc['full']:.3f}; the gain closes "
@@ -370,23 +388,29 @@ def rst_tables(results):
                    else f"{ratio:.2f} of the gap") + f". Worst drop of partial below "
                 f"labelled-only: {summ['worst_drop']:+.3f} (target at most {MAX_DROP:g}). "
                 f"Weight chosen: " + ", ".join(f"{w:g} x{c}" for w, c in
-                                               summ["weights chosen"].items()) + ".", ""]
+                                               summ["weights chosen"].items()) + ". "
+                f"At unlabelled_weight={FIXED_WEIGHT:g} (EM always): mean "
+                f"{fixed['partial']:.3f}, " + (
+                    "" if fixed["gain_over_gap"] is None else
+                    f"the gain closes {fixed['gain_over_gap']:.2f} of the gap, ")
+                + f"worst drop {fixed['worst_drop']:+.3f}.", ""]
 
+    at_fixed = f"weight {FIXED_WEIGHT:g}"
     header = ("rotation", "test tour", "labelled tour", "labelled-only", "partial",
-              "all labelled", "weight")
+              "all labelled", "weight", at_fixed)
     orchard = results["orchard"]
     rows = [(r["rotation"], r["test"], r["labelled"], f"{r['acc labelled']:.3f}",
-             f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}")
-            for r in orchard["rotations"]]
+             f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}",
+             f"{r['acc fixed']:.3f}") for r in orchard["rotations"]]
     out = [".. generated by benchmarks/bench_partial_labels.py --rst; do not edit", "",
            "Orchard, accuracy on the test tour:", "", *table(header, rows),
            *verdicts(orchard["summary"])]
     for name, res in results["real_data"].items():
         header = ("fold", "seed", "labelled blocks", "labelled-only", "partial",
-                  "all labelled", "weight")
+                  "all labelled", "weight", at_fixed)
         rows = [(r["fold"], r["seed"], r["blocks"], f"{r['acc labelled']:.3f}",
-                 f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}")
-                for r in res["runs"]]
+                 f"{r['acc partial']:.3f}", f"{r['acc full']:.3f}", f"{r['weight']:g}",
+                 f"{r['acc fixed']:.3f}") for r in res["runs"]]
         out += [f"{name}, {LABELLED_SHARE:.0%} of the training blocks labelled, accuracy on "
                 "the held-out blocks:", "", *table(header, rows), *verdicts(res["summary"])]
     return "\n".join(out)

@@ -2,46 +2,46 @@
 
 Orchard, accuracy on the test tour:
 
-========  =========  =============  =============  =======  ============  ======
-rotation  test tour  labelled tour  labelled-only  partial  all labelled  weight
-========  =========  =============  =============  =======  ============  ======
-0         0          1              0.924          0.924    0.953         0
-1         1          2              0.954          0.954    0.918         0
-2         2          3              0.906          0.906    0.952         0
-3         3          4              0.934          0.934    0.961         0
-4         4          5              0.661          0.661    0.867         0
-5         5          0              0.943          0.943    0.879         0
-========  =========  =============  =============  =======  ============  ======
+========  =========  =============  =============  =======  ============  ======  ===========
+rotation  test tour  labelled tour  labelled-only  partial  all labelled  weight  weight 0.25
+========  =========  =============  =============  =======  ============  ======  ===========
+0         0          1              0.924          0.924    0.953         0       0.943
+1         1          2              0.954          0.954    0.918         0       0.884
+2         2          3              0.906          0.906    0.952         0       0.925
+3         3          4              0.934          0.934    0.961         0       0.934
+4         4          5              0.661          0.661    0.867         0       0.849
+5         5          0              0.943          0.943    0.879         0       0.917
+========  =========  =============  =============  =======  ============  ======  ===========
 
-Mean accuracy: labelled-only 0.887, partial 0.887, all labelled 0.921; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6.
+Mean accuracy: labelled-only 0.887, partial 0.887, all labelled 0.921; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6. At unlabelled_weight=0.25 (EM always): mean 0.909, the gain closes 0.63 of the gap, worst drop +0.069.
 
 wall_following, 10% of the training blocks labelled, accuracy on the held-out blocks:
 
-====  ====  ===============  =============  =======  ============  ======
-fold  seed  labelled blocks  labelled-only  partial  all labelled  weight
-====  ====  ===============  =============  =======  ============  ======
-0     0     1/5              0.768          0.768    0.805         0
-0     1     1/5              0.581          0.581    0.805         0
-0     4     1/5              0.693          0.693    0.805         0
-1     0     1/6              0.690          0.690    0.797         0
-1     3     1/6              0.621          0.621    0.797         0
-1     8     1/6              0.708          0.708    0.797         0
-====  ====  ===============  =============  =======  ============  ======
+====  ====  ===============  =============  =======  ============  ======  ===========
+fold  seed  labelled blocks  labelled-only  partial  all labelled  weight  weight 0.25
+====  ====  ===============  =============  =======  ============  ======  ===========
+0     0     1/5              0.768          0.768    0.805         0       0.701
+0     1     1/5              0.581          0.581    0.805         0       0.583
+0     4     1/5              0.693          0.693    0.805         0       0.661
+1     0     1/6              0.690          0.690    0.797         0       0.620
+1     3     1/6              0.621          0.621    0.797         0       0.494
+1     8     1/6              0.708          0.708    0.797         0       0.658
+====  ====  ===============  =============  =======  ============  ======  ===========
 
-Mean accuracy: labelled-only 0.677, partial 0.677, all labelled 0.801; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6.
+Mean accuracy: labelled-only 0.677, partial 0.677, all labelled 0.801; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6. At unlabelled_weight=0.25 (EM always): mean 0.619, the gain closes -0.46 of the gap, worst drop +0.127.
 
 occupancy, 10% of the training blocks labelled, accuracy on the held-out blocks:
 
-====  ====  ===============  =============  =======  ============  ======
-fold  seed  labelled blocks  labelled-only  partial  all labelled  weight
-====  ====  ===============  =============  =======  ============  ======
-0     0     1/11             0.901          0.901    0.957         0
-0     1     1/11             0.958          0.958    0.957         0
-0     2     1/11             0.928          0.928    0.957         0
-1     0     1/11             0.838          0.838    0.977         0
-1     1     1/11             0.992          0.992    0.977         0
-1     3     1/11             0.958          0.958    0.977         0
-====  ====  ===============  =============  =======  ============  ======
+====  ====  ===============  =============  =======  ============  ======  ===========
+fold  seed  labelled blocks  labelled-only  partial  all labelled  weight  weight 0.25
+====  ====  ===============  =============  =======  ============  ======  ===========
+0     0     1/11             0.901          0.901    0.957         0       0.795
+0     1     1/11             0.958          0.958    0.957         0       0.957
+0     2     1/11             0.928          0.928    0.957         0       0.938
+1     0     1/11             0.838          0.838    0.977         0       0.857
+1     1     1/11             0.992          0.992    0.977         0       0.963
+1     3     1/11             0.958          0.958    0.977         0       0.968
+====  ====  ===============  =============  =======  ============  ======  ===========
 
-Mean accuracy: labelled-only 0.929, partial 0.929, all labelled 0.967; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6.
+Mean accuracy: labelled-only 0.929, partial 0.929, all labelled 0.967; the gain closes 0.00 of the gap. Worst drop of partial below labelled-only: +0.000 (target at most 0.01). Weight chosen: 0 x6. At unlabelled_weight=0.25 (EM always): mean 0.913, the gain closes -0.42 of the gap, worst drop +0.106.
 
