@@ -15,7 +15,7 @@ import pandas as pd
 from sklearn.pipeline import Pipeline
 
 from .._sequences import sequence_layout
-from ._atomic import restored_on_failure
+from .._atomic import restored_on_failure
 from .classifier import StochasticAutomatonClassifier
 
 

@@ -17,7 +17,7 @@ from .._labels import (
            unlabelled_labels,
            warn_one_class,
 )
-from ._atomic import keeps_previous_fit
+from .._atomic import keeps_previous_fit
 from ._continuation import BatchContinuation
 from ._encoding import InputEncoding
 from ._explain import Explaining

@@ -6,6 +6,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._atomic import keeps_previous_fit
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import sequence_layout
 
@@ -117,6 +118,7 @@ class LinearChainCRFClassifier(SequenceClassifierMixin, ClassifierMixin, BaseEst
         cuts = layout.starts
         return [feats[cuts[s]:cuts[s + 1]] for s in range(layout.n_sequences)], layout
 
+    @keeps_previous_fit
     def fit(self, X, y, sequence_ids=None):
         """Fit the CRF on the training sequences.
 

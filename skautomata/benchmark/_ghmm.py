@@ -21,6 +21,7 @@ from sklearn.metrics import accuracy_score
 from sklearn.mixture import GaussianMixture
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sklearn_compat import Interval, StrOptions, fit_context
 from ..automaton import StochasticAutomatonClassifier
@@ -131,6 +132,7 @@ class GaussianMixtureHMMClassifier(SequenceClassifierMixin, ClassifierMixin, Bas
         self.n_init = n_init
         self.random_state = random_state
 
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y, sequence_ids=None):
         """Fit the emission mixtures and count starts and transitions.

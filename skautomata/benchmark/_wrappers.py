@@ -13,6 +13,7 @@ from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import StratifiedKFold, check_cv
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import predict_with_sequences
 
@@ -31,6 +32,7 @@ class _FittedOnSequences(SequenceClassifierMixin, MetaEstimatorMixin, Classifier
     def __init__(self, estimator):
         self.estimator = estimator
 
+    @keeps_previous_fit
     def fit(self, X, y, sequence_ids=None):
         """Fit the wrapped model on sequences.
 
@@ -213,6 +215,7 @@ class CalibratedSearchClassifier(MetaEstimatorMixin, ClassifierMixin, BaseEstima
         self.cv = cv
         self.best_params = best_params
 
+    @keeps_previous_fit
     def fit(self, X, y):
         """Search, then calibrate the best configuration on inner folds.
 
@@ -341,6 +344,7 @@ class TunedOnceClassifier(SequenceClassifierMixin, MetaEstimatorMixin, Classifie
     def __init__(self, estimator):
         self.estimator = estimator
 
+    @keeps_previous_fit
     def fit(self, X, y, sequence_ids=None):
         """Run the frame classifier's search once, then fit the sequence model.
 
@@ -464,6 +468,7 @@ class WindowFeaturesClassifier(SequenceClassifierMixin, MetaEstimatorMixin, Clas
                 return estimator.fit(Xt, y, **params)
             return estimator.predict_proba(Xt, **params)
 
+    @keeps_previous_fit
     def fit(self, X, y, sequence_ids=None):
         """Window features of X per sequence, then the wrapped classifier fitted on them.
 

@@ -19,6 +19,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sklearn_compat import Interval, StrOptions
 from ._model import (
     held_out_filter,
@@ -219,6 +220,7 @@ class ConsistencyMonitor(BaseEstimator):
         result = held_out_filter(self.estimator, X, y, sequence_ids, cv=folds)
         return result.log_likelihood, result.recovered
 
+    @keeps_previous_fit
     def fit(self, X, y=None, sequence_ids=None):
         """Set the threshold on healthy rows X.
 

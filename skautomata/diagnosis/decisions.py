@@ -18,6 +18,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sklearn_compat import Interval
 from ._model import sequence_rows
 from ._validation import (
@@ -286,6 +287,7 @@ class ConfidentDecision(BaseEstimator):
         self.threshold = threshold
         self.uncertain = uncertain
 
+    @keeps_previous_fit
     def fit(self, proba, y, classes=None):
         """Choose the threshold from held-out beliefs ``proba`` and true states ``y``.
 

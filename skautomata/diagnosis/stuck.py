@@ -18,6 +18,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sklearn_compat import Interval
 from ._model import in_row_order, rising_edges, sequence_rows
 from ._validation import check_n_columns, check_sequence_ids
@@ -138,6 +139,7 @@ class StuckSignalMonitor(BaseEstimator):
             raise ValueError(f"X lacks watched columns {self.columns}: {exc}") from None
         return _numeric(picked)
 
+    @keeps_previous_fit
     def fit(self, X, y=None, sequence_ids=None):
         """Learn the longest healthy run of each signal (rows in time order).
 

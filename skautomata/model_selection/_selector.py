@@ -18,6 +18,7 @@ from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval, StrOptions
 from ..automaton import StochasticAutomatonClassifier, keep_reference_unless_clearly_better
+from .._atomic import keeps_previous_fit
 from ..preprocessing import WindowFeatures
 from ._candidates import default_candidates
 
@@ -367,8 +368,12 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
             return -1 if n_rows >= PARALLEL_FROM_ROWS else None
         return self.n_jobs
 
+    @keeps_previous_fit
     def fit(self, X, y, sequence_ids=None):
         """Score every candidate on held-out sequences, then refit the best on all rows.
+
+        A fit that raises (bad input, no candidate that fits, the chosen one failing on
+        all rows) leaves the selector as it was.
 
         Parameters
         ----------

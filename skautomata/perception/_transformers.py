@@ -17,6 +17,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sklearn_compat import fit_context
 from ._base import DEFAULTS, PARAMETER_CONSTRAINTS, as_recordings, check_grid_sizes
 from ._frame import fit_class_models, signals_of_frames
@@ -68,6 +69,7 @@ class FrameSignalTransformer(TransformerMixin, BaseEstimator):
         return int(check_random_state(rs).randint(np.iinfo(np.int32).max))
 
     # -- estimator API -------------------------------------------------------
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Check the parameters and ``X``; fit the permeability class models.

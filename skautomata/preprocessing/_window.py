@@ -9,6 +9,7 @@ import pandas as pd
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._sequences import sequence_layout
 from .._sklearn_compat import (Interval, StrOptions, check_feature_names_in, fit_context,
                               validate_data)
@@ -183,6 +184,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
             raise ValueError(f"{type(self).__name__} takes numeric signals only{where}: "
                              f"{exc}") from exc
 
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None, sequence_ids=None):
         """Record the columns of ``X`` and check the parameters (nothing is learned).
@@ -228,6 +230,7 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
         X = self._check_X(X, reset=False)
         return self._transform(X, sequence_ids)
 
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None, sequence_ids=None):
         """``fit(X, y, sequence_ids).transform(X, sequence_ids)``, ``X`` validated once.

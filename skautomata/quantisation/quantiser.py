@@ -11,6 +11,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._labels import (
            check_class_labels,
            check_label_types,
@@ -228,6 +229,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         except ValueError as exc:
             raise ValueError(f"feature {feature}: {exc}") from None
 
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y):
         """Fit per-class densities and place the levels of every feature.
@@ -247,6 +249,7 @@ class OptimisedQuantiser(TransformerMixin, BaseEstimator):
         self._fit(X, y)
         return self
 
+    @keeps_previous_fit
     @fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None, **fit_params):
         """Fit to ``X`` and ``y``, then transform ``X``: ``fit(X, y).transform(X)``.

@@ -233,3 +233,31 @@ def test_only_the_chosen_automaton_refits_its_classifier_on_all_rows(sticky):
     np.testing.assert_array_equal(selector.predict_proba(X, sequence_ids=ids),
                                   alone.predict_proba(X, sequence_ids=ids))
     assert selector.best_estimator_.output_weight_ == alone.output_weight_
+
+
+class _FailsOnAllRows(_RecordedLogistic):
+    """Fits any part of the rows, but not all of them (``tag``: their number)."""
+
+    def fit(self, X, y):
+        if len(X) == int(self.tag):
+            raise ValueError("not on all rows")
+        return super().fit(X, y)
+
+
+def test_a_selector_whose_refit_fails_keeps_its_previous_fit(sticky):
+    """The chosen automaton is scored from its cross-fit, then fails to refit on all rows:
+    the error reaches the caller and the selector fitted before is unchanged."""
+    X, y, ids = sticky
+    selector = SequenceModelSelector(n_jobs=1).fit(X, y, sequence_ids=ids)
+    before, attributes = selector.predict_proba(X, sequence_ids=ids), dict(vars(selector))
+    failing = StochasticAutomatonClassifier(output_model=_FailsOnAllRows(str(len(y))))
+    selector.set_params(candidates={"failing": failing})
+    with pytest.raises(ValueError, match="not on all rows"):
+        selector.fit(X, y, sequence_ids=ids)
+    selector.set_params(candidates=None)
+    with pytest.raises(ValueError, match="reference"):
+        selector.set_params(reference="nowhere").fit(X, y, sequence_ids=ids)
+    assert vars(selector).keys() == attributes.keys()
+    assert all(vars(selector)[k] is v for k, v in attributes.items()
+               if k not in ("candidates", "reference"))
+    np.testing.assert_array_equal(selector.predict_proba(X, sequence_ids=ids), before)

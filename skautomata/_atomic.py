@@ -18,7 +18,7 @@ def restored_on_failure(*estimators):
 
     Examples
     --------
-    >>> from skautomata.automaton._atomic import restored_on_failure
+    >>> from skautomata._atomic import restored_on_failure
     >>> class Model:
     ...     pass
     >>> m = Model(); m.coef_ = 1
@@ -47,4 +47,5 @@ def keeps_previous_fit(method):
     def fitting(self, *args, **kwargs):
         with restored_on_failure(self):
             return method(self, *args, **kwargs)
+    fitting.keeps_previous_fit = True  # for the test that every fitting method is wrapped
     return fitting
