@@ -13,12 +13,12 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
 
+from .._atomic import keeps_previous_fit
 from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
 from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
 from .._sklearn_compat import Interval, StrOptions
 from ..automaton import StochasticAutomatonClassifier, keep_reference_unless_clearly_better
-from .._atomic import keeps_previous_fit
 from ..preprocessing import WindowFeatures
 from ._candidates import default_candidates
 
@@ -216,9 +216,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     rows of the remaining folds). No row of a fold's held-out sequences,
     and not its loss, reaches the model or the settings it is scored at.
     The same fit, completed, is the candidate's refit if it is chosen: an
-    automaton alone refits its classifier on all rows only then. With ``cv=2`` no inner
-    fold is left once two are out, and every candidate is fitted fold by
-    fold. Any other candidate
+    automaton alone refits its classifier on all rows only then. With
+    ``cv=2`` no inner fold is left once two are out, and every candidate is
+    fitted fold by fold. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
     quantiser, ``offline=True``) is fitted on every fold's training rows,
     its own ``"auto"`` choices made inside each fit on those rows only.
@@ -271,8 +271,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         automaton over gradient boosting fed these causal window features of
         every column (:func:`default_candidates`), chosen on the held-out
         sequences like the rest. It costs its classifier's cross-fit (with
-        ``cv=3``, 7 fits) on several times the columns, so it is not a default; it helps
-        where a signal's recent history tells the state
+        ``cv=3``, 7 fits) on several times the columns, so it is not a
+        default; it helps where a signal's recent history tells the state
         (:doc:`/user_guide/window_features`).
 
     Attributes
@@ -291,10 +291,10 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         mean seconds of a fold's fit; for a candidate scored from its own
         cross-fit, that cross-fit on all rows, without the refit of its
         classifier on all rows that only the chosen one makes); one entry
-        per candidate, in the order of ``candidates_``. The chosen candidate's ``mean_test_score``
-        is not nested (the same folds chose it), so it is optimistic as an
-        estimate of its performance: score the selector itself in an outer
-        cross-validation for that.
+        per candidate, in the order of ``candidates_``. The chosen
+        candidate's ``mean_test_score`` is not nested (the same folds chose
+        it), so it is optimistic as an estimate of its performance: score the
+        selector itself in an outer cross-validation for that.
     candidates_ : dict of str to estimator
         The candidates compared (unfitted).
     errors_ : dict of str to str
