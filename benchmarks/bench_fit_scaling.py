@@ -30,7 +30,7 @@ the motion input driving the orchard topology (AdaBoost reads the motion as
 a feature), and :func:`make_orchard_pipeline` on the DataFrame (its
 ColumnTransformer with pandas output), with AdaBoost alone on the signals
 with NaN replaced beforehand (untimed) for scale.
-Target: the default fit faster than AdaBoost's.
+Target: the paper's default fit at most 0.7x AdaBoost's (:data:`PAPER_FOLD_TARGET`).
 """
 
 from __future__ import annotations
@@ -43,6 +43,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+#: The paper's default fit (quantiser and automaton, ``"auto"``) over AdaBoost's at its fold size.
+PAPER_FOLD_TARGET = 0.7
 
 _CHILD = r"""
 import json, resource, sys, time
@@ -155,7 +158,10 @@ def paper_fold(repeats):
         print(f"  {title}:")
         for label, key in entries:
             print(f"    {label:36s} {t[key] * 1e3:6.1f} ms   / AdaBoost {t[key] / t[peer]:5.2f}x")
-    print("  target: the default fit below AdaBoost's (ratio < 1)\n")
+    ratio = t["paper"] / t["paper AdaBoost"]
+    verdict = "met" if ratio <= PAPER_FOLD_TARGET else "NOT met"
+    print(f"  target: the paper's default fit at most {PAPER_FOLD_TARGET:g}x AdaBoost's -> "
+          f"{ratio:.2f}x, {verdict}\n")
 
 
 def _measure(rows, signals, states, what, refits=0):
