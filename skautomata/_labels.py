@@ -3,11 +3,12 @@ of an unlabelled sample."""
 
 from __future__ import annotations
 
-import warnings
 from numbers import Number
 
 import numpy as np
 from sklearn.utils.multiclass import check_classification_targets
+
+from ._warnings import warn
 
 
 def check_class_labels(y) -> None:
@@ -188,5 +189,5 @@ def warn_one_class(classes, subject: str, consequence: str) -> None:
     y holds one class only, 'row': one state; label steps of at least two classes
     """
     if len(classes) == 1:
-        warnings.warn(f"{subject} one class only, {classes[0].item()!r}: {consequence}; label "
-                      f"steps of at least two classes", UserWarning, stacklevel=3)
+        warn(f"{subject} one class only, {classes[0].item()!r}: {consequence}; label "
+             f"steps of at least two classes", UserWarning)

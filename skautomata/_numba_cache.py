@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import os
 import tempfile
-import warnings
 from pathlib import Path
+
+from ._warnings import warn
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -123,13 +124,13 @@ def ensure_numba_cache() -> str:
     if folder is not None:
         os.environ["NUMBA_CACHE_DIR"] = folder   # also for worker processes
         config.CACHE_DIR = folder
-        warnings.warn(f"skautomata: numba cannot write its cache ({tried}); compiled kernels "
-                      f"are cached in {folder} instead. Set NUMBA_CACHE_DIR to a writable "
-                      "folder to choose.", NumbaCacheWarning, stacklevel=3)
+        warn(f"skautomata: numba cannot write its cache ({tried}); compiled kernels "
+             f"are cached in {folder} instead. Set NUMBA_CACHE_DIR to a writable "
+             "folder to choose.", NumbaCacheWarning)
         return "temporary"
     _disable_caching()
-    warnings.warn(f"skautomata: numba cannot write its cache ({tried}, nor the temporary "
-                  "directory); the kernels are compiled in every process, without a cache. "
-                  "Set NUMBA_CACHE_DIR to a writable folder to cache them.",
-                  NumbaCacheWarning, stacklevel=3)
+    warn(f"skautomata: numba cannot write its cache ({tried}, nor the temporary "
+         "directory); the kernels are compiled in every process, without a cache. "
+         "Set NUMBA_CACHE_DIR to a writable folder to cache them.",
+         NumbaCacheWarning)
     return "disabled"

@@ -18,8 +18,8 @@ import skautomata
 
 ROOT = Path(skautomata.__file__).parent
 # bottom-up: each unit may import only units listed before it
-LAYERS = ["_files", "_numba_cache", "_sklearn_compat", "_atomic", "_labels", "_sequences",
-          "_sequence_classifier", "_json", "_format",
+LAYERS = ["_warnings", "_files", "_numba_cache", "_sklearn_compat", "_atomic", "_labels",
+          "_sequences", "_sequence_classifier", "_json", "_format",
           "datasets",
           "perception", "metrics", "plotting", "quantisation", "preprocessing", "_core",
           "automaton", "<package>",

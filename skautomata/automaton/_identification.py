@@ -11,12 +11,12 @@ The output side is identified by an output model (:mod:`.output_models`);
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
+from .._warnings import warn
 from .output_models import is_counting
 
 
@@ -181,8 +181,8 @@ def _initial(option, state_counts, start_counts):
 def _warn_masked(counts, mask):
     forbidden = counts[~mask].sum()
     if forbidden > 0:
-        warnings.warn(f"transition_mask forbids transitions seen {forbidden:g} times in the "
-                      "training labels; those counts are ignored", UserWarning, stacklevel=5)
+        warn(f"transition_mask forbids transitions seen {forbidden:g} times in the "
+             "training labels; those counts are ignored", UserWarning)
 
 
 @dataclass

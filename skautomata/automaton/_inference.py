@@ -7,12 +7,12 @@ threads), from the identified model in ``behaviour_``.
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted
 
+from .._warnings import warn
 from .._core import (forward_backward, forward_filter, over_sequences, state_values, step_matrix,
                      viterbi)
 from .._sequence_classifier import SequenceClassifierMixin
@@ -44,11 +44,11 @@ class UnseenSymbolWarning(UserWarning):
 def _warn_if_recovered(mode: np.ndarray) -> None:
     if mode.any():
         rows = np.flatnonzero(mode)
-        warnings.warn(
+        warn(
             f"{rows.size} observation(s) could not be produced by any predicted state "
             f"(first at row {rows[0]}); the observer restarted from the initial "
             "distribution or ignored them. filter() reports the rows.",
-            ImpossibleObservationWarning, stacklevel=4)
+            ImpossibleObservationWarning)
 
 
 
@@ -83,11 +83,11 @@ class SequenceInference(SequenceClassifierMixin):
             kernel, lambda lo, hi: behaviour.frame(outputs[lo:hi], V[lo:hi]), V,
             layout.starts, self.behaviour_.kernel, self.n_jobs, **options)
         if unseen > _UNSEEN_WARNING_SHARE and X.shape[0] >= _UNSEEN_WARNING_MIN_ROWS:
-            warnings.warn(
+            warn(
                 f"{unseen:.0%} of the output tuples were never seen in training: the "
                 "joint model rests on its factorised back-off for them. With many output "
                 "columns consider output_model='independent', fewer columns, or an "
-                "estimator output model", UnseenSymbolWarning, stacklevel=3)
+                "estimator output model", UnseenSymbolWarning)
         return out, log_scale, layout
 
     def _run_filter(self, X, sequence_ids, want_loglik):

@@ -40,6 +40,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
+from .._warnings import warn
 from .._core.expectation import clamped_log_likelihood, expected_pairs
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
@@ -265,9 +266,9 @@ class PartialLabelEM:
                 converged = True
                 break
         if not converged:
-            warnings.warn(f"EM over the unlabelled steps stopped at max_iter={self.max_iter} "
-                          f"before the log-likelihood per step gained less than tol="
-                          f"{self.tol:g}", ConvergenceWarning, stacklevel=4)
+            warn(f"EM over the unlabelled steps stopped at max_iter={self.max_iter} "
+                 f"before the log-likelihood per step gained less than tol="
+                 f"{self.tol:g}", ConvergenceWarning)
         return EMResult(behaviour, history, len(history), converged, counts)
 
 

@@ -50,7 +50,6 @@ blocks given as their factors, only those of the pairs its scored steps use.
 from __future__ import annotations
 
 import copy
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Optional
@@ -59,6 +58,7 @@ import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 from sklearn.base import clone
 
+from .._warnings import warn
 from .._core import powers
 from .._core.kernels import forward_filter
 from .._core.scoring import held_out_losses
@@ -595,11 +595,11 @@ def choose(scored, *, candidates, reference, tuning_name, temporal_strength,
     """
     scores, per_fold = scored
     if not np.isfinite(scores).any():
-        warnings.warn(
+        warn(
             "output_weight='auto' could not score any held-out fold (too few rows, "
             "sequences or states in the training folds): the paper's automaton is used "
             "(output weight 1, temporal strength 1, default back-off and floor)",
-            UserWarning, stacklevel=4)
+            UserWarning)
     strengths = TEMPORAL_STRENGTH_GRID if temporal_strength == "auto" else None
     # as (candidate, strength, weight), with a fold axis in front for per_fold
     if candidates is None:

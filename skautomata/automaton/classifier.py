@@ -8,6 +8,7 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 
+from .._warnings import warn
 from .._sklearn_compat import HasMethods, Interval, StrOptions, fit_context
 from .._labels import (
            check_class_labels,
@@ -691,12 +692,12 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         n_labelled = data.labelled_sequences()
         whole_sequences = n_labelled >= self.cv
         if len(alphas) > 1 and not whole_sequences:
-            warnings.warn(
+            warn(
                 f"unlabelled_weight='auto' ignores the unlabelled steps: only "
                 f"{n_labelled} sequence(s) hold labels, fewer than cv={self.cv}, "
                 "so none can be held out whole to check that the unlabelled steps help; give "
                 "unlabelled_weight a number to use them anyway, or a smaller cv",
-                UserWarning, stacklevel=3)
+                UserWarning)
         scored, folds = [], []
         if auto_weight or len(alphas) > 1:
             for alpha in alphas:

@@ -10,7 +10,6 @@ which method it pairs with and how it reads NaN.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from dataclasses import dataclass
 from functools import partial
 
@@ -29,6 +28,7 @@ from skautomata.datasets import ZONE_ADJACENCY as ORCHARD_ADJACENCY  # noqa: F40
 from skautomata.datasets import ZONE_NAMES as ORCHARD_ZONES  # noqa: F401 (re-exported)
 from skautomata.orchard import orchard_transition_mask
 
+from .._warnings import warn
 from ._crf import LinearChainCRFClassifier, import_crfsuite
 from ._ghmm import GaussianMixtureHMMClassifier
 from ._method import Method
@@ -520,5 +520,5 @@ def make_methods(names=None, *, classes=None, n_signals=None, n_inputs=0, still_
             try:
                 out.append(_BUILDERS[spec](ctx))
             except (ImportError, _Skip) as exc:
-                warnings.warn(f"method {spec} skipped: {exc}", stacklevel=2)
+                warn(f"method {spec} skipped: {exc}")
     return out

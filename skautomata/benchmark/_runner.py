@@ -7,7 +7,6 @@ import contextlib
 import platform
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import joblib
@@ -17,6 +16,7 @@ import sklearn
 
 import skautomata
 
+from .._warnings import warn
 from ._fold import run_fold
 from ._methods import make_methods
 from ._protocols import contiguous_blocks, paper_splits, sequence_splits
@@ -115,7 +115,7 @@ def _pass_on_warnings(row, seen):
     for line in row.get("warnings") or ():
         if line not in seen:
             seen.add(line)
-            warnings.warn(f"{row['method']}: {line}", BenchmarkWarning, stacklevel=3)
+            warn(f"{row['method']}: {line}", BenchmarkWarning)
 
 
 def _status(row):

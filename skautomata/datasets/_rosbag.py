@@ -21,12 +21,12 @@ perception leaves out, or "no return" with ``invalid="no_return"``).
 from __future__ import annotations
 
 import math
-import warnings
 from numbers import Real
 from pathlib import Path
 
 import numpy as np
 
+from .._warnings import warn
 from ._recording import SensorRecording
 
 LASER_SCAN = "sensor_msgs/msg/LaserScan"
@@ -384,9 +384,9 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
                          f"({type(exc).__name__}{': ' + text[0] if text else ''})") from None
 
     if stamps == "header" and not frame_ns.any():
-        warnings.warn(f"{source}: every scan's header stamp is zero (not set by the driver): "
-                      "the frames have no time; pass stamps='receipt' for the recording time",
-                      UserWarning, stacklevel=2)
+        warn(f"{source}: every scan's header stamp is zero (not set by the driver): "
+             "the frames have no time; pass stamps='receipt' for the recording time",
+             UserWarning)
     frame_id = scans[0][5]
     order = np.argsort(frame_ns, kind="stable")
     n_reversals = int(np.sum(np.diff(frame_ns) < 0))
@@ -409,10 +409,10 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         finite = np.flatnonzero(np.isfinite(table).all(axis=1))
         n_nonfinite = len(table) - len(finite)
         if n_nonfinite:
-            warnings.warn(f"{source}: {n_nonfinite} of {len(table)} odometry messages on "
-                          f"{odom_topic!r} have a non-finite pose or speed (NaN or inf); they "
-                          "are left out (a frame takes the latest finite one within the "
-                          "tolerance)", UserWarning, stacklevel=2)
+            warn(f"{source}: {n_nonfinite} of {len(table)} odometry messages on "
+                 f"{odom_topic!r} have a non-finite pose or speed (NaN or inf); they "
+                 "are left out (a frame takes the latest finite one within the "
+                 "tolerance)", UserWarning)
         odom_idx = _align(frame_ns, odometry[0][finite], tol_ns)
         odom_idx[odom_idx >= 0] = finite[odom_idx[odom_idx >= 0]]
         keep &= (odom_idx >= 0) | (unmatched == "keep")
@@ -437,11 +437,11 @@ def load_rosbag(path, scan_topic=None, *, cloud_topic=None, odom_topic=None, max
         pose, speed = values[:, :3], values[:, 3]
         n_without_odometry = int((odom_idx < 0).sum())
         if n_without_odometry:
-            warnings.warn(f"{source}: {n_without_odometry} of {n} frames have no "
-                          f"{'finite ' if n_nonfinite else ''}odometry message on "
-                          f"{odom_topic!r} within tolerance={tolerance} s (NaN pose and speed, "
-                          "no 'moving' input); raise the tolerance or pass unmatched='drop'",
-                          UserWarning, stacklevel=2)
+            warn(f"{source}: {n_without_odometry} of {n} frames have no "
+                 f"{'finite ' if n_nonfinite else ''}odometry message on "
+                 f"{odom_topic!r} within tolerance={tolerance} s (NaN pose and speed, "
+                 "no 'moving' input); raise the tolerance or pass unmatched='drop'",
+                 UserWarning)
         else:
             moving = (np.abs(speed) > moving_threshold).astype(np.int64)
     return SensorRecording(

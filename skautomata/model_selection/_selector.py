@@ -4,7 +4,6 @@ held-out sequences."""
 from __future__ import annotations
 
 import time
-import warnings
 from numbers import Integral
 
 import numpy as np
@@ -13,6 +12,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
 
+from .._warnings import warn
 from .._atomic import keeps_previous_fit
 from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
@@ -447,8 +447,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         if np.isnan(scores).all(axis=1).all():
             raise ValueError(f"no candidate could be fitted: {errors}")
         for name, error in errors.items():
-            warnings.warn(f"candidate {name!r} was left out: it failed on a fold ({error})",
-                          UserWarning, stacklevel=2)
+            warn(f"candidate {name!r} was left out: it failed on a fold ({error})",
+                 UserWarning)
         usable = ~np.isnan(scores).any(axis=1)
         mean = np.where(usable, scores.mean(axis=1), -np.inf)
         order = np.argsort(-mean, kind="stable")
@@ -468,10 +468,10 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         self.reference_name_ = None if reference is None else names[reference]
         self.best_name_ = names[chosen]
         if doubt is not None:
-            warnings.warn(f"the held-out folds cannot tell the candidates apart: {doubt}; "
-                          f"{self.best_name_!r} is chosen"
-                          + (" (the reference)" if chosen == reference else ""),
-                          UncertainSelectionWarning, stacklevel=2)
+            warn(f"the held-out folds cannot tell the candidates apart: {doubt}; "
+                 f"{self.best_name_!r} is chosen"
+                 + (" (the reference)" if chosen == reference else ""),
+                 UncertainSelectionWarning)
         final = fitted.get(self.best_name_)
         self.best_estimator_ = None if final is None else final()
         if self.best_estimator_ is None:

@@ -7,11 +7,11 @@ transformer base :class:`~._transformers.FrameSignalTransformer` calls it.
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 
+from .._warnings import warn
 from ._base import _frame_items
 from ._free_space import free_space
 from ._geometry import NOMINAL_GROUND, fit_plane_ransac, plane_coordinates
@@ -124,7 +124,7 @@ def fit_class_models(recordings, cfg):
         if mode == "labels":
             raise ValueError("too few labelled foliage or solid returns to fit "
                              "the permeability models")
-        warnings.warn("too few labelled foliage or solid returns; using the "
-                      "default permeability models", UserWarning, stacklevel=4)
+        warn("too few labelled foliage or solid returns; using the "
+             "default permeability models", UserWarning)
         return DEFAULT_MODELS
     return models
