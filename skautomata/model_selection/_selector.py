@@ -166,20 +166,23 @@ def _fit_scored(candidate, X, y, sequence_ids, n_folds):
     """(function returning the model fitted on all rows, per-fold log-likelihood, per-fold
     accuracy, seconds) of a candidate scored by its own cross-fit (:func:`_own_cross_fit`);
     None scores where a fold could not be scored, for the selector to score it fold by
-    fold instead. An automaton alone makes its final model (its output model refitted on
-    all rows) only when the function is called: the selector calls it for the chosen
-    candidate only."""
+    fold instead. The automaton makes its final model (its output model refitted on all
+    rows) only when the function is called: the selector calls it for the chosen candidate
+    only. The steps before it learn nothing (:func:`_own_cross_fit`): each is fitted and
+    transforms the rows, with the sequence ids, as the Pipeline's fit would."""
     start = time.perf_counter()
     model = clone(candidate)
     last = model[-1] if hasattr(model, "steps") else model
     last.set_params(cv_scores=True)
-    if last is model:
-        final = model._fit_until_final_model(X, y, sequence_ids)
-    else:  # a Pipeline: fitted whole
-        fitted = fit_with_sequences(model, X, y, sequence_ids)
+    features = X
+    for _, step in (model.steps[:-1] if last is not model else []):
+        if step not in (None, "passthrough"):
+            features = step.fit_transform(features, sequence_ids=sequence_ids)
+    complete = last._fit_until_final_model(features, y, sequence_ids)
 
-        def final():
-            return fitted
+    def final():
+        complete()
+        return model
     loss, accuracy = last.cv_log_loss_, last.cv_accuracy_
     if loss.shape != (n_folds,) or not np.isfinite(loss).all():
         return final, None, None, time.perf_counter() - start
@@ -215,8 +218,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
     training part too (one more classifier fit per pair of folds, on the
     rows of the remaining folds). No row of a fold's held-out sequences,
     and not its loss, reaches the model or the settings it is scored at.
-    The same fit, completed, is the candidate's refit if it is chosen: an
-    automaton alone refits its classifier on all rows only then. With
+    The same fit, completed, is the candidate's refit if it is chosen: the
+    automaton refits its classifier on all rows only then. With
     ``cv=2`` no inner fold is left once two are out, and every candidate is
     fitted fold by fold. Any other candidate
     (a frame classifier, a Pipeline that learns a step such as a
@@ -271,8 +274,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         automaton over gradient boosting fed these causal window features of
         every column (:func:`default_candidates`), chosen on the held-out
         sequences like the rest. It costs its classifier's cross-fit (with
-        ``cv=3``, 7 fits) on several times the columns, so it is not a
-        default; it helps where a signal's recent history tells the state
+        ``cv=3``, 6 fits, and one more if it is chosen) on several times the
+        columns, so it is not a default; it helps where a signal's recent
+        history tells the state
         (:doc:`/user_guide/window_features`).
 
     Attributes

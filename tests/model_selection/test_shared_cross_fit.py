@@ -212,14 +212,19 @@ class _RecordedLogistic(ClassifierMixin, BaseEstimator):
         return self.model_.predict_proba(X)
 
 
-def test_only_the_chosen_automaton_refits_its_classifier_on_all_rows(sticky):
+@pytest.mark.parametrize("windows", [False, True], ids=["alone", "behind_windows"])
+def test_only_the_chosen_automaton_refits_its_classifier_on_all_rows(sticky, windows):
     """Both candidates are scored from their cross-fits (3 fold fits, 3 fits with a pair of
     folds left out); the final fit on all rows is made for the chosen one only, and it is the
-    automaton that ``fit`` makes."""
+    model that ``fit`` makes (behind window features: the Pipeline's)."""
     X, y, ids = sticky
     _RecordedLogistic.fits.clear()
-    candidates = {tag: StochasticAutomatonClassifier(output_model=_RecordedLogistic(tag))
-                  for tag in ("first", "second")}
+
+    def make(tag):
+        automaton = StochasticAutomatonClassifier(output_model=_RecordedLogistic(tag))
+        return make_pipeline(WindowFeatures(windows=3, statistics="mean"), automaton) \
+            if windows else automaton
+    candidates = {tag: make(tag) for tag in ("first", "second")}
     selector = SequenceModelSelector(candidates, n_jobs=1)
     with pytest.warns(UserWarning):   # the same model twice: the folds cannot tell
         selector.fit(X, y, sequence_ids=ids)
@@ -229,10 +234,20 @@ def test_only_the_chosen_automaton_refits_its_classifier_on_all_rows(sticky):
     assert len(rows["first"]) == 7 and rows["first"].count(len(y)) == 1
     np.testing.assert_array_equal(selector.cv_results_["split0_test_score"][0],
                                   selector.cv_results_["split0_test_score"][1])
-    alone = clone(candidates["first"]).fit(X, y, sequence_ids=ids)
-    np.testing.assert_array_equal(selector.predict_proba(X, sequence_ids=ids),
-                                  alone.predict_proba(X, sequence_ids=ids))
-    assert selector.best_estimator_.output_weight_ == alone.output_weight_
+    alone = clone(candidates["first"])
+    if windows:
+        alone.fit(X, y, windowfeatures__sequence_ids=ids,
+                  stochasticautomatonclassifier__sequence_ids=ids)
+    else:
+        alone.fit(X, y, sequence_ids=ids)
+    proba = selector.predict_proba(X, sequence_ids=ids)
+    if windows:
+        features = alone[0].transform(X, sequence_ids=ids)
+        np.testing.assert_array_equal(proba, alone[-1].predict_proba(features, sequence_ids=ids))
+    else:
+        np.testing.assert_array_equal(proba, alone.predict_proba(X, sequence_ids=ids))
+    last = selector.best_estimator_[-1] if windows else selector.best_estimator_
+    assert last.output_weight_ == (alone[-1] if windows else alone).output_weight_
 
 
 class _FailsOnAllRows(_RecordedLogistic):
