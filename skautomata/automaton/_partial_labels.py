@@ -44,7 +44,7 @@ from .._warnings import warn
 from .._core.expectation import clamped_log_likelihood, expected_pairs
 from .._sequences import sequence_folds
 from ._identification import StepCounts, _behaviour, count_sequences, identify_counts
-from ._steps import LabelledSteps, run_starts
+from ._steps import LabelledSteps, run_of_steps, run_starts
 from ._tuning import held_out_scores
 from .output_models import ExpectedCounter, is_counting
 
@@ -53,7 +53,7 @@ def _runs(starts: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     """Rows kept, and the boundaries of their runs: a run ends where a sequence ends or a
     dropped row interrupts it."""
     rows = np.flatnonzero(keep)
-    seq = np.repeat(np.arange(len(starts) - 1), np.diff(starts))
+    seq = run_of_steps(starts)
     if rows.size == 0:
         return rows, np.zeros(1, dtype=np.int64)
     new = np.ones(rows.size, dtype=bool)
@@ -97,8 +97,12 @@ class PartialLabels(LabelledSteps):
 
     def labelled_sequences(self) -> int:
         """How many sequences hold a labelled step."""
-        seq = np.repeat(np.arange(len(self.starts) - 1), np.diff(self.starts))
-        return int(np.unique(seq[self.labelled]).size)
+        return int(np.unique(run_of_steps(self.starts)[self.labelled]).size)
+
+    def folds_hold_out_whole_sequences(self, n_folds: int) -> bool:
+        """Whether ``n_folds`` folds can hold out whole sequences with a labelled step
+        (:class:`PartialLabelFolds`): at least that many sequences hold one."""
+        return self.labelled_sequences() >= n_folds
 
 
 def labelled_counts(spec, data: PartialLabels) -> StepCounts:
@@ -214,7 +218,7 @@ class PartialLabelEM:
         self.max_iter, self.tol = int(max_iter), float(tol)
         self.hard = labelled_counts(spec, data)
         self.counting = self.hard.output is not None
-        seq = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
+        seq = run_of_steps(data.starts)
         has_unlabelled = np.bincount(seq[~data.labelled], minlength=len(data.starts) - 1) > 0
         self.active = has_unlabelled[seq]
         self._expectation = None
@@ -306,14 +310,14 @@ class PartialLabelFolds:
         self.rows, self.steps, self.outputs = rows, steps, data.outputs[rows]
         self.n_folds = n_folds
         self.fold_counts = None  # EM does not count: each fold is refitted
-        self.sequence = np.repeat(np.arange(len(data.starts) - 1), np.diff(data.starts))
+        self.sequence = run_of_steps(data.starts)
         labelled_sequence = self.sequence[rows]  # ascending: rows are in sequence order
-        self.whole_sequences = data.labelled_sequences() >= n_folds
+        self.whole_sequences = data.folds_hold_out_whole_sequences(n_folds)
         if self.whole_sequences:
             # every labelled row of one sequence goes to that sequence's fold; the pieces
             # scored are the labelled runs
             self.fold, _ = sequence_folds(run_starts(labelled_sequence), n_folds)
-            self.piece = np.repeat(np.arange(len(steps.starts) - 1), np.diff(steps.starts))
+            self.piece = run_of_steps(steps.starts)
         else:
             self.fold, self.piece = sequence_folds(steps.starts, n_folds)
         self.piece_starts = run_starts(self.piece)
@@ -332,9 +336,13 @@ class PartialLabelFolds:
         """The rows of ``em.data`` whose labels fold ``f`` is scored on."""
         return self.rows[self.fold == f]
 
-    def train_model(self, f: int, kernel: bool = True):
+    def train_model(self, f: int, kernel: bool = True, without=None):
         """EM without fold ``f``'s held-out rows (its automaton keeps the kernel EM used,
-        whatever ``kernel`` asks). Run once per fold: :meth:`held_out_accuracy` reuses it."""
+        whatever ``kernel`` asks). Run once per fold: :meth:`held_out_accuracy` reuses it.
+        ``without`` (a second fold left out, :meth:`FoldModels.train_model`): these folds
+        are not nested, so only None."""
+        if without is not None:
+            raise ValueError("partial-label folds make no nested choices: without must be None")
         if f not in self._models:
             em = self.em
             inner = PartialLabelEM(em.spec, em.data.subset(self.training_rows(f)),

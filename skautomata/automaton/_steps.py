@@ -53,6 +53,19 @@ class LabelledSteps:
         return np.flatnonzero(inside)
 
 
+def run_of_steps(starts: np.ndarray) -> np.ndarray:
+    """The run (sequence) of every step, from the runs' boundaries: the inverse of
+    :func:`run_starts`.
+
+    Examples
+    --------
+    >>> run_of_steps(np.array([0, 2, 5, 6])).tolist()
+    [0, 0, 1, 1, 1, 2]
+    """
+    starts = np.asarray(starts)
+    return np.repeat(np.arange(len(starts) - 1), np.diff(starts))
+
+
 def run_starts(labels: np.ndarray) -> np.ndarray:
     """Boundaries of the runs of equal consecutive values of ``labels``, as ``starts``.
 

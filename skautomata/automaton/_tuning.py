@@ -348,9 +348,7 @@ def held_out_log_loss(folds: FoldModels, grid=OUTPUT_WEIGHT_GRID, tuning_grid=No
         lengths = piece_starts[1:][mine] - lo
         if lengths.sum() == 0 or np.count_nonzero(in_training) < 2:
             return None
-        # the kernels are made below
-        model = folds.train_model(f, kernel=False) if without is None else \
-            folds.train_model(f, kernel=False, without=without)
+        model = folds.train_model(f, kernel=False, without=without)  # kernels made below
         held_out_starts = np.concatenate([[0], np.cumsum(lengths)])
         rows, test_starts = scored_steps(held_out_starts, max_steps)
         at = np.searchsorted(held_out_starts, rows, side="right") - 1

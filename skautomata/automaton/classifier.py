@@ -690,7 +690,7 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         # a weight other than 0 is chosen only on held-out whole sequences: with fewer
         # labelled sequences than folds, the others are not scored (no EM runs for them)
         n_labelled = data.labelled_sequences()
-        whole_sequences = n_labelled >= self.cv
+        whole_sequences = data.folds_hold_out_whole_sequences(self.cv)
         if len(alphas) > 1 and not whole_sequences:
             warn(
                 f"unlabelled_weight='auto' ignores the unlabelled steps: only "

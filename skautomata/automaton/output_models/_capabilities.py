@@ -28,7 +28,7 @@ from typing import ClassVar, Optional
 
 import numpy as np
 
-from .._steps import LabelledSteps
+from .._steps import LabelledSteps, run_of_steps
 
 
 class ExpectedCounter:
@@ -120,7 +120,7 @@ class CountingOutputModel:
         cross-validation folds). The default counts each part's rows apart; a
         model may count them all in one pass.
         """
-        sequence = np.repeat(np.arange(len(steps.starts) - 1), np.diff(steps.starts))
+        sequence = run_of_steps(steps.starts)
         counts = []
         for p in range(n_parts):
             rows = np.flatnonzero(part == p)
