@@ -4,12 +4,18 @@ A warning raised deep inside a fit (a fold, an output model, a wrapper that keep
 previous fit) names the line of the user's code that called into the library, through
 scikit-learn's Pipelines and meta-estimators too, however many frames lie between: no
 warning points into the library's own source, and none needs a hand-counted ``stacklevel``.
+Work spread over joblib processes (:func:`run_in_processes`) raises its workers' warnings
+again in the calling process, so the caller's filters and ``catch_warnings`` see them as in
+a run on one core.
 """
 
 from __future__ import annotations
 
+import pickle
 import sys
 import warnings
+
+from joblib import Parallel, delayed, effective_n_jobs
 
 #: Top-level packages whose frames a warning passes over to reach the caller.
 INTERNAL_PACKAGES = ("skautomata", "sklearn", "joblib")
@@ -33,3 +39,60 @@ def warn(message, category=UserWarning) -> None:
             frame.f_globals.get("__name__", "").partition(".")[0] in INTERNAL_PACKAGES:
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level + 1)
+
+
+def run_in_processes(function, arguments, n_jobs=None) -> list:
+    """``[function(*a) for a in arguments]`` on ``n_jobs`` joblib processes, in order.
+
+    A worker process has warnings filters of its own and prints what it raises to its
+    own standard error, out of the caller's reach. Here each call records its warnings,
+    and the calling process raises them again, in order, through :func:`warn`: the
+    caller's filters, ``catch_warnings`` and ``pytest.warns`` see them, each named at
+    the caller's line, as when the same work runs on one core. On one core (``n_jobs``
+    None or 1) the calls simply run here. A filter that turns a warning into an error
+    raises it once every call has finished.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from skautomata._warnings import run_in_processes
+    >>> def half(x):
+    ...     if x % 2:
+    ...         warnings.warn(f"{x} is odd")
+    ...     return x / 2
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     run_in_processes(half, [(1,), (2,)], n_jobs=1)
+    [0.5, 1.0]
+    >>> str(caught[0].message)
+    '1 is odd'
+    """
+    if effective_n_jobs(n_jobs) <= 1:
+        return [function(*a) for a in arguments]
+    recorded = Parallel(n_jobs=n_jobs)(delayed(_Recording(function))(*a) for a in arguments)
+    for _, caught in recorded:
+        for category, message in caught:
+            warn(message, category)
+    return [result for result, _ in recorded]
+
+
+class _Recording:
+    """``function``, returning with its result the (category, message) of each warning it
+    raised: a category that cannot travel back to the caller is sent as UserWarning."""
+
+    def __init__(self, function):
+        self.function = function
+
+    def __call__(self, *args):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = self.function(*args)
+        return result, [(_portable(w.category), str(w.message)) for w in caught]
+
+
+def _portable(category):
+    try:
+        pickle.dumps(category)
+    except Exception:  # a class defined inside a function, say
+        return UserWarning
+    return category

@@ -1,13 +1,17 @@
-"""A warning names the caller's line, not a line of the library, however deep it is raised."""
+"""A warning names the caller's line, not a line of the library, however deep it is raised,
+and reaches the caller's filters from a worker process as from its own."""
 
 import warnings
 
 import numpy as np
 import pytest
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
+from skautomata._warnings import run_in_processes
 from skautomata.model_selection import SequenceModelSelector
 
 
@@ -52,3 +56,62 @@ def test_the_warning_names_the_line_that_called_the_library(data, call):
     assert ours, [str(w.message) for w in caught]
     for w in ours:
         assert w.filename == __file__, (w.filename, str(w.message)[:80])
+
+
+def _selector_over_folds(X, y, ids, n_jobs):
+    """Behind a step of its own the candidate is fitted fold by fold, on the selector's
+    workers; each fit stops its logistic regression early."""
+    model = make_pipeline(StandardScaler(), StochasticAutomatonClassifier(
+        output_model=LogisticRegression(max_iter=1)))
+    SequenceModelSelector({"early": model}, n_jobs=n_jobs).fit(X, y, sequence_ids=ids)
+
+
+def _automaton_refits(X, y, ids, n_jobs):
+    """The automaton's own "auto" choices refit its classifier on every fold."""
+    StochasticAutomatonClassifier(output_model=LogisticRegression(max_iter=1),
+                                  n_jobs=n_jobs).fit(X, y, sequence_ids=ids)
+
+
+def _caught(call, *args):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        call(*args)
+    return caught
+
+
+@pytest.mark.parametrize("call", [_selector_over_folds, _automaton_refits])
+def test_warnings_of_worker_processes_reach_the_caller_as_on_one_core(data, call):
+    one_core = _caught(call, *data, 1)
+    two_cores = _caught(call, *data, 2)
+    assert any(w.category is ConvergenceWarning for w in one_core)
+    assert sorted((w.category.__name__, str(w.message)) for w in two_cores) == \
+        sorted((w.category.__name__, str(w.message)) for w in one_core)
+    # a warning from a worker names the caller's line; one raised here where one core has it
+    where_on_one_core = {(str(w.message), w.filename) for w in one_core}
+    for w in two_cores:
+        assert w.filename == __file__ or (str(w.message), w.filename) in where_on_one_core, \
+            (w.filename, str(w.message)[:80])
+    assert any(w.filename == __file__ and w.category is ConvergenceWarning for w in two_cores)
+
+
+def test_the_callers_filters_decide_for_warnings_raised_on_workers(data):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        _automaton_refits(*data, 2)
+    assert not [w for w in caught if w.category is ConvergenceWarning]
+
+
+def test_processes_return_in_order_and_send_back_every_warning():
+    class Local(UserWarning):
+        """Defined here: it cannot be sent between processes."""
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = run_in_processes(divmod, [(7, 2), (9, 4)], n_jobs=2)
+        run_in_processes(warnings.warn, [("first", RuntimeWarning), ("second", Local)],
+                         n_jobs=2)
+    assert out == [(3, 1), (2, 1)]
+    assert [(w.category, str(w.message)) for w in caught] == \
+        [(RuntimeWarning, "first"), (UserWarning, "second")]
+    assert all(w.filename == __file__ for w in caught)

@@ -55,10 +55,10 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from joblib import Parallel, delayed, effective_n_jobs
+from joblib import effective_n_jobs
 from sklearn.base import clone
 
-from .._warnings import warn
+from .._warnings import run_in_processes, warn
 from .._core import powers
 from .._core.kernels import forward_filter
 from .._core.scoring import held_out_losses
@@ -168,10 +168,8 @@ class FoldModels:
             wanted += sorted({self._key(f, k) for k in range(self.n_folds)
                               for f in trainable_folds(self, without=k)})
         wanted = [key for key in wanted if key not in self._models]
-        if effective_n_jobs(n_jobs) > 1 and len(wanted) > 1:
-            fitted = Parallel(n_jobs=n_jobs)(delayed(self._refit)(key) for key in wanted)
-        else:
-            fitted = [self._refit(key) for key in wanted]
+        fitted = run_in_processes(self._refit, [(key,) for key in wanted],
+                                  n_jobs=n_jobs if len(wanted) > 1 else None)
         self._models.update(zip(wanted, fitted))
         return self
 

@@ -168,7 +168,8 @@ class StochasticAutomatonClassifier(SequenceInference, Explaining, InputEncoding
         of the ``"auto"`` choices of a counting output model (``"joint"``,
         ``"independent"``) are identified and scored on as many threads, with
         the same choices; the fold models of an estimator output model (and
-        the model of all rows) are refitted on as many joblib processes.
+        the model of all rows) are refitted on as many joblib processes, whose
+        warnings are raised again in the calling process.
     unlabelled : label or None, default=None
         The value of y that marks a step nobody labelled: ``-1`` as in
         :mod:`sklearn.semi_supervised`, or a string such as ``"?"`` among

@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 
 from .._files import write_text
+from .._warnings import run_in_processes
 from ._console import Console
 from ._data import UserDataError, decimate
 from ._main_data import (
@@ -194,8 +195,7 @@ def _write_reports(plans, results, out, args):
     if n_jobs == 1:
         return {f: write_report(r, w) for f, r, w in zip(folders, results, where)}
     # the largest report (the orchard: two protocols and the scaling study) first
-    written = joblib.Parallel(n_jobs=n_jobs)(
-        joblib.delayed(write_report)(r, w) for r, w in zip(results, where))
+    written = run_in_processes(write_report, list(zip(results, where)), n_jobs=n_jobs)
     return dict(zip(folders, written))
 
 

@@ -7,12 +7,11 @@ import time
 from numbers import Integral
 
 import numpy as np
-from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.utils.validation import check_is_fitted
 
-from .._warnings import warn
+from .._warnings import run_in_processes, warn
 from .._atomic import keeps_previous_fit
 from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
@@ -268,7 +267,8 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         below, where starting the worker processes (once per Python session,
         a few seconds on a small machine) costs more than they save; ``-1``
         pays that once and then speeds up every fit. The choice and the
-        scores do not depend on it.
+        scores do not depend on it, and the warnings raised in the worker
+        processes are raised again in the calling process.
     window_features : WindowFeatures or None, default=None
         Given (e.g. ``WindowFeatures()``), the default candidates include the
         automaton over gradient boosting fed these causal window features of
@@ -437,9 +437,9 @@ class SequenceModelSelector(SequenceClassifierMixin, ClassifierMixin, BaseEstima
         for train, _ in folds:
             present = np.isin(self.classes_, y[train])
             per_fold.append(self.candidates_ if present.all() else self._candidates(X, present))
-        outcomes = Parallel(n_jobs=self._workers(n))(
-            delayed(_score_fold)(per_fold[f][names[c]], X, y, pieces, *folds[f], self.offline)
-            for c, f in tasks)
+        outcomes = run_in_processes(
+            _score_fold, [(per_fold[f][names[c]], X, y, pieces, *folds[f], self.offline)
+                          for c, f in tasks], n_jobs=self._workers(n))
         for (c, f), (score, acc, error, elapsed) in zip(tasks, outcomes):
             fit_time[c] += elapsed / len(folds)
             if error is not None:
