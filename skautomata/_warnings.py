@@ -14,6 +14,8 @@ from __future__ import annotations
 import pickle
 import sys
 import warnings
+from dataclasses import dataclass
+from typing import Optional
 
 from joblib import Parallel, delayed, effective_n_jobs
 
@@ -46,11 +48,13 @@ def run_in_processes(function, arguments, n_jobs=None) -> list:
 
     A worker process has warnings filters of its own and prints what it raises to its
     own standard error, out of the caller's reach. Here each call records its warnings,
-    and the calling process raises them again, in order, through :func:`warn`: the
-    caller's filters, ``catch_warnings`` and ``pytest.warns`` see them, each named at
-    the caller's line, as when the same work runs on one core. On one core (``n_jobs``
-    None or 1) the calls simply run here. A filter that turns a warning into an error
-    raises it once every call has finished.
+    and the calling process raises them again, in order: the caller's filters,
+    ``catch_warnings`` and ``pytest.warns`` see the same warnings at the same lines as
+    when the work runs on one core. A warning named at a line of the work (scikit-learn's
+    own, say) keeps that line; one that :func:`warn` named at the worker's entry point, the
+    first frame outside the library there, is named at the caller's line, as :func:`warn`
+    names it here. On one core (``n_jobs`` None or 1) the calls simply run here. A filter
+    that turns a warning into an error raises it once every call has finished.
 
     Examples
     --------
@@ -71,23 +75,59 @@ def run_in_processes(function, arguments, n_jobs=None) -> list:
         return [function(*a) for a in arguments]
     recorded = Parallel(n_jobs=n_jobs)(delayed(_Recording(function))(*a) for a in arguments)
     for _, caught in recorded:
-        for category, message in caught:
-            warn(message, category)
+        for warning in caught:
+            warning.raise_here()
     return [result for result, _ in recorded]
 
 
+@dataclass(frozen=True)
+class _Caught:
+    """A warning raised in a worker process, as it travels back to the caller."""
+
+    category: type
+    message: str
+    #: None: named at a frame of the worker's own, not of the work (the caller's line then)
+    filename: Optional[str]
+    lineno: int
+    module: Optional[str]
+
+    def raise_here(self):
+        if self.filename is None:
+            warn(self.message, self.category)
+            return
+        module = sys.modules.get(self.module) if self.module else None
+        # the registry warnings.warn would use, so that "default" shows it once per line
+        registry = None if module is None else vars(module).setdefault("__warningregistry__", {})
+        warnings.warn_explicit(self.message, self.category, self.filename, self.lineno,
+                               module=self.module, registry=registry)
+
+
 class _Recording:
-    """``function``, returning with its result the (category, message) of each warning it
+    """``function``, returning with its result a :class:`_Caught` for each warning it
     raised: a category that cannot travel back to the caller is sent as UserWarning."""
 
     def __init__(self, function):
         self.function = function
 
     def __call__(self, *args):
+        # the frames of the worker's own (where the work was called from), at their lines
+        worker, frame = set(), sys._getframe(1)
+        while frame is not None:
+            worker.add((frame.f_code.co_filename, frame.f_lineno))
+            frame = frame.f_back
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = self.function(*args)
-        return result, [(_portable(w.category), str(w.message)) for w in caught]
+        modules = {getattr(m, "__file__", None): name
+                   for name, m in list(sys.modules.items())} if caught else {}
+        sent = []
+        for w in caught:
+            # named at the worker's frames, or at this file's line that runs the work
+            outside_the_work = (w.filename, w.lineno) in worker or w.filename == __file__
+            sent.append(_Caught(_portable(w.category), str(w.message),
+                                None if outside_the_work else w.filename, w.lineno,
+                                modules.get(w.filename)))
+        return result, sent
 
 
 def _portable(category):

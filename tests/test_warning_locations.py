@@ -8,10 +8,11 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
+from sklearn.preprocessing import FunctionTransformer, StandardScaler
 
 from skautomata import OptimisedQuantiser, StochasticAutomatonClassifier
 from skautomata._warnings import run_in_processes
+from skautomata.automaton import UnseenSymbolWarning
 from skautomata.model_selection import SequenceModelSelector
 
 
@@ -72,6 +73,14 @@ def _automaton_refits(X, y, ids, n_jobs):
                                   n_jobs=n_jobs).fit(X, y, sequence_ids=ids)
 
 
+def _unseen_on_held_out_folds(X, y, ids, n_jobs):
+    """Levels of four columns drawn at random: most of a held-out fold's tuples were never
+    seen in its training part, which the library itself warns about."""
+    levels = np.random.default_rng(1).integers(0, 8, (len(y), 4))
+    model = make_pipeline(FunctionTransformer(), StochasticAutomatonClassifier(output_weight=1.0))
+    SequenceModelSelector({"unseen": model}, n_jobs=n_jobs).fit(levels, y, sequence_ids=ids)
+
+
 def _caught(call, *args):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -79,19 +88,20 @@ def _caught(call, *args):
     return caught
 
 
-@pytest.mark.parametrize("call", [_selector_over_folds, _automaton_refits])
-def test_warnings_of_worker_processes_reach_the_caller_as_on_one_core(data, call):
+def _where(caught):
+    return sorted((w.category.__name__, str(w.message), w.filename, w.lineno) for w in caught)
+
+
+@pytest.mark.parametrize("call, category", [(_selector_over_folds, ConvergenceWarning),
+                                            (_automaton_refits, ConvergenceWarning),
+                                            (_unseen_on_held_out_folds, UnseenSymbolWarning)])
+def test_warnings_of_worker_processes_reach_the_caller_as_on_one_core(data, call, category):
     one_core = _caught(call, *data, 1)
     two_cores = _caught(call, *data, 2)
-    assert any(w.category is ConvergenceWarning for w in one_core)
-    assert sorted((w.category.__name__, str(w.message)) for w in two_cores) == \
-        sorted((w.category.__name__, str(w.message)) for w in one_core)
-    # a warning from a worker names the caller's line; one raised here where one core has it
-    where_on_one_core = {(str(w.message), w.filename) for w in one_core}
-    for w in two_cores:
-        assert w.filename == __file__ or (str(w.message), w.filename) in where_on_one_core, \
-            (w.filename, str(w.message)[:80])
-    assert any(w.filename == __file__ and w.category is ConvergenceWarning for w in two_cores)
+    assert any(w.category is category for w in one_core)
+    # the same warnings at the same lines: scikit-learn's at its own, the library's at ours
+    assert _where(two_cores) == _where(one_core)
+    assert all(w.filename == __file__ for w in two_cores if w.category is UnseenSymbolWarning)
 
 
 def test_the_callers_filters_decide_for_warnings_raised_on_workers(data):
