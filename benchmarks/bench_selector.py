@@ -18,11 +18,12 @@ automaton from its own cross-fit) and fold by fold (every candidate fitted
 on every fold's training rows, its choices made inside: each candidate
 behind a step of its own, which the selector cannot see through), the way
 every candidate was scored before the cross-fit was shared; the fold-by-fold
-fit is timed too (once, on one core). The last line of each data set times the
+fit is timed too (once, on one core). The last two lines of each data set time the
 classifier fits that nested held-out scores of the automaton over gradient
 boosting cannot do without (on one core: one fit on the rows outside each of
 the 3 folds, one on the rows outside each pair of folds), the floor of its
-cost whatever else is shared.
+cost whatever else is shared, and the same fits on every core (joblib
+processes, each fit on its share of the cores), against the all-cores fit.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import time
 import warnings
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.base import clone
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
@@ -86,9 +88,10 @@ def _fold_by_fold(selector, X):
             for name, model in candidates.items()}
 
 
-def _nested_fits(X, y, ids, cv=3):
+def _nested_fits(X, y, ids, cv=3, n_jobs=None):
     """The classifier fits that nested held-out scores need at least, on the selector's
-    folds: one on the rows outside each fold, one on the rows outside each pair of folds."""
+    folds: one on the rows outside each fold, one on the rows outside each pair of folds;
+    on ``n_jobs`` joblib processes (None: one after the other, here)."""
     folds, _ = held_out_folds(ids, len(y), cv)
     fold = np.empty(len(y), dtype=np.int64)
     for f, (_, test) in enumerate(folds):
@@ -97,10 +100,14 @@ def _nested_fits(X, y, ids, cv=3):
     take = (lambda rows: X[rows]) if isinstance(X, np.ndarray) else \
         (lambda rows: X.iloc[rows])
 
+    def fit_one(part):
+        rows = np.flatnonzero(~np.isin(fold, part))
+        return HistGradientBoostingClassifier().fit(take(rows), y[rows])
+
     def fit_all():
-        for part in parts:
-            rows = np.flatnonzero(~np.isin(fold, part))
-            HistGradientBoostingClassifier().fit(take(rows), y[rows])
+        if n_jobs is None:
+            return [fit_one(part) for part in parts]
+        return Parallel(n_jobs=n_jobs)(delayed(fit_one)(part) for part in parts)
     return len(parts), fit_all
 
 
@@ -163,12 +170,16 @@ def main(argv=None):
             rows.append(("selector fold by fold, 1 core", folded, t_folded, rows[0][3], Xte))
             n_fits, fit_all = _nested_fits(raw_tr, ytr, ids[train])
             _, t_nested = _time(fit_all, args.repeats, True)
+            _, fit_all = _nested_fits(raw_tr, ytr, ids[train], n_jobs=-1)
+            _, t_nested_all = _time(fit_all, args.repeats)
         for label, model, seconds, t_hgb, X_test in rows:
             accuracy, loss = _scores(model, X_test, yte, ids[~train])
             print(f"{name:17s} {label:34s} {seconds:7.2f} {seconds / t_hgb:6.1f} "
                   f"{accuracy:9.3f} {loss:9.3f}")
         print(f"{name:17s} {f'its {n_fits} nested-score fits, 1 core':34s} {t_nested:7.2f} "
               f"{t_nested / rows[0][3]:6.1f}")
+        print(f"{name:17s} {f'its {n_fits} nested-score fits, all cores':34s} "
+              f"{t_nested_all:7.2f} {t_nested_all / rows[3][3]:6.1f}")
         choices.append((name, _choice(selector), _choice(folded)))
     print()
     for name, shared, folded in choices:
