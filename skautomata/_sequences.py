@@ -249,6 +249,22 @@ def fit_with_sequences(estimator, X, y, sequence_ids):
     return estimator.fit(X, y, **{f"{p}sequence_ids": sequence_ids for p in prefixes})
 
 
+def fit_steps_before_last(estimator, X, sequence_ids):
+    """Fit a Pipeline's steps before its final estimator (nested Pipelines flattened), each
+    transforming the rows for the next, with the sequence ids where a step's ``fit`` takes
+    them, as :func:`fit_with_sequences` gives them; an estimator alone has none.
+
+    Returns
+    -------
+    X : the rows the final estimator is fitted on
+    final : the final estimator (unfitted)
+    """
+    for _, step, takes in _inner_steps(estimator, "fit"):
+        X = step.fit_transform(X, sequence_ids=sequence_ids) \
+            if takes and sequence_ids is not None else step.fit_transform(X)
+    return X, _last_step(estimator)[1]
+
+
 def predict_with_sequences(estimator, method: str, X, sequence_ids):
     """``estimator.<method>(X)`` with the sequence ids where the estimator takes them.
 

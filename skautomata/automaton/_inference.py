@@ -7,7 +7,6 @@ threads), from the identified model in ``behaviour_``.
 
 from __future__ import annotations
 
-
 import numpy as np
 from sklearn.utils import Bunch
 from sklearn.utils.validation import check_is_fitted

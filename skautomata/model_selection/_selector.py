@@ -15,7 +15,8 @@ from .._warnings import run_in_processes, warn
 from .._atomic import keeps_previous_fit
 from .._labels import check_class_labels, check_label_types
 from .._sequence_classifier import SequenceClassifierMixin
-from .._sequences import fit_with_sequences, held_out_folds, predict_with_sequences
+from .._sequences import (fit_steps_before_last, fit_with_sequences, held_out_folds,
+                          predict_with_sequences)
 from .._sklearn_compat import Interval, StrOptions
 from ..automaton import StochasticAutomatonClassifier, keep_reference_unless_clearly_better
 from ..preprocessing import WindowFeatures
@@ -171,13 +172,9 @@ def _fit_scored(candidate, X, y, sequence_ids, n_folds):
     transforms the rows, with the sequence ids, as the Pipeline's fit would."""
     start = time.perf_counter()
     model = clone(candidate)
-    last = model[-1] if hasattr(model, "steps") else model
-    last.set_params(cv_scores=True)
-    features = X
-    for _, step in (model.steps[:-1] if last is not model else []):
-        if step not in (None, "passthrough"):
-            features = step.fit_transform(features, sequence_ids=sequence_ids)
-    complete = last._fit_until_final_model(features, y, sequence_ids)
+    features, last = fit_steps_before_last(model, X, sequence_ids)
+    complete = last.set_params(cv_scores=True)._fit_until_final_model(features, y,
+                                                                      sequence_ids)
 
     def final():
         complete()

@@ -7,7 +7,6 @@ transformer base :class:`~._transformers.FrameSignalTransformer` calls it.
 
 from __future__ import annotations
 
-
 import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 
