@@ -109,12 +109,17 @@ def unlabelled_marks(y, unlabelled):
     return out
 
 
+def with_every(estimator, name, value):
+    """A clone of ``estimator`` whose every step taking parameter ``name`` gets ``value``."""
+    keys = [k for k in estimator.get_params() if k.split("__")[-1] == name]
+    if not keys:
+        raise TypeError(f"{type(estimator).__name__} has no step with a {name!r} parameter")
+    return clone(estimator).set_params(**dict.fromkeys(keys, value))
+
+
 def with_marker(estimator, marker):
     """A clone of ``estimator`` whose every step taking ``unlabelled`` gets ``marker``."""
-    keys = [k for k in estimator.get_params() if k.split("__")[-1] == "unlabelled"]
-    if not keys:
-        raise TypeError(f"{type(estimator).__name__} has no step with an 'unlabelled' parameter")
-    return clone(estimator).set_params(**dict.fromkeys(keys, marker))
+    return with_every(estimator, "unlabelled", marker)
 
 
 def fit_and_score(task, X, y, seq, train, test, labelled):
@@ -129,8 +134,7 @@ def fit_and_score(task, X, y, seq, train, test, labelled):
     for setting in SETTINGS:
         model = with_marker(task.estimator, unlabelled_marker(y))
         if setting == "fixed":
-            model.set_params(**{k: FIXED_WEIGHT for k in model.get_params()
-                                if k.split("__")[-1] == "unlabelled_weight"})
+            model = with_every(model, "unlabelled_weight", FIXED_WEIGHT)
         r = rows[setting]
         with sklearn.config_context(enable_metadata_routing=task.routed):
             start = time.perf_counter()
